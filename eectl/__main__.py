@@ -1,0 +1,3 @@
+from eectl.cli import main
+
+main()
