@@ -3,13 +3,33 @@
 The format is ``../shared/spec/robot-format.md`` (documented in the README).
 Every number is kept exact (a sympy Rational, or a multiple of pi) so that the
 symbolic derivation downstream gives exact results.
+
+:func:`load_robot` refuses a bad file with one :class:`RobotFileError` that
+names the file and the key, spelled as a path into the file: ``name``,
+``parameters.l``, ``joints[2].link.mass``, ``explicit.inertia[1][2]``,
+``steer.goal[3]``.  Indices are 1-based, as joints and matrix entries are
+counted in the paper.
+
+Two small extensions over the spec: ``[explicit]`` accepts ``ranges``, a list
+of n ``[lo, hi]`` pairs (default ``[-pi, pi]`` each) playing the role of the
+joints' ``range``; and wherever the spec asks for a number (ranges, ``[steer]``
+values) an expression string in the parameters is accepted too.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 
+import numpy
 import sympy
+
+from eectl.errors import ExpressionError, RobotFileError
+from eectl.expressions import check_name, exact_number, parse_expression
 
 
 @dataclass(frozen=True)
@@ -116,6 +136,448 @@ def velocity_symbol(name: str) -> sympy.Symbol:
     return sympy.Symbol("d" + name, real=True)
 
 
+_TOP_KEYS = ("name", "title", "source", "plane", "gravity", "base",
+             "parameters", "joints", "explicit", "steer")
+_JOINT_KEYS = ("name", "type", "axis", "range", "link")
+_LINK_KEYS = ("mass", "length", "com", "inertia")
+_EXPLICIT_KEYS = ("coordinates", "inertia", "potential", "task", "ranges")
+_STEER_KEYS = tuple(f.name for f in fields(SteerDefaults))
+_JOINT_TYPES = ("prismatic", "revolute")
+_PLANES = ("horizontal", "vertical")
+_FOLDER_NAME = re.compile(r"[A-Za-z0-9_-]+")
+_DEFAULT_GRAVITY = 9.81
+# Configurations at which an explicit B(q) is checked for positive definiteness.
+_SAMPLES = 5
+_SEED = 20240601
+_SINGULAR_TOLERANCE = 1e-10  # relative to the largest eigenvalue
+
+
 def load_robot(path) -> Robot:
-    """Read and validate a robot file; raise RobotFileError naming the key."""
-    raise NotImplementedError
+    """Read and validate a robot file; raise RobotFileError naming the key.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML file in the format of ``robot-format.md``.
+
+    Returns
+    -------
+    Robot
+        Parameters appear in expressions as real Symbols named as in
+        ``[parameters]``; their exact values are in ``Robot.parameters``.
+
+    Raises
+    ------
+    RobotFileError
+        If the file cannot be read, is not TOML, or breaks the format; the
+        message names the file, the key and the problem, on one line.
+    """
+    file = _File(str(path))
+    raw = file.read()
+    data = file.parse(raw)
+    file.check_keys(data, "", _TOP_KEYS)
+    name = _robot_name(file, data)
+    coordinates = _coordinate_names(file, data)
+    parameters = _parameters(file, data, coordinates)
+    file = replace(
+        file,
+        symbols={k: sympy.Symbol(k, real=True) for k, _ in parameters},
+        values={sympy.Symbol(k, real=True): v for k, v in parameters},
+    )
+    plane = file.choice(data.get("plane", "horizontal"), "plane", _PLANES)
+    gravity = file.expression(data.get("gravity", _DEFAULT_GRAVITY), "gravity")
+    if file.real(gravity, "gravity") <= 0:
+        raise file.error("gravity", "must be positive")
+    base = tuple(
+        file.expression(x, f"base[{i}]")
+        for i, x in _enumerate(file.array(data.get("base", [0, 0]), "base", 2))
+    )
+    if "joints" in data:
+        joints, explicit = _joints(file, data["joints"]), None
+        m, redundancy_key = 2, "joints"
+    else:
+        joints, explicit = None, _explicit(file, data["explicit"], coordinates)
+        m, redundancy_key = len(explicit.task), "explicit.task"
+    n = len(coordinates)
+    if n <= m:
+        raise file.error(
+            redundancy_key,
+            f"the robot is not redundant: n = {n} joints for m = {m} task coordinates "
+            "(need n > m)",
+        )
+    return Robot(
+        name=name,
+        title=file.string(data.get("title", name), "title"),
+        source=file.string(data.get("source", ""), "source"),
+        path=file.path,
+        content_hash=hashlib.sha256(raw).hexdigest(),
+        plane=plane,
+        gravity=gravity,
+        base=base,
+        parameters=parameters,
+        joints=joints,
+        explicit=explicit,
+        steer=_steer(file, data.get("steer", {}), coordinates, m),
+    )
+
+
+@dataclass(frozen=True)
+class _File:
+    """The file being read, and the parameters known so far.
+
+    Every check goes through here so that every refusal names the file.
+    """
+
+    path: str
+    symbols: dict[str, sympy.Symbol] = field(default_factory=dict)
+    values: dict[sympy.Symbol, sympy.Expr] = field(default_factory=dict)
+
+    def error(self, key: str, problem: str) -> RobotFileError:
+        return RobotFileError(self.path, key, problem)
+
+    def read(self) -> bytes:
+        try:
+            return Path(self.path).read_bytes()
+        except OSError as exc:
+            raise self.error("", f"cannot read the file: {exc.strerror or exc}") from None
+
+    def parse(self, raw: bytes) -> dict:
+        if not raw.strip():
+            raise self.error("", "the file is empty (a robot file needs at least 'name')")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise self.error("", f"not a UTF-8 text file (byte {exc.start + 1})") from None
+        try:
+            return tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            first_line = str(exc).splitlines()[0] if str(exc) else "syntax error"
+            raise self.error("", f"not valid TOML: {first_line}") from None
+
+    def table(self, value, key: str) -> dict:
+        if not isinstance(value, dict):
+            raise self.error(key, f"expected a table, got {_kind(value)}")
+        return value
+
+    def check_keys(self, table: dict, key: str, known: tuple[str, ...]) -> None:
+        for k in table:
+            if k not in known:
+                where = f"{key}.{k}" if key else k
+                raise self.error(where, f"unknown key (known: {', '.join(known)})")
+
+    def required(self, table: dict, key: str, name: str):
+        if name not in table:
+            raise self.error(f"{key}.{name}" if key else name, "missing required key")
+        return table[name]
+
+    def string(self, value, key: str) -> str:
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {_kind(value)}")
+        return value
+
+    def choice(self, value, key: str, allowed: tuple[str, ...]) -> str:
+        if self.string(value, key) not in allowed:
+            raise self.error(key, f"{value!r} is not one of: {', '.join(allowed)}")
+        return value
+
+    def array(self, value, key: str, length: int | None = None) -> list:
+        if not isinstance(value, list):
+            raise self.error(key, f"expected an array, got {_kind(value)}")
+        if length is not None and len(value) != length:
+            raise self.error(key, f"expected {length} entries, got {len(value)}")
+        return value
+
+    def coordinate_name(self, value, key: str) -> str:
+        try:
+            check_name(self.string(value, key))
+        except ExpressionError as exc:
+            raise self.error(key, str(exc)) from None
+        return value
+
+    def expression(self, value, key: str, names=None) -> sympy.Expr:
+        """A TOML number or expression string, exact; names default to the parameters."""
+        if isinstance(value, str):
+            try:
+                return parse_expression(value, self.symbols if names is None else names)
+            except ExpressionError as exc:
+                raise self.error(key, f"invalid expression {_shorten(value)}: {exc}") from None
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            try:
+                return exact_number(value)
+            except ExpressionError as exc:
+                raise self.error(key, str(exc)) from None
+        raise self.error(key, f"expected a number or an expression string, got {_kind(value)}")
+
+    def real(self, expr: sympy.Expr, key: str) -> float:
+        """The value of an expression in the parameters, as a finite float."""
+        try:
+            value = complex(sympy.N(expr.xreplace(self.values)))
+        except (TypeError, ValueError):
+            raise self.error(key, f"{_shorten(str(expr))} is not a number") from None
+        if value.imag != 0:
+            raise self.error(key, f"{_shorten(str(expr))} is not a real number")
+        if not math.isfinite(value.real):
+            raise self.error(key, f"{_shorten(str(expr))} is not a finite number")
+        return value.real
+
+    def number(self, value, key: str) -> float:
+        return self.real(self.expression(value, key), key)
+
+    def numbers(self, value, key: str, length: int, what: str) -> tuple[float, ...]:
+        if not isinstance(value, list) or len(value) != length:
+            got = f"{len(value)} entries" if isinstance(value, list) else _kind(value)
+            raise self.error(key, f"expected a list of {length} numbers ({what}), got {got}")
+        return tuple(self.number(x, f"{key}[{i}]") for i, x in _enumerate(value))
+
+    def range(self, value, key: str) -> tuple[float, float]:
+        lo, hi = (self.number(x, f"{key}[{i}]") for i, x in _enumerate(self.array(value, key, 2)))
+        if not lo < hi:
+            raise self.error(key, f"empty range: lo = {lo:g} is not below hi = {hi:g}")
+        return lo, hi
+
+
+def _enumerate(items):
+    """Enumerate from 1, as keys count entries."""
+    return enumerate(items, start=1)
+
+
+def _kind(value) -> str:
+    """How a TOML value's type is named in messages."""
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, dict):
+        return "a table"
+    return "a date/time"
+
+
+def _shorten(text: str, limit: int = 40) -> str:
+    """``repr`` of a text, cut to `limit` characters, for one-line messages."""
+    return repr(text if len(text) <= limit else text[:limit] + "...")
+
+
+def _robot_name(file: _File, data: dict) -> str:
+    name = file.string(file.required(data, "", "name"), "name")
+    if not _FOLDER_NAME.fullmatch(name):
+        raise file.error(
+            "name", f"{_shorten(name)} is not a folder name: use letters, digits, '_' and '-'"
+        )
+    return name
+
+
+def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
+    """The joint coordinates, from ``[[joints]]`` or ``[explicit]``, checked."""
+    if "joints" in data and "explicit" in data:
+        raise file.error("explicit", "give either [[joints]] or [explicit], not both")
+    if "joints" in data:
+        joints = data["joints"]
+        if not isinstance(joints, list) or not joints:
+            raise file.error("joints", f"expected an array of tables [[joints]], got {_kind(joints)}")
+        keys = [f"joints[{i}].name" for i, _ in _enumerate(joints)]
+        for i, joint in _enumerate(joints):
+            file.table(joint, f"joints[{i}]")
+        names = [file.required(joint, f"joints[{i}]", "name") for i, joint in _enumerate(joints)]
+    elif "explicit" in data:
+        explicit = file.table(data["explicit"], "explicit")
+        names = file.array(file.required(explicit, "explicit", "coordinates"), "explicit.coordinates")
+        if not names:
+            raise file.error("explicit.coordinates", "expected at least one coordinate")
+        keys = [f"explicit.coordinates[{i}]" for i, _ in _enumerate(names)]
+    else:
+        raise file.error("joints", "missing: describe the robot with [[joints]] or [explicit]")
+    seen = {}
+    for name, key in zip(names, keys):
+        file.coordinate_name(name, key)
+        if name in seen:
+            raise file.error(key, f"duplicate coordinate name {name!r} (also {seen[name]})")
+        seen[name] = key
+    for name, key in zip(names, keys):
+        if name.startswith("d") and name[1:] in seen:
+            raise file.error(key, f"{name!r} clashes with the velocity of coordinate {name[1:]!r}")
+    return tuple(names)
+
+
+def _parameters(file: _File, data: dict, coordinates) -> tuple[tuple[str, sympy.Expr], ...]:
+    """``[parameters]`` in file order, each resolved to an exact real number."""
+    table = file.table(data.get("parameters", {}), "parameters")
+    values = {}
+    for name, raw in table.items():
+        key = f"parameters.{name}"
+        file.coordinate_name(name, key)
+        if name in coordinates:
+            raise file.error(key, f"{name!r} is already a joint coordinate")
+        if name.startswith("d") and name[1:] in coordinates:
+            raise file.error(key, f"{name!r} clashes with the velocity of coordinate {name[1:]!r}")
+        value = file.expression(raw, key, names=values)
+        if not value.is_real:
+            raise file.error(key, f"{_shorten(str(value))} is not a real number")
+        values[name] = value
+    return tuple(values.items())
+
+
+def _joints(file: _File, tables: list) -> tuple[Joint, ...]:
+    """``[[joints]]``, base to tip; link fields may use parameters only."""
+    joints = []
+    for i, table in _enumerate(tables):
+        key = f"joints[{i}]"
+        file.check_keys(table, key, _JOINT_KEYS)
+        type_ = file.choice(file.required(table, key, "type"), f"{key}.type", _JOINT_TYPES)
+        default_range = (-math.pi, math.pi) if type_ == "revolute" else (-1.0, 1.0)
+        joints.append(
+            Joint(
+                name=table["name"],
+                type=type_,
+                axis=file.expression(table.get("axis", 0), f"{key}.axis"),
+                range=file.range(table["range"], f"{key}.range") if "range" in table
+                else default_range,
+                link=_link(file, table.get("link"), f"{key}.link"),
+            )
+        )
+    return tuple(joints)
+
+
+def _link(file: _File, table, key: str) -> Link:
+    if table is None:
+        raise file.error(f"{key}.mass", "missing required key (the mass of the link)")
+    file.table(table, key)
+    file.check_keys(table, key, _LINK_KEYS)
+    mass = file.expression(file.required(table, key, "mass"), f"{key}.mass")
+    inertia = file.expression(table.get("inertia", 0), f"{key}.inertia")
+    mass_value = file.real(mass, f"{key}.mass")
+    if mass_value < 0:
+        raise file.error(f"{key}.mass", f"negative mass ({mass_value:g})")
+    if mass_value == 0:
+        raise file.error(f"{key}.mass", "the mass must be positive, got 0")
+    inertia_value = file.real(inertia, f"{key}.inertia")
+    if inertia_value < 0:
+        raise file.error(f"{key}.inertia", f"negative inertia ({inertia_value:g})")
+    length = file.expression(table.get("length", 0), f"{key}.length")
+    com = file.expression(table.get("com", 0), f"{key}.com")
+    file.real(length, f"{key}.length")
+    file.real(com, f"{key}.com")
+    return Link(mass=mass, length=length, com=com, inertia=inertia)
+
+
+def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> ExplicitModel:
+    """``[explicit]``: B(q) symmetric positive definite, U(q), p(q)."""
+    file.check_keys(table, "explicit", _EXPLICIT_KEYS)
+    n = len(coordinates)
+    names = {**file.symbols, **{c: coordinate_symbol(c) for c in coordinates}}
+    rows = file.required(table, "explicit", "inertia")
+    if not isinstance(rows, list) or len(rows) != n:
+        raise file.error("explicit.inertia", f"expected an {n} x {n} array (a row per coordinate)")
+    entries = [
+        [
+            file.expression(x, f"explicit.inertia[{i}][{j}]", names)
+            for j, x in _enumerate(file.array(row, f"explicit.inertia[{i}]", n))
+        ]
+        for i, row in _enumerate(rows)
+    ]
+    inertia = _symmetric(file, entries)
+    tasks = file.array(file.required(table, "explicit", "task"), "explicit.task")
+    if not tasks:
+        raise file.error("explicit.task", "expected at least one task coordinate")
+    task = tuple(file.expression(x, f"explicit.task[{i}]", names) for i, x in _enumerate(tasks))
+    if "ranges" in table:
+        pairs = file.array(table["ranges"], "explicit.ranges", n)
+        ranges = tuple(file.range(x, f"explicit.ranges[{i}]") for i, x in _enumerate(pairs))
+    else:
+        ranges = ((-math.pi, math.pi),) * n
+    _check_positive_definite(file, inertia, coordinates, ranges)
+    return ExplicitModel(
+        coordinates=coordinates,
+        inertia=inertia,
+        potential=file.expression(table.get("potential", "0"), "explicit.potential", names),
+        task=task,
+        ranges=ranges,
+    )
+
+
+def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableMatrix:
+    """B from its entries, refused unless B = B^T; the lower triangle is taken from the upper."""
+    n = len(entries)
+    for i in range(n):
+        for j in range(i + 1, n):
+            difference = entries[i][j] - entries[j][i]
+            if sympy.expand(difference) != 0 and sympy.simplify(difference) != 0:
+                raise file.error(
+                    f"explicit.inertia[{i + 1}][{j + 1}]",
+                    f"the inertia is not symmetric: {_shorten(str(entries[i][j]))} here but "
+                    f"{_shorten(str(entries[j][i]))} at [{j + 1}][{i + 1}]",
+                )
+    return sympy.ImmutableMatrix(n, n, lambda i, j: entries[min(i, j)][max(i, j)])
+
+
+def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
+    """Refuse B(q) that is singular, or not positive definite, at sample configurations.
+
+    B is evaluated with the parameter values at a few pseudo-random q in the
+    ranges (a fixed seed, so a file is always judged the same way).
+    """
+    rng = numpy.random.default_rng(_SEED)
+    lo, hi = numpy.array(ranges).T
+    singular = 0
+    for q in rng.uniform(lo, hi, size=(_SAMPLES, len(coordinates))):
+        at = {coordinate_symbol(c): sympy.Float(x) for c, x in zip(coordinates, q)}
+        at.update(file.values)
+        where = "q = (" + ", ".join(f"{x:.3g}" for x in q) + ")"
+        try:
+            matrix = numpy.array(inertia.xreplace(at).evalf().tolist(), dtype=float)
+        except (TypeError, ValueError):
+            raise file.error("explicit.inertia", f"not a real matrix at {where}") from None
+        if not numpy.isfinite(matrix).all():
+            raise file.error("explicit.inertia", f"not finite at {where}")
+        eigenvalues = numpy.linalg.eigvalsh(matrix)
+        scale = numpy.abs(eigenvalues).max()
+        if scale == 0 or numpy.abs(eigenvalues).min() <= _SINGULAR_TOLERANCE * scale:
+            singular += 1
+        elif eigenvalues.min() < 0:
+            raise file.error("explicit.inertia", f"the inertia is not positive definite at {where}")
+    if singular == _SAMPLES:
+        raise file.error("explicit.inertia", "singular inertia: det B(q) = 0 at every sample q")
+    if singular:
+        raise file.error("explicit.inertia", "the inertia is not positive definite (singular at some q)")
+
+
+def _steer(file: _File, table, coordinates: tuple[str, ...], m: int) -> SteerDefaults:
+    """``[steer]``: defaults for ``eectl steer``, as Python floats and tuples."""
+    file.table(table, "steer")
+    file.check_keys(table, "steer", _STEER_KEYS)
+    n = len(coordinates)
+    values = {}
+    for name in ("start", "start_velocity", "goal"):
+        if name in table:
+            values[name] = file.numbers(table[name], f"steer.{name}", n, "one per coordinate")
+    for name in ("max_accel", "phase1_gain"):
+        if name in table:
+            values[name] = file.numbers(table[name], f"steer.{name}", m, "one per task coordinate")
+            for i, x in _enumerate(values[name]):
+                if x <= 0:
+                    raise file.error(f"steer.{name}[{i}]", f"must be positive, got {x:g}")
+    if "cycle_time" in table:
+        values["cycle_time"] = file.number(table["cycle_time"], "steer.cycle_time")
+        if values["cycle_time"] <= 0:
+            raise file.error("steer.cycle_time", f"must be positive, got {values['cycle_time']:g}")
+    if "passive" in table:
+        values["passive"] = _passive(file, table["passive"], coordinates, n - m)
+    return SteerDefaults(**values)
+
+
+def _passive(file: _File, names, coordinates: tuple[str, ...], count: int) -> tuple[str, ...]:
+    file.array(names, "steer.passive")
+    for i, name in _enumerate(names):
+        key = f"steer.passive[{i}]"
+        if file.string(name, key) not in coordinates:
+            raise file.error(key, f"unknown coordinate {name!r} (coordinates: {', '.join(coordinates)})")
+        if names.index(name) != i - 1:
+            raise file.error(key, f"{name!r} is listed twice")
+    if len(names) != count:
+        raise file.error(
+            "steer.passive", f"expected {count} passive coordinates (n - m), got {len(names)}"
+        )
+    return tuple(names)

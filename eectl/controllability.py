@@ -1,0 +1,272 @@
+"""Controllability, Sect. 4, and Brockett's condition, Prop. 4.
+
+For one degree of redundancy (n - m = 1) the sufficient condition (26) of
+Prop. 3 is tested with the functions psi_jk of (27), in the simplified form
+(28) for a triangular model and (29) for a Caplygin one, over a grid of
+configurations (every configuration with zero velocity is an equilibrium).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+import sympy
+
+from eectl.linearization import Linearization
+from eectl.numeric import lambdify
+from eectl.trigform import is_zero, normal_form, NotTrigonometricPolynomial
+
+#: Largest number of grid points evaluated at once (bounded memory).
+CHUNK = 1 << 20
+
+
+def _normal(expr):
+    try:
+        return normal_form(expr)
+    except NotTrigonometricPolynomial:
+        return expr
+
+
+# ----------------------------------------------------------------------------
+# psi_jk, eq. (27), and its simplified forms (28)-(29)
+
+
+def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
+    """The symmetric m x m matrix [psi_jk(q)] of (27), for n - m = 1.
+
+    For a triangular model psi_jk = dg_k/dq_aj + dg_j/dq_ak - d2f/(dqd_aj dqd_ak), as in (28);
+    for a Caplygin model the last term vanishes, as in (29).
+    """
+    if lin.dynamics.n - lin.dynamics.m != 1:
+        raise ValueError("psi_jk of (27) is defined for one degree of redundancy")
+    q_a, (q_b,), dq = lin.q_a, lin.q_b, lin.dynamics.dq
+    g = list(lin.G_tilde.row(0))
+    f = lin.f_tilde[0]
+    m = len(q_a)
+    order = list(lin.active) + list(lin.passive)
+    dq_ab = [dq[i] for i in order]
+    psi = sympy.zeros(m, m)
+    for j in range(m):
+        for k in range(j, m):
+            value = g[k].diff(q_a[j]) + g[j].diff(q_a[k])
+            if form == "general":
+                # full (27): q_b-derivatives and the Hessian of f~ along g^_j, g^_k
+                value += g[k].diff(q_b) * g[j] + g[j].diff(q_b) * g[k]
+                gj = [int(i == j) for i in range(m)] + [g[j]]
+                gk = [int(i == k) for i in range(m)] + [g[k]]
+                value -= sum(
+                    f.diff(dq_ab[r], dq_ab[s]) * gj[r] * gk[s]
+                    for r in range(m + 1)
+                    for s in range(m + 1)
+                )
+            elif form == "triangular":
+                value -= f.diff(lin.dq_a[j], lin.dq_a[k])
+            psi[j, k] = psi[k, j] = _normal(value)
+    return sympy.ImmutableMatrix(psi)
+
+
+def psi_general(lin: Linearization) -> sympy.ImmutableMatrix:
+    """psi_jk by the full formula (27), whatever the form."""
+    return psi_matrix(lin, "general")
+
+
+def condition_label(form: str) -> str:
+    return {"caplygin": "(29)", "triangular": "(28)"}.get(form, "(26)")
+
+
+# ----------------------------------------------------------------------------
+# Lie brackets of the state-space model (23)-(25)
+
+
+def state_space(lin: Linearization):
+    """x, f(x) and the g_i(x) of (23)-(25), x = (q_a, q_b, dq_a, dq_b)."""
+    n, m = lin.dynamics.n, lin.dynamics.m
+    x = sympy.Matrix(list(lin.q_a) + list(lin.q_b) + list(lin.dq_a) + list(lin.dq_b))
+    f = sympy.Matrix(list(lin.dq_a) + list(lin.dq_b) + [0] * m + list(lin.f_tilde))
+    gs = []
+    for i in range(m):
+        lower = [int(r == i) for r in range(m)] + list(lin.G_tilde.col(i))
+        gs.append(sympy.Matrix([0] * n + lower))
+    return x, f, gs
+
+
+def lie_bracket(v1: sympy.Matrix, v2: sympy.Matrix, x: sympy.Matrix) -> sympy.Matrix:
+    """[v1, v2] = dv2/dx v1 - dv1/dx v2, as defined in Sect. 4."""
+    return v2.jacobian(x) * v1 - v1.jacobian(x) * v2
+
+
+def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
+    """Rank, at equilibria (q, 0), of f, g_i and the brackets of the basis B of Prop. 3.
+
+    Parameters
+    ----------
+    points : array, (p, n)
+        Configurations in the robot's coordinate order.
+    """
+    x, f, gs = state_space(lin)
+    m = len(gs)
+    fields = [f] + gs
+    fg = [lie_bracket(f, g, x) for g in gs]
+    fields += fg
+    for j in range(m):
+        for k in range(m):
+            b = lie_bracket(gs[j], fg[k], x)
+            fields += [b, lie_bracket(f, b, x)]
+    params = lin.dynamics.parameters
+    at_rest = {d: 0 for d in lin.dynamics.dq}
+    mats = [v.subs(at_rest).xreplace(params) for v in fields]
+    evaluate = lambdify([sympy.Matrix.hstack(*mats)], lin.dynamics.q)
+    ranks = []
+    for point in np.atleast_2d(points):
+        (A,) = evaluate(*point)
+        s = np.linalg.svd(A, compute_uv=False)
+        ranks.append(int((s > 1e-9 * max(1.0, s[0])).sum()))
+    return ranks
+
+
+# ----------------------------------------------------------------------------
+# Condition (26) over a configuration grid
+
+
+@dataclass(frozen=True)
+class GridResult:
+    """Condition (26) for the pair (j, k) over a configuration grid."""
+
+    j: int  # 1-based, as in the paper
+    k: int
+    fraction_holds: float  # of all grid points
+    fraction_singular: float  # where (5) fails or a psi is not finite
+    points: int
+    coordinates: tuple[str, ...]
+    verdict: str
+
+    @property
+    def fraction_holds_where_defined(self) -> float:
+        defined = 1.0 - self.fraction_singular
+        return self.fraction_holds / defined if defined > 0 else 0.0
+
+
+def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
+    """The coordinates the expressions depend on, with n_points values each in their ranges."""
+    free = set().union(*(sympy.sympify(e).free_symbols for e in exprs))
+    coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
+    axes = [np.linspace(*ranges[i], n_points) for i, _ in coords]
+    return [q for _, q in coords], axes
+
+
+def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> list[GridResult]:
+    """Fractions of the grid where (26) holds, for every ordered pair j != k.
+
+    psi_jj is taken as zero where it is identically zero, or where
+    |psi_jj| <= 1e-9 (1 + max |psi|) at that point; the model is singular
+    where |det (5)| <= 1e-9 max |det (5)| over the grid.
+    """
+    m = psi.shape[0]
+    params = lin.dynamics.parameters
+    det = lin.rank_det.xreplace(params)
+    entries = [psi[j, k].xreplace(params) for j in range(m) for k in range(m)]
+    identically_zero = [is_zero(e) for e in entries]
+    coords, axes = grid_axes(lin, [det] + entries, n_points, ranges)
+    evaluate = lambdify([det] + entries, coords)
+    total = int(np.prod([len(a) for a in axes])) if axes else 1
+    pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
+    holds = dict.fromkeys(pairs, 0)
+    singular = 0
+    det_max = _max_abs_det(evaluate, axes)
+    for chunk in _grid_chunks(axes):
+        values = evaluate(*chunk)
+        d, P = values[0], np.stack(values[1:]).reshape((m, m) + values[0].shape)
+        bad = ~np.isfinite(d) | (np.abs(d) <= 1e-9 * det_max) | ~np.all(np.isfinite(P), axis=(0, 1))
+        scale = 1.0 + np.nanmax(np.abs(np.where(np.isfinite(P), P, 0.0)), axis=(0, 1))
+        zero = np.abs(P) <= 1e-9 * scale
+        singular += int(bad.sum())
+        for j, k in pairs:
+            jj_zero = True if identically_zero[j * m + j] else zero[j, j]
+            ok = jj_zero & ~zero[j, k] & ~bad
+            holds[(j, k)] += int(ok.sum())
+    results = []
+    for j, k in pairs:
+        fraction_holds, fraction_singular = holds[(j, k)] / total, singular / total
+        results.append(
+            GridResult(
+                j + 1, k + 1, fraction_holds, fraction_singular, total,
+                tuple(str(c) for c in coords), _verdict(fraction_holds, fraction_singular),
+            )
+        )
+    return results
+
+
+def _verdict(fraction_holds, fraction_singular):
+    defined = 1.0 - fraction_singular
+    if defined <= 0:
+        return "inconclusive"
+    share = fraction_holds / defined
+    if share >= 1.0 - 1e-12:
+        return "holds"
+    if share >= 0.99:
+        return "holds generically"
+    return "inconclusive"
+
+
+def _grid_chunks(axes):
+    """Meshgrid of the axes in chunks of at most CHUNK points (first axis split)."""
+    if not axes:
+        yield []
+        return
+    rest = int(np.prod([len(a) for a in axes[1:]])) if len(axes) > 1 else 1
+    step = max(1, CHUNK // rest)
+    for start in range(0, len(axes[0]), step):
+        parts = [axes[0][start : start + step]] + list(axes[1:])
+        yield np.meshgrid(*parts, indexing="ij", sparse=True)
+
+
+def _max_abs_det(evaluate, axes):
+    best = 0.0
+    for chunk in _grid_chunks(axes):
+        d = evaluate(*chunk)[0]
+        finite = np.abs(d[np.isfinite(d)])
+        if finite.size:
+            best = max(best, float(finite.max()))
+    return best
+
+
+# ----------------------------------------------------------------------------
+# Brockett, Prop. 4 and Cors. 1-2
+
+
+@dataclass(frozen=True)
+class BrockettResult:
+    necessary_condition_holds: bool
+    verdict: str
+
+
+def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult:
+    """Whether q -> f~(q, 0) is onto near the origin (Prop. 4)."""
+    f0 = lin.f_tilde.subs({d: 0 for d in lin.dynamics.dq})
+    if all(is_zero(x) for x in f0):
+        if form == "caplygin":
+            why = "Cor. 2: the model is in Caplygin form, f~ = 0"
+        elif plane == "horizontal" or all(is_zero(x) for x in lin.dynamics.e):
+            why = "Cor. 1: e(q) = 0 (horizontal plane), so f~(q, 0) = 0 by (14)"
+        else:
+            why = "f~(q, 0) = 0 identically"
+        return BrockettResult(
+            False,
+            f"fails: f~(q, 0) = 0 is not onto a neighbourhood of the origin ({why}); "
+            "no smooth time-invariant feedback stabilizes an equilibrium (Prop. 4)",
+        )
+    jac = f0.jacobian(lin.dynamics.q)
+    generic_rank = jac.rank(iszerofunc=is_zero)
+    r = lin.dynamics.n - lin.dynamics.m
+    if generic_rank == r:
+        return BrockettResult(
+            True,
+            "holds at equilibria (f~(q_e, 0) = 0) where df~(q, 0)/dq has full rank n - m: "
+            "Prop. 4 does not rule out smooth stabilization there (it is only a necessary condition)",
+        )
+    return BrockettResult(
+        False,
+        f"fails: df~(q, 0)/dq has rank {generic_rank} < n - m = {r}, so f~(q, 0) is not onto near the origin (Prop. 4)",
+    )

@@ -1,0 +1,118 @@
+"""Special second-order forms, Sect. 3.
+
+The form is decided from the dependencies of f~ and G~ themselves:
+triangular (11)-(12) when f~ depends on (q_a, q_a') only and G~ on q_a only,
+Caplygin (16)-(17) when moreover f~ = 0.  Assumption 1, Props. 1-2 and
+Cases 1-2 are reported as reasons; they are sufficient, so a model can
+reach a form without them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import sympy
+
+from eectl.linearization import Linearization
+from eectl.trigform import depends_on, is_zero
+
+
+@dataclass(frozen=True)
+class Reason:
+    """One condition of Sect. 3 and whether it holds for a partition."""
+
+    id: str
+    statement: str
+    holds: bool
+
+
+@dataclass(frozen=True)
+class FormResult:
+    """Form of the reduced model (8)-(9) for one partition."""
+
+    form: str  # "caplygin", "triangular" or "general"
+    assumption1: bool
+    assumption1_detail: str
+    reasons: tuple[Reason, ...]
+    summary: str
+
+
+def in_range_of_JT(J: sympy.Matrix, v: sympy.Matrix) -> bool:
+    """Whether v(q, q') lies in R(J^T) identically: every (m+1)-minor of [J^T v] vanishes."""
+    A = sympy.Matrix.hstack(J.T, v)
+    n, m = J.shape[1], J.shape[0]
+    return all(
+        is_zero(A.extract(list(rows), list(range(m + 1))).det(method="berkowitz"))
+        for rows in combinations(range(n), m + 1)
+    )
+
+
+def assumption1(lin: Linearization) -> tuple[bool, str]:
+    """Assumption 1: L and J independent of q_b, using Remark 1 when it applies."""
+    dyn = lin.dynamics
+    q_b = lin.q_b
+    if depends_on(dyn.B, q_b) or depends_on(dyn.e, q_b):
+        return False, "B or e depends on q_b (q_b is not cyclic)"
+    if not depends_on(dyn.J, q_b):
+        return True, "B, e and J do not depend on q_b"
+    theta = dyn.first_joint_angle
+    if theta is not None and dyn.m == 2 and q_b == (dyn.q[0],):
+        # Remark 1: end-effector velocities in a frame rotated with link 1.
+        R_T = sympy.Matrix([[sympy.cos(theta), sympy.sin(theta)], [-sympy.sin(theta), sympy.cos(theta)]])
+        if not depends_on(R_T * dyn.J, q_b):
+            return True, "B and e do not depend on q_b; J does, but the rotated J^ = R1(q1)^T J of Remark 1 does not"
+    return False, "J depends on q_b"
+
+
+def classify(lin: Linearization) -> FormResult:
+    """Decide the form of (8)-(9) and the conditions of Props. 1-2 for a partition."""
+    dyn = lin.dynamics
+    q_a, q_b, dq_b = lin.q_a, lin.q_b, lin.dq_b
+    f, G = lin.f_tilde, lin.G_tilde
+    a1, a1_detail = assumption1(lin)
+    c_second = dyn.c - dyn.c.subs({d: 0 for d in dq_b})  # c'' of Sect. 3
+    B = dyn.B
+    eq15 = all(
+        is_zero(B[i, k].diff(dyn.q[j]) - B[j, k].diff(dyn.q[i]))
+        for k in lin.passive
+        for i in range(dyn.n)
+        for j in range(dyn.n)
+    )
+    c_in_range = in_range_of_JT(dyn.J, dyn.c)
+    e_in_range = in_range_of_JT(dyn.J, dyn.e)
+    G_on_qa = not depends_on(G, q_b)
+    f_on_qa = not depends_on(f, q_b + dq_b)
+    f_zero = all(is_zero(x) for x in f)
+    reasons = (
+        Reason("assumption1", "Assumption 1: the Lagrangian and J do not depend on q_b", a1),
+        Reason("prop1.13", "Prop. 1, condition (13): c'' is in the range of J^T", in_range_of_JT(dyn.J, c_second)),
+        Reason("case1.15", "Case 1, condition (15): db_ik/dq_j = db_jk/dq_i for q_k in q_b", eq15),
+        Reason("case1.c''=0", "Case 1: c does not depend on dq_b (c'' = 0)", all(is_zero(x) for x in c_second)),
+        Reason("case2", "Case 2: c is in the range of J^T", c_in_range),
+        Reason("prop2.18", "Prop. 2, conditions (18): c and e are in the range of J^T", c_in_range and e_in_range),
+        Reason("def.11-12", "f~ depends on (q_a, dq_a) only and G~ on q_a only, as in (11)-(12)", f_on_qa and G_on_qa),
+        Reason("def.16-17", "f~ = 0 and G~ depends on q_a only, as in (16)-(17)", f_zero and G_on_qa),
+    )
+    if f_zero and G_on_qa:
+        form = "caplygin"
+    elif f_on_qa and G_on_qa:
+        form = "triangular"
+    else:
+        form = "general"
+    return FormResult(form, a1, a1_detail, reasons, _summary(form, {r.id: r.holds for r in reasons}))
+
+
+def _summary(form, holds):
+    """One sentence naming the result that decides the form."""
+    if form == "general":
+        missing = "G~ depends on q_b" if not holds["def.11-12"] else ""
+        return "general: f~ or G~ depends on q_b or dq_b " + (f"({missing})" if missing else "")
+    if holds["assumption1"]:
+        if form == "caplygin" and holds["prop2.18"]:
+            return "Caplygin: Assumption 1 and Prop. 2 (18) hold"
+        if form == "triangular" and holds["prop1.13"]:
+            case = "Case 1" if holds["case1.15"] else ("Case 2" if holds["case2"] else "(13)")
+            return f"triangular: Assumption 1 and Prop. 1 (13) hold, by {case}; f~ is not zero"
+    name = "Caplygin" if form == "caplygin" else "triangular"
+    return f"{name}: read off f~ and G~ (definition (16)-(17) or (11)-(12)); Assumption 1 does not hold, so Props. 1-2 do not apply"

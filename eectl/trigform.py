@@ -1,0 +1,143 @@
+"""A normal form for the trigonometric rational functions the derivation produces.
+
+The models of planar chains are rational functions whose numerator and
+denominator are polynomials in the velocities and parameters with
+coefficients that are trigonometric polynomials in the joint angles.  Such a
+trigonometric polynomial has a unique Fourier expansion
+sum_k (a_k cos(k.q) + b_k sin(k.q)) over integer vectors k, so writing
+numerator and denominator in that form decides exactly whether an expression
+is zero or depends on a coordinate, without calling ``simplify``.  The
+expansion goes through z_i = exp(i q_i): cos and sin become Laurent monomials,
+which ``expand`` multiplies out.
+"""
+
+from __future__ import annotations
+
+import sympy
+
+
+class NotTrigonometricPolynomial(Exception):
+    """The expression is outside the class this normal form handles."""
+
+
+def normal_form(expr: sympy.Expr) -> sympy.Expr:
+    """The expression as N/D with N and D in Fourier normal form.
+
+    Raises NotTrigonometricPolynomial when the expression is not a rational
+    function of sines and cosines of integer combinations of symbols.
+    """
+    expr = sympy.sympify(expr)
+    if expr.is_number and not expr.has(sympy.zoo, sympy.nan):
+        return expr
+    num, den = sympy.fraction(sympy.together(expr.rewrite(sympy.sin, sympy.cos)))
+    num, den = fourier(num), fourier(den)
+    if num == 0:
+        return sympy.Integer(0)
+    content, den = sympy.factor_terms(den).as_independent(*den.free_symbols, as_Add=False)
+    if content.is_number and content != 0:
+        num = sympy.expand(num / content)
+    return num / den if den != 1 else num
+
+
+def fourier(expr: sympy.Expr) -> sympy.Expr:
+    """Fourier normal form of a polynomial in sines and cosines."""
+    expr = sympy.expand(sympy.sympify(expr))
+    trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
+    if not trig:
+        return expr
+    angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
+    z = [sympy.Dummy(f"z_{a}") for a in angles]
+    subs = {}
+    for t in trig:
+        Z = _monomial(t.args[0], angles, z)
+        subs[t] = (Z + 1 / Z) / 2 if isinstance(t, sympy.cos) else (Z - 1 / Z) / (2 * sympy.I)
+    laurent = sympy.expand(expr.xreplace(subs))
+    terms: dict[tuple, sympy.Expr] = {}
+    for term in sympy.Add.make_args(laurent):
+        coeff, k = _split(term, z)
+        terms[k] = terms.get(k, 0) + coeff
+    out = []
+    seen = set()
+    for k in sorted(terms, key=lambda k: tuple(abs(x) for x in k) + k):
+        if k in seen:
+            continue
+        minus = tuple(-x for x in k)
+        seen.update({k, minus})
+        a, b = terms[k], terms.get(minus, 0)
+        if all(x == 0 for x in k):
+            out.append(sympy.expand(a))
+            continue
+        if next(x for x in k if x != 0) < 0:
+            k, a, b = minus, b, a
+        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, angles)))
+        out.append(sympy.expand(a + b) * sympy.cos(angle))
+        out.append(sympy.expand(sympy.I * (a - b)) * sympy.sin(angle))
+    result = sympy.Add(*out)
+    if result.has(sympy.I):
+        raise NotTrigonometricPolynomial("complex coefficients left over")
+    return result
+
+
+def _monomial(arg, angles, z):
+    """exp(i * arg) as a Laurent monomial in z, for arg an integer combination."""
+    coeffs = sympy.Poly(arg, *angles).as_dict() if arg.free_symbols else {}
+    out, const = sympy.Integer(1), sympy.Integer(0)
+    for powers, c in coeffs.items():
+        if sum(powers) == 0:
+            const = c
+            continue
+        if sum(powers) != 1 or not c.is_integer:
+            raise NotTrigonometricPolynomial(f"angle {arg} is not an integer combination")
+        out *= z[powers.index(1)] ** c
+    if const != 0:
+        out *= sympy.exp(sympy.I * const)
+    return out
+
+
+def _split(term, z):
+    """A Laurent term as (coefficient, exponent tuple)."""
+    k = []
+    coeff = term
+    for zi in z:
+        c, e = coeff.as_coeff_exponent(zi)
+        if e.free_symbols or not e.is_integer or c.has(zi):
+            raise NotTrigonometricPolynomial("not a Laurent polynomial")
+        k.append(int(e))
+        coeff = c
+    return coeff, tuple(k)
+
+
+def is_zero(expr: sympy.Expr) -> bool:
+    """Whether an expression is identically zero (exact).
+
+    Uses the Fourier normal form when it applies and ``sympy.simplify`` otherwise.
+    """
+    expr = sympy.sympify(expr)
+    if expr == 0:
+        return True
+    try:
+        return normal_form(expr) == 0
+    except NotTrigonometricPolynomial:
+        return sympy.simplify(expr) == 0
+
+
+def depends_on(expr: sympy.Expr, symbols) -> bool:
+    """Whether ``expr`` (an expression or a matrix) really depends on any of ``symbols`` (exact)."""
+    entries = expr if isinstance(expr, sympy.MatrixBase) else [sympy.sympify(expr)]
+    return any(
+        s in x.free_symbols and not is_zero(x.diff(s)) for x in entries for s in symbols
+    )
+
+
+def tidy(expr: sympy.Expr, budget: int = 60) -> sympy.Expr:
+    """A readable form for output: the normal form, simplified further when small."""
+    expr = sympy.sympify(expr)
+    try:
+        expr = normal_form(expr)
+    except NotTrigonometricPolynomial:
+        pass
+    if sympy.count_ops(expr) <= budget:
+        simpler = sympy.simplify(expr)
+        if sympy.count_ops(simpler) <= sympy.count_ops(expr):
+            expr = simpler
+    return expr
