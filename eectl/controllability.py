@@ -111,7 +111,7 @@ def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
     fg = [lie_bracket(f, g, x) for g in gs]
     fields += fg
     for j in range(m):
-        for k in range(m):
+        for k in range(j, m):  # [g_j, [f, g_k]] = [g_k, [f, g_j]], as [g_j, g_k] = 0
             b = lie_bracket(gs[j], fg[k], x)
             fields += [b, lie_bracket(f, b, x)]
     params = lin.dynamics.parameters

@@ -13,6 +13,8 @@ which ``expand`` multiplies out.
 
 from __future__ import annotations
 
+import functools
+
 import sympy
 
 
@@ -20,13 +22,13 @@ class NotTrigonometricPolynomial(Exception):
     """The expression is outside the class this normal form handles."""
 
 
+@functools.lru_cache(maxsize=4096)
 def normal_form(expr: sympy.Expr) -> sympy.Expr:
     """The expression as N/D with N and D in Fourier normal form.
 
     Raises NotTrigonometricPolynomial when the expression is not a rational
     function of sines and cosines of integer combinations of symbols.
     """
-    expr = sympy.sympify(expr)
     if expr.is_number and not expr.has(sympy.zoo, sympy.nan):
         return expr
     num, den = sympy.fraction(sympy.together(expr.rewrite(sympy.sin, sympy.cos)))
@@ -96,15 +98,18 @@ def _monomial(arg, angles, z):
 
 def _split(term, z):
     """A Laurent term as (coefficient, exponent tuple)."""
-    k = []
-    coeff = term
-    for zi in z:
-        c, e = coeff.as_coeff_exponent(zi)
-        if e.free_symbols or not e.is_integer or c.has(zi):
+    index = {zi: i for i, zi in enumerate(z)}
+    k = [0] * len(z)
+    rest = []
+    for factor in sympy.Mul.make_args(term):
+        base, e = factor.as_base_exp()
+        if base in index and e.is_Integer:
+            k[index[base]] += int(e)
+        elif factor.has(*z):
             raise NotTrigonometricPolynomial("not a Laurent polynomial")
-        k.append(int(e))
-        coeff = c
-    return coeff, tuple(k)
+        else:
+            rest.append(factor)
+    return sympy.Mul(*rest), tuple(k)
 
 
 def is_zero(expr: sympy.Expr) -> bool:
@@ -115,6 +120,8 @@ def is_zero(expr: sympy.Expr) -> bool:
     expr = sympy.sympify(expr)
     if expr == 0:
         return True
+    if expr.is_number:
+        return False
     try:
         return normal_form(expr) == 0
     except NotTrigonometricPolynomial:
@@ -129,7 +136,7 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     )
 
 
-def tidy(expr: sympy.Expr, budget: int = 60) -> sympy.Expr:
+def tidy(expr: sympy.Expr, budget: int = 20) -> sympy.Expr:
     """A readable form for output: the normal form, simplified further when small."""
     expr = sympy.sympify(expr)
     try:

@@ -1,0 +1,198 @@
+"""`eectl analyze`: robot -> dynamics -> every partition -> forms -> controllability.
+
+The result is the JSON document ``analysis.json`` of the spec: plain strings,
+numbers and lists, built once and never changed afterwards, so that it can be
+cached and read back without sympy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import sympy
+
+from eectl import __version__
+from eectl.controllability import (
+    accessibility_rank,
+    brockett,
+    condition_label,
+    psi_matrix,
+    sweep_condition26,
+)
+from eectl.dynamics import derive
+from eectl.errors import BadInputError
+from eectl.forms import classify
+from eectl.linearization import linearize, passive_choices, singular_set
+from eectl.numeric import lambdify
+from eectl.robot import Robot
+from eectl.trigform import tidy
+
+#: Fractions of each joint range at which the accessibility rank is sampled.
+SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
+
+
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """The options of `eectl analyze` that change its result."""
+
+    grid: int = 101
+    passive: tuple[str, ...] | None = None
+    symbolic: bool = False
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["passive"] = list(self.passive) if self.passive else None
+        return d
+
+
+def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: None) -> dict:
+    """Run the whole analysis and return the ``analysis.json`` document."""
+    progress(f"deriving the dynamics of {robot.name}")
+    dyn = derive(robot, symbolic=options.symbolic)
+    choices = _choices(robot, options.passive)
+    partitions = []
+    for passive in choices:
+        names = [robot.coordinates[i] for i in passive]
+        progress(f"partition q_b = ({', '.join(names)})")
+        partitions.append(_partition(robot, dyn, passive, options))
+    return {
+        "eectl_version": __version__,
+        "robot": robot.name,
+        "title": robot.title,
+        "source": robot.source,
+        "robot_file": robot.path,
+        "content_hash": robot.content_hash,
+        "options": options.as_dict(),
+        "n": dyn.n,
+        "m": dyn.m,
+        "coordinates": list(robot.coordinates),
+        "velocities": [str(d) for d in dyn.dq],
+        "parameters": {name: str(value) for name, value in robot.parameters},
+        "plane": robot.plane,
+        "B": _matrix(dyn.B),
+        "c": _matrix(dyn.c),
+        "e": _matrix(dyn.e),
+        "J": _matrix(dyn.J),
+        "partitions": partitions,
+    }
+
+
+def _choices(robot, passive):
+    n, m = robot.n, robot.m
+    if passive is None:
+        return passive_choices(n, m)
+    unknown = [p for p in passive if p not in robot.coordinates]
+    if unknown or len(set(passive)) != n - m:
+        raise BadInputError(
+            f"--passive: expected {n - m} distinct names among {', '.join(robot.coordinates)}, got {', '.join(passive)}"
+        )
+    return [tuple(sorted(robot.coordinates.index(p) for p in passive))]
+
+
+def _matrix(M) -> dict:
+    shown = M.applyfunc(tidy)
+    return {
+        "str": [[str(x) for x in shown.row(i)] for i in range(shown.rows)],
+        "latex": sympy.latex(shown),
+    }
+
+
+def _expr(x) -> dict:
+    return {"str": str(x), "latex": sympy.latex(x)}
+
+
+def _partition(robot, dyn, passive, options) -> dict:
+    lin = linearize(dyn, passive)
+    entry = {
+        "passive": list(lin.passive_names),
+        "active": list(lin.active_names),
+        "admissible": lin.admissible,
+        "rank_condition": {
+            "determinant": _expr(tidy(lin.rank_det)),
+            **singular_set(lin, robot.ranges),
+        },
+    }
+    if not lin.admissible:
+        entry["note"] = "the rank condition (5) fails everywhere: no feedback (7) exists for this choice"
+        return entry
+    form = classify(lin)
+    f_shown = lin.f_tilde.applyfunc(tidy)
+    G_shown = lin.G_tilde.applyfunc(tidy)
+    entry.update(
+        {
+            "assumption1": form.assumption1,
+            "assumption1_detail": form.assumption1_detail,
+            "form": form.form,
+            "form_summary": form.summary,
+            "reasons": [asdict(r) for r in form.reasons],
+            "f_tilde": [str(x) for x in f_shown],
+            "G_tilde": [[str(x) for x in G_shown.row(i)] for i in range(G_shown.rows)],
+            "f_tilde_latex": sympy.latex(f_shown),
+            "G_tilde_latex": sympy.latex(G_shown),
+            "G_tilde_factors": [
+                [_factor(x, dyn.q) for x in G_shown.row(i)] for i in range(G_shown.rows)
+            ],
+        }
+    )
+    if dyn.n - dyn.m != 1:
+        entry["psi"] = None
+        entry["stlc"] = {
+            "available": False,
+            "verdict": "inconclusive",
+            "explanation": "Prop. 3 and psi_jk (27) are stated for one degree of redundancy (n - m = 1); "
+            f"this partition has n - m = {dyn.n - dyn.m}, so the test is not available",
+        }
+    else:
+        psi = psi_matrix(lin, form.form)
+        psi_shown = psi.applyfunc(tidy)
+        m = dyn.m
+        entry["psi"] = {f"{j + 1},{k + 1}": str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
+        entry["psi_latex"] = {
+            f"{j + 1},{k + 1}": sympy.latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)
+        }
+        entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid)
+    b = brockett(lin, form.form, robot.plane)
+    entry["brockett"] = asdict(b)
+    return entry
+
+
+def _factor(x, q) -> dict:
+    """g~_i written as a constant coefficient times a function of q (for (20)-(21))."""
+    coefficient, function = x.as_independent(*q, as_Add=False)
+    return {"coefficient": str(coefficient), "function": str(function)}
+
+
+def _stlc(robot, lin, psi, form, n_points) -> dict:
+    results = sweep_condition26(lin, psi, n_points, robot.ranges)
+    best = max(results, key=lambda r: (r.fraction_holds, -r.j))
+    samples = _sample_equilibria(robot, lin)
+    ranks = accessibility_rank(lin, np.array(samples)) if samples else []
+    return {
+        "available": True,
+        "condition": condition_label(form),
+        "j": best.j,
+        "k": best.k,
+        "fraction_holds": best.fraction_holds,
+        "fraction_singular": best.fraction_singular,
+        "verdict": best.verdict,
+        "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
+        "pairs": [
+            {"j": r.j, "k": r.k, "fraction_holds": r.fraction_holds, "verdict": r.verdict} for r in results
+        ],
+        "accessibility_rank": [
+            {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * lin.dynamics.n}
+            for point, rank in zip(samples, ranks)
+        ],
+    }
+
+
+def _sample_equilibria(robot, lin):
+    """A few configurations inside the ranges where the feedback (7) is defined."""
+    det = lambdify([lin.rank_det.xreplace(lin.dynamics.parameters)], lin.dynamics.q)
+    points = []
+    for fraction in SAMPLE_FRACTIONS:
+        q = [lo + fraction * (hi - lo) for lo, hi in robot.ranges]
+        if abs(float(det(*q)[0])) > 1e-9:
+            points.append(q)
+    return points

@@ -1,0 +1,69 @@
+"""The command line: a thin shell over the library (``eectl analyze|steer|report``)."""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from eectl import __version__
+from eectl.errors import EectlError
+
+
+def _progress(message: str) -> None:
+    click.echo(f"eectl: {message}", err=True)
+
+
+def reports_errors(command):
+    """Report eectl's own errors in one message with their exit status, no traceback."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except EectlError as error:
+            click.echo(f"eectl: error: {error}", err=True)
+            sys.exit(error.exit_code)
+
+    return wrapper
+
+
+def _names(ctx, param, value):
+    if value is None:
+        return None
+    names = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not names:
+        raise click.BadParameter("expected comma-separated coordinate names")
+    return names
+
+
+@click.group()
+@click.version_option(__version__, prog_name="eectl")
+def main():
+    """Analysis and steering of redundant robots driven by end-effector forces."""
+
+
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--passive", callback=_names, help="Passive coordinates q_b, comma-separated (default: every choice).")
+@click.option("--grid", type=click.IntRange(2, 100_000), default=101, show_default=True,
+              help="Grid points per coordinate for the controllability test.")
+@click.option("--symbolic", is_flag=True, help="Keep the [parameters] as symbols in the printed expressions.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), help="Output folder (default reports/<name>/).")
+@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
+@reports_errors
+def analyze(robot_file, passive, grid, symbolic, out, no_cache, as_json):
+    """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE."""
+    from eectl.pipeline import cached_analysis
+    from eectl.files import atomic_write_json, dumps_json
+    from eectl.text import analysis_summary
+
+    doc = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
+                          use_cache=not no_cache, progress=_progress)
+    out = out or Path("reports") / doc["robot"].lower()
+    atomic_write_json(out / "analysis.json", doc)
+    click.echo(dumps_json(doc) if as_json else analysis_summary(doc))

@@ -1,0 +1,38 @@
+"""The shared, cached steps of the three commands.
+
+A cache hit needs only the robot file's bytes: neither sympy nor numpy is
+imported on that path.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from eectl.cache import Cache
+from eectl.errors import RobotFileError
+
+
+def read_robot_bytes(path: Path) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError as error:
+        raise RobotFileError(path, "", f"cannot read the file ({error.strerror})") from None
+
+
+def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=lambda m: None) -> dict:
+    """The ``analysis.json`` document for a robot file, from the cache when possible."""
+    content = read_robot_bytes(path)
+    options = {"grid": grid, "passive": list(passive) if passive else None, "symbolic": symbolic}
+    cache = Cache(enabled=use_cache)
+    key = cache.key("analysis", content, options)
+    doc = cache.get(key)
+    if doc is None:
+        from eectl.analysis import AnalysisOptions, analyze
+        from eectl.robot import load_robot
+
+        robot = load_robot(path)
+        doc = analyze(robot, AnalysisOptions(grid, passive, symbolic), progress)
+        cache.put(key, doc)
+    else:
+        progress("analysis read from the cache")
+    return {**doc, "robot_file": str(path)}

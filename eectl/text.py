@@ -1,0 +1,77 @@
+"""Human-readable summaries of the result documents (stdout of the CLI)."""
+
+from __future__ import annotations
+
+FORM_NAMES = {"caplygin": "Caplygin (16)-(17)", "triangular": "triangular (11)-(12)", "general": "general (8)-(9)"}
+
+
+def _percent(x: float) -> str:
+    return f"{100 * x:.1f} %"
+
+
+def analysis_summary(doc: dict) -> str:
+    """The stdout table of `eectl analyze`."""
+    lines = [
+        f"{doc['robot']}: {doc['title']}  (n = {doc['n']}, m = {doc['m']}, {doc['plane']} plane)",
+        f"  B = {_rows(doc['B']['str'])}",
+        f"  c = {_column(doc['c']['str'])}",
+        f"  e = {_column(doc['e']['str'])}",
+        f"  J = {_rows(doc['J']['str'])}",
+    ]
+    for p in doc["partitions"]:
+        lines.append("")
+        lines.append(f"q_b = ({', '.join(p['passive'])}), q_a = ({', '.join(p['active'])})")
+        rank = p["rank_condition"]
+        lines.append(f"  rank condition (5): det = {rank['determinant']['str']}" + _where(rank))
+        if not p["admissible"]:
+            lines.append(f"  not admissible: {p['note']}")
+            continue
+        lines.append(f"  Assumption 1: {'yes' if p['assumption1'] else 'no'} ({p['assumption1_detail']})")
+        lines.append(f"  form: {FORM_NAMES[p['form']]} -- {p['form_summary']}")
+        for r in p["reasons"]:
+            lines.append(f"    [{'x' if r['holds'] else ' '}] {r['statement']}")
+        lines.append(f"  f~ = {_column(p['f_tilde'])}")
+        lines.append(f"  G~ = {_rows(p['G_tilde'])}")
+        stlc = p["stlc"]
+        if p["psi"] is not None:
+            for jk, value in p["psi"].items():
+                lines.append(f"  psi_{jk.replace(',', '')} = {value}")
+        if stlc["available"]:
+            grid = stlc["grid"]
+            over = ", ".join(grid["coordinates"]) or "no coordinate"
+            lines.append(
+                f"  STLC, condition {stlc['condition']} with j = {stlc['j']}, k = {stlc['k']}: "
+                f"holds at {_percent(stlc['fraction_holds'])} of {grid['points']} grid points over ({over}), "
+                f"singular at {_percent(stlc['fraction_singular'])} -> {stlc['verdict']}"
+            )
+            ranks = ", ".join(str(r["rank"]) for r in stlc["accessibility_rank"])
+            if ranks:
+                lines.append(f"  accessibility rank at sample equilibria: {ranks} (of {2 * doc['n']})")
+        else:
+            lines.append(f"  STLC: {stlc['explanation']}")
+        if "stlc_input_change" in p:
+            s = p["stlc_input_change"]
+            lines.append(
+                f"  STLC after an input change u = T v: Psi indefinite at {_percent(s['fraction_holds'])} "
+                f"-> {s['verdict']}"
+            )
+        lines.append(f"  Brockett (Prop. 4): {p['brockett']['verdict']}")
+    return "\n".join(lines)
+
+
+def _where(rank) -> str:
+    if rank["everywhere"]:
+        return "  (vanishes everywhere)"
+    if rank["equation"] is None:
+        return "  (never vanishes)"
+    sols = "; ".join(f"{q} in {{{', '.join(f'{v:.4g}' for v in vals)}}}" for q, vals in rank["solutions"].items())
+    return f"  (fails where {rank['equation']}" + (f": {sols} in range" if sols else "") + ")"
+
+
+def _rows(rows) -> str:
+    return "[" + "; ".join(", ".join(r) for r in rows) + "]"
+
+
+def _column(col) -> str:
+    flat = [x[0] if isinstance(x, list) else x for x in col]
+    return "[" + "; ".join(flat) + "]"
