@@ -142,7 +142,9 @@ def parse_expression(text: str, names: Mapping[str, sympy.Expr]) -> sympy.Expr:
     if not isinstance(text, str):
         raise ExpressionError(f"expected an expression string, got {type(text).__name__}")
     if len(text) > MAX_LENGTH:
-        raise ExpressionError(f"expression too long ({len(text)} characters, at most {MAX_LENGTH})")
+        raise ExpressionError(
+            f"expression too long ({len(text)} characters, at most {MAX_LENGTH})"
+        )
     if not text.strip():
         raise ExpressionError("empty expression")
     expr = _Parser(_tokenize(text), names).parse()
@@ -245,7 +247,9 @@ def _number(token: _Token) -> sympy.Rational:
     shift = int(exponent or 0) - len(fraction)
     mantissa = int(whole + fraction)
     if mantissa and (len(mantissa_digits) + shift > MAX_DIGITS or shift < -MAX_DIGITS):
-        raise ExpressionError(f"number too large: {token.text!r} has more than {MAX_DIGITS} digits")
+        raise ExpressionError(
+            f"number too large: {token.text!r} has more than {MAX_DIGITS} digits"
+        )
     if shift >= 0:
         return sympy.Integer(mantissa * 10**shift)
     return sympy.Rational(mantissa, 10**-shift)

@@ -136,8 +136,10 @@ def velocity_symbol(name: str) -> sympy.Symbol:
     return sympy.Symbol("d" + name, real=True)
 
 
-_TOP_KEYS = ("name", "title", "source", "plane", "gravity", "base",
-             "parameters", "joints", "explicit", "steer")
+_TOP_KEYS = (
+    "name", "title", "source", "plane", "gravity", "base", "parameters", "joints", "explicit",
+    "steer",
+)
 _JOINT_KEYS = ("name", "type", "axis", "range", "link")
 _LINK_KEYS = ("mass", "length", "com", "inertia")
 _EXPLICIT_KEYS = ("coordinates", "inertia", "potential", "task", "ranges")
@@ -287,7 +289,8 @@ class _File:
             raise self.error(key, f"expected {length} entries, got {len(value)}")
         return value
 
-    def coordinate_name(self, value, key: str) -> str:
+    def identifier(self, value, key: str) -> str:
+        """A name that expressions can refer to (a coordinate or a parameter)."""
         try:
             check_name(self.string(value, key))
         except ExpressionError as exc:
@@ -314,6 +317,8 @@ class _File:
             value = complex(sympy.N(expr.xreplace(self.values)))
         except (TypeError, ValueError):
             raise self.error(key, f"{_shorten(str(expr))} is not a number") from None
+        except OverflowError:
+            raise self.error(key, f"{_shorten(str(expr))} is not a finite number") from None
         if value.imag != 0:
             raise self.error(key, f"{_shorten(str(expr))} is not a real number")
         if not math.isfinite(value.real):
@@ -376,15 +381,21 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
         raise file.error("explicit", "give either [[joints]] or [explicit], not both")
     if "joints" in data:
         joints = data["joints"]
-        if not isinstance(joints, list) or not joints:
-            raise file.error("joints", f"expected an array of tables [[joints]], got {_kind(joints)}")
+        if not isinstance(joints, list):
+            raise file.error(
+                "joints", f"expected an array of tables [[joints]], got {_kind(joints)}"
+            )
+        if not joints:
+            raise file.error("joints", "expected at least one joint")
         keys = [f"joints[{i}].name" for i, _ in _enumerate(joints)]
-        for i, joint in _enumerate(joints):
-            file.table(joint, f"joints[{i}]")
-        names = [file.required(joint, f"joints[{i}]", "name") for i, joint in _enumerate(joints)]
+        names = [
+            file.required(file.table(joint, f"joints[{i}]"), f"joints[{i}]", "name")
+            for i, joint in _enumerate(joints)
+        ]
     elif "explicit" in data:
         explicit = file.table(data["explicit"], "explicit")
-        names = file.array(file.required(explicit, "explicit", "coordinates"), "explicit.coordinates")
+        coordinates = file.required(explicit, "explicit", "coordinates")
+        names = file.array(coordinates, "explicit.coordinates")
         if not names:
             raise file.error("explicit.coordinates", "expected at least one coordinate")
         keys = [f"explicit.coordinates[{i}]" for i, _ in _enumerate(names)]
@@ -392,7 +403,7 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
         raise file.error("joints", "missing: describe the robot with [[joints]] or [explicit]")
     seen = {}
     for name, key in zip(names, keys):
-        file.coordinate_name(name, key)
+        file.identifier(name, key)
         if name in seen:
             raise file.error(key, f"duplicate coordinate name {name!r} (also {seen[name]})")
         seen[name] = key
@@ -408,7 +419,7 @@ def _parameters(file: _File, data: dict, coordinates) -> tuple[tuple[str, sympy.
     values = {}
     for name, raw in table.items():
         key = f"parameters.{name}"
-        file.coordinate_name(name, key)
+        file.identifier(name, key)
         if name in coordinates:
             raise file.error(key, f"{name!r} is already a joint coordinate")
         if name.startswith("d") and name[1:] in coordinates:
@@ -427,17 +438,14 @@ def _joints(file: _File, tables: list) -> tuple[Joint, ...]:
         key = f"joints[{i}]"
         file.check_keys(table, key, _JOINT_KEYS)
         type_ = file.choice(file.required(table, key, "type"), f"{key}.type", _JOINT_TYPES)
-        default_range = (-math.pi, math.pi) if type_ == "revolute" else (-1.0, 1.0)
-        joints.append(
-            Joint(
-                name=table["name"],
-                type=type_,
-                axis=file.expression(table.get("axis", 0), f"{key}.axis"),
-                range=file.range(table["range"], f"{key}.range") if "range" in table
-                else default_range,
-                link=_link(file, table.get("link"), f"{key}.link"),
-            )
-        )
+        axis = file.expression(table.get("axis", 0), f"{key}.axis")
+        file.real(axis, f"{key}.axis")
+        if "range" in table:
+            range_ = file.range(table["range"], f"{key}.range")
+        else:
+            range_ = (-math.pi, math.pi) if type_ == "revolute" else (-1.0, 1.0)
+        link = _link(file, table.get("link"), f"{key}.link")
+        joints.append(Joint(name=table["name"], type=type_, axis=axis, range=range_, link=link))
     return tuple(joints)
 
 
@@ -447,12 +455,12 @@ def _link(file: _File, table, key: str) -> Link:
     file.table(table, key)
     file.check_keys(table, key, _LINK_KEYS)
     mass = file.expression(file.required(table, key, "mass"), f"{key}.mass")
-    inertia = file.expression(table.get("inertia", 0), f"{key}.inertia")
     mass_value = file.real(mass, f"{key}.mass")
     if mass_value < 0:
         raise file.error(f"{key}.mass", f"negative mass ({mass_value:g})")
     if mass_value == 0:
         raise file.error(f"{key}.mass", "the mass must be positive, got 0")
+    inertia = file.expression(table.get("inertia", 0), f"{key}.inertia")
     inertia_value = file.real(inertia, f"{key}.inertia")
     if inertia_value < 0:
         raise file.error(f"{key}.inertia", f"negative inertia ({inertia_value:g})")
@@ -537,11 +545,11 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
         if scale == 0 or numpy.abs(eigenvalues).min() <= _SINGULAR_TOLERANCE * scale:
             singular += 1
         elif eigenvalues.min() < 0:
-            raise file.error("explicit.inertia", f"the inertia is not positive definite at {where}")
+            raise file.error("explicit.inertia", f"not positive definite at {where}")
     if singular == _SAMPLES:
         raise file.error("explicit.inertia", "singular inertia: det B(q) = 0 at every sample q")
     if singular:
-        raise file.error("explicit.inertia", "the inertia is not positive definite (singular at some q)")
+        raise file.error("explicit.inertia", "not positive definite: singular at some sample q")
 
 
 def _steer(file: _File, table, coordinates: tuple[str, ...], m: int) -> SteerDefaults:
@@ -573,11 +581,13 @@ def _passive(file: _File, names, coordinates: tuple[str, ...], count: int) -> tu
     for i, name in _enumerate(names):
         key = f"steer.passive[{i}]"
         if file.string(name, key) not in coordinates:
-            raise file.error(key, f"unknown coordinate {name!r} (coordinates: {', '.join(coordinates)})")
+            known = ", ".join(coordinates)
+            raise file.error(key, f"unknown coordinate {name!r} (coordinates: {known})")
         if names.index(name) != i - 1:
             raise file.error(key, f"{name!r} is listed twice")
     if len(names) != count:
         raise file.error(
-            "steer.passive", f"expected {count} passive coordinates (n - m), got {len(names)}"
+            "steer.passive",
+            f"expected n - m = {count} passive coordinate names, got {len(names)}",
         )
     return tuple(names)
