@@ -31,7 +31,7 @@ def normal_form(expr: sympy.Expr) -> sympy.Expr:
     """
     if expr.is_number and not expr.has(sympy.zoo, sympy.nan):
         return expr
-    num, den = sympy.fraction(sympy.together(expr.rewrite(sympy.sin, sympy.cos)))
+    num, den = sympy.fraction(sympy.together(_sin_cos(expr)))
     num, den = fourier(num), fourier(den)
     if num == 0:
         return sympy.Integer(0)
@@ -39,6 +39,18 @@ def normal_form(expr: sympy.Expr) -> sympy.Expr:
     if content.is_number and content != 0:
         num = sympy.expand(num / content)
     return num / den if den != 1 else num
+
+
+def _sin_cos(expr):
+    """tan, cot, sec and csc written with sin and cos."""
+    rules = {
+        sympy.tan: lambda a: sympy.sin(a) / sympy.cos(a),
+        sympy.cot: lambda a: sympy.cos(a) / sympy.sin(a),
+        sympy.sec: lambda a: 1 / sympy.cos(a),
+        sympy.csc: lambda a: 1 / sympy.sin(a),
+    }
+    atoms = expr.atoms(*rules)
+    return expr.xreplace({t: rules[type(t)](t.args[0]) for t in atoms}) if atoms else expr
 
 
 def fourier(expr: sympy.Expr) -> sympy.Expr:
