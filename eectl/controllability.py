@@ -94,7 +94,17 @@ def state_space(lin: Linearization):
 
 def lie_bracket(v1: sympy.Matrix, v2: sympy.Matrix, x: sympy.Matrix) -> sympy.Matrix:
     """[v1, v2] = dv2/dx v1 - dv1/dx v2, as defined in Sect. 4."""
-    return v2.jacobian(x) * v1 - v1.jacobian(x) * v2
+    return _derivative_along(v2, v1, x) - _derivative_along(v1, v2, x)
+
+
+def _derivative_along(v, w, x):
+    """(dv/dx) w, skipping the columns where w is zero or v does not depend on x_i."""
+    free = v.free_symbols
+    out = sympy.zeros(*v.shape)
+    for xi, wi in zip(x, w):
+        if wi != 0 and xi in free:
+            out += v.diff(xi) * wi
+    return out
 
 
 def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:

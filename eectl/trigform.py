@@ -148,15 +148,17 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     )
 
 
-def tidy(expr: sympy.Expr, budget: int = 20) -> sympy.Expr:
-    """A readable form for output: the normal form, simplified further when small."""
+def tidy(expr: sympy.Expr, budget: int = 12) -> sympy.Expr:
+    """A readable form for output: the normal form with common factors pulled out;
+    ``simplify`` (which turns sin/cos into tan) only for small quotients."""
     expr = sympy.sympify(expr)
     try:
         expr = normal_form(expr)
     except NotTrigonometricPolynomial:
-        pass
-    if sympy.count_ops(expr) <= budget:
+        return expr
+    num, den = sympy.fraction(expr)
+    if den.free_symbols and sympy.count_ops(expr) <= budget:
         simpler = sympy.simplify(expr)
         if sympy.count_ops(simpler) <= sympy.count_ops(expr):
-            expr = simpler
-    return expr
+            return simpler
+    return sympy.factor_terms(num) / den
