@@ -1,0 +1,366 @@
+"""The content-addressed cache and atomic output: misses, corruption, concurrency, kills.
+
+A cache entry that cannot be read, is cut short or does not carry its own key is a miss and
+is rebuilt; a cache that cannot be written only costs time; an output file is either absent,
+the old one, or complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from eectl import cache as cache_module
+from eectl.cache import Cache
+from eectl.cli import main
+from eectl.files import atomic_write_bytes, atomic_write_json
+
+ROOT = Path(__file__).resolve().parent.parent
+PPR = ROOT / "robots" / "ppr.toml"
+PRR = ROOT / "robots" / "prr.toml"
+
+VALUE = {"robot": "X", "n": 3, "partitions": [{"passive": ["q1"], "fraction": 0.25, "ok": True, "none": None}]}
+OPTIONS = {"grid": 101, "passive": None, "symbolic": False}
+
+
+def entries(directory: Path) -> list[Path]:
+    """The cache entry files under a cache directory (temporary files excluded)."""
+    return sorted(p for p in Path(directory).rglob("*.json") if p.is_file())
+
+
+def leftovers(directory: Path) -> list[Path]:
+    return sorted(p for p in Path(directory).rglob("*.tmp"))
+
+
+@pytest.fixture
+def cache(tmp_path):
+    return Cache(tmp_path / "cache")
+
+
+@pytest.fixture
+def key():
+    return Cache.key("analysis", b"robot file bytes", OPTIONS)
+
+
+# --- Cache: put / get ----------------------------------------------------------------------------
+
+
+def test_round_trip(cache, key):
+    assert cache.get(key) is None
+    cache.put(key, VALUE)
+    assert cache.get(key) == VALUE
+    assert len(entries(cache.directory)) == 1
+    assert leftovers(cache.directory) == []
+
+
+def test_round_trip_through_a_second_instance(tmp_path, key):
+    Cache(tmp_path / "cache").put(key, VALUE)
+    assert Cache(tmp_path / "cache").get(key) == VALUE
+
+
+def test_a_different_key_misses(cache, key):
+    cache.put(key, VALUE)
+    other = Cache.key("analysis", b"other robot file bytes", OPTIONS)
+    assert cache.get(other) is None
+
+
+def test_disabled_cache_always_misses(tmp_path, key):
+    disabled = Cache(tmp_path / "cache", enabled=False)
+    assert disabled.get(key) is None
+    disabled.put(key, VALUE)  # still written, so that --no-cache refreshes the entry
+    assert disabled.get(key) is None
+    assert Cache(tmp_path / "cache").get(key) == VALUE
+    # An entry already there does not make a disabled cache hit either.
+    assert Cache(tmp_path / "cache", enabled=False).get(key) is None
+
+
+def test_put_overwrites(cache, key):
+    cache.put(key, VALUE)
+    cache.put(key, {"other": 1})
+    assert cache.get(key) == {"other": 1}
+    assert len(entries(cache.directory)) == 1
+
+
+def test_truncated_entry_is_a_miss_and_put_repairs_it(cache, key):
+    cache.put(key, VALUE)
+    [entry] = entries(cache.directory)
+    data = entry.read_bytes()
+    entry.write_bytes(data[: len(data) // 2])
+    assert cache.get(key) is None
+    cache.put(key, VALUE)
+    assert cache.get(key) == VALUE
+
+
+def test_empty_entry_is_a_miss(cache, key):
+    cache.put(key, VALUE)
+    [entry] = entries(cache.directory)
+    entry.write_bytes(b"")
+    assert cache.get(key) is None
+
+
+def test_entry_with_another_key_is_a_miss(cache, key):
+    other = Cache.key("analysis", b"other", OPTIONS)
+    cache.put(other, VALUE)
+    [other_entry] = entries(cache.directory)
+    # The right file name, but it carries another key (e.g. a copied or misplaced file).
+    cache.put(key, {"placeholder": 0})
+    [entry] = [p for p in entries(cache.directory) if p != other_entry]
+    entry.write_bytes(other_entry.read_bytes())
+    assert cache.get(key) is None
+    entry.write_text(json.dumps({"key": "0" * 64, "value": VALUE}))
+    assert cache.get(key) is None
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        b"\xff\xfe\x00\x81garbage\x00\xc3",
+        bytes(range(256)),
+        b"[1, 2, 3]",
+        b'"just a string"',
+        b"null",
+        b'{"value": 1}',
+    ],
+    ids=["garbage", "all-bytes", "list", "string", "null", "no-key"],
+)
+def test_garbage_entry_is_a_miss(cache, key, content):
+    cache.put(key, VALUE)
+    [entry] = entries(cache.directory)
+    entry.write_bytes(content)
+    assert cache.get(key) is None
+
+
+def test_entry_without_value_is_a_miss(cache, key):
+    cache.put(key, VALUE)
+    [entry] = entries(cache.directory)
+    entry.write_text(json.dumps({"key": key}))
+    assert cache.get(key) is None
+
+
+def test_entry_that_is_a_directory_is_a_miss(cache, key):
+    cache.put(key, VALUE)
+    [entry] = entries(cache.directory)
+    entry.unlink()
+    entry.mkdir()
+    assert cache.get(key) is None
+    cache.put(key, VALUE)  # cannot replace a directory: silently nothing
+    assert cache.get(key) is None
+
+
+def test_unwritable_cache_directory(tmp_path, key):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    cache = Cache(blocker / "cache")
+    cache.put(key, VALUE)  # no exception
+    assert cache.get(key) is None
+    assert blocker.read_text() == "not a folder"
+    assert sorted(tmp_path.iterdir()) == [blocker]
+
+
+# --- Cache.key -----------------------------------------------------------------------------------
+
+
+def test_key_is_stable_for_equal_inputs():
+    a = Cache.key("analysis", b"content", {"grid": 101, "passive": ["q2"], "symbolic": False})
+    b = Cache.key("analysis", bytes(b"content"), {"symbolic": False, "passive": ["q2"], "grid": 101})
+    assert a == b
+    assert len(a) == 64 and int(a, 16) >= 0
+
+
+@pytest.mark.parametrize(
+    "kind, content, options",
+    [
+        ("steer", b"content", OPTIONS),
+        ("analysis", b"content ", OPTIONS),
+        ("analysis", b"Content", OPTIONS),
+        ("analysis", b"", OPTIONS),
+        ("analysis", b"content", {**OPTIONS, "grid": 102}),
+        ("analysis", b"content", {**OPTIONS, "passive": ["q2"]}),
+        ("analysis", b"content", {**OPTIONS, "passive": ["q1"]}),
+        ("analysis", b"content", {**OPTIONS, "symbolic": True}),
+        ("analysis", b"content", {"grid": 101}),
+    ],
+)
+def test_key_changes_with_kind_content_and_options(kind, content, options):
+    assert Cache.key(kind, content, options) != Cache.key("analysis", b"content", OPTIONS)
+
+
+def test_key_depends_on_the_versions(monkeypatch):
+    before = Cache.key("analysis", b"content", OPTIONS)
+    monkeypatch.setattr(cache_module, "__version__", "0.0.0-test")
+    assert Cache.key("analysis", b"content", OPTIONS) != before
+
+
+def test_default_directory(tmp_path, monkeypatch):
+    monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path / "explicit"))
+    assert Cache().directory.parent == tmp_path / "explicit"
+    monkeypatch.delenv("EECTL_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert Cache().directory.parent == tmp_path / "xdg" / "eectl"
+
+
+# --- through the command line --------------------------------------------------------------------
+
+
+def invoke(args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def run(args, env, cwd):
+    return subprocess.run(
+        [sys.executable, "-m", "eectl", *map(str, args)],
+        capture_output=True, text=True, env=env, cwd=cwd, timeout=300,
+    )
+
+
+def test_corrupt_entry_is_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cache_dir = Path(os.environ["EECTL_CACHE_DIR"])
+
+    first = invoke(["analyze", PPR, "--out", tmp_path / "one"])
+    assert first.exit_code == 0, first.output
+    [entry] = entries(cache_dir)
+    good = entry.read_bytes()
+    entry.write_bytes(good[: len(good) // 2])
+
+    second = invoke(["analyze", PPR, "--out", tmp_path / "two"])
+    assert second.exit_code == 0, second.output
+    assert "deriving" in second.stderr
+    assert "read from the cache" not in second.stderr
+    assert (tmp_path / "two" / "analysis.json").read_bytes() == (tmp_path / "one" / "analysis.json").read_bytes()
+    # The entry is good again.
+    assert entries(cache_dir) == [entry]
+    assert json.loads(entry.read_bytes()) == json.loads(good)
+    third = invoke(["analyze", PPR, "--out", tmp_path / "three"])
+    assert "read from the cache" in third.stderr
+    assert (tmp_path / "three" / "analysis.json").read_bytes() == (tmp_path / "one" / "analysis.json").read_bytes()
+
+
+def test_determinism_across_processes(tmp_path):
+    """Two interpreters with different hash seeds, one from scratch: the same bytes."""
+    outputs = []
+    for seed, extra in (("1", []), ("2", ["--no-cache"])):
+        env = {**os.environ, "EECTL_CACHE_DIR": str(tmp_path / "cache"), "PYTHONHASHSEED": seed}
+        out = tmp_path / f"out{seed}"
+        result = run(["analyze", PPR, "--out", out, *extra], env, tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert "deriving" in result.stderr
+        outputs.append((out / "analysis.json").read_bytes())
+    assert outputs[0] == outputs[1]
+
+
+def test_concurrent_runs_share_the_cache(tmp_path):
+    env = {**os.environ, "EECTL_CACHE_DIR": str(tmp_path / "cache")}
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "eectl", "analyze", str(PRR), "--out", str(tmp_path / f"out{i}")],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
+        )
+        for i in (1, 2)
+    ]
+    results = [(p, *p.communicate(timeout=300)) for p in procs]
+    for p, _, err in results:
+        assert p.returncode == 0, err.decode()
+    one = (tmp_path / "out1" / "analysis.json").read_bytes()
+    two = (tmp_path / "out2" / "analysis.json").read_bytes()
+    assert one == two
+    assert json.loads(one)["robot"] == "PRR"
+    found = entries(tmp_path / "cache")
+    assert len(found) == 1
+    entry = json.loads(found[0].read_bytes())
+    assert entry["value"]["robot"] == "PRR"
+    assert leftovers(tmp_path / "cache") == []
+
+
+# --- atomic output -------------------------------------------------------------------------------
+
+
+def _interrupt(*args, **kwargs):
+    raise KeyboardInterrupt
+
+
+def test_atomic_write_replaces(tmp_path):
+    target = tmp_path / "sub" / "out.json"
+    atomic_write_bytes(target, b"old")
+    atomic_write_bytes(target, b"new")
+    assert target.read_bytes() == b"new"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["out.json"]
+
+
+def test_killed_before_rename_keeps_the_old_file(tmp_path, monkeypatch):
+    target = tmp_path / "analysis.json"
+    target.write_bytes(b'{"old": true}\n')
+    monkeypatch.setattr(os, "replace", _interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_json(target, {"new": True})
+    assert target.read_bytes() == b'{"old": true}\n'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["analysis.json"]
+
+
+def test_killed_before_rename_leaves_no_file(tmp_path, monkeypatch):
+    target = tmp_path / "out" / "analysis.json"
+    monkeypatch.setattr(os, "replace", _interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write_bytes(target, b"x" * 100_000)
+    assert not target.exists()
+    assert list(target.parent.iterdir()) == []
+
+
+def test_failed_write_leaves_no_temporary_file(tmp_path, monkeypatch):
+    target = tmp_path / "analysis.json"
+    def disk_full(fd):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", disk_full)
+    with pytest.raises(OSError):
+        atomic_write_bytes(target, b"data")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.xfail(
+    reason="atomic_write_bytes writes through tempfile.mkstemp, which creates the file with mode 0600, "
+    "and os.replace keeps it: analysis.json is readable by its owner only, whatever the umask",
+    strict=True,
+)
+def test_atomic_write_gives_ordinary_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        atomic_write_bytes(tmp_path / "analysis.json", b"{}")
+        (tmp_path / "plain.json").write_bytes(b"{}")
+    finally:
+        os.umask(old)
+    mode = (tmp_path / "analysis.json").stat().st_mode & 0o777
+    assert mode == (tmp_path / "plain.json").stat().st_mode & 0o777 == 0o644
+
+
+def test_killed_run_leaves_no_partial_files(tmp_path):
+    cache_dir = tmp_path / "cache"
+    out = tmp_path / "out"
+    env = {**os.environ, "EECTL_CACHE_DIR": str(cache_dir)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "eectl", "analyze", str(PRR), "--no-cache", "--out", str(out)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
+    )
+    try:
+        # Let it get into the computation (past the imports), then kill it ~0.5 s later.
+        first = proc.stderr.readline()
+        assert b"deriving" in first or proc.poll() is not None
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+        proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL
+    target = out / "analysis.json"
+    if target.exists():
+        assert json.loads(target.read_bytes())["robot"] == "PRR"
+    for entry in entries(cache_dir) if cache_dir.exists() else []:
+        json.loads(entry.read_bytes())
