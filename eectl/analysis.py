@@ -117,8 +117,10 @@ def _partition(robot, dyn, passive, options) -> dict:
         entry["note"] = "the rank condition (5) fails everywhere: no feedback (7) exists for this choice"
         return entry
     form = classify(lin)
-    f_shown = lin.f_tilde.applyfunc(tidy)
-    G_shown = lin.G_tilde.applyfunc(tidy)
+    # written over powers of the singular-set function, where that is their denominator
+    base = lin.rank_det.as_independent(*dyn.q, as_Add=False)[1].as_content_primitive()[1]
+    shown = lambda M: M.applyfunc(lambda x: tidy(x, base=base))  # noqa: E731
+    f_shown, G_shown = shown(lin.f_tilde), shown(lin.G_tilde)
     entry.update(
         {
             "assumption1": form.assumption1,
@@ -145,7 +147,7 @@ def _partition(robot, dyn, passive, options) -> dict:
         }
     else:
         psi = psi_matrix(lin, form.form)
-        psi_shown = psi.applyfunc(tidy)
+        psi_shown = shown(psi)
         m = dyn.m
         entry["psi"] = {f"{j + 1},{k + 1}": str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         entry["psi_latex"] = {

@@ -35,8 +35,8 @@ def normal_form(expr: sympy.Expr) -> sympy.Expr:
     num, den = fourier(num), fourier(den)
     if num == 0:
         return sympy.Integer(0)
-    content, den = sympy.factor_terms(den).as_independent(*den.free_symbols, as_Add=False)
-    if content.is_number and content != 0:
+    content, den = den.as_content_primitive()
+    if content != 1:
         num = sympy.expand(num / content)
     return num / den if den != 1 else num
 
@@ -148,17 +148,54 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     )
 
 
-def tidy(expr: sympy.Expr, budget: int = 12) -> sympy.Expr:
-    """A readable form for output: the normal form with common factors pulled out;
-    ``simplify`` (which turns sin/cos into tan) only for small quotients."""
+def tidy(expr: sympy.Expr, budget: int = 12, base: sympy.Expr | None = None) -> sympy.Expr:
+    """A readable form for output.
+
+    The normal form with common factors pulled out; ``simplify`` (which turns
+    sin/cos into tan) only for small quotients.  With ``base`` (e.g. the
+    determinant of (5)), a quotient whose denominator is a power of it is
+    written over that power instead of over its expanded Fourier form.
+    """
     expr = sympy.sympify(expr)
     try:
         expr = normal_form(expr)
     except NotTrigonometricPolynomial:
         return expr
     num, den = sympy.fraction(expr)
-    if den.free_symbols and sympy.count_ops(expr) <= budget:
+    if not den.free_symbols:
+        return _pull_content(expr)
+    if sympy.count_ops(expr) <= budget:
         simpler = sympy.simplify(expr)
         if sympy.count_ops(simpler) <= sympy.count_ops(expr):
             return simpler
-    return sympy.factor_terms(num) / den
+    if base is not None and base.free_symbols:
+        for k in (1, 2, 3):
+            c = _multiple(den, base**k)
+            if c is not None:
+                return _pull_content(sympy.expand(num / c)) / base**k
+    return _pull_content(num) / den
+
+
+def _pull_content(expr):
+    """c * (primitive sum): the rational content in front, the arguments untouched."""
+    content, primitive = expr.as_content_primitive()
+    return content * primitive
+
+
+def _multiple(expr, ref):
+    """The constant c with expr = c * ref (both trigonometric polynomials), or None."""
+    ref = _fourier_cached(ref)
+    terms = [t for t in sympy.Add.make_args(ref) if t.has(sympy.sin, sympy.cos)]
+    if not terms:
+        return None
+    trig = sympy.Mul(*[f for f in sympy.Mul.make_args(terms[0]) if f.has(sympy.sin, sympy.cos)])
+    a, b = ref.coeff(trig), expr.coeff(trig)
+    if b == 0 or not (b / a).is_number:
+        return None
+    c = b / a
+    return c if fourier(expr - c * ref) == 0 else None
+
+
+@functools.lru_cache(maxsize=256)
+def _fourier_cached(expr):
+    return fourier(expr)
