@@ -48,9 +48,9 @@ class AnalysisOptions:
 
 def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: None) -> dict:
     """Run the whole analysis and return the ``analysis.json`` document."""
+    choices = _choices(robot, options.passive)
     progress(f"deriving the dynamics of {robot.name}")
     dyn = derive(robot, symbolic=options.symbolic)
-    choices = _choices(robot, options.passive)
     partitions = []
     for passive in choices:
         names = [robot.coordinates[i] for i in passive]
@@ -83,7 +83,7 @@ def _choices(robot, passive):
     if passive is None:
         return passive_choices(n, m)
     unknown = [p for p in passive if p not in robot.coordinates]
-    if unknown or len(set(passive)) != n - m:
+    if unknown or len(passive) != n - m or len(set(passive)) != len(passive):
         raise BadInputError(
             f"--passive: expected {n - m} distinct names among {', '.join(robot.coordinates)}, got {', '.join(passive)}"
         )

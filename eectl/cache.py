@@ -29,6 +29,14 @@ def default_directory() -> Path:
     return Path(base) / "eectl"
 
 
+def _code_digest() -> str:
+    """Digest of eectl's own source, so that a changed derivation never reads stale results."""
+    digest = hashlib.sha256()
+    for source in sorted(Path(__file__).parent.rglob("*.py")):
+        digest.update(source.read_bytes())
+    return digest.hexdigest()
+
+
 class Cache:
     """A folder of JSON entries; ``enabled=False`` makes every lookup a miss."""
 
@@ -43,6 +51,7 @@ class Cache:
             "content": hashlib.sha256(content).hexdigest(),
             "options": options,
             "eectl": __version__,
+            "code": _code_digest(),
             "sympy": version("sympy"),
         }
         return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from eectl import __version__
-from eectl.errors import EectlError
+from eectl.errors import BadInputError, EectlError
 
 
 def _progress(message: str) -> None:
@@ -58,12 +58,22 @@ def main():
 @reports_errors
 def analyze(robot_file, passive, grid, symbolic, out, no_cache, as_json):
     """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE."""
+    from eectl.files import dumps_json
     from eectl.pipeline import cached_analysis
-    from eectl.files import atomic_write_json, dumps_json
     from eectl.text import analysis_summary
 
     doc = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
                           use_cache=not no_cache, progress=_progress)
-    out = out or Path("reports") / doc["robot"].lower()
-    atomic_write_json(out / "analysis.json", doc)
-    click.echo(dumps_json(doc) if as_json else analysis_summary(doc))
+    _write(out or Path("reports") / doc["robot"].lower(), {"analysis.json": dumps_json(doc)})
+    click.echo(dumps_json(doc).rstrip("\n") if as_json else analysis_summary(doc))
+
+
+def _write(folder: Path, files: dict) -> None:
+    """Write each output file atomically; an unwritable folder is bad input (exit 2)."""
+    from eectl.files import atomic_write_bytes
+
+    for name, text in files.items():
+        try:
+            atomic_write_bytes(folder / name, text.encode())
+        except OSError as error:
+            raise BadInputError(f"--out: cannot write {folder / name} ({error.strerror})") from None

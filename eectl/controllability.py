@@ -126,7 +126,7 @@ def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
             fields += [b, lie_bracket(f, b, x)]
     params = lin.dynamics.parameters
     at_rest = {d: 0 for d in lin.dynamics.dq}
-    mats = [v.subs(at_rest).xreplace(params) for v in fields]
+    mats = [v.xreplace(at_rest).xreplace(params) for v in fields]
     evaluate = lambdify([sympy.Matrix.hstack(*mats)], lin.dynamics.q)
     ranks = []
     for point in np.atleast_2d(points):

@@ -325,11 +325,6 @@ def test_failed_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.xfail(
-    reason="atomic_write_bytes writes through tempfile.mkstemp, which creates the file with mode 0600, "
-    "and os.replace keeps it: analysis.json is readable by its owner only, whatever the umask",
-    strict=True,
-)
 def test_atomic_write_gives_ordinary_permissions(tmp_path):
     old = os.umask(0o022)
     try:

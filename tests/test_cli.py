@@ -184,22 +184,11 @@ def test_bad_passive_is_refused(in_tmp, passive):
     assert result.stderr.strip().splitlines()[-1].startswith("eectl: error: --passive")
 
 
-@pytest.mark.xfail(
-    reason="--passive q1,q1 passes the check len(set(passive)) == n - m in analysis._choices, "
-    "so the partition (0, 0) is linearized and sympy raises NonSquareMatrixError (traceback, exit 1)",
-    strict=True,
-)
 def test_repeated_passive_name_is_refused(in_tmp):
     result = invoke(["analyze", PPR, "--passive", "q1,q1", "--out", in_tmp / "out"])
     _assert_refused(result, in_tmp, "--passive")
 
 
-@pytest.mark.xfail(
-    reason="a bad --passive is only checked after the dynamics are derived (stderr shows "
-    "'deriving the dynamics' before the error), while BadInputError promises refusal "
-    "before computing anything",
-    strict=True,
-)
 def test_bad_passive_is_refused_before_any_computation(in_tmp):
     result = invoke(["analyze", PPR, "--passive", "q9", "--out", in_tmp / "out"])
     assert result.exit_code == 2
@@ -239,12 +228,6 @@ def test_out_that_is_a_file_is_a_usage_error(in_tmp):
     assert (in_tmp / "afile").read_text() == "x"
 
 
-@pytest.mark.xfail(
-    reason="an --out folder that cannot be created (here: below a regular file) makes "
-    "atomic_write_json raise NotADirectoryError, which cli.analyze does not catch: "
-    "traceback and exit status 1 instead of one message and exit status 2",
-    strict=True,
-)
 def test_unwritable_out_is_reported_without_traceback(in_tmp):
     (in_tmp / "afile").write_text("x")
     result = invoke(["analyze", PPR, "--passive", "q2", "--out", in_tmp / "afile" / "sub"])
