@@ -16,6 +16,8 @@ from __future__ import annotations
 import functools
 
 import sympy
+from sympy.polys.domains import QQ_I
+from sympy.polys.rings import ring
 
 
 class NotTrigonometricPolynomial(Exception):
@@ -54,8 +56,129 @@ def _sin_cos(expr):
 
 
 def fourier(expr: sympy.Expr) -> sympy.Expr:
-    """Fourier normal form of a polynomial in sines and cosines."""
-    expr = sympy.expand(sympy.sympify(expr))
+    """Fourier normal form of a polynomial in sines and cosines.
+
+    The expression is multiplied out in a sparse polynomial ring over the
+    Gaussian rationals, with generators z_i = exp(i q_i) and w_i = 1/z_i;
+    expressions with other constants (sqrt(2), pi, ...) go through ``expand``.
+    """
+    expr = sympy.sympify(expr)
+    try:
+        return _fourier_ring(expr)
+    except _OutsideRing:
+        return _fourier_expand(expr)
+
+
+class _OutsideRing(Exception):
+    pass
+
+
+def _fourier_ring(expr):
+    trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
+    angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
+    others = sorted(expr.free_symbols - set(angles), key=str)
+    poly_symbols = [s for s in others] + [s for s in angles if _appears_outside_trig(expr, s)]
+    names = [f"z{i}" for i in range(len(angles))] + [f"w{i}" for i in range(len(angles))]
+    names += [f"x{i}" for i in range(len(poly_symbols))]
+    if not names:
+        return sympy.expand(expr)
+    R, *gens = ring(names, QQ_I)
+    na = len(angles)
+    z, w, x = gens[:na], gens[na : 2 * na], gens[2 * na :]
+    symbol_gen = dict(zip(poly_symbols, x))
+    half, half_i = QQ_I.from_sympy(sympy.Rational(1, 2)), QQ_I.from_sympy(-sympy.I / 2)
+
+    def exp_i(arg):
+        coeffs = sympy.Poly(arg, *angles).as_dict() if arg.free_symbols else {}
+        Z, W = R.one, R.one
+        for powers, c in coeffs.items():
+            if sum(powers) == 0 or sum(powers) != 1 or not c.is_integer:
+                raise _OutsideRing  # constant offsets, non-integer multiples
+            i, c = powers.index(1), int(c)
+            Z, W = (Z * z[i] ** c, W * w[i] ** c) if c > 0 else (Z * w[i] ** -c, W * z[i] ** -c)
+        return Z, W
+
+    memo = {}
+
+    def convert(e):
+        if e in memo:
+            return memo[e]
+        if e.is_Add:
+            out = R.zero
+            for a in e.args:
+                out += convert(a)
+        elif e.is_Mul:
+            out = R.one
+            for a in e.args:
+                out *= convert(a)
+        elif e.is_Pow and e.exp.is_Integer and e.exp >= 0:
+            out = convert(e.base) ** int(e.exp)
+        elif e in symbol_gen:
+            out = symbol_gen[e]
+        elif isinstance(e, (sympy.sin, sympy.cos)):
+            Z, W = exp_i(e.args[0])
+            out = (Z + W) * half if isinstance(e, sympy.cos) else (Z - W) * half_i
+        elif e.is_Rational or e == sympy.I:
+            out = R(QQ_I.from_sympy(e))
+        else:
+            raise _OutsideRing
+        memo[e] = out
+        return out
+
+    poly = convert(expr)
+    by_k: dict[tuple, list] = {}
+    for monom, coeff in poly.terms():
+        k = tuple(monom[i] - monom[na + i] for i in range(na))
+        mono = sympy.Mul(*(s**e for s, e in zip(poly_symbols, monom[2 * na :])))
+        by_k.setdefault(k, []).append((coeff, mono))
+    out = []
+    for k, (a, b) in _pairs(by_k):
+        if not any(k):
+            out.append(_coefficient(a, lambda c: c))
+            continue
+        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, angles)))
+        # a_k e^{ik.q} + a_-k e^{-ik.q} = (a_k + a_-k) cos(k.q) + i (a_k - a_-k) sin(k.q)
+        out.append(_coefficient(a + b, lambda c: c) * sympy.cos(angle))
+        out.append(_coefficient(a + [(-c, m) for c, m in b], lambda c: QQ_I(0, 1) * c) * sympy.sin(angle))
+    return sympy.Add(*out)
+
+
+def _coefficient(terms, scale):
+    """sum of scale(c) * monomial, real, factored when it is a polynomial in several symbols."""
+    total = {}
+    for c, mono in terms:
+        total[mono] = total.get(mono, QQ_I.zero) + scale(c)
+    expr = sympy.Add(*(_real(c) * mono for mono, c in total.items() if c))
+    return sympy.factor(expr) if len(expr.free_symbols) > 1 and expr.is_Add else expr
+
+
+def _appears_outside_trig(expr, s):
+    return s in expr.xreplace({t: sympy.Integer(1) for t in expr.atoms(sympy.sin, sympy.cos)}).free_symbols
+
+
+def _pairs(terms):
+    """(k, (terms of k, terms of -k)) once for each pair +-k, the first nonzero entry of k positive."""
+    seen = set()
+    for k in sorted(terms, key=lambda k: tuple(abs(x) for x in k) + k):
+        if k in seen:
+            continue
+        minus = tuple(-x for x in k)
+        seen.update({k, minus})
+        a, b = terms[k], terms.get(minus, [])
+        if any(k) and next(x for x in k if x != 0) < 0:
+            k, a, b = minus, b, a
+        yield k, (a, b if any(k) else [])
+
+
+def _real(c):
+    if c.y != 0:
+        raise NotTrigonometricPolynomial("complex coefficients left over")
+    return QQ_I.to_sympy(c)
+
+
+def _fourier_expand(expr: sympy.Expr) -> sympy.Expr:
+    """Fourier normal form through ``expand`` (slower, any constant coefficients)."""
+    expr = sympy.expand(expr)
     trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
     if not trig:
         return expr
@@ -172,7 +295,7 @@ def tidy(expr: sympy.Expr, budget: int = 12, base: sympy.Expr | None = None) -> 
         for k in (1, 2, 3):
             c = _multiple(den, base**k)
             if c is not None:
-                return _pull_content(sympy.expand(num / c)) / base**k
+                return _pull_content(sympy.factor(num / c)) / base**k
     return _pull_content(num) / den
 
 
@@ -183,16 +306,16 @@ def _pull_content(expr):
 
 
 def _multiple(expr, ref):
-    """The constant c with expr = c * ref (both trigonometric polynomials), or None."""
+    """c free of ref's variables with expr = c * ref (trigonometric polynomials), or None."""
     ref = _fourier_cached(ref)
     terms = [t for t in sympy.Add.make_args(ref) if t.has(sympy.sin, sympy.cos)]
     if not terms:
         return None
     trig = sympy.Mul(*[f for f in sympy.Mul.make_args(terms[0]) if f.has(sympy.sin, sympy.cos)])
     a, b = ref.coeff(trig), expr.coeff(trig)
-    if b == 0 or not (b / a).is_number:
+    c = sympy.cancel(b / a)
+    if b == 0 or c.free_symbols & ref.free_symbols:
         return None
-    c = b / a
     return c if fourier(expr - c * ref) == 0 else None
 
 
