@@ -15,7 +15,7 @@ import numpy as np
 import sympy
 
 from eectl.linearization import Linearization
-from eectl.numeric import lambdify
+from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normal_form, NotTrigonometricPolynomial
 
 #: Largest number of grid points evaluated at once (bounded memory).
@@ -169,33 +169,43 @@ def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
 def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> list[GridResult]:
     """Fractions of the grid where (26) holds, for every ordered pair j != k.
 
-    psi_jj is taken as zero where it is identically zero, or where
-    |psi_jj| <= 1e-9 (1 + max |psi|) at that point; the model is singular
-    where |det (5)| <= 1e-9 max |det (5)| over the grid.
+    Each psi_jk = N/D and the determinant of (5) are evaluated in parts: a
+    value below 1e-9 times its part's scale (see GridFunction) is zero.  The
+    model is singular where det (5) or a denominator is zero; psi_jj = 0
+    where it is identically zero or where its numerator is zero.
     """
     m = psi.shape[0]
     params = lin.dynamics.parameters
     det = lin.rank_det.xreplace(params)
-    entries = [psi[j, k].xreplace(params) for j in range(m) for k in range(m)]
-    identically_zero = [is_zero(e) for e in entries]
-    coords, axes = grid_axes(lin, [det] + entries, n_points, ranges)
-    evaluate = lambdify([det] + entries, coords)
+    upper = [(j, k) for j in range(m) for k in range(j, m)]
+    entries = {jk: psi[jk].xreplace(params) for jk in upper}
+    identically_zero = {jk: is_zero(e) for jk, e in entries.items()}
+    coords, axes = grid_axes(lin, [det] + list(entries.values()), n_points, ranges)
+    coord_ranges = [ranges[lin.dynamics.q.index(c)] for c in coords]
+    det_f = GridFunction(det, coords, coord_ranges)
+    funcs = {jk: GridFunction(e, coords, coord_ranges) for jk, e in entries.items()}
+    # the psi_jk often share their denominator: each distinct one is evaluated once
+    denominators = list({f.den: f for f in [det_f, *funcs.values()]}.values())
     total = int(np.prod([len(a) for a in axes])) if axes else 1
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
     holds = dict.fromkeys(pairs, 0)
     singular = 0
-    det_max = _max_abs_det(evaluate, axes)
     for chunk in _grid_chunks(axes):
-        values = evaluate(*chunk)
-        d, P = values[0], np.stack(values[1:]).reshape((m, m) + values[0].shape)
-        bad = ~np.isfinite(d) | (np.abs(d) <= 1e-9 * det_max) | ~np.all(np.isfinite(P), axis=(0, 1))
-        scale = 1.0 + np.nanmax(np.abs(np.where(np.isfinite(P), P, 0.0)), axis=(0, 1))
-        zero = np.abs(P) <= 1e-9 * scale
+        bad = ~np.isfinite(dn := det_f.numerator(chunk)) | (np.abs(dn) <= 1e-9 * det_f.scale_num)
+        for f in denominators:
+            bad |= np.abs(f.denominator(chunk)) <= 1e-9 * f.scale_den
+        zero = {}
+        for jk, f in funcs.items():
+            if identically_zero[jk]:
+                zero[jk] = True
+                continue
+            n = f.numerator(chunk)
+            bad |= ~np.isfinite(n)
+            zero[jk] = np.abs(n) <= 1e-9 * f.scale_num
         singular += int(bad.sum())
         for j, k in pairs:
-            jj_zero = True if identically_zero[j * m + j] else zero[j, j]
-            ok = jj_zero & ~zero[j, k] & ~bad
-            holds[(j, k)] += int(ok.sum())
+            ok = zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad
+            holds[(j, k)] += int(np.sum(ok))
     results = []
     for j, k in pairs:
         fraction_holds, fraction_singular = holds[(j, k)] / total, singular / total
@@ -221,25 +231,14 @@ def _verdict(fraction_holds, fraction_singular):
 
 
 def _grid_chunks(axes):
-    """Meshgrid of the axes in chunks of at most CHUNK points (first axis split)."""
+    """The grid's axes in chunks of at most CHUNK points (the first axis split)."""
     if not axes:
         yield []
         return
     rest = int(np.prod([len(a) for a in axes[1:]])) if len(axes) > 1 else 1
     step = max(1, CHUNK // rest)
     for start in range(0, len(axes[0]), step):
-        parts = [axes[0][start : start + step]] + list(axes[1:])
-        yield np.meshgrid(*parts, indexing="ij", sparse=True)
-
-
-def _max_abs_det(evaluate, axes):
-    best = 0.0
-    for chunk in _grid_chunks(axes):
-        d = evaluate(*chunk)[0]
-        finite = np.abs(d[np.isfinite(d)])
-        if finite.size:
-            best = max(best, float(finite.max()))
-    return best
+        yield [axes[0][start : start + step]] + list(axes[1:])
 
 
 # ----------------------------------------------------------------------------
