@@ -271,13 +271,13 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     )
 
 
-def tidy(expr: sympy.Expr, budget: int = 12, base: sympy.Expr | None = None) -> sympy.Expr:
+def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
     """A readable form for output.
 
-    The normal form with common factors pulled out; ``simplify`` (which turns
-    sin/cos into tan) only for small quotients.  With ``base`` (e.g. the
-    determinant of (5)), a quotient whose denominator is a power of it is
-    written over that power instead of over its expanded Fourier form.
+    The normal form with its rational content in front and sin/cos written as
+    tan where they form one.  With ``base`` (e.g. the determinant of (5)), a
+    quotient whose denominator is a power of it is written over that power
+    instead of over its expanded Fourier form.
     """
     expr = sympy.sympify(expr)
     try:
@@ -287,10 +287,8 @@ def tidy(expr: sympy.Expr, budget: int = 12, base: sympy.Expr | None = None) -> 
     num, den = sympy.fraction(expr)
     if not den.free_symbols:
         return _pull_content(expr)
-    if sympy.count_ops(expr) <= budget:
-        simpler = sympy.simplify(expr)
-        if sympy.count_ops(simpler) <= sympy.count_ops(expr):
-            return simpler
+    if not num.is_Add and not den.is_Add:
+        return _tangents(expr)
     if base is not None and base.free_symbols:
         for k in (1, 2, 3):
             c = _multiple(den, base**k)
@@ -299,10 +297,18 @@ def tidy(expr: sympy.Expr, budget: int = 12, base: sympy.Expr | None = None) -> 
     return _pull_content(num) / den
 
 
-def _pull_content(expr):
-    """c * (primitive sum): the rational content in front, the arguments untouched."""
-    content, primitive = expr.as_content_primitive()
-    return content * primitive
+def _tangents(expr):
+    """sin(x)**p * cos(x)**-p -> tan(x)**p in a product."""
+    powers = expr.as_powers_dict()
+    out = sympy.Integer(1)
+    for b, e in powers.items():
+        if isinstance(b, sympy.sin) and powers.get(sympy.cos(b.args[0]), 0) == -e:
+            out *= sympy.tan(b.args[0]) ** e
+        elif isinstance(b, sympy.cos) and powers.get(sympy.sin(b.args[0]), 0) == -e:
+            continue
+        else:
+            out *= b**e
+    return out
 
 
 def _multiple(expr, ref):
@@ -322,3 +328,9 @@ def _multiple(expr, ref):
 @functools.lru_cache(maxsize=256)
 def _fourier_cached(expr):
     return fourier(expr)
+
+
+def _pull_content(expr):
+    """c * (primitive sum): the rational content in front, the arguments untouched."""
+    content, primitive = expr.as_content_primitive()
+    return content * primitive
