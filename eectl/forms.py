@@ -100,14 +100,16 @@ def classify(lin: Linearization) -> FormResult:
         form = "triangular"
     else:
         form = "general"
-    return FormResult(form, a1, a1_detail, reasons, _summary(form, {r.id: r.holds for r in reasons}))
+    if form == "general":
+        culprits = [name for name, bad in [("f~ depends on q_b or dq_b", not f_on_qa), ("G~ depends on q_b", not G_on_qa)] if bad]
+        summary = "general: " + " and ".join(culprits)
+    else:
+        summary = _summary(form, {r.id: r.holds for r in reasons})
+    return FormResult(form, a1, a1_detail, reasons, summary)
 
 
 def _summary(form, holds):
-    """One sentence naming the result that decides the form."""
-    if form == "general":
-        missing = "G~ depends on q_b" if not holds["def.11-12"] else ""
-        return "general: f~ or G~ depends on q_b or dq_b " + (f"({missing})" if missing else "")
+    """One sentence naming the result that decides a special form."""
     if holds["assumption1"]:
         if form == "caplygin" and holds["prop2.18"]:
             return "Caplygin: Assumption 1 and Prop. 2 (18) hold"

@@ -1,0 +1,50 @@
+"""The analysis document for robots beyond the paper's two (test robots in tests/data/robots/)."""
+
+from pathlib import Path
+
+import pytest
+
+from eectl.analysis import AnalysisOptions, analyze
+from eectl.errors import BadInputError
+from eectl.robot import load_robot
+
+ROBOTS = Path(__file__).parent / "data" / "robots"
+
+
+def _analysis(name, **options):
+    return analyze(load_robot(ROBOTS / f"{name}.toml"), AnalysisOptions(grid=31, **options))
+
+
+def test_remark1_makes_q1_of_a_horizontal_3R_arm_satisfy_assumption1():
+    """Remark 1: B does not depend on q1 and J^ = R1(q1)^T J does not either."""
+    (p,) = _analysis("rrr_horizontal", passive=("q1",))["partitions"]
+    assert p["assumption1"] is True
+    assert "Remark 1" in p["assumption1_detail"]
+    # ... yet c'' is not in R(J^T): f~ depends on dq1, so the form is general
+    reasons = {r["id"]: r["holds"] for r in p["reasons"]}
+    assert not reasons["prop1.13"]
+    assert p["form"] == "general" and "f~ depends" in p["form_summary"]
+
+
+def test_two_degrees_of_redundancy_say_the_test_is_not_available():
+    doc = _analysis("pprr")
+    assert doc["n"] == 4 and len(doc["partitions"]) == 6
+    for p in doc["partitions"]:
+        assert p["psi"] is None
+        assert p["stlc"]["available"] is False
+        assert "n - m = 2" in p["stlc"]["explanation"]
+
+
+def test_gravity_lets_brocketts_necessary_condition_hold():
+    """Prop. 4: with e(q) != 0, f~(q, 0) is not identically zero and its Jacobian has rank n - m."""
+    doc = _analysis("rrr_vertical")
+    assert all(p["brockett"]["necessary_condition_holds"] for p in doc["partitions"])
+    horizontal = _analysis("rrr_horizontal")
+    assert not any(p["brockett"]["necessary_condition_holds"] for p in horizontal["partitions"])
+
+
+def test_passive_names_are_checked_before_any_derivation():
+    robot = load_robot(ROBOTS / "pprr.toml")
+    for passive in [("q1",), ("q1", "q1"), ("q1", "q9")]:
+        with pytest.raises(BadInputError, match="--passive"):
+            analyze(robot, AnalysisOptions(grid=31, passive=passive))
