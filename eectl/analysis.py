@@ -19,6 +19,7 @@ from eectl.controllability import (
     condition_label,
     psi_matrix,
     sweep_condition26,
+    sweep_input_change,
 )
 from eectl.dynamics import derive
 from eectl.errors import BadInputError
@@ -139,7 +140,7 @@ def _partition(robot, dyn, passive, options) -> dict:
     )
     if dyn.n - dyn.m != 1:
         entry["psi"] = None
-        entry["stlc"] = {
+        entry["stlc"] = entry["stlc_input_change"] = {
             "available": False,
             "verdict": "inconclusive",
             "explanation": "Prop. 3 and psi_jk (27) are stated for one degree of redundancy (n - m = 1); "
@@ -154,6 +155,7 @@ def _partition(robot, dyn, passive, options) -> dict:
             f"{j + 1},{k + 1}": sympy.latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)
         }
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid)
+        entry["stlc_input_change"] = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = asdict(b)
     return entry
@@ -187,6 +189,35 @@ def _stlc(robot, lin, psi, form, n_points) -> dict:
             for point, rank in zip(samples, ranks)
         ],
     }
+
+
+def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
+    """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README)."""
+    result = sweep_input_change(lin, psi, n_points, robot.ranges)
+    g = result.grid
+    definite = 1.0 - g.fraction_singular - g.fraction_holds
+    entry = {
+        "available": True,
+        "condition": "(26) for v, u = T v: Psi(q) indefinite",
+        "j": 1,
+        "k": 2,
+        "fraction_holds": g.fraction_holds,
+        "fraction_singular": g.fraction_singular,
+        "verdict": g.verdict,
+        "grid": {"coordinates": list(g.coordinates), "points_per_coordinate": n_points, "points": g.points},
+        "T": [list(row) for row in result.T] if result.T else None,
+        "sample_q": list(result.sample_q) if result.sample_q else None,
+        "psi_at_sample": [list(row) for row in result.psi_at_sample] if result.psi_at_sample else None,
+        "explanation": (
+            f"Psi is definite or semidefinite at {100 * definite:.1f} % of the grid points: there the sufficient "
+            "condition (26) cannot hold in any input coordinates; this does not show that STLC fails"
+            if definite > 0
+            else "Psi is indefinite wherever the model is defined"
+        ),
+    }
+    if psi.shape[0] == 2:
+        entry["det_psi"] = str(tidy(psi_shown[0, 0] * psi_shown[1, 1] - psi_shown[0, 1] ** 2))
+    return entry
 
 
 def _sample_equilibria(robot, lin):

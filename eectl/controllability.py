@@ -166,56 +166,161 @@ def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
     return [q for _, q in coords], axes
 
 
+class _PsiGrid:
+    """psi_jk (j <= k) and the determinant of (5) over a configuration grid, chunk by chunk.
+
+    Each psi_jk = N/D and the determinant are evaluated in parts: a value
+    below 1e-9 times its part's scale (see GridFunction) is zero.  The model
+    is singular where det (5) or a denominator is zero.
+    """
+
+    def __init__(self, lin: Linearization, psi: sympy.Matrix, n_points: int, ranges):
+        m = psi.shape[0]
+        params = lin.dynamics.parameters
+        det = lin.rank_det.xreplace(params)
+        self.upper = [(j, k) for j in range(m) for k in range(j, m)]
+        entries = {jk: psi[jk].xreplace(params) for jk in self.upper}
+        self.identically_zero = {jk: is_zero(e) for jk, e in entries.items()}
+        self.coords, self.axes = grid_axes(lin, [det] + list(entries.values()), n_points, ranges)
+        coord_ranges = [ranges[lin.dynamics.q.index(c)] for c in self.coords]
+        self.det = GridFunction(det, self.coords, coord_ranges)
+        self.funcs = {jk: GridFunction(e, self.coords, coord_ranges) for jk, e in entries.items()}
+        # the psi_jk often share their denominator: each distinct one is evaluated once
+        self._denominators = list({f.den: f for f in [self.det, *self.funcs.values()]}.values())
+        self.total = int(np.prod([len(a) for a in self.axes])) if self.axes else 1
+        self.m = m
+
+    def chunks(self, values=False):
+        """Yield (singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None)."""
+        for chunk in _grid_chunks(self.axes):
+            dn = self.det.numerator(chunk)
+            bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * self.det.scale_num)
+            dens = {}
+            for f in self._denominators:
+                dens[f.den] = d = f.denominator(chunk)
+                bad |= np.abs(d) <= 1e-9 * f.scale_den
+            zero, vals = {}, {} if values else None
+            for jk, f in self.funcs.items():
+                if self.identically_zero[jk]:
+                    zero[jk] = True
+                    n = np.zeros(bad.shape)
+                else:
+                    n = f.numerator(chunk)
+                    bad |= ~np.isfinite(n)
+                    zero[jk] = np.abs(n) <= 1e-9 * f.scale_num
+                if values:
+                    with np.errstate(all="ignore"):
+                        vals[jk] = np.broadcast_to(n / dens[f.den], bad.shape)
+            yield bad, zero, vals
+
+    def result(self, j, k, holds, singular):
+        fraction_holds, fraction_singular = holds / self.total, singular / self.total
+        return GridResult(
+            j, k, fraction_holds, fraction_singular, self.total,
+            tuple(str(c) for c in self.coords), _verdict(fraction_holds, fraction_singular),
+        )
+
+
 def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> list[GridResult]:
     """Fractions of the grid where (26) holds, for every ordered pair j != k.
 
-    Each psi_jk = N/D and the determinant of (5) are evaluated in parts: a
-    value below 1e-9 times its part's scale (see GridFunction) is zero.  The
-    model is singular where det (5) or a denominator is zero; psi_jj = 0
-    where it is identically zero or where its numerator is zero.
+    psi_jj = 0 where it is identically zero or where its numerator is zero.
     """
-    m = psi.shape[0]
-    params = lin.dynamics.parameters
-    det = lin.rank_det.xreplace(params)
-    upper = [(j, k) for j in range(m) for k in range(j, m)]
-    entries = {jk: psi[jk].xreplace(params) for jk in upper}
-    identically_zero = {jk: is_zero(e) for jk, e in entries.items()}
-    coords, axes = grid_axes(lin, [det] + list(entries.values()), n_points, ranges)
-    coord_ranges = [ranges[lin.dynamics.q.index(c)] for c in coords]
-    det_f = GridFunction(det, coords, coord_ranges)
-    funcs = {jk: GridFunction(e, coords, coord_ranges) for jk, e in entries.items()}
-    # the psi_jk often share their denominator: each distinct one is evaluated once
-    denominators = list({f.den: f for f in [det_f, *funcs.values()]}.values())
-    total = int(np.prod([len(a) for a in axes])) if axes else 1
+    grid = _PsiGrid(lin, psi, n_points, ranges)
+    m = grid.m
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
     holds = dict.fromkeys(pairs, 0)
     singular = 0
-    for chunk in _grid_chunks(axes):
-        bad = ~np.isfinite(dn := det_f.numerator(chunk)) | (np.abs(dn) <= 1e-9 * det_f.scale_num)
-        for f in denominators:
-            bad |= np.abs(f.denominator(chunk)) <= 1e-9 * f.scale_den
-        zero = {}
-        for jk, f in funcs.items():
-            if identically_zero[jk]:
-                zero[jk] = True
-                continue
-            n = f.numerator(chunk)
-            bad |= ~np.isfinite(n)
-            zero[jk] = np.abs(n) <= 1e-9 * f.scale_num
+    for bad, zero, _ in grid.chunks():
         singular += int(bad.sum())
         for j, k in pairs:
             ok = zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad
             holds[(j, k)] += int(np.sum(ok))
-    results = []
-    for j, k in pairs:
-        fraction_holds, fraction_singular = holds[(j, k)] / total, singular / total
-        results.append(
-            GridResult(
-                j + 1, k + 1, fraction_holds, fraction_singular, total,
-                tuple(str(c) for c in coords), _verdict(fraction_holds, fraction_singular),
-            )
-        )
-    return results
+    return [grid.result(j + 1, k + 1, holds[(j, k)], singular) for j, k in pairs]
+
+
+# ----------------------------------------------------------------------------
+# Beyond Prop. 3: condition (26) after a constant change of inputs u = T v
+
+
+@dataclass(frozen=True)
+class InputChangeResult:
+    """Where Psi(q) of (27) is indefinite, so that (26) holds for v with u = T v.
+
+    ``T`` is an example at ``sample_q``: invertible, with (T^T Psi T)_11 = 0
+    and (T^T Psi T)_12 != 0, i.e. (26) with j = 1, k = 2 in the inputs v.
+    """
+
+    grid: GridResult  # j, k = 1, 2 refer to the new inputs v
+    sample_q: tuple[float, ...] | None
+    psi_at_sample: tuple[tuple[float, ...], ...] | None
+    T: tuple[tuple[float, ...], ...] | None
+
+
+def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> InputChangeResult:
+    """Fraction of the grid where Psi is indefinite (both signs among its eigenvalues)."""
+    grid = _PsiGrid(lin, psi, n_points, ranges)
+    m = grid.m
+    holds = singular = 0
+    sample = None
+    for chunk_index, (bad, _, vals) in enumerate(grid.chunks(values=True)):
+        P = np.empty(bad.shape + (m, m))
+        for (j, k), v in vals.items():
+            P[..., j, k] = P[..., k, j] = np.where(bad, 0.0, v)
+        eig = np.linalg.eigvalsh(P)
+        scale = np.abs(eig).max(axis=-1)
+        indefinite = (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
+        holds += int(indefinite.sum())
+        singular += int(bad.sum())
+        if sample is None and indefinite.any():
+            flat = np.flatnonzero(indefinite)
+            index = np.unravel_index(flat[len(flat) // 2], indefinite.shape)
+            point = [axis[i] for axis, i in zip(_chunk_axes(grid.axes, chunk_index), index)]
+            sample = (point, P[index])
+    result = grid.result(1, 2, holds, singular)
+    if sample is None:
+        return InputChangeResult(result, None, None, None)
+    point, Psi = sample
+    T = input_change_matrix(Psi)
+    q = _full_configuration(lin, grid.coords, point, ranges)
+    return InputChangeResult(result, tuple(q), _rows(Psi), _rows(T))
+
+
+def input_change_matrix(Psi: np.ndarray) -> np.ndarray:
+    """An invertible T with (T^T Psi T)_11 = 0 and (T^T Psi T)_12 != 0, for Psi indefinite.
+
+    With eigenpairs (l+, e+), (l-, e-) of opposite signs, a = sqrt(-l-) e+ + sqrt(l+) e-
+    gives a^T Psi a = 0 and Psi a != 0; the columns of T are a, Psi a (then
+    a^T Psi (Psi a) = |Psi a|^2 != 0) and standard basis vectors completing a basis.
+    """
+    lam, V = np.linalg.eigh(Psi)
+    if not (lam[0] < 0 < lam[-1]):
+        raise ValueError("Psi is not indefinite")
+    a = np.sqrt(-lam[0]) * V[:, -1] + np.sqrt(lam[-1]) * V[:, 0]
+    a /= np.linalg.norm(a)
+    b = Psi @ a
+    b /= np.linalg.norm(b)
+    columns = [a, b]
+    for e in np.eye(len(a)):
+        if len(columns) == len(a):
+            break
+        if np.linalg.matrix_rank(np.column_stack(columns + [e])) == len(columns) + 1:
+            columns.append(e)
+    return np.column_stack(columns)
+
+
+def _chunk_axes(axes, chunk_index):
+    return list(_grid_chunks(axes))[chunk_index]
+
+
+def _full_configuration(lin, coords, point, ranges):
+    """A configuration with the grid coordinates at ``point``, the others mid-range."""
+    values = dict(zip(coords, point))
+    return [float(values.get(q, (lo + hi) / 2)) for q, (lo, hi) in zip(lin.dynamics.q, ranges)]
+
+
+def _rows(M):
+    return tuple(tuple(float(x) for x in row) for row in np.asarray(M))
 
 
 def _verdict(fraction_holds, fraction_singular):

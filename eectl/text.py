@@ -49,12 +49,16 @@ def analysis_summary(doc: dict) -> str:
                 lines.append(f"  accessibility rank at sample equilibria: {ranks} (of {2 * doc['n']})")
         else:
             lines.append(f"  STLC: {stlc['explanation']}")
-        if "stlc_input_change" in p:
-            s = p["stlc_input_change"]
+        change = p.get("stlc_input_change")
+        if change and change["available"]:
             lines.append(
-                f"  STLC after an input change u = T v: Psi indefinite at {_percent(s['fraction_holds'])} "
-                f"-> {s['verdict']}"
+                f"  STLC, (26) after an input change u = T v: Psi indefinite at {_percent(change['fraction_holds'])} "
+                f"of the grid points -> {change['verdict']}"
             )
+            if change["T"]:
+                T = "; ".join(", ".join(f"{x:.4g}" for x in row) for row in change["T"])
+                q = ", ".join(f"{x:.4g}" for x in change["sample_q"])
+                lines.append(f"    for example T = [{T}] at q = ({q})")
         lines.append(f"  Brockett (Prop. 4): {p['brockett']['verdict']}")
     return "\n".join(lines)
 

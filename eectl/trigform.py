@@ -33,7 +33,10 @@ def normal_form(expr: sympy.Expr) -> sympy.Expr:
     """
     if expr.is_number and not expr.has(sympy.zoo, sympy.nan):
         return expr
-    num, den = sympy.fraction(sympy.together(_sin_cos(expr)))
+    expr = _sin_cos(expr)
+    if not expr.has(sympy.sin, sympy.cos):
+        return sympy.cancel(expr)  # a rational function: cancel is its normal form
+    num, den = sympy.fraction(sympy.together(expr))
     num, den = fourier(num), fourier(den)
     if num == 0:
         return sympy.Integer(0)
@@ -284,6 +287,8 @@ def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
         expr = normal_form(expr)
     except NotTrigonometricPolynomial:
         return expr
+    if not expr.has(sympy.sin, sympy.cos):
+        return sympy.factor(expr)
     num, den = sympy.fraction(expr)
     if not den.free_symbols:
         return _pull_content(expr)

@@ -80,3 +80,70 @@ def test_accessibility_rank_is_full_at_sample_equilibria(dynamics, name):
         lin = linearize(dyn, passive)
         ranks = accessibility_rank(lin, np.array([[0.1, 0.4, 0.7], [-0.3, 1.0, -1.2]]))
         assert ranks == [2 * dyn.n, 2 * dyn.n]
+
+
+# ----------------------------------------------------------------------------
+# The input-change test (beyond Prop. 3): Psi indefinite <=> (26) holds for some u = T v
+
+from pathlib import Path  # noqa: E402
+
+from eectl.controllability import input_change_matrix, sweep_input_change  # noqa: E402
+from eectl.robot import load_robot  # noqa: E402
+
+TEST_ROBOTS = Path(__file__).parent / "data" / "robots"
+
+
+@pytest.mark.parametrize("name,passive", [("prr", (0,)), ("prr", (1,)), ("ppr", (2,))])
+def test_T_puts_the_system_in_the_form_of_26(dynamics, name, passive):
+    """T invertible, (T^T Psi T)_11 = 0 and (T^T Psi T)_12 != 0 at the sample point."""
+    lin = linearize(dynamics(name), passive)
+    psi = psi_matrix(lin, classify(lin).form)
+    result = sweep_input_change(lin, psi, 61, [(-np.pi, np.pi)] * 3)
+    T, P = np.array(result.T), np.array(result.psi_at_sample)
+    # Psi at the sample point, recomputed from the symbolic psi
+    point = dict(zip(lin.dynamics.q, result.sample_q))
+    assert np.allclose(P, np.array(psi.subs(point).evalf(), dtype=float))
+    assert abs(np.linalg.det(T)) > 1e-6
+    P_new = T.T @ P @ T
+    assert abs(P_new[0, 0]) <= 1e-12 * np.abs(P).max()
+    assert abs(P_new[0, 1]) > 1e-3 * np.abs(P).max()
+
+
+def test_prr_psi_is_indefinite_almost_everywhere(dynamics):
+    """Where (28) is inconclusive in the paper's inputs, a constant input change settles it."""
+    lin = linearize(dynamics("prr"), (0,))
+    result = sweep_input_change(lin, psi_matrix(lin, "triangular"), 101, [(-np.pi, np.pi)] * 3)
+    assert result.grid.verdict == "holds generically"
+    assert result.grid.fraction_holds > 0.99
+
+
+@pytest.mark.parametrize("passive", [(0,), (1,)])
+def test_ppr_input_change_agrees_with_29(dynamics, passive):
+    lin = linearize(dynamics("ppr"), passive)
+    psi = psi_matrix(lin, "caplygin")
+    ranges = [(-np.pi, np.pi)] * 3
+    (r12, _) = sweep_condition26(lin, psi, 201, ranges)
+    change = sweep_input_change(lin, psi, 201, ranges)
+    assert r12.verdict == change.grid.verdict == "holds"
+    assert change.grid.fraction_holds == pytest.approx(r12.fraction_holds)
+
+
+def test_definite_psi_is_inconclusive():
+    robot = load_robot(TEST_ROBOTS / "definite_psi.toml")
+    from eectl.dynamics import derive
+
+    lin = linearize(derive(robot), (2,))
+    psi = psi_matrix(lin, classify(lin).form)
+    result = sweep_input_change(lin, psi, 21, robot.ranges)
+    assert result.grid.fraction_holds == 0.0
+    assert result.grid.verdict == "inconclusive"
+    assert result.T is None
+
+
+def test_input_change_matrix_refuses_a_definite_psi():
+    with pytest.raises(ValueError):
+        input_change_matrix(np.array([[2.0, 0.5], [0.5, 1.0]]))
+    T = input_change_matrix(np.array([[1.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, 3.0]]))
+    assert abs(np.linalg.det(T)) > 1e-9
+    P = T.T @ np.diag([1.0, -2.0, 3.0]) @ T
+    assert abs(P[0, 0]) < 1e-12 and abs(P[0, 1]) > 1e-6
