@@ -1,0 +1,83 @@
+"""The full dynamics (3) under a plan, with the end-effector forces F of (7).
+
+Every plan is verified here: the input u of each segment is turned into F by
+(7) computed on the full state, and B q'' + h = J^T F is integrated; the
+reduced model is not used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from eectl.errors import ComputationError
+from eectl.steering.model import NumericModel
+
+RTOL, ATOL = 1e-12, 1e-12
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of the simulated motion (read-only arrays).
+
+    t : (k,); q, dq : (k, n); u : (k, m); F : (k, m); final_q, final_dq : (n,).
+    max_force : largest |F| at the samples and on both sides of every switch.
+    min_det : smallest normalized |det (5)| at the samples.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    u: np.ndarray
+    F: np.ndarray
+    final_q: np.ndarray
+    final_dq: np.ndarray
+    max_force: float
+    min_det: float
+
+
+def simulate(model: NumericModel, q0, dq0, segments, dt: float) -> Trajectory:
+    """Integrate (3) with F from (7) over the piecewise-constant segments, sampled every dt."""
+    n = model.n
+    x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+    total = segments[-1].t1 if segments else 0.0
+    times = np.arange(0.0, total + 0.5 * dt, dt)
+    times[-1] = min(times[-1], total)
+    rows_t, rows_x, rows_u = [], [], []
+    peak = 0.0
+    for index, seg in enumerate(segments):
+        u = np.asarray(seg.u, float)
+
+        def rhs(t, y, u=u):
+            _, qdd = model.feedback(y[:n], y[n:], u)
+            return np.concatenate([y[n:], qdd])
+
+        peak = max(peak, _force(model, x, u))
+        sol = solve_ivp(rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+        if not sol.success:
+            raise ComputationError(f"the simulation of the full model failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+        last = index == len(segments) - 1
+        inside = times[(times >= seg.t0) & ((times < seg.t1) | (last & (times <= seg.t1)))]
+        if inside.size:
+            rows_t.append(inside)
+            rows_x.append(sol.sol(inside).T)
+            rows_u.append(np.repeat(u[None, :], inside.size, axis=0))
+        x = sol.y[:, -1]
+        peak = max(peak, _force(model, x, u))
+    if not segments:
+        rows_t, rows_x, rows_u = [np.array([0.0])], [x[None, :]], [np.zeros((1, model.m))]
+    t, X, U = np.concatenate(rows_t), np.concatenate(rows_x), np.concatenate(rows_u)
+    F = np.array([model.feedback(xq[:n], xq[n:], uq)[0] for xq, uq in zip(X, U)])
+    dets = np.abs(model.det(X[:, :n].T))
+    peak = max(peak, float(np.linalg.norm(F, axis=1).max()))
+    arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
+    for a in arrays:
+        a.setflags(write=False)
+    return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)))
+
+
+def _force(model, x, u):
+    n = model.n
+    return float(np.linalg.norm(model.feedback(x[:n], x[n:], u)[0]))

@@ -1,0 +1,186 @@
+"""Phase 2, Sect. 6: rectangular cycles in the q_a plane and their effect on q_b.
+
+A cycle of duration 4 delta runs the eight bang-bang pieces of Sect. 6: along
+AB and CD only u1 acts, along BC and DA only u2.  On every piece u is
+constant, so q_a(t) is a known quadratic; the reduced model (9) then gives
+q_b.  In the Caplygin form q_b'' = G~(q_a(t)) u, and the changes of q_b and
+q_b' over a piece of length h are the quadratures
+
+    dq_b(h) - dq_b(0) = int_0^h G~(q_a(s)) u ds,
+    q_b(h) - q_b(0) - h dq_b(0) = int_0^h (h - s) G~(q_a(s)) u ds,
+
+computed with Gauss-Legendre rules (exact along AB and CD, where G~ is
+constant for the PPR: eq. (35)); with drift the reduced model is integrated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from eectl.steering.model import NumericModel
+
+#: The eight pieces of one cycle: (start, end) in units of delta, signs of (u1, u2).
+CYCLE_PIECES = (
+    (0.0, 0.5, (1, 0)), (0.5, 1.0, (-1, 0)),
+    (1.0, 1.5, (0, 1)), (1.5, 2.0, (0, -1)),
+    (2.0, 2.5, (-1, 0)), (2.5, 3.0, (1, 0)),
+    (3.0, 3.5, (0, -1)), (3.5, 4.0, (0, 1)),
+)
+
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)
+RTOL, ATOL = 1e-12, 1e-13
+
+
+class IntegrationError(ArithmeticError):
+    """The reduced model could not be integrated over a piece (e.g. it met a singularity)."""
+
+
+@dataclass(frozen=True)
+class State:
+    """(q, q') of the robot, coordinates in the robot's order."""
+
+    q: np.ndarray
+    dq: np.ndarray
+
+
+def cycle_pieces(delta: float, U) -> list[tuple[float, float, tuple[float, float]]]:
+    """(t0, t1, u) of one rectangular cycle with amplitudes U = (U1, U2), from t = 0."""
+    return [(a * delta, b * delta, (s1 * U[0], s2 * U[1])) for a, b, (s1, s2) in CYCLE_PIECES]
+
+
+def propagate(model: NumericModel, state: State, pieces) -> State:
+    """The reduced model (8)-(9) over consecutive pieces (t0, t1, u) of constant u."""
+    if model.quadrature and pieces:
+        fast = _propagate_batch(model, state, pieces)
+        if fast is not None:
+            return fast
+    for t0, t1, u in pieces:
+        state = _piece(model, state, t1 - t0, np.asarray(u, dtype=float))
+    return state
+
+
+def _propagate_batch(model, state, pieces):
+    """Triangular or Caplygin form: all pieces' quadratures from one evaluation of f~ and G~ at every node.
+
+    Each piece is integrated with the 24-point rule and with two 24-point
+    half rules; None (use the adaptive rule) where they disagree.
+    """
+    a, b = list(model.active), list(model.passive)
+    q_a, dq_a = state.q[a].astype(float), state.dq[a].astype(float)
+    starts, hs, us, nodes, weights = [], [], [], [], []
+    for t0, t1, u in pieces:
+        h, u = t1 - t0, np.asarray(u, dtype=float)
+        starts.append((q_a, dq_a))
+        hs.append(h)
+        us.append(u)
+        for s0, s1 in ((0.0, h), (0.0, h / 2), (h / 2, h)):
+            nodes.append(0.5 * (s1 - s0) * _NODES + 0.5 * (s1 + s0))
+            weights.append(0.5 * (s1 - s0) * _WEIGHTS)
+        q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
+    k = len(_NODES)
+    q = np.repeat(state.q.astype(float)[:, None], 3 * k * len(pieces), axis=1)
+    dq = np.zeros_like(q)
+    for i, ((qa0, dqa0), u) in enumerate(zip(starts, us)):
+        s = np.concatenate(nodes[3 * i : 3 * i + 3])
+        columns = np.arange(3 * k * i, 3 * k * (i + 1))
+        q[np.ix_(a, columns)] = qa0[:, None] + dqa0[:, None] * s + 0.5 * u[:, None] * s**2
+        dq[np.ix_(a, columns)] = dqa0[:, None] + u[:, None] * s
+    f, G = model.reduced(q, dq)  # neither depends on q_b, dq_b here
+    f = np.broadcast_to(f, (len(b), q.shape[1]))
+    G = np.broadcast_to(G, G.shape[:2] + (q.shape[1],))
+    q_b, dq_b = state.q[b].astype(float), state.dq[b].astype(float)
+    for i, (h, u) in enumerate(zip(hs, us)):
+        rules = []
+        for r in range(3):
+            j = 3 * i + r
+            cols = slice(j * k, (j + 1) * k)
+            acc = f[:, cols] + np.einsum("rmk,m->rk", G[:, :, cols], u)
+            rules.append((acc @ weights[j], acc @ (weights[j] * (h - nodes[j]))))
+        halves = (rules[1][0] + rules[2][0], rules[1][1] + rules[2][1])
+        if not all(np.abs(x - y).max() <= 1e-14 * (1 + np.abs(y).max()) for x, y in zip(rules[0], halves)):
+            return None
+        dv, dp = halves
+        q_b, dq_b = q_b + dq_b * h + dp, dq_b + dv
+    q_out, dq_out = state.q.astype(float).copy(), state.dq.astype(float).copy()
+    q_out[a], dq_out[a] = q_a, dq_a
+    q_out[b], dq_out[b] = q_b, dq_b
+    return State(q_out, dq_out)
+
+
+def _qa_along(model, state, u, s):
+    """q_a and q_a' at times s (array) of a piece of constant u: quadratics."""
+    a = list(model.active)
+    q_a = state.q[a][:, None] + state.dq[a][:, None] * s + 0.5 * u[:, None] * s**2
+    dq_a = state.dq[a][:, None] + u[:, None] * s
+    return q_a, dq_a
+
+
+def _piece(model, state, h, u):
+    if h <= 0:
+        return state
+    a, b = list(model.active), list(model.passive)
+    q_a1, dq_a1 = state.q[a] + state.dq[a] * h + 0.5 * u * h * h, state.dq[a] + u * h
+    if model.quadrature:
+        dv, dp = _quadratures(model, state, h, u)
+        q_b1 = state.q[b] + state.dq[b] * h + dp
+        dq_b1 = state.dq[b] + dv
+    else:
+        q_b1, dq_b1 = _integrate(model, state, h, u)
+    q, dq = state.q.copy(), state.dq.copy()
+    q[a], dq[a], q[b], dq[b] = q_a1, dq_a1, q_b1, dq_b1
+    return State(q, dq)
+
+
+def _quadratures(model, state, h, u):
+    """int_0^h G u ds and int_0^h (h - s) G u ds for a piece of length h."""
+    return _adaptive(model, state, 0.0, h, h, u, 0)
+
+
+def _adaptive(model, state, s0, s1, h, u, depth):
+    """Composite Gauss-Legendre on [s0, s1], halved until one rule and two half rules agree."""
+    mid = 0.5 * (s0 + s1)
+    whole = _gauss(model, state, s0, s1, h, u)
+    left, right = _gauss(model, state, s0, mid, h, u), _gauss(model, state, mid, s1, h, u)
+    halves = (left[0] + right[0], left[1] + right[1])
+    close = all(np.abs(x - y).max() <= 1e-15 * (1 + np.abs(y).max()) for x, y in zip(whole, halves))
+    if close or depth >= 10:
+        return halves
+    a, b = _adaptive(model, state, s0, mid, h, u, depth + 1), _adaptive(model, state, mid, s1, h, u, depth + 1)
+    return a[0] + b[0], a[1] + b[1]
+
+
+def _gauss(model, state, s0, s1, h, u):
+    """Gauss-Legendre rule on [s0, s1] for the two integrands of the Caplygin quadratures."""
+    s = 0.5 * (s1 - s0) * _NODES + 0.5 * (s1 + s0)
+    w = 0.5 * (s1 - s0) * _WEIGHTS
+    q_a, dq_a = _qa_along(model, state, u, s)
+    q, dq = np.zeros((model.n, len(s))), np.zeros((model.n, len(s)))
+    q[list(model.active)], dq[list(model.active)] = q_a, dq_a  # f~, G~ do not depend on q_b, dq_b
+    f, G = model.reduced(q, dq)
+    acc = np.broadcast_to(f, (len(model.passive), len(s))) + np.einsum(
+        "rmk,m->rk", np.broadcast_to(G, G.shape[:2] + (len(s),)), u
+    )
+    return acc @ w, acc @ (w * (h - s))
+
+
+def _integrate(model, state, h, u):
+    """q_b and q_b' after time h by integrating (9) along the known q_a(t)."""
+    a, b = list(model.active), list(model.passive)
+    r = len(b)
+
+    def rhs(t, y):
+        q_a, dq_a = _qa_along(model, state, u, np.array([t]))
+        q, dq = np.empty(model.n), np.empty(model.n)
+        q[a], dq[a] = q_a[:, 0], dq_a[:, 0]
+        q[b], dq[b] = y[:r], y[r:]
+        f, G = model.reduced(q, dq)
+        return np.concatenate([y[r:], f.reshape(-1) + G.reshape(r, -1) @ u])
+
+    y0 = np.concatenate([state.q[b], state.dq[b]])
+    sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL)
+    if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+        raise IntegrationError(sol.message)
+    return sol.y[:r, -1], sol.y[r:, -1]

@@ -1,0 +1,82 @@
+"""The numeric functions steering and simulation need, compiled once per partition."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy
+
+from eectl.linearization import Linearization
+from eectl.numeric import lambdify
+from eectl.trigform import depends_on, is_zero
+
+
+@dataclass(frozen=True)
+class NumericModel:
+    """Full model (3) and reduced model (8)-(9) of one partition, as numpy functions.
+
+    Coordinates are in the robot's order; ``active`` and ``passive`` index them.
+    """
+
+    n: int
+    m: int
+    active: tuple[int, ...]
+    passive: tuple[int, ...]
+    form: str
+    quadrature: bool  # f~ = f~(q_a, dq_a), G~ = G~(q_a) (triangular or Caplygin): q_b by quadratures
+    caplygin: bool  # moreover f~ = 0
+    G_depends_on_first_active: bool  # False: the velocity change of a cycle does not depend on U1
+    _full: object
+    _reduced: object
+    _det: object
+    det_scale: float
+
+    @classmethod
+    def build(cls, lin: Linearization, form: str, ranges) -> "NumericModel":
+        dyn = lin.dynamics
+        params = dyn.parameters
+        B, h, J = (M.xreplace(params) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
+        f, G = lin.f_tilde.xreplace(params), lin.G_tilde.xreplace(params)
+        det = lin.rank_det.xreplace(params)
+        args = list(dyn.q) + list(dyn.dq)
+        full = lambdify([B, h, J], args)
+        reduced = lambdify([f, G], args)
+        det_f = lambdify([det], dyn.q)
+        coarse = np.meshgrid(*[np.linspace(lo, hi, 9) for lo, hi in ranges], indexing="ij", sparse=True)
+        scale = float(np.nanmax(np.abs(det_f(*coarse)[0]))) or 1.0
+        quadrature = not depends_on(G, lin.q_b) and not depends_on(f, lin.q_b + lin.dq_b)
+        caplygin = quadrature and all(is_zero(x) for x in f)
+        return cls(
+            n=dyn.n, m=dyn.m, active=lin.active, passive=lin.passive, form=form,
+            quadrature=quadrature, caplygin=caplygin,
+            G_depends_on_first_active=depends_on(G, [lin.q_a[0]]),
+            _full=full, _reduced=reduced, _det=det_f, det_scale=scale,
+        )
+
+    def full(self, q, dq):
+        """B (n, n), h = c + e (n,), J (m, n) at one state."""
+        B, h, J = self._full(*q, *dq)
+        return B, h.reshape(-1), J
+
+    def reduced(self, q, dq):
+        """f~ (n-m, ...) and G~ (n-m, m, ...) of (9); q, dq may be arrays of shape (n, ...)."""
+        f, G = self._reduced(*q, *dq)
+        return f.reshape((self.n - self.m,) + f.shape[2:]), G
+
+    def det(self, q):
+        """Determinant of (5), normalized by its largest value over the joint ranges."""
+        return self._det(*q)[0] / self.det_scale
+
+    def feedback(self, q, dq, u):
+        """F of (7) and the full-model accelerations it produces, at one state.
+
+        Solves (4) with q_a'' = u for (F, q_b''), then q'' = B^-1 (J^T F - h) on
+        the full model, independently of the reduced model.
+        """
+        B, h, J = self.full(q, dq)
+        a, b = list(self.active), list(self.passive)
+        M = np.hstack([J.T, -B[:, b]])
+        F_qbdd = np.linalg.solve(M, B[:, a] @ np.asarray(u, dtype=float) + h)
+        F = F_qbdd[: self.m]
+        return F, np.linalg.solve(B, J.T @ F - h)

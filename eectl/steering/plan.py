@@ -1,0 +1,233 @@
+"""The two-phase plan of Sect. 5: phase 1, then rectangular cycles solved for U*.
+
+Each cycle i takes q_b from its state to targets (p_i, v_i) interpolated
+between the state after phase 1 and the goal (q_b^d, 0).  For a Caplygin
+model whose G~ does not depend on q_a1 (the PPR) the velocity change of a
+cycle depends on U2 alone: U2* is a root of a scalar function (Fig. 4) and,
+with U2* fixed, q_b after the cycle is affine in U1, so U1* follows exactly
+(Sect. 6, steps 1-2).  Otherwise (drift, or G~ depending on q_a1) the map
+eta: U -> (P_b, V_b) of Sect. 5 is inverted numerically by bounded least
+squares on a shooting integration.  When one cycle cannot do it within
+|U_i| <= U_max, k cycles share the change; when q_b' = 0 already, two cycles
+with velocity changes of equal size and opposite sign (and coasting cycles
+between them if needed) do it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, least_squares
+
+from eectl.errors import UnreachableGoalError
+from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
+from eectl.steering.model import NumericModel
+from eectl.steering.phase1 import phase1_pieces
+
+#: Most cycles tried before a goal is declared unreachable.
+MAX_CYCLES = 12
+#: Tolerance on q_b and q_b' at the end of the plan (reduced model).
+PLAN_TOL = 1e-11
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A piece of constant auxiliary input u of (8) (in the order of the active coordinates)."""
+
+    t0: float
+    t1: float
+    u: tuple[float, ...]
+    phase: int
+
+
+@dataclass(frozen=True)
+class Cycle:
+    t0: float
+    duration: float
+    U: tuple[float, float]
+    velocity_change: float
+    position_change: float
+
+
+@dataclass(frozen=True)
+class Plan:
+    segments: tuple[Segment, ...]
+    cycles: tuple[Cycle, ...]
+    phase1_time: float
+    total_time: float
+    after_phase1: State
+    predicted: State  # end state of the reduced model
+    margin: float  # smallest |det (5)| / max |det (5)| along the planned path
+
+
+def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain) -> Plan:
+    """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2)."""
+    a, b = list(model.active), list(model.passive)
+    goal_q = np.asarray(goal_q, dtype=float)
+    p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
+    after1 = propagate(model, start, p1)
+    after1 = State(np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq))
+    T1 = p1[-1][1] if p1 else 0.0
+    segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
+    amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float))
+    cycles, state, t = [], after1, T1
+    for U in amplitudes:
+        end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
+        cycles.append(Cycle(t, cycle_time, tuple(float(x) for x in U),
+                            float(end.dq[b][0] - state.dq[b][0]), float(end.q[b][0] - state.q[b][0])))
+        segments += [Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)]
+        state, t = end, t + cycle_time
+    return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, _margin(model, start, segments))
+
+
+def _cycles(model, state, p_goal, delta, U_max):
+    """Amplitudes of the cycles taking (q_b, q_b') to (p_goal, 0), or UnreachableGoalError."""
+    b = model.passive[0]
+    p0, v0 = state.q[b], state.dq[b]
+    if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
+        return []
+    for k in range(1, MAX_CYCLES + 1):
+        if abs(v0) <= PLAN_TOL and _sequential(model):
+            amplitudes = _rest_to_rest(model, state, p_goal, delta, U_max, k)
+        else:
+            amplitudes = _interpolated(model, state, p_goal, delta, U_max, k)
+        if amplitudes is not None:
+            return amplitudes
+    raise UnreachableGoalError(
+        f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {MAX_CYCLES} cycles of {4 * delta:g} s "
+        f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer --cycle-time or larger --max-accel"
+    )
+
+
+def _interpolated(model, state, p_goal, delta, U_max, k):
+    """k cycles whose targets split the changes of q_b and q_b' into equal parts."""
+    b = model.passive[0]
+    p0, v0 = state.q[b], state.dq[b]
+    out = []
+    for i in range(1, k + 1):
+        target = (p0 + (p_goal - p0) * i / k, v0 * (1 - i / k))
+        U = solve_cycle(model, state, delta, U_max, target)
+        if U is None:
+            return None
+        state = propagate(model, state, cycle_pieces(delta, U))
+        out.append(U)
+    return out
+
+
+def _rest_to_rest(model, state, p_goal, delta, U_max, k):
+    """q_b' = 0 at the start: a cycle gives velocity w, k - 2 cycles coast, a cycle removes w.
+
+    With U1 = 0 in both end cycles, the final q_b is a function of the first
+    cycle's U2 alone; its root is found by bracketing.
+    """
+    if k < 2:
+        return None
+    b = model.passive[0]
+
+    def run(U2):
+        first = (0.0, U2)
+        s = propagate(model, state, cycle_pieces(delta, first))
+        for _ in range(k - 2):
+            s = propagate(model, s, cycle_pieces(delta, (0.0, 0.0)))
+        last = _velocity_root(model, s, delta, U_max, 0.0, U1=0.0)
+        if last is None:
+            return None, None
+        end = propagate(model, s, cycle_pieces(delta, (0.0, last)))
+        return [first] + [(0.0, 0.0)] * (k - 2) + [(0.0, last)], end.q[b] - p_goal
+
+    grid = np.linspace(-U_max[1], U_max[1], 17)
+    values = [run(U2)[1] for U2 in grid]
+    roots = []
+    for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:]):
+        if f0 is not None and f1 is not None and np.sign(f0) != np.sign(f1) and f0 != 0:
+            roots.append(brentq(lambda x: run(x)[1], x0, x1, xtol=1e-15, rtol=1e-15))
+    for U2 in sorted(roots, key=abs):
+        amplitudes, error = run(U2)
+        if amplitudes is not None and abs(error) <= PLAN_TOL and abs(U2) > 0:
+            return amplitudes
+    return None
+
+
+def solve_cycle(model, state, delta, U_max, target):
+    """U = (U1, U2) with |U_i| <= U_max_i taking (q_b, q_b') of ``state`` to ``target`` in one cycle."""
+    if _sequential(model):
+        return _solve_sequential(model, state, delta, U_max, target)
+    return _solve_shooting(model, state, delta, U_max, target)
+
+
+def _sequential(model):
+    """Whether a cycle's velocity change depends on U2 alone (Caplygin, G~ free of q_a1)."""
+    return model.caplygin and not model.G_depends_on_first_active
+
+
+def _solve_sequential(model, state, delta, U_max, target):
+    """Sect. 6: U2* from the velocity change, then U1* from the position (affine in U1)."""
+    b = model.passive[0]
+    U2 = _velocity_root(model, state, delta, U_max, target[1], U1=0.0)
+    if U2 is None:
+        return None
+    p = [propagate(model, state, cycle_pieces(delta, (U1, U2))).q[b] - target[0] for U1 in (0.0, 1.0)]
+    if abs(p[1] - p[0]) <= 1e-14:
+        return None  # U1 does not move q_b (e.g. U2 = 0): no solution in this class
+    U1 = -p[0] / (p[1] - p[0])
+    if abs(U1) > U_max[0]:
+        return None
+    end = propagate(model, state, cycle_pieces(delta, (U1, U2)))
+    if abs(end.q[b] - target[0]) > PLAN_TOL or abs(end.dq[b] - target[1]) > PLAN_TOL:
+        return None
+    return (float(U1), float(U2))
+
+
+def _velocity_root(model, state, delta, U_max, v_target, U1):
+    """The U2 of smallest size, |U2| <= U_max_2, whose cycle ends with q_b' = v_target."""
+    b = model.passive[0]
+
+    def excess(U2):
+        return propagate(model, state, cycle_pieces(delta, (U1, U2))).dq[b] - v_target
+
+    grid = np.linspace(-U_max[1], U_max[1], 17)
+    values = np.array([excess(x) for x in grid])
+    roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
+    roots += [
+        brentq(excess, x0, x1, xtol=1e-15, rtol=1e-15)
+        for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:])
+        if f0 * f1 < 0
+    ]
+    return float(min(roots, key=abs)) if roots else None
+
+
+def _solve_shooting(model, state, delta, U_max, target):
+    """eta(U) = target by bounded least squares, from the first of several starts that converges."""
+    b = model.passive[0]
+
+    def residual(U):
+        try:
+            end = propagate(model, state, cycle_pieces(delta, U))
+        except IntegrationError:
+            return np.array([1e3, 1e3])  # the cycle runs into the singular set of (7)
+        return np.array([end.q[b] - target[0], end.dq[b] - target[1]])
+
+    for s1, s2 in [(0.3, 0.3), (-0.3, 0.3), (0.3, -0.3), (-0.3, -0.3), (0.7, 0.7), (-0.7, 0.7), (0.7, -0.7), (-0.7, -0.7)]:
+        x0 = np.array([s1, s2]) * U_max
+        fit = least_squares(residual, x0, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        if np.abs(fit.fun).max() <= PLAN_TOL:
+            return (float(fit.x[0]), float(fit.x[1]))
+    return None
+
+
+def _margin(model, start, segments):
+    """Smallest normalized |det (5)| on the planned q_a path (q_b held at its start value)."""
+    a = list(model.active)
+    q, dq = start.q.astype(float).copy(), start.dq.astype(float).copy()
+    worst = float(abs(model.det(q)))
+    for seg in segments:
+        u = np.asarray(seg.u)
+        s = np.linspace(0.0, seg.t1 - seg.t0, 9)
+        q_a = q[a][:, None] + dq[a][:, None] * s + 0.5 * u[:, None] * s**2
+        path = np.repeat(q[:, None], len(s), axis=1)
+        path[a] = q_a
+        worst = min(worst, float(np.abs(model.det(path)).min()))
+        h = seg.t1 - seg.t0
+        q[a], dq[a] = q[a] + dq[a] * h + 0.5 * u * h * h, dq[a] + u * h
+    return worst
