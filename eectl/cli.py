@@ -68,6 +68,41 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, as_json):
     click.echo(dumps_json(doc).rstrip("\n") if as_json else analysis_summary(doc))
 
 
+def _numbers(ctx, param, value):
+    if value is None:
+        return None
+    try:
+        return tuple(float(v) for v in value.split(","))
+    except ValueError:
+        raise click.BadParameter("expected comma-separated numbers, e.g. 0,0.5,0") from None
+
+
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--start", callback=_numbers, help="q at the start, comma-separated (default [steer].start or zeros).")
+@click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
+@click.option("--goal", callback=_numbers, help="q at the goal, reached with q' = 0 (default [steer].goal).")
+@click.option("--passive", callback=_names, help="Passive coordinates q_b (default [steer].passive, else chosen).")
+@click.option("--cycle-time", type=float, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s).")
+@click.option("--max-accel", callback=_numbers, help="Bounds on the cycle amplitudes |U_i| (default 1 each).")
+@click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
+@click.option("--dt", type=float, help="Sampling step of trajectory.csv (default 0.01 s).")
+@click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), help="Output folder (default reports/<name>/).")
+@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
+@click.option("--json", "as_json", is_flag=True, help="Print steer.json instead of a summary.")
+@reports_errors
+def steer(robot_file, out, no_cache, as_json, **given):
+    """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model."""
+    from eectl.files import dumps_json
+    from eectl.pipeline import cached_steer
+    from eectl.text import steer_summary
+
+    doc, csv = cached_steer(robot_file, use_cache=not no_cache, progress=_progress, **given)
+    _write(out or Path("reports") / doc["robot"].lower(), {"steer.json": dumps_json(doc), "trajectory.csv": csv})
+    click.echo(dumps_json(doc).rstrip("\n") if as_json else steer_summary(doc))
+
+
 def _write(folder: Path, files: dict) -> None:
     """Write each output file atomically; an unwritable folder is bad input (exit 2)."""
     from eectl.files import atomic_write_bytes

@@ -49,6 +49,7 @@ class Dynamics:
     p: sympy.ImmutableMatrix
     J: sympy.ImmutableMatrix
     potential: sympy.Expr
+    points: tuple  # planar chains: (x, y) of the base, of each link's origin (after its joint) and of the tip
     parameters: dict
     first_joint_angle: sympy.Expr | None  # Remark 1: angle of link 1 if joint 1 is revolute
 
@@ -90,9 +91,9 @@ def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
 
     q = tuple(coordinate_symbol(name) for name in robot.coordinates)
     dq = tuple(velocity_symbol(name) for name in robot.coordinates)
-    first_angle = None
+    first_angle, points = None, ()
     if robot.joints is not None:
-        B, U, p, first_angle = _chain_model(robot, q, fix)
+        B, U, p, first_angle, points = _chain_model(robot, q, fix)
     else:
         model = robot.explicit
         B = sympy.Matrix(model.inertia).applyfunc(fix)
@@ -114,6 +115,7 @@ def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
         p=sympy.ImmutableMatrix(p),
         J=sympy.ImmutableMatrix(J),
         potential=U,
+        points=points,
         parameters=kept,
         first_joint_angle=first_angle,
     )
@@ -166,6 +168,8 @@ def _chain_model(robot, q, fix):
     U = sympy.Integer(0)
     g = fix(robot.gravity)
     first_angle = None
+    base = (fix(robot.base[0]), fix(robot.base[1]))
+    points = [base]
     for i, joint in enumerate(robot.joints):
         link = joint.link
         axis = fix(joint.axis)
@@ -189,9 +193,12 @@ def _chain_model(robot, q, fix):
         if robot.plane == "vertical":
             U += mass * g * (fix(robot.base[1]) + com.xy()[1])
         joint_pos = origin + _PlanarVector([(fix(link.length), theta)])
+        x, y = origin.xy()
+        points.append((base[0] + x, base[1] + y))
     x, y = joint_pos.xy()
-    p = sympy.Matrix([fix(robot.base[0]) + x, fix(robot.base[1]) + y])
-    return B.applyfunc(sympy.expand), U, p, first_angle
+    points.append((base[0] + x, base[1] + y))
+    p = sympy.Matrix([base[0] + x, base[1] + y])
+    return B.applyfunc(sympy.expand), U, p, first_angle, tuple(points)
 
 
 def _coriolis(B, q, dq):

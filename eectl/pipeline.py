@@ -36,3 +36,26 @@ def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=l
     else:
         progress("analysis read from the cache")
     return {**doc, "robot_file": str(path)}
+
+
+def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given):
+    """(steer.json document, trajectory.csv text) for a robot file, from the cache when possible."""
+    from dataclasses import asdict
+
+    from eectl.robot import load_robot
+    from eectl.steering.run import resolve_options, run_steer
+
+    content = read_robot_bytes(path)
+    robot = load_robot(path)
+    options = resolve_options(robot, **given)
+    cache = Cache(enabled=use_cache)
+    key = cache.key("steer", content, asdict(options))
+    entry = cache.get(key)
+    if entry is None:
+        analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
+        doc, csv = run_steer(robot, analysis, options, progress)
+        entry = {"steer": doc, "trajectory_csv": csv}
+        cache.put(key, entry)
+    else:
+        progress("plan read from the cache")
+    return {**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"]

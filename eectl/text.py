@@ -79,3 +79,32 @@ def _rows(rows) -> str:
 def _column(col) -> str:
     flat = [x[0] if isinstance(x, list) else x for x in col]
     return "[" + "; ".join(flat) + "]"
+
+
+def steer_summary(doc: dict) -> str:
+    """The stdout summary of `eectl steer`."""
+    names = doc["coordinates"]
+    fmt = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
+    lines = [
+        f"{doc['robot']}: from q = {fmt(doc['start']['q'])}, q' = {fmt(doc['start']['qd'])} "
+        f"to q = {fmt(doc['goal']['q'])} at rest",
+        f"  passive q_b = ({', '.join(doc['passive'])}), form {FORM_NAMES[doc['form']]}: "
+        f"{doc['partition_choice']['reason']}",
+        f"  phase 1: {doc['phase1_time']:.6g} s (time-optimal bang-bang, |u_i| <= "
+        f"{', '.join(f'{g:g}' for g in doc['options']['phase1_gain'])})",
+    ]
+    for i, c in enumerate(doc["cycles"], 1):
+        lines.append(
+            f"  cycle {i}: U = ({c['U'][0]:.6g}, {c['U'][1]:.6g}), {c['duration']:g} s, "
+            f"change of {doc['passive'][0]}: {c['position_change']:.6g}, of d{doc['passive'][0]}: {c['velocity_change']:.6g}"
+        )
+    if not doc["cycles"]:
+        lines.append("  phase 2: not needed")
+    lines += [
+        f"  total time {doc['total_time']:.6g} s",
+        f"  reached on the full model (3): q = {fmt(doc['final_state']['q'])}, q' = {fmt(doc['final_state']['qd'])}",
+        f"  final error {doc['final_error']:.3g}, largest |F| {doc['max_force']:.6g} N",
+        f"  plan {1000 * doc['timing']['plan_s']:.1f} ms, verification {1000 * doc['timing']['verify_s']:.0f} ms",
+    ]
+    del names
+    return "\n".join(lines)

@@ -10,7 +10,8 @@ eta: U -> (P_b, V_b) of Sect. 5 is inverted numerically by bounded least
 squares on a shooting integration.  When one cycle cannot do it within
 |U_i| <= U_max, k cycles share the change; when q_b' = 0 already, two cycles
 with velocity changes of equal size and opposite sign (and coasting cycles
-between them if needed) do it.
+between them if needed) do it; a velocity too large for one cycle is first
+removed by several cycles, then the rest-to-rest move follows.
 """
 
 from __future__ import annotations
@@ -25,8 +26,6 @@ from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagat
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 
-#: Most cycles tried before a goal is declared unreachable.
-MAX_CYCLES = 12
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
 
@@ -61,7 +60,8 @@ class Plan:
     margin: float  # smallest |det (5)| / max |det (5)| along the planned path
 
 
-def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain) -> Plan:
+def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain,
+         max_cycles: int = 12) -> Plan:
     """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2)."""
     a, b = list(model.active), list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
@@ -70,7 +70,7 @@ def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel
     after1 = State(np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq))
     T1 = p1[-1][1] if p1 else 0.0
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
-    amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float))
+    amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
     cycles, state, t = [], after1, T1
     for U in amplitudes:
         end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
@@ -81,21 +81,24 @@ def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, _margin(model, start, segments))
 
 
-def _cycles(model, state, p_goal, delta, U_max):
+def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     """Amplitudes of the cycles taking (q_b, q_b') to (p_goal, 0), or UnreachableGoalError."""
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
         return []
-    for k in range(1, MAX_CYCLES + 1):
-        if abs(v0) <= PLAN_TOL and _sequential(model):
-            amplitudes = _rest_to_rest(model, state, p_goal, delta, U_max, k)
-        else:
-            amplitudes = _interpolated(model, state, p_goal, delta, U_max, k)
-        if amplitudes is not None:
+    if _sequential(model):
+        attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] if abs(v0) > PLAN_TOL else []
+        attempts += [lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
+                     for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)]
+    else:
+        attempts = [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(1, max_cycles + 1)]
+    for attempt in attempts:
+        amplitudes = attempt()
+        if amplitudes is not None and len(amplitudes) <= max_cycles:
             return amplitudes
     raise UnreachableGoalError(
-        f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {MAX_CYCLES} cycles of {4 * delta:g} s "
+        f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {max_cycles} cycles of {4 * delta:g} s "
         f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer --cycle-time or larger --max-accel"
     )
 
@@ -113,6 +116,26 @@ def _interpolated(model, state, p_goal, delta, U_max, k):
         state = propagate(model, state, cycle_pieces(delta, U))
         out.append(U)
     return out
+
+
+def _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles):
+    """j cycles (U1 = 0) that share the velocity change -q_b', then a rest-to-rest move."""
+    b = model.passive[0]
+    v0 = state.dq[b]
+    out = []
+    for i in range(1, j + 1):
+        U2 = _velocity_root(model, state, delta, U_max, v0 * (1 - i / j), U1=0.0)
+        if U2 is None:
+            return None
+        out.append((0.0, U2))
+        state = propagate(model, state, cycle_pieces(delta, (0.0, U2)))
+    if abs(state.q[b] - p_goal) <= PLAN_TOL:
+        return out
+    for k in range(2, max_cycles - j + 1):
+        rest = _rest_to_rest(model, state, p_goal, delta, U_max, k)
+        if rest is not None:
+            return out + rest
+    return None
 
 
 def _rest_to_rest(model, state, p_goal, delta, U_max, k):
@@ -210,7 +233,7 @@ def _solve_shooting(model, state, delta, U_max, target):
 
     for s1, s2 in [(0.3, 0.3), (-0.3, 0.3), (0.3, -0.3), (-0.3, -0.3), (0.7, 0.7), (-0.7, 0.7), (0.7, -0.7), (-0.7, -0.7)]:
         x0 = np.array([s1, s2]) * U_max
-        fit = least_squares(residual, x0, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        fit = least_squares(residual, x0, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100)
         if np.abs(fit.fun).max() <= PLAN_TOL:
             return (float(fit.x[0]), float(fit.x[1]))
     return None

@@ -1,0 +1,281 @@
+"""`eectl steer`: choose the partition, plan, verify on the full model, build steer.json."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from eectl import __version__
+from eectl.dynamics import derive
+from eectl.errors import BadInputError, ComputationError, SingularConfigurationError, UnreachableGoalError
+from eectl.linearization import linearize
+from eectl.robot import Robot
+from eectl.simulation import simulate
+from eectl.steering.cycle import State, cycle_pieces, propagate
+from eectl.steering.model import NumericModel
+from eectl.steering.plan import plan
+
+#: Largest distance of the full model's end state from the goal for a plan to count as a success.
+GOAL_TOL = 1e-6
+#: Smallest normalized |det (5)| accepted at the start and at the goal.
+SINGULAR_TOL = 1e-6
+FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
+
+
+@dataclass(frozen=True)
+class SteerOptions:
+    """Everything that changes the result of `eectl steer` (resolved from the CLI and [steer])."""
+
+    start: tuple[float, ...]
+    start_velocity: tuple[float, ...]
+    goal: tuple[float, ...]
+    passive: tuple[str, ...] | None
+    cycle_time: float
+    max_accel: tuple[float, ...]
+    phase1_gain: tuple[float, ...]
+    dt: float = 0.01
+    fastest: bool = False
+
+
+def resolve_options(robot: Robot, **given) -> SteerOptions:
+    """Command-line values over the file's [steer] table over the defaults; checks lengths.
+
+    A --start given without --start-velocity starts at rest: the file's
+    start_velocity belongs to the file's start.
+    """
+    n, m, d = robot.n, robot.m, robot.steer
+
+    def pick(name, default):
+        value = given.get(name)
+        return value if value is not None else (getattr(d, name) if getattr(d, name) is not None else default)
+
+    if given.get("start") is not None and given.get("start_velocity") is None:
+        given = {**given, "start_velocity": (0.0,) * n}  # the file's start velocity goes with its start
+    goal = pick("goal", None)
+    if goal is None:
+        raise BadInputError("--goal: no goal given, and the robot file has no [steer].goal")
+    max_accel = pick("max_accel", (1.0,) * m)
+    options = SteerOptions(
+        start=tuple(pick("start", (0.0,) * n)),
+        start_velocity=tuple(pick("start_velocity", (0.0,) * n)),
+        goal=tuple(goal),
+        passive=pick("passive", None),
+        cycle_time=float(pick("cycle_time", 8.0)),
+        max_accel=tuple(max_accel),
+        phase1_gain=tuple(pick("phase1_gain", max_accel)),
+        dt=float(given.get("dt") or 0.01),
+        fastest=bool(given.get("fastest")),
+    )
+    for name, length in [("start", n), ("start_velocity", n), ("goal", n), ("max_accel", m), ("phase1_gain", m)]:
+        value = getattr(options, name)
+        if len(value) != length:
+            raise BadInputError(f"--{name.replace('_', '-')}: expected {length} values, got {len(value)}")
+        if not all(np.isfinite(value)):
+            raise BadInputError(f"--{name.replace('_', '-')}: values must be finite")
+    for name in ("max_accel", "phase1_gain"):
+        if min(getattr(options, name)) <= 0:
+            raise BadInputError(f"--{name.replace('_', '-')}: values must be positive")
+    if options.cycle_time <= 0 or options.dt <= 0:
+        raise BadInputError("--cycle-time and --dt must be positive")
+    if options.cycle_time / options.dt > 1e6 or options.cycle_time > 1e4:
+        raise BadInputError("--cycle-time / --dt: more than 10^6 samples per cycle (or a cycle over 10^4 s) is refused")
+    if options.passive is not None:
+        unknown = [p for p in options.passive if p not in robot.coordinates]
+        if unknown or len(set(options.passive)) != n - m or len(options.passive) != n - m:
+            raise BadInputError(
+                f"--passive: expected {n - m} distinct names among {', '.join(robot.coordinates)}"
+            )
+    return options
+
+
+def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lambda message: None):
+    """Plan and verify; return (the steer.json document, the trajectory.csv text)."""
+    n, m = robot.n, robot.m
+    if n - m != 1 or m != 2:
+        raise ComputationError(
+            f"phase 2 (rectangular cycles) is implemented for m = 2 and one degree of redundancy; "
+            f"this robot has n = {n}, m = {m}"
+        )
+    progress(f"building the numeric models of {robot.name}")
+    t_model = time.perf_counter()
+    dyn = derive(robot)
+    candidates = _candidates(robot, analysis, options)
+    models = {}
+    for names, form in candidates:
+        passive = tuple(robot.coordinates.index(x) for x in names)
+        models[names] = NumericModel.build(linearize(dyn, passive), form, robot.ranges)
+    model_s = time.perf_counter() - t_model
+
+    progress("planning")
+    t_plan = time.perf_counter()
+    start = State(np.array(options.start, float), np.array(options.start_velocity, float))
+    tried, plans, failures = [], {}, []
+    for names, form in candidates:
+        if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
+            break  # a plan in a preferred form exists: less special forms are not tried
+        model = models[names]
+        problem = _singular(model, start.q, options.goal, names)
+        if problem is None:
+            try:
+                plans[names] = _plan(model, start, options)
+            except UnreachableGoalError as error:
+                problem = str(error)
+        tried.append({"passive": list(names), "form": form,
+                      "margin": plans[names][0].margin if names in plans else None, "problem": problem})
+        if problem:
+            failures.append((names, problem))
+    if not plans:
+        names, problem = failures[-1]
+        error = SingularConfigurationError if "singular" in problem else UnreachableGoalError
+        raise error(f"q_b = ({', '.join(names)}): {problem}" if len(failures) == 1 else
+                    "no partition gives a plan: " + "; ".join(f"q_b = ({', '.join(x)}): {p}" for x, p in failures))
+    chosen = min(plans, key=lambda k: (FORM_PREFERENCE[dict(candidates)[k]], -plans[k][0].margin))
+    the_plan, cycle_time = plans[chosen]
+    model = models[chosen]
+    plan_s = time.perf_counter() - t_plan
+
+    progress("verifying the plan on the full model (3)")
+    t_verify = time.perf_counter()
+    trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt)
+    verify_s = time.perf_counter() - t_verify
+    goal = np.array(options.goal, float)
+    error = float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
+    if not error <= GOAL_TOL:
+        raise ComputationError(
+            f"the plan misses the goal on the full model by {error:.3g} (more than {GOAL_TOL:g}); "
+            "the reduced model predicted "
+            f"{np.linalg.norm(np.concatenate([the_plan.predicted.q - goal, the_plan.predicted.dq])):.3g}"
+        )
+    doc = _document(robot, analysis, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
+                    cycle_time, trajectory, error, {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s})
+    return doc, _csv(robot, trajectory)
+
+
+def _candidates(robot, analysis, options):
+    """(passive names, form) of the admissible partitions to try, preferred forms first."""
+    parts = [p for p in analysis["partitions"] if p["admissible"]]
+    if options.passive is not None:
+        parts = [p for p in parts if sorted(p["passive"]) == sorted(options.passive)]
+        if not parts:
+            raise ComputationError(f"q_b = ({', '.join(options.passive)}): the rank condition (5) fails everywhere")
+    parts.sort(key=lambda p: FORM_PREFERENCE[p["form"]])
+    return [(tuple(p["passive"]), p["form"]) for p in parts]
+
+
+def _singular(model, q0, goal, names):
+    for label, q in (("start", q0), ("goal", np.array(goal, float))):
+        value = float(abs(model.det(q)))
+        if value <= SINGULAR_TOL:
+            return (f"the {label} q = {np.round(q, 6).tolist()} is on the singular set of (5) for this "
+                    f"partition (normalized |det| = {value:.2g}): the feedback (7) is undefined there")
+    return None
+
+
+def _plan(model, start, options):
+    """The plan, and the cycle time it uses (the shortest feasible one with --fastest)."""
+    args = (options.goal, options.max_accel, options.phase1_gain)
+    if not options.fastest:
+        return plan(model, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain), options.cycle_time
+    return _fastest(model, start, *args, options.cycle_time)
+
+
+def _fastest(model, start, goal, max_accel, phase1_gain, cycle_time):
+    """Bisection on the cycle time for the shortest one whose plan needs the fewest cycles."""
+    def feasible(T):
+        try:
+            p = plan(model, start, goal, T, max_accel, phase1_gain, max_cycles=2)
+        except UnreachableGoalError:
+            return None
+        return p if len(p.cycles) <= 2 else None
+
+    hi = cycle_time
+    best = feasible(hi)
+    while best is None and hi < 64 * cycle_time:
+        hi *= 2
+        best = feasible(hi)
+    if best is None:
+        raise UnreachableGoalError(f"no cycle time up to {hi:g} s reaches the goal in at most two cycles")
+    fewest = len(best.cycles)
+    lo = 0.0
+    while hi - lo > 1e-4 * hi:
+        mid = 0.5 * (lo + hi)
+        p = feasible(mid)
+        if p is not None and len(p.cycles) <= fewest:
+            hi, best = mid, p
+        else:
+            lo = mid
+    return best, hi
+
+
+def _document(robot, analysis, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error, timing):
+    names = robot.coordinates
+    a = [names[i] for i in model.active]
+    chosen_reason = (
+        "given (--passive or [steer].passive)" if options.passive is not None else
+        f"{form} form preferred, then the largest smallest |det (5)| along the planned path "
+        f"(normalized by its largest value over the joint ranges)"
+    )
+    return {
+        "eectl_version": __version__,
+        "robot": robot.name,
+        "robot_file": robot.path,
+        "content_hash": robot.content_hash,
+        "coordinates": list(names),
+        "active": a,
+        "passive": list(passive),
+        "form": form,
+        "partition_choice": {"chosen": list(passive), "reason": chosen_reason, "candidates": tried},
+        "options": {**asdict(options), "cycle_time_used": cycle_time},
+        "start": {"q": list(options.start), "qd": list(options.start_velocity)},
+        "goal": {"q": list(options.goal), "qd": [0.0] * robot.n},
+        "segments": [asdict(s) | {"u": list(s.u)} for s in the_plan.segments],
+        "cycles": [_cycle_entry(model, names, c) for c in the_plan.cycles],
+        "phase1_time": the_plan.phase1_time,
+        "total_time": the_plan.total_time,
+        "after_phase1": {"q": the_plan.after_phase1.q.tolist(), "qd": the_plan.after_phase1.dq.tolist()},
+        "predicted_final_state": {"q": the_plan.predicted.q.tolist(), "qd": the_plan.predicted.dq.tolist()},
+        "final_state": {"q": trajectory.final_q.tolist(), "qd": trajectory.final_dq.tolist()},
+        "final_error": error,
+        "max_force": trajectory.max_force,
+        "min_normalized_det": trajectory.min_det,
+        "velocity_change_curve": _velocity_curve(model, the_plan, cycle_time, options.max_accel),
+        "timing": timing,
+    }
+
+
+def _cycle_entry(model, names, c):
+    delta = c.duration / 4
+    a1, a2 = (names[i] for i in model.active)
+    d1, d2 = c.U[0] * delta**2 / 4, c.U[1] * delta**2 / 4  # side lengths: U (delta/2)^2
+    return {
+        "t0": c.t0, "duration": c.duration, "U": list(c.U),
+        "velocity_change": c.velocity_change, "position_change": c.position_change,
+        "sides": {a1: d1, a2: d2},
+    }
+
+
+def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
+    """Fig. 4: the change of q_b' after one cycle against U2 (U1 of the first cycle), from its start."""
+    if not the_plan.cycles:
+        return None
+    b = model.passive[0]
+    first = the_plan.cycles[0]
+    state = the_plan.after_phase1
+    U2 = np.linspace(-max_accel[1], max_accel[1], samples)
+    change = []
+    for x in U2:
+        end = propagate(model, state, cycle_pieces(cycle_time / 4, (first.U[0], x)))
+        change.append(float(end.dq[b] - state.dq[b]))
+    return {"U1": first.U[0], "U2": U2.tolist(), "velocity_change": change, "U2_star": first.U[1]}
+
+
+def _csv(robot, trajectory) -> str:
+    names = robot.coordinates
+    header = ["t", *names, *("d" + x for x in names), *(f"u{i + 1}" for i in range(robot.m)), "Fx", "Fy"]
+    lines = [",".join(header)]
+    table = np.column_stack([trajectory.t, trajectory.q, trajectory.dq, trajectory.u, trajectory.F])
+    for row in table:
+        lines.append(",".join(f"{x:.12g}" for x in row))
+    return "\n".join(lines) + "\n"

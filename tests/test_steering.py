@@ -1,0 +1,200 @@
+"""Steering, Sect. 5-6: phase 1 in closed form, cycles, plans, full-model verification."""
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from eectl.errors import ComputationError, SingularConfigurationError, UnreachableGoalError
+from eectl.forms import classify
+from eectl.linearization import linearize
+from eectl.pipeline import cached_steer
+from eectl.robot import load_robot
+from eectl.steering.cycle import State, cycle_pieces, propagate
+from eectl.steering.model import NumericModel
+from eectl.steering.phase1 import bang_bang, phase1_pieces
+from eectl.steering.plan import plan
+
+ROOT = Path(__file__).resolve().parent.parent
+REFERENCE = tomllib.loads((ROOT / "tests" / "data" / "paper_reference.toml").read_text())
+
+
+def _model(dynamics, name, passive):
+    lin = linearize(dynamics(name), passive)
+    robot = load_robot(ROOT / "robots" / f"{name}.toml")
+    return NumericModel.build(lin, classify(lin).form, robot.ranges)
+
+
+# ---------------------------------------------------------------------------- phase 1
+
+
+@pytest.mark.parametrize("e,v,gamma", [(1.0, 0.0, 1.0), (-0.7, 0.3, 0.5), (0.2, 1.5, 2.0), (0.0, -0.4, 1.0)])
+def test_bang_bang_reaches_the_origin_in_the_time_optimal_time(e, v, gamma):
+    pieces = bang_bang(e, v, gamma)
+    x, w = e, v
+    for duration, u in pieces:  # exact double-integrator steps
+        assert abs(u) == gamma and duration >= 0
+        x, w = x + w * duration + 0.5 * u * duration**2, w + u * duration
+    assert abs(x) < 1e-12 and abs(w) < 1e-12
+    # minimum time of x'' = u, |u| <= gamma, from (e, v) to rest at 0 (Pontryagin):
+    sigma = e + v * abs(v) / (2 * gamma)
+    s = math.copysign(1.0, sigma) if sigma else -math.copysign(1.0, v)
+    t_min = (s * v + 2 * math.sqrt(s * gamma * e + v * v / 2)) / gamma
+    assert sum(d for d, _ in pieces) == pytest.approx(t_min, rel=1e-12)
+
+
+def test_printed_switching_function_30_differs_from_the_time_optimal_curve():
+    """(30) switches on e = -2 gamma v|v|, the time-optimal curve is e = -v|v|/(2 gamma): equal only for gamma = 1/2."""
+    for gamma in (0.25, 1.0, 2.0):
+        v = 0.8
+        assert -2 * gamma * v * abs(v) != pytest.approx(-v * abs(v) / (2 * gamma))
+    gamma = 0.5
+    assert -2 * gamma * 0.8 * 0.8 == pytest.approx(-0.8 * 0.8 / (2 * gamma))
+
+
+def test_phase1_moves_every_active_coordinate_at_once():
+    pieces = phase1_pieces([0.3, 0.4], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0])
+    assert pieces[-1][1] == pytest.approx(2 * math.sqrt(0.4))  # the slower coordinate
+    assert pieces[0][2] == (-1.0, -1.0)
+
+
+# ---------------------------------------------------------------------------- cycles
+
+
+@pytest.mark.parametrize("name,passive", [("ppr", (1,)), ("ppr", (0,)), ("prr", (0,))])
+def test_cycle_quadratures_agree_with_an_independent_integration(dynamics, name, passive):
+    """q_b after one cycle by the quadratures of cycle.py against solve_ivp on (9) directly."""
+    model = _model(dynamics, name, passive)
+    start = State(np.array([0.1, 0.4, 0.5]), np.array([0.0, 0.0, 0.0]))
+    b = model.passive[0]
+    start.dq[b] = 0.05
+    U = (-0.3, 0.5)  # q3 from 0.5 to 1.0: away from the singular sets of all three models
+    end = propagate(model, start, cycle_pieces(2.0, U))
+    q, dq = start.q.copy(), start.dq.copy()
+    for t0, t1, u in cycle_pieces(2.0, U):
+        u = np.array(u)
+
+        def rhs(t, y, u=u):
+            f, G = model.reduced(y[:3], y[3:])
+            qdd = np.zeros(3)
+            qdd[list(model.active)] = u
+            qdd[b] = f[0] + G[0] @ u
+            return np.concatenate([y[3:], qdd])
+
+        sol = solve_ivp(rhs, (t0, t1), np.concatenate([q, dq]), method="Radau", rtol=1e-12, atol=1e-14)
+        q, dq = sol.y[:3, -1], sol.y[3:, -1]
+    assert np.allclose(end.q, q, atol=1e-9) and np.allclose(end.dq, dq, atol=1e-9)
+    # the rectangle closes in q_a
+    assert np.allclose(end.q[list(model.active)], start.q[list(model.active)], atol=1e-14)
+
+
+# ---------------------------------------------------------------------------- plans
+
+
+def _verified(path, **given):
+    doc, csv = cached_steer(path, use_cache=False, **given)
+    assert doc["final_error"] <= 1e-9
+    return doc, csv
+
+
+def test_sect_61_task_on_the_stated_robot():
+    """The Sect. 6.1 task from the file's [steer] table: one cycle, verified on the full model."""
+    doc, csv = _verified(ROOT / "robots" / "ppr.toml")
+    assert doc["passive"] == ["q2"] and doc["form"] == "caplygin"
+    (cycle,) = doc["cycles"]
+    entries = {e["id"]: e for e in REFERENCE["sect61"]}
+    assert cycle["U"][1] == pytest.approx(entries["ppr.6.1.U2_star"]["derived"], abs=1e-9)
+    assert cycle["U"][0] == pytest.approx(entries["ppr.6.1.U1_star"]["derived"], abs=1e-9)
+    curve = doc["velocity_change_curve"]
+    assert max(map(abs, curve["velocity_change"])) == pytest.approx(
+        entries["ppr.fig4.max_velocity_change"]["derived"], abs=1e-9
+    )
+    header = csv.splitlines()[0].split(",")
+    assert header == ["t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "u1", "u2", "Fx", "Fy"]
+    assert len(csv.splitlines()) == 1 + 801  # t = 0, 0.01, ..., 8
+
+
+def test_the_variant_robot_reproduces_the_printed_numbers():
+    doc, _ = _verified(ROOT / "robots" / "ppr_sect61_variant.toml")
+    (cycle,) = doc["cycles"]
+    entries = {e["id"]: e for e in REFERENCE["sect61"]}
+    for key, value in [("ppr.6.1.U2_star", cycle["U"][1]), ("ppr.6.1.U1_star", cycle["U"][0]),
+                       ("ppr.fig4.max_velocity_change", max(map(abs, doc["velocity_change_curve"]["velocity_change"])))]:
+        assert value == pytest.approx(entries[key]["variant"], abs=1e-9)
+        assert abs(value - entries[key]["printed"]) <= entries[key]["tolerance"]
+
+
+def test_automatic_partition_avoids_the_singular_one(tmp_path):
+    """Without [steer].passive, q_b = q1 is refused (start on sin q3 = 0) and (20) is chosen."""
+    text = (ROOT / "robots" / "ppr.toml").read_text().replace('passive = ["q2"]\n', "")
+    path = tmp_path / "ppr.toml"
+    path.write_text(text)
+    doc, _ = _verified(path)
+    assert doc["passive"] == ["q2"]
+    rejected = [c for c in doc["partition_choice"]["candidates"] if c["passive"] == ["q1"]]
+    assert "singular" in rejected[0]["problem"]
+
+
+def test_phase1_then_one_cycle():
+    doc, _ = _verified(ROOT / "robots" / "ppr.toml", start=(0.3, -0.2, 0.4), goal=(0.0, 0.0, 0.0))
+    assert doc["phase1_time"] == pytest.approx(2 * math.sqrt(0.4))
+    assert len(doc["cycles"]) == 1
+    assert doc["start"]["qd"] == [0.0, 0.0, 0.0]  # --start without --start-velocity starts at rest
+
+
+def test_two_cycles_of_opposite_velocity_change_when_starting_at_rest():
+    doc, _ = _verified(ROOT / "robots" / "ppr.toml", start=(0.0, 0.2, 0.0), goal=(0.0, 0.0, 0.0))
+    first, second = doc["cycles"]
+    assert first["velocity_change"] == pytest.approx(-second["velocity_change"], abs=1e-12)
+    assert first["velocity_change"] != 0
+
+
+def test_several_cycles_when_one_cannot_give_the_velocity_change():
+    """q2' = 0.4 needs more than the 0.228 m/s one cycle gives under |U2| <= 1."""
+    doc, _ = _verified(ROOT / "robots" / "ppr.toml", start=(0.0, 0.5, 0.0), start_velocity=(0.0, 0.4, 0.0),
+                       goal=(0.0, 0.0, 0.0))
+    assert len(doc["cycles"]) >= 2
+    assert all(abs(U) <= 1.0 for c in doc["cycles"] for U in c["U"])
+
+
+def test_prr_plan_with_drift():
+    doc, _ = _verified(ROOT / "robots" / "prr.toml", start=(0.0, 0.3, 0.6), goal=(0.2, 0.3, 0.6),
+                       passive=("q1",), cycle_time=8.0, max_accel=(1.0, 1.0))
+    assert doc["form"] == "triangular" and len(doc["cycles"]) == 1
+
+
+def test_unreachable_goal_is_refused():
+    with pytest.raises(UnreachableGoalError, match="cycles"):
+        cached_steer(ROOT / "robots" / "ppr.toml", use_cache=False, goal=(0.0, 3.0, 0.0), max_accel=(0.01, 0.01))
+
+
+def test_singular_start_is_refused():
+    with pytest.raises(SingularConfigurationError, match="singular"):
+        cached_steer(ROOT / "robots" / "ppr.toml", use_cache=False, start=(0.0, 0.0, math.pi / 2),
+                     goal=(0.0, 0.0, 0.0), passive=("q2",))
+
+
+def test_fastest_cycle_is_shorter_and_still_reaches_the_goal():
+    doc, _ = _verified(ROOT / "robots" / "ppr.toml", fastest=True)
+    used = doc["options"]["cycle_time_used"]
+    assert used < 8.0
+    assert doc["total_time"] == pytest.approx(used * len(doc["cycles"]))
+    assert all(abs(U) <= 1.0 + 1e-12 for c in doc["cycles"] for U in c["U"])
+
+
+def test_full_model_verification_is_independent_of_the_plan(dynamics):
+    """A wrong plan (U1 perturbed) is caught by the full-model simulation."""
+    model = _model(dynamics, "ppr", (1,))
+    start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
+    good = plan(model, start, [0, 0, 0], 8.0, [1, 1], [1, 1])
+    from eectl.simulation import simulate
+    from eectl.steering.plan import Segment
+
+    bad = tuple(Segment(s.t0, s.t1, tuple(1.01 * x for x in s.u), s.phase) for s in good.segments)
+    for segments, ok in [(good.segments, True), (bad, False)]:
+        tr = simulate(model, start.q, start.dq, segments, 0.05)
+        error = np.linalg.norm(np.concatenate([tr.final_q, tr.final_dq]))
+        assert (error <= 1e-9) == ok
