@@ -14,12 +14,15 @@ from itertools import product
 import numpy as np
 import sympy
 
+from eectl.errors import BadInputError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normal_form, NotTrigonometricPolynomial
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20
+#: Largest grid accepted (about a minute of evaluation for the PRR on 2 cores).
+MAX_GRID_POINTS = 2 * 10**9
 
 
 def _normal(expr):
@@ -159,9 +162,18 @@ class GridResult:
 
 
 def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
-    """The coordinates the expressions depend on, with n_points values each in their ranges."""
+    """The coordinates the expressions depend on, with n_points values each in their ranges.
+
+    The grid is evaluated in chunks of at most CHUNK points (bounded memory);
+    one of more than MAX_GRID_POINTS points is refused before any evaluation.
+    """
     free = set().union(*(sympy.sympify(e).free_symbols for e in exprs))
     coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
+    if n_points ** len(coords) > MAX_GRID_POINTS:
+        raise BadInputError(
+            f"--grid: {n_points} points per coordinate over {len(coords)} coordinates is "
+            f"{n_points ** len(coords):.3g} points, more than {MAX_GRID_POINTS:.0e}"
+        )
     axes = [np.linspace(*ranges[i], n_points) for i, _ in coords]
     return [q for _, q in coords], axes
 

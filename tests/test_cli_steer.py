@@ -1,0 +1,83 @@
+"""`eectl steer` from the command line: the issue's four commands, outputs, refusals."""
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from eectl.cli import main
+
+ROBOTS = Path(__file__).resolve().parent.parent / "robots"
+SPEC_FIELDS = {"robot", "coordinates", "active", "passive", "form", "segments", "cycles", "phase1_time",
+               "total_time", "final_state", "final_error", "max_force", "timing"}
+
+
+def run(args, tmp_path):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["steer", *map(str, args), "--out", str(out)])
+    return result, out
+
+
+@pytest.mark.parametrize("args", [
+    [ROBOTS / "ppr.toml"],
+    [ROBOTS / "ppr.toml", "--start", "0.3,-0.2,0.4", "--goal", "0,0,0"],
+    [ROBOTS / "ppr.toml", "--start", "0,0.2,0", "--goal", "0,0,0"],
+    [ROBOTS / "prr.toml", "--start", "0,0.3,0.6", "--goal", "0.2,0.3,0.6", "--passive", "q1",
+     "--cycle-time", "8", "--max-accel", "1,1"],
+], ids=["sect61", "phase1", "rest", "prr"])
+def test_the_four_commands_of_the_issue(tmp_path, args):
+    result, out = run(args, tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert SPEC_FIELDS <= doc.keys()
+    assert doc["final_error"] <= 1e-9
+    assert set(doc["final_state"]) == {"q", "qd"}
+    assert set(doc["timing"]) >= {"plan_s", "verify_s"}
+    for seg in doc["segments"]:
+        assert set(seg) == {"t0", "t1", "u", "phase"} and seg["phase"] in (1, 2) and len(seg["u"]) == 2
+    assert doc["segments"][-1]["t1"] == pytest.approx(doc["total_time"])
+    for cycle in doc["cycles"]:
+        assert len(cycle["U"]) == 2 and cycle["duration"] > 0
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    assert lines[0].startswith("t,q1,q2,q3,dq1,dq2,dq3,u1,u2,Fx,Fy")
+    assert "final error" in result.stdout
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--goal", "1,2"], "--goal"),
+    (["--goal", "a,b,c"], "--goal"),
+    (["--max-accel", "0,1"], "--max-accel"),
+    (["--max-accel", "1"], "--max-accel"),
+    (["--passive", "q9"], "--passive"),
+    (["--cycle-time", "-1"], "--cycle-time"),
+    (["--dt", "1e-9"], "--dt"),
+])
+def test_bad_values_exit_2_and_write_nothing(tmp_path, args, word):
+    result, out = run([ROBOTS / "ppr.toml", *args], tmp_path)
+    assert result.exit_code == 2
+    assert word in result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--goal", "0,3,0", "--max-accel", "0.01,0.01"], "cycles"),
+    (["--start", "0,0,1.5707963267948966", "--goal", "0,0,0", "--passive", "q2"], "singular"),
+])
+def test_unreachable_goals_exit_1_with_the_reason_and_write_nothing(tmp_path, args, word):
+    result, out = run([ROBOTS / "ppr.toml", *args], tmp_path)
+    assert result.exit_code == 1
+    assert word in result.output and "Traceback" not in result.output
+    assert not out.exists()
+
+
+def test_same_input_same_document_apart_from_timing(tmp_path):
+    first, out1 = run([ROBOTS / "ppr.toml", "--no-cache"], tmp_path / "a")
+    second, out2 = run([ROBOTS / "ppr.toml"], tmp_path / "b")  # from the cache: byte-identical
+    third, out3 = run([ROBOTS / "ppr.toml", "--no-cache"], tmp_path / "c")
+    assert (out1 / "steer.json").read_bytes() == (out2 / "steer.json").read_bytes()
+    a, c = (json.loads((o / "steer.json").read_text()) for o in (out1, out3))
+    a.pop("timing"), c.pop("timing")
+    assert a == c
+    assert (out1 / "trajectory.csv").read_bytes() == (out3 / "trajectory.csv").read_bytes()
