@@ -16,7 +16,7 @@ from __future__ import annotations
 import functools
 
 import sympy
-from sympy.polys.domains import QQ_I
+from sympy.polys.domains import EX, QQ_I
 from sympy.polys.rings import ring
 
 
@@ -61,42 +61,53 @@ def _sin_cos(expr):
 def fourier(expr: sympy.Expr) -> sympy.Expr:
     """Fourier normal form of a polynomial in sines and cosines.
 
-    The expression is multiplied out in a sparse polynomial ring over the
-    Gaussian rationals, with generators z_i = exp(i q_i) and w_i = 1/z_i;
-    expressions with other constants (sqrt(2), pi, ...) go through ``expand``.
+    The expression is multiplied out in a sparse polynomial ring with
+    generators z_i = exp(i q_i), w_i = 1/z_i and the other symbols, over the
+    Gaussian rationals; an expression with other constants (sqrt(2), pi,
+    cos(q + 1), ...) uses sympy's expression domain instead, which is slower.
     """
     expr = sympy.sympify(expr)
     try:
-        return _fourier_ring(expr)
-    except _OutsideRing:
-        return _fourier_expand(expr)
+        return _fourier_ring(expr, QQ_I)
+    except _OutsideDomain:
+        return _fourier_ring(expr, EX)
 
 
-class _OutsideRing(Exception):
-    pass
+class _OutsideDomain(Exception):
+    """A constant that the Gaussian rationals cannot hold."""
 
 
-def _fourier_ring(expr):
+def _fourier_ring(expr, domain):
     trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
     angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
     others = sorted(expr.free_symbols - set(angles), key=str)
-    poly_symbols = [s for s in others] + [s for s in angles if _appears_outside_trig(expr, s)]
+    poly_symbols = others + [s for s in angles if _appears_outside_trig(expr, s)]
     names = [f"z{i}" for i in range(len(angles))] + [f"w{i}" for i in range(len(angles))]
     names += [f"x{i}" for i in range(len(poly_symbols))]
     if not names:
         return sympy.expand(expr)
-    R, *gens = ring(names, QQ_I)
+    R, *gens = ring(names, domain)
     na = len(angles)
     z, w, x = gens[:na], gens[na : 2 * na], gens[2 * na :]
     symbol_gen = dict(zip(poly_symbols, x))
-    half, half_i = QQ_I.from_sympy(sympy.Rational(1, 2)), QQ_I.from_sympy(-sympy.I / 2)
+
+    def number(e):
+        if e.is_Rational or e == sympy.I or domain == EX:
+            return R(domain.from_sympy(e))
+        raise _OutsideDomain
+
+    half, half_i = number(sympy.Rational(1, 2)), number(-sympy.I / 2)
 
     def exp_i(arg):
-        coeffs = sympy.Poly(arg, *angles).as_dict() if arg.free_symbols else {}
+        """exp(i arg) and exp(-i arg) for arg = k.q + constant, k integer."""
         Z, W = R.one, R.one
-        for powers, c in coeffs.items():
-            if sum(powers) == 0 or sum(powers) != 1 or not c.is_integer:
-                raise _OutsideRing  # constant offsets, non-integer multiples
+        for powers, c in (sympy.Poly(arg, *angles).as_dict() if arg.free_symbols else {(0,) * na: arg}).items():
+            if sum(powers) == 0:
+                if c != 0:
+                    Z, W = Z * number(sympy.exp(sympy.I * c)), W * number(sympy.exp(-sympy.I * c))
+                continue
+            if sum(powers) != 1 or not c.is_integer:
+                raise NotTrigonometricPolynomial(f"angle {arg} is not an integer combination")
             i, c = powers.index(1), int(c)
             Z, W = (Z * z[i] ** c, W * w[i] ** c) if c > 0 else (Z * w[i] ** -c, W * z[i] ** -c)
         return Z, W
@@ -121,10 +132,10 @@ def _fourier_ring(expr):
         elif isinstance(e, (sympy.sin, sympy.cos)):
             Z, W = exp_i(e.args[0])
             out = (Z + W) * half if isinstance(e, sympy.cos) else (Z - W) * half_i
-        elif e.is_Rational or e == sympy.I:
-            out = R(QQ_I.from_sympy(e))
+        elif e.is_number:
+            out = number(e)
         else:
-            raise _OutsideRing
+            raise NotTrigonometricPolynomial(f"{e} is not a polynomial in sines and cosines")
         memo[e] = out
         return out
 
@@ -135,23 +146,24 @@ def _fourier_ring(expr):
         mono = sympy.Mul(*(s**e for s, e in zip(poly_symbols, monom[2 * na :])))
         by_k.setdefault(k, []).append((coeff, mono))
     out = []
+    i_unit = domain.from_sympy(sympy.I)
     for k, (a, b) in _pairs(by_k):
         if not any(k):
-            out.append(_coefficient(a, lambda c: c))
+            out.append(_coefficient(domain, a, lambda c: c))
             continue
         angle = sympy.Add(*(ki * ai for ki, ai in zip(k, angles)))
         # a_k e^{ik.q} + a_-k e^{-ik.q} = (a_k + a_-k) cos(k.q) + i (a_k - a_-k) sin(k.q)
-        out.append(_coefficient(a + b, lambda c: c) * sympy.cos(angle))
-        out.append(_coefficient(a + [(-c, m) for c, m in b], lambda c: QQ_I(0, 1) * c) * sympy.sin(angle))
+        out.append(_coefficient(domain, a + b, lambda c: c) * sympy.cos(angle))
+        out.append(_coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c) * sympy.sin(angle))
     return sympy.Add(*out)
 
 
-def _coefficient(terms, scale):
+def _coefficient(domain, terms, scale):
     """sum of scale(c) * monomial, real, factored when it is a polynomial in several symbols."""
     total = {}
     for c, mono in terms:
-        total[mono] = total.get(mono, QQ_I.zero) + scale(c)
-    expr = sympy.Add(*(_real(c) * mono for mono, c in total.items() if c))
+        total[mono] = total.get(mono, domain.zero) + scale(c)
+    expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
     return sympy.factor(expr) if len(expr.free_symbols) > 1 and expr.is_Add else expr
 
 
@@ -173,81 +185,13 @@ def _pairs(terms):
         yield k, (a, b if any(k) else [])
 
 
-def _real(c):
-    if c.y != 0:
+def _real(domain, c):
+    value = domain.to_sympy(c)
+    if domain == EX:
+        value = sympy.expand_complex(value)
+    if value.has(sympy.I):
         raise NotTrigonometricPolynomial("complex coefficients left over")
-    return QQ_I.to_sympy(c)
-
-
-def _fourier_expand(expr: sympy.Expr) -> sympy.Expr:
-    """Fourier normal form through ``expand`` (slower, any constant coefficients)."""
-    expr = sympy.expand(expr)
-    trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
-    if not trig:
-        return expr
-    angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
-    z = [sympy.Dummy(f"z_{a}") for a in angles]
-    subs = {}
-    for t in trig:
-        Z = _monomial(t.args[0], angles, z)
-        subs[t] = (Z + 1 / Z) / 2 if isinstance(t, sympy.cos) else (Z - 1 / Z) / (2 * sympy.I)
-    laurent = sympy.expand(expr.xreplace(subs))
-    terms: dict[tuple, sympy.Expr] = {}
-    for term in sympy.Add.make_args(laurent):
-        coeff, k = _split(term, z)
-        terms[k] = terms.get(k, 0) + coeff
-    out = []
-    seen = set()
-    for k in sorted(terms, key=lambda k: tuple(abs(x) for x in k) + k):
-        if k in seen:
-            continue
-        minus = tuple(-x for x in k)
-        seen.update({k, minus})
-        a, b = terms[k], terms.get(minus, 0)
-        if all(x == 0 for x in k):
-            out.append(sympy.expand(a))
-            continue
-        if next(x for x in k if x != 0) < 0:
-            k, a, b = minus, b, a
-        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, angles)))
-        out.append(sympy.expand(a + b) * sympy.cos(angle))
-        out.append(sympy.expand(sympy.I * (a - b)) * sympy.sin(angle))
-    result = sympy.Add(*out)
-    if result.has(sympy.I):
-        raise NotTrigonometricPolynomial("complex coefficients left over")
-    return result
-
-
-def _monomial(arg, angles, z):
-    """exp(i * arg) as a Laurent monomial in z, for arg an integer combination."""
-    coeffs = sympy.Poly(arg, *angles).as_dict() if arg.free_symbols else {}
-    out, const = sympy.Integer(1), sympy.Integer(0)
-    for powers, c in coeffs.items():
-        if sum(powers) == 0:
-            const = c
-            continue
-        if sum(powers) != 1 or not c.is_integer:
-            raise NotTrigonometricPolynomial(f"angle {arg} is not an integer combination")
-        out *= z[powers.index(1)] ** c
-    if const != 0:
-        out *= sympy.exp(sympy.I * const)
-    return out
-
-
-def _split(term, z):
-    """A Laurent term as (coefficient, exponent tuple)."""
-    index = {zi: i for i, zi in enumerate(z)}
-    k = [0] * len(z)
-    rest = []
-    for factor in sympy.Mul.make_args(term):
-        base, e = factor.as_base_exp()
-        if base in index and e.is_Integer:
-            k[index[base]] += int(e)
-        elif factor.has(*z):
-            raise NotTrigonometricPolynomial("not a Laurent polynomial")
-        else:
-            rest.append(factor)
-    return sympy.Mul(*rest), tuple(k)
+    return value
 
 
 def is_zero(expr: sympy.Expr) -> bool:

@@ -36,3 +36,10 @@ def test_non_integer_angles_are_outside_the_form():
         fourier(sympy.sin(x / 2))
     # is_zero falls back to simplify there
     assert is_zero(sympy.sin(x / 2) ** 2 + sympy.cos(x / 2) ** 2 - 1)
+
+
+def test_other_constants_and_offsets():
+    """sqrt(2) and the angle offset 1 are outside the Gaussian rationals: the expression domain takes them."""
+    assert is_zero(sympy.sqrt(2) * (sympy.sin(x) ** 2 + sympy.cos(x) ** 2) - sympy.sqrt(2))
+    assert is_zero(sympy.cos(x + 1) - sympy.cos(x) * sympy.cos(1) + sympy.sin(x) * sympy.sin(1))
+    assert not is_zero(sympy.cos(x + 1) - sympy.cos(x))
