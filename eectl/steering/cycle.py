@@ -54,60 +54,63 @@ def cycle_pieces(delta: float, U) -> list[tuple[float, float, tuple[float, float
 def propagate(model: NumericModel, state: State, pieces) -> State:
     """The reduced model (8)-(9) over consecutive pieces (t0, t1, u) of constant u."""
     if model.quadrature and pieces:
-        fast = _propagate_batch(model, state, pieces)
+        fast = propagate_many(model, state, [pieces])
         if fast is not None:
-            return fast
+            return fast[0]
     for t0, t1, u in pieces:
         state = _piece(model, state, t1 - t0, np.asarray(u, dtype=float))
     return state
 
 
-def _propagate_batch(model, state, pieces):
-    """Triangular or Caplygin form: all pieces' quadratures from one evaluation of f~ and G~ at every node.
+def propagate_many(model: NumericModel, state: State, variants) -> list[State] | None:
+    """The end states of several input histories from one state, in one evaluation.
 
-    Each piece is integrated with the 24-point rule and with two 24-point
-    half rules; None (use the adaptive rule) where they disagree.
+    ``variants`` are lists of pieces with the same times and different u
+    (e.g. cycles with different U).  Triangular or Caplygin form only: f~ and
+    G~ are evaluated at the Gauss nodes of every piece of every variant at
+    once, each piece with the 24-point rule and with two 24-point half rules;
+    None (use the adaptive rule) where they disagree.
     """
     a, b = list(model.active), list(model.passive)
-    q_a, dq_a = state.q[a].astype(float), state.dq[a].astype(float)
-    starts, hs, us, nodes, weights = [], [], [], [], []
-    for t0, t1, u in pieces:
-        h, u = t1 - t0, np.asarray(u, dtype=float)
-        starts.append((q_a, dq_a))
-        hs.append(h)
-        us.append(u)
-        for s0, s1 in ((0.0, h), (0.0, h / 2), (h / 2, h)):
-            nodes.append(0.5 * (s1 - s0) * _NODES + 0.5 * (s1 + s0))
-            weights.append(0.5 * (s1 - s0) * _WEIGHTS)
-        q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
-    k = len(_NODES)
-    q = np.repeat(state.q.astype(float)[:, None], 3 * k * len(pieces), axis=1)
-    dq = np.zeros_like(q)
-    for i, ((qa0, dqa0), u) in enumerate(zip(starts, us)):
-        s = np.concatenate(nodes[3 * i : 3 * i + 3])
-        columns = np.arange(3 * k * i, 3 * k * (i + 1))
-        q[np.ix_(a, columns)] = qa0[:, None] + dqa0[:, None] * s + 0.5 * u[:, None] * s**2
-        dq[np.ix_(a, columns)] = dqa0[:, None] + u[:, None] * s
-    f, G = model.reduced(q, dq)  # neither depends on q_b, dq_b here
-    f = np.broadcast_to(f, (len(b), q.shape[1]))
-    G = np.broadcast_to(G, G.shape[:2] + (q.shape[1],))
-    q_b, dq_b = state.q[b].astype(float), state.dq[b].astype(float)
-    for i, (h, u) in enumerate(zip(hs, us)):
-        rules = []
-        for r in range(3):
-            j = 3 * i + r
-            cols = slice(j * k, (j + 1) * k)
-            acc = f[:, cols] + np.einsum("rmk,m->rk", G[:, :, cols], u)
-            rules.append((acc @ weights[j], acc @ (weights[j] * (h - nodes[j]))))
-        halves = (rules[1][0] + rules[2][0], rules[1][1] + rules[2][1])
-        if not all(np.abs(x - y).max() <= 1e-14 * (1 + np.abs(y).max()) for x, y in zip(rules[0], halves)):
+    times = np.array([(t0, t1) for t0, t1, _ in variants[0]], dtype=float)
+    h = times[:, 1] - times[:, 0]  # (P,)
+    u = np.array([[piece[2] for piece in pieces] for pieces in variants], dtype=float)  # (V, P, m)
+    # q_a, dq_a at the start of every piece: exact sums of the quadratic pieces
+    dq_start = state.dq[a] + np.concatenate([np.zeros_like(u[:, :1]), np.cumsum(u * h[None, :, None], axis=1)], axis=1)
+    step = dq_start[:, :-1] * h[None, :, None] + 0.5 * u * h[None, :, None] ** 2
+    q_start = state.q[a] + np.concatenate([np.zeros_like(u[:, :1]), np.cumsum(step, axis=1)], axis=1)
+    # nodes of the three rules on every piece: (P, 3, k) times from the piece's start
+    lo = np.stack([np.zeros_like(h), np.zeros_like(h), h / 2], axis=1)
+    hi = np.stack([h, h / 2, h], axis=1)
+    s = 0.5 * (hi - lo)[..., None] * _NODES + 0.5 * (hi + lo)[..., None]
+    w = 0.5 * (hi - lo)[..., None] * _WEIGHTS
+    shape = s.shape  # (P, 3, k)
+    S = s[None, :, :, :, None]  # (1, P, 3, k, 1)
+    U = u[:, :, None, None, :]  # (V, P, 1, 1, m)
+    q_a = q_start[:, :-1, None, None, :] + dq_start[:, :-1, None, None, :] * S + 0.5 * U * S**2
+    dq_a = dq_start[:, :-1, None, None, :] + U * S
+    count = q_a[..., 0].size
+    q, dq = np.zeros((model.n, count)), np.zeros((model.n, count))
+    q[a], dq[a] = q_a.reshape(-1, len(a)).T, dq_a.reshape(-1, len(a)).T  # f~, G~ do not depend on q_b, dq_b
+    f, G = model.reduced(q, dq)
+    f = np.broadcast_to(f, (len(b), count)).reshape((len(b), len(variants)) + shape)
+    G = np.broadcast_to(G, G.shape[:2] + (count,)).reshape((len(b), len(a), len(variants)) + shape)
+    acc = f + np.einsum("rmvpjk,vpm->rvpjk", G, u)  # q_b'' at every node
+    dv = np.einsum("rvpjk,pjk->rvpj", acc, w)
+    dp = np.einsum("rvpjk,pjk->rvpj", acc, w * (h[:, None, None] - s))
+    halves_v, halves_p = dv[..., 1] + dv[..., 2], dp[..., 1] + dp[..., 2]
+    for whole, half in ((dv[..., 0], halves_v), (dp[..., 0], halves_p)):
+        if np.abs(whole - half).max() > 1e-14 * (1 + np.abs(half).max()):
             return None
-        dv, dp = halves
-        q_b, dq_b = q_b + dq_b * h + dp, dq_b + dv
-    q_out, dq_out = state.q.astype(float).copy(), state.dq.astype(float).copy()
-    q_out[a], dq_out[a] = q_a, dq_a
-    q_out[b], dq_out[b] = q_b, dq_b
-    return State(q_out, dq_out)
+    out = []
+    for v in range(len(variants)):
+        q_b, dq_b = state.q[b].astype(float), state.dq[b].astype(float)
+        for p in range(len(h)):
+            q_b, dq_b = q_b + dq_b * h[p] + halves_p[:, v, p], dq_b + halves_v[:, v, p]
+        q_out, dq_out = state.q.astype(float).copy(), state.dq.astype(float).copy()
+        q_out[a], dq_out[a], q_out[b], dq_out[b] = q_start[v, -1], dq_start[v, -1], q_b, dq_b
+        out.append(State(q_out, dq_out))
+    return out
 
 
 def _qa_along(model, state, u, s):

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from eectl.errors import UnreachableGoalError
-from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
+from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate, propagate_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 
@@ -210,7 +210,7 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
         return propagate(model, state, cycle_pieces(delta, (U1, U2))).dq[b] - v_target
 
     grid = np.linspace(-U_max[1], U_max[1], 17)
-    values = np.array([excess(x) for x in grid])
+    values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
     roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
     roots += [
         brentq(excess, x0, x1, xtol=1e-15, rtol=1e-15)
@@ -218,6 +218,15 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
         if f0 * f1 < 0
     ]
     return float(min(roots, key=abs)) if roots else None
+
+
+def _many(model, state, variants):
+    """End states of several cycles from one state: one batched evaluation where the form allows."""
+    if model.quadrature:
+        ends = propagate_many(model, state, variants)
+        if ends is not None:
+            return ends
+    return [propagate(model, state, pieces) for pieces in variants]
 
 
 def _solve_shooting(model, state, delta, U_max, target):
