@@ -102,13 +102,16 @@ def propagate_many(model: NumericModel, state: State, variants) -> list[State] |
     for whole, half in ((dv[..., 0], halves_v), (dp[..., 0], halves_p)):
         if np.abs(whole - half).max() > 1e-14 * (1 + np.abs(half).max()):
             return None
+    # q_b' before each piece, then q_b(end) = q_b(0) + sum_p (q_b'(before p) h_p + dp_p)
+    dq_before = state.dq[b][:, None, None] + np.concatenate(
+        [np.zeros_like(halves_v[..., :1]), np.cumsum(halves_v, axis=-1)[..., :-1]], axis=-1
+    )
+    q_b = state.q[b][:, None] + (dq_before * h + halves_p).sum(axis=-1)  # (r, V)
+    dq_b = state.dq[b][:, None] + halves_v.sum(axis=-1)
     out = []
     for v in range(len(variants)):
-        q_b, dq_b = state.q[b].astype(float), state.dq[b].astype(float)
-        for p in range(len(h)):
-            q_b, dq_b = q_b + dq_b * h[p] + halves_p[:, v, p], dq_b + halves_v[:, v, p]
         q_out, dq_out = state.q.astype(float).copy(), state.dq.astype(float).copy()
-        q_out[a], dq_out[a], q_out[b], dq_out[b] = q_start[v, -1], dq_start[v, -1], q_b, dq_b
+        q_out[a], dq_out[a], q_out[b], dq_out[b] = q_start[v, -1], dq_start[v, -1], q_b[:, v], dq_b[:, v]
         out.append(State(q_out, dq_out))
     return out
 
