@@ -209,7 +209,7 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
     def excess(U2):
         return propagate(model, state, cycle_pieces(delta, (U1, U2))).dq[b] - v_target
 
-    grid = np.linspace(-U_max[1], U_max[1], 17)
+    grid = np.linspace(-U_max[1], U_max[1], 9)
     values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
     roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
     roots += [
@@ -251,15 +251,14 @@ def _solve_shooting(model, state, delta, U_max, target):
 def _margin(model, start, segments):
     """Smallest normalized |det (5)| on the planned q_a path (q_b held at its start value)."""
     a = list(model.active)
-    q, dq = start.q.astype(float).copy(), start.dq.astype(float).copy()
-    worst = float(abs(model.det(q)))
+    q_a, dq_a = start.q[a].astype(float), start.dq[a].astype(float)
+    samples = [q_a]
+    s = np.linspace(0.0, 1.0, 9)
     for seg in segments:
-        u = np.asarray(seg.u)
-        s = np.linspace(0.0, seg.t1 - seg.t0, 9)
-        q_a = q[a][:, None] + dq[a][:, None] * s + 0.5 * u[:, None] * s**2
-        path = np.repeat(q[:, None], len(s), axis=1)
-        path[a] = q_a
-        worst = min(worst, float(np.abs(model.det(path)).min()))
-        h = seg.t1 - seg.t0
-        q[a], dq[a] = q[a] + dq[a] * h + 0.5 * u * h * h, dq[a] + u * h
-    return worst
+        u, h = np.asarray(seg.u, float), seg.t1 - seg.t0
+        t = s * h
+        samples.append((q_a[:, None] + dq_a[:, None] * t + 0.5 * u[:, None] * t**2).T)
+        q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
+    path = np.repeat(start.q.astype(float)[:, None], sum(len(np.atleast_2d(x)) for x in samples), axis=1)
+    path[a] = np.vstack([np.atleast_2d(x) for x in samples]).T
+    return float(np.abs(model.det(path)).min())
