@@ -174,22 +174,21 @@ def _singular(model, q0, goal, names):
 
 
 def _plan(model, start, options):
-    """The plan, and the cycle time it uses (the shortest feasible one with --fastest)."""
-    args = (options.goal, options.max_accel, options.phase1_gain)
+    """The plan, and the cycle time it uses (with --fastest, the shortest cycle time
+    whose plan needs no more cycles, at most two, than the first feasible one)."""
+    def attempt(T, max_cycles=12):
+        return plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles=max_cycles)
+
     if not options.fastest:
-        return plan(model, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain), options.cycle_time
-    return _fastest(model, start, *args, options.cycle_time)
+        return attempt(options.cycle_time), options.cycle_time
 
-
-def _fastest(model, start, goal, max_accel, phase1_gain, cycle_time):
-    """Bisection on the cycle time for the shortest one whose plan needs the fewest cycles."""
     def feasible(T):
         try:
-            p = plan(model, start, goal, T, max_accel, phase1_gain, max_cycles=2)
+            return attempt(T, max_cycles=2)
         except UnreachableGoalError:
             return None
-        return p if len(p.cycles) <= 2 else None
 
+    cycle_time = options.cycle_time
     hi = cycle_time
     best = feasible(hi)
     while best is None and hi < 64 * cycle_time:
