@@ -92,7 +92,7 @@ def _fourier_ring(expr, domain):
     symbol_gen = dict(zip(poly_symbols, x))
 
     def number(e):
-        if e.is_Rational or e == sympy.I or domain == EX:
+        if domain == EX or all(part.is_Rational for part in e.as_real_imag()):
             return R(domain.from_sympy(e))
         raise _OutsideDomain
 
