@@ -1,4 +1,4 @@
-"""eectl's derivation against tests/data/paper_reference.toml.
+"""eectl's derivation against eectl/data/paper_reference.toml.
 
 That file holds, for every value the paper prints in Sect. 3.1-4.2, the printed
 value and an independent derivation (sympy from the Lagrangian, outside eectl),
@@ -18,7 +18,7 @@ from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.trigform import is_zero
 
-DATA = tomllib.loads((Path(__file__).parent / "data" / "paper_reference.toml").read_text())
+DATA = tomllib.loads((Path(__file__).resolve().parent.parent / "eectl" / "data" / "paper_reference.toml").read_text())
 NAMES = "q1 q2 q3 dq1 dq2 dq3 a1 a2 a3 a4 a5 l l2 l3 m1 m2 m3 d2 d3 I2 I3".split()
 SYMBOLS = {name: sympy.Symbol(name, real=True) for name in NAMES}
 # Numeric parameter sets named in the file (Sect. 6.1 for the PPR, Sect. 3.1 for the PRR)

@@ -19,7 +19,7 @@ from eectl.steering.phase1 import bang_bang, phase1_pieces
 from eectl.steering.plan import plan
 
 ROOT = Path(__file__).resolve().parent.parent
-REFERENCE = tomllib.loads((ROOT / "tests" / "data" / "paper_reference.toml").read_text())
+REFERENCE = tomllib.loads((ROOT / "eectl" / "data" / "paper_reference.toml").read_text())
 
 
 def _model(dynamics, name, passive):
