@@ -251,6 +251,56 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
     return [grid.result(j + 1, k + 1, holds[(j, k)], singular) for j, k in pairs]
 
 
+@dataclass(frozen=True)
+class GridMaps:
+    """Condition (26) and det Psi point by point over a configuration grid (for plotting).
+
+    Attributes
+    ----------
+    coordinates : tuple of str, length d
+        The coordinates the grid spans (those det (5) and psi depend on).
+    axes : tuple of ndarray, each (N,)
+    singular : ndarray of bool, shape (N,) * d
+        Where (5) fails or a psi_jk is undefined.
+    holds : dict
+        ``(j, k)`` (1-based, j != k) -> bool array: where (26) holds for that pair.
+    det_psi : ndarray or None
+        det Psi for m = 2 (NaN where singular), else None.
+    """
+
+    coordinates: tuple[str, ...]
+    axes: tuple[np.ndarray, ...]
+    singular: np.ndarray
+    holds: dict
+    det_psi: np.ndarray | None
+
+
+def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> GridMaps:
+    """The masks behind `sweep_condition26` (and det Psi for m = 2), kept point by point."""
+    grid = _PsiGrid(lin, psi, n_points, ranges)
+    m = grid.m
+    pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
+    bads, holds, dets = [], {p: [] for p in pairs}, []
+    for bad, zero, vals in grid.chunks(values=True):
+        bads.append(bad)
+        for j, k in pairs:
+            holds[(j, k)].append(zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad)
+        if m == 2:
+            with np.errstate(all="ignore"):
+                det = vals[(0, 0)] * vals[(1, 1)] - vals[(0, 1)] ** 2
+            dets.append(np.where(bad, np.nan, det))
+
+    def joined(parts):  # chunks split the first axis; a grid without axes is one point
+        return np.concatenate([np.broadcast_to(x, b.shape) for x, b in zip(parts, bads)]) if grid.axes else parts[0]
+
+    return GridMaps(
+        coordinates=tuple(str(c) for c in grid.coords),
+        axes=tuple(grid.axes),
+        singular=joined(bads),
+        holds={(j + 1, k + 1): joined(v) for (j, k), v in holds.items()},
+        det_psi=joined(dets) if m == 2 else None,
+    )
+
 # ----------------------------------------------------------------------------
 # Beyond Prop. 3: condition (26) after a constant change of inputs u = T v
 
