@@ -103,12 +103,29 @@ def steer(robot_file, out, no_cache, as_json, **given):
     click.echo(dumps_json(doc).rstrip("\n") if as_json else steer_summary(doc))
 
 
+@main.command()
+@click.argument("robot", type=click.Path(path_type=Path))
+@click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+              help="Output folder (default reports/<name>/; with --all, the parent of the <name>/ folders, default reports/).")
+@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
+@reports_errors
+def report(robot, every, out, no_cache):
+    """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder."""
+    from eectl.report import build_reports, robot_files
+
+    for result in build_reports(robot_files(robot, every), use_cache=not no_cache, progress=_progress):
+        folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
+        _write(folder, result.files)
+        click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
+
+
 def _write(folder: Path, files: dict) -> None:
     """Write each output file atomically; an unwritable folder is bad input (exit 2)."""
     from eectl.files import atomic_write_bytes
 
-    for name, text in files.items():
+    for name, data in files.items():
         try:
-            atomic_write_bytes(folder / name, text.encode())
+            atomic_write_bytes(folder / name, data if isinstance(data, bytes) else data.encode())
         except OSError as error:
             raise BadInputError(f"--out: cannot write {folder / name} ({error.strerror})") from None

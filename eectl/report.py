@@ -1,0 +1,355 @@
+"""`eectl report`: a short technical note on one robot, as self-contained HTML and as PDF.
+
+jinja2 enters eectl here (autoescape, StrictUndefined), WeasyPrint too.  The
+page is built from the ``analysis.json`` and ``steer.json`` documents (from the
+cache when possible), the sampled trajectory, the controllability maps of
+`eectl.controllability.grid_maps`, the arm's link points of
+`eectl.dynamics.Dynamics.points` and the Reproduction section of
+`eectl.reproduction`.  Figures are inline SVG; nothing refers to the network.
+
+Determinism: no dates, no timings, no absolute paths enter the page; the PDF
+gets no creation or modification date (WeasyPrint writes them only when the
+HTML has ``dcterms.created`` / ``dcterms.modified`` meta tags) and a fixed
+file identifier, the sha256 of the HTML.  The same inputs give byte-identical
+``report.html`` and ``report.pdf``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+
+from eectl import __version__
+from eectl.cache import Cache
+from eectl.errors import BadInputError, EectlError
+from eectl.pipeline import cached_analysis, cached_steer, read_robot_bytes
+
+#: The folder of the jinja2 template and its stylesheet.
+TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+#: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
+FRAMES_PER_SIDE = 4
+ANALYSIS_GRID = 101
+
+
+@dataclass(frozen=True)
+class Report:
+    """The files of one report, as bytes, by name (report.html, report.pdf, analysis.json, ...)."""
+
+    robot: str
+    files: dict
+    plan_error: str | None
+
+
+def build_report(path, *, use_cache=True, progress=lambda message: None) -> Report:
+    """Analyse and steer ``path`` (cached), then render report.html and report.pdf.
+
+    A robot whose steering fails (an error of exit status 1, or a file without
+    a goal) still gets a report, with the reason in its plan section.
+    """
+    from eectl.files import dumps_json
+
+    path = Path(path)
+    analysis = cached_analysis(path, grid=ANALYSIS_GRID, passive=None, symbolic=False, use_cache=use_cache,
+                               progress=progress)
+    try:
+        steer, csv = cached_steer(path, use_cache=use_cache, progress=progress)
+        plan_error = None
+    except EectlError as error:
+        if isinstance(error, BadInputError) and "--goal" not in str(error):
+            raise
+        steer, csv, plan_error = None, None, str(error)
+    # the documents as JSON gives them (lists, not tuples), whether fresh or from the cache
+    analysis = json.loads(dumps_json(analysis))
+    steer = None if steer is None else json.loads(dumps_json(steer))
+    progress("drawing the figures")
+    data = _cached_figure_data(path, analysis, steer, csv, use_cache)
+    from eectl.reproduction import reproduction
+
+    progress("reproduction of the paper's printed values")
+    repro = reproduction(analysis["robot"], path.parent, use_cache=use_cache)
+    html = render_html(analysis, steer, csv, data, repro, plan_error, read_robot_bytes(path), path.name)
+    progress("rendering the PDF")
+    files = {"analysis.json": dumps_json(analysis).encode(), "report.html": html.encode()}
+    if steer is not None:
+        files["steer.json"] = dumps_json(steer).encode()
+        files["trajectory.csv"] = csv.encode()
+    files["report.pdf"] = render_pdf(html)
+    return Report(analysis["robot"], files, plan_error)
+
+
+def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None):
+    """`build_report` for several robot files, in up to ``workers`` processes (default: 2 or the CPU count).
+
+    With the cache on, the reproductions of the paper's robots are computed
+    first (one process each): that also fills the cache with the analyses and
+    plans of the robot files they use, which the reports then share.  Yields
+    the reports in the order of ``paths``.
+    """
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    from eectl.reproduction import PAPER_ROBOT
+
+    paths = [Path(p) for p in paths]
+    workers = workers or min(2, os.cpu_count() or 1)
+    if workers <= 1 or len(paths) <= 1:
+        for path in paths:
+            yield build_report(path, use_cache=use_cache, progress=progress)
+        return
+    with ProcessPoolExecutor(workers) as pool:
+        if use_cache:
+            papers = sorted({(PAPER_ROBOT[p.stem.lower()], p.parent) for p in paths if p.stem.lower() in PAPER_ROBOT})
+            list(pool.map(_warm_reproduction, papers))
+        futures = [pool.submit(build_report, path, use_cache=use_cache, progress=progress) for path in paths]
+        for future in futures:
+            yield future.result()
+
+
+def _warm_reproduction(paper_and_folder):
+    from eectl.reproduction import reproduction
+
+    paper, folder = paper_and_folder
+    try:
+        reproduction(paper, folder)
+    except EectlError:
+        pass  # the report itself will say what is wrong
+
+
+def robot_files(path, every: bool) -> list[Path]:
+    """The robot file itself, or with ``every`` each ``*.toml`` of the folder ``path``, sorted."""
+    path = Path(path)
+    if not every:
+        return [path]
+    if not path.is_dir():
+        raise BadInputError(f"--all: {path} is not a folder")
+    found = sorted(path.glob("*.toml"))
+    if not found:
+        raise BadInputError(f"--all: no *.toml robot files in {path}")
+    return found
+
+
+# ---------------------------------------------------------------------------- numbers for the figures
+
+
+def trajectory_arrays(csv_text: str) -> dict:
+    """trajectory.csv as arrays by column name, shape (k,) each."""
+    lines = csv_text.strip().splitlines()
+    header = lines[0].split(",")
+    table = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    return {name: table[:, i] for i, name in enumerate(header)}
+
+
+def _cached_figure_data(path, analysis, steer, csv, use_cache):
+    content = read_robot_bytes(path)
+    digest = hashlib.sha256((csv or "").encode()).hexdigest()
+    cache = Cache(enabled=use_cache)
+    key = cache.key("report-figures", content, {"trajectory": digest, "grid": ANALYSIS_GRID})
+    data = cache.get(key)
+    if data is None:
+        data = figure_data(path, analysis, steer, csv)
+        cache.put(key, data)
+    return data
+
+
+def figure_data(path, analysis, steer, csv) -> dict:
+    """What the figures need beyond the documents, as plain JSON data.
+
+    ``units`` per coordinate; ``maps`` per partition (`grid_maps`, lists);
+    ``arm`` (frames of link points, the end-effector path and A'-E') when there is a plan.
+    """
+    import sympy
+
+    from eectl.controllability import grid_maps, psi_matrix
+    from eectl.dynamics import derive
+    from eectl.forms import classify
+    from eectl.linearization import linearize
+    from eectl.numeric import lambdify
+    from eectl.robot import load_robot
+
+    robot = load_robot(path)
+    dyn = derive(robot)
+    if robot.joints is not None:
+        units = {j.name: "m" if j.type == "prismatic" else "rad" for j in robot.joints}
+    else:
+        units = dict.fromkeys(robot.coordinates, "")
+    maps = {}
+    if dyn.n - dyn.m == 1:
+        for part in analysis["partitions"]:
+            if not part["admissible"]:
+                continue
+            lin = linearize(dyn, tuple(robot.coordinates.index(x) for x in part["passive"]))
+            g = grid_maps(lin, psi_matrix(lin, classify(lin).form), ANALYSIS_GRID, robot.ranges)
+            maps[",".join(part["passive"])] = {
+                "coordinates": list(g.coordinates),
+                "axes": [a.tolist() for a in g.axes],
+                "singular": g.singular.tolist(),
+                "holds": {f"{j},{k}": v.tolist() for (j, k), v in g.holds.items()},
+                "det_psi": None if g.det_psi is None else np.where(np.isfinite(g.det_psi), g.det_psi, None).tolist(),
+            }
+    data = {"units": units, "maps": maps, "arm": None, "unit_xy": "m" if robot.joints is not None else ""}
+    if steer is None:
+        return data
+    columns = trajectory_arrays(csv)
+    q = np.column_stack([columns[x] for x in robot.coordinates])
+    tip = lambdify([sympy.Matrix(dyn.p)], dyn.q)
+    path_xy = np.asarray(tip(*q.T)[0])[:, 0, :].T  # (k, 2)
+    t = columns["t"]
+    corners_t, frame_t = [], []
+    for cycle in steer["cycles"][:1]:  # Fig. 7 follows the first cycle, as in the paper
+        delta = cycle["duration"] / 4
+        corners_t = [cycle["t0"] + i * delta for i in range(5)]
+        frame_t = [cycle["t0"] + i * delta / FRAMES_PER_SIDE for i in range(4 * FRAMES_PER_SIDE + 1)]
+    index = lambda times: [int(np.argmin(np.abs(t - x))) for x in times]  # noqa: E731
+    frames = []
+    if dyn.points:
+        points = lambdify([sympy.Matrix([[sympy.sympify(x), sympy.sympify(y)] for x, y in dyn.points])], dyn.q)
+        for i in index(frame_t):
+            frames.append(np.asarray(points(*q[i])[0]).tolist())
+    window = (corners_t[0], corners_t[-1]) if corners_t else (float(t[0]), float(t[-1]))
+    keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    data["arm"] = {
+        "frames": frames,
+        "path": path_xy[keep].tolist(),
+        "corners": path_xy[index(corners_t)].tolist() if corners_t else [],
+    }
+    return data
+
+
+# ---------------------------------------------------------------------------- the figures
+
+
+def figures(analysis, steer, csv, data) -> dict:
+    """SVG text of every figure, by name (the names the template uses)."""
+    from eectl import figures as fig
+
+    units = data["units"]
+    out = {"maps": {}}
+    for part in analysis["partitions"]:
+        key = ",".join(part["passive"])
+        maps = data["maps"].get(key)
+        if maps is None or not part.get("stlc", {}).get("available"):
+            continue
+        stlc = part["stlc"]
+        if maps["det_psi"] is not None:  # JSON null -> NaN where the model is singular
+            maps = {**maps, "det_psi": np.array(maps["det_psi"], dtype=float)}
+        entry = {"condition26": fig.condition26_map(
+            maps, stlc["j"], stlc["k"], units,
+            f"(26) with j = {stlc['j']}, k = {stlc['k']}, q_b = {key}")}
+        if maps["det_psi"] is not None:
+            entry["det_psi"] = fig.det_psi_map(maps, units, f"det Psi (input change), q_b = {key}")
+        out["maps"][key] = entry
+    if steer is None:
+        return out
+    columns = trajectory_arrays(csv)
+    names = steer["coordinates"]
+    t = columns["t"]
+    q = np.column_stack([columns[x] for x in names])
+    F = np.column_stack([columns["Fx"], columns["Fy"]])
+    u = np.column_stack([columns[f"u{i + 1}"] for i in range(len(steer["active"]))])
+    T1 = steer["phase1_time"]
+    cycle_windows = [(c["t0"], c["t0"] + c["duration"]) for c in steer["cycles"]]
+    phase2 = (cycle_windows[0][0], cycle_windows[-1][1]) if cycle_windows else (T1, steer["total_time"])
+    if steer["cycles"]:
+        out["fig3"] = fig.rectangular_path(steer, units)
+        out["fig4"] = fig.velocity_change_curve(steer, units)
+    out["fig5"] = fig.joint_variables(t, q, names, units, phase2)
+    out["fig6"] = fig.forces(t, F, phase2, cycle_windows)
+    arm = data["arm"]
+    if arm and arm["corners"]:
+        out["fig7"] = fig.stroboscopic(arm["frames"], np.array(arm["path"]), np.array(arm["corners"]), data["unit_xy"])
+        out["fig7_frames"] = len(arm["frames"])
+    if T1 > 0:
+        out["phase1"] = fig.phase1(t, q, u, names, units, steer["active"], T1)
+        out["whole"] = fig.whole_motion(t, q, names, units, T1)
+    return out
+
+
+# ---------------------------------------------------------------------------- HTML and PDF
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def readable(text) -> str:
+    """A sympy string made easier to read: powers as superscripts, products as a middle dot."""
+    text = str(text)
+    text = re.sub(r"\*\*(-?\d+)", lambda m: m.group(1).translate(_SUPERSCRIPT), text)
+    return text.replace("*", "·")
+
+
+def _number(x, digits=6) -> str:
+    """A number with ``digits`` significant digits; -0 is shown as 0, None as a dash."""
+    if x is None:
+        return "–"
+    return f"{(x + 0.0) if x != 0 else 0.0:.{digits}g}"
+
+
+def _inline(svg: str) -> str:
+    """An SVG document made an element of the HTML page.
+
+    The XML declaration, DOCTYPE and RDF metadata go; so do the namespace
+    declarations (implied for ``<svg>`` in HTML), and ``xlink:href`` becomes
+    the SVG 2 ``href``: the page then holds no URL at all.
+    """
+    svg = svg[svg.index("<svg"):]
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)
+    return svg.replace("xlink:href=", "href=")
+
+
+def _environment():
+    import jinja2
+    from markupsafe import Markup
+
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATES)),
+        autoescape=jinja2.select_autoescape(["html", "j2"], default=True),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+    )
+    env.filters["readable"] = readable
+    env.filters["num"] = _number
+    env.filters["mark"] = lambda ok: "✓" if ok else "✗"
+    env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
+    return env
+
+
+def render_html(analysis, steer, csv, data, repro, plan_error, robot_bytes: bytes, robot_name: str) -> str:
+    """The report page (one string, self-contained)."""
+    env = _environment()
+    from markupsafe import Markup
+
+    css = Markup((TEMPLATES / "report.css").read_text(encoding="utf-8"))  # eectl's own stylesheet
+    from eectl.reproduction import reference_path
+
+    footer = {
+        "eectl_version": __version__,
+        "robot_file": robot_name,
+        "sha256": hashlib.sha256(robot_bytes).hexdigest(),
+        "analysis_options": analysis["options"],
+        "steer_options": None if steer is None else {k: v for k, v in steer["options"].items()},
+        "reference_sha256": hashlib.sha256(reference_path().read_bytes()).hexdigest(),
+        "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
+    }
+    return env.get_template("report.html.j2").render(
+        a=analysis, s=steer, plan_error=plan_error, figures=figures(analysis, steer, csv, data),
+        repro=repro, css=css, footer=footer, units=data["units"],
+    )
+
+
+def render_pdf(html: str) -> bytes:
+    """The PDF of the page, by WeasyPrint: no dates, a fixed identifier (the HTML's sha256)."""
+    import logging
+
+    import weasyprint
+
+    logging.getLogger("weasyprint").setLevel(logging.ERROR)
+    logging.getLogger("fontTools").setLevel(logging.ERROR)
+    identifier = hashlib.sha256(html.encode()).hexdigest()[:32].encode()
+    return weasyprint.HTML(string=html, base_url=str(TEMPLATES)).write_pdf(
+        pdf_identifier=identifier, uncompressed_pdf=False)

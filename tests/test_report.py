@@ -1,0 +1,148 @@
+"""eectl.report and `eectl report`: the page renders strictly, is self-contained, lists every printed value
+of the reference file, is deterministic, and looks like a page in a browser and in the PDF."""
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import jinja2
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from eectl.cli import main
+from eectl.report import _environment, build_report
+from eectl.reproduction import load_reference
+
+ROOT = Path(__file__).resolve().parent.parent
+ROBOTS = ROOT / "robots"
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """`eectl report` on the PPR and the PRR (one shared cache), written by the CLI."""
+    out = tmp_path_factory.mktemp("reports")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        for name in ("ppr", "prr"):
+            result = CliRunner().invoke(main, ["report", str(ROBOTS / f"{name}.toml"), "--out", str(out / name)])
+            assert result.exit_code == 0, result.output
+        again = build_report(ROBOTS / "ppr.toml")  # from the warm cache
+    return out, again
+
+
+def test_the_cli_writes_every_file(built):
+    out, _ = built
+    for name in ("ppr", "prr"):
+        files = sorted(p.name for p in (out / name).iterdir())
+        assert files == ["analysis.json", "report.html", "report.pdf", "steer.json", "trajectory.csv"]
+        assert not list((out / name).glob(".*.tmp"))
+
+
+def test_same_inputs_give_byte_identical_html_and_pdf(built):
+    out, again = built
+    assert again.files["report.html"] == (out / "ppr" / "report.html").read_bytes()
+    assert again.files["report.pdf"] == (out / "ppr" / "report.pdf").read_bytes()
+
+
+def test_the_pdf_carries_no_date(built):
+    out, _ = built
+    pdf = (out / "ppr" / "report.pdf").read_bytes()
+    assert b"/CreationDate" not in pdf and b"/ModDate" not in pdf
+
+
+def test_template_is_strict():
+    template = _environment().get_template("report.html.j2")
+    with pytest.raises(jinja2.UndefinedError):
+        template.render(a={}, s=None)
+
+
+def test_html_is_self_contained(built):
+    out, _ = built
+    for name in ("ppr", "prr"):
+        html = (out / name / "report.html").read_text()
+        assert "http://" not in html and "https://" not in html
+        assert not re.search(r"""(src|href)\s*=\s*["'](?!#|data:)""", html), "only fragment and data: references"
+        assert html.count("<svg") >= 7  # Figs. 3-7 and the maps, inline
+        assert "sha256" in html and "eectl 0.1.0" in html
+
+
+def test_reproduction_lists_every_reference_entry(built):
+    out, _ = built
+    reference = load_reference()
+    pages = {name: (out / name / "report.html").read_text() for name in ("ppr", "prr")}
+    for entry in reference["entry"]:
+        assert f"<code>{entry['id']}</code>" in pages[entry["robot"]], entry["id"]
+    for entry in reference["sect61"]:
+        assert f"<code>{entry['id']}</code>" in pages["ppr"], entry["id"]
+    for entry in reference["partition"]:
+        assert f"<td>{entry['qb']}</td><td>det5</td>" in pages[entry["robot"]]
+
+
+def test_reproduction_marks_agree_with_the_reference_file(built, tmp_path, monkeypatch):
+    """Computed now, the reproduced marks are the file's, and eectl equals the independent derivation."""
+    from eectl.reproduction import reproduction
+
+    monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path))
+    for robot in ("ppr", "prr"):
+        result = reproduction(robot, ROBOTS)
+        for row in result["entries"] + result["sect61"]:
+            assert row["reproduced"] == row["recorded_reproduced"], row["id"]
+            assert row["agrees_with_reference"], row["id"]
+            if not row["reproduced"]:
+                assert row["note"], row["id"]
+        assert all(row["agrees"] for row in result["partitions"])
+
+
+def test_a_robot_without_a_plan_still_gets_a_report(tmp_path):
+    """q_b = q1 at q3 = 0 is singular for the PPR: steering fails (exit-1 kind), the report says why."""
+    text = (ROBOTS / "ppr.toml").read_text().replace('name = "PPR"', 'name = "PPR_no_plan"')
+    text = text.replace('passive = ["q2"]', 'passive = ["q1"]')
+    robot = tmp_path / "no_plan.toml"
+    robot.write_text(text)
+    result = CliRunner().invoke(main, ["report", str(robot), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 0, result.output
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "no plan: " in html and "singular" in html
+    assert (tmp_path / "out" / "report.pdf").exists() and not (tmp_path / "out" / "steer.json").exists()
+    assert "does not treat this robot" in html
+
+
+def test_all_needs_a_folder(tmp_path):
+    result = CliRunner().invoke(main, ["report", "--all", str(tmp_path / "nothing")])
+    assert result.exit_code == 2 and "not a folder" in result.output
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (apt-get install chromium)")
+def test_chromium_screenshot_is_not_blank(built, tmp_path):
+    from PIL import Image
+
+    out, _ = built
+    png = tmp_path / "page.png"
+    subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={png}", "--window-size=1200,1600",
+         (out / "ppr" / "report.html").as_uri()],
+        check=True, capture_output=True, timeout=120,
+    )
+    grey = np.asarray(Image.open(png).convert("L"))
+    assert grey.shape == (1600, 1200)
+    assert np.mean(grey < 128) > 0.01, "the screenshot is (nearly) blank"
+    colours = np.asarray(Image.open(png).convert("RGB")).reshape(-1, 3)
+    assert len(np.unique(colours, axis=0)) > 50
+
+
+@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)")
+def test_pdf_pages_as_images(built, tmp_path):
+    import weasyprint
+
+    out, _ = built
+    html = (out / "ppr" / "report.html").read_text()
+    expected = len(weasyprint.HTML(string=html).render().pages)
+    subprocess.run(["pdftoppm", "-png", "-r", "30", str(out / "ppr" / "report.pdf"), str(tmp_path / "page")],
+                   check=True, capture_output=True, timeout=120)
+    pages = sorted(tmp_path.glob("page-*.png"))
+    assert len(pages) == expected and expected >= 5
