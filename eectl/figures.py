@@ -125,7 +125,8 @@ def velocity_change_curve(steer: dict, units: dict) -> str:
 
     def draw():
         fig, ((ax,),) = _new(5.6, 3.6)
-        ax.plot(curve["U2"], curve["velocity_change"], "-", color="C0", lw=1.6,
+        change = np.array(curve["velocity_change"], dtype=float)  # None (near the singular set) -> gap
+        ax.plot(curve["U2"], change, "-", color="C0", lw=1.6,
                 label=f"one cycle, U1 = {curve['U1']:.4g}")
         ax.axhline(target, color="C3", ls="--", lw=1, label=f"required change {target:.4g}")
         ax.plot([curve["U2_star"]], [target], "o", color="C3", ms=6)

@@ -223,6 +223,9 @@ def load_robot(path) -> Robot:
     )
 
 
+_RESERVED = re.compile(r"u[1-9][0-9]*|t|Fx|Fy")
+
+
 @dataclass(frozen=True)
 class _File:
     """The file being read, and the parameters known so far.
@@ -290,11 +293,17 @@ class _File:
         return value
 
     def identifier(self, value, key: str) -> str:
-        """A name that expressions can refer to (a coordinate or a parameter)."""
+        """A name that expressions can refer to (a coordinate or a parameter).
+
+        u1, u2, ... name the inputs of (8), and t, Fx, Fy columns of trajectory.csv:
+        they are reserved.
+        """
         try:
             check_name(self.string(value, key))
         except ExpressionError as exc:
             raise self.error(key, str(exc)) from None
+        if _RESERVED.fullmatch(value):
+            raise self.error(key, f"{value!r} is reserved (the inputs u1..um of (8), or a column of trajectory.csv)")
         return value
 
     def expression(self, value, key: str, names=None) -> sympy.Expr:

@@ -439,7 +439,7 @@ def test_energy_is_conserved_with_zero_force(tmp_path_factory, chain, seed):
     assert np.ptp(total) < 1e-7 * scale, (np.ptp(total), scale)
 
 
-# --- A bug found while writing these tests -------------------------------------------
+# --- Reserved names (a clash found while writing these tests) ---------------------------
 
 
 def _rrr(names):
@@ -450,23 +450,11 @@ def _rrr(names):
     return {"name": "rrr", "joints": joints}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="a coordinate named u1 is the same sympy Symbol as the auxiliary input u1 of (8): "
-    "load_robot accepts the name and linearize mixes the two up",
-)
-def test_a_coordinate_named_like_an_input_keeps_the_feedback_7(tmp_path_factory):
-    """Renaming q1 to u1 (a valid identifier per robot-format.md) must not change F of (7)."""
-    reference = _derive(tmp_path_factory, _rrr(["q1", "q2", "q3"]))
-    renamed = _derive(tmp_path_factory, _rrr(["u1", "q2", "q3"]))
-    state = [0.3, -0.7, 1.1, 0.2, -0.4, 0.9]
-    u = [0.5, -0.2]
-    lin_reference = linearize(reference, (2,))
-    (expected,) = lambdify([lin_reference.F], reference.q + reference.dq + lin_reference.u)(*state, *u)
-    lin = linearize(renamed, (2,))
-    # the state first, then the inputs; the other order is just as wrong
-    at_state = lin.F.xreplace(dict(zip(renamed.q + renamed.dq, state)))
-    F = at_state.xreplace(dict(zip(lin.u, u)))
-    assert np.allclose(np.array(F, dtype=float), expected)
-    assert set(lin.u).isdisjoint(renamed.q + renamed.dq)
+def test_a_coordinate_named_like_an_input_is_refused(tmp_path_factory):
+    """u1 would be the same sympy Symbol as the input u1 of (8) (and a column of trajectory.csv):
+    the name is reserved, and the file is refused naming the key."""
+    path = tmp_path_factory.mktemp("reserved") / "robot.toml"
+    path.write_text(to_toml(_rrr(["u1", "q2", "q3"])))
+    with pytest.raises(RobotFileError, match=r"joints\[1\]\.name.*reserved"):
+        load_robot(path)
+

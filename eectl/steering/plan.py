@@ -78,7 +78,7 @@ def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel
                             float(end.dq[b][0] - state.dq[b][0]), float(end.q[b][0] - state.q[b][0])))
         segments += [Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)]
         state, t = end, t + cycle_time
-    return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, _margin(model, start, segments))
+    return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
 
 
 def _cycles(model, state, p_goal, delta, U_max, max_cycles):
@@ -248,12 +248,13 @@ def _solve_shooting(model, state, delta, U_max, target):
     return None
 
 
-def _margin(model, start, segments):
-    """Smallest normalized |det (5)| on the planned q_a path (q_b held at its start value)."""
+def path_margin(model, start, segments):
+    """Smallest normalized |det (5)| on the planned q_a path (q_b held at its start value);
+    0 where det (5) changes sign between samples (the path crosses the singular set)."""
     a = list(model.active)
     q_a, dq_a = start.q[a].astype(float), start.dq[a].astype(float)
     samples = [q_a]
-    s = np.linspace(0.0, 1.0, 9)
+    s = np.linspace(0.0, 1.0, 17)
     for seg in segments:
         u, h = np.asarray(seg.u, float), seg.t1 - seg.t0
         t = s * h
@@ -261,4 +262,7 @@ def _margin(model, start, segments):
         q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
     path = np.repeat(start.q.astype(float)[:, None], sum(len(np.atleast_2d(x)) for x in samples), axis=1)
     path[a] = np.vstack([np.atleast_2d(x) for x in samples]).T
-    return float(np.abs(model.det(path)).min())
+    det = model.det(path)
+    if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
+        return 0.0
+    return float(np.abs(det).min())

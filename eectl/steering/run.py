@@ -15,7 +15,7 @@ from eectl.robot import Robot
 from eectl.simulation import simulate
 from eectl.steering.cycle import State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
-from eectl.steering.plan import plan
+from eectl.steering.plan import Segment, path_margin, plan
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
@@ -256,7 +256,11 @@ def _cycle_entry(model, names, c):
 
 
 def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
-    """Fig. 4: the change of q_b' after one cycle against U2 (U1 of the first cycle), from its start."""
+    """Fig. 4: the change of q_b' after one cycle against U2 (U1 of the first cycle), from its start.
+
+    None where the cycle comes within SINGULAR_TOL (normalized |det (5)|) of the
+    singular set of the feedback: the reduced model is meaningless there.
+    """
     if not the_plan.cycles:
         return None
     b = model.passive[0]
@@ -265,9 +269,15 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
     U2 = np.linspace(-max_accel[1], max_accel[1], samples)
     change = []
     for x in U2:
-        end = propagate(model, state, cycle_pieces(cycle_time / 4, (first.U[0], x)))
+        pieces = cycle_pieces(cycle_time / 4, (first.U[0], x))
+        segments = [Segment(t0, t1, u, 2) for t0, t1, u in pieces]
+        if path_margin(model, state, segments) <= 1e3 * SINGULAR_TOL:
+            change.append(None)
+            continue
+        end = propagate(model, state, pieces)
         change.append(float(end.dq[b] - state.dq[b]))
-    return {"U1": first.U[0], "U2": U2.tolist(), "velocity_change": change, "U2_star": first.U[1]}
+    return {"U1": first.U[0], "U2": U2.tolist(), "velocity_change": change, "U2_star": first.U[1],
+            "omitted": "None where the cycle passes within 1e-3 (normalized |det (5)|) of the singular set"}
 
 
 def _csv(robot, trajectory) -> str:
