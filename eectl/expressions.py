@@ -246,9 +246,13 @@ def _number(token: _Token) -> sympy.Rational:
         raise ExpressionError(f"number too large: exponent of {token.text!r}")
     shift = int(exponent or 0) - len(fraction)
     mantissa = int(whole + fraction)
-    if mantissa and (len(mantissa_digits) + shift > MAX_DIGITS or shift < -MAX_DIGITS):
+    if mantissa and len(mantissa_digits) + shift > MAX_DIGITS:
         raise ExpressionError(
             f"number too large: {token.text!r} has more than {MAX_DIGITS} digits"
+        )
+    if mantissa and shift < -MAX_DIGITS:
+        raise ExpressionError(
+            f"number too small to keep exactly: {token.text!r} needs more than {MAX_DIGITS} decimal places"
         )
     if shift >= 0:
         return sympy.Integer(mantissa * 10**shift)

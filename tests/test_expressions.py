@@ -152,7 +152,7 @@ REFUSALS = [
     ("sqrt(10**99)**100", "number too large"),
     ("1" + "0" * 100, "number too large"),
     ("1e400", "number too large"),
-    ("1e-400", "number too large"),
+    ("1e-400", "number too small"),
     ("1e99999999", "number too large"),
     ("l**1000", "exponent too large"),
     ("1" + "+1" * 1000, "too long"),
