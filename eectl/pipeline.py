@@ -39,19 +39,21 @@ def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=l
 
 
 def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given):
-    """(steer.json document, trajectory.csv text) for a robot file, from the cache when possible."""
-    from dataclasses import asdict
+    """(steer.json document, trajectory.csv text) for a robot file, from the cache when possible.
 
-    from eectl.robot import load_robot
-    from eectl.steering.run import resolve_options, run_steer
-
+    The key is the file's content with the options as given (the file holds the
+    defaults), so that a cache hit needs neither the robot nor sympy.
+    """
     content = read_robot_bytes(path)
-    robot = load_robot(path)
-    options = resolve_options(robot, **given)
     cache = Cache(enabled=use_cache)
-    key = cache.key("steer", content, asdict(options))
+    key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(given.items())})
     entry = cache.get(key)
     if entry is None:
+        from eectl.robot import load_robot
+        from eectl.steering.run import resolve_options, run_steer
+
+        robot = load_robot(path)
+        options = resolve_options(robot, **given)
         analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
         doc, csv = run_steer(robot, analysis, options, progress)
         entry = {"steer": doc, "trajectory_csv": csv}

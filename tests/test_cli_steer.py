@@ -81,3 +81,21 @@ def test_same_input_same_document_apart_from_timing(tmp_path):
     a.pop("timing"), c.pop("timing")
     assert a == c
     assert (out1 / "trajectory.csv").read_bytes() == (out3 / "trajectory.csv").read_bytes()
+
+
+def test_a_cached_plan_needs_neither_sympy_nor_numpy(tmp_path):
+    import subprocess
+    import sys
+
+    script = (
+        "import sys\n"
+        "from eectl.cli import main\n"
+        f"sys.argv = ['eectl', 'steer', {str(ROBOTS / 'ppr.toml')!r}, '--out', {str(tmp_path / 'out')!r}]\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert e.code in (0, None)\n"
+        "assert 'sympy' not in sys.modules and 'numpy' not in sys.modules\n"
+    )
+    first = subprocess.run([sys.executable, "-c", script.replace("assert 'sympy'", "pass  # ")], capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    second = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert second.returncode == 0, second.stderr
+    assert "plan read from the cache" in second.stderr
