@@ -22,7 +22,6 @@ from eectl.controllability import (
     sweep_input_change,
 )
 from eectl.dynamics import derive
-from eectl.errors import BadInputError
 from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
@@ -80,15 +79,7 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: Non
 
 
 def _choices(robot, passive):
-    n, m = robot.n, robot.m
-    if passive is None:
-        return passive_choices(n, m)
-    unknown = [p for p in passive if p not in robot.coordinates]
-    if unknown or len(passive) != n - m or len(set(passive)) != len(passive):
-        raise BadInputError(
-            f"--passive: expected {n - m} distinct names among {', '.join(robot.coordinates)}, got {', '.join(passive)}"
-        )
-    return [tuple(sorted(robot.coordinates.index(p) for p in passive))]
+    return passive_choices(robot.n, robot.m) if passive is None else [robot.passive_indices(passive)]
 
 
 def _matrix(M) -> dict:

@@ -9,7 +9,6 @@ configurations (every configuration with zero velocity is an equilibrium).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import product
 
 import numpy as np
 import sympy
@@ -17,19 +16,12 @@ import sympy
 from eectl.errors import BadInputError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
-from eectl.trigform import is_zero, normal_form, NotTrigonometricPolynomial
+from eectl.trigform import is_zero, normalized
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20
 #: Largest grid accepted (about a minute of evaluation for the PRR on 2 cores).
 MAX_GRID_POINTS = 2 * 10**9
-
-
-def _normal(expr):
-    try:
-        return normal_form(expr)
-    except NotTrigonometricPolynomial:
-        return expr
 
 
 # ----------------------------------------------------------------------------
@@ -66,7 +58,7 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
                 )
             elif form == "triangular":
                 value -= f.diff(lin.dq_a[j], lin.dq_a[k])
-            psi[j, k] = psi[k, j] = _normal(value)
+            psi[j, k] = psi[k, j] = normalized(value)
     return sympy.ImmutableMatrix(psi)
 
 
@@ -155,11 +147,6 @@ class GridResult:
     coordinates: tuple[str, ...]
     verdict: str
 
-    @property
-    def fraction_holds_where_defined(self) -> float:
-        defined = 1.0 - self.fraction_singular
-        return self.fraction_holds / defined if defined > 0 else 0.0
-
 
 def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
     """The coordinates the expressions depend on, with n_points values each in their ranges.
@@ -203,7 +190,7 @@ class _PsiGrid:
         self.m = m
 
     def chunks(self, values=False):
-        """Yield (singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None)."""
+        """Yield (chunk axes, singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None)."""
         for chunk in _grid_chunks(self.axes):
             dn = self.det.numerator(chunk)
             bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * self.det.scale_num)
@@ -223,7 +210,7 @@ class _PsiGrid:
                 if values:
                     with np.errstate(all="ignore"):
                         vals[jk] = np.broadcast_to(n / dens[f.den], bad.shape)
-            yield bad, zero, vals
+            yield chunk, bad, zero, vals
 
     def result(self, j, k, holds, singular):
         fraction_holds, fraction_singular = holds / self.total, singular / self.total
@@ -243,7 +230,7 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
     holds = dict.fromkeys(pairs, 0)
     singular = 0
-    for bad, zero, _ in grid.chunks():
+    for _, bad, zero, _ in grid.chunks():
         singular += int(bad.sum())
         for j, k in pairs:
             ok = zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad
@@ -281,7 +268,7 @@ def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> G
     m = grid.m
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
     bads, holds, dets = [], {p: [] for p in pairs}, []
-    for bad, zero, vals in grid.chunks(values=True):
+    for _, bad, zero, vals in grid.chunks(values=True):
         bads.append(bad)
         for j, k in pairs:
             holds[(j, k)].append(zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad)
@@ -325,7 +312,7 @@ def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ran
     m = grid.m
     holds = singular = 0
     sample = None
-    for chunk_index, (bad, _, vals) in enumerate(grid.chunks(values=True)):
+    for chunk, bad, _, vals in grid.chunks(values=True):
         P = np.empty(bad.shape + (m, m))
         for (j, k), v in vals.items():
             P[..., j, k] = P[..., k, j] = np.where(bad, 0.0, v)
@@ -337,7 +324,7 @@ def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ran
         if sample is None and indefinite.any():
             flat = np.flatnonzero(indefinite)
             index = np.unravel_index(flat[len(flat) // 2], indefinite.shape)
-            point = [axis[i] for axis, i in zip(_chunk_axes(grid.axes, chunk_index), index)]
+            point = [axis[i] for axis, i in zip(chunk, index)]
             sample = (point, P[index])
     result = grid.result(1, 2, holds, singular)
     if sample is None:
@@ -369,10 +356,6 @@ def input_change_matrix(Psi: np.ndarray) -> np.ndarray:
         if np.linalg.matrix_rank(np.column_stack(columns + [e])) == len(columns) + 1:
             columns.append(e)
     return np.column_stack(columns)
-
-
-def _chunk_axes(axes, chunk_index):
-    return list(_grid_chunks(axes))[chunk_index]
 
 
 def _full_configuration(lin, coords, point, ranges):

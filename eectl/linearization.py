@@ -19,7 +19,7 @@ from itertools import combinations
 import sympy
 
 from eectl.dynamics import Dynamics
-from eectl.trigform import NotTrigonometricPolynomial, normal_form
+from eectl.trigform import normalized
 
 
 @dataclass(frozen=True)
@@ -129,20 +129,12 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
         dynamics=dynamics,
         active=active,
         passive=tuple(passive),
-        rank_det=_normal(det),
+        rank_det=normalized(det),
         F=sympy.ImmutableMatrix(x_num[:m, 0]) / det,
-        f_tilde=sympy.ImmutableMatrix([[_normal(num.subs(zero_u) / det)] for num in qdd_b]),
-        G_tilde=sympy.ImmutableMatrix([[_normal(num.coeff(ui) / det) for ui in u] for num in qdd_b]),
+        f_tilde=sympy.ImmutableMatrix([[normalized(num.subs(zero_u) / det)] for num in qdd_b]),
+        G_tilde=sympy.ImmutableMatrix([[normalized(num.coeff(ui) / det) for ui in u] for num in qdd_b]),
         u=u,
     )
-
-
-def _normal(expr):
-    """The trigonometric normal form where it applies (it decides zeros exactly)."""
-    try:
-        return normal_form(expr)
-    except NotTrigonometricPolynomial:
-        return expr
 
 
 def passive_choices(n: int, m: int):

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
+from eectl.trigform import normalized
+
 
 def lambdify(exprs, args):
     """Compile a list of sympy expressions (or matrices) into one numpy function.
@@ -69,13 +71,7 @@ class GridFunction:
     """
 
     def __init__(self, expr, coords, ranges):
-        from eectl.trigform import NotTrigonometricPolynomial, normal_form
-
-        try:
-            expr = normal_form(expr)
-        except NotTrigonometricPolynomial:
-            pass
-        num, den = sympy.fraction(sympy.sympify(expr))
+        num, den = sympy.fraction(normalized(expr))
         self.num, self.den = num, den
         self.coords = list(coords)
         self._num = _grid_part(num, self.coords)

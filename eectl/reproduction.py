@@ -358,9 +358,6 @@ def _entry_rows(src, reference, robot):
     return rows
 
 
-PARTITION_FIELDS = ("det5", "f", "g1", "g2", "psi11", "psi12", "psi22")
-
-
 def _partition_rows(src, reference, robot):
     """The file's [[partition]] derivations (not printed in the paper) against eectl's, field by field."""
     groups = [("ppr_explicit", ""), ("ppr", "_num")] if robot == "ppr" else [("prr", "")]

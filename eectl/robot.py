@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy
 import sympy
 
-from eectl.errors import ExpressionError, RobotFileError
+from eectl.errors import BadInputError, ExpressionError, RobotFileError
 from eectl.expressions import check_name, exact_number, parse_expression
 
 
@@ -119,6 +119,15 @@ class Robot:
         if self.joints is not None:
             return tuple(j.range for j in self.joints)
         return self.explicit.ranges
+
+    def passive_indices(self, names) -> tuple[int, ...]:
+        """Indices of the passive coordinates named by --passive (or [steer].passive), sorted."""
+        if len(names) != self.n - self.m or len(set(names)) != len(names) or not set(names) <= set(self.coordinates):
+            raise BadInputError(
+                f"--passive: expected {self.n - self.m} distinct names among {', '.join(self.coordinates)}, "
+                f"got {', '.join(names)}"
+            )
+        return tuple(sorted(self.coordinates.index(p) for p in names))
 
     @property
     def parameter_values(self) -> dict[sympy.Symbol, sympy.Expr]:

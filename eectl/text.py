@@ -83,7 +83,6 @@ def _column(col) -> str:
 
 def steer_summary(doc: dict) -> str:
     """The stdout summary of `eectl steer`."""
-    names = doc["coordinates"]
     fmt = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
     lines = [
         f"{doc['robot']}: from q = {fmt(doc['start']['q'])}, q' = {fmt(doc['start']['qd'])} "
@@ -106,5 +105,4 @@ def steer_summary(doc: dict) -> str:
         f"  final error {doc['final_error']:.3g}, largest |F| {doc['max_force']:.6g} N",
         f"  plan {1000 * doc['timing']['plan_s']:.1f} ms, verification {1000 * doc['timing']['verify_s']:.0f} ms",
     ]
-    del names
     return "\n".join(lines)

@@ -58,6 +58,14 @@ def _sin_cos(expr):
     return expr.xreplace({t: rules[type(t)](t.args[0]) for t in atoms}) if atoms else expr
 
 
+def normalized(expr: sympy.Expr) -> sympy.Expr:
+    """The normal form where it applies, else the expression unchanged."""
+    try:
+        return normal_form(sympy.sympify(expr))
+    except NotTrigonometricPolynomial:
+        return sympy.sympify(expr)
+
+
 def fourier(expr: sympy.Expr) -> sympy.Expr:
     """Fourier normal form of a polynomial in sines and cosines.
 
@@ -226,11 +234,7 @@ def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
     quotient whose denominator is a power of it is written over that power
     instead of over its expanded Fourier form.
     """
-    expr = sympy.sympify(expr)
-    try:
-        expr = normal_form(expr)
-    except NotTrigonometricPolynomial:
-        return expr
+    expr = normalized(expr)
     if not expr.has(sympy.sin, sympy.cos):
         return sympy.factor(expr)
     num, den = sympy.fraction(expr)

@@ -46,13 +46,14 @@ def test_bang_bang_reaches_the_origin_in_the_time_optimal_time(e, v, gamma):
     assert sum(d for d, _ in pieces) == pytest.approx(t_min, rel=1e-12)
 
 
-def test_printed_switching_function_30_differs_from_the_time_optimal_curve():
-    """(30) switches on e = -2 gamma v|v|, the time-optimal curve is e = -v|v|/(2 gamma): equal only for gamma = 1/2."""
-    for gamma in (0.25, 1.0, 2.0):
-        v = 0.8
-        assert -2 * gamma * v * abs(v) != pytest.approx(-v * abs(v) / (2 * gamma))
-    gamma = 0.5
-    assert -2 * gamma * 0.8 * 0.8 == pytest.approx(-0.8 * 0.8 / (2 * gamma))
+def test_the_time_optimal_curve_not_the_printed_one_of_30_is_a_single_arc():
+    """From a point on e = -v|v|/(2 gamma) one arc of u = +-gamma reaches rest at 0; from a
+    point on the printed switching curve of (30), e = -2 gamma v|v|, it takes two (gamma = 1)."""
+    gamma, v = 1.0, 0.8
+    assert len(bang_bang(-v * abs(v) / (2 * gamma), v, gamma)) == 1
+    assert len(bang_bang(-2 * gamma * v * abs(v), v, gamma)) == 2
+    # they coincide for gamma = 1/2 only
+    assert len(bang_bang(-2 * 0.5 * v * abs(v), v, 0.5)) == 1
 
 
 def test_phase1_moves_every_active_coordinate_at_once():

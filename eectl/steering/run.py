@@ -82,11 +82,7 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     if options.cycle_time / options.dt > 1e6 or options.cycle_time > 1e4:
         raise BadInputError("--cycle-time / --dt: more than 10^6 samples per cycle (or a cycle over 10^4 s) is refused")
     if options.passive is not None:
-        unknown = [p for p in options.passive if p not in robot.coordinates]
-        if unknown or len(set(options.passive)) != n - m or len(options.passive) != n - m:
-            raise BadInputError(
-                f"--passive: expected {n - m} distinct names among {', '.join(robot.coordinates)}"
-            )
+        robot.passive_indices(options.passive)
     return options
 
 
@@ -148,7 +144,7 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
             "the reduced model predicted "
             f"{np.linalg.norm(np.concatenate([the_plan.predicted.q - goal, the_plan.predicted.dq])):.3g}"
         )
-    doc = _document(robot, analysis, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
+    doc = _document(robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
                     cycle_time, trajectory, error, {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s})
     return doc, _csv(robot, trajectory)
 
@@ -208,7 +204,7 @@ def _plan(model, start, options):
     return best, hi
 
 
-def _document(robot, analysis, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error, timing):
+def _document(robot, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error, timing):
     names = robot.coordinates
     a = [names[i] for i in model.active]
     chosen_reason = (
