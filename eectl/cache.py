@@ -2,8 +2,11 @@
 
 An entry is keyed by the sha256 of the robot file's bytes, the options that
 change the result, and the versions of eectl and sympy.  Entries are JSON
-files written atomically; one that cannot be read or does not carry its own
-key is a miss and is rebuilt.  Reading an entry needs neither sympy nor numpy.
+files written atomically.  Whoever can write the cache folder can plant an
+entry, so nothing read back is trusted: an entry counts only if it is a
+regular file (not a link, FIFO or device) of bounded size, carries its own key
+and validates against the schema of its kind (`eectl.schema`); anything else
+is a miss and is rebuilt.  Reading an entry needs neither sympy nor numpy.
 """
 
 from __future__ import annotations
@@ -15,18 +18,26 @@ from importlib.metadata import version
 from pathlib import Path
 
 from eectl import __version__
-from eectl.files import atomic_write_json
+from eectl.files import atomic_write_json, read_regular_file, remove_stale_temporaries
+from eectl.schema import is_valid
 
 #: Bumped when the layout of cached documents changes.
 LAYOUT = 1
+#: Largest entry read back, in bytes.
+MAX_ENTRY_BYTES = 256_000_000
 
 
-def default_directory() -> Path:
-    """``$EECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/eectl``, else ``~/.cache/eectl``."""
+def default_directory() -> Path | None:
+    """``$EECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/eectl``, else ``~/.cache/eectl``;
+    None when there is no home directory to put it in (then nothing is cached)."""
     if os.environ.get("EECTL_CACHE_DIR"):
         return Path(os.environ["EECTL_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "eectl"
+    if os.environ.get("XDG_CACHE_HOME"):
+        return Path(os.environ["XDG_CACHE_HOME"]) / "eectl"
+    try:
+        return Path.home() / ".cache" / "eectl"
+    except (RuntimeError, KeyError):  # HOME unset and a uid without a passwd entry
+        return None
 
 
 def _code_digest() -> str:
@@ -38,11 +49,12 @@ def _code_digest() -> str:
 
 
 class Cache:
-    """A folder of JSON entries; ``enabled=False`` makes every lookup a miss."""
+    """A folder of JSON entries; ``enabled=False`` (or no folder) makes every lookup a miss."""
 
     def __init__(self, directory: Path | None = None, enabled: bool = True):
-        self.directory = (directory or default_directory()) / f"v{LAYOUT}"
-        self.enabled = enabled
+        directory = directory or default_directory()
+        self.directory = None if directory is None else Path(directory) / f"v{LAYOUT}"
+        self.enabled = enabled and self.directory is not None
 
     @staticmethod
     def key(kind: str, content: bytes, options: dict) -> str:
@@ -59,21 +71,25 @@ class Cache:
     def _path(self, key: str) -> Path:
         return self.directory / key[:2] / f"{key}.json"
 
-    def get(self, key: str):
-        """The cached value, or None on a miss (absent, truncated or corrupt entry)."""
+    def get(self, key: str, schema):
+        """The cached value if it validates against ``schema``, else None (a miss)."""
         if not self.enabled:
             return None
         try:
-            entry = json.loads(self._path(key).read_text())
-        except (OSError, ValueError):
+            entry = json.loads(read_regular_file(self._path(key), MAX_ENTRY_BYTES, follow_links=False))
+        except (OSError, ValueError, RecursionError):
             return None
-        if not isinstance(entry, dict) or entry.get("key") != key or "value" not in entry:
+        if not isinstance(entry, dict) or set(entry) != {"key", "value"} or entry["key"] != key:
             return None
-        return entry["value"]
+        return entry["value"] if is_valid(entry["value"], schema) else None
 
     def put(self, key: str, value) -> None:
-        """Store a value (always written, so that --no-cache refreshes the entry)."""
+        """Store a value (always written when a folder is known, so that --no-cache refreshes the entry)."""
+        if self.directory is None:
+            return
+        path = self._path(key)
         try:
-            atomic_write_json(self._path(key), {"key": key, "value": value})
-        except OSError:
+            atomic_write_json(path, {"key": key, "value": value})
+        except (OSError, ValueError):
             pass  # an unwritable cache only costs time
+        remove_stale_temporaries(path.parent)

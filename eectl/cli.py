@@ -1,34 +1,68 @@
-"""The command line: a thin shell over the library (``eectl analyze|steer|report``)."""
+"""The command line: a thin shell over the library (``eectl analyze|steer|report``).
+
+Every failure is one line on stderr, ``eectl: error: ...``, with exit status
+2 (bad input or usage) or 1 (a computation that failed), never a traceback;
+``EECTL_DEBUG=1`` shows the traceback of an internal error.
+"""
 
 from __future__ import annotations
 
 import functools
-import json
+import math
+import os
 import sys
+import warnings
 from pathlib import Path
 
 import click
 
 from eectl import __version__
+from eectl.budget import DEFAULT_TIME_LIMIT, deadline
 from eectl.errors import BadInputError, EectlError
 
 
-def _progress(message: str) -> None:
-    click.echo(f"eectl: {message}", err=True)
+class _Progress:
+    """Progress on stderr; remembers the step, for the message of a deadline."""
+
+    def __init__(self):
+        self.step = "starting"
+
+    def __call__(self, message: str) -> None:
+        self.step = message
+        click.echo(f"eectl: {message}", err=True)
 
 
-def reports_errors(command):
-    """Report eectl's own errors in one message with their exit status, no traceback."""
+def _fail(message: str, code: int):
+    click.echo("eectl: error: " + " ".join(str(message).split()), err=True)
+    sys.exit(code)
 
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
+
+class _Eectl(click.Group):
+    """The group, with one-line errors for usage mistakes and for anything that escapes a command."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        debug = bool(os.environ.get("EECTL_DEBUG"))
+        if not debug:
+            # NaN and overflow are handled where they arise; numpy's warnings would break the one-line promise
+            warnings.simplefilter("ignore", RuntimeWarning)
         try:
-            return command(*args, **kwargs)
+            code = super().main(args, "eectl", complete_var, standalone_mode=False, **extra)
+        except click.UsageError as error:
+            hint = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
+            _fail(error.format_message() + hint, 2)
+        except click.ClickException as error:
+            _fail(error.format_message(), error.exit_code)
+        except click.Abort:
+            _fail("interrupted", 130)
         except EectlError as error:
-            click.echo(f"eectl: error: {error}", err=True)
-            sys.exit(error.exit_code)
-
-    return wrapper
+            _fail(str(error), error.exit_code)
+        except MemoryError:
+            _fail("out of memory; try a smaller --grid, a larger --dt or fewer joints", 1)
+        except Exception as error:
+            if debug:
+                raise
+            _fail(f"internal error ({type(error).__name__}: {error}); EECTL_DEBUG=1 shows the traceback", 1)
+        sys.exit(code or 0)
 
 
 def _names(ctx, param, value):
@@ -40,7 +74,44 @@ def _names(ctx, param, value):
     return names
 
 
-@click.group()
+def _numbers(ctx, param, value):
+    """Comma-separated finite numbers of at most 1e6 in size."""
+    if value is None:
+        return None
+    try:
+        numbers = tuple(float(v) for v in value.split(","))
+    except ValueError:
+        raise click.BadParameter("expected comma-separated numbers, e.g. 0,0.5,0") from None
+    if not all(math.isfinite(x) and abs(x) <= 1e6 for x in numbers):
+        raise click.BadParameter("values must be finite numbers of at most 1e6 in size")
+    return numbers
+
+
+def _positive(ctx, param, value):
+    if value is not None and not (math.isfinite(value) and value > 0):
+        raise click.BadParameter(f"must be a positive finite number, got {value:g}")
+    return value
+
+
+def _folder(ctx, param, value):
+    if value is not None and not str(value).strip():
+        raise click.BadParameter("an empty folder name")
+    return value
+
+
+def common_options(command):
+    """--out, --no-cache and --time-limit, shared by every command."""
+    options = [
+        click.option("--out", type=click.Path(file_okay=False, path_type=Path), callback=_folder,
+                     help="Output folder (default reports/<name>/)."),
+        click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache)."),
+        click.option("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, show_default=True, callback=_positive,
+                     help="Seconds a robot's computation may take before it is stopped (exit 1)."),
+    ]
+    return functools.reduce(lambda c, option: option(c), reversed(options), command)
+
+
+@click.group(cls=_Eectl)
 @click.version_option(__version__, prog_name="eectl")
 def main():
     """Analysis and steering of redundant robots driven by end-effector forces."""
@@ -52,29 +123,21 @@ def main():
 @click.option("--grid", type=click.IntRange(2, 100_000), default=101, show_default=True,
               help="Grid points per coordinate for the controllability test.")
 @click.option("--symbolic", is_flag=True, help="Keep the [parameters] as symbols in the printed expressions.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), help="Output folder (default reports/<name>/).")
-@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
+@common_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
-@reports_errors
-def analyze(robot_file, passive, grid, symbolic, out, no_cache, as_json):
+def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_json):
     """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE."""
     from eectl.files import dumps_json
     from eectl.pipeline import cached_analysis
     from eectl.text import analysis_summary
 
-    doc = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
-                          use_cache=not no_cache, progress=_progress)
+    _check_writable(out or Path("reports"))
+    progress = _Progress()
+    with deadline(time_limit, lambda: progress.step):
+        doc = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
+                              use_cache=not no_cache, progress=progress)
     _write(out or Path("reports") / doc["robot"].lower(), {"analysis.json": dumps_json(doc)})
     click.echo(dumps_json(doc).rstrip("\n") if as_json else analysis_summary(doc))
-
-
-def _numbers(ctx, param, value):
-    if value is None:
-        return None
-    try:
-        return tuple(float(v) for v in value.split(","))
-    except ValueError:
-        raise click.BadParameter("expected comma-separated numbers, e.g. 0,0.5,0") from None
 
 
 @main.command()
@@ -83,49 +146,75 @@ def _numbers(ctx, param, value):
 @click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
 @click.option("--goal", callback=_numbers, help="q at the goal, reached with q' = 0 (default [steer].goal).")
 @click.option("--passive", callback=_names, help="Passive coordinates q_b (default [steer].passive, else chosen).")
-@click.option("--cycle-time", type=float, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s).")
+@click.option("--cycle-time", type=float, callback=_positive,
+              help="Duration T2 = 4 delta of one rectangular cycle (default 8 s).")
 @click.option("--max-accel", callback=_numbers, help="Bounds on the cycle amplitudes |U_i| (default 1 each).")
 @click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
-@click.option("--dt", type=float, help="Sampling step of trajectory.csv (default 0.01 s).")
+@click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path), help="Output folder (default reports/<name>/).")
-@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
+@common_options
 @click.option("--json", "as_json", is_flag=True, help="Print steer.json instead of a summary.")
-@reports_errors
-def steer(robot_file, out, no_cache, as_json, **given):
+def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model."""
     from eectl.files import dumps_json
     from eectl.pipeline import cached_steer
     from eectl.text import steer_summary
 
-    doc, csv = cached_steer(robot_file, use_cache=not no_cache, progress=_progress, **given)
-    _write(out or Path("reports") / doc["robot"].lower(), {"steer.json": dumps_json(doc), "trajectory.csv": csv})
+    _check_writable(out or Path("reports"))
+    progress = _Progress()
+    with deadline(time_limit, lambda: progress.step):
+        doc, csv = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
+    # trajectory.csv first: steer.json, which describes it, lands last
+    _write(out or Path("reports") / doc["robot"].lower(), {"trajectory.csv": csv, "steer.json": dumps_json(doc)})
     click.echo(dumps_json(doc).rstrip("\n") if as_json else steer_summary(doc))
 
 
 @main.command()
 @click.argument("robot", type=click.Path(path_type=Path))
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              help="Output folder (default reports/<name>/; with --all, the parent of the <name>/ folders, default reports/).")
-@click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache).")
-@reports_errors
-def report(robot, every, out, no_cache):
-    """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder."""
+@common_options
+def report(robot, every, out, no_cache, time_limit):
+    """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder.
+
+    With --all, --out is the parent of the <name>/ folders (default reports/); a
+    robot that fails is reported on its own line and the others are written.
+    """
     from eectl.report import build_reports, robot_files
 
-    for result in build_reports(robot_files(robot, every), use_cache=not no_cache, progress=_progress):
+    files = robot_files(robot, every)
+    _check_writable(out or Path("reports"))
+    progress = _Progress()
+    worst = 0
+    for path, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
+        if isinstance(result, EectlError):
+            if not every:
+                raise result
+            click.echo(f"eectl: error: {' '.join(str(result).split())}", err=True)
+            worst = max(worst, result.exit_code)
+            continue
         folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
         _write(folder, result.files)
         click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
+    if worst:
+        sys.exit(worst)
+
+
+def _check_writable(folder: Path) -> None:
+    """Refuse, before any computation, an output folder that cannot be created or written (exit 2)."""
+    existing = Path(folder)
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        raise BadInputError(f"--out: {existing} is not a folder")
+    if not os.access(existing if str(existing) else ".", os.W_OK | os.X_OK):
+        raise BadInputError(f"--out: cannot write in {existing}")
 
 
 def _write(folder: Path, files: dict) -> None:
-    """Write each output file atomically; an unwritable folder is bad input (exit 2)."""
-    from eectl.files import atomic_write_bytes
+    """Write the files of one result together (staged, then renamed); an unwritable folder is bad input."""
+    from eectl.files import write_set
 
-    for name, data in files.items():
-        try:
-            atomic_write_bytes(folder / name, data if isinstance(data, bytes) else data.encode())
-        except OSError as error:
-            raise BadInputError(f"--out: cannot write {folder / name} ({error.strerror})") from None
+    try:
+        write_set(folder, {name: data if isinstance(data, bytes) else data.encode() for name, data in files.items()})
+    except OSError as error:
+        raise BadInputError(f"--out: cannot write in {folder} ({error.strerror})") from None

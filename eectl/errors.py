@@ -31,6 +31,11 @@ class RobotFileError(BadInputError):
         where = f"{self.path}: {key}: " if key else f"{self.path}: "
         super().__init__(where + problem)
 
+    def __reduce__(self):
+        # Rebuilt from its three arguments, so that it crosses process boundaries
+        # (the workers of `eectl report --all`).
+        return type(self), (self.path, self.key, self.problem)
+
 
 class ComputationError(EectlError):
     """A numerical or symbolic step that failed (exit status 1): says why."""
@@ -42,3 +47,7 @@ class SingularConfigurationError(ComputationError):
 
 class UnreachableGoalError(ComputationError):
     """The steering problem has no solution under the given bounds."""
+
+
+class DeadlineExceeded(ComputationError):
+    """A computation ran past its time limit (exit status 1): says which step it was on."""

@@ -14,8 +14,11 @@ Precedence is Python's: ``-2**2`` is -4, ``2**-1`` is 1/2.  The text is
 tokenized and parsed here, by hand; nothing reaches ``eval``, ``exec``,
 ``compile``, ``sympify`` or ``parse_expr``, so an expression can never run
 code.  Input that could make sympy work for long is refused up front:
-exponent towers, numeric powers with more than about 300 digits, integer
-literals over 100 digits, texts over 2000 characters, nesting deeper than 50.
+exponent towers (``**`` or ``exp`` inside an exponent or inside ``exp``),
+numeric powers with more than about 300 digits, integer literals over 100
+digits, functions of numbers too large to evaluate in double precision,
+texts over 2000 characters, nesting deeper than 50.  Only the ASCII digits
+0-9 make numbers.
 """
 
 from __future__ import annotations
@@ -43,6 +46,7 @@ MAX_LITERAL_DIGITS = 100
 MAX_DIGITS = 300
 MAX_SYMBOLIC_EXPONENT = 100
 
+_DIGITS = "0123456789"
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"(?P<int>[0-9]*)(?:\.(?P<frac>[0-9]*))?(?:[eE](?P<exp>[+-]?[0-9]+))?")
 _OPERATORS = ("**", "+", "-", "*", "/", "(", ")")
@@ -215,7 +219,7 @@ def _tokenize(text: str) -> list[_Token]:
         char = text[i]
         if char.isspace():
             i += 1
-        elif char.isdigit() or (char == "." and text[i + 1 : i + 2].isdigit()):
+        elif char in _DIGITS or (char == "." and text[i + 1 : i + 2] in _DIGITS and text[i + 1 : i + 2]):
             match = _NUMBER.match(text, i)
             tokens.append(_Token("number", match.group(), i + 1))
             i = match.end()
@@ -227,6 +231,8 @@ def _tokenize(text: str) -> list[_Token]:
             i += len(op)
         elif char in _REFUSED_CHARACTERS:
             raise ExpressionError(f"{_REFUSED_CHARACTERS[char]} (at column {i + 1})")
+        elif char.isdigit() or char.isnumeric():
+            raise ExpressionError(f"unexpected character {char!r} at column {i + 1} (only the digits 0-9 are numbers)")
         else:
             raise ExpressionError(f"unexpected character {char!r} at column {i + 1}")
     tokens.append(_Token("end", "", len(text) + 1))
@@ -359,7 +365,12 @@ class _Parser:
                 )
             argument = self._expression()
             self._expect_close()
-            return _Value(FUNCTIONS[name](argument.expr), argument.has_power)
+            if name == "exp":
+                # exp(x) is a power: exp of a power, or a power of exp, is a tower
+                if argument.has_power:
+                    raise ExpressionError("exponent towers are not accepted (a ** or exp inside exp)")
+                return _Value(_checked_function(name, argument.expr), True)
+            return _Value(_checked_function(name, argument.expr), argument.has_power)
         if name in FUNCTIONS:
             raise ExpressionError(f"function {name!r} needs an argument in parentheses")
         if keyword.iskeyword(name):
@@ -370,6 +381,38 @@ class _Parser:
             known = ", ".join(sorted(self._names)) or "none besides pi"
             raise ExpressionError(f"unknown name {name!r} (known: {known})")
         return _Value(self._names[name])
+
+
+#: Largest |argument| of a function of a number: beyond it a double carries no digit of
+#: sin, cos or tan, and exp overflows (e^709.78 is the largest double).
+MAX_ARGUMENT = {"sin": 1e6, "cos": 1e6, "tan": 1e6, "exp": 700.0, "sqrt": 1e300}
+
+
+def _checked_function(name: str, argument: sympy.Expr) -> sympy.Expr:
+    """``name(argument)``, refused when the argument is a number too large to evaluate."""
+    if not argument.free_symbols:
+        _check_argument(name, argument)
+    return FUNCTIONS[name](argument)
+
+
+def _check_argument(name: str, argument: sympy.Expr) -> None:
+    value = abs(complex(sympy.N(argument, 30)))
+    if not value <= MAX_ARGUMENT[name]:
+        raise ExpressionError(f"argument of {name} too large ({value:.3g}; at most {MAX_ARGUMENT[name]:g})")
+
+
+def check_arguments(expr: sympy.Expr) -> None:
+    """Refuse a function of a number too large to evaluate anywhere in ``expr``.
+
+    For expressions whose parameters have been replaced by their values
+    (a parameter can carry a large number into ``sin(x)``).
+    """
+    for name, function in FUNCTIONS.items():
+        if name == "sqrt":
+            continue  # sympy writes sqrt as a power; its argument is bounded by the digit limits
+        for call in expr.atoms(function):
+            if not call.args[0].free_symbols:
+                _check_argument(name, call.args[0])
 
 
 def _checked_power(base: sympy.Expr, exponent: sympy.Expr) -> sympy.Expr:

@@ -8,15 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from eectl import schema
 from eectl.cache import Cache
-from eectl.errors import RobotFileError
-
-
-def read_robot_bytes(path: Path) -> bytes:
-    try:
-        return Path(path).read_bytes()
-    except OSError as error:
-        raise RobotFileError(path, "", f"cannot read the file ({error.strerror})") from None
+from eectl.files import read_robot_bytes
 
 
 def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=lambda m: None) -> dict:
@@ -25,7 +19,7 @@ def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=l
     options = {"grid": grid, "passive": list(passive) if passive else None, "symbolic": symbolic}
     cache = Cache(enabled=use_cache)
     key = cache.key("analysis", content, options)
-    doc = cache.get(key)
+    doc = cache.get(key, schema.AnalysisDocument())
     if doc is None:
         from eectl.analysis import AnalysisOptions, analyze
         from eectl.robot import load_robot
@@ -47,7 +41,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given):
     content = read_robot_bytes(path)
     cache = Cache(enabled=use_cache)
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(given.items())})
-    entry = cache.get(key)
+    entry = cache.get(key, schema.SteerEntry())
     if entry is None:
         from eectl.robot import load_robot
         from eectl.steering.run import resolve_options, run_steer

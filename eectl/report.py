@@ -28,7 +28,9 @@ import numpy as np
 from eectl import __version__
 from eectl.cache import Cache
 from eectl.errors import BadInputError, EectlError
-from eectl.pipeline import cached_analysis, cached_steer, read_robot_bytes
+from eectl.files import read_robot_bytes
+from eectl.pipeline import cached_analysis, cached_steer
+from eectl.schema import FIGURE_DATA
 
 #: The folder of the jinja2 template and its stylesheet.
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
@@ -69,10 +71,11 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     steer = None if steer is None else json.loads(dumps_json(steer))
     progress("drawing the figures")
     data = _cached_figure_data(path, analysis, steer, csv, use_cache)
-    from eectl.reproduction import reproduction
+    from eectl.reproduction import paper_robot, reproduction
 
     progress("reproduction of the paper's printed values")
-    repro = reproduction(analysis["robot"], path.parent, use_cache=use_cache)
+    paper = paper_robot(path)
+    repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
     html = render_html(analysis, steer, csv, data, repro, plan_error, read_robot_bytes(path), path.name)
     progress("rendering the PDF")
     files = {"analysis.json": dumps_json(analysis).encode(), "report.html": html.encode()}
@@ -83,46 +86,74 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     return Report(analysis["robot"], files, plan_error)
 
 
-def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None):
+def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None, time_limit=None):
     """`build_report` for several robot files, in up to ``workers`` processes (default: 2 or the CPU count).
 
-    With the cache on, the reproductions of the paper's robots are computed
-    first (one process each): that also fills the cache with the analyses and
-    plans of the robot files they use, which the reports then share.  Yields
-    the reports in the order of ``paths``.
+    Yields ``(path, Report or EectlError)`` in the order of ``paths``: a robot
+    that fails (bad input, a failed computation, ``time_limit`` seconds spent
+    on it) gives its error and the others go on.  With the cache on, the
+    reproductions of the paper's robots are computed first (one process each):
+    that also fills the cache with the analyses and plans of the robot files
+    they use, which the reports then share.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
 
-    from eectl.reproduction import PAPER_ROBOT
+    from eectl.reproduction import paper_robot
 
     paths = [Path(p) for p in paths]
     workers = workers or min(2, os.cpu_count() or 1)
     if workers <= 1 or len(paths) <= 1:
         for path in paths:
-            yield build_report(path, use_cache=use_cache, progress=progress)
+            yield path, _build_one(path, use_cache, progress, time_limit)
         return
     with ProcessPoolExecutor(workers) as pool:
         if use_cache:
-            papers = sorted({(PAPER_ROBOT[p.stem.lower()], p.parent) for p in paths if p.stem.lower() in PAPER_ROBOT})
-            list(pool.map(_warm_reproduction, papers))
-        futures = [pool.submit(build_report, path, use_cache=use_cache, progress=progress) for path in paths]
-        for future in futures:
-            yield future.result()
+            papers = sorted({(paper, p.parent) for p in paths if (paper := paper_robot(p))})
+            list(pool.map(_warm_reproduction, papers, [time_limit] * len(papers)))
+        futures = [pool.submit(_build_one, path, use_cache, progress, time_limit) for path in paths]
+        for path, future in zip(paths, futures):
+            yield path, future.result()
 
 
-def _warm_reproduction(paper_and_folder):
+def _build_one(path, use_cache, progress, time_limit):
+    """`build_report` under a deadline; its error, if any, is returned (it crosses processes)."""
+    from eectl.budget import deadline
+    from eectl.errors import ComputationError
+
+    step = ["starting"]
+
+    def track(message):
+        step[0] = message
+        progress(message)
+
+    try:
+        with deadline(time_limit, lambda: f"{step[0]} ({path.name})"):
+            return build_report(path, use_cache=use_cache, progress=track)
+    except EectlError as error:
+        return error
+    except (ArithmeticError, LookupError, TypeError, ValueError, MemoryError, RecursionError) as error:
+        return ComputationError(f"{path}: internal error ({type(error).__name__}: {error})")
+
+
+def _warm_reproduction(paper_and_folder, time_limit):
+    from eectl.budget import deadline
     from eectl.reproduction import reproduction
 
     paper, folder = paper_and_folder
     try:
-        reproduction(paper, folder)
+        with deadline(time_limit):
+            reproduction(paper, folder)
     except EectlError:
         pass  # the report itself will say what is wrong
 
 
 def robot_files(path, every: bool) -> list[Path]:
-    """The robot file itself, or with ``every`` each ``*.toml`` of the folder ``path``, sorted."""
+    """The robot file itself, or with ``every`` each ``*.toml`` of the folder ``path``, sorted.
+
+    With ``every``, two robots whose names differ only in case would share one
+    output folder: refused (exit 2) before anything is computed.
+    """
     path = Path(path)
     if not every:
         return [path]
@@ -131,7 +162,31 @@ def robot_files(path, every: bool) -> list[Path]:
     found = sorted(path.glob("*.toml"))
     if not found:
         raise BadInputError(f"--all: no *.toml robot files in {path}")
+    seen = {}
+    for file in found:
+        name = _declared_name(file)
+        if name is None:
+            continue  # a bad file: its own error comes with its report
+        if name.lower() in seen:
+            raise BadInputError(
+                f"--all: {seen[name.lower()]} and {file} both name a robot '{name.lower()}' "
+                f"(case aside): their reports would share one folder; rename one"
+            )
+        seen[name.lower()] = file
     return found
+
+
+def _declared_name(file: Path) -> str | None:
+    """The ``name`` of a robot file, or None if the file cannot say (its load will)."""
+    import tomllib
+
+    from eectl.files import read_robot_bytes
+
+    try:
+        name = tomllib.loads(read_robot_bytes(file).removeprefix(b"\xef\xbb\xbf").decode()).get("name")
+    except (EectlError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return None
+    return name if isinstance(name, str) else None
 
 
 # ---------------------------------------------------------------------------- numbers for the figures
@@ -150,7 +205,7 @@ def _cached_figure_data(path, analysis, steer, csv, use_cache):
     digest = hashlib.sha256((csv or "").encode()).hexdigest()
     cache = Cache(enabled=use_cache)
     key = cache.key("report-figures", content, {"trajectory": digest, "grid": ANALYSIS_GRID})
-    data = cache.get(key)
+    data = cache.get(key, FIGURE_DATA)
     if data is None:
         data = figure_data(path, analysis, steer, csv)
         cache.put(key, data)

@@ -43,13 +43,39 @@ from eectl.dynamics import derive
 from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.pipeline import cached_analysis, cached_steer
+from eectl.expressions import parse_expression
 from eectl.robot import load_robot
+from eectl.schema import REPRODUCTION
 from eectl.trigform import is_zero
 
-#: Robot name (lowercased) -> the robot of the paper whose printed values its report reproduces.
-PAPER_ROBOT = {"ppr": "ppr", "ppr_explicit": "ppr", "ppr_sect61_variant": "ppr", "prr": "prr"}
 #: The robot files each paper robot's reproduction needs (in the reported file's folder).
 FILES = {"ppr": ("ppr.toml", "ppr_explicit.toml", "ppr_sect61_variant.toml"), "prr": ("prr.toml",)}
+#: The joint types (or, for an explicit model, None) those files must have: the paper's robots.
+SHAPES = {"ppr.toml": ("prismatic", "prismatic", "revolute"), "ppr_explicit.toml": None,
+          "ppr_sect61_variant.toml": ("prismatic", "prismatic", "revolute"), "prr.toml": ("prismatic", "revolute", "revolute")}
+
+
+def paper_robot(path) -> str | None:
+    """The robot of the paper (``"ppr"`` or ``"prr"``) whose reproduction a robot file's report carries:
+    the file must be one of the files that reproduction reads (by name; their content is checked there)."""
+    return next((paper for paper, names in FILES.items() if Path(path).name in names), None)
+
+
+def _mismatch(folder: Path, paper: str) -> str | None:
+    """Why the files of ``paper`` in ``folder`` are not the paper's robots (coordinates q1, q2, q3 and
+    the joint types of Sect. 3.1 / 3.2), or None if they are."""
+    from eectl.errors import BadInputError
+
+    for name in FILES[paper]:
+        try:
+            robot = load_robot(folder / name)
+        except BadInputError as error:
+            return str(error)
+        types = None if robot.joints is None else tuple(j.type for j in robot.joints)
+        if robot.coordinates != ("q1", "q2", "q3") or types != SHAPES[name]:
+            return (f"{name} is not the paper's {paper.upper()}: it needs the coordinates q1, q2, q3"
+                    + (f" and {', '.join(SHAPES[name])} joints" if SHAPES[name] else " (an explicit model)"))
+    return None
 NAMES = "q1 q2 q3 dq1 dq2 dq3 a1 a2 a3 a4 a5 l l2 l3 m1 m2 m3 d2 d3 I2 I3".split()
 SYMBOLS = {name: sympy.Symbol(name, real=True) for name in NAMES}
 S = SYMBOLS
@@ -188,8 +214,12 @@ def _prr_a(B, q2, q3, l2):
 
 
 def _equation(partition):
-    """The singular-set function of a partition's rank_condition (``"expr = 0"``)."""
-    return parse(partition["rank_condition"]["equation"].removesuffix(" = 0"))
+    """The singular-set function of a partition's rank_condition (``"expr = 0"``).
+
+    The text comes from analysis.json (possibly from the cache): it is read by the
+    robot-file grammar, never by sympify.
+    """
+    return parse_expression(partition["rank_condition"]["equation"].removesuffix(" = 0"), SYMBOLS)
 
 
 def _printed_prr_c_numeric(src, entries):
@@ -436,28 +466,29 @@ def _sect61_rows(src, reference):
     return rows
 
 
-def reproduction(robot_name: str, folder, use_cache: bool = True) -> dict | None:
-    """The Reproduction section's data for a robot of the paper, or None for any other robot.
+def reproduction(robot: str, folder, use_cache: bool = True) -> dict:
+    """The Reproduction section's data for a robot of the paper (``"ppr"`` or ``"prr"``).
 
     Returns
     -------
-    dict or None
-        ``robot`` (``"ppr"`` or ``"prr"``), ``entries`` (one row per printed
-        value), ``partitions`` (the file's derivations of every partition
-        against eectl's), ``sect61`` (PPR only), ``missing`` (robot files that
-        were not found; then only this is set) and ``counts``.
+    dict
+        ``robot``, ``entries`` (one row per printed value), ``partitions``
+        (the file's derivations of every partition against eectl's),
+        ``sect61`` (PPR only), ``missing`` (robot files that were not found)
+        and ``counts``; or, when files are missing or are not the paper's
+        robots, only ``robot``, ``missing`` and ``mismatch`` (why).
     """
-    robot = PAPER_ROBOT.get(robot_name.lower())
-    if robot is None:
-        return None
     folder = Path(folder)
     missing = [name for name in FILES[robot] if not (folder / name).exists()]
     if missing:
         return {"robot": robot, "missing": missing}
+    mismatch = _mismatch(folder, robot)
+    if mismatch:
+        return {"robot": robot, "missing": [], "mismatch": mismatch}
     content = reference_path().read_bytes() + b"".join((folder / name).read_bytes() for name in FILES[robot])
     cache = Cache(enabled=use_cache)
     key = cache.key("reproduction", content, {"robot": robot})
-    result = cache.get(key)
+    result = cache.get(key, REPRODUCTION)
     if result is None:
         result = _reproduce(robot, folder, use_cache)
         cache.put(key, result)

@@ -19,6 +19,7 @@ values) an expression string in the parameters is accepted too.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import re
 import tomllib
@@ -28,8 +29,10 @@ from pathlib import Path
 import numpy
 import sympy
 
+from eectl.budget import MAX_JOINTS
 from eectl.errors import BadInputError, ExpressionError, RobotFileError
-from eectl.expressions import check_name, exact_number, parse_expression
+from eectl.expressions import check_arguments, check_name, exact_number, parse_expression
+from eectl.files import read_robot_bytes
 
 
 @dataclass(frozen=True)
@@ -157,8 +160,20 @@ _JOINT_TYPES = ("prismatic", "revolute")
 _PLANES = ("horizontal", "vertical")
 _FOLDER_NAME = re.compile(r"[A-Za-z0-9_-]+")
 _DEFAULT_GRAVITY = 9.81
-# Configurations at which an explicit B(q) is checked for positive definiteness.
-_SAMPLES = 5
+_NOT_FINITE = (sympy.zoo, sympy.oo, -sympy.oo, sympy.nan)
+#: Bounds on the values of a file (SI units): every number, a range's ends, and
+#: the link data (masses in [MIN_MASS, MAX_MASS] kg; inertias, lengths, centres of
+#: mass, the base and gravity at most MAX_MAGNITUDE).  Outside them double
+#: precision says nothing useful about a robot.
+MAX_MAGNITUDE = 1e6
+MAX_RANGE = 1e3
+MIN_MASS, MAX_MASS = 1e-6, 1e6
+# An explicit B(q) is checked for positive definiteness on a grid of the ranges
+# (_GRID_POINTS per coordinate, which puts a point at the middle of each range,
+# at most _GRID_MAX configurations) and at _SAMPLES pseudo-random configurations.
+_GRID_POINTS = 9
+_GRID_MAX = 6561
+_SAMPLES = 64
 _SEED = 20240601
 _SINGULAR_TOLERANCE = 1e-10  # relative to the largest eigenvalue
 
@@ -197,7 +212,7 @@ def load_robot(path) -> Robot:
     )
     plane = file.choice(data.get("plane", "horizontal"), "plane", _PLANES)
     gravity = file.expression(data.get("gravity", _DEFAULT_GRAVITY), "gravity")
-    if file.real(gravity, "gravity") <= 0:
+    if file.real(gravity, "gravity", limit=1e3) <= 0:
         raise file.error("gravity", "must be positive")
     base = tuple(
         file.expression(x, f"base[{i}]")
@@ -250,12 +265,10 @@ class _File:
         return RobotFileError(self.path, key, problem)
 
     def read(self) -> bytes:
-        try:
-            return Path(self.path).read_bytes()
-        except OSError as exc:
-            raise self.error("", f"cannot read the file: {exc.strerror or exc}") from None
+        return read_robot_bytes(self.path)
 
     def parse(self, raw: bytes) -> dict:
+        raw = raw.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark, as some editors write
         if not raw.strip():
             raise self.error("", "the file is empty (a robot file needs at least 'name')")
         try:
@@ -267,6 +280,8 @@ class _File:
         except tomllib.TOMLDecodeError as exc:
             first_line = str(exc).splitlines()[0] if str(exc) else "syntax error"
             raise self.error("", f"not valid TOML: {first_line}") from None
+        except RecursionError:
+            raise self.error("", "not valid TOML for eectl: arrays or tables nested too deeply") from None
 
     def table(self, value, key: str) -> dict:
         if not isinstance(value, dict):
@@ -276,7 +291,8 @@ class _File:
     def check_keys(self, table: dict, key: str, known: tuple[str, ...]) -> None:
         for k in table:
             if k not in known:
-                where = f"{key}.{k}" if key else k
+                shown = k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)  # a quoted TOML key, escaped
+                where = f"{key}.{shown}" if key else shown
                 raise self.error(where, f"unknown key (known: {', '.join(known)})")
 
     def required(self, table: dict, key: str, name: str):
@@ -329,22 +345,36 @@ class _File:
                 raise self.error(key, str(exc)) from None
         raise self.error(key, f"expected a number or an expression string, got {_kind(value)}")
 
-    def real(self, expr: sympy.Expr, key: str) -> float:
-        """The value of an expression in the parameters, as a finite float."""
+    def real(self, expr: sympy.Expr, key: str, limit: float = MAX_MAGNITUDE) -> float:
+        """The value of an expression in the parameters, as a finite float with |value| <= limit.
+
+        Evaluated to 30 digits by sympy; a part whose value sympy cannot tell
+        from zero at that precision (``sin(pi/7)**2 + cos(pi/7)**2 - 1``, an
+        exact zero, comes out as "-0.e-166") is zero.
+        """
+        value = expr.xreplace(self.values)
+        if value.has(*_NOT_FINITE):
+            raise self.error(key, f"{_shorten(str(expr))} is not finite (a division by zero?)")
         try:
-            value = complex(sympy.N(expr.xreplace(self.values)))
-        except (TypeError, ValueError):
+            check_arguments(value)
+        except ExpressionError as exc:
+            raise self.error(key, str(exc)) from None
+        try:
+            number = complex(_chop(sympy.N(value, 30)))
+        except (TypeError, ValueError, ZeroDivisionError):
             raise self.error(key, f"{_shorten(str(expr))} is not a number") from None
         except OverflowError:
             raise self.error(key, f"{_shorten(str(expr))} is not a finite number") from None
-        if value.imag != 0:
-            raise self.error(key, f"{_shorten(str(expr))} is not a real number")
-        if not math.isfinite(value.real):
+        if not (math.isfinite(number.real) and math.isfinite(number.imag)):
             raise self.error(key, f"{_shorten(str(expr))} is not a finite number")
-        return value.real
+        if number.imag != 0:
+            raise self.error(key, f"{_shorten(str(expr))} is not a real number")
+        if abs(number.real) > limit:
+            raise self.error(key, f"{number.real:.3g} is out of range (|value| at most {limit:g})")
+        return number.real
 
-    def number(self, value, key: str) -> float:
-        return self.real(self.expression(value, key), key)
+    def number(self, value, key: str, limit: float = MAX_MAGNITUDE) -> float:
+        return self.real(self.expression(value, key), key, limit)
 
     def numbers(self, value, key: str, length: int, what: str) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != length:
@@ -353,10 +383,15 @@ class _File:
         return tuple(self.number(x, f"{key}[{i}]") for i, x in _enumerate(value))
 
     def range(self, value, key: str) -> tuple[float, float]:
-        lo, hi = (self.number(x, f"{key}[{i}]") for i, x in _enumerate(self.array(value, key, 2)))
+        lo, hi = (self.number(x, f"{key}[{i}]", MAX_RANGE) for i, x in _enumerate(self.array(value, key, 2)))
         if not lo < hi:
             raise self.error(key, f"empty range: lo = {lo:g} is not below hi = {hi:g}")
         return lo, hi
+
+
+def _chop(number: sympy.Expr) -> sympy.Expr:
+    """Floats that sympy could not resolve (precision under 10 bits: it cannot tell them from 0) made 0."""
+    return number.xreplace({f: sympy.Integer(0) for f in number.atoms(sympy.Float) if f._prec < 10})
 
 
 def _enumerate(items):
@@ -405,6 +440,8 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
             )
         if not joints:
             raise file.error("joints", "expected at least one joint")
+        if len(joints) > MAX_JOINTS:
+            raise file.error("joints", f"{len(joints)} joints: eectl analyses chains of at most {MAX_JOINTS}")
         keys = [f"joints[{i}].name" for i, _ in _enumerate(joints)]
         names = [
             file.required(file.table(joint, f"joints[{i}]"), f"joints[{i}]", "name")
@@ -416,6 +453,9 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
         names = file.array(coordinates, "explicit.coordinates")
         if not names:
             raise file.error("explicit.coordinates", "expected at least one coordinate")
+        if len(names) > MAX_JOINTS:
+            raise file.error("explicit.coordinates",
+                             f"{len(names)} coordinates: eectl analyses models of at most {MAX_JOINTS}")
         keys = [f"explicit.coordinates[{i}]" for i, _ in _enumerate(names)]
     else:
         raise file.error("joints", "missing: describe the robot with [[joints]] or [explicit]")
@@ -473,11 +513,13 @@ def _link(file: _File, table, key: str) -> Link:
     file.table(table, key)
     file.check_keys(table, key, _LINK_KEYS)
     mass = file.expression(file.required(table, key, "mass"), f"{key}.mass")
-    mass_value = file.real(mass, f"{key}.mass")
+    mass_value = file.real(mass, f"{key}.mass", limit=math.inf)
     if mass_value < 0:
         raise file.error(f"{key}.mass", f"negative mass ({mass_value:g})")
     if mass_value == 0:
         raise file.error(f"{key}.mass", "the mass must be positive, got 0")
+    if not MIN_MASS <= mass_value <= MAX_MASS:
+        raise file.error(f"{key}.mass", f"mass {mass_value:.3g} kg is outside [{MIN_MASS:g}, {MAX_MASS:g}] kg")
     inertia = file.expression(table.get("inertia", 0), f"{key}.inertia")
     inertia_value = file.real(inertia, f"{key}.inertia")
     if inertia_value < 0:
@@ -540,34 +582,47 @@ def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableM
 
 
 def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
-    """Refuse B(q) that is singular, or not positive definite, at sample configurations.
+    """Refuse B(q) that is singular, or not positive definite, at the checked configurations.
 
-    B is evaluated with the parameter values at a few pseudo-random q in the
-    ranges (a fixed seed, so a file is always judged the same way).
+    Checked on a grid of the ranges (_GRID_POINTS per coordinate the entries
+    depend on, the middle of each range among them) and at _SAMPLES pseudo-random
+    configurations (a fixed seed, so a file is always judged the same way); the
+    message says so.  Positive definiteness between these points is not proved.
     """
-    rng = numpy.random.default_rng(_SEED)
-    lo, hi = numpy.array(ranges).T
-    singular = 0
-    for q in rng.uniform(lo, hi, size=(_SAMPLES, len(coordinates))):
-        at = {coordinate_symbol(c): sympy.Float(x) for c, x in zip(coordinates, q)}
-        at.update(file.values)
-        where = "q = (" + ", ".join(f"{x:.3g}" for x in q) + ")"
-        try:
-            matrix = numpy.array(inertia.xreplace(at).evalf().tolist(), dtype=float)
-        except (TypeError, ValueError):
-            raise file.error("explicit.inertia", f"not a real matrix at {where}") from None
-        if not numpy.isfinite(matrix).all():
-            raise file.error("explicit.inertia", f"not finite at {where}")
-        eigenvalues = numpy.linalg.eigvalsh(matrix)
-        scale = numpy.abs(eigenvalues).max()
-        if scale == 0 or numpy.abs(eigenvalues).min() <= _SINGULAR_TOLERANCE * scale:
-            singular += 1
-        elif eigenvalues.min() < 0:
-            raise file.error("explicit.inertia", f"not positive definite at {where}")
-    if singular == _SAMPLES:
-        raise file.error("explicit.inertia", "singular inertia: det B(q) = 0 at every sample q")
-    if singular:
-        raise file.error("explicit.inertia", "not positive definite: singular at some sample q")
+    from eectl.numeric import lambdify
+
+    B = sympy.ImmutableMatrix(inertia.xreplace(file.values))
+    used = [i for i, c in enumerate(coordinates) if coordinate_symbol(c) in B.free_symbols]
+    lo, hi = numpy.array(ranges, dtype=float).T
+    points_per = max(2, min(_GRID_POINTS, int(_GRID_MAX ** (1 / max(1, len(used))))) | 1)
+    axes = [numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
+            for i in range(len(coordinates))]
+    grid = numpy.stack(numpy.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(coordinates))
+    random = numpy.random.default_rng(_SEED).uniform(lo, hi, size=(_SAMPLES, len(coordinates)))
+    q = numpy.concatenate([grid, random])
+    try:
+        matrices = numpy.moveaxis(lambdify([B], [coordinate_symbol(c) for c in coordinates])(*q.T)[0], -1, 0)
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        raise file.error("explicit.inertia", "not a real matrix at the checked configurations") from None
+    checked = f"(checked at {len(q)} configurations: a grid of the ranges and {_SAMPLES} random points)"
+    finite = numpy.isfinite(matrices).all(axis=(1, 2))
+    if not finite.all():
+        raise file.error("explicit.inertia", f"not finite at {_where(q[~finite][0])} {checked}")
+    eigenvalues = numpy.linalg.eigvalsh(matrices)
+    scale = numpy.abs(eigenvalues).max(axis=1)
+    singular = (scale == 0) | (numpy.abs(eigenvalues).min(axis=1) <= _SINGULAR_TOLERANCE * scale)
+    negative = ~singular & (eigenvalues.min(axis=1) < 0)
+    if singular.all():
+        raise file.error("explicit.inertia", f"singular inertia: det B(q) = 0 at every checked configuration {checked}")
+    if negative.any():
+        raise file.error("explicit.inertia", f"not positive definite at {_where(q[negative][0])} {checked}")
+    if singular.any():
+        raise file.error("explicit.inertia",
+                         f"not positive definite: singular at {_where(q[singular][0])} {checked}")
+
+
+def _where(q) -> str:
+    return "q = (" + ", ".join(f"{x:.3g}" for x in q) + ")"
 
 
 def _steer(file: _File, table, coordinates: tuple[str, ...], m: int) -> SteerDefaults:

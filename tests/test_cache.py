@@ -22,6 +22,9 @@ from eectl import cache as cache_module
 from eectl.cache import Cache
 from eectl.cli import main
 from eectl.files import atomic_write_bytes, atomic_write_json
+from eectl.schema import Json
+
+ANY = Json()  # the schema of the plain values of these tests
 
 ROOT = Path(__file__).resolve().parent.parent
 PPR = ROOT / "robots" / "ppr.toml"
@@ -54,38 +57,38 @@ def key():
 
 
 def test_round_trip(cache, key):
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
     cache.put(key, VALUE)
-    assert cache.get(key) == VALUE
+    assert cache.get(key, ANY) == VALUE
     assert len(entries(cache.directory)) == 1
     assert leftovers(cache.directory) == []
 
 
 def test_round_trip_through_a_second_instance(tmp_path, key):
     Cache(tmp_path / "cache").put(key, VALUE)
-    assert Cache(tmp_path / "cache").get(key) == VALUE
+    assert Cache(tmp_path / "cache").get(key, ANY) == VALUE
 
 
 def test_a_different_key_misses(cache, key):
     cache.put(key, VALUE)
     other = Cache.key("analysis", b"other robot file bytes", OPTIONS)
-    assert cache.get(other) is None
+    assert cache.get(other, ANY) is None
 
 
 def test_disabled_cache_always_misses(tmp_path, key):
     disabled = Cache(tmp_path / "cache", enabled=False)
-    assert disabled.get(key) is None
+    assert disabled.get(key, ANY) is None
     disabled.put(key, VALUE)  # still written, so that --no-cache refreshes the entry
-    assert disabled.get(key) is None
-    assert Cache(tmp_path / "cache").get(key) == VALUE
+    assert disabled.get(key, ANY) is None
+    assert Cache(tmp_path / "cache").get(key, ANY) == VALUE
     # An entry already there does not make a disabled cache hit either.
-    assert Cache(tmp_path / "cache", enabled=False).get(key) is None
+    assert Cache(tmp_path / "cache", enabled=False).get(key, ANY) is None
 
 
 def test_put_overwrites(cache, key):
     cache.put(key, VALUE)
     cache.put(key, {"other": 1})
-    assert cache.get(key) == {"other": 1}
+    assert cache.get(key, ANY) == {"other": 1}
     assert len(entries(cache.directory)) == 1
 
 
@@ -94,16 +97,16 @@ def test_truncated_entry_is_a_miss_and_put_repairs_it(cache, key):
     [entry] = entries(cache.directory)
     data = entry.read_bytes()
     entry.write_bytes(data[: len(data) // 2])
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
     cache.put(key, VALUE)
-    assert cache.get(key) == VALUE
+    assert cache.get(key, ANY) == VALUE
 
 
 def test_empty_entry_is_a_miss(cache, key):
     cache.put(key, VALUE)
     [entry] = entries(cache.directory)
     entry.write_bytes(b"")
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
 
 
 def test_entry_with_another_key_is_a_miss(cache, key):
@@ -114,9 +117,9 @@ def test_entry_with_another_key_is_a_miss(cache, key):
     cache.put(key, {"placeholder": 0})
     [entry] = [p for p in entries(cache.directory) if p != other_entry]
     entry.write_bytes(other_entry.read_bytes())
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
     entry.write_text(json.dumps({"key": "0" * 64, "value": VALUE}))
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
 
 
 @pytest.mark.parametrize(
@@ -135,14 +138,14 @@ def test_garbage_entry_is_a_miss(cache, key, content):
     cache.put(key, VALUE)
     [entry] = entries(cache.directory)
     entry.write_bytes(content)
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
 
 
 def test_entry_without_value_is_a_miss(cache, key):
     cache.put(key, VALUE)
     [entry] = entries(cache.directory)
     entry.write_text(json.dumps({"key": key}))
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
 
 
 def test_entry_that_is_a_directory_is_a_miss(cache, key):
@@ -150,9 +153,9 @@ def test_entry_that_is_a_directory_is_a_miss(cache, key):
     [entry] = entries(cache.directory)
     entry.unlink()
     entry.mkdir()
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
     cache.put(key, VALUE)  # cannot replace a directory: silently nothing
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
 
 
 def test_unwritable_cache_directory(tmp_path, key):
@@ -160,7 +163,7 @@ def test_unwritable_cache_directory(tmp_path, key):
     blocker.write_text("not a folder")
     cache = Cache(blocker / "cache")
     cache.put(key, VALUE)  # no exception
-    assert cache.get(key) is None
+    assert cache.get(key, ANY) is None
     assert blocker.read_text() == "not a folder"
     assert sorted(tmp_path.iterdir()) == [blocker]
 

@@ -211,8 +211,10 @@ def test_bad_grid_is_a_usage_error(in_tmp, grid):
     result = invoke(["analyze", PPR, "--grid", grid, "--out", in_tmp / "out"])
     assert result.exit_code == 2, result.output
     assert isinstance(result.exception, SystemExit)
-    assert "Usage:" in result.stderr
+    assert result.stderr.startswith("eectl: error: ")
+    assert len(result.stderr.strip().splitlines()) == 1
     assert "--grid" in result.stderr
+    assert "eectl analyze --help" in result.stderr
     assert result.stdout == ""
     assert written_files(in_tmp) == []
 

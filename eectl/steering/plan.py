@@ -164,8 +164,8 @@ def _rest_to_rest(model, state, p_goal, delta, U_max, k):
     roots = []
     for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:]):
         if f0 is not None and f1 is not None and np.sign(f0) != np.sign(f1) and f0 != 0:
-            roots.append(brentq(lambda x: run(x)[1], x0, x1, xtol=1e-15, rtol=1e-15))
-    for U2 in sorted(roots, key=abs):
+            roots.append(_root(lambda x: run(x)[1], x0, x1))
+    for U2 in sorted((r for r in roots if r is not None), key=abs):
         amplitudes, error = run(U2)
         if amplitudes is not None and abs(error) <= PLAN_TOL and abs(U2) > 0:
             return amplitudes
@@ -213,11 +213,31 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
     values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
     roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
     roots += [
-        brentq(excess, x0, x1, xtol=1e-15, rtol=1e-15)
+        _root(excess, x0, x1)
         for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:])
         if f0 * f1 < 0
     ]
+    roots = [r for r in roots if r is not None]
     return float(min(roots, key=abs)) if roots else None
+
+
+def _root(f, x0, x1):
+    """A root of f in [x0, x1] by Brent's method, or None where f is undefined inside the bracket
+    (NaN, or no value: the cycle meets the singular set of (7)) or the integration fails."""
+    def value(x):
+        y = f(x)
+        if y is None or not np.isfinite(y):
+            raise _Undefined
+        return y
+
+    try:
+        return brentq(value, x0, x1, xtol=1e-15, rtol=1e-15)
+    except (_Undefined, IntegrationError, ValueError):
+        return None
+
+
+class _Undefined(Exception):
+    """f has no finite value at a point of the bracket."""
 
 
 def _many(model, state, variants):

@@ -8,13 +8,15 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from eectl import __version__
+from eectl.budget import MAX_SAMPLES
 from eectl.dynamics import derive
 from eectl.errors import BadInputError, ComputationError, SingularConfigurationError, UnreachableGoalError
 from eectl.linearization import linearize
 from eectl.robot import Robot
 from eectl.simulation import simulate
-from eectl.steering.cycle import State, cycle_pieces, propagate
+from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
+from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import Segment, path_margin, plan
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
@@ -22,6 +24,10 @@ GOAL_TOL = 1e-6
 #: Smallest normalized |det (5)| accepted at the start and at the goal.
 SINGULAR_TOL = 1e-6
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
+#: Accepted (smallest, largest) size of each option (SI units): positions and velocities, the
+#: bounds on u, the cycle time and the sampling step.
+LIMITS = {"start": (0, 1e3), "start_velocity": (0, 1e3), "goal": (0, 1e3), "max_accel": (1e-6, 1e3),
+          "phase1_gain": (1e-6, 1e3), "cycle_time": (1e-3, 1e3), "dt": (1e-5, 1e2)}
 
 
 @dataclass(frozen=True)
@@ -65,22 +71,26 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
         cycle_time=float(pick("cycle_time", 8.0)),
         max_accel=tuple(max_accel),
         phase1_gain=tuple(pick("phase1_gain", max_accel)),
-        dt=float(given.get("dt") or 0.01),
+        dt=float(given["dt"] if given.get("dt") is not None else 0.01),
         fastest=bool(given.get("fastest")),
     )
     for name, length in [("start", n), ("start_velocity", n), ("goal", n), ("max_accel", m), ("phase1_gain", m)]:
         value = getattr(options, name)
+        flag = f"--{name.replace('_', '-')}"
         if len(value) != length:
-            raise BadInputError(f"--{name.replace('_', '-')}: expected {length} values, got {len(value)}")
-        if not all(np.isfinite(value)):
-            raise BadInputError(f"--{name.replace('_', '-')}: values must be finite")
+            raise BadInputError(f"{flag}: expected {length} values, got {len(value)}")
+        if not all(np.isfinite(value)) or max(abs(x) for x in value) > LIMITS[name][1]:
+            raise BadInputError(f"{flag}: values must be finite, at most {LIMITS[name][1]:g} in size")
     for name in ("max_accel", "phase1_gain"):
-        if min(getattr(options, name)) <= 0:
-            raise BadInputError(f"--{name.replace('_', '-')}: values must be positive")
-    if options.cycle_time <= 0 or options.dt <= 0:
-        raise BadInputError("--cycle-time and --dt must be positive")
-    if options.cycle_time / options.dt > 1e6 or options.cycle_time > 1e4:
-        raise BadInputError("--cycle-time / --dt: more than 10^6 samples per cycle (or a cycle over 10^4 s) is refused")
+        if min(getattr(options, name)) < LIMITS[name][0]:
+            raise BadInputError(f"--{name.replace('_', '-')}: values must be at least {LIMITS[name][0]:g}")
+    for name in ("cycle_time", "dt"):
+        lo, hi = LIMITS[name]
+        if not lo <= getattr(options, name) <= hi:
+            raise BadInputError(f"--{name.replace('_', '-')}: must lie in [{lo:g}, {hi:g}] s")
+    if options.cycle_time / options.dt > MAX_SAMPLES:
+        raise BadInputError(f"--cycle-time / --dt: one cycle would take {options.cycle_time / options.dt:.3g} samples "
+                            f"(at most {MAX_SAMPLES:,} in all); use a larger --dt")
     if options.passive is not None:
         robot.passive_indices(options.passive)
     return options
@@ -112,12 +122,15 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
         if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
             break  # a plan in a preferred form exists: less special forms are not tried
         model = models[names]
+        _check_phase1_length(model, start, options)
         problem = _singular(model, start.q, options.goal, names)
         if problem is None:
             try:
                 plans[names] = _plan(model, start, options)
             except UnreachableGoalError as error:
                 problem = str(error)
+            except IntegrationError as error:
+                problem = f"the reduced model could not be integrated along the plan ({error})"
         tried.append({"passive": list(names), "form": form,
                       "margin": plans[names][0].margin if names in plans else None, "problem": problem})
         if problem:
@@ -132,6 +145,9 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
     model = models[chosen]
     plan_s = time.perf_counter() - t_plan
 
+    if the_plan.total_time / options.dt > MAX_SAMPLES:
+        raise BadInputError(f"--dt: the plan lasts {the_plan.total_time:.6g} s, {the_plan.total_time / options.dt:.3g} "
+                            f"samples at --dt {options.dt:g} (at most {MAX_SAMPLES:,}); use a larger --dt")
     progress("verifying the plan on the full model (3)")
     t_verify = time.perf_counter()
     trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt)
@@ -158,6 +174,16 @@ def _candidates(robot, analysis, options):
             raise ComputationError(f"q_b = ({', '.join(options.passive)}): the rank condition (5) fails everywhere")
     parts.sort(key=lambda p: FORM_PREFERENCE[p["form"]])
     return [(tuple(p["passive"]), p["form"]) for p in parts]
+
+
+def _check_phase1_length(model, start, options):
+    """Refuse, before planning, a phase 1 (closed form) longer than the sample budget allows."""
+    a = list(model.active)
+    pieces = phase1_pieces(start.q[a], start.dq[a], np.array(options.goal, float)[a], options.phase1_gain)
+    T1 = pieces[-1][1] if pieces else 0.0
+    if T1 / options.dt > MAX_SAMPLES:
+        raise BadInputError(f"--phase1-gain: phase 1 would last {T1:.3g} s, {T1 / options.dt:.3g} samples at --dt "
+                            f"{options.dt:g} (at most {MAX_SAMPLES:,}); use larger gains or a larger --dt")
 
 
 def _singular(model, q0, goal, names):
