@@ -94,15 +94,17 @@ def _positive(ctx, param, value):
 
 
 def _folder(ctx, param, value):
-    if value is not None and not str(value).strip():
-        raise click.BadParameter("an empty folder name")
-    return value
+    if value is None:
+        return None
+    if not value.strip():
+        raise click.BadParameter("an empty folder name (use --out . for the current folder)")
+    return Path(value)
 
 
 def common_options(command):
     """--out, --no-cache and --time-limit, shared by every command."""
     options = [
-        click.option("--out", type=click.Path(file_okay=False, path_type=Path), callback=_folder,
+        click.option("--out", callback=_folder, metavar="DIR",
                      help="Output folder (default reports/<name>/)."),
         click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache)."),
         click.option("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, show_default=True, callback=_positive,

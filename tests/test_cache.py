@@ -362,3 +362,105 @@ def test_killed_run_leaves_no_partial_files(tmp_path):
         assert json.loads(target.read_bytes())["robot"] == "PRR"
     for entry in entries(cache_dir) if cache_dir.exists() else []:
         json.loads(entry.read_bytes())
+
+
+# --- planted entries (issue 9): nothing read back runs, chooses a path or is used unchecked -------
+
+
+def _planted(cache_dir, kind, robot, options, value):
+    """Write ``value`` as the entry eectl would look up for ``kind`` of the robot file with ``options``."""
+    key = Cache.key(kind, robot.read_bytes(), options)
+    path = Path(cache_dir) / f"v{cache_module.LAYOUT}" / key[:2] / f"{key}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if value is not None:
+        path.write_text(json.dumps({"key": key, "value": value}))
+    return path
+
+
+def _fresh_analysis(tmp_path):
+    result = invoke(["analyze", PPR, "--no-cache", "--out", tmp_path / "fresh"])
+    assert result.exit_code == 0, result.output
+    return json.loads((tmp_path / "fresh" / "analysis.json").read_text())
+
+
+def _hostile(doc, change):
+    doc = json.loads(json.dumps(doc))
+    change(doc)
+    return doc
+
+
+HOSTILE = {
+    "robot escapes the output folder": lambda d: d.update(robot="../../escape"),
+    "robot is a table": lambda d: d.update(robot={"__class__": "x"}),
+    "partitions of the wrong type": lambda d: d.update(partitions="x"),
+    "a partition naming no coordinate": lambda d: d["partitions"][0].update(passive=["os.system"]),
+    "a form outside the three": lambda d: d["partitions"][0].update(form="__import__('os')"),
+    "a fraction that is not finite": lambda d: d["partitions"][0]["stlc"].update(fraction_holds=1e999),
+    "an extra key": lambda d: d.update(payload="<script>alert(1)</script>"),
+}
+
+
+@pytest.mark.parametrize("change", list(HOSTILE.values()), ids=list(HOSTILE))
+def test_a_planted_analysis_that_fails_its_schema_is_a_miss(tmp_path, monkeypatch, change):
+    monkeypatch.chdir(tmp_path)
+    cache_dir = Path(os.environ["EECTL_CACHE_DIR"])
+    fresh = _fresh_analysis(tmp_path)
+    entry = _planted(cache_dir, "analysis", PPR, OPTIONS, _hostile(fresh, change))
+    result = invoke(["analyze", PPR])
+    assert result.exit_code == 0, result.output
+    assert "read from the cache" not in result.stderr and "deriving" in result.stderr
+    assert json.loads((tmp_path / "reports" / "ppr" / "analysis.json").read_text()) == fresh
+    assert sorted(p.relative_to(tmp_path).parts[0] for p in tmp_path.rglob("*") if p.is_file()) == [
+        "cache", "fresh", "reports"]
+    assert json.loads(entry.read_text())["value"] == fresh  # the entry is good again
+
+
+def test_a_cached_equation_is_never_evaluated(tmp_path, monkeypatch):
+    """The report reads the singular-set equation back from analysis.json: by the robot-file grammar,
+    which has no way to run code (it once went to sympy.sympify)."""
+    from eectl.errors import ExpressionError
+    from eectl.reproduction import _equation
+
+    monkeypatch.chdir(tmp_path)
+    planted = {"rank_condition": {"equation": "__import__('os').system('touch pwned') = 0"}}
+    with pytest.raises(ExpressionError):
+        _equation(planted)
+    assert not (tmp_path / "pwned").exists()
+    assert str(_equation({"rank_condition": {"equation": "4*sin(q3) + sin(2*q2 + q3) = 0"}})) == \
+        "4*sin(q3) + sin(2*q2 + q3)"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "device", "link"])
+def test_an_entry_that_is_not_a_regular_file_is_a_miss_not_a_hang(tmp_path, kind):
+    cache_dir = tmp_path / "cache"
+    path = _planted(cache_dir, "analysis", PPR, OPTIONS, None)
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "device":
+        path.symlink_to("/dev/zero")
+    else:
+        real = tmp_path / "elsewhere.json"
+        real.write_text(json.dumps({"key": path.stem, "value": {}}))
+        path.symlink_to(real)
+    env = {**os.environ, "EECTL_CACHE_DIR": str(cache_dir)}
+    result = run(["analyze", PPR, "--passive", "q2", "--out", tmp_path / "out"], env, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "out" / "analysis.json").exists()
+
+
+def test_a_planted_plan_with_a_bad_trajectory_is_a_miss(tmp_path, monkeypatch):
+    from eectl.pipeline import cached_steer
+
+    doc, csv = cached_steer(PPR)
+    good = json.loads(json.dumps({"steer": doc, "trajectory_csv": csv}))
+    _planted(os.environ["EECTL_CACHE_DIR"], "steer", PPR, {}, good)
+    progress = []
+    cached_steer(PPR, progress=progress.append)
+    assert "plan read from the cache" in progress  # the planted entry is the one eectl looks up
+    planted = {**good, "trajectory_csv": csv.replace("\n0,", "\n__import__('os'),", 1)}
+    assert planted["trajectory_csv"] != csv
+    _planted(os.environ["EECTL_CACHE_DIR"], "steer", PPR, {}, planted)
+    progress = []
+    again, again_csv = cached_steer(PPR, progress=progress.append)
+    assert "plan read from the cache" not in progress
+    assert again_csv == csv

@@ -400,3 +400,74 @@ def test_missing_robot_file(in_tmp):
     assert "missing.toml" in lines[0]
     assert "Traceback" not in result.output
     assert written_files(in_tmp) == []
+
+
+# --- one line for every failure (issue 9) ------------------------------------------------------
+
+
+def test_empty_out_is_refused(in_tmp):
+    result = invoke(["analyze", PPR, "--out", ""])
+    assert result.exit_code == 2
+    assert "--out" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert written_files(in_tmp) == []
+
+
+def test_an_unwritable_out_is_refused_before_computing(in_tmp):
+    (in_tmp / "afile").write_text("x")
+    result = invoke(["analyze", PPR, "--no-cache", "--out", in_tmp / "afile" / "sub"])
+    assert result.exit_code == 2
+    assert "deriving" not in result.stderr  # checked before any work
+    assert result.stderr.strip().splitlines() == [f"eectl: error: --out: {in_tmp / 'afile'} is not a folder"]
+
+
+def test_the_time_limit_ends_a_computation_with_its_step(in_tmp):
+    result = invoke(["analyze", ROBOTS / "prr.toml", "--no-cache", "--time-limit", "0.2", "--out", in_tmp / "out"])
+    assert result.exit_code == 1, result.output
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith("eectl: error: the time limit of 0.2 s was reached (at: ")
+    assert "--time-limit" in last
+    assert not (in_tmp / "out").exists()
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "abc"])
+def test_a_bad_time_limit_is_a_usage_error(in_tmp, value):
+    result = invoke(["analyze", PPR, "--time-limit", value])
+    assert result.exit_code == 2 and "--time-limit" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_no_home_directory_means_no_cache(in_tmp, monkeypatch):
+    """HOME unset and a uid without a passwd entry: every command still runs, uncached."""
+    def no_home(cls):
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.delenv("EECTL_CACHE_DIR")
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setattr(Path, "home", classmethod(no_home))
+    for extra in ([], ["--no-cache"]):
+        result = invoke(["analyze", PPR, "--passive", "q2", "--out", in_tmp / "out", *extra])
+        assert result.exit_code == 0, result.output
+        assert "deriving" in result.stderr
+    assert [p.name for p in written_files(in_tmp)] == ["analysis.json"]
+
+
+def test_an_internal_error_is_one_line(in_tmp, monkeypatch):
+    import eectl.pipeline
+
+    def broken(*args, **kwargs):
+        raise TypeError("something eectl did not foresee")
+
+    monkeypatch.setattr(eectl.pipeline, "cached_analysis", broken)
+    result = invoke(["analyze", PPR])
+    assert result.exit_code == 1
+    assert result.stderr.strip().splitlines() == [
+        "eectl: error: internal error (TypeError: something eectl did not foresee); "
+        "EECTL_DEBUG=1 shows the traceback"]
+
+
+@pytest.mark.parametrize("args", [["--bogus"], ["analyse", PPR], ["analyze"], ["steer", PPR, "--grid", "3"]])
+def test_usage_errors_are_one_line(in_tmp, args):
+    result = invoke(args)
+    assert result.exit_code == 2
+    [line] = result.stderr.strip().splitlines()
+    assert line.startswith("eectl: error: ") and "--help" in line

@@ -52,12 +52,28 @@ def test_the_four_commands_of_the_issue(tmp_path, args):
     (["--passive", "q9"], "--passive"),
     (["--cycle-time", "-1"], "--cycle-time"),
     (["--dt", "1e-9"], "--dt"),
+    # issue 9: values that were replaced silently, overflowed, or ran for minutes with unbounded memory
+    (["--dt", "0"], "--dt"),
+    (["--dt", "nan"], "--dt"),
+    (["--dt", "inf"], "--dt"),
+    (["--dt", "8e-6"], "--dt"),
+    (["--cycle-time", "nan"], "--cycle-time"),
+    (["--cycle-time", "10000"], "--cycle-time"),
+    (["--start", "1e300,0,0"], "--start"),
+    (["--goal", "nan,0,0"], "--goal"),
+    (["--max-accel", "1e300,1e300"], "--max-accel"),
+    (["--phase1-gain", "1e-12,1e-12"], "--phase1-gain"),
+    (["--phase1-gain", "1e-5,1e-5", "--start", "0.9,0,0.5", "--dt", "0.001"], "--phase1-gain"),
+    (["--cycle-time", "900", "--dt", "0.001"], "--cycle-time"),
 ])
 def test_bad_values_exit_2_and_write_nothing(tmp_path, args, word):
     result, out = run([ROBOTS / "ppr.toml", *args], tmp_path)
     assert result.exit_code == 2
     assert word in result.output
     assert "Traceback" not in result.output
+    lines = result.stderr.strip().splitlines()  # progress lines, then the one error line
+    assert lines[-1].startswith("eectl: error: ") and all(x.startswith("eectl: ") for x in lines)
+    assert sum(x.startswith("eectl: error: ") for x in lines) == 1
     assert not out.exists()
 
 
