@@ -146,3 +146,47 @@ def test_pdf_pages_as_images(built, tmp_path):
                    check=True, capture_output=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
     assert len(pages) == expected and expected >= 5
+
+
+# --- report --all: one robot's failure is its own (issue 9) -------------------------------------
+
+
+def test_all_reports_the_good_robots_and_names_the_bad_one(tmp_path):
+    folder = tmp_path / "robots"
+    folder.mkdir()
+    text = (ROBOTS / "ppr.toml").read_text().replace('name = "PPR"', 'name = "good"')
+    (folder / "good.toml").write_text(text)
+    shutil.copy(ROOT / "tests" / "data" / "bad" / "negative_mass.toml", folder / "broken.toml")
+    result = CliRunner().invoke(main, ["report", "--all", str(folder), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2, result.output
+    errors = [x for x in result.stderr.splitlines() if x.startswith("eectl: error: ")]
+    assert len(errors) == 1 and "broken.toml" in errors[0] and "joints[1].link.mass" in errors[0]
+    assert (tmp_path / "out" / "good" / "report.pdf").exists()
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["good"]
+
+
+def test_all_refuses_two_robots_that_would_share_a_folder(tmp_path):
+    folder = tmp_path / "robots"
+    folder.mkdir()
+    shutil.copy(ROBOTS / "ppr.toml", folder / "a.toml")
+    (folder / "b.toml").write_text((ROBOTS / "ppr.toml").read_text().replace('name = "PPR"', 'name = "ppr"'))
+    result = CliRunner().invoke(main, ["report", "--all", str(folder), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    [line] = result.stderr.strip().splitlines()
+    assert "a.toml" in line and "b.toml" in line and "share one folder" in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_paper_file_name_with_another_robot_gets_no_reproduction(tmp_path):
+    """A ppr.toml whose coordinates are not the paper's q1, q2, q3: the section says so, nothing crashes."""
+    from eectl.reproduction import paper_robot, reproduction
+
+    for name in ("ppr.toml", "ppr_explicit.toml", "ppr_sect61_variant.toml"):
+        shutil.copy(ROBOTS / name, tmp_path / name)
+    text = (ROBOTS / "ppr.toml").read_text()
+    for old, new in (('"q1"', '"x"'), ('"q2"', '"y"'), ('"q3"', '"theta"'), ('passive = ["y"]', 'passive = ["y"]')):
+        text = text.replace(old, new)
+    (tmp_path / "ppr.toml").write_text(text)
+    assert paper_robot(tmp_path / "ppr.toml") == "ppr" and paper_robot(tmp_path / "my_arm.toml") is None
+    result = reproduction("ppr", tmp_path, use_cache=False)
+    assert result["missing"] == [] and "ppr.toml is not the paper's PPR" in result["mismatch"]
