@@ -20,7 +20,7 @@ MAX_JOINTS = 8
 #: Most rows of trajectory.csv (samples of the whole motion at --dt).
 MAX_SAMPLES = 200_000
 #: Default time limit of one command (one robot), in seconds.
-DEFAULT_TIME_LIMIT = 900.0
+DEFAULT_TIME_LIMIT = 600.0
 
 
 @contextlib.contextmanager

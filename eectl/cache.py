@@ -92,4 +92,13 @@ class Cache:
             atomic_write_json(path, {"key": key, "value": value})
         except (OSError, ValueError):
             pass  # an unwritable cache only costs time
-        remove_stale_temporaries(path.parent)
+        self._remove_stale_temporaries()
+
+    def _remove_stale_temporaries(self) -> None:
+        """Temporaries of runs killed before their rename, in every shard of the cache."""
+        try:
+            shards = [entry.path for entry in os.scandir(self.directory) if entry.is_dir(follow_symlinks=False)]
+        except OSError:
+            return
+        for shard in shards:
+            remove_stale_temporaries(shard)

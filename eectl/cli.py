@@ -61,6 +61,9 @@ class _Eectl(click.Group):
         except Exception as error:
             if debug:
                 raise
+            if type(error).__name__ == "LinAlgError":  # numpy's, met where B(q) or det (5) is singular
+                _fail(f"a singular matrix was met ({error}): B(q) or the feedback (7) is singular at a "
+                      "configuration the checks did not sample", 1)
             _fail(f"internal error ({type(error).__name__}: {error}); EECTL_DEBUG=1 shows the traceback", 1)
         sys.exit(code or 0)
 

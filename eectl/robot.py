@@ -546,24 +546,43 @@ def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> Explici
         ]
         for i, row in _enumerate(rows)
     ]
+    for i, row in _enumerate(entries):
+        for j, entry in _enumerate(row):
+            _finite_in_parameters(file, entry, f"explicit.inertia[{i}][{j}]")
     inertia = _symmetric(file, entries)
     tasks = file.array(file.required(table, "explicit", "task"), "explicit.task")
     if not tasks:
         raise file.error("explicit.task", "expected at least one task coordinate")
     task = tuple(file.expression(x, f"explicit.task[{i}]", names) for i, x in _enumerate(tasks))
+    for i, x in _enumerate(task):
+        _finite_in_parameters(file, x, f"explicit.task[{i}]")
     if "ranges" in table:
         pairs = file.array(table["ranges"], "explicit.ranges", n)
         ranges = tuple(file.range(x, f"explicit.ranges[{i}]") for i, x in _enumerate(pairs))
     else:
         ranges = ((-math.pi, math.pi),) * n
     _check_positive_definite(file, inertia, coordinates, ranges)
+    potential = file.expression(table.get("potential", "0"), "explicit.potential", names)
+    _finite_in_parameters(file, potential, "explicit.potential")
     return ExplicitModel(
         coordinates=coordinates,
         inertia=inertia,
-        potential=file.expression(table.get("potential", "0"), "explicit.potential", names),
+        potential=potential,
         task=task,
         ranges=ranges,
     )
+
+
+def _finite_in_parameters(file: _File, expr: sympy.Expr, key: str) -> None:
+    """Refuse an expression in the coordinates that the parameter values make infinite (``1/a`` with
+    a = 0) or that applies a function to a number too large to evaluate."""
+    value = expr.xreplace(file.values)
+    if value.has(*_NOT_FINITE):
+        raise file.error(key, f"{_shorten(str(expr))} is not finite with the parameter values (a division by zero?)")
+    try:
+        check_arguments(value)
+    except ExpressionError as exc:
+        raise file.error(key, str(exc)) from None
 
 
 def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableMatrix:
