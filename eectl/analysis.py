@@ -26,7 +26,7 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import tidy
+from eectl.trigform import MAX_FACTOR_SIZE, expression_size, tidy
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
 SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
@@ -207,8 +207,16 @@ def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
         ),
     }
     if psi.shape[0] == 2:
-        entry["det_psi"] = str(tidy(psi_shown[0, 0] * psi_shown[1, 1] - psi_shown[0, 1] ** 2))
+        entry["det_psi"] = _det_psi(psi)
     return entry
+
+
+def _det_psi(psi) -> str:
+    """det Psi = psi_11 psi_22 - psi_12^2 in normal form; named by its parts where they are too
+    large to multiply out for display (the grid evaluates them numerically either way)."""
+    if max(expression_size(x) for x in psi) > MAX_FACTOR_SIZE:
+        return "psi11*psi22 - psi12**2 (not multiplied out: the entries of psi are too large to show)"
+    return str(tidy(psi[0, 0] * psi[1, 1] - psi[0, 1] ** 2))
 
 
 def _sample_equilibria(robot, lin):

@@ -144,7 +144,8 @@ def passive_choices(n: int, m: int):
 
 def singular_set(lin: Linearization, ranges) -> dict:
     """Where the rank condition (5) fails: its equation and, for a determinant
-    that depends on one coordinate, the solutions in that coordinate's range."""
+    that depends on one coordinate, the solutions in that coordinate's range
+    (numerically, see `_roots`)."""
     det = lin.rank_det
     if det == 0:
         return {"equation": "0 = 0", "everywhere": True, "solutions": {}}
@@ -154,10 +155,61 @@ def singular_set(lin: Linearization, ranges) -> dict:
     solutions = {}
     if len(coords) == 1:
         i, q = coords[0]
-        lo, hi = ranges[i]
-        interval = sympy.Interval(lo - 1e-12, hi + 1e-12)  # ranges are floats: keep +-pi in
-        found = sympy.solveset(det.xreplace(lin.dynamics.parameters), q, interval)
-        if isinstance(found, sympy.FiniteSet):
-            solutions[str(q)] = sorted(float(s) for s in found)
+        found = _roots(det.xreplace(lin.dynamics.parameters), q, *ranges[i])
+        if found is not None:
+            solutions[str(q)] = found
     _, shape = sympy.factor(det).as_independent(*lin.dynamics.q, as_Add=False)
     return {"equation": f"{shape} = 0", "everywhere": False, "solutions": solutions}
+
+
+#: Roots closer than this to a multiple of pi/12 (or to 0) are reported as that value.
+_SNAP = 1e-10
+
+
+def _roots(det: sympy.Expr, q: sympy.Symbol, lo: float, hi: float) -> list[float] | None:
+    """The zeros of det(q) in [lo, hi], sorted; None when det is neither a trigonometric
+    polynomial in q nor a polynomial in q.
+
+    A trigonometric polynomial sum_k c_k e^{ikq} (|k| < 32) is sampled at 64 points, its
+    coefficients c_k come from the FFT, and its zeros are the arguments of the roots of
+    z^K sum_k c_k z^k on the unit circle; a polynomial's zeros are its real roots.  Both by
+    ``numpy.roots``: multiple roots are found too, to about 1e-8.
+    """
+    import numpy as np
+
+    from eectl.numeric import lambdify
+
+    f = lambdify([det], [q])
+    trig_only = q not in det.xreplace({t: sympy.Integer(1) for t in det.atoms(sympy.sin, sympy.cos)}).free_symbols
+    if trig_only and det.has(sympy.sin, sympy.cos):
+        N = 64
+        samples = f(2 * np.pi * np.arange(N) / N)[0]
+        c = np.fft.fft(samples) / N  # c[k] for k = 0..31, c[N - k] for -k
+        if np.abs(c[28:37]).max() > 1e-12 * np.abs(c).max():
+            return None  # degree 28 or more: beyond what 64 samples resolve
+        K = int(max(k for k in range(28) if abs(c[k]) > 1e-13 * np.abs(c).max()))
+        coeffs = [c[k % N] for k in range(K, -K - 1, -1)]  # z^(2K) ... z^0 of z^K sum c_k z^k
+        z = np.roots(coeffs) if K else np.array([])
+        angles = np.angle(z[np.abs(np.abs(z) - 1) < 1e-6])
+        found = [a + 2 * np.pi * j for a in angles
+                 for j in range(int(np.floor((lo - a) / (2 * np.pi))), int(np.ceil((hi - a) / (2 * np.pi))) + 1)]
+        step = np.pi / 12
+        snap = lambda x: round(x / step) * step if abs(x - round(x / step) * step) < _SNAP else x  # noqa: E731
+    elif not trig_only:
+        try:
+            poly = sympy.Poly(det, q)
+        except sympy.PolynomialError:
+            return None
+        if poly.free_symbols - {q}:
+            return None
+        z = np.roots([complex(x) for x in poly.all_coeffs()])
+        found = [x.real for x in z if abs(x.imag) <= 1e-9 * max(1.0, abs(x))]
+        snap = lambda x: 0.0 if abs(x) < _SNAP else x  # noqa: E731
+    else:
+        return None
+    inside = sorted(snap(float(x)) for x in found if lo - 1e-9 <= x <= hi + 1e-9)
+    merged = []
+    for x in inside:
+        if not merged or x - merged[-1] > 1e-7:
+            merged.append(x)
+    return merged
