@@ -395,6 +395,32 @@ def _grid_chunks(axes):
 # Brockett, Prop. 4 and Cors. 1-2
 
 
+#: Random configurations at which the generic rank of a matrix function is sampled.
+RANK_SAMPLES = 8
+
+
+def _generic_rank(M: sympy.Matrix, dyn) -> int:
+    """The generic rank of a matrix of functions of q: the largest numerical rank (singular values
+    above 1e-9 of the largest) at RANK_SAMPLES pseudo-random configurations in [-pi, pi]^n.
+
+    The rank of an analytic matrix function is its generic value off a proper analytic subset,
+    so random points find it with probability 1; a rank drop found numerically at every sample
+    would need all of them within about 1e-9 of that subset.  (sympy's symbolic row reduction,
+    used before, took minutes on the quotients of a 4-joint vertical chain.)
+    """
+    f = lambdify([M.xreplace(dyn.parameters)], dyn.q)
+    rng = np.random.default_rng(20260601)
+    best = 0
+    for q in rng.uniform(-np.pi, np.pi, (RANK_SAMPLES, dyn.n)):
+        A = np.asarray(f(*q)[0], dtype=float)
+        if not np.isfinite(A).all():
+            continue
+        s = np.linalg.svd(A, compute_uv=False)
+        if s.size and s.max() > 0:
+            best = max(best, int(np.sum(s > 1e-9 * s.max())))
+    return best
+
+
 @dataclass(frozen=True)
 class BrockettResult:
     necessary_condition_holds: bool
@@ -416,8 +442,7 @@ def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult
             f"fails: f~(q, 0) = 0 is not onto a neighbourhood of the origin ({why}); "
             "no smooth time-invariant feedback stabilizes an equilibrium (Prop. 4)",
         )
-    jac = f0.jacobian(lin.dynamics.q)
-    generic_rank = jac.rank(iszerofunc=is_zero)
+    generic_rank = _generic_rank(f0.jacobian(lin.dynamics.q), lin.dynamics)
     r = lin.dynamics.n - lin.dynamics.m
     if generic_rank == r:
         return BrockettResult(

@@ -19,7 +19,7 @@ from itertools import combinations
 import sympy
 
 from eectl.dynamics import Dynamics
-from eectl.trigform import normalized
+from eectl.trigform import NotTrigonometricPolynomial, fourier_cramer, normalized
 
 
 @dataclass(frozen=True)
@@ -120,21 +120,34 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     # the rows of (4) read  rank_matrix [F; -q_b''] = B_{.a} u + h.
     rank_matrix = sympy.Matrix.hstack(J.T, B[:, list(passive)]).extract(order, list(range(n)))
     rhs = (B[:, list(active)] * sympy.Matrix(u) + h).extract(order, [0])
-    det = sympy.expand(rank_matrix.det(method="berkowitz"))
-    # Cramer's rule: x = adj(M) rhs / det(M); nothing is simplified yet.
-    x_num = (rank_matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
-    qdd_b = [-x_num[m + i, 0] for i in range(n - m)]
-    zero_u = {ui: 0 for ui in u}
+    det, numerators = _cramer(rank_matrix, rhs, u)
+    # x_i = numerators[i] / det: F for i < m, -q_b'' after; nothing is simplified yet.
+    x_num = [num[1] + sum(num[ui] * ui for ui in u) for num in numerators]
+    qdd_b = [{key: -value for key, value in numerators[m + i].items()} for i in range(n - m)]
     return Linearization(
         dynamics=dynamics,
         active=active,
         passive=tuple(passive),
         rank_det=normalized(det),
-        F=sympy.ImmutableMatrix(x_num[:m, 0]) / det,
-        f_tilde=sympy.ImmutableMatrix([[normalized(num.subs(zero_u) / det)] for num in qdd_b]),
-        G_tilde=sympy.ImmutableMatrix([[normalized(num.coeff(ui) / det) for ui in u] for num in qdd_b]),
+        F=sympy.ImmutableMatrix(x_num[:m]) / det,
+        f_tilde=sympy.ImmutableMatrix([[normalized(num[1] / det)] for num in qdd_b]),
+        G_tilde=sympy.ImmutableMatrix([[normalized(num[ui] / det) for ui in u] for num in qdd_b]),
         u=u,
     )
+
+
+def _cramer(matrix, rhs, u):
+    """det(M) and, for each unknown, its numerator by Cramer's rule split into the part free of u
+    and the coefficient of each u_i: in the Fourier ring where the entries allow it, else by
+    sympy's Berkowitz adjugate over expanded expressions."""
+    try:
+        return fourier_cramer(matrix, rhs, u)
+    except NotTrigonometricPolynomial:
+        pass
+    det = sympy.expand(matrix.det(method="berkowitz"))
+    x_num = (matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
+    zero_u = {ui: 0 for ui in u}
+    return det, [{1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
 
 
 def passive_choices(n: int, m: int):

@@ -160,36 +160,53 @@ def _in_domain(domain, e):
 
 
 def _fourier_ring(expr, domain, beta):
-    trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
-    angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
-    others = sorted(expr.free_symbols - set(angles), key=str)
-    poly_symbols = others + [s for s in angles if _appears_outside_trig(expr, s)]
-    phase = sympy.Dummy("beta") if beta is not None else None  # y = exp(i beta): one more "angle"
-    angles = angles + ([phase] if phase is not None else [])
-    names = [f"z{i}" for i in range(len(angles))] + [f"w{i}" for i in range(len(angles))]
-    names += [f"x{i}" for i in range(len(poly_symbols))]
-    if not names:
-        return sympy.expand(expr)
-    R, *gens = ring(names, domain)
-    na = len(angles)
-    z, w, x = gens[:na], gens[na : 2 * na], gens[2 * na :]
-    symbol_gen = dict(zip(poly_symbols, x))
+    ring_ = _FourierRing(expr, domain, beta)
+    return ring_.to_sympy(ring_.convert(expr)) if ring_.R is not None else sympy.expand(expr)
 
-    def number(e):
-        if domain == QQ_I and not all(part.is_Rational for part in e.as_real_imag()):
+
+class _FourierRing:
+    """The sparse polynomial ring of the Fourier normal form for the symbols and constants of
+    ``expr`` (an expression, or a Tuple of several sharing one ring).
+
+    Generators z_i = exp(i q_i) and w_i = 1/z_i for the angles (and for the phase base beta),
+    x_j for the other symbols; ``reduce`` applies z_i w_i = 1.
+    """
+
+    def __init__(self, expr, domain, beta):
+        self.domain, self.beta = domain, beta
+        trig = sorted(expr.atoms(sympy.sin, sympy.cos), key=sympy.default_sort_key)
+        angles = sorted(set().union(*(t.args[0].free_symbols for t in trig)), key=str)
+        others = sorted(expr.free_symbols - set(angles), key=str)
+        self.poly_symbols = others + [s for s in angles if _appears_outside_trig(expr, s)]
+        self.phase = sympy.Dummy("beta") if beta is not None else None  # y = exp(i beta): one more "angle"
+        self.angles = angles + ([self.phase] if self.phase is not None else [])
+        names = [f"z{i}" for i in range(len(self.angles))] + [f"w{i}" for i in range(len(self.angles))]
+        names += [f"x{i}" for i in range(len(self.poly_symbols))]
+        self.R = None
+        if not names:
+            return
+        self.R, *gens = ring(names, domain)
+        self.na = na = len(self.angles)
+        self.z, self.w, self.x = gens[:na], gens[na : 2 * na], gens[2 * na :]
+        self.symbol_gen = dict(zip(self.poly_symbols, self.x))
+        self.half, self.half_i = self.number(sympy.Rational(1, 2)), self.number(-sympy.I / 2)
+        self.memo = {}
+
+    def number(self, e):
+        if self.domain == QQ_I and not all(part.is_Rational for part in e.as_real_imag()):
             raise _OutsideDomain
-        return R(_in_domain(domain, e))
+        return self.R(_in_domain(self.domain, e))
 
-    half, half_i = number(sympy.Rational(1, 2)), number(-sympy.I / 2)
-
-    def exp_i(arg):
+    def exp_i(self, arg):
         """exp(i arg) and exp(-i arg) for arg = k.q + a pi + r, k integer."""
+        R, z, w = self.R, self.z, self.w
         Z, W = R.one, R.one
-        terms = sympy.Poly(arg, *angles[: na - (phase is not None)]).as_dict() if arg.free_symbols else {(): arg}
+        free_angles = self.angles[: self.na - (self.phase is not None)]
+        terms = sympy.Poly(arg, *free_angles).as_dict() if arg.free_symbols else {(): arg}
         for powers, c in terms.items():
             if sum(powers) == 0:
                 if c != 0:
-                    Z, W = _times_phase(Z, W, c)
+                    Z, W = self._times_phase(Z, W, c)
                 continue
             if sum(powers) != 1 or not c.is_integer:
                 raise NotTrigonometricPolynomial(f"angle {arg} is not an integer combination")
@@ -197,65 +214,169 @@ def _fourier_ring(expr, domain, beta):
             Z, W = (Z * z[i] ** c, W * w[i] ** c) if c > 0 else (Z * w[i] ** -c, W * z[i] ** -c)
         return Z, W
 
-    def _times_phase(Z, W, c):
+    def _times_phase(self, Z, W, c):
         """Z exp(i c), W exp(-i c) for a constant c = a pi + r: the algebraic part in the domain,
         exp(i r) = y^(r / beta)."""
-        rest, pi_part = c.as_independent(sympy.pi, as_Add=True) if domain != EX else (0, c)
+        rest, pi_part = c.as_independent(sympy.pi, as_Add=True) if self.domain != EX else (0, c)
         if pi_part != 0:
-            Z, W = Z * number(sympy.exp(sympy.I * pi_part)), W * number(sympy.exp(-sympy.I * pi_part))
+            Z, W = Z * self.number(sympy.exp(sympy.I * pi_part)), W * self.number(sympy.exp(-sympy.I * pi_part))
         if rest != 0:
-            k = rest / beta
+            k = rest / self.beta
             if not k.is_integer:
                 raise _OutsideDomain
             k = int(k)
-            Z, W = (Z * z[-1] ** k, W * w[-1] ** k) if k > 0 else (Z * w[-1] ** -k, W * z[-1] ** -k)
+            z, w = self.z[-1], self.w[-1]
+            Z, W = (Z * z**k, W * w**k) if k > 0 else (Z * w**-k, W * z**-k)
         return Z, W
 
-    memo = {}
-
-    def convert(e):
+    def convert(self, e):
+        """A sympy expression as an element of the ring."""
+        memo = self.memo
         if e in memo:
             return memo[e]
         if e.is_Add:
-            out = R.zero
+            out = self.R.zero
             for a in e.args:
-                out += convert(a)
+                out += self.convert(a)
         elif e.is_Mul:
-            out = R.one
+            out = self.R.one
             for a in e.args:
-                out *= convert(a)
+                out *= self.convert(a)
         elif e.is_Pow and e.exp.is_Integer and e.exp >= 0:
-            out = convert(e.base) ** int(e.exp)
-        elif e in symbol_gen:
-            out = symbol_gen[e]
+            out = self.convert(e.base) ** int(e.exp)
+        elif e in self.symbol_gen:
+            out = self.symbol_gen[e]
         elif isinstance(e, (sympy.sin, sympy.cos)):
-            Z, W = exp_i(e.args[0])
-            out = (Z + W) * half if isinstance(e, sympy.cos) else (Z - W) * half_i
+            Z, W = self.exp_i(e.args[0])
+            out = (Z + W) * self.half if isinstance(e, sympy.cos) else (Z - W) * self.half_i
         elif e.is_number:
-            out = number(e)
+            out = self.number(e)
         else:
             raise NotTrigonometricPolynomial(f"{e} is not a polynomial in sines and cosines")
         memo[e] = out
         return out
 
-    poly = convert(expr)
-    by_k: dict[tuple, list] = {}
-    for monom, coeff in poly.terms():
-        k = tuple(monom[i] - monom[na + i] for i in range(na))
-        mono = sympy.Mul(*(s**e for s, e in zip(poly_symbols, monom[2 * na :])))
-        by_k.setdefault(k, []).append((coeff, mono))
-    out = []
-    i_unit = domain.from_sympy(sympy.I)
-    values = {phase: beta} if phase is not None else {}
-    for k, (a, b) in _pairs(by_k):
-        if not any(k):
-            out.append(_coefficient(domain, a, lambda c: c))
+    def reduce(self, p):
+        """p with z_i w_i = 1 applied (the same Laurent polynomial, fewer terms)."""
+        na = self.na
+        if not any(m[i] and m[na + i] for m in p for i in range(na)):
+            return p
+        out = {}
+        for monom, c in p.items():
+            m = list(monom)
+            for i in range(na):
+                d = min(m[i], m[na + i])
+                m[i] -= d
+                m[na + i] -= d
+            key = tuple(m)
+            out[key] = out[key] + c if key in out else c
+        return self.R.from_dict({k: v for k, v in out.items() if v})
+
+    def to_sympy(self, poly):
+        """A ring element as a real expression in Fourier form: sums of coefficients times
+        cos(k.q) and sin(k.q)."""
+        domain, na = self.domain, self.na
+        by_k: dict[tuple, list] = {}
+        for monom, coeff in poly.terms():
+            k = tuple(monom[i] - monom[na + i] for i in range(na))
+            mono = sympy.Mul(*(s**e for s, e in zip(self.poly_symbols, monom[2 * na :])))
+            by_k.setdefault(k, []).append((coeff, mono))
+        out = []
+        i_unit = domain.from_sympy(sympy.I)
+        values = {self.phase: self.beta} if self.phase is not None else {}
+        for k, (a, b) in _pairs(by_k):
+            if not any(k):
+                out.append(_coefficient(domain, a, lambda c: c))
+                continue
+            angle = sympy.Add(*(ki * ai for ki, ai in zip(k, self.angles))).xreplace(values)
+            # a_k e^{ik.q} + a_-k e^{-ik.q} = (a_k + a_-k) cos(k.q) + i (a_k - a_-k) sin(k.q)
+            out.append(_coefficient(domain, a + b, lambda c: c) * sympy.cos(angle))
+            out.append(_coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c) * sympy.sin(angle))
+        return sympy.Add(*out)
+
+
+def fourier_cramer(matrix, rhs, split):
+    """det(M) and the numerators of Cramer's rule for M x = rhs, in Fourier normal form.
+
+    Parameters
+    ----------
+    matrix : sympy.Matrix, (n, n)
+        Entries polynomials in sines and cosines (those of (5)).
+    rhs : sympy.Matrix, (n, 1)
+        Linear in the symbols ``split``.
+    split : sequence of sympy.Symbol
+
+    Returns
+    -------
+    det : sympy.Expr
+    numerators : list of dict
+        For each x_i = N_i / det: ``N_i`` split as {1: part free of ``split``, s: coefficient of s}.
+
+    The determinants are computed in the Fourier ring by Laplace expansion with every minor of
+    the augmented matrix [M | rhs] over its bottom rows computed once (2^(n+1) minors), never
+    as expanded sympy expressions.  Raises NotTrigonometricPolynomial outside the class.
+    """
+    n = matrix.rows
+    entries = list(matrix) + list(rhs)
+    whole = sympy.Tuple(*entries)
+    constants = _constants(whole)
+    if constants is None:
+        raise NotTrigonometricPolynomial("constants outside the exact domains")
+    try:
+        R = _FourierRing(whole, *constants)
+    except _OutsideDomain:
+        raise NotTrigonometricPolynomial("constants outside the exact domains") from None
+    if R.R is None or any(s not in R.symbol_gen for s in split):
+        raise NotTrigonometricPolynomial("split symbols must be generators")
+    try:
+        A = [[R.convert(matrix[i, j]) for j in range(n)] + [R.convert(rhs[i, 0])] for i in range(n)]
+    except _OutsideDomain:
+        raise NotTrigonometricPolynomial("constants outside the exact domains") from None
+    memo = {}
+
+    def minor(columns):
+        """det of the bottom len(columns) rows of [M | rhs] restricted to ``columns`` (sorted)."""
+        if not columns:
+            return R.R.one
+        if columns in memo:
+            return memo[columns]
+        row = n - len(columns)
+        total = R.R.zero
+        for position, j in enumerate(columns):
+            if A[row][j]:
+                term = A[row][j] * minor(columns[:position] + columns[position + 1:])
+                total = total - term if position % 2 else total + term
+        memo[columns] = out = R.reduce(total)
+        return out
+
+    everything = tuple(range(n))
+    det = minor(everything)
+    numerators = []
+    for i in range(n):
+        # M with column i replaced by rhs: columns sorted with rhs (index n) last, a sign for the move
+        value = minor(everything[:i] + everything[i + 1:] + (n,))
+        if (n - 1 - i) % 2:
+            value = -value
+        numerators.append(_split(R, value, split))
+    return R.to_sympy(det), numerators
+
+
+def _split(R, poly, split):
+    """{1: the part of ``poly`` free of ``split``, s: the coefficient of s} (poly linear in split)."""
+    index = {s: R.x.index(R.symbol_gen[s]) + 2 * R.na for s in split}
+    parts = {1: {}, **{s: {} for s in split}}
+    for monom, c in poly.items():
+        present = [s for s in split if monom[index[s]]]
+        if not present:
+            parts[1][monom] = c
             continue
-        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, angles))).xreplace(values)
-        # a_k e^{ik.q} + a_-k e^{-ik.q} = (a_k + a_-k) cos(k.q) + i (a_k - a_-k) sin(k.q)
-        out.append(_coefficient(domain, a + b, lambda c: c) * sympy.cos(angle))
-        out.append(_coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c) * sympy.sin(angle))
-    return sympy.Add(*out)
+        s, = present
+        if monom[index[s]] != 1:
+            raise NotTrigonometricPolynomial("not linear in the split symbols")
+        reduced = list(monom)
+        reduced[index[s]] = 0
+        parts[s][tuple(reduced)] = c
+    return {key: R.to_sympy(R.R.from_dict(terms)) if terms else sympy.Integer(0) for key, terms in parts.items()}
 
 
 def _coefficient(domain, terms, scale):
