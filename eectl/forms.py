@@ -15,7 +15,7 @@ from itertools import combinations
 import sympy
 
 from eectl.linearization import Linearization
-from eectl.trigform import depends_on, is_zero
+from eectl.trigform import depends_on, determinant_is_zero, is_zero
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,7 @@ def in_range_of_JT(J: sympy.Matrix, v: sympy.Matrix) -> bool:
     A = sympy.Matrix.hstack(J.T, v)
     n, m = J.shape[1], J.shape[0]
     return all(
-        is_zero(A.extract(list(rows), list(range(m + 1))).det(method="berkowitz"))
-        for rows in combinations(range(n), m + 1)
+        determinant_is_zero(A.extract(list(rows), list(range(m + 1)))) for rows in combinations(range(n), m + 1)
     )
 
 

@@ -19,7 +19,14 @@ from itertools import combinations
 import sympy
 
 from eectl.dynamics import Dynamics
-from eectl.trigform import NotTrigonometricPolynomial, fourier_cramer, normalized
+from eectl.trigform import (
+    MAX_FACTOR_SIZE,
+    NotTrigonometricPolynomial,
+    expression_size,
+    fourier_cramer,
+    fourier_quotient,
+    normalized,
+)
 
 
 @dataclass(frozen=True)
@@ -120,34 +127,38 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     # the rows of (4) read  rank_matrix [F; -q_b''] = B_{.a} u + h.
     rank_matrix = sympy.Matrix.hstack(J.T, B[:, list(passive)]).extract(order, list(range(n)))
     rhs = (B[:, list(active)] * sympy.Matrix(u) + h).extract(order, [0])
-    det, numerators = _cramer(rank_matrix, rhs, u)
-    # x_i = numerators[i] / det: F for i < m, -q_b'' after; nothing is simplified yet.
+    # numerators[i] / det: F_i for i < m (x_i), q_b'' after (-x_i); nothing is simplified yet.
+    det, numerators, quotient = _cramer(rank_matrix, rhs, u, negate=range(m, n))
     x_num = [num[1] + sum(num[ui] * ui for ui in u) for num in numerators]
-    qdd_b = [{key: -value for key, value in numerators[m + i].items()} for i in range(n - m)]
+    qdd_b = numerators[m:]
     return Linearization(
         dynamics=dynamics,
         active=active,
         passive=tuple(passive),
         rank_det=normalized(det),
         F=sympy.ImmutableMatrix(x_num[:m]) / det,
-        f_tilde=sympy.ImmutableMatrix([[normalized(num[1] / det)] for num in qdd_b]),
-        G_tilde=sympy.ImmutableMatrix([[normalized(num[ui] / det) for ui in u] for num in qdd_b]),
+        f_tilde=sympy.ImmutableMatrix([[quotient(num[1], det)] for num in qdd_b]),
+        G_tilde=sympy.ImmutableMatrix([[quotient(num[ui], det) for ui in u] for num in qdd_b]),
         u=u,
     )
 
 
-def _cramer(matrix, rhs, u):
-    """det(M) and, for each unknown, its numerator by Cramer's rule split into the part free of u
-    and the coefficient of each u_i: in the Fourier ring where the entries allow it, else by
+def _cramer(matrix, rhs, u, negate):
+    """det(M); for each unknown x_i its numerator by Cramer's rule (of -x_i for i in ``negate``),
+    split into the part free of u and the coefficient of each u_i; and the function giving the
+    normal form of a numerator over det.  In the Fourier ring where the entries allow it, else by
     sympy's Berkowitz adjugate over expanded expressions."""
     try:
-        return fourier_cramer(matrix, rhs, u)
+        det, numerators = fourier_cramer(matrix, rhs, u, negate)
+        return det, numerators, fourier_quotient
     except NotTrigonometricPolynomial:
         pass
     det = sympy.expand(matrix.det(method="berkowitz"))
     x_num = (matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
+    x_num = [-x if i in negate else x for i, x in enumerate(x_num)]
     zero_u = {ui: 0 for ui in u}
-    return det, [{1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
+    numerators = [{1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
+    return det, numerators, lambda num, den: normalized(num / den)
 
 
 def passive_choices(n: int, m: int):
@@ -171,7 +182,8 @@ def singular_set(lin: Linearization, ranges) -> dict:
         found = _roots(det.xreplace(lin.dynamics.parameters), q, *ranges[i])
         if found is not None:
             solutions[str(q)] = found
-    _, shape = sympy.factor(det).as_independent(*lin.dynamics.q, as_Add=False)
+    shown = sympy.factor(det) if expression_size(det) <= MAX_FACTOR_SIZE else det.as_content_primitive()[1]
+    _, shape = shown.as_independent(*lin.dynamics.q, as_Add=False)
     return {"equation": f"{shape} = 0", "everywhere": False, "solutions": solutions}
 
 

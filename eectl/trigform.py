@@ -272,6 +272,16 @@ class _FourierRing:
             out[key] = out[key] + c if key in out else c
         return self.R.from_dict({k: v for k, v in out.items() if v})
 
+    def diff(self, p, symbol):
+        """dp/d symbol: for an angle q_i, d z_i/dq_i = i z_i and d w_i/dq_i = -i w_i."""
+        out = p.diff(self.symbol_gen[symbol]) if symbol in self.symbol_gen else self.R.zero
+        if symbol in self.angles:
+            i, na = self.angles.index(symbol), self.na
+            i_unit = self.domain.from_sympy(sympy.I)
+            terms = {m: c * i_unit * (m[i] - m[na + i]) for m, c in p.items() if m[i] != m[na + i]}
+            out = out + self.R.from_dict(terms) if terms else out
+        return out
+
     def to_sympy(self, poly):
         """A ring element as a real expression in Fourier form: sums of coefficients times
         cos(k.q) and sin(k.q)."""
@@ -295,7 +305,7 @@ class _FourierRing:
         return sympy.Add(*out)
 
 
-def fourier_cramer(matrix, rhs, split):
+def fourier_cramer(matrix, rhs, split, negate=()):
     """det(M) and the numerators of Cramer's rule for M x = rhs, in Fourier normal form.
 
     Parameters
@@ -305,6 +315,8 @@ def fourier_cramer(matrix, rhs, split):
     rhs : sympy.Matrix, (n, 1)
         Linear in the symbols ``split``.
     split : sequence of sympy.Symbol
+    negate : collection of int
+        Unknowns whose numerator is given for -x_i instead.
 
     Returns
     -------
@@ -312,9 +324,10 @@ def fourier_cramer(matrix, rhs, split):
     numerators : list of dict
         For each x_i = N_i / det: ``N_i`` split as {1: part free of ``split``, s: coefficient of s}.
 
-    The determinants are computed in the Fourier ring by Laplace expansion with every minor of
-    the augmented matrix [M | rhs] over its bottom rows computed once (2^(n+1) minors), never
-    as expanded sympy expressions.  Raises NotTrigonometricPolynomial outside the class.
+    Everything is computed in the Fourier ring, never as expanded sympy expressions: the
+    cofactors of M by Laplace expansion with every minor computed once (at most C(2n, n) of
+    them), then det M = sum_j M_0j C_0j and N_i = sum_r C_ri rhs_r.  Raises
+    NotTrigonometricPolynomial outside the class.
     """
     n = matrix.rows
     entries = list(matrix) + list(rhs)
@@ -329,36 +342,69 @@ def fourier_cramer(matrix, rhs, split):
     if R.R is None or any(s not in R.symbol_gen for s in split):
         raise NotTrigonometricPolynomial("split symbols must be generators")
     try:
-        A = [[R.convert(matrix[i, j]) for j in range(n)] + [R.convert(rhs[i, 0])] for i in range(n)]
+        A = [[R.convert(matrix[i, j]) for j in range(n)] for i in range(n)]
+        b = [R.convert(rhs[i, 0]) for i in range(n)]
     except _OutsideDomain:
         raise NotTrigonometricPolynomial("constants outside the exact domains") from None
+    minor = _minors(R, A)
+    everything = tuple(range(n))
+    without = lambda k: everything[:k] + everything[k + 1:]  # noqa: E731
+    # cofactors of M alone (no velocities, no inputs): the large entries of rhs are multiplied once
+    cofactor = {(r, i): minor(without(r), without(i)) * (-1 if (r + i) % 2 else 1) for r in everything
+                for i in everything}
+    det = R.reduce(sum((A[0][i] * cofactor[0, i] for i in everything), R.R.zero))
+    numerators = []
+    for i in everything:
+        value = R.reduce(sum((cofactor[r, i] * b[r] for r in everything if b[r]), R.R.zero))
+        numerators.append(_split(R, -value if i in negate else value, split))
+    return R.to_sympy(det), numerators
+
+
+def _minors(R, A):
+    """minor(rows, columns): det of the ring matrix A restricted to sorted ``rows`` and
+    ``columns``, by expansion along its first row, each minor computed once."""
     memo = {}
 
-    def minor(columns):
-        """det of the bottom len(columns) rows of [M | rhs] restricted to ``columns`` (sorted)."""
-        if not columns:
+    def minor(rows, columns):
+        if not rows:
             return R.R.one
-        if columns in memo:
-            return memo[columns]
-        row = n - len(columns)
+        key = (rows, columns)
+        if key in memo:
+            return memo[key]
         total = R.R.zero
         for position, j in enumerate(columns):
-            if A[row][j]:
-                term = A[row][j] * minor(columns[:position] + columns[position + 1:])
+            if A[rows[0]][j]:
+                term = A[rows[0]][j] * minor(rows[1:], columns[:position] + columns[position + 1:])
                 total = total - term if position % 2 else total + term
-        memo[columns] = out = R.reduce(total)
+        memo[key] = out = R.reduce(total)
         return out
 
-    everything = tuple(range(n))
-    det = minor(everything)
-    numerators = []
-    for i in range(n):
-        # M with column i replaced by rhs: columns sorted with rhs (index n) last, a sign for the move
-        value = minor(everything[:i] + everything[i + 1:] + (n,))
-        if (n - 1 - i) % 2:
-            value = -value
-        numerators.append(_split(R, value, split))
-    return R.to_sympy(det), numerators
+    return minor
+
+
+def determinant_is_zero(matrix: sympy.Matrix) -> bool:
+    """Whether det(matrix) is identically zero (exact): in the Fourier ring where the entries
+    allow it, else by the normal form of sympy's Berkowitz determinant."""
+    try:
+        R, entries = _ring_of(*matrix)
+    except NotTrigonometricPolynomial:
+        return is_zero(matrix.det(method="berkowitz"))
+    n = matrix.rows
+    A = [entries[i * n:(i + 1) * n] for i in range(n)]
+    return not _minors(R, A)(tuple(range(n)), tuple(range(n)))
+
+
+def fourier_quotient(num: sympy.Expr, den: sympy.Expr) -> sympy.Expr:
+    """The normal form of num/den for num and den already in Fourier form (as `fourier_cramer`
+    gives them): what `normal_form` would return, without expanding them again."""
+    if num == 0:
+        return sympy.Integer(0)
+    content, den = den.as_content_primitive()
+    if content != 1:
+        num = sympy.expand(num / content)
+    out = num / den if den != 1 else num
+    _NORMAL_FORMS[out] = out
+    return out
 
 
 def _split(R, poly, split):
@@ -385,7 +431,13 @@ def _coefficient(domain, terms, scale):
     for c, mono in terms:
         total[mono] = total.get(mono, domain.zero) + scale(c)
     expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
-    return sympy.factor(expr) if len(expr.free_symbols) > 1 and expr.is_Add else expr
+    small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
+    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 else expr
+
+
+#: Coefficients of more terms than this are left expanded: factoring them is slow and, in an
+#: expression that large, no help to a reader.
+MAX_FACTOR_TERMS = 8
 
 
 def _appears_outside_trig(expr, s):
@@ -434,17 +486,53 @@ def is_zero(expr: sympy.Expr) -> bool:
     if expr.is_number and not expr.has(sympy.sin, sympy.cos, sympy.tan):
         return False  # sympy evaluates numbers built of rationals and radicals: nonzero
     try:
+        num, _ = sympy.fraction(sympy.together(_sin_cos(expr)))
+        R, (p,) = _ring_of(num)
+        return not R.reduce(p)  # the numerator's Fourier form is zero: no sympy form is built
+    except NotTrigonometricPolynomial:
+        pass
+    try:
         return normal_form(expr) == 0
     except NotTrigonometricPolynomial:
         return sympy.simplify(expr) == 0
 
 
 def depends_on(expr: sympy.Expr, symbols) -> bool:
-    """Whether ``expr`` (an expression or a matrix) really depends on any of ``symbols`` (exact)."""
+    """Whether ``expr`` (an expression or a matrix) really depends on any of ``symbols`` (exact).
+
+    N/D depends on s iff N' D - N D' is not zero (' = d/ds), decided in the Fourier ring, where
+    d/dq z = i z; outside the ring, by the normal form of the derivative.
+    """
     entries = expr if isinstance(expr, sympy.MatrixBase) else [sympy.sympify(expr)]
-    return any(
-        s in x.free_symbols and not is_zero(x.diff(s)) for x in entries for s in symbols
-    )
+    for x in entries:
+        present = [s for s in symbols if s in x.free_symbols]
+        if not present:
+            continue
+        try:
+            num, den = sympy.fraction(sympy.together(_sin_cos(x)))
+            R, (N, D) = _ring_of(num, den)
+            if any(R.reduce(R.diff(N, s) * D - N * R.diff(D, s)) for s in present):
+                return True
+        except NotTrigonometricPolynomial:
+            if any(not is_zero(x.diff(s)) for s in present):
+                return True
+    return False
+
+
+def _ring_of(*exprs):
+    """One Fourier ring for ``exprs`` and their elements in it (NotTrigonometricPolynomial outside
+    the exact domains, where the callers fall back to the normal form)."""
+    whole = sympy.Tuple(*exprs)
+    constants = _constants(whole)
+    if constants is None:
+        raise NotTrigonometricPolynomial("constants outside the exact domains")
+    try:
+        R = _FourierRing(whole, *constants)
+        if R.R is None:
+            raise NotTrigonometricPolynomial("no symbols")
+        return R, [R.convert(e) for e in exprs]
+    except _OutsideDomain:
+        raise NotTrigonometricPolynomial("constants outside the exact domains") from None
 
 
 def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
