@@ -54,8 +54,8 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: Non
     partitions = []
     for passive in choices:
         names = [robot.coordinates[i] for i in passive]
-        progress(f"partition q_b = ({', '.join(names)})")
-        partitions.append(_partition(robot, dyn, passive, options))
+        label = f"partition q_b = ({', '.join(names)})"
+        partitions.append(_partition(robot, dyn, passive, options, lambda step: progress(f"{label}: {step}")))
     return {
         "eectl_version": __version__,
         "robot": robot.name,
@@ -94,7 +94,8 @@ def _expr(x) -> dict:
     return {"str": str(x), "latex": sympy.latex(x)}
 
 
-def _partition(robot, dyn, passive, options) -> dict:
+def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict:
+    progress("partial feedback linearization (5)-(9)")
     lin = linearize(dyn, passive)
     entry = {
         "passive": list(lin.passive_names),
@@ -108,6 +109,7 @@ def _partition(robot, dyn, passive, options) -> dict:
     if not lin.admissible:
         entry["note"] = "the rank condition (5) fails everywhere: no feedback (7) exists for this choice"
         return entry
+    progress("forms, Sect. 3")
     form = classify(lin)
     # written over powers of the singular-set function, where that is their denominator
     base = lin.rank_det.as_independent(*dyn.q, as_Add=False)[1].as_content_primitive()[1]
@@ -138,6 +140,7 @@ def _partition(robot, dyn, passive, options) -> dict:
             f"this partition has n - m = {dyn.n - dyn.m}, so the test is not available",
         }
     else:
+        progress("controllability: psi (27) and condition (26) over the grid")
         psi = psi_matrix(lin, form.form)
         psi_shown = shown(psi)
         m = dyn.m
@@ -147,6 +150,7 @@ def _partition(robot, dyn, passive, options) -> dict:
         }
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid)
         entry["stlc_input_change"] = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
+    progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = asdict(b)
     return entry
