@@ -81,6 +81,8 @@ def timed(command, env, timeout):
     except subprocess.TimeoutExpired:
         return timeout, False
     elapsed = time.perf_counter() - start
+    if done.returncode == 1 and "time limit" in done.stderr:
+        return elapsed, False  # eectl's own --time-limit stopped it
     if done.returncode != 0:
         raise SystemExit(f"failed: {' '.join(map(str, command))}\n{done.stderr[-2000:]}")
     return elapsed, True

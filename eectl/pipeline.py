@@ -6,7 +6,6 @@ imported on that path.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 from eectl import schema
 from eectl.cache import Cache

@@ -24,7 +24,6 @@ import math
 import re
 import tomllib
 from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
 
 import numpy
 import sympy
@@ -352,13 +351,7 @@ class _File:
         from zero at that precision (``sin(pi/7)**2 + cos(pi/7)**2 - 1``, an
         exact zero, comes out as "-0.e-166") is zero.
         """
-        value = expr.xreplace(self.values)
-        if value.has(*_NOT_FINITE):
-            raise self.error(key, f"{_shorten(str(expr))} is not finite (a division by zero?)")
-        try:
-            check_arguments(value)
-        except ExpressionError as exc:
-            raise self.error(key, str(exc)) from None
+        value = self.with_values(expr, key)
         try:
             number = complex(_chop(sympy.N(value, 30)))
         except (TypeError, ValueError, ZeroDivisionError):
@@ -372,6 +365,18 @@ class _File:
         if abs(number.real) > limit:
             raise self.error(key, f"{number.real:.3g} is out of range (|value| at most {limit:g})")
         return number.real
+
+    def with_values(self, expr: sympy.Expr, key: str) -> sympy.Expr:
+        """``expr`` with the parameters replaced by their values, refused where that makes it
+        infinite (``1/a`` with a = 0) or applies a function to a number too large to evaluate."""
+        value = expr.xreplace(self.values)
+        if value.has(*_NOT_FINITE):
+            raise self.error(key, f"{_shorten(str(expr))} is not finite with the parameter values (a division by zero?)")
+        try:
+            check_arguments(value)
+        except ExpressionError as exc:
+            raise self.error(key, str(exc)) from None
+        return value
 
     def number(self, value, key: str, limit: float = MAX_MAGNITUDE) -> float:
         return self.real(self.expression(value, key), key, limit)
@@ -548,14 +553,14 @@ def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> Explici
     ]
     for i, row in _enumerate(entries):
         for j, entry in _enumerate(row):
-            _finite_in_parameters(file, entry, f"explicit.inertia[{i}][{j}]")
+            file.with_values(entry, f"explicit.inertia[{i}][{j}]")
     inertia = _symmetric(file, entries)
     tasks = file.array(file.required(table, "explicit", "task"), "explicit.task")
     if not tasks:
         raise file.error("explicit.task", "expected at least one task coordinate")
     task = tuple(file.expression(x, f"explicit.task[{i}]", names) for i, x in _enumerate(tasks))
     for i, x in _enumerate(task):
-        _finite_in_parameters(file, x, f"explicit.task[{i}]")
+        file.with_values(x, f"explicit.task[{i}]")
     if "ranges" in table:
         pairs = file.array(table["ranges"], "explicit.ranges", n)
         ranges = tuple(file.range(x, f"explicit.ranges[{i}]") for i, x in _enumerate(pairs))
@@ -563,7 +568,7 @@ def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> Explici
         ranges = ((-math.pi, math.pi),) * n
     _check_positive_definite(file, inertia, coordinates, ranges)
     potential = file.expression(table.get("potential", "0"), "explicit.potential", names)
-    _finite_in_parameters(file, potential, "explicit.potential")
+    file.with_values(potential, "explicit.potential")
     return ExplicitModel(
         coordinates=coordinates,
         inertia=inertia,
@@ -571,18 +576,6 @@ def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> Explici
         task=task,
         ranges=ranges,
     )
-
-
-def _finite_in_parameters(file: _File, expr: sympy.Expr, key: str) -> None:
-    """Refuse an expression in the coordinates that the parameter values make infinite (``1/a`` with
-    a = 0) or that applies a function to a number too large to evaluate."""
-    value = expr.xreplace(file.values)
-    if value.has(*_NOT_FINITE):
-        raise file.error(key, f"{_shorten(str(expr))} is not finite with the parameter values (a division by zero?)")
-    try:
-        check_arguments(value)
-    except ExpressionError as exc:
-        raise file.error(key, str(exc)) from None
 
 
 def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableMatrix:

@@ -166,38 +166,35 @@ SYMBOLIC = {"str": TEXT, "latex": TEXT}
 SYMBOLIC_MATRIX = {"str": List(List(TEXT)), "latex": TEXT}
 GRID = {"coordinates": List(NAME), "points_per_coordinate": Num(1, 1e9, True), "points": Num(0, 1e12, True)}
 
+_SWEEP = {  # condition (26) over the grid, in the inputs of (8) or after an input change
+    "available": Const(True),
+    "condition": TEXT,
+    "j": Num(1, 64, True),
+    "k": Num(1, 64, True),
+    "fraction_holds": FRACTION,
+    "fraction_singular": FRACTION,
+    "verdict": VERDICT,
+    "grid": GRID,
+}
+_UNAVAILABLE = {"available": Const(False), "verdict": VERDICT, "explanation": TEXT}
 _STLC = AnyOf(
     {
-        "available": Const(True),
-        "condition": TEXT,
-        "j": Num(1, 64, True),
-        "k": Num(1, 64, True),
-        "fraction_holds": FRACTION,
-        "fraction_singular": FRACTION,
-        "verdict": VERDICT,
-        "grid": GRID,
+        **_SWEEP,
         "pairs": List({"j": Num(1, 64, True), "k": Num(1, 64, True), "fraction_holds": FRACTION, "verdict": VERDICT}),
         "accessibility_rank": List({"q": NUMBERS, "rank": INTEGER, "state_dimension": INTEGER}),
     },
-    {"available": Const(False), "verdict": VERDICT, "explanation": TEXT},
+    _UNAVAILABLE,
 )
 _INPUT_CHANGE = AnyOf(
     {
-        "available": Const(True),
-        "condition": TEXT,
-        "j": Num(1, 64, True),
-        "k": Num(1, 64, True),
-        "fraction_holds": FRACTION,
-        "fraction_singular": FRACTION,
-        "verdict": VERDICT,
-        "grid": GRID,
+        **_SWEEP,
         "T": AnyOf(Const(None), List(NUMBERS)),
         "sample_q": AnyOf(Const(None), NUMBERS),
         "psi_at_sample": AnyOf(Const(None), List(NUMBERS)),
         "explanation": TEXT,
         "det_psi?": TEXT,
     },
-    {"available": Const(False), "verdict": VERDICT, "explanation": TEXT},
+    _UNAVAILABLE,
 )
 _RANK_CONDITION = {
     "determinant": SYMBOLIC,

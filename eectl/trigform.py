@@ -330,22 +330,11 @@ def fourier_cramer(matrix, rhs, split, negate=()):
     NotTrigonometricPolynomial outside the class.
     """
     n = matrix.rows
-    entries = list(matrix) + list(rhs)
-    whole = sympy.Tuple(*entries)
-    constants = _constants(whole)
-    if constants is None:
-        raise NotTrigonometricPolynomial("constants outside the exact domains")
-    try:
-        R = _FourierRing(whole, *constants)
-    except _OutsideDomain:
-        raise NotTrigonometricPolynomial("constants outside the exact domains") from None
-    if R.R is None or any(s not in R.symbol_gen for s in split):
+    R, entries = _ring_of(*matrix, *rhs)
+    if any(s not in R.symbol_gen for s in split):
         raise NotTrigonometricPolynomial("split symbols must be generators")
-    try:
-        A = [[R.convert(matrix[i, j]) for j in range(n)] for i in range(n)]
-        b = [R.convert(rhs[i, 0]) for i in range(n)]
-    except _OutsideDomain:
-        raise NotTrigonometricPolynomial("constants outside the exact domains") from None
+    A = [entries[i * n:(i + 1) * n] for i in range(n)]
+    b = entries[n * n:]
     minor = _minors(R, A)
     everything = tuple(range(n))
     without = lambda k: everything[:k] + everything[k + 1:]  # noqa: E731
