@@ -9,6 +9,7 @@ and need no trigonometric simplification afterwards.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy
@@ -74,8 +75,9 @@ class Dynamics:
         return sympy.ImmutableMatrix(C)
 
 
+@functools.lru_cache(maxsize=32)
 def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
-    """Derive the model (3) of a robot.
+    """Derive the model (3) of a robot (once per process for equal robots: the result is immutable).
 
     Parameters
     ----------

@@ -13,7 +13,9 @@ eq. (9); the tests check it against T(q) of (6) and the tilde matrices.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from itertools import combinations
 
 import sympy
@@ -40,7 +42,8 @@ class Linearization:
     rank_det : sympy.Expr
         Determinant of the matrix of (5), rows and columns ordered (a, b).
     F : ImmutableMatrix, (m, 1)
-        The feedback (7) as a function of (q, q', u), unsimplified.
+        The feedback (7) as a function of (q, q', u), unsimplified (a property built on first
+        use from ``feedback``).
     f_tilde : ImmutableMatrix, (n - m, 1)
         Drift f~(q, q') of (9).
     G_tilde : ImmutableMatrix, (n - m, m)
@@ -53,10 +56,16 @@ class Linearization:
     active: tuple[int, ...]
     passive: tuple[int, ...]
     rank_det: sympy.Expr
-    F: sympy.ImmutableMatrix
     f_tilde: sympy.ImmutableMatrix
     G_tilde: sympy.ImmutableMatrix
     u: tuple[sympy.Symbol, ...]
+    feedback: Callable[[], sympy.ImmutableMatrix] = field(repr=False, compare=False)
+
+    @functools.cached_property
+    def F(self) -> sympy.ImmutableMatrix:
+        """The feedback (7), built on first use (only the tests read it symbolically; steering
+        solves (4) numerically)."""
+        return self.feedback()
 
     @property
     def q_a(self):
@@ -109,7 +118,8 @@ def input_symbols(m: int) -> tuple[sympy.Symbol, ...]:
 
 
 def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
-    """Partial feedback linearization for the passive coordinates ``passive``.
+    """Partial feedback linearization for the passive coordinates ``passive`` (once per process
+    for one Dynamics object and one choice: analyze, steer and report share it).
 
     Parameters
     ----------
@@ -117,6 +127,23 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     passive : tuple of int
         Indices of the n - m passive coordinates q_b.
     """
+    key = (id(dynamics), tuple(passive))
+    known = _LINEARIZED.get(key)
+    if known is not None and known[0] is dynamics:
+        return known[1]
+    lin = _linearize(dynamics, tuple(passive))
+    if len(_LINEARIZED) > 256:
+        _LINEARIZED.clear()
+    _LINEARIZED[key] = (dynamics, lin)
+    return lin
+
+
+#: (id of the Dynamics, passive) -> (that Dynamics, its Linearization); the Dynamics is kept so
+#: that its id is not reused by another object while the entry stands.
+_LINEARIZED: dict = {}
+
+
+def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     n, m = dynamics.n, dynamics.m
     active = tuple(i for i in range(n) if i not in passive)
     order = list(active) + list(passive)
@@ -127,19 +154,23 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     # the rows of (4) read  rank_matrix [F; -q_b''] = B_{.a} u + h.
     rank_matrix = sympy.Matrix.hstack(J.T, B[:, list(passive)]).extract(order, list(range(n)))
     rhs = (B[:, list(active)] * sympy.Matrix(u) + h).extract(order, [0])
-    # numerators[i] / det: F_i for i < m (x_i), q_b'' after (-x_i); nothing is simplified yet.
+    # numerators[i]() / det: F_i for i < m (x_i), q_b'' after (-x_i); nothing is simplified yet.
     det, numerators, quotient = _cramer(rank_matrix, rhs, u, negate=range(m, n))
-    x_num = [num[1] + sum(num[ui] * ui for ui in u) for num in numerators]
-    qdd_b = numerators[m:]
+    qdd_b = [numerator() for numerator in numerators[m:]]
+
+    def feedback():
+        parts = [numerator() for numerator in numerators[:m]]
+        return sympy.ImmutableMatrix([num[1] + sum(num[ui] * ui for ui in u) for num in parts]) / det
+
     return Linearization(
         dynamics=dynamics,
         active=active,
         passive=tuple(passive),
         rank_det=normalized(det),
-        F=sympy.ImmutableMatrix(x_num[:m]) / det,
         f_tilde=sympy.ImmutableMatrix([[quotient(num[1], det)] for num in qdd_b]),
         G_tilde=sympy.ImmutableMatrix([[quotient(num[ui], det) for ui in u] for num in qdd_b]),
         u=u,
+        feedback=feedback,
     )
 
 
@@ -157,7 +188,7 @@ def _cramer(matrix, rhs, u, negate):
     x_num = (matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
     x_num = [-x if i in negate else x for i, x in enumerate(x_num)]
     zero_u = {ui: 0 for ui in u}
-    numerators = [{1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
+    numerators = [lambda x=x: {1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
     return det, numerators, lambda num, den: normalized(num / den)
 
 

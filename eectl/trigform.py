@@ -321,8 +321,9 @@ def fourier_cramer(matrix, rhs, split, negate=()):
     Returns
     -------
     det : sympy.Expr
-    numerators : list of dict
-        For each x_i = N_i / det: ``N_i`` split as {1: part free of ``split``, s: coefficient of s}.
+    numerators : list of callables
+        For each x_i = N_i / det, a function giving ``N_i`` split as {1: part free of ``split``,
+        s: coefficient of s} (converted to sympy only when asked for: the feedback (7) rarely is).
 
     Everything is computed in the Fourier ring, never as expanded sympy expressions: the
     cofactors of M by Laplace expansion with every minor computed once (at most C(2n, n) of
@@ -345,7 +346,8 @@ def fourier_cramer(matrix, rhs, split, negate=()):
     numerators = []
     for i in everything:
         value = R.reduce(sum((cofactor[r, i] * b[r] for r in everything if b[r]), R.R.zero))
-        numerators.append(_split(R, -value if i in negate else value, split))
+        value = -value if i in negate else value
+        numerators.append(functools.lru_cache(maxsize=1)(lambda value=value: _split(R, value, split)))
     return R.to_sympy(det), numerators
 
 

@@ -1,5 +1,7 @@
 """Partial feedback linearization, Sect. 2: (5)-(9) on the full model."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy
@@ -72,3 +74,18 @@ def test_ppr_rank_condition_5(dynamics):
     assert np.allclose(s2["solutions"]["q3"], [-np.pi / 2, np.pi / 2])
     # q_b = q3: (5) never fails (its determinant is the constant -(a3 - a4 l) ... here 2/3 up to sign)
     assert linearize(dyn, (2,)).rank_det.free_symbols == set()
+
+
+def test_each_partition_is_linearized_once_per_process():
+    """analyze, steer and report of one robot share one derivation and one linearization
+    per partition (issue 10, part 3): equal robots give the same objects back."""
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.robot import load_robot
+
+    path = Path(__file__).resolve().parent.parent / "robots" / "prr.toml"
+    first, second = derive(load_robot(path)), derive(load_robot(path))
+    assert first is second
+    assert linearize(first, (0,)) is linearize(second, (0,))
+    assert linearize(first, (0,)) is not linearize(first, (1,))
+    assert derive(load_robot(path), symbolic=True) is not first
