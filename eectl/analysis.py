@@ -14,6 +14,7 @@ import sympy
 
 from eectl import __version__
 from eectl.controllability import (
+    RANK_SAMPLES,
     accessibility_rank,
     brockett,
     condition_label,
@@ -26,7 +27,7 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import MAX_FACTOR_SIZE, expression_size, tidy
+from eectl.trigform import MAX_FACTOR_SIZE, decision_method, expression_size, tidy
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
 SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
@@ -153,7 +154,29 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = asdict(b)
+    entry["decisions"] = _decisions(dyn, lin, entry)
     return entry
+
+
+def _decisions(dyn, lin, entry) -> dict:
+    """Which method decided each kind of result of a partition (issue 10: every decision is exact
+    or says how it was sampled)."""
+    f0_zero = "f~(q, 0) = 0" in entry["brockett"]["verdict"]
+    rank = entry["rank_condition"]
+    if rank["equation"] is None:
+        solutions = "exact: det (5) is a nonzero constant"
+    elif rank["solutions"]:
+        solutions = "numerical: the roots of det (5) by FFT and numpy.roots (about 1e-8 for a double root)"
+    else:
+        solutions = "not computed: det (5) depends on several coordinates (its equation is given)"
+    return {
+        "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J, lin.f_tilde, lin.G_tilde),
+        "singular_set_solutions": solutions,
+        "brockett": "exact: f~(q, 0) = 0 identically (normal form)" if f0_zero else
+        f"sampled: generic rank of df~(q, 0)/dq by SVD at {RANK_SAMPLES} pseudo-random configurations",
+        "stlc_verdict": "grid: the fraction of grid points where the condition holds" if entry["stlc"]["available"]
+        else "not available (n - m != 1)",
+    }
 
 
 def _factor(x, q) -> dict:

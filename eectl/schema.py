@@ -223,6 +223,7 @@ _PARTITION = AnyOf(
         "stlc": _STLC,
         "stlc_input_change": _INPUT_CHANGE,
         "brockett": {"necessary_condition_holds": BOOL, "verdict": TEXT},
+        "decisions": Map(NAME, TEXT),
     },
     {
         "passive": List(NAME),

@@ -131,10 +131,11 @@ def _constants(expr):
     if outside_trig.atoms(sympy.NumberSymbol) or any(f.is_number for f in outside_trig.atoms(sympy.Function)):
         return None  # pi, E, exp(2), ... as coefficients
     for power in outside_trig.atoms(sympy.Pow):
-        if power.is_number:
-            if not (power.base.is_Rational and power.exp.is_Rational):
-                return None
-            algebraic.add(power)  # a radical such as sqrt(3)
+        if not power.is_number or power.exp.is_Integer:
+            continue  # 1/(2 + 5*sqrt(3)): field operations on numbers whose radicals are collected
+        if not (power.exp.is_Rational and power.base.is_algebraic):
+            return None
+        algebraic.add(power)  # a radical such as sqrt(3)
     beta = functools.reduce(_rational_gcd, offsets) if offsets else None
     return (_field(tuple(sorted(algebraic, key=sympy.default_sort_key))) if algebraic else QQ_I), beta
 
@@ -524,6 +525,27 @@ def _ring_of(*exprs):
         return R, [R.convert(e) for e in exprs]
     except _OutsideDomain:
         raise NotTrigonometricPolynomial("constants outside the exact domains") from None
+
+
+_FOURIER_FUNCTIONS = (sympy.sin, sympy.cos, sympy.tan, sympy.cot, sympy.sec, sympy.csc)
+
+
+def decision_method(*exprs) -> str:
+    """How `is_zero` and `depends_on` decide for these expressions, in words (for analysis.json)."""
+    whole = _sin_cos(sympy.Tuple(*exprs))
+    others = {type(f).__name__ for f in whole.atoms(sympy.Function) if not isinstance(f, _FOURIER_FUNCTIONS)}
+    roots = any(p.exp.is_Rational and not p.exp.is_Integer and p.base.free_symbols for p in whole.atoms(sympy.Pow))
+    if others or roots:
+        what = ", ".join(sorted(others)) or "non-integer powers of symbols"
+        return f"heuristic: sympy.simplify where the Fourier normal form does not apply ({what})"
+    constants = _constants(whole)
+    if constants is None:
+        return ("exact up to sympy's expression domain: Fourier normal form with coefficients in EX "
+                "(constants such as pi or E as coefficients), whose zero test is heuristic")
+    domain, beta = constants
+    where = "the Gaussian rationals QQ(i)" if domain == QQ_I else f"the algebraic number field {domain}"
+    offsets = f"; angle offsets are powers of exp(i*{beta}), transcendental (Lindemann)" if beta else ""
+    return f"exact: Fourier normal form with coefficients in {where}{offsets}"
 
 
 def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:

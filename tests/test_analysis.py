@@ -55,3 +55,16 @@ def test_a_grid_too_large_is_refused_before_it_is_evaluated():
     robot = load_robot(Path(__file__).resolve().parent.parent / "robots" / "prr.toml")
     with pytest.raises(BadInputError, match="--grid"):
         analyze(robot, AnalysisOptions(grid=100_000, passive=("q1",)))
+
+
+def test_every_partition_says_how_its_decisions_were_made():
+    """issue 10: exact or sampled, per kind of decision, in analysis.json."""
+    (p,) = _analysis("rrr_vertical", passive=("q1",))["partitions"]
+    d = p["decisions"]
+    assert d["zero_and_dependence_tests"] == "exact: Fourier normal form with coefficients in the Gaussian rationals QQ(i)"
+    # gravity: f~(q, 0) is not identically zero, so Brockett's rank is sampled
+    assert d["brockett"].startswith("sampled: generic rank") and not p["brockett"]["verdict"].startswith("fails: f~(q, 0) = 0")
+    (h,) = _analysis("rrr_horizontal", passive=("q1",))["partitions"]
+    assert h["decisions"]["brockett"] == "exact: f~(q, 0) = 0 identically (normal form)"
+    (n2,) = _analysis("pprr", passive=("q1", "q2"))["partitions"]
+    assert n2["decisions"]["stlc_verdict"] == "not available (n - m != 1)"
