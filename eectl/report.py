@@ -73,8 +73,9 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     data = _cached_figure_data(path, analysis, steer, csv, use_cache)
     from eectl.reproduction import paper_robot, reproduction
 
-    progress("reproduction of the paper's printed values")
     paper = paper_robot(path)
+    if paper:
+        progress("reproduction of the paper's printed values")
     repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
     html = render_html(analysis, steer, csv, data, repro, plan_error, read_robot_bytes(path), path.name)
     progress("rendering the PDF")
