@@ -67,7 +67,7 @@ def assumption1(lin: Linearization) -> tuple[bool, str]:
 def classify(lin: Linearization) -> FormResult:
     """Decide the form of (8)-(9) and the conditions of Props. 1-2 for a partition."""
     dyn = lin.dynamics
-    q_a, q_b, dq_b = lin.q_a, lin.q_b, lin.dq_b
+    q_b, dq_b = lin.q_b, lin.dq_b
     f, G = lin.f_tilde, lin.G_tilde
     a1, a1_detail = assumption1(lin)
     c_second = dyn.c - dyn.c.subs({d: 0 for d in dq_b})  # c'' of Sect. 3

@@ -4,7 +4,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import sympy
 
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
@@ -64,7 +63,6 @@ def test_ppr_rank_condition_5(dynamics):
     The paper prints these two sets the other way round (see tests/data/paper_reference.toml).
     """
     dyn = dynamics("ppr")
-    q3 = dyn.q[2]
     ranges = [(-np.pi, np.pi)] * 3
     s1 = singular_set(linearize(dyn, (0,)), ranges)
     s2 = singular_set(linearize(dyn, (1,)), ranges)

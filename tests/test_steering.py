@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from eectl.errors import ComputationError, SingularConfigurationError, UnreachableGoalError
+from eectl.errors import SingularConfigurationError, UnreachableGoalError
 from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.pipeline import cached_steer

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import sympy
 
 from eectl.linearization import Linearization
 from eectl.numeric import lambdify
