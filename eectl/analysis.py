@@ -173,7 +173,8 @@ def _decisions(dyn, lin, entry) -> dict:
         "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J, lin.f_tilde, lin.G_tilde),
         "singular_set_solutions": solutions,
         "brockett": "exact: f~(q, 0) = 0 identically (normal form)" if f0_zero else
-        f"sampled: generic rank of df~(q, 0)/dq by SVD at {RANK_SAMPLES} pseudo-random configurations",
+        f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} pseudo-random "
+        "configurations",
         "stlc_verdict": "grid: the fraction of grid points where the condition holds" if entry["stlc"]["available"]
         else "not available (n - m != 1)",
     }

@@ -399,25 +399,29 @@ def _grid_chunks(axes):
 RANK_SAMPLES = 8
 
 
-def _generic_rank(M: sympy.Matrix, dyn) -> int:
-    """The generic rank of a matrix of functions of q: the largest numerical rank (singular values
-    above 1e-9 of the largest) at RANK_SAMPLES pseudo-random configurations in [-pi, pi]^n.
+def _generic_jacobian_rank(f: sympy.Matrix, dyn) -> int:
+    """The generic rank of df/dq: the largest numerical rank (singular values above 1e-6 of the
+    largest) of the Jacobian by central differences (step 1e-5, error about 1e-10) at RANK_SAMPLES
+    pseudo-random configurations in [-pi, pi]^n.
 
     The rank of an analytic matrix function is its generic value off a proper analytic subset,
-    so random points find it with probability 1; a rank drop found numerically at every sample
-    would need all of them within about 1e-9 of that subset.  (sympy's symbolic row reduction,
-    used before, took minutes on the quotients of a 4-joint vertical chain.)
+    so random points find it with probability 1; a rank drop found at every sample would need
+    all of them within about 1e-6 of that subset.  (sympy's symbolic row reduction, used before,
+    took minutes on the quotients of a 4-joint vertical chain.)
     """
-    f = lambdify([M.xreplace(dyn.parameters)], dyn.q)
+    evaluate = lambdify([f.xreplace(dyn.parameters)], dyn.q)
     rng = np.random.default_rng(20260601)
+    n, h = dyn.n, 1e-5
     best = 0
     for q in rng.uniform(-np.pi, np.pi, (RANK_SAMPLES, dyn.n)):
-        A = np.asarray(f(*q)[0], dtype=float)
+        steps = np.concatenate([q + h * np.eye(n), q - h * np.eye(n)])  # (2n, n)
+        values = np.asarray(evaluate(*steps.T)[0], dtype=float)[:, 0, :]  # (rows, 2n)
+        A = (values[:, :n] - values[:, n:]) / (2 * h)
         if not np.isfinite(A).all():
             continue
         s = np.linalg.svd(A, compute_uv=False)
         if s.size and s.max() > 0:
-            best = max(best, int(np.sum(s > 1e-9 * s.max())))
+            best = max(best, int(np.sum(s > 1e-6 * s.max())))
     return best
 
 
@@ -442,7 +446,7 @@ def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult
             f"fails: f~(q, 0) = 0 is not onto a neighbourhood of the origin ({why}); "
             "no smooth time-invariant feedback stabilizes an equilibrium (Prop. 4)",
         )
-    generic_rank = _generic_rank(f0.jacobian(lin.dynamics.q), lin.dynamics)
+    generic_rank = _generic_jacobian_rank(f0, lin.dynamics)
     r = lin.dynamics.n - lin.dynamics.m
     if generic_rank == r:
         return BrockettResult(

@@ -147,3 +147,18 @@ def test_input_change_matrix_refuses_a_definite_psi():
     assert abs(np.linalg.det(T)) > 1e-9
     P = T.T @ np.diag([1.0, -2.0, 3.0]) @ T
     assert abs(P[0, 0]) < 1e-12 and abs(P[0, 1]) > 1e-6
+
+
+def test_the_sampled_generic_rank_sees_full_rank_and_drops():
+    """Brockett's rank test (Prop. 4) samples df/dq at random configurations: full rank where the
+    rows are independent, the drop where they are proportional everywhere."""
+    from types import SimpleNamespace
+
+    from eectl.controllability import _generic_jacobian_rank
+
+    q1, q2, q3 = sympy.symbols("q1 q2 q3", real=True)
+    dyn = SimpleNamespace(q=(q1, q2, q3), n=3, parameters={})
+    s = sympy.sin(q1 + q2)
+    assert _generic_jacobian_rank(sympy.Matrix([s, sympy.cos(q3) * q1]), dyn) == 2
+    assert _generic_jacobian_rank(sympy.Matrix([s, 2 * s + 0 * q3]), dyn) == 1
+    assert _generic_jacobian_rank(sympy.Matrix([sympy.Integer(0), sympy.Integer(0)]), dyn) == 0
