@@ -15,6 +15,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from eectl.budget import MAX_FILE_BYTES
+from eectl.errors import RobotFileError
+
 #: Temporary files older than this (seconds) were left by a killed run: removed.
 STALE_TEMPORARY_S = 3600.0
 
@@ -47,9 +50,6 @@ def read_regular_file(path, limit: int, *, follow_links: bool = True) -> bytes:
 
 def read_robot_bytes(path) -> bytes:
     """A robot file's bytes, or RobotFileError naming the file (exit status 2)."""
-    from eectl.budget import MAX_FILE_BYTES
-    from eectl.errors import RobotFileError
-
     try:
         return read_regular_file(path, MAX_FILE_BYTES)
     except OSError as error:

@@ -179,13 +179,11 @@ def robot_files(path, every: bool) -> list[Path]:
 
 def _declared_name(file: Path) -> str | None:
     """The ``name`` of a robot file, or None if the file cannot say (its load will)."""
-    import tomllib
-
-    from eectl.files import read_robot_bytes
+    from eectl.robot import read_toml
 
     try:
-        name = tomllib.loads(read_robot_bytes(file).removeprefix(b"\xef\xbb\xbf").decode()).get("name")
-    except (EectlError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        name = read_toml(file).get("name")
+    except EectlError:
         return None
     return name if isinstance(name, str) else None
 

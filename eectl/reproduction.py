@@ -43,6 +43,7 @@ from eectl.dynamics import derive
 from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.pipeline import cached_analysis, cached_steer
+from eectl.errors import BadInputError
 from eectl.expressions import parse_expression
 from eectl.robot import load_robot
 from eectl.schema import REPRODUCTION
@@ -64,8 +65,6 @@ def paper_robot(path) -> str | None:
 def _mismatch(folder: Path, paper: str) -> str | None:
     """Why the files of ``paper`` in ``folder`` are not the paper's robots (coordinates q1, q2, q3 and
     the joint types of Sect. 3.1 / 3.2), or None if they are."""
-    from eectl.errors import BadInputError
-
     for name in FILES[paper]:
         try:
             robot = load_robot(folder / name)

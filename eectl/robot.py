@@ -246,6 +246,13 @@ def load_robot(path) -> Robot:
     )
 
 
+def read_toml(path) -> dict:
+    """The TOML table of a robot file, read as `load_robot` reads it (regular file, size, UTF-8,
+    byte order mark, nesting); RobotFileError otherwise.  Nothing is validated beyond TOML."""
+    file = _File(str(path))
+    return file.parse(file.read())
+
+
 _RESERVED = re.compile(r"u[1-9][0-9]*|t|Fx|Fy")
 
 
