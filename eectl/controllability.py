@@ -433,7 +433,7 @@ class BrockettResult:
 
 def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult:
     """Whether q -> f~(q, 0) is onto near the origin (Prop. 4)."""
-    f0 = lin.f_tilde.subs({d: 0 for d in lin.dynamics.dq})
+    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq})
     if all(is_zero(x) for x in f0):
         if form == "caplygin":
             why = "Cor. 2: the model is in Caplygin form, f~ = 0"

@@ -70,7 +70,7 @@ def classify(lin: Linearization) -> FormResult:
     q_b, dq_b = lin.q_b, lin.dq_b
     f, G = lin.f_tilde, lin.G_tilde
     a1, a1_detail = assumption1(lin)
-    c_second = dyn.c - dyn.c.subs({d: 0 for d in dq_b})  # c'' of Sect. 3
+    c_second = dyn.c - dyn.c.xreplace({d: 0 for d in dq_b})  # c'' of Sect. 3
     B = dyn.B
     eq15 = all(
         is_zero(B[i, k].diff(dyn.q[j]) - B[j, k].diff(dyn.q[i]))
