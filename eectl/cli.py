@@ -122,7 +122,7 @@ def main():
     """Analysis and steering of redundant robots driven by end-effector forces."""
 
 
-@main.command()
+@main.command(short_help="Dynamics, linearization, forms, STLC and Brockett of a robot.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--passive", callback=_names, help="Passive coordinates q_b, comma-separated (default: every choice).")
 @click.option("--grid", type=click.IntRange(2, 100_000), default=101, show_default=True,
@@ -145,7 +145,7 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     click.echo(dumps_json(doc).rstrip("\n") if as_json else analysis_summary(doc))
 
 
-@main.command()
+@main.command(short_help="Plan the two-phase reconfiguration and verify it on the full model.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--start", callback=_numbers, help="q at the start, comma-separated (default [steer].start or zeros).")
 @click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
@@ -174,7 +174,7 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     click.echo(dumps_json(doc).rstrip("\n") if as_json else steer_summary(doc))
 
 
-@main.command()
+@main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")
 @click.argument("robot", type=click.Path(path_type=Path))
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
 @common_options
