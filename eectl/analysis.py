@@ -14,7 +14,6 @@ import sympy
 
 from eectl import __version__
 from eectl.controllability import (
-    RANK_SAMPLES,
     accessibility_rank,
     brockett,
     condition_label,
@@ -153,15 +152,14 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
         entry["stlc_input_change"] = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
-    entry["brockett"] = asdict(b)
-    entry["decisions"] = _decisions(dyn, lin, entry)
+    entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
+    entry["decisions"] = _decisions(dyn, lin, entry, b.method)
     return entry
 
 
-def _decisions(dyn, lin, entry) -> dict:
+def _decisions(dyn, lin, entry, brockett_method) -> dict:
     """Which method decided each kind of result of a partition (issue 10: every decision is exact
     or says how it was sampled)."""
-    f0_zero = "f~(q, 0) = 0" in entry["brockett"]["verdict"]
     rank = entry["rank_condition"]
     if rank["equation"] is None:
         solutions = "exact: det (5) is a nonzero constant"
@@ -172,9 +170,7 @@ def _decisions(dyn, lin, entry) -> dict:
     return {
         "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J, lin.f_tilde, lin.G_tilde),
         "singular_set_solutions": solutions,
-        "brockett": "exact: f~(q, 0) = 0 identically (normal form)" if f0_zero else
-        f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} pseudo-random "
-        "configurations",
+        "brockett": brockett_method,
         "stlc_verdict": "grid: the fraction of grid points where the condition holds" if entry["stlc"]["available"]
         else "not available (n - m != 1)",
     }

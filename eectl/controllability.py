@@ -429,6 +429,7 @@ def _generic_jacobian_rank(f: sympy.Matrix, dyn) -> int:
 class BrockettResult:
     necessary_condition_holds: bool
     verdict: str
+    method: str  # how it was decided: exact (f~(q, 0) = 0 identically) or sampled (the generic rank)
 
 
 def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult:
@@ -445,16 +446,21 @@ def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult
             False,
             f"fails: f~(q, 0) = 0 is not onto a neighbourhood of the origin ({why}); "
             "no smooth time-invariant feedback stabilizes an equilibrium (Prop. 4)",
+            "exact: f~(q, 0) = 0 identically (normal form)",
         )
     generic_rank = _generic_jacobian_rank(f0, lin.dynamics)
     r = lin.dynamics.n - lin.dynamics.m
+    sampled = (f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} "
+               "pseudo-random configurations")
     if generic_rank == r:
         return BrockettResult(
             True,
             "holds at equilibria (f~(q_e, 0) = 0) where df~(q, 0)/dq has full rank n - m: "
             "Prop. 4 does not rule out smooth stabilization there (it is only a necessary condition)",
+            sampled,
         )
     return BrockettResult(
         False,
         f"fails: df~(q, 0)/dq has rank {generic_rank} < n - m = {r}, so f~(q, 0) is not onto near the origin (Prop. 4)",
+        sampled,
     )

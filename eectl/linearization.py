@@ -18,9 +18,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import combinations
 
+import numpy as np
 import sympy
 
 from eectl.dynamics import Dynamics
+from eectl.numeric import lambdify
 from eectl.trigform import (
     MAX_FACTOR_SIZE,
     NotTrigonometricPolynomial,
@@ -231,10 +233,6 @@ def _roots(det: sympy.Expr, q: sympy.Symbol, lo: float, hi: float) -> list[float
     z^K sum_k c_k z^k on the unit circle; a polynomial's zeros are its real roots.  Both by
     ``numpy.roots``: multiple roots are found too, to about 1e-8.
     """
-    import numpy as np
-
-    from eectl.numeric import lambdify
-
     f = lambdify([det], [q])
     trig_only = q not in det.xreplace({t: sympy.Integer(1) for t in det.atoms(sympy.sin, sympy.cos)}).free_symbols
     if trig_only and det.has(sympy.sin, sympy.cos):

@@ -52,7 +52,7 @@ def test_a_set_is_renamed_in_order_after_every_file_is_staged(tmp_path, monkeypa
 
     def replace(src, dst):
         # every file of the set is complete before the first rename
-        assert sorted(p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")).__len__() == 2 - len(renamed)
+        assert len([p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]) == 2 - len(renamed)
         renamed.append(os.path.basename(dst))
         real_replace(src, dst)
 
