@@ -27,9 +27,10 @@ from eectl.trigform import (
     MAX_FACTOR_SIZE,
     NotTrigonometricPolynomial,
     expression_size,
-    fourier_cramer,
+    Minors,
     fourier_quotient,
     normalized,
+    permutation_sign,
 )
 
 
@@ -148,16 +149,9 @@ _LINEARIZED: dict = {}
 def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     n, m = dynamics.n, dynamics.m
     active = tuple(i for i in range(n) if i not in passive)
-    order = list(active) + list(passive)
-    B, J = dynamics.B, dynamics.J
-    h = dynamics.c + dynamics.e
     u = input_symbols(m)
-    # The matrix of (5), rows in (a, b) order.  With the unknowns (F, -q_b'')
-    # the rows of (4) read  rank_matrix [F; -q_b''] = B_{.a} u + h.
-    rank_matrix = sympy.Matrix.hstack(J.T, B[:, list(passive)]).extract(order, list(range(n)))
-    rhs = (B[:, list(active)] * sympy.Matrix(u) + h).extract(order, [0])
     # numerators[i]() / det: F_i for i < m (x_i), q_b'' after (-x_i); nothing is simplified yet.
-    det, numerators, quotient = _cramer(rank_matrix, rhs, u, negate=range(m, n))
+    det, numerators, quotient = _cramer(dynamics, active, passive, u)
     qdd_b = [numerator() for numerator in numerators[m:]]
 
     def feedback():
@@ -176,19 +170,61 @@ def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     )
 
 
-def _cramer(matrix, rhs, u, negate):
-    """det(M); for each unknown x_i its numerator by Cramer's rule (of -x_i for i in ``negate``),
-    split into the part free of u and the coefficient of each u_i; and the function giving the
-    normal form of a numerator over det.  In the Fourier ring where the entries allow it, else by
-    sympy's Berkowitz adjugate over expanded expressions."""
+def _cramer(dynamics, active, passive, u):
+    """Cramer's rule for (4) with q_a'' = u: det (5) and, for each unknown x = (F, -q_b''), a
+    function giving its numerator (of -x_i for q_b'') split into the part free of u and the
+    coefficient of each u_j; and the function giving the normal form of a numerator over det.
+
+    The rows of (4) read [J^T | B_b] [F; -q_b''] = B_a u + h, so every numerator is a
+    determinant of columns of G = [J^T | B | h] (`trigform.Minors`, shared by the partitions).
+    Rows are in (a, b) order as in (5); outside the Fourier ring, sympy's Berkowitz adjugate
+    over expanded expressions.
+    """
+    n, m = dynamics.n, dynamics.m
+    order = list(active) + list(passive)
     try:
-        det, numerators = fourier_cramer(matrix, rhs, u, negate)
-        return det, numerators, fourier_quotient
+        minors = _minors_of(dynamics)
     except NotTrigonometricPolynomial:
-        pass
+        return _berkowitz_cramer(dynamics, active, passive, u)
+    sign = permutation_sign(order)  # the rows of (5) in (a, b) order: det and numerators carry it
+    h = m + n  # columns of G: J^T (0..m-1), B (m + j), h
+    columns = list(range(m)) + [m + j for j in passive]
+    det = minors.sympy(columns, sign)
+
+    def numerator(i):
+        s = -sign if i >= m else sign
+        replaced = lambda column: columns[:i] + [column] + columns[i + 1:]  # noqa: E731
+        return lambda: {1: minors.sympy(replaced(h), s),
+                        **{ui: minors.sympy(replaced(m + j), s) for ui, j in zip(u, active)}}
+
+    return det, [numerator(i) for i in range(n)], fourier_quotient
+
+
+def _minors_of(dynamics):
+    """The `Minors` of G = [J^T | B | c + e] for ``dynamics`` (built once per Dynamics object)."""
+    known = _MINORS.get(id(dynamics))
+    if known is not None and known[0] is dynamics:
+        return known[1]
+    G = sympy.Matrix.hstack(dynamics.J.T, dynamics.B, dynamics.c + dynamics.e)
+    minors = Minors(G, expand_last=True)
+    if len(_MINORS) > 32:
+        _MINORS.clear()
+    _MINORS[id(dynamics)] = (dynamics, minors)
+    return minors
+
+
+_MINORS: dict = {}
+
+
+def _berkowitz_cramer(dynamics, active, passive, u):
+    n, m = dynamics.n, dynamics.m
+    order = list(active) + list(passive)
+    B, J = dynamics.B, dynamics.J
+    matrix = sympy.Matrix.hstack(J.T, B[:, list(passive)]).extract(order, list(range(n)))
+    rhs = (B[:, list(active)] * sympy.Matrix(u) + dynamics.c + dynamics.e).extract(order, [0])
     det = sympy.expand(matrix.det(method="berkowitz"))
     x_num = (matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
-    x_num = [-x if i in negate else x for i, x in enumerate(x_num)]
+    x_num = [-x if i >= m else x for i, x in enumerate(x_num)]
     zero_u = {ui: 0 for ui in u}
     numerators = [lambda x=x: {1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
     return det, numerators, lambda num, den: normalized(num / den)

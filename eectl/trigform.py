@@ -306,50 +306,64 @@ class _FourierRing:
         return sympy.Add(*out)
 
 
-def fourier_cramer(matrix, rhs, split, negate=()):
-    """det(M) and the numerators of Cramer's rule for M x = rhs, in Fourier normal form.
+class Minors:
+    """The determinants of square column selections of one matrix G, in the Fourier ring, every
+    sub-minor computed once.
+
+    Cramer's rule for every partition of (4) needs only such determinants of
+    G = [J^T | B | h] (h = c + e): det (5) takes the columns of J^T and B_b, and the numerator of
+    an unknown replaces one of them by a column B_j (the coefficient of u_j) or by h.  All the
+    partitions of a robot therefore share one set of minors.  Raises NotTrigonometricPolynomial
+    when the entries are outside the ring.
 
     Parameters
     ----------
-    matrix : sympy.Matrix, (n, n)
-        Entries polynomials in sines and cosines (those of (5)).
-    rhs : sympy.Matrix, (n, 1)
-        Linear in the symbols ``split``.
-    split : sequence of sympy.Symbol
-    negate : collection of int
-        Unknowns whose numerator is given for -x_i instead.
-
-    Returns
-    -------
-    det : sympy.Expr
-    numerators : list of callables
-        For each x_i = N_i / det, a function giving ``N_i`` split as {1: part free of ``split``,
-        s: coefficient of s} (converted to sympy only when asked for: the feedback (7) rarely is).
-
-    Everything is computed in the Fourier ring, never as expanded sympy expressions: the
-    cofactors of M by Laplace expansion with every minor computed once (at most C(2n, n) of
-    them), then det M = sum_j M_0j C_0j and N_i = sum_r C_ri rhs_r.  Raises
-    NotTrigonometricPolynomial outside the class.
+    matrix : sympy.Matrix, (n, k), k >= n
+    expand_last : bool
+        Expand a determinant that uses the last column along that column (for h, whose entries
+        hold the velocities: the minors of the other columns stay free of them).
     """
-    n = matrix.rows
-    R, entries = _ring_of(*matrix, *rhs)
-    if any(s not in R.symbol_gen for s in split):
-        raise NotTrigonometricPolynomial("split symbols must be generators")
-    A = [entries[i * n:(i + 1) * n] for i in range(n)]
-    b = entries[n * n:]
-    minor = _minors(R, A)
-    everything = tuple(range(n))
-    without = lambda k: everything[:k] + everything[k + 1:]  # noqa: E731
-    # cofactors of M alone (no velocities, no inputs): the large entries of rhs are multiplied once
-    cofactor = {(r, i): minor(without(r), without(i)) * (-1 if (r + i) % 2 else 1) for r in everything
-                for i in everything}
-    det = R.reduce(sum((A[0][i] * cofactor[0, i] for i in everything), R.R.zero))
-    numerators = []
-    for i in everything:
-        value = R.reduce(sum((cofactor[r, i] * b[r] for r in everything if b[r]), R.R.zero))
-        value = -value if i in negate else value
-        numerators.append(functools.lru_cache(maxsize=1)(lambda value=value: _split(R, value, split)))
-    return R.to_sympy(det), numerators
+
+    def __init__(self, matrix: sympy.Matrix, expand_last: bool = False):
+        self.R, entries = _ring_of(*matrix)
+        self.n, k = matrix.shape
+        self.A = [entries[i * k:(i + 1) * k] for i in range(self.n)]
+        self.last = k - 1 if expand_last else None
+        self._minor = _minors(self.R, self.A)
+        self._sympy = {}
+
+    def det(self, columns, sign: int = 1):
+        """sign * det of the matrix of G's rows and ``columns`` in that order, a ring element."""
+        cols = tuple(sorted(columns))
+        sign *= permutation_sign(columns)
+        rows = tuple(range(self.n))
+        if cols[-1] != self.last:
+            value = self._minor(rows, cols)
+        else:  # along the last column: sum_r (-1)^(r + n - 1) G[r][last] minor(rows - r, cols - last)
+            value = self.R.R.zero
+            for r in rows:
+                if self.A[r][self.last]:
+                    term = self.A[r][self.last] * self._minor(rows[:r] + rows[r + 1:], cols[:-1])
+                    value = value + term if (r + self.n - 1) % 2 == 0 else value - term
+            value = self.R.reduce(value)
+        return value if sign > 0 else -value
+
+    def sympy(self, columns, sign: int = 1) -> sympy.Expr:
+        """`det` in Fourier normal form as a sympy expression (each converted once)."""
+        key = (tuple(sorted(columns)), sign * permutation_sign(columns))
+        if key not in self._sympy:
+            self._sympy[key] = self.R.to_sympy(self.det(*key))
+        return self._sympy[key]
+
+
+def permutation_sign(sequence) -> int:
+    """+1 or -1: the sign of the permutation that sorts ``sequence`` (distinct items)."""
+    sign, items = 1, list(sequence)
+    for i in range(len(items)):
+        for j in range(i + 1, len(items)):
+            if items[i] > items[j]:
+                sign = -sign
+    return sign
 
 
 def _minors(R, A):
@@ -387,7 +401,7 @@ def determinant_is_zero(matrix: sympy.Matrix) -> bool:
 
 
 def fourier_quotient(num: sympy.Expr, den: sympy.Expr) -> sympy.Expr:
-    """The normal form of num/den for num and den already in Fourier form (as `fourier_cramer`
+    """The normal form of num/den for num and den already in Fourier form (as `Minors.sympy`
     gives them): what `normal_form` would return, without expanding them again."""
     if num == 0:
         return sympy.Integer(0)
@@ -397,24 +411,6 @@ def fourier_quotient(num: sympy.Expr, den: sympy.Expr) -> sympy.Expr:
     out = num / den if den != 1 else num
     _NORMAL_FORMS[out] = out
     return out
-
-
-def _split(R, poly, split):
-    """{1: the part of ``poly`` free of ``split``, s: the coefficient of s} (poly linear in split)."""
-    index = {s: R.x.index(R.symbol_gen[s]) + 2 * R.na for s in split}
-    parts = {1: {}, **{s: {} for s in split}}
-    for monom, c in poly.items():
-        present = [s for s in split if monom[index[s]]]
-        if not present:
-            parts[1][monom] = c
-            continue
-        s, = present
-        if monom[index[s]] != 1:
-            raise NotTrigonometricPolynomial("not linear in the split symbols")
-        reduced = list(monom)
-        reduced[index[s]] = 0
-        parts[s][tuple(reduced)] = c
-    return {key: R.to_sympy(R.R.from_dict(terms)) if terms else sympy.Integer(0) for key, terms in parts.items()}
 
 
 def _coefficient(domain, terms, scale):

@@ -80,3 +80,22 @@ def test_dependence_in_the_ring_matches_the_derivative():
     assert depends_on(sympy.sin(x + y) / sympy.cos(y), [x])
     assert not depends_on(sympy.sin(x) * sympy.cos(y) / (sympy.sin(x) * (1 + sympy.cos(y) ** 2)), [x])
     assert depends_on(a * sympy.cos(x - sympy.Rational(1, 3)), [a])
+
+
+def test_minors_are_the_determinants_of_the_chosen_columns_in_their_order():
+    import itertools
+
+    from eectl.trigform import Minors
+
+    d = sympy.Symbol("d", real=True)
+    G = sympy.Matrix([
+        [sympy.cos(x), 1, sympy.sin(x + y - sympy.Rational(3, 10)), 2 * d * sympy.cos(y)],
+        [sympy.sin(y), sympy.cos(x - y), a, d**2 * sympy.sin(x)],
+        [3, sympy.sin(x) * sympy.cos(y), sympy.cos(2 * y), d + 1],
+    ])
+    for expand_last in (False, True):
+        minors = Minors(G, expand_last=expand_last)
+        for columns in itertools.permutations(range(4), 3):
+            for sign in (1, -1):
+                expected = sign * G.extract([0, 1, 2], list(columns)).det()
+                assert is_zero(minors.sympy(columns, sign) - expected), (columns, sign, expand_last)
