@@ -14,10 +14,12 @@ import sympy
 
 from eectl import __version__
 from eectl.controllability import (
+    accessibility_over_grid,
     accessibility_rank,
     brockett,
     condition_label,
     psi_matrix,
+    search_psi,
     sweep_condition26,
     sweep_input_change,
 )
@@ -26,7 +28,8 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import MAX_FACTOR_SIZE, decision_method, expression_size, tidy
+from eectl.trigform import decision_method, expression_size, tidy, worth_factoring
+from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
 SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
@@ -84,14 +87,42 @@ def _choices(robot, passive):
 
 def _matrix(M) -> dict:
     shown = M.applyfunc(tidy)
-    return {
-        "str": [[str(x) for x in shown.row(i)] for i in range(shown.rows)],
-        "latex": sympy.latex(shown),
-    }
+    return {"str": _strings(shown), "latex": _latex(shown)}
 
 
 def _expr(x) -> dict:
-    return {"str": str(x), "latex": sympy.latex(x)}
+    return {"str": _str(x), "latex": _latex(x)}
+
+
+#: Expressions of more nodes than this are written with their terms in sympy's internal order
+#: (the printer's sorting of every sum takes minutes for f~ of a 5-joint chain) and are not
+#: typeset: the str form in analysis.json is the full expression.
+MAX_TYPESET_SIZE = 3000
+
+
+def _large(x) -> bool:
+    return expression_size(x) > MAX_TYPESET_SIZE
+
+
+def _str(x) -> str:
+    return sympy.sstr(x, order="none") if _large(x) else str(x)
+
+
+def _strings(M) -> list:
+    return [[_str(x) for x in M.row(i)] for i in range(M.rows)]
+
+
+def _latex(x) -> str:
+    """LaTeX of an expression or matrix, an entry too large to typeset named by its size."""
+    if not isinstance(x, sympy.MatrixBase):
+        return sympy.latex(_typesettable(x))
+    return sympy.latex(x.applyfunc(_typesettable))
+
+
+def _typesettable(x):
+    if not _large(x):
+        return x
+    return sympy.Symbol(rf"\text{{(an expression of {expression_size(x)} nodes: see its str form)}}")
 
 
 def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict:
@@ -122,15 +153,16 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
             "form": form.form,
             "form_summary": form.summary,
             "reasons": [asdict(r) for r in form.reasons],
-            "f_tilde": [str(x) for x in f_shown],
-            "G_tilde": [[str(x) for x in G_shown.row(i)] for i in range(G_shown.rows)],
-            "f_tilde_latex": sympy.latex(f_shown),
-            "G_tilde_latex": sympy.latex(G_shown),
+            "f_tilde": [_str(x) for x in f_shown],
+            "G_tilde": _strings(G_shown),
+            "f_tilde_latex": _latex(f_shown),
+            "G_tilde_latex": _latex(G_shown),
             "G_tilde_factors": [
                 [_factor(x, dyn.q) for x in G_shown.row(i)] for i in range(G_shown.rows)
             ],
         }
     )
+    input_change_method = None
     if dyn.n - dyn.m != 1:
         entry["psi"] = None
         entry["stlc"] = entry["stlc_input_change"] = {
@@ -144,20 +176,18 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
         psi = psi_matrix(lin, form.form)
         psi_shown = shown(psi)
         m = dyn.m
-        entry["psi"] = {f"{j + 1},{k + 1}": str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
-        entry["psi_latex"] = {
-            f"{j + 1},{k + 1}": sympy.latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)
-        }
+        entry["psi"] = {f"{j + 1},{k + 1}": _str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
+        entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid)
-        entry["stlc_input_change"] = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
+        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
-    entry["decisions"] = _decisions(dyn, lin, entry, b.method)
+    entry["decisions"] = _decisions(dyn, lin, entry, b.method, input_change_method)
     return entry
 
 
-def _decisions(dyn, lin, entry, brockett_method) -> dict:
+def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
     """Which method decided each kind of result of a partition (issue 10: every decision is exact
     or says how it was sampled)."""
     rank = entry["rank_condition"]
@@ -171,22 +201,33 @@ def _decisions(dyn, lin, entry, brockett_method) -> dict:
         "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J, lin.f_tilde, lin.G_tilde),
         "singular_set_solutions": solutions,
         "brockett": brockett_method,
-        "stlc_verdict": "grid: the fraction of grid points where the condition holds" if entry["stlc"]["available"]
+        "stlc_verdict": "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring; the exceptional set "
+        "from the real factors of psi_jk (the grid gives the fractions only)" if entry["stlc"]["available"]
         else "not available (n - m != 1)",
+        **({"stlc_input_change_verdict": input_change_method} if input_change_method else {}),
     }
 
 
 def _factor(x, q) -> dict:
     """g~_i written as a constant coefficient times a function of q (for (20)-(21))."""
     coefficient, function = x.as_independent(*q, as_Add=False)
-    return {"coefficient": str(coefficient), "function": str(function)}
+    return {"coefficient": _str(coefficient), "function": _str(function)}
 
 
 def _stlc(robot, lin, psi, form, n_points) -> dict:
+    """Condition (26) for every ordered pair: the verdict from the structure of psi
+    (`verdicts.condition26`), the fractions from the grid; the strongest pair is reported."""
     results = sweep_condition26(lin, psi, n_points, robot.ranges)
-    best = max(results, key=lambda r: (r.fraction_holds, -r.j))
+    det, coords, ranges = _structure(lin, robot)
+    where, any_equilibrium = _equilibria(lin, coords, ranges, det)
+    verdicts = [condition26(psi.xreplace(lin.dynamics.parameters), r.j - 1, r.k - 1, det, coords, ranges)
+                if any_equilibrium else NO_EQUILIBRIUM for r in results]
+    scores = [(VERDICTS.index(v.verdict), -r.fraction_holds, r.j) for r, v in zip(results, verdicts)]
+    i = min(range(len(results)), key=scores.__getitem__)
+    best, verdict = results[i], verdicts[i]
     samples = _sample_equilibria(robot, lin)
     ranks = accessibility_rank(lin, np.array(samples)) if samples else []
+    access = accessibility_over_grid(lin, n_points, robot.ranges)
     return {
         "available": True,
         "condition": condition_label(form),
@@ -194,21 +235,44 @@ def _stlc(robot, lin, psi, form, n_points) -> dict:
         "k": best.k,
         "fraction_holds": best.fraction_holds,
         "fraction_singular": best.fraction_singular,
-        "verdict": best.verdict,
+        "verdict": verdict.verdict,
+        "exceptional_set": verdict.exceptional_set,
+        "verdict_reason": verdict.reason,
+        "equilibria": where,
         "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
         "pairs": [
-            {"j": r.j, "k": r.k, "fraction_holds": r.fraction_holds, "verdict": r.verdict} for r in results
+            {"j": r.j, "k": r.k, "fraction_holds": r.fraction_holds, "verdict": v.verdict,
+             "exceptional_set": v.exceptional_set}
+            for r, v in zip(results, verdicts)
         ],
         "accessibility_rank": [
             {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * lin.dynamics.n}
             for point, rank in zip(samples, ranks)
         ],
+        "accessibility": {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
+                          "fraction_full_rank": access.fraction_full, "points": access.points,
+                          "verdict": access.verdict},
     }
+
+
+def _equilibria(lin, coords, ranges, det):
+    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq}).xreplace(lin.dynamics.parameters)
+    return equilibria(f0, coords, ranges, det)
+
+
+def _structure(lin, robot):
+    """det (5) with the parameters' values, the coordinates and their ranges by symbol."""
+    dyn = lin.dynamics
+    return lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
 
 
 def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
     """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README)."""
     result = sweep_input_change(lin, psi, n_points, robot.ranges)
+    det, coords, ranges = _structure(lin, robot)
+    verdict = input_change(psi.xreplace(lin.dynamics.parameters), det, coords, ranges,
+                           lambda: search_psi(lin, psi, robot.ranges)) if _equilibria(lin, coords, ranges, det)[1] \
+        else NO_EQUILIBRIUM
     g = result.grid
     definite = 1.0 - g.fraction_singular - g.fraction_holds
     entry = {
@@ -218,7 +282,9 @@ def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
         "k": 2,
         "fraction_holds": g.fraction_holds,
         "fraction_singular": g.fraction_singular,
-        "verdict": g.verdict,
+        "verdict": verdict.verdict,
+        "exceptional_set": verdict.exceptional_set,
+        "verdict_reason": verdict.reason,
         "grid": {"coordinates": list(g.coordinates), "points_per_coordinate": n_points, "points": g.points},
         "T": [list(row) for row in result.T] if result.T else None,
         "sample_q": list(result.sample_q) if result.sample_q else None,
@@ -232,13 +298,13 @@ def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
     }
     if psi.shape[0] == 2:
         entry["det_psi"] = _det_psi(psi)
-    return entry
+    return entry, verdict.method
 
 
 def _det_psi(psi) -> str:
     """det Psi = psi_11 psi_22 - psi_12^2 in normal form; named by its parts where they are too
     large to multiply out for display (the grid evaluates them numerically either way)."""
-    if max(expression_size(x) for x in psi) > MAX_FACTOR_SIZE:
+    if not all(worth_factoring(x) for x in psi):
         return "psi11*psi22 - psi12**2 (not multiplied out: the entries of psi are too large to show)"
     return str(tidy(psi[0, 0] * psi[1, 1] - psi[0, 1] ** 2))
 

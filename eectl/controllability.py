@@ -8,6 +8,7 @@ configurations (every configuration with zero velocity is an equilibrium).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,8 +16,10 @@ import sympy
 
 from eectl.errors import BadInputError
 from eectl.linearization import Linearization
+from eectl.memo import per_object
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normalized
+from eectl.verdicts import definite_witness, search_points
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20
@@ -110,6 +113,13 @@ def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
     points : array, (p, n)
         Configurations in the robot's coordinate order.
     """
+    points = np.atleast_2d(points)
+    return [int(r) for r in _ranks(_accessibility_matrix(lin)(*points.T)[0])]
+
+
+@per_object(maxsize=64)
+def _accessibility_matrix(lin: Linearization):
+    """The numpy function q -> [f, g_i, [f, g_i], [g_j, [f, g_k]], [f, [g_j, [f, g_k]]]] at (q, 0)."""
     x, f, gs = state_space(lin)
     m = len(gs)
     fields = [f] + gs
@@ -119,16 +129,64 @@ def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
         for k in range(j, m):  # [g_j, [f, g_k]] = [g_k, [f, g_j]], as [g_j, g_k] = 0
             b = lie_bracket(gs[j], fg[k], x)
             fields += [b, lie_bracket(f, b, x)]
-    params = lin.dynamics.parameters
     at_rest = {d: 0 for d in lin.dynamics.dq}
-    mats = [v.xreplace(at_rest).xreplace(params) for v in fields]
-    evaluate = lambdify([sympy.Matrix.hstack(*mats)], lin.dynamics.q)
-    ranks = []
-    for point in np.atleast_2d(points):
-        (A,) = evaluate(*point)
-        s = np.linalg.svd(A, compute_uv=False)
-        ranks.append(int((s > 1e-9 * max(1.0, s[0])).sum()))
-    return ranks
+    mats = [v.xreplace(at_rest).xreplace(lin.dynamics.parameters) for v in fields]
+    return lambdify([sympy.Matrix.hstack(*mats)], lin.dynamics.q)
+
+
+def _ranks(A: np.ndarray) -> np.ndarray:
+    """Numerical ranks of the matrices A[:, :, ...] (singular values above 1e-9 of the largest, or
+    of 1); -1 where an entry is not finite."""
+    A = np.moveaxis(A, (0, 1), (-2, -1))
+    finite = np.isfinite(A).all(axis=(-2, -1))
+    s = np.linalg.svd(np.where(finite[..., None, None], A, 0.0), compute_uv=False)
+    ranks = (s > 1e-9 * np.maximum(1.0, s[..., :1])).sum(axis=-1)
+    return np.where(finite, ranks, -1)
+
+
+@dataclass(frozen=True)
+class AccessibilityResult:
+    """The accessibility rank condition at the regular equilibria (q, 0) of a grid (issue 12)."""
+
+    generic_rank: int  # the largest rank found: the rank off a proper analytic subset
+    state_dimension: int
+    fraction_full: float  # of the regular grid points
+    points: int  # regular grid points
+    verdict: str
+
+
+def accessibility_over_grid(lin: Linearization, n_points: int, ranges) -> AccessibilityResult:
+    """The rank of f, g_i and the brackets of Prop. 3's basis at every regular grid point (q, 0).
+
+    The maximal minors of that matrix are rational functions of q, so its rank drops either on
+    a proper analytic subset (a thin set) or everywhere: a rank below 2n at every grid point
+    (the generic rank) means the system is not accessible, and then, being analytic, not STLC
+    (the rank condition is necessary for analytic systems)."""
+    dyn = lin.dynamics
+    evaluate = _accessibility_matrix(lin)
+    det_expr = lin.rank_det.xreplace(dyn.parameters)
+    coords, axes = grid_axes(lin, [det_expr, *lin.f_tilde, *lin.G_tilde], n_points, ranges)
+    index = [dyn.q.index(c) for c in coords]
+    det = _grid_function(det_expr, tuple(coords), tuple(tuple(ranges[i]) for i in index))
+    middle = [(lo + hi) / 2 for lo, hi in ranges]
+    full = regular = best = 0
+    for chunk in _grid_chunks(axes):
+        mesh = np.meshgrid(*chunk, indexing="ij") if chunk else []
+        shape = mesh[0].shape if mesh else ()
+        q = [np.full(shape, middle[i]) for i in range(dyn.n)]
+        for i, values in zip(index, mesh):
+            q[i] = values
+        d = det.numerator(chunk)
+        ok = np.broadcast_to(np.isfinite(d) & (np.abs(d) > 1e-9 * det.scale_num), shape)
+        ranks = np.where(ok, _ranks(evaluate(*q)[0]), -1)
+        regular += int(ok.sum())
+        full += int((ranks == 2 * dyn.n).sum())
+        best = max(best, int(ranks.max(initial=-1)))
+    if best == 2 * dyn.n:
+        verdict = "accessible" if full == regular else "accessible off a thin set"
+    else:
+        verdict = "not accessible"
+    return AccessibilityResult(best, 2 * dyn.n, full / regular if regular else 0.0, regular, verdict)
 
 
 # ----------------------------------------------------------------------------
@@ -145,7 +203,6 @@ class GridResult:
     fraction_singular: float  # where (5) fails or a psi is not finite
     points: int
     coordinates: tuple[str, ...]
-    verdict: str
 
 
 def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
@@ -181,9 +238,9 @@ class _PsiGrid:
         entries = {jk: psi[jk].xreplace(params) for jk in self.upper}
         self.identically_zero = {jk: is_zero(e) for jk, e in entries.items()}
         self.coords, self.axes = grid_axes(lin, [det] + list(entries.values()), n_points, ranges)
-        coord_ranges = [ranges[lin.dynamics.q.index(c)] for c in self.coords]
-        self.det = GridFunction(det, self.coords, coord_ranges)
-        self.funcs = {jk: GridFunction(e, self.coords, coord_ranges) for jk, e in entries.items()}
+        coord_ranges = tuple(tuple(ranges[lin.dynamics.q.index(c)]) for c in self.coords)
+        self.det = _grid_function(det, tuple(self.coords), coord_ranges)
+        self.funcs = {jk: _grid_function(e, tuple(self.coords), coord_ranges) for jk, e in entries.items()}
         # the psi_jk often share their denominator: each distinct one is evaluated once
         self._denominators = list({f.den: f for f in [self.det, *self.funcs.values()]}.values())
         self.total = int(np.prod([len(a) for a in self.axes])) if self.axes else 1
@@ -193,11 +250,13 @@ class _PsiGrid:
         """Yield (chunk axes, singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None)."""
         for chunk in _grid_chunks(self.axes):
             dn = self.det.numerator(chunk)
+            # singular where det (5) itself is zero (relative to its scale), not where a power of it
+            # in a denominator of psi is small: det^3 at 1e-3 of its scale is regular
             bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * self.det.scale_num)
             dens = {}
             for f in self._denominators:
                 dens[f.den] = d = f.denominator(chunk)
-                bad |= np.abs(d) <= 1e-9 * f.scale_den
+                bad |= ~np.isfinite(d) | (d == 0)
             zero, vals = {}, {} if values else None
             for jk, f in self.funcs.items():
                 if self.identically_zero[jk]:
@@ -216,8 +275,15 @@ class _PsiGrid:
         fraction_holds, fraction_singular = holds / self.total, singular / self.total
         return GridResult(
             j, k, fraction_holds, fraction_singular, self.total,
-            tuple(str(c) for c in self.coords), _verdict(fraction_holds, fraction_singular),
+            tuple(str(c) for c in self.coords),
         )
+
+
+@functools.lru_cache(maxsize=64)
+def _grid_function(expr, coords, ranges) -> GridFunction:
+    """One GridFunction per expression, coordinates and ranges (the sweeps, the maps and the
+    verdict search of one partition evaluate the same psi)."""
+    return GridFunction(expr, list(coords), [list(r) for r in ranges])
 
 
 def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> list[GridResult]:
@@ -313,12 +379,7 @@ def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ran
     holds = singular = 0
     sample = None
     for chunk, bad, _, vals in grid.chunks(values=True):
-        P = np.empty(bad.shape + (m, m))
-        for (j, k), v in vals.items():
-            P[..., j, k] = P[..., k, j] = np.where(bad, 0.0, v)
-        eig = np.linalg.eigvalsh(P)
-        scale = np.abs(eig).max(axis=-1)
-        indefinite = (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
+        P, eig, indefinite = _indefinite(vals, bad, m)
         holds += int(indefinite.sum())
         singular += int(bad.sum())
         if sample is None and indefinite.any():
@@ -333,6 +394,33 @@ def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ran
     T = input_change_matrix(Psi)
     q = _full_configuration(lin, grid.coords, point, ranges)
     return InputChangeResult(result, tuple(q), _rows(Psi), _rows(T))
+
+
+def _indefinite(vals, bad, m):
+    """Psi, its eigenvalues and where it is indefinite (both signs above 1e-9 of the scale)."""
+    P = np.empty(bad.shape + (m, m))
+    for (j, k), v in vals.items():
+        P[..., j, k] = P[..., k, j] = np.where(bad, 0.0, v)
+    eig = np.linalg.eigvalsh(P)
+    scale = np.abs(eig).max(axis=-1)
+    indefinite = (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
+    return P, eig, indefinite
+
+
+def search_psi(lin: Linearization, psi: sympy.Matrix, ranges):
+    """(Psi indefinite somewhere, a configuration where it is robustly definite or None) on the
+    fixed search grid of `verdicts.search_points` (not the user's --grid)."""
+    params = lin.dynamics.parameters
+    free = set().union(*(sympy.sympify(e).xreplace(params).free_symbols for e in [lin.rank_det, *psi]))
+    grid = _PsiGrid(lin, psi, search_points(sum(1 for q in lin.dynamics.q if q in free)), ranges)
+    indefinite_anywhere, witness = False, None
+    for chunk, bad, _, vals in grid.chunks(values=True):
+        _, eig, indefinite = _indefinite(vals, bad, grid.m)
+        indefinite_anywhere |= bool(indefinite.any())
+        if witness is None:
+            point = definite_witness(eig, indefinite | bad, chunk)
+            witness = None if point is None else tuple(_full_configuration(lin, grid.coords, point, ranges))
+    return indefinite_anywhere, witness
 
 
 def input_change_matrix(Psi: np.ndarray) -> np.ndarray:
@@ -366,18 +454,6 @@ def _full_configuration(lin, coords, point, ranges):
 
 def _rows(M):
     return tuple(tuple(float(x) for x in row) for row in np.asarray(M))
-
-
-def _verdict(fraction_holds, fraction_singular):
-    defined = 1.0 - fraction_singular
-    if defined <= 0:
-        return "inconclusive"
-    share = fraction_holds / defined
-    if share >= 1.0 - 1e-12:
-        return "holds"
-    if share >= 0.99:
-        return "holds generically"
-    return "inconclusive"
 
 
 def _grid_chunks(axes):

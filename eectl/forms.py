@@ -9,6 +9,7 @@ reach a form without them.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -38,8 +39,10 @@ class FormResult:
     summary: str
 
 
-def in_range_of_JT(J: sympy.Matrix, v: sympy.Matrix) -> bool:
-    """Whether v(q, q') lies in R(J^T) identically: every (m+1)-minor of [J^T v] vanishes."""
+@functools.lru_cache(maxsize=256)
+def in_range_of_JT(J: sympy.ImmutableMatrix, v: sympy.ImmutableMatrix) -> bool:
+    """Whether v(q, q') lies in R(J^T) identically: every (m+1)-minor of [J^T v] vanishes
+    (remembered: c and e are tested once per robot, not once per partition)."""
     A = sympy.Matrix.hstack(J.T, v)
     n, m = J.shape[1], J.shape[0]
     return all(
@@ -53,15 +56,23 @@ def assumption1(lin: Linearization) -> tuple[bool, str]:
     q_b = lin.q_b
     if depends_on(dyn.B, q_b) or depends_on(dyn.e, q_b):
         return False, "B or e depends on q_b (q_b is not cyclic)"
+    relaxed = (f"{RELAXED}: the potential U depends on q_b (so the Lagrangian does), its gradient e does not; "
+               "Props. 1-2 use c and e only") if depends_on(sympy.Matrix([dyn.potential]), q_b) else None
     if not depends_on(dyn.J, q_b):
-        return True, "B, e and J do not depend on q_b"
+        return True, relaxed or "B, e and J do not depend on q_b"
     theta = dyn.first_joint_angle
     if theta is not None and dyn.m == 2 and q_b == (dyn.q[0],):
         # Remark 1: end-effector velocities in a frame rotated with link 1.
         R_T = sympy.Matrix([[sympy.cos(theta), sympy.sin(theta)], [-sympy.sin(theta), sympy.cos(theta)]])
         if not depends_on(R_T * dyn.J, q_b):
-            return True, "B and e do not depend on q_b; J does, but the rotated J^ = R1(q1)^T J of Remark 1 does not"
+            remark = "J depends on q_b, but the rotated J^ = R1(q1)^T J of Remark 1 does not"
+            return True, f"{relaxed}; {remark}" if relaxed else f"B and e do not depend on q_b; {remark}"
     return False, "J depends on q_b"
+
+
+#: How the detail of Assumption 1 starts when it holds only for e, not for the potential U: the
+#: paper asks the Lagrangian L = T - U to be free of q_b (a vertical slider as q_b: U is linear in it).
+RELAXED = "relaxed: B, e and J, not U, are free of q_b"
 
 
 def classify(lin: Linearization) -> FormResult:
@@ -70,7 +81,7 @@ def classify(lin: Linearization) -> FormResult:
     q_b, dq_b = lin.q_b, lin.dq_b
     f, G = lin.f_tilde, lin.G_tilde
     a1, a1_detail = assumption1(lin)
-    c_second = dyn.c - dyn.c.xreplace({d: 0 for d in dq_b})  # c'' of Sect. 3
+    c_second = sympy.ImmutableMatrix(dyn.c - dyn.c.xreplace({d: 0 for d in dq_b}))  # c'' of Sect. 3
     B = dyn.B
     eq15 = all(
         is_zero(B[i, k].diff(dyn.q[j]) - B[j, k].diff(dyn.q[i]))
@@ -84,7 +95,8 @@ def classify(lin: Linearization) -> FormResult:
     f_on_qa = not depends_on(f, q_b + dq_b)
     f_zero = all(is_zero(x) for x in f)
     reasons = (
-        Reason("assumption1", "Assumption 1: the Lagrangian and J do not depend on q_b", a1),
+        Reason("assumption1", "Assumption 1, relaxed: B, e and J (not the potential U) do not depend on q_b"
+               if a1_detail.startswith(RELAXED) else "Assumption 1: the Lagrangian and J do not depend on q_b", a1),
         Reason("prop1.13", "Prop. 1, condition (13): c'' is in the range of J^T", in_range_of_JT(dyn.J, c_second)),
         Reason("case1.15", "Case 1, condition (15): db_ik/dq_j = db_jk/dq_i for q_k in q_b", eq15),
         Reason("case1.c''=0", "Case 1: c does not depend on dq_b (c'' = 0)", all(is_zero(x) for x in c_second)),

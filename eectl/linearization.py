@@ -22,15 +22,15 @@ import numpy as np
 import sympy
 
 from eectl.dynamics import Dynamics
+from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.trigform import (
-    MAX_FACTOR_SIZE,
-    NotTrigonometricPolynomial,
-    expression_size,
     Minors,
+    NotTrigonometricPolynomial,
     fourier_quotient,
     normalized,
     permutation_sign,
+    worth_factoring,
 )
 
 
@@ -130,22 +130,10 @@ def linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     passive : tuple of int
         Indices of the n - m passive coordinates q_b.
     """
-    key = (id(dynamics), tuple(passive))
-    known = _LINEARIZED.get(key)
-    if known is not None and known[0] is dynamics:
-        return known[1]
-    lin = _linearize(dynamics, tuple(passive))
-    if len(_LINEARIZED) > 256:
-        _LINEARIZED.clear()
-    _LINEARIZED[key] = (dynamics, lin)
-    return lin
+    return _linearize(dynamics, tuple(passive))
 
 
-#: (id of the Dynamics, passive) -> (that Dynamics, its Linearization); the Dynamics is kept so
-#: that its id is not reused by another object while the entry stands.
-_LINEARIZED: dict = {}
-
-
+@per_object(maxsize=256)
 def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     n, m = dynamics.n, dynamics.m
     active = tuple(i for i in range(n) if i not in passive)
@@ -200,20 +188,10 @@ def _cramer(dynamics, active, passive, u):
     return det, [numerator(i) for i in range(n)], fourier_quotient
 
 
+@per_object(maxsize=32)
 def _minors_of(dynamics):
     """The `Minors` of G = [J^T | B | c + e] for ``dynamics`` (built once per Dynamics object)."""
-    known = _MINORS.get(id(dynamics))
-    if known is not None and known[0] is dynamics:
-        return known[1]
-    G = sympy.Matrix.hstack(dynamics.J.T, dynamics.B, dynamics.c + dynamics.e)
-    minors = Minors(G, expand_last=True)
-    if len(_MINORS) > 32:
-        _MINORS.clear()
-    _MINORS[id(dynamics)] = (dynamics, minors)
-    return minors
-
-
-_MINORS: dict = {}
+    return Minors(sympy.Matrix.hstack(dynamics.J.T, dynamics.B, dynamics.c + dynamics.e), expand_last=True)
 
 
 def _berkowitz_cramer(dynamics, active, passive, u):
@@ -238,7 +216,7 @@ def passive_choices(n: int, m: int):
 def singular_set(lin: Linearization, ranges) -> dict:
     """Where the rank condition (5) fails: its equation and, for a determinant
     that depends on one coordinate, the solutions in that coordinate's range
-    (numerically, see `_roots`)."""
+    (numerically, see `roots_in_range`)."""
     det = lin.rank_det
     if det == 0:
         return {"equation": "0 = 0", "everywhere": True, "solutions": {}}
@@ -248,10 +226,14 @@ def singular_set(lin: Linearization, ranges) -> dict:
     solutions = {}
     if len(coords) == 1:
         i, q = coords[0]
-        found = _roots(det.xreplace(lin.dynamics.parameters), q, *ranges[i])
+        found = roots_in_range(det.xreplace(lin.dynamics.parameters), q, *ranges[i])
         if found is not None:
             solutions[str(q)] = found
-    shown = sympy.factor(det) if expression_size(det) <= MAX_FACTOR_SIZE else det.as_content_primitive()[1]
+    if worth_factoring(det):
+        shown = sympy.factor(det)
+    else:  # its primitive part, with a positive leading term
+        shown = det.as_content_primitive()[1]
+        shown = -shown if shown.could_extract_minus_sign() else shown
     _, shape = shown.as_independent(*lin.dynamics.q, as_Add=False)
     return {"equation": f"{shape} = 0", "everywhere": False, "solutions": solutions}
 
@@ -260,7 +242,7 @@ def singular_set(lin: Linearization, ranges) -> dict:
 _SNAP = 1e-10
 
 
-def _roots(det: sympy.Expr, q: sympy.Symbol, lo: float, hi: float) -> list[float] | None:
+def roots_in_range(det: sympy.Expr, q: sympy.Symbol, lo: float, hi: float) -> list[float] | None:
     """The zeros of det(q) in [lo, hi], sorted; None when det is neither a trigonometric
     polynomial in q nor a polynomial in q.
 

@@ -17,6 +17,7 @@ file identifier, the sha256 of the HTML.  The same inputs give byte-identical
 from __future__ import annotations
 
 import hashlib
+import os
 import json
 import re
 from dataclasses import dataclass
@@ -405,5 +406,8 @@ def render_pdf(html: str) -> bytes:
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
     identifier = hashlib.sha256(html.encode()).hexdigest()[:32].encode()
+    # Without libharfbuzz-subset, fontTools subsets the fonts and stamps their 'head' table with
+    # the current time unless SOURCE_DATE_EPOCH is set (reproducible-builds.org): a fixed date.
+    os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
     return weasyprint.HTML(string=html, base_url=str(TEMPLATES)).write_pdf(
         pdf_identifier=identifier, uncompressed_pdf=False)

@@ -161,7 +161,8 @@ INTEGER = Num(integer=True)
 FRACTION = Num(0.0, 1.0)
 OPTIONAL_NUMBER = AnyOf(Const(None), NUMBER)
 FORM = Const("caplygin", "triangular", "general")
-VERDICT = Str(r"[a-z ]{1,40}")
+VERDICT = Const("holds", "holds generically", "holds on part", "inconclusive")
+OPTIONAL_TEXT = AnyOf(Const(None), TEXT)
 SYMBOLIC = {"str": TEXT, "latex": TEXT}
 SYMBOLIC_MATRIX = {"str": List(List(TEXT)), "latex": TEXT}
 GRID = {"coordinates": List(NAME), "points_per_coordinate": Num(1, 1e9, True), "points": Num(0, 1e12, True)}
@@ -174,14 +175,21 @@ _SWEEP = {  # condition (26) over the grid, in the inputs of (8) or after an inp
     "fraction_holds": FRACTION,
     "fraction_singular": FRACTION,
     "verdict": VERDICT,
+    "exceptional_set": OPTIONAL_TEXT,
+    "verdict_reason": TEXT,
     "grid": GRID,
 }
 _UNAVAILABLE = {"available": Const(False), "verdict": VERDICT, "explanation": TEXT}
 _STLC = AnyOf(
     {
         **_SWEEP,
-        "pairs": List({"j": Num(1, 64, True), "k": Num(1, 64, True), "fraction_holds": FRACTION, "verdict": VERDICT}),
+        "equilibria": TEXT,
+        "pairs": List({"j": Num(1, 64, True), "k": Num(1, 64, True), "fraction_holds": FRACTION, "verdict": VERDICT,
+                       "exceptional_set": OPTIONAL_TEXT}),
         "accessibility_rank": List({"q": NUMBERS, "rank": INTEGER, "state_dimension": INTEGER}),
+        "accessibility": {"generic_rank": INTEGER, "state_dimension": INTEGER, "fraction_full_rank": FRACTION,
+                          "points": INTEGER, "verdict": Const("accessible", "accessible off a thin set",
+                                                              "not accessible")},
     },
     _UNAVAILABLE,
 )

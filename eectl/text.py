@@ -22,7 +22,7 @@ def analysis_summary(doc: dict) -> str:
         lines.append("")
         lines.append(f"q_b = ({', '.join(p['passive'])}), q_a = ({', '.join(p['active'])})")
         rank = p["rank_condition"]
-        lines.append(f"  rank condition (5): det = {rank['determinant']['str']}" + _where(rank))
+        lines.append(f"  rank condition (5): det = {_shown(rank['determinant']['str'])}" + _where(rank))
         if not p["admissible"]:
             lines.append(f"  not admissible: {p['note']}")
             continue
@@ -35,16 +35,25 @@ def analysis_summary(doc: dict) -> str:
         stlc = p["stlc"]
         if p["psi"] is not None:
             for jk, value in p["psi"].items():
-                lines.append(f"  psi_{jk.replace(',', '')} = {value}")
+                lines.append(f"  psi_{jk.replace(',', '')} = {_shown(value)}")
         if stlc["available"]:
             grid = stlc["grid"]
             over = ", ".join(grid["coordinates"]) or "no coordinate"
             lines.append(
                 f"  STLC, condition {stlc['condition']} with j = {stlc['j']}, k = {stlc['k']}: "
                 f"holds at {_percent(stlc['fraction_holds'])} of {grid['points']} grid points over ({over}), "
-                f"singular at {_percent(stlc['fraction_singular'])} -> {stlc['verdict']}"
+                f"singular at {_percent(stlc['fraction_singular'])} -> {_verdict(stlc)}"
             )
+            lines.append(f"    {stlc['verdict_reason']}; equilibria: {stlc['equilibria']}")
             ranks = ", ".join(str(r["rank"]) for r in stlc["accessibility_rank"])
+            a = stlc["accessibility"]
+            lines.append(
+                f"  accessibility rank condition at the grid's equilibria: {a['verdict']} (generic rank "
+                f"{a['generic_rank']} of {a['state_dimension']}, full at {_percent(a['fraction_full_rank'])} "
+                f"of {a['points']} regular points)"
+                + ("; so not STLC: the rank condition is necessary for analytic systems"
+                   if a["verdict"] == "not accessible" else "")
+            )
             if ranks:
                 lines.append(f"  accessibility rank at sample equilibria: {ranks} (of {2 * doc['n']})")
         else:
@@ -53,8 +62,9 @@ def analysis_summary(doc: dict) -> str:
         if change and change["available"]:
             lines.append(
                 f"  STLC, (26) after an input change u = T v: Psi indefinite at {_percent(change['fraction_holds'])} "
-                f"of the grid points -> {change['verdict']}"
+                f"of the grid points -> {_verdict(change)}"
             )
+            lines.append(f"    {change['verdict_reason']}")
             if change["T"]:
                 T = "; ".join(", ".join(f"{x:.4g}" for x in row) for row in change["T"])
                 q = ", ".join(f"{x:.4g}" for x in change["sample_q"])
@@ -63,22 +73,39 @@ def analysis_summary(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def _verdict(test) -> str:
+    """The verdict, with its exceptional set where there is one."""
+    where = test.get("exceptional_set")
+    return f"{test['verdict']} (except where {_shown(where)})" if where else test["verdict"]
+
+
 def _where(rank) -> str:
     if rank["everywhere"]:
         return "  (vanishes everywhere)"
     if rank["equation"] is None:
         return "  (never vanishes)"
     sols = "; ".join(f"{q} in {{{', '.join(f'{v:.4g}' for v in vals)}}}" for q, vals in rank["solutions"].items())
-    return f"  (fails where {rank['equation']}" + (f": {sols} in range" if sols else "") + ")"
+    return f"  (fails where {_shown(rank['equation'])}" + (f": {sols} in range" if sols else "") + ")"
 
 
 def _rows(rows) -> str:
-    return "[" + "; ".join(", ".join(r) for r in rows) + "]"
+    return "[" + "; ".join(", ".join(_shown(x) for x in r) for r in rows) + "]"
 
 
 def _column(col) -> str:
     flat = [x[0] if isinstance(x, list) else x for x in col]
-    return "[" + "; ".join(flat) + "]"
+    return "[" + "; ".join(_shown(x) for x in flat) + "]"
+
+
+#: Formulas longer than this are named by their length on the terminal (the full expression is in
+#: analysis.json): thousands of characters of f~ help nobody at a prompt.
+MAX_SHOWN = 1000
+
+
+def _shown(expression: str) -> str:
+    if len(expression) <= MAX_SHOWN:
+        return expression
+    return f"<{len(expression):,} characters: see analysis.json>".replace(",", " ")
 
 
 def steer_summary(doc: dict) -> str:

@@ -352,7 +352,9 @@ class Minors:
         """`det` in Fourier normal form as a sympy expression (each converted once)."""
         key = (tuple(sorted(columns)), sign * permutation_sign(columns))
         if key not in self._sympy:
-            self._sympy[key] = self.R.to_sympy(self.det(*key))
+            value = self.det(*key)
+            self._sympy[key] = expr = self.R.to_sympy(value)
+            _remember(expr, self.R, value, self.R.R.one)
         return self._sympy[key]
 
 
@@ -405,12 +407,27 @@ def fourier_quotient(num: sympy.Expr, den: sympy.Expr) -> sympy.Expr:
     gives them): what `normal_form` would return, without expanding them again."""
     if num == 0:
         return sympy.Integer(0)
+    known_num, known_den = _IN_RING.get(num), _IN_RING.get(den)
     content, den = den.as_content_primitive()
     if content != 1:
         num = sympy.expand(num / content)
     out = num / den if den != 1 else num
     _NORMAL_FORMS[out] = out
+    if known_num and known_den and known_num[0] is known_den[0]:
+        _remember(out, known_num[0], known_num[1], known_den[1])
     return out
+
+
+def _remember(expr, R, num, den):
+    """Keep expr = num/den as ring elements, for `is_zero` and `depends_on` to decide on without
+    converting expr back (f~ and G~ of a 5-joint chain: seconds each)."""
+    if len(_IN_RING) > 4096:
+        _IN_RING.clear()
+    _IN_RING[expr] = (R, num, den)
+
+
+#: sympy expression -> (its ring, numerator, denominator), for the quotients `Minors` built.
+_IN_RING: dict = {}
 
 
 def _coefficient(domain, terms, scale):
@@ -420,7 +437,7 @@ def _coefficient(domain, terms, scale):
         total[mono] = total.get(mono, domain.zero) + scale(c)
     expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
     small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
-    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 else expr
+    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 and _short_numbers(expr) else expr
 
 
 #: Coefficients of more terms than this are left expanded: factoring them is slow and, in an
@@ -473,6 +490,8 @@ def is_zero(expr: sympy.Expr) -> bool:
         return True
     if expr.is_number and not expr.has(sympy.sin, sympy.cos, sympy.tan):
         return False  # sympy evaluates numbers built of rationals and radicals: nonzero
+    if expr in _IN_RING:
+        return not _IN_RING[expr][1]
     try:
         num, _ = sympy.fraction(sympy.together(_sin_cos(expr)))
         R, (p,) = _ring_of(num)
@@ -497,8 +516,11 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
         if not present:
             continue
         try:
-            num, den = sympy.fraction(sympy.together(_sin_cos(x)))
-            R, (N, D) = _ring_of(num, den)
+            if x in _IN_RING:
+                R, N, D = _IN_RING[x]
+            else:
+                num, den = sympy.fraction(sympy.together(_sin_cos(x)))
+                R, (N, D) = _ring_of(num, den)
             if any(R.reduce(R.diff(N, s) * D - N * R.diff(D, s)) for s in present):
                 return True
         except NotTrigonometricPolynomial:
@@ -553,7 +575,7 @@ def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
     instead of over its expanded Fourier form.
     """
     expr = normalized(expr)
-    small = expression_size(expr) <= MAX_FACTOR_SIZE
+    small = worth_factoring(expr)
     if not expr.has(sympy.sin, sympy.cos):
         return sympy.factor(expr) if small else expr
     num, den = sympy.fraction(expr)
@@ -574,9 +596,25 @@ def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
 MAX_FACTOR_SIZE = 300
 
 
+#: Rationals with a numerator or denominator above this (measured values, 0.1181 -> 1181/10000,
+#: multiplied through a chain) make factoring slow and its result no easier to read.
+MAX_FACTOR_DIGITS = 12
+
+
 def expression_size(expr) -> int:
     """Nodes of the expression tree (a cheap measure of how large it is to show)."""
     return sum(1 for _ in sympy.preorder_traversal(expr))
+
+
+def worth_factoring(expr) -> bool:
+    """Whether factoring ``expr`` for display is cheap and helps a reader: at most
+    MAX_FACTOR_SIZE nodes and no rational of more than MAX_FACTOR_DIGITS digits."""
+    return expression_size(expr) <= MAX_FACTOR_SIZE and _short_numbers(expr)
+
+
+def _short_numbers(expr) -> bool:
+    bound = 10**MAX_FACTOR_DIGITS
+    return all(abs(r.p) < bound and r.q < bound for r in expr.atoms(sympy.Rational))
 
 
 def _tangents(expr):

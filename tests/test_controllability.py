@@ -15,6 +15,7 @@ from eectl.controllability import (
 from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices
 from eectl.trigform import is_zero
+from eectl.verdicts import condition26, input_change
 
 CASES = [("ppr", p) for p in [(0,), (1,), (2,)]] + [("prr", p) for p in [(0,), (1,), (2,)]]
 
@@ -55,8 +56,10 @@ def test_ppr_condition_29_holds_wherever_model_20_is_defined(dynamics):
     # the grid of 201 points on [-pi, pi] contains q3 = +-pi/2, where (20) is undefined
     assert r12.fraction_singular == pytest.approx(2 / 201)
     assert r12.fraction_holds == pytest.approx(199 / 201)
-    assert r12.verdict == "holds"
-    assert r21.verdict == "inconclusive"
+    det, coords, ranges_by_q = lin.rank_det, list(dyn.q), dict(zip(dyn.q, ranges))
+    # psi_12's zeros (none) lie inside the singular set cos q3 = 0: (26) holds wherever (20) is defined
+    assert condition26(psi, 0, 1, det, coords, ranges_by_q).verdict == "holds"
+    assert condition26(psi, 1, 0, det, coords, ranges_by_q).verdict == "inconclusive"
 
 
 def test_prr_condition_28_is_inconclusive_in_the_papers_input_coordinates(dynamics):
@@ -66,7 +69,10 @@ def test_prr_condition_28_is_inconclusive_in_the_papers_input_coordinates(dynami
     psi = psi_matrix(lin, "triangular")
     assert not is_zero(psi[0, 0]) and not is_zero(psi[1, 1])
     results = sweep_condition26(lin, psi, 101, [(-np.pi, np.pi)] * 3)
-    assert all(r.verdict == "inconclusive" for r in results)
+    ranges_by_q = dict(zip(lin.dynamics.q, [(-np.pi, np.pi)] * 3))
+    for j, k in [(0, 1), (1, 0)]:
+        verdict = condition26(psi, j, k, lin.rank_det, list(lin.dynamics.q), ranges_by_q)
+        assert verdict.verdict == "inconclusive" and "thin set" in verdict.reason
     # psi_22 vanishes on the lines q2 = +-pi/2 (2 of the 101 grid lines), psi_11 only on curves
     r12, r21 = results
     assert r21.fraction_holds == pytest.approx(2 / 101, abs=1e-3)
@@ -87,7 +93,7 @@ def test_accessibility_rank_is_full_at_sample_equilibria(dynamics, name):
 
 from pathlib import Path  # noqa: E402
 
-from eectl.controllability import input_change_matrix, sweep_input_change  # noqa: E402
+from eectl.controllability import input_change_matrix, search_psi, sweep_input_change  # noqa: E402
 from eectl.robot import load_robot  # noqa: E402
 
 TEST_ROBOTS = Path(__file__).parent / "data" / "robots"
@@ -109,12 +115,22 @@ def test_T_puts_the_system_in_the_form_of_26(dynamics, name, passive):
     assert abs(P_new[0, 1]) > 1e-3 * np.abs(P).max()
 
 
-def test_prr_psi_is_indefinite_almost_everywhere(dynamics):
-    """Where (28) is inconclusive in the paper's inputs, a constant input change settles it."""
+def test_prr_psi_is_indefinite_almost_everywhere_and_definite_on_an_open_part(dynamics):
+    """Where (28) is inconclusive in the paper's inputs, a constant input change gives (26) on
+    99.6 % of the grid; Psi is definite on a small open set, so the verdict is "holds on part",
+    with a configuration where Psi is definite."""
     lin = linearize(dynamics("prr"), (0,))
-    result = sweep_input_change(lin, psi_matrix(lin, "triangular"), 101, [(-np.pi, np.pi)] * 3)
-    assert result.grid.verdict == "holds generically"
+    psi = psi_matrix(lin, "triangular")
+    ranges = [(-np.pi, np.pi)] * 3
+    result = sweep_input_change(lin, psi, 101, ranges)
     assert result.grid.fraction_holds > 0.99
+    verdict = input_change(psi, lin.rank_det, list(lin.dynamics.q), dict(zip(lin.dynamics.q, ranges)),
+                           lambda: search_psi(lin, psi, ranges))
+    assert verdict.verdict == "holds on part"
+    indefinite, witness = search_psi(lin, psi, ranges)
+    P = np.array(psi.subs(dict(zip(lin.dynamics.q, witness))).evalf(), dtype=float)
+    eig = np.linalg.eigvalsh(P)
+    assert indefinite and ((eig > 0).all() or (eig < 0).all())
 
 
 @pytest.mark.parametrize("passive", [(0,), (1,)])
@@ -124,7 +140,9 @@ def test_ppr_input_change_agrees_with_29(dynamics, passive):
     ranges = [(-np.pi, np.pi)] * 3
     (r12, _) = sweep_condition26(lin, psi, 201, ranges)
     change = sweep_input_change(lin, psi, 201, ranges)
-    assert r12.verdict == change.grid.verdict == "holds"
+    ranges_by_q = dict(zip(lin.dynamics.q, ranges))
+    verdict = input_change(psi, lin.rank_det, list(lin.dynamics.q), ranges_by_q, lambda: search_psi(lin, psi, ranges))
+    assert verdict.verdict == condition26(psi, 0, 1, lin.rank_det, list(lin.dynamics.q), ranges_by_q).verdict == "holds"
     assert change.grid.fraction_holds == pytest.approx(r12.fraction_holds)
 
 
@@ -136,7 +154,9 @@ def test_definite_psi_is_inconclusive():
     psi = psi_matrix(lin, classify(lin).form)
     result = sweep_input_change(lin, psi, 21, robot.ranges)
     assert result.grid.fraction_holds == 0.0
-    assert result.grid.verdict == "inconclusive"
+    verdict = input_change(psi, lin.rank_det, list(lin.dynamics.q), dict(zip(lin.dynamics.q, robot.ranges)),
+                           lambda: search_psi(lin, psi, robot.ranges))
+    assert verdict.verdict == "inconclusive"
     assert result.T is None
 
 

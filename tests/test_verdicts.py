@@ -1,0 +1,120 @@
+"""Verdicts of Sect. 4 come from the structure of psi, not from the grid (issue 12)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy
+
+from eectl.analysis import AnalysisOptions, analyze
+from eectl.robot import load_robot
+from eectl.verdicts import zero_set
+
+ROOT = Path(__file__).resolve().parents[1]
+FILES = {
+    "ppr": ROOT / "robots" / "ppr.toml",
+    "prr": ROOT / "robots" / "prr.toml",
+    "prr_quarter": ROOT / "tests" / "data" / "robots" / "prr_quarter_inertia.toml",
+}
+
+
+def _verdicts(doc):
+    out = {}
+    for p in doc["partitions"]:
+        if not p["admissible"]:
+            continue
+        s, c = p["stlc"], p["stlc_input_change"]
+        out[tuple(p["passive"])] = (
+            s["verdict"], s["exceptional_set"], [(r["verdict"], r["exceptional_set"]) for r in s["pairs"]],
+            c["verdict"], c["exceptional_set"],
+        )
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(FILES))
+def test_the_verdict_does_not_change_with_the_grid(name):
+    robot = load_robot(FILES[name])
+    docs = {grid: analyze(robot, AnalysisOptions(grid=grid)) for grid in (50, 100, 101, 200, 201)}
+    verdicts = {grid: _verdicts(doc) for grid, doc in docs.items()}
+    assert all(v == verdicts[50] for v in verdicts.values()), verdicts
+    # while the fractions do change with the grid (101 and 201 hit the lines cos q2 = 0)
+    if name == "prr_quarter":
+        fractions = {g: d["partitions"][0]["stlc"]["fraction_holds"] for g, d in docs.items()}
+        assert fractions[101] < fractions[100]
+
+
+def test_quarter_inertia_prr_holds_off_cos_q2_equal_zero():
+    """psi_22 = 0 and psi_12 = -2 cos q2 (3 + 2 cos^2 q2) / D^2: (28) with j = 2, k = 1 holds
+    everywhere except on the lines cos q2 = 0, where psi_12 vanishes (3 + 2 cos^2 never does)."""
+    doc = analyze(load_robot(FILES["prr_quarter"]), AnalysisOptions(grid=50, passive=("q1",)))
+    stlc = doc["partitions"][0]["stlc"]
+    assert (stlc["j"], stlc["k"], stlc["verdict"]) == (2, 1, "holds generically")
+    assert stlc["exceptional_set"] == "cos(q2) = 0"
+    assert stlc["equilibria"].startswith("every configuration")
+    change = doc["partitions"][0]["stlc_input_change"]
+    assert (change["verdict"], change["exceptional_set"]) == ("holds generically", "cos(q2) = 0")
+
+
+def test_paper_verdicts():
+    """Sect. 4.2: (29) holds wherever (20) and (21) are defined; Sect. 4.1: (28) for the PRR with
+    the stated parameters is inconclusive, and after an input change Psi is indefinite on 99.6 %
+    of the grid but definite on a small open set ("holds on part")."""
+    ppr = _verdicts(analyze(load_robot(FILES["ppr"]), AnalysisOptions(grid=50)))
+    assert ppr[("q1",)][0] == ppr[("q2",)][0] == "holds"
+    assert ppr[("q1",)][1] is None
+    prr = _verdicts(analyze(load_robot(FILES["prr"]), AnalysisOptions(grid=50)))
+    assert prr[("q1",)][0] == "inconclusive"
+    assert prr[("q1",)][3] == "holds on part"
+
+
+q1, q2 = sympy.symbols("q1 q2", real=True)
+RANGES = {q1: (-np.pi, np.pi), q2: (-np.pi, np.pi)}
+
+
+def test_zero_set_drops_factors_that_never_vanish_or_are_singular():
+    det = sympy.cos(q1)
+    assert zero_set(sympy.cos(q2) * (3 + 2 * sympy.cos(q2) ** 2), det, [q1, q2], RANGES) == "cos(q2) = 0"
+    assert zero_set(5 + 2 * sympy.sin(q1 + q2), det, [q1, q2], RANGES) is None  # |2 sin| < 5
+    assert zero_set(sympy.cos(q1) ** 2, det, [q1, q2], RANGES) is None  # inside the singular set
+    assert zero_set(sympy.Integer(7), det, [q1, q2], RANGES) is None
+
+
+def test_zero_set_keeps_only_zeros_inside_the_ranges():
+    narrow = {q1: (-1.0, 1.0), q2: (-1.0, 1.0)}
+    assert zero_set(sympy.cos(q2), sympy.Integer(1), [q1, q2], narrow) is None  # pi/2 is outside
+    assert zero_set(sympy.sin(q2), sympy.Integer(1), [q1, q2], narrow) == "sin(q2) = 0"
+    # several angles: kept, with its equation
+    assert zero_set(sympy.sin(q1 - q2), sympy.Integer(1), [q1, q2], narrow) is not None
+
+
+def test_a_vertical_slider_as_q_b_relaxes_assumption_1_and_has_no_equilibrium():
+    """U = g (m1 + m2 + m3) q1 + ...: e is free of q1, L is not; f~(q, 0) is the constant pull of
+    gravity along q1, so there is no equilibrium and Prop. 3 says nothing."""
+    doc = analyze(load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
+                  AnalysisOptions(grid=21, passive=("q1",)))
+    p = doc["partitions"][0]
+    assert p["assumption1"] is True
+    assert p["assumption1_detail"].startswith("relaxed: B, e and J, not U, are free of q_b")
+    assert p["reasons"][0]["statement"].startswith("Assumption 1, relaxed")
+    assert p["stlc"]["verdict"] == p["stlc_input_change"]["verdict"] == "inconclusive"
+    assert p["stlc"]["equilibria"].startswith("none")
+    # with q2 (horizontal) passive, the equilibria are the configurations with link 3 vertical
+    q2 = analyze(load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
+                 AnalysisOptions(grid=21, passive=("q2",)))["partitions"][0]
+    assert q2["assumption1_detail"] == "B, e and J do not depend on q_b"
+    assert "cos(q3) = 0" in q2["stlc"]["equilibria"]
+
+
+def test_accessibility_over_the_grid():
+    """Three sliders: B, J constant, so every bracket of order two vanishes and the rank at every
+    equilibrium is 2m = 4 < 6: not accessible, hence not STLC.  The PRR has full rank 6."""
+    ppp = analyze(load_robot(ROOT / "tests" / "data" / "robots" / "ppp_horizontal.toml"), AnalysisOptions(grid=11))
+    for p in ppp["partitions"]:
+        if p["admissible"]:
+            a = p["stlc"]["accessibility"]
+            assert (a["verdict"], a["generic_rank"], a["state_dimension"]) == ("not accessible", 4, 6)
+            assert p["stlc"]["verdict"] == "inconclusive"
+    prr = analyze(load_robot(FILES["prr"]), AnalysisOptions(grid=31, passive=("q1",)))
+    a = prr["partitions"][0]["stlc"]["accessibility"]
+    assert (a["generic_rank"], a["verdict"]) == (6, "accessible")
+    assert a["points"] > 0.99 * 31**2
