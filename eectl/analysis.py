@@ -19,7 +19,9 @@ from eectl.controllability import (
     brockett,
     condition_label,
     psi_matrix,
+    psi_vectors,
     search_psi,
+    sweep_nonzero,
     sweep_condition26,
     sweep_input_change,
 )
@@ -28,8 +30,8 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import decision_method, expression_size, tidy, worth_factoring
-from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, equilibria, input_change
+from eectl.trigform import decision_method, expression_size, normalized, tidy, worth_factoring
+from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
 SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
@@ -163,14 +165,18 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
         }
     )
     input_change_method = None
-    if dyn.n - dyn.m != 1:
+    r = dyn.n - dyn.m
+    if r > 1 and dyn.m < r + 1:
         entry["psi"] = None
-        entry["stlc"] = entry["stlc_input_change"] = {
-            "available": False,
-            "verdict": "inconclusive",
-            "explanation": "Prop. 3 and psi_jk (27) are stated for one degree of redundancy (n - m = 1); "
-            f"this partition has n - m = {dyn.n - dyn.m}, so the test is not available",
-        }
+        entry["stlc"] = entry["stlc_input_change"] = _unavailable(
+            f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
+            f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}")
+    elif r > 1:
+        progress("controllability: psi~ (27) and the generalized condition (26) over the grid")
+        vectors = psi_vectors(lin)
+        entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
+        entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid)
+        entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
     else:
         progress("controllability: psi (27) and condition (26) over the grid")
         psi = psi_matrix(lin, form.form)
@@ -227,7 +233,7 @@ def _stlc(robot, lin, psi, form, n_points) -> dict:
     best, verdict = results[i], verdicts[i]
     samples = _sample_equilibria(robot, lin)
     ranks = accessibility_rank(lin, np.array(samples)) if samples else []
-    access = accessibility_over_grid(lin, n_points, robot.ranges)
+    access = accessibility_over_grid(lin, robot.ranges)
     return {
         "available": True,
         "condition": condition_label(form),
@@ -258,6 +264,58 @@ def _stlc(robot, lin, psi, form, n_points) -> dict:
 def _equilibria(lin, coords, ranges, det):
     f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq}).xreplace(lin.dynamics.parameters)
     return equilibria(f0, coords, ranges, det)
+
+
+def _unavailable(why: str) -> dict:
+    return {"available": False, "verdict": "inconclusive", "explanation": why}
+
+
+def _stlc_general(robot, lin, vectors, n_points) -> dict:
+    """The generalized (26) for n - m > 1 (README): for each j, psi~_jj = 0 and the psi~_jk span
+    R^(n - m); the verdict from the structure, the fraction from the grid (the first minor that
+    is not identically zero)."""
+    dyn = lin.dynamics
+    det, coords, ranges = _structure(lin, robot)
+    where, any_equilibrium = _equilibria(lin, coords, ranges, det)
+    params = dyn.parameters
+    vectors = {jk: v.xreplace(params) for jk, v in vectors.items()}
+    rows = []
+    for j in range(dyn.m):
+        verdict, ks = condition26_general(vectors, j, dyn.m, det, coords, ranges) if any_equilibrium \
+            else (NO_EQUILIBRIUM, ())
+        k = ks[0] if ks else (j + 1) % dyn.m
+        if ks:
+            minor = sympy.Matrix.hstack(*(vectors[min(j, c), max(j, c)] for c in ks)).det(method="berkowitz")
+            grid = sweep_nonzero(lin, normalized(minor), j + 1, k + 1, n_points, robot.ranges)
+        else:
+            grid = sweep_nonzero(lin, sympy.Integer(0), j + 1, k + 1, n_points, robot.ranges)
+        rows.append((verdict, grid))
+    verdict, best = min(rows, key=lambda row: (VERDICTS.index(row[0].verdict), -row[1].fraction_holds, row[1].j))
+    samples = _sample_equilibria(robot, lin)
+    ranks = accessibility_rank(lin, np.array(samples)) if samples else []
+    access = accessibility_over_grid(lin, robot.ranges)
+    return {
+        "available": True,
+        "condition": f"(26) for n - m = {dyn.n - dyn.m}: psi~_jj = 0 and the psi~_jk (k != j) span R^{dyn.n - dyn.m}",
+        "j": best.j,
+        "k": best.k,
+        "fraction_holds": best.fraction_holds,
+        "fraction_singular": best.fraction_singular,
+        "verdict": verdict.verdict,
+        "exceptional_set": verdict.exceptional_set,
+        "verdict_reason": verdict.reason,
+        "equilibria": where,
+        "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
+        "pairs": [{"j": g.j, "k": g.k, "fraction_holds": g.fraction_holds, "verdict": v.verdict,
+                   "exceptional_set": v.exceptional_set} for v, g in rows],
+        "accessibility_rank": [
+            {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * dyn.n}
+            for point, rank in zip(samples, ranks)
+        ],
+        "accessibility": {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
+                          "fraction_full_rank": access.fraction_full, "points": access.points,
+                          "verdict": access.verdict},
+    }
 
 
 def _structure(lin, robot):

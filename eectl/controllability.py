@@ -65,6 +65,32 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     return sympy.ImmutableMatrix(psi)
 
 
+def psi_vectors(lin: Linearization) -> dict:
+    """psi~_jk of (27) for any n - m = r: {(j, k): r x 1 matrix}, j <= k (0-based), by the full
+    formula with the Jacobian products (dg~_k/dq_b) g~_j and the Hessian of each component of f~.
+
+    At an equilibrium, [g_j, [f, g_k]] = (0_n; 0_m; psi~_jk), as in the proof of Prop. 3
+    (tests/test_verdicts.py checks it against the Lie brackets).
+    """
+    dyn = lin.dynamics
+    q_a, q_b, G, f = lin.q_a, lin.q_b, lin.G_tilde, lin.f_tilde
+    m, r = dyn.m, dyn.n - dyn.m
+    dq_ab = [dyn.dq[i] for i in list(lin.active) + list(lin.passive)]
+    g_hat = [[int(i == j) for i in range(m)] + list(G.col(j)) for j in range(m)]
+    out = {}
+    for j in range(m):
+        for k in range(j, m):
+            column = []
+            for c in range(r):
+                value = G[c, k].diff(q_a[j]) + G[c, j].diff(q_a[k])
+                value += sum(G[c, k].diff(q_b[l]) * G[l, j] + G[c, j].diff(q_b[l]) * G[l, k] for l in range(r))
+                value -= sum(f[c].diff(dq_ab[a], dq_ab[b]) * g_hat[k][a] * g_hat[j][b]
+                             for a in range(dyn.n) for b in range(dyn.n))
+                column.append(normalized(value))
+            out[j, k] = sympy.ImmutableMatrix(column)
+    return out
+
+
 def psi_general(lin: Linearization) -> sympy.ImmutableMatrix:
     """psi_jk by the full formula (27), whatever the form."""
     return psi_matrix(lin, "general")
@@ -155,8 +181,13 @@ class AccessibilityResult:
     verdict: str
 
 
-def accessibility_over_grid(lin: Linearization, n_points: int, ranges) -> AccessibilityResult:
-    """The rank of f, g_i and the brackets of Prop. 3's basis at every regular grid point (q, 0).
+#: Points of the fixed grid of the accessibility rank (about this many in all, not --grid: one SVD each).
+ACCESSIBILITY_POINTS = 4096
+
+
+def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
+    """The rank of f, g_i and the brackets of Prop. 3's basis at every regular point (q, 0) of a
+    fixed grid of about ACCESSIBILITY_POINTS points over the coordinates the model depends on.
 
     The maximal minors of that matrix are rational functions of q, so its rank drops either on
     a proper analytic subset (a thin set) or everywhere: a rank below 2n at every grid point
@@ -165,7 +196,9 @@ def accessibility_over_grid(lin: Linearization, n_points: int, ranges) -> Access
     dyn = lin.dynamics
     evaluate = _accessibility_matrix(lin)
     det_expr = lin.rank_det.xreplace(dyn.parameters)
-    coords, axes = grid_axes(lin, [det_expr, *lin.f_tilde, *lin.G_tilde], n_points, ranges)
+    exprs = [det_expr, *lin.f_tilde, *lin.G_tilde]
+    d = len(set().union(*(e.free_symbols for e in exprs)) & set(dyn.q))
+    coords, axes = grid_axes(lin, exprs, max(3, int(ACCESSIBILITY_POINTS ** (1 / d))) if d else 1, ranges)
     index = [dyn.q.index(c) for c in coords]
     det = _grid_function(det_expr, tuple(coords), tuple(tuple(ranges[i]) for i in index))
     middle = [(lo + hi) / 2 for lo, hi in ranges]
@@ -304,6 +337,26 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
     return [grid.result(j + 1, k + 1, holds[(j, k)], singular) for j, k in pairs]
 
 
+def sweep_nonzero(lin: Linearization, expr: sympy.Expr, j: int, k: int, n_points: int, ranges) -> GridResult:
+    """Fractions of the grid where ``expr`` (a minor of the psi~_jk for n - m > 1) is nonzero and
+    where det (5) is zero, with the tolerances of `_PsiGrid`."""
+    params = lin.dynamics.parameters
+    det_expr, expr = lin.rank_det.xreplace(params), expr.xreplace(params)
+    coords, axes = grid_axes(lin, [det_expr, expr], n_points, ranges)
+    coord_ranges = tuple(tuple(ranges[lin.dynamics.q.index(c)]) for c in coords)
+    det, f = (_grid_function(e, tuple(coords), coord_ranges) for e in (det_expr, expr))
+    holds = singular = 0
+    for chunk in _grid_chunks(axes):
+        dn = det.numerator(chunk)
+        bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * det.scale_num)
+        n, d = f.numerator(chunk), f.denominator(chunk)
+        bad = bad | ~np.isfinite(n) | ~np.isfinite(d) | (d == 0)
+        holds += int((~bad & (np.abs(n) > 1e-9 * f.scale_num)).sum())
+        singular += int(bad.sum())
+    total = int(np.prod([len(a) for a in axes])) if axes else 1
+    return GridResult(j, k, holds / total, singular / total, total, tuple(str(c) for c in coords))
+
+
 @dataclass(frozen=True)
 class GridMaps:
     """Condition (26) and det Psi point by point over a configuration grid (for plotting).
@@ -319,6 +372,9 @@ class GridMaps:
         ``(j, k)`` (1-based, j != k) -> bool array: where (26) holds for that pair.
     det_psi : ndarray or None
         det Psi for m = 2 (NaN where singular), else None.
+    psi : dict
+        ``(j, k)`` (1-based, j <= k) -> psi_jk (NaN where singular): its zero set is the
+        exceptional set of (26) with that pair.
     """
 
     coordinates: tuple[str, ...]
@@ -326,6 +382,7 @@ class GridMaps:
     singular: np.ndarray
     holds: dict
     det_psi: np.ndarray | None
+    psi: dict
 
 
 def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> GridMaps:
@@ -333,9 +390,11 @@ def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> G
     grid = _PsiGrid(lin, psi, n_points, ranges)
     m = grid.m
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
-    bads, holds, dets = [], {p: [] for p in pairs}, []
+    bads, holds, dets, psis = [], {p: [] for p in pairs}, [], {jk: [] for jk in grid.upper}
     for _, bad, zero, vals in grid.chunks(values=True):
         bads.append(bad)
+        for jk in grid.upper:
+            psis[jk].append(np.where(bad, np.nan, vals[jk]))
         for j, k in pairs:
             holds[(j, k)].append(zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad)
         if m == 2:
@@ -352,6 +411,7 @@ def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> G
         singular=joined(bads),
         holds={(j + 1, k + 1): joined(v) for (j, k), v in holds.items()},
         det_psi=joined(dets) if m == 2 else None,
+        psi={(j + 1, k + 1): joined(v) for (j, k), v in psis.items()},
     )
 
 # ----------------------------------------------------------------------------

@@ -21,6 +21,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 #: Fixed settings under which every figure is drawn (deterministic ids, real text).
@@ -291,11 +292,12 @@ def _state_grid(maps, j, k):
     return np.where(singular, 2, np.where(holds, 1, 0))
 
 
-def condition26_map(maps: dict, j: int, k: int, units: dict, title: str) -> str:
+def condition26_map(maps: dict, j: int, k: int, units: dict, title: str, exceptional=None) -> str:
     """Where (26) holds with the pair (j, k), fails, or the model is singular, over the grid.
 
     ``maps`` is `grid_maps` as plain data: ``coordinates``, ``axes``,
-    ``singular``, ``holds`` {"j,k": mask} and ``det_psi``.
+    ``singular``, ``holds`` {"j,k": mask} and ``det_psi``.  ``exceptional``, (equation, psi_jk
+    on the grid), draws the exceptional set psi_jk = 0 as a curve (a line in 1-D).
     """
     state = _state_grid(maps, j, k)
     coords, axes = maps["coordinates"], [np.asarray(a) for a in maps["axes"]]
@@ -311,12 +313,26 @@ def condition26_map(maps: dict, j: int, k: int, units: dict, title: str) -> str:
             ax.scatter(axes[0], np.zeros_like(axes[0]), c=state, cmap=_STATE_COLOURS, vmin=0, vmax=2,
                        marker="|", s=400)
             ax.set_yticks([])
+        if exceptional is not None:
+            legend.append(_exceptional_set(ax, coords, axes, *exceptional))
         ax.set_xlabel(label(coords[0], units[coords[0]]) if coords else "(constant over q)")
         ax.set_title(title, fontsize=9)
-        ax.legend(handles=legend, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, fontsize=8)
+        ax.legend(handles=legend, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2, fontsize=8)
         return fig
 
     return to_svg(draw, f"c26-{title_id(title)}")
+
+
+def _exceptional_set(ax, coords, axes, equation, psi):
+    """Draw psi = 0 (the exceptional set) as a black curve or vertical lines; its legend entry."""
+    values = np.ma.masked_invalid(psi)
+    if len(coords) == 2 and np.nanmin(psi) < 0 < np.nanmax(psi):
+        ax.contour(axes[0], axes[1], values.T, levels=[0], colors="k", linewidths=1.0)
+    elif len(coords) == 1:
+        s = np.sign(np.nan_to_num(psi))
+        for i in np.flatnonzero((s[:-1] * s[1:] < 0) | (s[:-1] == 0)):
+            ax.axvline(axes[0][i] if s[i] == 0 else (axes[0][i] + axes[0][i + 1]) / 2, color="k", lw=1.0)
+    return Line2D([], [], color="k", lw=1.0, label=f"exceptional set: {equation}")
 
 
 def det_psi_map(maps: dict, units: dict, title: str) -> str:

@@ -212,6 +212,11 @@ def _cached_figure_data(path, analysis, steer, csv, use_cache):
     return data
 
 
+def _nulls(values: np.ndarray) -> list:
+    """An array as nested lists, JSON null where it is not finite."""
+    return np.where(np.isfinite(values), values, None).tolist()
+
+
 def figure_data(path, analysis, steer, csv) -> dict:
     """What the figures need beyond the documents, as plain JSON data.
 
@@ -245,7 +250,8 @@ def figure_data(path, analysis, steer, csv) -> dict:
                 "axes": [a.tolist() for a in g.axes],
                 "singular": g.singular.tolist(),
                 "holds": {f"{j},{k}": v.tolist() for (j, k), v in g.holds.items()},
-                "det_psi": None if g.det_psi is None else np.where(np.isfinite(g.det_psi), g.det_psi, None).tolist(),
+                "det_psi": None if g.det_psi is None else _nulls(g.det_psi),
+                "psi": {f"{j},{k}": _nulls(v) for (j, k), v in g.psi.items()},
             }
     data = {"units": units, "maps": maps, "arm": None, "unit_xy": "m" if robot.joints is not None else ""}
     if steer is None:
@@ -293,9 +299,12 @@ def figures(analysis, steer, csv, data) -> dict:
         stlc = part["stlc"]
         if maps["det_psi"] is not None:  # JSON null -> NaN where the model is singular
             maps = {**maps, "det_psi": np.array(maps["det_psi"], dtype=float)}
+        j, k = stlc["j"], stlc["k"]
+        exceptional = None
+        if stlc.get("exceptional_set"):  # the zeros of psi_jk off the singular set
+            exceptional = (stlc["exceptional_set"], np.array(maps["psi"][f"{min(j, k)},{max(j, k)}"], dtype=float))
         entry = {"condition26": fig.condition26_map(
-            maps, stlc["j"], stlc["k"], units,
-            f"(26) with j = {stlc['j']}, k = {stlc['k']}, q_b = {key}")}
+            maps, j, k, units, f"(26) with j = {j}, k = {k}, q_b = {key}", exceptional)}
         if maps["det_psi"] is not None:
             entry["det_psi"] = fig.det_psi_map(maps, units, f"det Psi (input change), q_b = {key}")
         out["maps"][key] = entry

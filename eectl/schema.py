@@ -367,6 +367,7 @@ FIGURE_DATA = {
         "singular": Json(),
         "holds": Map(Str(r"[0-9]+,[0-9]+"), Json()),
         "det_psi": Json(),
+        "psi": Map(Str(r"[0-9]+,[0-9]+"), Json()),
     }),
     "arm": AnyOf(Const(None), {"frames": Json(), "path": List(NUMBERS), "corners": List(NUMBERS)}),
 }

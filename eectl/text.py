@@ -48,7 +48,7 @@ def analysis_summary(doc: dict) -> str:
             ranks = ", ".join(str(r["rank"]) for r in stlc["accessibility_rank"])
             a = stlc["accessibility"]
             lines.append(
-                f"  accessibility rank condition at the grid's equilibria: {a['verdict']} (generic rank "
+                f"  accessibility rank condition at rest (q, 0), fixed grid: {a['verdict']} (generic rank "
                 f"{a['generic_rank']} of {a['state_dimension']}, full at {_percent(a['fraction_full_rank'])} "
                 f"of {a['points']} regular points)"
                 + ("; so not STLC: the rank condition is necessary for analytic systems"

@@ -492,6 +492,8 @@ def is_zero(expr: sympy.Expr) -> bool:
         return False  # sympy evaluates numbers built of rationals and radicals: nonzero
     if expr in _IN_RING:
         return not _IN_RING[expr][1]
+    if _NORMAL_FORMS.get(expr) is expr:
+        return False  # a normal form other than 0 (the normal form is canonical: zero is 0)
     try:
         num, _ = sympy.fraction(sympy.together(_sin_cos(expr)))
         R, (p,) = _ring_of(num)

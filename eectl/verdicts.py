@@ -19,11 +19,13 @@ otherwise searched on a fixed grid that does not depend on ``--grid``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 import sympy
 
 from eectl.linearization import roots_in_range
+from eectl.numeric import lambdify
 from eectl.trigform import fourier, is_zero, normal_form, worth_factoring
 
 HOLDS, GENERIC, PART, INCONCLUSIVE = "holds", "holds generically", "holds on part", "inconclusive"
@@ -58,6 +60,36 @@ def condition26(psi: sympy.Matrix, j: int, k: int, det: sympy.Expr, coords, rang
                    f"only where {equation}", exact)
 
 
+def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, ranges) -> tuple[Verdict, tuple]:
+    """The generalized (26) for n - m = r > 1 with the index j (0-based): psi~_jj = 0 and the
+    vectors psi~_jk (k != j) span R^r (README: the proof of Prop. 3 carries over, with the same
+    weights).  Returns the verdict and the k of the first r x r minor that is not identically
+    zero (or ())."""
+    exact = "exact: psi~_jj and the r x r minors of [psi~_jk, k != j] tested for identical zero in the Fourier ring"
+    vec = lambda a, b: psi[min(a, b), max(a, b)]  # noqa: E731
+    r = vec(j, j).rows
+    if not all(is_zero(x) for x in vec(j, j)):
+        return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} is not identically zero, so the condition can hold "
+                       "only on its zero set, a thin set", exact), ()
+    others = [k for k in range(m) if k != j]
+    minors = []
+    for ks in combinations(others, r):
+        minor = normal_form(sympy.Matrix.hstack(*(vec(j, k) for k in ks)).det(method="berkowitz"))
+        if minor != 0:
+            minors.append((ks, minor))
+    if not minors:
+        return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} = 0 but the psi~_{j + 1}k, k != {j + 1}, never span "
+                       f"R^{r}: every {r} x {r} minor is identically zero", exact), ()
+    equations = [zero_set(sympy.fraction(minor)[0], det, coords, ranges) for _, minor in minors]
+    ks = minors[0][0]
+    if any(e is None for e in equations):
+        return Verdict(HOLDS, None, f"psi~_{j + 1}{j + 1} = 0 identically and the psi~_{j + 1}k span R^{r} at every "
+                       "configuration of the ranges where (5) holds", exact), ks
+    equation = " and ".join(equations)
+    return Verdict(GENERIC, equation, f"psi~_{j + 1}{j + 1} = 0 identically; the psi~_{j + 1}k span R^{r} except "
+                   f"where {equation}", exact), ks
+
+
 def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
     """The equation of the zeros of the trigonometric polynomial ``expr`` where (5) holds, from
     its real factors, or None when provably there are none in the ranges.
@@ -72,7 +104,7 @@ def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
     factors = _factors(expr)
     singular = _factors(det) if det.free_symbols else []
     kept = [f for f in factors if f.free_symbols & set(coords) and not _never_zero(f, coords)
-            and not any(_proportional(f, g) for g in singular) and _may_vanish_in_range(f, coords, ranges)]
+            and not any(_proportional(f, g) for g in singular) and _regular_roots(f, det, coords, ranges)]
     if not kept:
         return None
     return f"{sympy.Mul(*kept)} = 0"
@@ -110,14 +142,21 @@ def _proportional(f, g) -> bool:
     return ratio.is_number and ratio != 0
 
 
-def _may_vanish_in_range(f, coords, ranges) -> bool:
-    """False when f depends on one angle only and has no root in its range."""
+def _regular_roots(f, det, coords, ranges) -> bool:
+    """False when f depends on one angle only and has no root in its range, or only roots where
+    det (5), a function of that angle alone, vanishes too (FFT and numpy.roots, `roots_in_range`)."""
     free = [q for q in coords if q in f.free_symbols]
     if len(free) != 1:
         return True
     q = free[0]
     found = roots_in_range(f, q, *ranges[q])
-    return found is None or bool(found)
+    if found is None or not found:
+        return found is None
+    if det.free_symbols - {q}:
+        return True
+    value = lambdify([det], [q])
+    scale = float(np.abs(value(np.linspace(*ranges[q], 65))[0]).max()) or 1.0
+    return any(abs(float(value(x)[0])) > 1e-6 * scale for x in found)  # a double root: about 1e-8
 
 
 def input_change(psi: sympy.Matrix, det: sympy.Expr, coords, ranges, search) -> Verdict:

@@ -118,3 +118,61 @@ def test_accessibility_over_the_grid():
     a = prr["partitions"][0]["stlc"]["accessibility"]
     assert (a["generic_rank"], a["verdict"]) == (6, "accessible")
     assert a["points"] > 0.99 * 31**2
+
+
+SLIDERS = ROOT / "tests" / "data" / "robots" / "sliders_pose.toml"
+
+
+def test_psi_vectors_are_the_brackets_g_j_f_g_k_at_rest():
+    """[g_j, [f, g_k]](q, 0) = (0_n; 0_m; psi~_jk(q)) for n - m = 2, as in the proof of Prop. 3."""
+    from eectl.controllability import lie_bracket, psi_vectors, state_space
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+
+    dyn = derive(load_robot(SLIDERS))
+    lin = linearize(dyn, (3, 4))
+    x, f, gs = state_space(lin)
+    vectors = psi_vectors(lin)
+    at_rest = {d: 0 for d in dyn.dq}
+    point = {q: v for q, v in zip(dyn.q, (0.2, -0.3, 0.7, 0.1, 0.4))}
+    for (j, k), psi in vectors.items():
+        bracket = lie_bracket(gs[j], lie_bracket(f, gs[k], x), x).xreplace(at_rest).subs(point)
+        expected = [0] * (dyn.n + dyn.m) + list(psi.subs(point))
+        assert np.allclose(np.array(bracket, dtype=float).ravel(), np.array(expected, dtype=float)), (j, k)
+
+
+def test_generalized_condition_26_for_two_passive_coordinates():
+    """B = I, p = (q1 + q4 sin q3, q2 + q5 sin q3, q3): with q_b = (q4, q5), G~ = sin(q3) [I 0],
+    psi~_33 = 0 and psi~_31 = (cos q3, 0), psi~_32 = (0, cos q3) span R^2 off cos q3 = 0."""
+    doc = analyze(load_robot(SLIDERS), AnalysisOptions(grid=41, passive=("q4", "q5")))
+    stlc = doc["partitions"][0]["stlc"]
+    assert stlc["available"] and stlc["j"] == 3
+    assert (stlc["verdict"], stlc["exceptional_set"]) == ("holds generically", "cos(q3) = 0")
+    assert stlc["accessibility"]["generic_rank"] == 10
+    assert doc["partitions"][0]["stlc_input_change"]["available"] is False
+
+
+def test_two_inputs_cannot_span_two_passive_directions_besides_u_j():
+    doc = analyze(load_robot(ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml"),
+                  AnalysisOptions(grid=5, passive=("q1", "q2")))
+    stlc = doc["partitions"][0]["stlc"]
+    assert stlc["available"] is False and "m >= n - m + 1" in stlc["explanation"]
+
+
+@pytest.mark.parametrize("path,passive", [(SLIDERS, (3, 4)), (FILES["prr"], (0,)),
+                                          (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,))])
+def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
+    """The step of the proof the README carries over from the paper: at rest, [f, [f, [g_j, [f, g_j]]]]
+    has no component outside the q_b velocities, so the degree-4 brackets neutralize it."""
+    from eectl.controllability import lie_bracket, state_space
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+
+    dyn = derive(load_robot(path))
+    lin = linearize(dyn, passive)
+    x, f, gs = state_space(lin)
+    point = {q: v for q, v in zip(dyn.q, (0.2, -0.3, 0.7, 0.1, 0.4))}
+    for g in gs:
+        bad = lie_bracket(f, lie_bracket(f, lie_bracket(g, lie_bracket(f, g, x), x), x), x)
+        value = np.array(bad.xreplace({d: 0 for d in dyn.dq}).subs(point).evalf(), dtype=float).ravel()
+        assert np.abs(value[: dyn.n + dyn.m]).max() <= 1e-9 * max(1.0, np.abs(value).max())
