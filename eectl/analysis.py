@@ -13,9 +13,8 @@ import numpy as np
 import sympy
 
 from eectl import __version__
+from eectl.accessibility import accessibility_over_grid, accessibility_rank
 from eectl.controllability import (
-    accessibility_over_grid,
-    accessibility_rank,
     brockett,
     condition_label,
     psi_matrix,
@@ -168,9 +167,12 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
     r = dyn.n - dyn.m
     if r > 1 and dyn.m < r + 1:
         entry["psi"] = None
-        entry["stlc"] = entry["stlc_input_change"] = _unavailable(
+        progress("controllability: the accessibility rank over a fixed grid")
+        entry["stlc"] = {**_unavailable(
             f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
-            f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}")
+            f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"),
+            "accessibility": _accessibility(lin, robot)}
+        entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
     elif r > 1:
         progress("controllability: psi~ (27) and the generalized condition (26) over the grid")
         vectors = psi_vectors(lin)
@@ -209,8 +211,11 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
         "brockett": brockett_method,
         "stlc_verdict": "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring; the exceptional set "
         "from the real factors of psi_jk (the grid gives the fractions only)" if entry["stlc"]["available"]
-        else "not available (n - m != 1)",
+        else "not available (see stlc.explanation)",
         **({"stlc_input_change_verdict": input_change_method} if input_change_method else {}),
+        **({"accessibility": "sampled: numerical rank (singular values above 1e-7 of the largest) of psi~ from "
+            "solves of (4) and central differences, on a fixed grid of about 4096 configurations; 'not accessible' "
+            "only for a linear model (exact)"} if "accessibility" in entry["stlc"] else {}),
     }
 
 
@@ -226,48 +231,10 @@ def _stlc(robot, lin, psi, form, n_points) -> dict:
     results = sweep_condition26(lin, psi, n_points, robot.ranges)
     det, coords, ranges = _structure(lin, robot)
     where, any_equilibrium = _equilibria(lin, coords, ranges, det)
-    verdicts = [condition26(psi.xreplace(lin.dynamics.parameters), r.j - 1, r.k - 1, det, coords, ranges)
-                if any_equilibrium else NO_EQUILIBRIUM for r in results]
-    scores = [(VERDICTS.index(v.verdict), -r.fraction_holds, r.j) for r, v in zip(results, verdicts)]
-    i = min(range(len(results)), key=scores.__getitem__)
-    best, verdict = results[i], verdicts[i]
-    samples = _sample_equilibria(robot, lin)
-    ranks = accessibility_rank(lin, np.array(samples)) if samples else []
-    access = accessibility_over_grid(lin, robot.ranges)
-    return {
-        "available": True,
-        "condition": condition_label(form),
-        "j": best.j,
-        "k": best.k,
-        "fraction_holds": best.fraction_holds,
-        "fraction_singular": best.fraction_singular,
-        "verdict": verdict.verdict,
-        "exceptional_set": verdict.exceptional_set,
-        "verdict_reason": verdict.reason,
-        "equilibria": where,
-        "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
-        "pairs": [
-            {"j": r.j, "k": r.k, "fraction_holds": r.fraction_holds, "verdict": v.verdict,
-             "exceptional_set": v.exceptional_set}
-            for r, v in zip(results, verdicts)
-        ],
-        "accessibility_rank": [
-            {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * lin.dynamics.n}
-            for point, rank in zip(samples, ranks)
-        ],
-        "accessibility": {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
-                          "fraction_full_rank": access.fraction_full, "points": access.points,
-                          "verdict": access.verdict},
-    }
-
-
-def _equilibria(lin, coords, ranges, det):
-    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq}).xreplace(lin.dynamics.parameters)
-    return equilibria(f0, coords, ranges, det)
-
-
-def _unavailable(why: str) -> dict:
-    return {"available": False, "verdict": "inconclusive", "explanation": why}
+    psi = psi.xreplace(lin.dynamics.parameters)
+    rows = [(condition26(psi, r.j - 1, r.k - 1, det, coords, ranges) if any_equilibrium else NO_EQUILIBRIUM, r)
+            for r in results]
+    return _stlc_entry(robot, lin, condition_label(form), rows, where, n_points)
 
 
 def _stlc_general(robot, lin, vectors, n_points) -> dict:
@@ -277,26 +244,29 @@ def _stlc_general(robot, lin, vectors, n_points) -> dict:
     dyn = lin.dynamics
     det, coords, ranges = _structure(lin, robot)
     where, any_equilibrium = _equilibria(lin, coords, ranges, det)
-    params = dyn.parameters
-    vectors = {jk: v.xreplace(params) for jk, v in vectors.items()}
+    vectors = {jk: v.xreplace(dyn.parameters) for jk, v in vectors.items()}
     rows = []
     for j in range(dyn.m):
         verdict, ks = condition26_general(vectors, j, dyn.m, det, coords, ranges) if any_equilibrium \
             else (NO_EQUILIBRIUM, ())
+        minor = sympy.Matrix.hstack(*(vectors[min(j, c), max(j, c)] for c in ks)).det(method="berkowitz") \
+            if ks else sympy.Integer(0)
         k = ks[0] if ks else (j + 1) % dyn.m
-        if ks:
-            minor = sympy.Matrix.hstack(*(vectors[min(j, c), max(j, c)] for c in ks)).det(method="berkowitz")
-            grid = sweep_nonzero(lin, normalized(minor), j + 1, k + 1, n_points, robot.ranges)
-        else:
-            grid = sweep_nonzero(lin, sympy.Integer(0), j + 1, k + 1, n_points, robot.ranges)
-        rows.append((verdict, grid))
+        rows.append((verdict, sweep_nonzero(lin, normalized(minor), j + 1, k + 1, n_points, robot.ranges)))
+    r = dyn.n - dyn.m
+    return _stlc_entry(robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}",
+                       rows, where, n_points)
+
+
+def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
+    """The ``stlc`` document from (verdict, grid result) per pair: the strongest verdict, then the
+    largest fraction, then the smallest j."""
     verdict, best = min(rows, key=lambda row: (VERDICTS.index(row[0].verdict), -row[1].fraction_holds, row[1].j))
     samples = _sample_equilibria(robot, lin)
     ranks = accessibility_rank(lin, np.array(samples)) if samples else []
-    access = accessibility_over_grid(lin, robot.ranges)
     return {
         "available": True,
-        "condition": f"(26) for n - m = {dyn.n - dyn.m}: psi~_jj = 0 and the psi~_jk (k != j) span R^{dyn.n - dyn.m}",
+        "condition": condition,
         "j": best.j,
         "k": best.k,
         "fraction_holds": best.fraction_holds,
@@ -309,13 +279,26 @@ def _stlc_general(robot, lin, vectors, n_points) -> dict:
         "pairs": [{"j": g.j, "k": g.k, "fraction_holds": g.fraction_holds, "verdict": v.verdict,
                    "exceptional_set": v.exceptional_set} for v, g in rows],
         "accessibility_rank": [
-            {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * dyn.n}
+            {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * lin.dynamics.n}
             for point, rank in zip(samples, ranks)
         ],
-        "accessibility": {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
-                          "fraction_full_rank": access.fraction_full, "points": access.points,
-                          "verdict": access.verdict},
+        "accessibility": _accessibility(lin, robot),
     }
+
+
+def _equilibria(lin, coords, ranges, det):
+    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq}).xreplace(lin.dynamics.parameters)
+    return equilibria(f0, coords, ranges, det)
+
+
+def _unavailable(why: str) -> dict:
+    return {"available": False, "verdict": "inconclusive", "explanation": why}
+
+
+def _accessibility(lin, robot) -> dict:
+    access = accessibility_over_grid(lin, robot.ranges)
+    return {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
+            "fraction_full_rank": access.fraction_full, "points": access.points, "verdict": access.verdict}
 
 
 def _structure(lin, robot):

@@ -16,7 +16,6 @@ import sympy
 
 from eectl.errors import BadInputError
 from eectl.linearization import Linearization
-from eectl.memo import per_object
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normalized
 from eectl.verdicts import definite_witness, search_points
@@ -129,97 +128,6 @@ def _derivative_along(v, w, x):
         if wi != 0 and xi in free:
             out += v.diff(xi) * wi
     return out
-
-
-def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
-    """Rank, at equilibria (q, 0), of f, g_i and the brackets of the basis B of Prop. 3.
-
-    Parameters
-    ----------
-    points : array, (p, n)
-        Configurations in the robot's coordinate order.
-    """
-    points = np.atleast_2d(points)
-    return [int(r) for r in _ranks(_accessibility_matrix(lin)(*points.T)[0])]
-
-
-@per_object(maxsize=64)
-def _accessibility_matrix(lin: Linearization):
-    """The numpy function q -> [f, g_i, [f, g_i], [g_j, [f, g_k]], [f, [g_j, [f, g_k]]]] at (q, 0)."""
-    x, f, gs = state_space(lin)
-    m = len(gs)
-    fields = [f] + gs
-    fg = [lie_bracket(f, g, x) for g in gs]
-    fields += fg
-    for j in range(m):
-        for k in range(j, m):  # [g_j, [f, g_k]] = [g_k, [f, g_j]], as [g_j, g_k] = 0
-            b = lie_bracket(gs[j], fg[k], x)
-            fields += [b, lie_bracket(f, b, x)]
-    at_rest = {d: 0 for d in lin.dynamics.dq}
-    mats = [v.xreplace(at_rest).xreplace(lin.dynamics.parameters) for v in fields]
-    return lambdify([sympy.Matrix.hstack(*mats)], lin.dynamics.q)
-
-
-def _ranks(A: np.ndarray) -> np.ndarray:
-    """Numerical ranks of the matrices A[:, :, ...] (singular values above 1e-9 of the largest, or
-    of 1); -1 where an entry is not finite."""
-    A = np.moveaxis(A, (0, 1), (-2, -1))
-    finite = np.isfinite(A).all(axis=(-2, -1))
-    s = np.linalg.svd(np.where(finite[..., None, None], A, 0.0), compute_uv=False)
-    ranks = (s > 1e-9 * np.maximum(1.0, s[..., :1])).sum(axis=-1)
-    return np.where(finite, ranks, -1)
-
-
-@dataclass(frozen=True)
-class AccessibilityResult:
-    """The accessibility rank condition at the regular equilibria (q, 0) of a grid (issue 12)."""
-
-    generic_rank: int  # the largest rank found: the rank off a proper analytic subset
-    state_dimension: int
-    fraction_full: float  # of the regular grid points
-    points: int  # regular grid points
-    verdict: str
-
-
-#: Points of the fixed grid of the accessibility rank (about this many in all, not --grid: one SVD each).
-ACCESSIBILITY_POINTS = 4096
-
-
-def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
-    """The rank of f, g_i and the brackets of Prop. 3's basis at every regular point (q, 0) of a
-    fixed grid of about ACCESSIBILITY_POINTS points over the coordinates the model depends on.
-
-    The maximal minors of that matrix are rational functions of q, so its rank drops either on
-    a proper analytic subset (a thin set) or everywhere: a rank below 2n at every grid point
-    (the generic rank) means the system is not accessible, and then, being analytic, not STLC
-    (the rank condition is necessary for analytic systems)."""
-    dyn = lin.dynamics
-    evaluate = _accessibility_matrix(lin)
-    det_expr = lin.rank_det.xreplace(dyn.parameters)
-    exprs = [det_expr, *lin.f_tilde, *lin.G_tilde]
-    d = len(set().union(*(e.free_symbols for e in exprs)) & set(dyn.q))
-    coords, axes = grid_axes(lin, exprs, max(3, int(ACCESSIBILITY_POINTS ** (1 / d))) if d else 1, ranges)
-    index = [dyn.q.index(c) for c in coords]
-    det = _grid_function(det_expr, tuple(coords), tuple(tuple(ranges[i]) for i in index))
-    middle = [(lo + hi) / 2 for lo, hi in ranges]
-    full = regular = best = 0
-    for chunk in _grid_chunks(axes):
-        mesh = np.meshgrid(*chunk, indexing="ij") if chunk else []
-        shape = mesh[0].shape if mesh else ()
-        q = [np.full(shape, middle[i]) for i in range(dyn.n)]
-        for i, values in zip(index, mesh):
-            q[i] = values
-        d = det.numerator(chunk)
-        ok = np.broadcast_to(np.isfinite(d) & (np.abs(d) > 1e-9 * det.scale_num), shape)
-        ranks = np.where(ok, _ranks(evaluate(*q)[0]), -1)
-        regular += int(ok.sum())
-        full += int((ranks == 2 * dyn.n).sum())
-        best = max(best, int(ranks.max(initial=-1)))
-    if best == 2 * dyn.n:
-        verdict = "accessible" if full == regular else "accessible off a thin set"
-    else:
-        verdict = "not accessible"
-    return AccessibilityResult(best, 2 * dyn.n, full / regular if regular else 0.0, regular, verdict)
 
 
 # ----------------------------------------------------------------------------

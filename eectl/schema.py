@@ -180,6 +180,9 @@ _SWEEP = {  # condition (26) over the grid, in the inputs of (8) or after an inp
     "grid": GRID,
 }
 _UNAVAILABLE = {"available": Const(False), "verdict": VERDICT, "explanation": TEXT}
+_ACCESSIBILITY = {"generic_rank": INTEGER, "state_dimension": INTEGER, "fraction_full_rank": FRACTION,
+                  "points": INTEGER, "verdict": Const("accessible", "accessible off a thin set", "not accessible",
+                                                      "undecided")}
 _STLC = AnyOf(
     {
         **_SWEEP,
@@ -187,11 +190,9 @@ _STLC = AnyOf(
         "pairs": List({"j": Num(1, 64, True), "k": Num(1, 64, True), "fraction_holds": FRACTION, "verdict": VERDICT,
                        "exceptional_set": OPTIONAL_TEXT}),
         "accessibility_rank": List({"q": NUMBERS, "rank": INTEGER, "state_dimension": INTEGER}),
-        "accessibility": {"generic_rank": INTEGER, "state_dimension": INTEGER, "fraction_full_rank": FRACTION,
-                          "points": INTEGER, "verdict": Const("accessible", "accessible off a thin set",
-                                                              "not accessible")},
+        "accessibility": _ACCESSIBILITY,
     },
-    _UNAVAILABLE,
+    {**_UNAVAILABLE, "accessibility?": _ACCESSIBILITY},
 )
 _INPUT_CHANGE = AnyOf(
     {

@@ -46,18 +46,13 @@ def analysis_summary(doc: dict) -> str:
             )
             lines.append(f"    {stlc['verdict_reason']}; equilibria: {stlc['equilibria']}")
             ranks = ", ".join(str(r["rank"]) for r in stlc["accessibility_rank"])
-            a = stlc["accessibility"]
-            lines.append(
-                f"  accessibility rank condition at rest (q, 0), fixed grid: {a['verdict']} (generic rank "
-                f"{a['generic_rank']} of {a['state_dimension']}, full at {_percent(a['fraction_full_rank'])} "
-                f"of {a['points']} regular points)"
-                + ("; so not STLC: the rank condition is necessary for analytic systems"
-                   if a["verdict"] == "not accessible" else "")
-            )
+            lines.append(_accessibility(stlc["accessibility"]))
             if ranks:
                 lines.append(f"  accessibility rank at sample equilibria: {ranks} (of {2 * doc['n']})")
         else:
             lines.append(f"  STLC: {stlc['explanation']}")
+            if "accessibility" in stlc:
+                lines.append(_accessibility(stlc["accessibility"]))
         change = p.get("stlc_input_change")
         if change and change["available"]:
             lines.append(
@@ -71,6 +66,14 @@ def analysis_summary(doc: dict) -> str:
                 lines.append(f"    for example T = [{T}] at q = ({q})")
         lines.append(f"  Brockett (Prop. 4): {p['brockett']['verdict']}")
     return "\n".join(lines)
+
+
+def _accessibility(a) -> str:
+    return (f"  accessibility rank condition at rest (q, 0), fixed grid: {a['verdict']} (generic rank "
+            f"{a['generic_rank']} of {a['state_dimension']}, full at {_percent(a['fraction_full_rank'])} "
+            f"of {a['points']} regular points)"
+            + ("; so not STLC: the rank condition is necessary for analytic systems"
+               if a["verdict"] == "not accessible" else ""))
 
 
 def _verdict(test) -> str:

@@ -5,13 +5,13 @@ import pytest
 import sympy
 
 from eectl.controllability import (
-    accessibility_rank,
     lie_bracket,
     psi_general,
     psi_matrix,
     state_space,
     sweep_condition26,
 )
+from eectl.accessibility import accessibility_rank
 from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices
 from eectl.trigform import is_zero

@@ -176,3 +176,46 @@ def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
         bad = lie_bracket(f, lie_bracket(f, lie_bracket(g, lie_bracket(f, g, x), x), x), x)
         value = np.array(bad.xreplace({d: 0 for d in dyn.dq}).subs(point).evalf(), dtype=float).ravel()
         assert np.abs(value[: dyn.n + dyn.m]).max() <= 1e-9 * max(1.0, np.abs(value).max())
+
+
+@pytest.mark.parametrize("path,passive", [(SLIDERS, (3, 4)), (FILES["prr"], (0,)), (FILES["prr"], (1,)),
+                                          (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,)),
+                                          (ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml", (0, 2))])
+def test_numeric_psi_from_solves_of_4_matches_the_symbolic_27(path, passive):
+    from eectl.accessibility import psi_numeric
+    from eectl.controllability import psi_vectors
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.numeric import lambdify
+
+    dyn = derive(load_robot(path))
+    lin = linearize(dyn, passive)
+    q = np.random.default_rng(3).uniform(-1.2, 1.2, (dyn.n, 4))
+    vectors = psi_vectors(lin)
+    symbolic = lambdify([sympy.Matrix.hstack(*vectors.values()).xreplace(dyn.parameters)], dyn.q)(*q)[0]
+    numeric = psi_numeric(lin, q)
+    assert np.allclose(numeric, symbolic, rtol=1e-6, atol=1e-7 * max(1.0, np.abs(symbolic).max()))
+
+
+def test_rank_at_rest_matches_the_symbolic_lie_brackets():
+    """2m + 2 rank[psi~_jk] equals the rank of f, g_i and the brackets of Prop. 3's basis, computed
+    symbolically, at rest (horizontal, so at equilibria)."""
+    from eectl.accessibility import ranks_at_rest
+    from eectl.controllability import lie_bracket, state_space
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+
+    for path, passive in [(FILES["prr"], (0,)), (SLIDERS, (3, 4)),
+                          (ROOT / "tests" / "data" / "robots" / "ppp_horizontal.toml", (0,))]:
+        dyn = derive(load_robot(path))
+        lin = linearize(dyn, passive)
+        x, f, gs = state_space(lin)
+        fields = [f, *gs] + [lie_bracket(f, g, x) for g in gs]
+        for j in range(dyn.m):
+            for k in range(j, dyn.m):
+                b = lie_bracket(gs[j], lie_bracket(f, gs[k], x), x)
+                fields += [b, lie_bracket(f, b, x)]
+        point = np.array([0.3, -0.4, 0.9, 0.2, -0.1][: dyn.n])
+        values = {**{qi: v for qi, v in zip(dyn.q, point)}, **{d: 0 for d in dyn.dq}}
+        A = np.array(sympy.Matrix.hstack(*fields).subs(values).evalf(), dtype=float)
+        assert ranks_at_rest(lin, point[:, None])[0] == np.linalg.matrix_rank(A, tol=1e-9 * max(1, np.abs(A).max()))
