@@ -48,6 +48,11 @@ def _code_digest() -> str:
     return digest.hexdigest()
 
 
+#: Taken once, when eectl is imported: a process that keeps running while the source changes
+#: (a notebook, a long test run) keys its results by the code it runs, not by the files on disk.
+CODE_DIGEST = _code_digest()
+
+
 class Cache:
     """A folder of JSON entries; ``enabled=False`` (or no folder) makes every lookup a miss."""
 
@@ -63,7 +68,7 @@ class Cache:
             "content": hashlib.sha256(content).hexdigest(),
             "options": options,
             "eectl": __version__,
-            "code": _code_digest(),
+            "code": CODE_DIGEST,
             "sympy": version("sympy"),
         }
         return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()

@@ -39,12 +39,14 @@ class Trajectory:
 
 
 def simulate(model: NumericModel, q0, dq0, segments, dt: float) -> Trajectory:
-    """Integrate (3) with F from (7) over the piecewise-constant segments, sampled every dt."""
+    """Integrate (3) with F from (7) over the piecewise-constant segments, sampled every dt and at
+    the end."""
     n = model.n
     x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
     total = segments[-1].t1 if segments else 0.0
-    times = np.arange(0.0, total + 0.5 * dt, dt)
-    times[-1] = min(times[-1], total)
+    # every dt, and always a last sample at the end (trajectory.csv ends at total_time, issue 13)
+    times = np.arange(0.0, total, dt)
+    times = np.append(times[times < total - 1e-9 * dt], total)
     rows_t, rows_x, rows_u = [], [], []
     peak = 0.0
     for index, seg in enumerate(segments):

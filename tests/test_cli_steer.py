@@ -42,6 +42,19 @@ def test_the_four_commands_of_the_issue(tmp_path, args):
     lines = (out / "trajectory.csv").read_text().splitlines()
     assert lines[0].startswith("t,q1,q2,q3,dq1,dq2,dq3,u1,u2,Fx,Fy")
     assert "final error" in result.stdout
+    # the CSV ends at the end (issue 13): its last row is the verified final state at total_time
+    last = [float(x) for x in lines[-1].split(",")]
+    assert last[0] == pytest.approx(doc["total_time"], abs=1e-9)  # the CSV has 12 significant digits
+    assert last[1:7] == pytest.approx(doc["final_state"]["q"] + doc["final_state"]["qd"], abs=1e-9)
+
+
+def test_the_csv_ends_at_total_time_when_dt_does_not_divide_it(tmp_path):
+    result, out = run([ROBOTS / "ppr.toml", "--start", "0.3,-0.2,0.4", "--goal", "0,0,0", "--dt", "0.0123"], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    times = [float(line.split(",")[0]) for line in (out / "trajectory.csv").read_text().splitlines()[1:]]
+    assert times[-1] == pytest.approx(doc["total_time"], abs=1e-9) and doc["total_time"] % 0.0123 > 1e-6
+    assert all(0 < b - a <= 0.0123 + 1e-9 for a, b in zip(times, times[1:]))
 
 
 @pytest.mark.parametrize("args,word", [
