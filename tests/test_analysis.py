@@ -67,4 +67,8 @@ def test_every_partition_says_how_its_decisions_were_made():
     (h,) = _analysis("rrr_horizontal", passive=("q1",))["partitions"]
     assert h["decisions"]["brockett"] == "exact: f~(q, 0) = 0 identically (normal form)"
     (n2,) = _analysis("pprr", passive=("q1", "q2"))["partitions"]
-    assert n2["decisions"]["stlc_verdict"] == "not available (n - m != 1)"
+    assert n2["decisions"]["stlc_verdict"] == "not available (see stlc.explanation)"
+    assert "m >= n - m + 1" in n2["stlc"]["explanation"]
+    # issue 12: the accessibility rank is computed for it all the same, and says how
+    assert n2["decisions"]["accessibility"].startswith("sampled: numerical rank")
+    assert n2["stlc"]["accessibility"]["state_dimension"] == 8
