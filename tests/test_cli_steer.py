@@ -128,3 +128,20 @@ def test_a_cached_plan_needs_neither_sympy_nor_numpy(tmp_path):
     second = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert second.returncode == 0, second.stderr
     assert "plan read from the cache" in second.stderr
+
+
+def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatch):
+    """issue 13: a 3R arm whose partitions are all in general form sat at 'planning' for 22 minutes;
+    the least-squares shooting now has a budget shared by the partitions, then exit 1 with why."""
+    import time
+
+    from eectl.steering import plan
+
+    monkeypatch.setattr(plan, "SHOOTING_BUDGET_S", 1.0)
+    robot = Path(__file__).resolve().parent / "data" / "robots" / "rrr_horizontal.toml"
+    t0 = time.monotonic()
+    result, out = run([robot, "--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4"], tmp_path)
+    assert result.exit_code == 1
+    assert "no plan found within the 1 s of shooting allowed" in result.output
+    assert not out.exists() or not any(out.iterdir())
+    assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning

@@ -16,6 +16,9 @@ removed by several cycles, then the rest-to-rest move follows.
 
 from __future__ import annotations
 
+import time
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +31,10 @@ from eectl.steering.phase1 import phase1_pieces
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
+#: Seconds of least-squares shooting (the general form's cycles) one plan may spend before it
+#: gives up with the reason, instead of trying every cycle count and start for minutes.
+SHOOTING_BUDGET_S = 20.0
+_SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=float("inf"))
 
 
 @dataclass(frozen=True)
@@ -249,11 +256,31 @@ def _many(model, state, variants):
     return [propagate(model, state, pieces) for pieces in variants]
 
 
+@contextmanager
+def shooting_budget(seconds: float | None = None):
+    """Within the block, the plans together spend at most ``seconds`` (default SHOOTING_BUDGET_S)
+    in least-squares shooting."""
+    token = _SHOOTING_DEADLINE.set(time.monotonic() + (SHOOTING_BUDGET_S if seconds is None else seconds))
+    try:
+        yield
+    finally:
+        _SHOOTING_DEADLINE.reset(token)
+
+
+def _check_shooting_budget():
+    if time.monotonic() > _SHOOTING_DEADLINE.get():
+        raise UnreachableGoalError(
+            f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: in the general form (8)-(9) every cycle is "
+            "solved by least squares on the integrated reduced model, and no cycle count and start tried reached the "
+            "goal; try --passive with a triangular or Caplygin partition, a longer --cycle-time or larger --max-accel")
+
+
 def _solve_shooting(model, state, delta, U_max, target):
     """eta(U) = target by bounded least squares, from the first of several starts that converges."""
     b = model.passive[0]
 
     def residual(U):
+        _check_shooting_budget()
         try:
             end = propagate(model, state, cycle_pieces(delta, U))
         except IntegrationError:

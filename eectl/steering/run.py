@@ -17,7 +17,7 @@ from eectl.simulation import simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Segment, path_margin, plan
+from eectl.steering.plan import Segment, path_margin, plan, shooting_budget
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
@@ -118,28 +118,17 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
-    for names, form in candidates:
-        if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
-            break  # a plan in a preferred form exists: less special forms are not tried
-        model = models[names]
-        _check_phase1_length(model, start, options)
-        problem = _singular(model, start.q, options.goal, names)
-        if problem is None:
-            try:
-                plans[names] = _plan(model, start, options)
-            except UnreachableGoalError as error:
-                problem = str(error)
-            except IntegrationError as error:
-                problem = f"the reduced model could not be integrated along the plan ({error})"
-        tried.append({"passive": list(names), "form": form,
-                      "margin": plans[names][0].margin if names in plans else None, "problem": problem})
-        if problem:
-            failures.append((names, problem))
+    with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
+        _plan_each(candidates, models, start, options, tried, plans, failures)
     if not plans:
         names, problem = failures[-1]
         error = SingularConfigurationError if "singular" in problem else UnreachableGoalError
+        by_problem = {}  # one reason, the partitions it stops
+        for x, p in failures:
+            by_problem.setdefault(p, []).append(f"({', '.join(x)})")
         raise error(f"q_b = ({', '.join(names)}): {problem}" if len(failures) == 1 else
-                    "no partition gives a plan: " + "; ".join(f"q_b = ({', '.join(x)}): {p}" for x, p in failures))
+                    "no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}"
+                                                                for p, xs in by_problem.items()))
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[dict(candidates)[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     model = models[chosen]
@@ -163,6 +152,27 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
     doc = _document(robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
                     cycle_time, trajectory, error, {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s})
     return doc, _csv(robot, trajectory)
+
+
+def _plan_each(candidates, models, start, options, tried, plans, failures):
+    """Plan on each candidate partition in order of preference (filling tried, plans, failures)."""
+    for names, form in candidates:
+        if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
+            break  # a plan in a preferred form exists: less special forms are not tried
+        model = models[names]
+        _check_phase1_length(model, start, options)
+        problem = _singular(model, start.q, options.goal, names)
+        if problem is None:
+            try:
+                plans[names] = _plan(model, start, options)
+            except UnreachableGoalError as error:
+                problem = str(error)
+            except IntegrationError as error:
+                problem = f"the reduced model could not be integrated along the plan ({error})"
+        tried.append({"passive": list(names), "form": form,
+                      "margin": plans[names][0].margin if names in plans else None, "problem": problem})
+        if problem:
+            failures.append((names, problem))
 
 
 def _candidates(robot, analysis, options):
