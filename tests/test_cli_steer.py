@@ -145,3 +145,16 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     assert "no plan found within the 1 s of shooting allowed" in result.output
     assert not out.exists() or not any(out.iterdir())
     assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning
+
+
+def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
+    """issue 13: with q2 passive (Caplygin, f~ = 0) the PPR coasts in q2 at constant velocity when
+    u = 0, so a 6 m move is two velocity-changing cycles and a coast of the right length; before,
+    it was refused after 12 cycles."""
+    result, out = run([ROBOTS / "ppr.toml", "--start", "0,-3,0.3", "--goal", "0,3,0.3", "--passive", "q2"], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert len(doc["cycles"]) == 2 and doc["final_error"] <= 1e-9
+    coasts = [s for s in doc["segments"] if s["phase"] == 2 and s["u"] == [0.0, 0.0] and s["t1"] - s["t0"] > 8]
+    assert len(coasts) == 1
+    assert doc["final_state"]["q"] == pytest.approx([0, 3, 0.3], abs=1e-9)

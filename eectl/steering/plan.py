@@ -80,6 +80,11 @@ def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel
     amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
     cycles, state, t = [], after1, T1
     for U in amplitudes:
+        if isinstance(U, Coast):  # u = 0: q_a rests, q_b moves at constant velocity
+            state = propagate(model, state, [(0.0, U.duration, (0.0, 0.0))])
+            segments.append(Segment(t, t + U.duration, (0.0, 0.0), 2))
+            t += U.duration
+            continue
         end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
         cycles.append(Cycle(t, cycle_time, tuple(float(x) for x in U),
                             float(end.dq[b][0] - state.dq[b][0]), float(end.q[b][0] - state.q[b][0])))
@@ -110,6 +115,48 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     )
 
 
+@dataclass(frozen=True)
+class Coast:
+    """An interval of phase 2 with u = 0, between cycles."""
+
+    duration: float
+
+
+def _coast(model, state, p_goal, delta, U_max):
+    """From rest in the Caplygin form: a cycle gives q_b' = w, a coast of free length tau, a
+    cycle removes w.  With f~ = 0 and G~(q_a), what a cycle does to q_b does not depend on q_b,
+    so the coast shifts the end by exactly w tau and tau comes out in closed form: no cap on the
+    number of cycles turns a reachable move into a failure.  Of the amplitudes tried (a grid of
+    the box |U| <= U_max, halving to 1/32), the largest |w| of the right sign whose cycles keep off
+    the singular set of (5) and whose move does not overshoot is taken."""
+    b = model.passive[0]
+    distance = p_goal - state.q[b]
+    if not model.caplygin or abs(state.dq[b]) > PLAN_TOL or abs(distance) <= PLAN_TOL:
+        return None
+    levels = [sign * 2.0**-i for i in range(6) for sign in (1.0, -1.0)]
+    firsts = [(x * U_max[0], y * U_max[1]) for x in [0.0, *levels[:4]] for y in levels]
+    moving = dict(zip(firsts, _many(model, state, [cycle_pieces(delta, U) for U in firsts])))
+    for first in sorted(firsts, key=lambda U: (-abs(moving[U].dq[b]), abs(U[0]))):
+        w = moving[first].dq[b]
+        if abs(w) <= PLAN_TOL or np.sign(w) != np.sign(distance) or not _clear(model, state, delta, first):
+            continue
+        for U1 in (first[0], -first[0], 0.0):
+            U2 = _velocity_root(model, moving[first], delta, U_max, 0.0, U1=U1)
+            if U2 is None or not _clear(model, moving[first], delta, (U1, U2)):
+                continue
+            end = propagate(model, moving[first], cycle_pieces(delta, (U1, U2)))
+            tau = (p_goal - end.q[b]) / w
+            if tau >= 0 and abs(end.dq[b]) <= PLAN_TOL:
+                return [first, Coast(float(tau)), (U1, U2)]
+    return None
+
+
+def _clear(model, state, delta, U):
+    """Whether the cycle U from ``state`` keeps off the singular set of (5) (margin 1e-3)."""
+    pieces = [Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(delta, U)]
+    return path_margin(model, state, pieces) > 1e-3
+
+
 def _interpolated(model, state, p_goal, delta, U_max, k):
     """k cycles whose targets split the changes of q_b and q_b' into equal parts."""
     b = model.passive[0]
@@ -138,6 +185,9 @@ def _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles):
         state = propagate(model, state, cycle_pieces(delta, (0.0, U2)))
     if abs(state.q[b] - p_goal) <= PLAN_TOL:
         return out
+    coast = _coast(model, state, p_goal, delta, U_max)
+    if coast is not None:
+        return out + coast
     for k in range(2, max_cycles - j + 1):
         rest = _rest_to_rest(model, state, p_goal, delta, U_max, k)
         if rest is not None:
