@@ -185,14 +185,12 @@ def _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles):
         state = propagate(model, state, cycle_pieces(delta, (0.0, U2)))
     if abs(state.q[b] - p_goal) <= PLAN_TOL:
         return out
-    coast = _coast(model, state, p_goal, delta, U_max)
-    if coast is not None:
-        return out + coast
     for k in range(2, max_cycles - j + 1):
         rest = _rest_to_rest(model, state, p_goal, delta, U_max, k)
         if rest is not None:
             return out + rest
-    return None
+    coast = _coast(model, state, p_goal, delta, U_max)  # after the plans of whole cycles, which it does not change
+    return out + coast if coast is not None else None
 
 
 def _rest_to_rest(model, state, p_goal, delta, U_max, k):
