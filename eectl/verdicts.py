@@ -210,11 +210,12 @@ NO_EQUILIBRIUM = Verdict(INCONCLUSIVE, None, "no equilibrium: f~(q, 0) != 0 wher
                          "does not apply", "exact: f~(q, 0) has no zero off the singular set (its factors)")
 
 
-def definite_witness(P: np.ndarray, indefinite: np.ndarray, points) -> tuple | None:
-    """A grid point where Psi is robustly definite, from eigenvalues ``P`` (..., m)."""
-    scale = np.abs(P).max(axis=-1)
-    robust = ((P > 1e-6 * scale[..., None]).all(axis=-1) | (P < -1e-6 * scale[..., None]).all(axis=-1))
-    robust &= ~indefinite & (scale > 0)
+def definite_witness(eig: np.ndarray, excluded: np.ndarray, points) -> tuple | None:
+    """A grid point where Psi is robustly definite (every eigenvalue of one sign, above 1e-6 of the
+    largest), from the eigenvalues ``eig`` (..., m), outside the mask ``excluded``."""
+    scale = np.abs(eig).max(axis=-1)
+    robust = ((eig > 1e-6 * scale[..., None]).all(axis=-1) | (eig < -1e-6 * scale[..., None]).all(axis=-1))
+    robust &= ~excluded & (scale > 0)
     if not robust.any():
         return None
     index = np.unravel_index(np.flatnonzero(robust)[0], robust.shape)
