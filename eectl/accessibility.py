@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import sympy
 
 from eectl.linearization import Linearization
 from eectl.memo import per_object
@@ -43,9 +42,8 @@ class AccessibilityResult:
 def _model(dyn):
     """q, dq -> B, h = c + e, J^T as arrays (n, n, P), (n, P), (n, m, P)."""
     values = dyn.parameters
-    f = lambdify([dyn.B.xreplace(values), (dyn.c + dyn.e).xreplace(values), dyn.J.T.xreplace(values)],
-                 list(dyn.q) + list(dyn.dq))
-    return f
+    return lambdify([dyn.B.xreplace(values), (dyn.c + dyn.e).xreplace(values), dyn.J.T.xreplace(values)],
+                    list(dyn.q) + list(dyn.dq))
 
 
 def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -138,7 +136,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     best, full = int(ranks.max(initial=-1)), int((ranks == 2 * dyn.n).sum())
     if best == 2 * dyn.n:
         verdict = "accessible" if full == ranks.size else "accessible off a thin set"
-    elif all(is_zero(x) for x in lin.f_tilde) and not sympy.ImmutableMatrix(lin.G_tilde).free_symbols:
+    elif all(is_zero(x) for x in lin.f_tilde) and not lin.G_tilde.free_symbols & set(dyn.q):
         verdict = "not accessible"  # linear: the brackets computed are all there are
     else:
         verdict = "undecided"

@@ -29,7 +29,7 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import decision_method, expression_size, normalized, tidy, worth_factoring
+from eectl.trigform import decision_method, expression_size, tidy, worth_factoring
 from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
@@ -165,6 +165,8 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
     )
     input_change_method = None
     r = dyn.n - dyn.m
+    if r > 1:
+        entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
     if r > 1 and dyn.m < r + 1:
         entry["psi"] = None
         progress("controllability: the accessibility rank over a fixed grid")
@@ -172,13 +174,11 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
             f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
             f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"),
             "accessibility": _accessibility(lin, robot)}
-        entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
     elif r > 1:
         progress("controllability: psi~ (27) and the generalized condition (26) over the grid")
         vectors = psi_vectors(lin)
         entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
-        entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid)
-        entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
+        entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot))
     else:
         progress("controllability: psi (27) and condition (26) over the grid")
         psi = psi_matrix(lin, form.form)
@@ -186,8 +186,10 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
         m = dyn.m
         entry["psi"] = {f"{j + 1},{k + 1}": _str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
-        entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid)
-        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, psi_shown, options.grid)
+        structure = _structure(lin, robot)
+        entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure)
+        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, options.grid,
+                                                                             structure)
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
@@ -225,34 +227,30 @@ def _factor(x, q) -> dict:
     return {"coefficient": _str(coefficient), "function": _str(function)}
 
 
-def _stlc(robot, lin, psi, form, n_points) -> dict:
+def _stlc(robot, lin, psi, form, n_points, structure) -> dict:
     """Condition (26) for every ordered pair: the verdict from the structure of psi
     (`verdicts.condition26`), the fractions from the grid; the strongest pair is reported."""
     results = sweep_condition26(lin, psi, n_points, robot.ranges)
-    det, coords, ranges = _structure(lin, robot)
-    where, any_equilibrium = _equilibria(lin, coords, ranges, det)
+    det, coords, ranges, where, any_equilibrium = structure
     psi = psi.xreplace(lin.dynamics.parameters)
     rows = [(condition26(psi, r.j - 1, r.k - 1, det, coords, ranges) if any_equilibrium else NO_EQUILIBRIUM, r)
             for r in results]
     return _stlc_entry(robot, lin, condition_label(form), rows, where, n_points)
 
 
-def _stlc_general(robot, lin, vectors, n_points) -> dict:
+def _stlc_general(robot, lin, vectors, n_points, structure) -> dict:
     """The generalized (26) for n - m > 1 (README): for each j, psi~_jj = 0 and the psi~_jk span
     R^(n - m); the verdict from the structure, the fraction from the grid (the first minor that
     is not identically zero)."""
     dyn = lin.dynamics
-    det, coords, ranges = _structure(lin, robot)
-    where, any_equilibrium = _equilibria(lin, coords, ranges, det)
+    det, coords, ranges, where, any_equilibrium = structure
     vectors = {jk: v.xreplace(dyn.parameters) for jk, v in vectors.items()}
     rows = []
     for j in range(dyn.m):
-        verdict, ks = condition26_general(vectors, j, dyn.m, det, coords, ranges) if any_equilibrium \
-            else (NO_EQUILIBRIUM, ())
-        minor = sympy.Matrix.hstack(*(vectors[min(j, c), max(j, c)] for c in ks)).det(method="berkowitz") \
-            if ks else sympy.Integer(0)
+        verdict, ks, minor = condition26_general(vectors, j, dyn.m, det, coords, ranges) if any_equilibrium \
+            else (NO_EQUILIBRIUM, (), sympy.Integer(0))
         k = ks[0] if ks else (j + 1) % dyn.m
-        rows.append((verdict, sweep_nonzero(lin, normalized(minor), j + 1, k + 1, n_points, robot.ranges)))
+        rows.append((verdict, sweep_nonzero(lin, minor, j + 1, k + 1, n_points, robot.ranges)))
     r = dyn.n - dyn.m
     return _stlc_entry(robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}",
                        rows, where, n_points)
@@ -286,11 +284,6 @@ def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
     }
 
 
-def _equilibria(lin, coords, ranges, det):
-    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq}).xreplace(lin.dynamics.parameters)
-    return equilibria(f0, coords, ranges, det)
-
-
 def _unavailable(why: str) -> dict:
     return {"available": False, "verdict": "inconclusive", "explanation": why}
 
@@ -302,18 +295,20 @@ def _accessibility(lin, robot) -> dict:
 
 
 def _structure(lin, robot):
-    """det (5) with the parameters' values, the coordinates and their ranges by symbol."""
+    """What the verdicts of a partition share: det (5) with the parameters' values, the
+    coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
-    return lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
+    det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
+    f0 = lin.f_tilde.xreplace({d: 0 for d in dyn.dq}).xreplace(dyn.parameters)
+    return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 
-def _stlc_input_change(robot, lin, psi, psi_shown, n_points) -> dict:
+def _stlc_input_change(robot, lin, psi, n_points, structure) -> dict:
     """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README)."""
     result = sweep_input_change(lin, psi, n_points, robot.ranges)
-    det, coords, ranges = _structure(lin, robot)
+    det, coords, ranges, _, any_equilibrium = structure
     verdict = input_change(psi.xreplace(lin.dynamics.parameters), det, coords, ranges,
-                           lambda: search_psi(lin, psi, robot.ranges)) if _equilibria(lin, coords, ranges, det)[1] \
-        else NO_EQUILIBRIUM
+                           lambda: search_psi(lin, psi, robot.ranges)) if any_equilibrium else NO_EQUILIBRIUM
     g = result.grid
     definite = 1.0 - g.fraction_singular - g.fraction_holds
     entry = {

@@ -18,7 +18,7 @@ from eectl.errors import BadInputError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normalized
-from eectl.verdicts import definite_witness, search_points
+from eectl.verdicts import search_points
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20
@@ -247,22 +247,13 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
 
 def sweep_nonzero(lin: Linearization, expr: sympy.Expr, j: int, k: int, n_points: int, ranges) -> GridResult:
     """Fractions of the grid where ``expr`` (a minor of the psi~_jk for n - m > 1) is nonzero and
-    where det (5) is zero, with the tolerances of `_PsiGrid`."""
-    params = lin.dynamics.parameters
-    det_expr, expr = lin.rank_det.xreplace(params), expr.xreplace(params)
-    coords, axes = grid_axes(lin, [det_expr, expr], n_points, ranges)
-    coord_ranges = tuple(tuple(ranges[lin.dynamics.q.index(c)]) for c in coords)
-    det, f = (_grid_function(e, tuple(coords), coord_ranges) for e in (det_expr, expr))
+    where the model is singular, with the tolerances of `_PsiGrid`."""
+    grid = _PsiGrid(lin, sympy.Matrix([[expr]]), n_points, ranges)
     holds = singular = 0
-    for chunk in _grid_chunks(axes):
-        dn = det.numerator(chunk)
-        bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * det.scale_num)
-        n, d = f.numerator(chunk), f.denominator(chunk)
-        bad = bad | ~np.isfinite(n) | ~np.isfinite(d) | (d == 0)
-        holds += int((~bad & (np.abs(n) > 1e-9 * f.scale_num)).sum())
+    for _, bad, zero, _ in grid.chunks():
         singular += int(bad.sum())
-    total = int(np.prod([len(a) for a in axes])) if axes else 1
-    return GridResult(j, k, holds / total, singular / total, total, tuple(str(c) for c in coords))
+        holds += int((np.logical_not(zero[(0, 0)]) & ~bad).sum())
+    return grid.result(j, k, holds, singular)
 
 
 @dataclass(frozen=True)
@@ -386,9 +377,21 @@ def search_psi(lin: Linearization, psi: sympy.Matrix, ranges):
         _, eig, indefinite = _indefinite(vals, bad, grid.m)
         indefinite_anywhere |= bool(indefinite.any())
         if witness is None:
-            point = definite_witness(eig, indefinite | bad, chunk)
+            point = _definite_point(eig, indefinite | bad, chunk)
             witness = None if point is None else tuple(_full_configuration(lin, grid.coords, point, ranges))
     return indefinite_anywhere, witness
+
+
+def _definite_point(eig: np.ndarray, excluded: np.ndarray, axes) -> tuple | None:
+    """A grid point where Psi is robustly definite (every eigenvalue of one sign, above 1e-6 of the
+    largest), from the eigenvalues ``eig`` (..., m), outside the mask ``excluded``."""
+    scale = np.abs(eig).max(axis=-1)
+    robust = (eig > 1e-6 * scale[..., None]).all(axis=-1) | (eig < -1e-6 * scale[..., None]).all(axis=-1)
+    robust &= ~excluded & (scale > 0)
+    if not robust.any():
+        return None
+    index = np.unravel_index(np.flatnonzero(robust)[0], robust.shape)
+    return tuple(float(axis[i]) for axis, i in zip(axes, index))
 
 
 def input_change_matrix(Psi: np.ndarray) -> np.ndarray:

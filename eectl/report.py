@@ -36,9 +36,9 @@ from eectl.schema import FIGURE_DATA
 #: The folder of the jinja2 template and its stylesheet.
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
 #: templates/ to eectl/templates), at the top of the repository in a checkout or an editable install.
-TEMPLATES = next((p for p in (Path(__file__).resolve().parent / "templates",
-                              Path(__file__).resolve().parent.parent / "templates") if (p / "report.html.j2").is_file()),
-                 Path(__file__).resolve().parent / "templates")
+_PACKAGE = Path(__file__).resolve().parent
+TEMPLATES = next((p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
+                 _PACKAGE / "templates")
 #: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
 FRAMES_PER_SIDE = 4
 ANALYSIS_GRID = 101

@@ -18,6 +18,7 @@ otherwise searched on a fixed grid that does not depend on ``--grid``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -26,7 +27,7 @@ import sympy
 
 from eectl.linearization import roots_in_range
 from eectl.numeric import lambdify
-from eectl.trigform import fourier, is_zero, normal_form, worth_factoring
+from eectl.trigform import NotTrigonometricPolynomial, fourier, is_zero, normal_form, worth_factoring
 
 HOLDS, GENERIC, PART, INCONCLUSIVE = "holds", "holds generically", "holds on part", "inconclusive"
 #: Verdicts from strongest to weakest.
@@ -53,24 +54,30 @@ def condition26(psi: sympy.Matrix, j: int, k: int, det: sympy.Expr, coords, rang
         return Verdict(INCONCLUSIVE, None, f"psi_{j + 1}{j + 1} and psi_{j + 1}{k + 1} are both identically "
                        "zero: (26) holds nowhere", exact)
     equation = zero_set(sympy.fraction(psi[j, k])[0], det, coords, ranges)
+    return _off(equation, f"psi_{j + 1}{j + 1} = 0 identically and psi_{j + 1}{k + 1} vanishes at no configuration "
+                "of the ranges where (5) holds", f"psi_{j + 1}{j + 1} = 0 identically; psi_{j + 1}{k + 1} vanishes "
+                "only where {}", exact)
+
+
+def _off(equation, holds_reason, generic_reason, method) -> Verdict:
+    """"holds" when there is no exceptional set, else "holds generically" off ``equation``
+    (``generic_reason`` names it at its "{}")."""
     if equation is None:
-        return Verdict(HOLDS, None, f"psi_{j + 1}{j + 1} = 0 identically and psi_{j + 1}{k + 1} vanishes at no "
-                       "configuration of the ranges where (5) holds", exact)
-    return Verdict(GENERIC, equation, f"psi_{j + 1}{j + 1} = 0 identically; psi_{j + 1}{k + 1} vanishes "
-                   f"only where {equation}", exact)
+        return Verdict(HOLDS, None, holds_reason, method)
+    return Verdict(GENERIC, equation, generic_reason.format(equation), method)
 
 
-def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, ranges) -> tuple[Verdict, tuple]:
+def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, ranges):
     """The generalized (26) for n - m = r > 1 with the index j (0-based): psi~_jj = 0 and the
     vectors psi~_jk (k != j) span R^r (README: the proof of Prop. 3 carries over, with the same
-    weights).  Returns the verdict and the k of the first r x r minor that is not identically
-    zero (or ())."""
+    weights).  Returns the verdict, the k of the first r x r minor that is not identically zero
+    (or ()) and that minor in normal form (or 0)."""
     exact = "exact: psi~_jj and the r x r minors of [psi~_jk, k != j] tested for identical zero in the Fourier ring"
     vec = lambda a, b: psi[min(a, b), max(a, b)]  # noqa: E731
     r = vec(j, j).rows
     if not all(is_zero(x) for x in vec(j, j)):
         return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} is not identically zero, so the condition can hold "
-                       "only on its zero set, a thin set", exact), ()
+                       "only on its zero set, a thin set", exact), (), sympy.Integer(0)
     others = [k for k in range(m) if k != j]
     minors = []
     for ks in combinations(others, r):
@@ -79,15 +86,13 @@ def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, rang
             minors.append((ks, minor))
     if not minors:
         return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} = 0 but the psi~_{j + 1}k, k != {j + 1}, never span "
-                       f"R^{r}: every {r} x {r} minor is identically zero", exact), ()
+                       f"R^{r}: every {r} x {r} minor is identically zero", exact), (), sympy.Integer(0)
     equations = [zero_set(sympy.fraction(minor)[0], det, coords, ranges) for _, minor in minors]
-    ks = minors[0][0]
-    if any(e is None for e in equations):
-        return Verdict(HOLDS, None, f"psi~_{j + 1}{j + 1} = 0 identically and the psi~_{j + 1}k span R^{r} at every "
-                       "configuration of the ranges where (5) holds", exact), ks
-    equation = " and ".join(equations)
-    return Verdict(GENERIC, equation, f"psi~_{j + 1}{j + 1} = 0 identically; the psi~_{j + 1}k span R^{r} except "
-                   f"where {equation}", exact), ks
+    equation = None if any(e is None for e in equations) else " and ".join(equations)
+    verdict = _off(equation, f"psi~_{j + 1}{j + 1} = 0 identically and the psi~_{j + 1}k span R^{r} at every "
+                   "configuration of the ranges where (5) holds", f"psi~_{j + 1}{j + 1} = 0 identically; the "
+                   f"psi~_{j + 1}k span R^{r} except where {{}}", exact)
+    return (verdict, *minors[0])
 
 
 def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
@@ -102,7 +107,7 @@ def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
     if not coords:
         return None
     factors = _factors(expr)
-    singular = _factors(det) if det.free_symbols else []
+    singular = _factors(det) if det.free_symbols else ()
     kept = [f for f in factors if f.free_symbols & set(coords) and not _never_zero(f, coords)
             and not any(_proportional(f, g) for g in singular) and _regular_roots(f, det, coords, ranges)]
     if not kept:
@@ -110,20 +115,21 @@ def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
     return f"{sympy.Mul(*kept)} = 0"
 
 
+@functools.lru_cache(maxsize=256)
 def _factors(expr):
     """Real factors of a trigonometric polynomial, written in sines and cosines of the coordinates
     (one factor, itself, when it is too large to factor)."""
     if not worth_factoring(expr):
-        return [expr]
+        return (expr,)
     _, factors = sympy.factor_list(sympy.expand_trig(expr))
-    return [f for f, _ in factors]
+    return tuple(f for f, _ in factors)
 
 
 def _never_zero(f, coords) -> bool:
     """|c_0| > sum |c_k| in the Fourier form of f: then f has no real zero."""
     try:
         form = fourier(f)
-    except Exception:  # noqa: BLE001 - outside the ring: not provably nonzero
+    except NotTrigonometricPolynomial:  # outside the ring: not provably nonzero
         return False
     constant, rest = form.as_independent(*coords, as_Add=True)
     if not constant.is_number or constant == 0:
@@ -150,8 +156,10 @@ def _regular_roots(f, det, coords, ranges) -> bool:
         return True
     q = free[0]
     found = roots_in_range(f, q, *ranges[q])
-    if found is None or not found:
-        return found is None
+    if found is None:
+        return True  # not a trigonometric polynomial in q: its roots are not known
+    if not found:
+        return False
     if det.free_symbols - {q}:
         return True
     value = lambdify([det], [q])
@@ -162,9 +170,8 @@ def _regular_roots(f, det, coords, ranges) -> bool:
 def input_change(psi: sympy.Matrix, det: sympy.Expr, coords, ranges, search) -> Verdict:
     """The verdict of (26) after a constant input change u = T v: Psi(q) indefinite.
 
-    ``search()`` gives (indefinite, definite) booleans over a fixed grid: whether Psi is indefinite
-    at some point and robustly definite (all eigenvalues of one sign, above 1e-6 of their scale)
-    at some point.
+    ``search()`` gives, over a fixed grid, whether Psi is indefinite at some point and a point
+    where it is robustly definite (all eigenvalues of one sign, above 1e-6 of their scale), or None.
     """
     m = psi.shape[0]
     if m == 2 and (is_zero(psi[0, 0]) or is_zero(psi[1, 1])):
@@ -173,9 +180,8 @@ def input_change(psi: sympy.Matrix, det: sympy.Expr, coords, ranges, search) -> 
             return Verdict(INCONCLUSIVE, None, "Psi has a zero diagonal entry and psi_12 = 0 identically: it is "
                            "semidefinite everywhere", exact)
         equation = zero_set(sympy.fraction(psi[0, 1])[0], det, coords, ranges)
-        if equation is None:
-            return Verdict(HOLDS, None, "det Psi = -psi_12^2 < 0 wherever (5) holds", exact)
-        return Verdict(GENERIC, equation, f"det Psi = -psi_12^2 < 0 except where {equation}", exact)
+        return _off(equation, "det Psi = -psi_12^2 < 0 wherever (5) holds",
+                    "det Psi = -psi_12^2 < 0 except where {}", exact)
     indefinite, definite = search()
     sampled = ("sampled: the eigenvalues of Psi on a fixed search grid (independent of --grid); "
                "indefinite and definite parts are open sets")
@@ -208,15 +214,3 @@ def equilibria(f0, coords, ranges, det) -> tuple[str, bool]:
 
 NO_EQUILIBRIUM = Verdict(INCONCLUSIVE, None, "no equilibrium: f~(q, 0) != 0 wherever (5) holds, so Prop. 3 "
                          "does not apply", "exact: f~(q, 0) has no zero off the singular set (its factors)")
-
-
-def definite_witness(eig: np.ndarray, excluded: np.ndarray, points) -> tuple | None:
-    """A grid point where Psi is robustly definite (every eigenvalue of one sign, above 1e-6 of the
-    largest), from the eigenvalues ``eig`` (..., m), outside the mask ``excluded``."""
-    scale = np.abs(eig).max(axis=-1)
-    robust = ((eig > 1e-6 * scale[..., None]).all(axis=-1) | (eig < -1e-6 * scale[..., None]).all(axis=-1))
-    robust &= ~excluded & (scale > 0)
-    if not robust.any():
-        return None
-    index = np.unravel_index(np.flatnonzero(robust)[0], robust.shape)
-    return tuple(float(axis[i]) for axis, i in zip(points, index))

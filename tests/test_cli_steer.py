@@ -155,6 +155,7 @@ def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "steer.json").read_text())
     assert len(doc["cycles"]) == 2 and doc["final_error"] <= 1e-9
-    coasts = [s for s in doc["segments"] if s["phase"] == 2 and s["u"] == [0.0, 0.0] and s["t1"] - s["t0"] > 8]
+    cycle_time = 8  # robots/ppr.toml's [steer]: a coast lasts longer than any piece of a cycle
+    coasts = [s for s in doc["segments"] if s["phase"] == 2 and s["u"] == [0.0, 0.0] and s["t1"] - s["t0"] > cycle_time]
     assert len(coasts) == 1
     assert doc["final_state"]["q"] == pytest.approx([0, 3, 0.3], abs=1e-9)

@@ -117,7 +117,11 @@ def test_accessibility_over_the_grid():
     prr = analyze(load_robot(FILES["prr"]), AnalysisOptions(grid=31, passive=("q1",)))
     a = prr["partitions"][0]["stlc"]["accessibility"]
     assert (a["generic_rank"], a["verdict"]) == (6, "accessible")
-    assert a["points"] > 0.99 * 31**2
+    # the fixed grid, not --grid: 64 x 64 over (q2, q3) (ACCESSIBILITY_POINTS = 4096), less the few
+    # points on the singular set
+    from eectl.accessibility import ACCESSIBILITY_POINTS
+
+    assert 0.99 * ACCESSIBILITY_POINTS < a["points"] <= ACCESSIBILITY_POINTS
 
 
 SLIDERS = ROOT / "tests" / "data" / "robots" / "sliders_pose.toml"

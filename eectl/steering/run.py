@@ -119,7 +119,23 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
     with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
-        _plan_each(candidates, models, start, options, tried, plans, failures)
+        for names, form in candidates:
+            if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
+                break  # a plan in a preferred form exists: less special forms are not tried
+            model = models[names]
+            _check_phase1_length(model, start, options)
+            problem = _singular(model, start.q, options.goal, names)
+            if problem is None:
+                try:
+                    plans[names] = _plan(model, start, options)
+                except UnreachableGoalError as error:
+                    problem = str(error)
+                except IntegrationError as error:
+                    problem = f"the reduced model could not be integrated along the plan ({error})"
+            tried.append({"passive": list(names), "form": form,
+                          "margin": plans[names][0].margin if names in plans else None, "problem": problem})
+            if problem:
+                failures.append((names, problem))
     if not plans:
         names, problem = failures[-1]
         error = SingularConfigurationError if "singular" in problem else UnreachableGoalError
@@ -152,27 +168,6 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
     doc = _document(robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
                     cycle_time, trajectory, error, {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s})
     return doc, _csv(robot, trajectory)
-
-
-def _plan_each(candidates, models, start, options, tried, plans, failures):
-    """Plan on each candidate partition in order of preference (filling tried, plans, failures)."""
-    for names, form in candidates:
-        if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
-            break  # a plan in a preferred form exists: less special forms are not tried
-        model = models[names]
-        _check_phase1_length(model, start, options)
-        problem = _singular(model, start.q, options.goal, names)
-        if problem is None:
-            try:
-                plans[names] = _plan(model, start, options)
-            except UnreachableGoalError as error:
-                problem = str(error)
-            except IntegrationError as error:
-                problem = f"the reduced model could not be integrated along the plan ({error})"
-        tried.append({"passive": list(names), "form": form,
-                      "margin": plans[names][0].margin if names in plans else None, "problem": problem})
-        if problem:
-            failures.append((names, problem))
 
 
 def _candidates(robot, analysis, options):
