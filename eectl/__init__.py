@@ -17,14 +17,12 @@ def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cach
     Bad input raises `eectl.errors.RobotFileError` or `BadInputError` (the CLI's exit 2), a
     failed computation `ComputationError` (exit 1).  Nothing is written but the cache entry.
     """
-    from eectl.errors import BadInputError
+    from eectl.errors import OptionError
     from eectl.pipeline import cached_analysis
-    from eectl.results import Analysis
 
     if isinstance(passive, str):
         passive = tuple(x.strip() for x in passive.split(",") if x.strip())
     if not isinstance(grid, int) or isinstance(grid, bool) or not 2 <= grid <= 100_000:
-        raise BadInputError(f"grid: {grid!r} is not an integer from 2 to 100000 (as --grid)")
-    doc = cached_analysis(path, grid=grid, passive=tuple(passive) if passive else None, symbolic=symbolic,
-                          use_cache=cache)
-    return Analysis.from_document(doc)
+        raise OptionError("grid", f"{grid!r} is not an integer from 2 to 100000")
+    return cached_analysis(path, grid=grid, passive=tuple(passive) if passive else None, symbolic=symbolic,
+                           use_cache=cache)

@@ -38,7 +38,7 @@ def deadline(seconds: float | None, step=lambda: "computing"):
 
     def expire(signum, frame):
         raise DeadlineExceeded(
-            f"the time limit of {seconds:g} s was reached (at: {step()}); raise it with --time-limit"
+            f"the time limit of {seconds:g} s was reached (at: {step()}); raise {{time_limit}}"
         )
 
     previous = signal.signal(signal.SIGALRM, expire)

@@ -18,7 +18,7 @@ import click
 
 from eectl import __version__
 from eectl.budget import DEFAULT_TIME_LIMIT, deadline
-from eectl.errors import BadInputError, EectlError
+from eectl.errors import BadInputError, EectlError, flag
 
 
 class _Progress:
@@ -55,7 +55,7 @@ class _Eectl(click.Group):
         except click.Abort:
             _fail("interrupted", 130)
         except EectlError as error:
-            _fail(str(error), error.exit_code)
+            _fail(error.render(flag), error.exit_code)
         except MemoryError:
             _fail("out of memory; try a smaller --grid, a larger --dt or fewer joints", 1)
         except Exception as error:
@@ -139,10 +139,11 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     _check_writable(out or Path("reports"))
     progress = _Progress()
     with deadline(time_limit, lambda: progress.step):
-        doc = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
-                              use_cache=not no_cache, progress=progress)
-    _write(out or Path("reports") / doc["robot"].lower(), {"analysis.json": dumps_json(doc)})
-    click.echo(dumps_json(doc).rstrip("\n") if as_json else analysis_summary(doc))
+        result = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
+                                 use_cache=not no_cache, progress=progress)
+    text = dumps_json(result.to_document())
+    _write(out or Path("reports") / result.robot.lower(), {"analysis.json": text})
+    click.echo(text.rstrip("\n") if as_json else analysis_summary(result))
 
 
 @main.command(short_help="Plan the two-phase reconfiguration and verify it on the full model.")
@@ -158,7 +159,7 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
 @common_options
-@click.option("--json", "as_json", is_flag=True, help="Print steer.json instead of a summary.")
+@click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of a summary.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model."""
     from eectl.files import dumps_json
@@ -168,10 +169,13 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     _check_writable(out or Path("reports"))
     progress = _Progress()
     with deadline(time_limit, lambda: progress.step):
-        doc, csv = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
+        result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
+    doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
-    _write(out or Path("reports") / doc["robot"].lower(), {"trajectory.csv": csv, "steer.json": dumps_json(doc)})
-    click.echo(dumps_json(doc).rstrip("\n") if as_json else steer_summary(doc))
+    _write(out or Path("reports") / result.robot.lower(),
+           {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)})
+    # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
+    click.echo(dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else steer_summary(result))
 
 
 @main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")
@@ -194,7 +198,7 @@ def report(robot, every, out, no_cache, time_limit):
         if isinstance(result, EectlError):
             if not every:
                 raise result
-            click.echo(f"eectl: error: {' '.join(str(result).split())}", err=True)
+            click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
             worst = max(worst, result.exit_code)
             continue
         folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from eectl.errors import BadInputError
+from eectl.errors import OptionError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import is_zero, normalized
@@ -155,8 +155,8 @@ def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
     free = set().union(*(sympy.sympify(e).free_symbols for e in exprs))
     coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
     if n_points ** len(coords) > MAX_GRID_POINTS:
-        raise BadInputError(
-            f"--grid: {n_points} points per coordinate over {len(coords)} coordinates is "
+        raise OptionError(
+            "grid", f"{n_points} points per coordinate over {len(coords)} coordinates is "
             f"{n_points ** len(coords):.3g} points, more than {MAX_GRID_POINTS:.0e}"
         )
     axes = [np.linspace(*ranges[i], n_points) for i, _ in coords]

@@ -2,7 +2,23 @@
 
 Bad input subclasses :class:`ValueError` and makes the CLI exit with status 2;
 a computation that cannot reach its goal makes it exit with status 1.
+
+A message names an option by a placeholder, ``{cycle_time}``: the front end says how it is
+spelt (``--cycle-time`` on the command line, ``cycle_time`` in Python), so that only the CLI
+speaks of flags.
 """
+
+import re
+
+#: The options a message may name, as ``{name}`` (see `EectlError.render`).
+OPTIONS = ("goal", "start", "start_velocity", "passive", "cycle_time", "max_accel", "phase1_gain", "dt",
+           "fastest", "grid", "time_limit", "out", "all")
+_PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
+
+
+def flag(option: str) -> str:
+    """An option as the command line spells it: ``cycle_time`` -> ``--cycle-time``."""
+    return "--" + option.replace("_", "-")
 
 
 class EectlError(Exception):
@@ -10,11 +26,35 @@ class EectlError(Exception):
 
     exit_code = 1
 
+    @property
+    def template(self) -> str:
+        """The message with its ``{option}`` placeholders."""
+        return super().__str__()
+
+    def render(self, spell=lambda name: name) -> str:
+        """The message, each ``{option}`` spelt by ``spell`` (the CLI: `flag`)."""
+        return _PLACEHOLDER.sub(lambda m: spell(m.group(1)), self.template)
+
+    def __str__(self) -> str:
+        return self.render()
+
 
 class BadInputError(EectlError, ValueError):
     """Input that eectl refuses before computing anything (exit status 2)."""
 
     exit_code = 2
+
+
+class OptionError(BadInputError):
+    """A value of an option (``option``, a name of `OPTIONS`) that is refused."""
+
+    def __init__(self, option: str, problem: str):
+        self.option = option
+        self.problem = problem
+        super().__init__(f"{{{option}}}: {problem}")
+
+    def __reduce__(self):
+        return type(self), (self.option, self.problem)
 
 
 class ExpressionError(BadInputError):

@@ -1,9 +1,9 @@
 """The report's figures (the equivalents of Figs. 3-7 and the controllability maps) as SVG text.
 
 matplotlib enters eectl here, through its object API only (``Figure`` with the
-Agg canvas, no pyplot state).  Every function takes plain data -- the
-``analysis.json`` / ``steer.json`` documents, the sampled trajectory as numpy
-arrays -- and returns the SVG text of one figure.  The output is deterministic:
+Agg canvas, no pyplot state).  Every function takes the typed results of
+`eectl.results` or numpy arrays (the sampled trajectory, the maps of `eectl.maps`)
+and returns the SVG text of one figure.  The output is deterministic:
 ``svg.hashsalt`` is fixed, no date is written, and element ids carry a
 per-figure prefix so that several figures can be inlined in one HTML page.
 
@@ -23,6 +23,8 @@ from matplotlib.colors import ListedColormap, TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+
+from eectl.results import SteerResult
 
 #: Fixed settings under which every figure is drawn (deterministic ids, real text).
 STYLE = {
@@ -81,19 +83,18 @@ def rectangle_corners(origin, sides):
     return np.array([[a1, a2], [a1 + d1, a2], [a1 + d1, a2 + d2], [a1, a2 + d2]])
 
 
-def rectangular_path(steer: dict, units: dict) -> str:
+def rectangular_path(steer: SteerResult, units: dict) -> str:
     """Fig. 3: the rectangular path of every cycle in the q_a plane, corners A-D."""
-    active = steer["active"]
-    index = [steer["coordinates"].index(x) for x in active]
-    origin = [steer["after_phase1"]["q"][i] for i in index]
+    active = steer.active
+    origin = [steer.after_phase1_q[steer.coordinates.index(x)] for x in active]
 
     def draw():
         fig, ((ax,),) = _new(5.0, 4.2)
-        for number, cycle in enumerate(steer["cycles"]):
-            corners = rectangle_corners(origin, [cycle["sides"][x] for x in active])
+        for number, cycle in enumerate(steer.cycles):
+            corners = rectangle_corners(origin, [cycle.sides[x] for x in active])
             closed = np.vstack([corners, corners[:1]])
             ax.plot(closed[:, 0], closed[:, 1], "-", lw=1.6, color=f"C{number % 10}",
-                    label=f"cycle {number + 1}: U = ({cycle['U'][0]:.4g}, {cycle['U'][1]:.4g})")
+                    label=f"cycle {number + 1}: U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})")
             for side in range(4):
                 start, end = closed[side], closed[side + 1]
                 ax.annotate("", xy=start + 0.55 * (end - start), xytext=start + 0.45 * (end - start),
@@ -118,20 +119,19 @@ def rectangular_path(steer: dict, units: dict) -> str:
 # ---------------------------------------------------------------------------- Fig. 4
 
 
-def velocity_change_curve(steer: dict, units: dict) -> str:
+def velocity_change_curve(steer: SteerResult, units: dict) -> str:
     """Fig. 4: change of q_b' after one cycle against U2 (U1 of the first cycle), U2* marked."""
-    curve = steer["velocity_change_curve"]
-    (b,), a2 = steer["passive"], steer["active"][1]
-    target = steer["cycles"][0]["velocity_change"]
+    curve = steer.velocity_curve
+    (b,), a2 = steer.passive, steer.active[1]
+    target = steer.cycles[0].velocity_change
 
     def draw():
         fig, ((ax,),) = _new(5.6, 3.6)
-        change = np.array(curve["velocity_change"], dtype=float)  # None (near the singular set) -> gap
-        ax.plot(curve["U2"], change, "-", color="C0", lw=1.6,
-                label=f"one cycle, U1 = {curve['U1']:.4g}")
+        change = np.array(curve.velocity_change, dtype=float)  # None (near the singular set) -> gap
+        ax.plot(curve.U2, change, "-", color="C0", lw=1.6, label=f"one cycle, U1 = {curve.U1:.4g}")
         ax.axhline(target, color="C3", ls="--", lw=1, label=f"required change {target:.4g}")
-        ax.plot([curve["U2_star"]], [target], "o", color="C3", ms=6)
-        ax.annotate(f"U2* = {curve['U2_star']:.4g}", (curve["U2_star"], target), xytext=(10, -14),
+        ax.plot([curve.U2_star], [target], "o", color="C3", ms=6)
+        ax.annotate(f"U2* = {curve.U2_star:.4g}", (curve.U2_star, target), xytext=(10, -14),
                     textcoords="offset points", color="C3")
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xlabel(label("U2", units[a2] and derivative_unit(units[a2], 2)))

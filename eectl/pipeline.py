@@ -1,4 +1,4 @@
-"""The shared, cached steps of the three commands.
+"""The shared, cached steps of the three commands, as typed results (`eectl.results`).
 
 A cache hit needs only the robot file's bytes: neither sympy nor numpy is
 imported on that path.
@@ -10,10 +10,11 @@ from __future__ import annotations
 from eectl import schema
 from eectl.cache import Cache
 from eectl.files import read_robot_bytes
+from eectl.results import Analysis, SteerResult
 
 
-def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=lambda m: None) -> dict:
-    """The ``analysis.json`` document for a robot file, from the cache when possible."""
+def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=lambda m: None) -> Analysis:
+    """The analysis of a robot file (its ``analysis.json``), from the cache when possible."""
     content = read_robot_bytes(path)
     options = {"grid": grid, "passive": list(passive) if passive else None, "symbolic": symbolic}
     cache = Cache(enabled=use_cache)
@@ -28,11 +29,11 @@ def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=l
         cache.put(key, doc)
     else:
         progress("analysis read from the cache")
-    return {**doc, "robot_file": str(path)}
+    return Analysis.from_document({**doc, "robot_file": str(path)})
 
 
-def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given):
-    """(steer.json document, trajectory.csv text) for a robot file, from the cache when possible.
+def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> SteerResult:
+    """The plan of a robot file (steer.json, trajectory.csv), from the cache when possible.
 
     The key is the file's content with the options as given (the file holds the
     defaults), so that a cache hit needs neither the robot nor sympy.
@@ -48,9 +49,11 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given):
         robot = load_robot(path)
         options = resolve_options(robot, **given)
         analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
-        doc, csv = run_steer(robot, analysis, options, progress)
-        entry = {"steer": doc, "trajectory_csv": csv}
+        doc, csv, timing = run_steer(robot, analysis, options, progress)
+        entry = {"steer": doc, "trajectory_csv": csv, "timing": timing}
         cache.put(key, entry)
     else:
         progress("plan read from the cache")
-    return {**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"]
+        entry["timing"] = {**entry["timing"], "cached": True}
+    return SteerResult.from_document({**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"],
+                                     entry["timing"])

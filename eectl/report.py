@@ -1,11 +1,9 @@
 """`eectl report`: a short technical note on one robot, as self-contained HTML and as PDF.
 
 jinja2 enters eectl here (autoescape, StrictUndefined), WeasyPrint too.  The
-page is built from the ``analysis.json`` and ``steer.json`` documents (from the
-cache when possible), the sampled trajectory, the controllability maps of
-`eectl.controllability.grid_maps`, the arm's link points of
-`eectl.dynamics.Dynamics.points` and the Reproduction section of
-`eectl.reproduction`.  Figures are inline SVG; nothing refers to the network.
+page only renders: the `Analysis` and `SteerResult` of the pipeline (from the cache when
+possible), the numbers of `eectl.maps` (controllability maps, arm frames) and the Reproduction
+section of `eectl.reproduction`.  Figures are inline SVG; nothing refers to the network.
 
 Determinism: no dates, no timings, no absolute paths enter the page; the PDF
 gets no creation or modification date (WeasyPrint writes them only when the
@@ -18,7 +16,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import json
 import re
 from dataclasses import dataclass
 from importlib.metadata import version
@@ -27,11 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from eectl import __version__
-from eectl.cache import Cache
-from eectl.errors import BadInputError, EectlError
+from eectl.errors import BadInputError, EectlError, OptionError
 from eectl.files import read_robot_bytes
+from eectl.maps import GRID, cached_figure_data
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.schema import FIGURE_DATA
+from eectl.results import Analysis, SteerResult
 
 #: The folder of the jinja2 template and its stylesheet.
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
@@ -39,9 +36,8 @@ from eectl.schema import FIGURE_DATA
 _PACKAGE = Path(__file__).resolve().parent
 TEMPLATES = next((p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
                  _PACKAGE / "templates")
-#: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
-FRAMES_PER_SIDE = 4
-ANALYSIS_GRID = 101
+#: The analysis grid of a report: the one of its maps.
+ANALYSIS_GRID = GRID
 
 
 @dataclass(frozen=True)
@@ -65,31 +61,27 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     analysis = cached_analysis(path, grid=ANALYSIS_GRID, passive=None, symbolic=False, use_cache=use_cache,
                                progress=progress)
     try:
-        steer, csv = cached_steer(path, use_cache=use_cache, progress=progress)
-        plan_error = None
+        steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress), None
     except EectlError as error:
-        if isinstance(error, BadInputError) and "--goal" not in str(error):
-            raise
-        steer, csv, plan_error = None, None, str(error)
-    # the documents as JSON gives them (lists, not tuples), whether fresh or from the cache
-    analysis = json.loads(dumps_json(analysis))
-    steer = None if steer is None else json.loads(dumps_json(steer))
+        if isinstance(error, BadInputError) and not (isinstance(error, OptionError) and error.option == "goal"):
+            raise  # a robot file without a goal still gets a report
+        steer, plan_error = None, str(error)
     progress("drawing the figures")
-    data = _cached_figure_data(path, analysis, steer, csv, use_cache)
+    data = cached_figure_data(path, analysis, steer, use_cache)
     from eectl.reproduction import paper_robot, reproduction
 
     paper = paper_robot(path)
     if paper:
         progress("reproduction of the paper's printed values")
     repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
-    html = render_html(analysis, steer, csv, data, repro, plan_error, read_robot_bytes(path), path.name)
+    html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name)
     progress("rendering the PDF")
-    files = {"analysis.json": dumps_json(analysis).encode(), "report.html": html.encode()}
+    files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
-        files["steer.json"] = dumps_json(steer).encode()
-        files["trajectory.csv"] = csv.encode()
+        files["steer.json"] = dumps_json(steer.to_document()).encode()
+        files["trajectory.csv"] = steer.trajectory_csv.encode()
     files["report.pdf"] = render_pdf(html)
-    return Report(analysis["robot"], files, plan_error)
+    return Report(analysis.robot, files, plan_error)
 
 
 def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None, time_limit=None):
@@ -164,18 +156,18 @@ def robot_files(path, every: bool) -> list[Path]:
     if not every:
         return [path]
     if not path.is_dir():
-        raise BadInputError(f"--all: {path} is not a folder")
+        raise OptionError("all", f"{path} is not a folder")
     found = sorted(path.glob("*.toml"))
     if not found:
-        raise BadInputError(f"--all: no *.toml robot files in {path}")
+        raise OptionError("all", f"no *.toml robot files in {path}")
     seen = {}
     for file in found:
         name = _declared_name(file)
         if name is None:
             continue  # a bad file: its own error comes with its report
         if name.lower() in seen:
-            raise BadInputError(
-                f"--all: {seen[name.lower()]} and {file} both name a robot '{name.lower()}' "
+            raise OptionError(
+                "all", f"{seen[name.lower()]} and {file} both name a robot '{name.lower()}' "
                 f"(case aside): their reports would share one folder; rename one"
             )
         seen[name.lower()] = file
@@ -193,120 +185,27 @@ def _declared_name(file: Path) -> str | None:
     return name if isinstance(name, str) else None
 
 
-# ---------------------------------------------------------------------------- numbers for the figures
-
-
-def trajectory_arrays(csv_text: str) -> dict:
-    """trajectory.csv as arrays by column name, shape (k,) each."""
-    lines = csv_text.strip().splitlines()
-    header = lines[0].split(",")
-    table = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
-    return {name: table[:, i] for i, name in enumerate(header)}
-
-
-def _cached_figure_data(path, analysis, steer, csv, use_cache):
-    content = read_robot_bytes(path)
-    digest = hashlib.sha256((csv or "").encode()).hexdigest()
-    cache = Cache(enabled=use_cache)
-    key = cache.key("report-figures", content, {"trajectory": digest, "grid": ANALYSIS_GRID})
-    data = cache.get(key, FIGURE_DATA)
-    if data is None:
-        data = figure_data(path, analysis, steer, csv)
-        cache.put(key, data)
-    return data
-
-
-def _nulls(values: np.ndarray) -> list:
-    """An array as nested lists, JSON null where it is not finite."""
-    return np.where(np.isfinite(values), values, None).tolist()
-
-
-def figure_data(path, analysis, steer, csv) -> dict:
-    """What the figures need beyond the documents, as plain JSON data.
-
-    ``units`` per coordinate; ``maps`` per partition (`grid_maps`, lists);
-    ``arm`` (frames of link points, the end-effector path and A'-E') when there is a plan.
-    """
-    import sympy
-
-    from eectl.controllability import grid_maps, psi_matrix
-    from eectl.dynamics import derive
-    from eectl.forms import classify
-    from eectl.linearization import linearize
-    from eectl.numeric import lambdify
-    from eectl.robot import load_robot
-
-    robot = load_robot(path)
-    dyn = derive(robot)
-    if robot.joints is not None:
-        units = {j.name: "m" if j.type == "prismatic" else "rad" for j in robot.joints}
-    else:
-        units = dict.fromkeys(robot.coordinates, "")
-    maps = {}
-    if dyn.n - dyn.m == 1:
-        for part in analysis["partitions"]:
-            if not part["admissible"]:
-                continue
-            lin = linearize(dyn, tuple(robot.coordinates.index(x) for x in part["passive"]))
-            g = grid_maps(lin, psi_matrix(lin, classify(lin).form), ANALYSIS_GRID, robot.ranges)
-            maps[",".join(part["passive"])] = {
-                "coordinates": list(g.coordinates),
-                "axes": [a.tolist() for a in g.axes],
-                "singular": g.singular.tolist(),
-                "holds": {f"{j},{k}": v.tolist() for (j, k), v in g.holds.items()},
-                "det_psi": None if g.det_psi is None else _nulls(g.det_psi),
-                "psi": {f"{j},{k}": _nulls(v) for (j, k), v in g.psi.items()},
-            }
-    data = {"units": units, "maps": maps, "arm": None, "unit_xy": "m" if robot.joints is not None else ""}
-    if steer is None:
-        return data
-    columns = trajectory_arrays(csv)
-    q = np.column_stack([columns[x] for x in robot.coordinates])
-    tip = lambdify([sympy.Matrix(dyn.p)], dyn.q)
-    path_xy = np.asarray(tip(*q.T)[0])[:, 0, :].T  # (k, 2)
-    t = columns["t"]
-    corners_t, frame_t = [], []
-    for cycle in steer["cycles"][:1]:  # Fig. 7 follows the first cycle, as in the paper
-        delta = cycle["duration"] / 4
-        corners_t = [cycle["t0"] + i * delta for i in range(5)]
-        frame_t = [cycle["t0"] + i * delta / FRAMES_PER_SIDE for i in range(4 * FRAMES_PER_SIDE + 1)]
-    index = lambda times: [int(np.argmin(np.abs(t - x))) for x in times]  # noqa: E731
-    frames = []
-    if dyn.points:
-        points = lambdify([sympy.Matrix([[sympy.sympify(x), sympy.sympify(y)] for x, y in dyn.points])], dyn.q)
-        for i in index(frame_t):
-            frames.append(np.asarray(points(*q[i])[0]).tolist())
-    window = (corners_t[0], corners_t[-1]) if corners_t else (float(t[0]), float(t[-1]))
-    keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
-    data["arm"] = {
-        "frames": frames,
-        "path": path_xy[keep].tolist(),
-        "corners": path_xy[index(corners_t)].tolist() if corners_t else [],
-    }
-    return data
-
-
 # ---------------------------------------------------------------------------- the figures
 
 
-def figures(analysis, steer, csv, data) -> dict:
+def figures(analysis: Analysis, steer: SteerResult | None, data) -> dict:
     """SVG text of every figure, by name (the names the template uses)."""
     from eectl import figures as fig
 
     units = data["units"]
     out = {"maps": {}}
-    for part in analysis["partitions"]:
-        key = ",".join(part["passive"])
+    for part in analysis.admissible:
+        key = ",".join(part.passive)
         maps = data["maps"].get(key)
-        if maps is None or not part.get("stlc", {}).get("available"):
+        stlc = part.stlc
+        if maps is None or not stlc.available:
             continue
-        stlc = part["stlc"]
         if maps["det_psi"] is not None:  # JSON null -> NaN where the model is singular
             maps = {**maps, "det_psi": np.array(maps["det_psi"], dtype=float)}
-        j, k = stlc["j"], stlc["k"]
+        j, k = stlc.j, stlc.k
         exceptional = None
-        if stlc.get("exceptional_set"):  # the zeros of psi_jk off the singular set
-            exceptional = (stlc["exceptional_set"], np.array(maps["psi"][f"{min(j, k)},{max(j, k)}"], dtype=float))
+        if stlc.exceptional_set:  # the zeros of psi_jk off the singular set
+            exceptional = (stlc.exceptional_set, np.array(maps["psi"][f"{min(j, k)},{max(j, k)}"], dtype=float))
         entry = {"condition26": fig.condition26_map(
             maps, j, k, units, f"(26) with j = {j}, k = {k}, q_b = {key}", exceptional)}
         if maps["det_psi"] is not None:
@@ -314,16 +213,16 @@ def figures(analysis, steer, csv, data) -> dict:
         out["maps"][key] = entry
     if steer is None:
         return out
-    columns = trajectory_arrays(csv)
-    names = steer["coordinates"]
+    columns = steer.trajectory()
+    names = steer.coordinates
     t = columns["t"]
     q = np.column_stack([columns[x] for x in names])
     F = np.column_stack([columns["Fx"], columns["Fy"]])
-    u = np.column_stack([columns[f"u{i + 1}"] for i in range(len(steer["active"]))])
-    T1 = steer["phase1_time"]
-    cycle_windows = [(c["t0"], c["t0"] + c["duration"]) for c in steer["cycles"]]
-    phase2 = (cycle_windows[0][0], cycle_windows[-1][1]) if cycle_windows else (T1, steer["total_time"])
-    if steer["cycles"]:
+    u = np.column_stack([columns[f"u{i + 1}"] for i in range(len(steer.active))])
+    T1 = steer.phase1_time
+    cycle_windows = [(c.t0, c.t0 + c.duration) for c in steer.cycles]
+    phase2 = (cycle_windows[0][0], cycle_windows[-1][1]) if cycle_windows else (T1, steer.total_time)
+    if steer.cycles:
         out["fig3"] = fig.rectangular_path(steer, units)
         out["fig4"] = fig.velocity_change_curve(steer, units)
     out["fig5"] = fig.joint_variables(t, q, names, units, phase2)
@@ -333,7 +232,7 @@ def figures(analysis, steer, csv, data) -> dict:
         out["fig7"] = fig.stroboscopic(arm["frames"], np.array(arm["path"]), np.array(arm["corners"]), data["unit_xy"])
         out["fig7_frames"] = len(arm["frames"])
     if T1 > 0:
-        out["phase1"] = fig.phase1(t, q, u, names, units, steer["active"], T1)
+        out["phase1"] = fig.phase1(t, q, u, names, units, steer.active, T1)
         out["whole"] = fig.whole_motion(t, q, names, units, T1)
     return out
 
@@ -387,8 +286,9 @@ def _environment():
     return env
 
 
-def render_html(analysis, steer, csv, data, repro, plan_error, robot_bytes: bytes, robot_name: str) -> str:
-    """The report page (one string, self-contained)."""
+def render_html(analysis: Analysis, steer: SteerResult | None, data, repro, plan_error, robot_bytes: bytes,
+                robot_name: str) -> str:
+    """The report page (one string, self-contained).  The template reads the documents."""
     env = _environment()
     from markupsafe import Markup
 
@@ -399,13 +299,14 @@ def render_html(analysis, steer, csv, data, repro, plan_error, robot_bytes: byte
         "eectl_version": __version__,
         "robot_file": robot_name,
         "sha256": hashlib.sha256(robot_bytes).hexdigest(),
-        "analysis_options": analysis["options"],
-        "steer_options": None if steer is None else {k: v for k, v in steer["options"].items()},
+        "analysis_options": analysis.to_document()["options"],
+        "steer_options": None if steer is None else steer.to_document()["options"],
         "reference_sha256": hashlib.sha256(reference_path().read_bytes()).hexdigest(),
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
-        a=analysis, s=steer, plan_error=plan_error, figures=figures(analysis, steer, csv, data),
+        a=analysis.to_document(), s=None if steer is None else steer.to_document(), plan_error=plan_error,
+        figures=figures(analysis, steer, data),
         repro=repro, css=css, footer=footer, units=data["units"],
     )
 

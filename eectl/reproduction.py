@@ -43,6 +43,7 @@ from eectl.dynamics import derive
 from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.pipeline import cached_analysis, cached_steer
+from eectl.results import SteerResult
 from eectl.errors import BadInputError
 from eectl.expressions import parse_expression
 from eectl.robot import load_robot
@@ -145,7 +146,7 @@ class _Sources:
         return cached_steer(self.path(name), use_cache=self.use_cache)
 
     def partition(self, name, qb):
-        return next(p for p in self.analysis(name)["partitions"] if p["passive"] == [qb])
+        return self.analysis(name).partition(qb)
 
     def get_dyn(self, key):
         cache = self.__dict__.setdefault("_dyn", {})
@@ -213,12 +214,12 @@ def _prr_a(B, q2, q3, l2):
 
 
 def _equation(partition):
-    """The singular-set function of a partition's rank_condition (``"expr = 0"``).
+    """The singular-set function of a partition's rank condition (``"expr = 0"``).
 
     The text comes from analysis.json (possibly from the cache): it is read by the
     robot-file grammar, never by sympify.
     """
-    return parse_expression(partition["rank_condition"]["equation"].removesuffix(" = 0"), SYMBOLS)
+    return parse_expression(partition.singular_set.removesuffix(" = 0"), SYMBOLS)
 
 
 def _printed_prr_c_numeric(src, entries):
@@ -242,12 +243,11 @@ def _from_printed_fg(src, entries):
 
 
 def _verdict_holds(partition, j, k, generic=True):
-    pair = next(p for p in partition["stlc"]["pairs"] if (p["j"], p["k"]) == (j, k))
-    return pair["verdict"] in (("holds", "holds generically") if generic else ("holds",))
+    return partition.stlc.pair(j, k).verdict in (("holds", "holds generically") if generic else ("holds",))
 
 
 def _reason(partition, rid):
-    return next(r["holds"] for r in partition["reasons"] if r["id"] == rid)
+    return partition.reason(rid).holds
 
 
 def _computations(src, entries):
@@ -268,7 +268,7 @@ def _computations(src, entries):
         "ppr.a3": (lambda: ppr_b()[2, 2], "B33 of the ppr.toml chain with symbolic m_i, d3, I3"),
         "ppr.a4": (lambda: sympy.cancel(ppr_b()[1, 2] / c3), "B23 / cos q3 of the same chain"),
         "ppr.c_in_range_JT": (
-            lambda: _reason(src.partition("ppr", "q2"), "case2") and all(x == ["0"] for x in src.analysis("ppr")["e"]["str"]),
+            lambda: _reason(src.partition("ppr", "q2"), "case2") and all(x == "0" for x in src.analysis("ppr").e),
             "analysis.json of ppr.toml: reason case2 (c in R(J^T)) and e = 0"),
         "ppr.alpha1": (lambda: _strip(_g(src, "ppr_explicit", "q2", 0), sympy.tan(q3)), f"g~1 / tan q3, q_b = q2, {expl}"),
         "ppr.beta1": (lambda: _strip(_g(src, "ppr_explicit", "q2", 1), 1 / c3), f"g~2 cos q3, q_b = q2, {expl}"),
@@ -293,13 +293,13 @@ def _computations(src, entries):
         "ppr.singular_set.eq20": (lambda: _equation(src.partition("ppr", "q2")), "analysis.json of ppr.toml, q_b = q2: rank_condition.equation"),
         "ppr.singular_set.eq21": (lambda: _equation(src.partition("ppr", "q1")), "analysis.json of ppr.toml, q_b = q1: rank_condition.equation"),
         "ppr.one_feedback_always_defined": (
-            lambda: not (set(src.partition("ppr", "q1")["rank_condition"]["solutions"]["q3"])
-                         & set(src.partition("ppr", "q2")["rank_condition"]["solutions"]["q3"])),
+            lambda: not (set(src.partition("ppr", "q1").rank_condition.solutions["q3"])
+                         & set(src.partition("ppr", "q2").rank_condition.solutions["q3"])),
             "analysis.json of ppr.toml: the singular q3 of q_b = q1 and of q_b = q2 are disjoint"),
-        "ppr.assumption1.qb=q1": (lambda: src.partition("ppr", "q1")["assumption1"], "analysis.json of ppr.toml, q_b = q1: assumption1"),
-        "ppr.caplygin.qb=q1": (lambda: src.partition("ppr", "q1")["form"] == "caplygin", "analysis.json of ppr.toml, q_b = q1: form"),
-        "ppr.assumption1.qb=q2": (lambda: src.partition("ppr", "q2")["assumption1"], "analysis.json of ppr.toml, q_b = q2: assumption1"),
-        "ppr.caplygin.qb=q2": (lambda: src.partition("ppr", "q2")["form"] == "caplygin", "analysis.json of ppr.toml, q_b = q2: form"),
+        "ppr.assumption1.qb=q1": (lambda: src.partition("ppr", "q1").assumption1, "analysis.json of ppr.toml, q_b = q1: assumption1"),
+        "ppr.caplygin.qb=q1": (lambda: src.partition("ppr", "q1").form == "caplygin", "analysis.json of ppr.toml, q_b = q1: form"),
+        "ppr.assumption1.qb=q2": (lambda: src.partition("ppr", "q2").assumption1, "analysis.json of ppr.toml, q_b = q2: assumption1"),
+        "ppr.caplygin.qb=q2": (lambda: src.partition("ppr", "q2").form == "caplygin", "analysis.json of ppr.toml, q_b = q2: form"),
         "ppr.4.2.cond1": (lambda: src.psi("ppr_explicit", "q2")[0, 1], f"psi_12 of (27), q_b = q2, {expl}"),
         "ppr.4.2.cond1.num": (lambda: src.psi("ppr", "q2")[0, 1], f"psi_12 of (27), q_b = q2, {num}"),
         "ppr.4.2.cond2": (lambda: sympy.diff(_g(src, "ppr_explicit", "q2", 0), q1), f"d g~1 / d q1, q_b = q2, {expl}"),
@@ -319,7 +319,7 @@ def _computations(src, entries):
            for i in range(1, 6)},
         "prr.eq15": (lambda: _reason(src.partition("prr", "q1"), "case1.15"), "analysis.json of prr.toml, q_b = q1: reason case1.15"),
         "prr.c_indep_dq1": (lambda: _reason(src.partition("prr", "q1"), "case1.c''=0"), "analysis.json of prr.toml, q_b = q1: reason case1.c''=0"),
-        "prr.assumption1.qb=q1": (lambda: src.partition("prr", "q1")["assumption1"], "analysis.json of prr.toml, q_b = q1: assumption1"),
+        "prr.assumption1.qb=q1": (lambda: src.partition("prr", "q1").assumption1, "analysis.json of prr.toml, q_b = q1: assumption1"),
         "prr.eq19.f": (lambda: src.lin("prr", "q1").f_tilde[0], "f~, q_b = q1, prr.toml"),
         "prr.eq19.f.from_printed_c": (
             lambda: linearize(replace(dyn("prr"), c=_printed_prr_c_numeric(src, entries)), (0,)).f_tilde[0],
@@ -327,7 +327,7 @@ def _computations(src, entries):
         "prr.eq19.g1": (lambda: _g(src, "prr", "q1", 0), "g~1, q_b = q1, prr.toml"),
         "prr.eq19.g2": (lambda: _g(src, "prr", "q1", 1), "g~2, q_b = q1, prr.toml"),
         "prr.singular_surface": (lambda: _equation(src.partition("prr", "q1")), "analysis.json of prr.toml, q_b = q1: rank_condition.equation"),
-        "prr.triangular.qb=q1": (lambda: src.partition("prr", "q1")["form"] == "triangular", "analysis.json of prr.toml, q_b = q1: form"),
+        "prr.triangular.qb=q1": (lambda: src.partition("prr", "q1").form == "triangular", "analysis.json of prr.toml, q_b = q1: form"),
         "prr.4.1.f": (lambda: src.lin("prr", "q1").f_tilde[0], "f~, q_b = q1, prr.toml"),
         "prr.4.1.g1": (lambda: _g(src, "prr", "q1", 0), "g~1, q_b = q1, prr.toml"),
         "prr.4.1.g2": (lambda: _g(src, "prr", "q1", 1), "g~2, q_b = q1, prr.toml"),
@@ -406,9 +406,9 @@ def _partition_rows(src, reference, robot):
                     rows.append(_partition_row(ref, field + suffix, value, source))
         partition = src.partition(robot, qb)
         for field, value, derived in [
-            ("assumption1", partition["assumption1"], ref["assumption1"]),
-            ("form", partition["form"], ref["form"].split()[0].lower()),
-            ("cond26_generic", partition["stlc"]["verdict"] in ("holds", "holds generically"), ref["cond26_generic"]),
+            ("assumption1", partition.assumption1, ref["assumption1"]),
+            ("form", partition.form, ref["form"].split()[0].lower()),
+            ("cond26_generic", partition.stlc.verdict in ("holds", "holds generically"), ref["cond26_generic"]),
         ]:
             rows.append({"robot": robot, "qb": qb, "qa": ref["qa"], "field": field, "reference": str(ref[field]),
                          "computed": str(value), "agrees": value == derived,
@@ -421,33 +421,26 @@ def _partition_row(ref, field, value, source):
             "computed": shown(value), "agrees": bool(same(parse(ref[field]), value)), "source": source}
 
 
-def _trajectory_columns(csv_text):
-    lines = csv_text.strip().splitlines()
-    header = lines[0].split(",")
-    data = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def sect61_values(steer: dict, csv_text: str) -> dict:
+def sect61_values(steer: SteerResult) -> dict:
     """U2*, U1*, the largest |change of q_b'| of Fig. 4 and qbar_b (change of q_b along BC and DA)."""
-    cycle = steer["cycles"][0]
-    delta = cycle["duration"] / 4
-    columns = _trajectory_columns(csv_text)
-    t, qb = columns["t"], columns[steer["passive"][0]]
+    cycle = steer.cycles[0]
+    delta = cycle.duration / 4
+    columns = steer.trajectory()
+    t, qb = columns["t"], columns[steer.passive[0]]
     at = lambda time: float(qb[int(np.argmin(np.abs(t - time)))])  # noqa: E731
-    t0 = cycle["t0"]
+    t0 = cycle.t0
     qbar = (at(t0 + 2 * delta) - at(t0 + delta)) + (at(t0 + 4 * delta) - at(t0 + 3 * delta))
     return {
-        "ppr.6.1.U2_star": cycle["U"][1],
-        "ppr.6.1.U1_star": cycle["U"][0],
-        "ppr.fig4.max_velocity_change": max(abs(x) for x in steer["velocity_change_curve"]["velocity_change"]),
+        "ppr.6.1.U2_star": cycle.U[1],
+        "ppr.6.1.U1_star": cycle.U[0],
+        "ppr.fig4.max_velocity_change": max(abs(x) for x in steer.velocity_curve.velocity_change),
         "ppr.6.1.qbar2": qbar,
     }
 
 
 def _sect61_rows(src, reference):
-    stated = sect61_values(*src.steer("ppr"))
-    variant = sect61_values(*src.steer("ppr_sect61_variant"))
+    stated = sect61_values(src.steer("ppr"))
+    variant = sect61_values(src.steer("ppr_sect61_variant"))
     rows = []
     for entry in reference["sect61"]:
         key = entry["id"]

@@ -30,6 +30,34 @@ def _thawed(value):
 
 
 @dataclass(frozen=True)
+class Accessibility:
+    """The accessibility rank condition at rest over a fixed grid (`eectl.accessibility`)."""
+
+    verdict: str  # "accessible", "accessible off a thin set", "not accessible" or "undecided"
+    generic_rank: int
+    state_dimension: int
+    fraction_full_rank: float
+    points: int
+
+    @classmethod
+    def from_document(cls, d) -> Accessibility | None:
+        if d is None:
+            return None
+        return cls(d["verdict"], d["generic_rank"], d["state_dimension"], d["fraction_full_rank"], d["points"])
+
+
+@dataclass(frozen=True)
+class Pair:
+    """Condition (26) for one pair (j, k) of inputs, decided from the structure of psi (Sect. 4)."""
+
+    j: int
+    k: int
+    verdict: str
+    exceptional_set: str | None
+    fraction_holds: float
+
+
+@dataclass(frozen=True)
 class ControllabilityTest:
     """Condition (26) (``stlc``) or its input-change version (``stlc_input_change``), Sect. 4."""
 
@@ -37,23 +65,77 @@ class ControllabilityTest:
     verdict: str  # "holds", "holds generically", "holds on part" or "inconclusive"
     exceptional_set: str | None  # the equation off which it holds ("holds generically")
     reason: str  # why: the verdict's reason, or why the test is not available
+    condition: str | None
     j: int | None
     k: int | None
     fraction_holds: float | None  # of the grid's points
     fraction_singular: float | None
+    grid_coordinates: tuple[str, ...]  # the coordinates the grid spans
+    grid_points: int | None
+    equilibria: str | None  # the set of equilibria the test covers
+    accessibility: Accessibility | None
+    accessibility_ranks: tuple[int, ...]  # at sample equilibria
+    T: tuple[tuple[float, ...], ...] | None  # the input change u = T v at sample_q (input change only)
+    sample_q: tuple[float, ...] | None
+    pairs: tuple[Pair, ...]  # every pair (j, k) tried, n - m = 1
+
+    def pair(self, j: int, k: int) -> Pair:
+        return next(p for p in self.pairs if (p.j, p.k) == (j, k))
 
     @classmethod
     def from_document(cls, d) -> ControllabilityTest:
+        grid = d.get("grid") or {}
         return cls(
             available=d["available"],
             verdict=d["verdict"],
             exceptional_set=d.get("exceptional_set"),
             reason=d.get("verdict_reason") or d.get("explanation", ""),
+            condition=d.get("condition"),
             j=d.get("j"),
             k=d.get("k"),
             fraction_holds=d.get("fraction_holds"),
             fraction_singular=d.get("fraction_singular"),
+            grid_coordinates=tuple(grid.get("coordinates", ())),
+            grid_points=grid.get("points"),
+            equilibria=d.get("equilibria"),
+            accessibility=Accessibility.from_document(d.get("accessibility")),
+            accessibility_ranks=tuple(r["rank"] for r in d.get("accessibility_rank", ())),
+            T=tuple(tuple(row) for row in d["T"]) if d.get("T") else None,
+            sample_q=tuple(d["sample_q"]) if d.get("sample_q") else None,
+            pairs=tuple(Pair(p["j"], p["k"], p["verdict"], p["exceptional_set"], p["fraction_holds"])
+                        for p in d.get("pairs", ())),
         )
+
+    @property
+    def summary(self) -> str:
+        """The verdict, with its exceptional set where there is one."""
+        if not self.available:
+            return "not available"
+        return self.verdict + (f" (except where {self.exceptional_set})" if self.exceptional_set else "")
+
+
+@dataclass(frozen=True)
+class RankCondition:
+    """Where the rank condition (5) fails: det of the q_a rows of the feedback (7)."""
+
+    determinant: str
+    equation: str | None  # None: det (5) never vanishes
+    everywhere: bool  # det (5) vanishes identically: the partition is not admissible
+    solutions: MappingProxyType  # coordinate -> its values in range where det (5) = 0 (one-angle sets)
+
+    @classmethod
+    def from_document(cls, d) -> RankCondition:
+        return cls(d["determinant"]["str"], d["equation"], d["everywhere"],
+                   MappingProxyType({q: tuple(v) for q, v in d["solutions"].items()}))
+
+
+@dataclass(frozen=True)
+class Reason:
+    """One condition behind a form (Sect. 3), by its id (``"assumption1"``, ``"case1.15"``, ...)."""
+
+    id: str
+    holds: bool
+    statement: str
 
 
 @dataclass(frozen=True)
@@ -64,16 +146,29 @@ class PartitionResult:
     passive: tuple[str, ...]
     active: tuple[str, ...]
     admissible: bool
-    singular_set: str | None  # the equation where (5) fails (None: never)
+    note: str | None  # why not admissible
+    rank_condition: RankCondition
+    assumption1: bool | None
+    assumption1_detail: str | None
     form: str | None  # "caplygin", "triangular" or "general"; None when not admissible
     form_summary: str | None
+    reasons: tuple[Reason, ...]  # the conditions behind the form
     f_tilde: tuple[str, ...]
     G_tilde: tuple[tuple[str, ...], ...]
+    psi: MappingProxyType | None  # "j,k" -> psi_jk of (26), n - m = 1
     stlc: ControllabilityTest | None
     stlc_input_change: ControllabilityTest | None
     brockett_holds: bool | None
     brockett: str | None
     document: MappingProxyType = field(repr=False, compare=False)
+
+    def reason(self, rid: str) -> Reason:
+        return next(r for r in self.reasons if r.id == rid)
+
+    @property
+    def singular_set(self) -> str | None:
+        """The equation where (5) fails (None: never)."""
+        return self.rank_condition.equation
 
     @classmethod
     def from_document(cls, d) -> PartitionResult:
@@ -82,11 +177,16 @@ class PartitionResult:
             passive=tuple(d["passive"]),
             active=tuple(d["active"]),
             admissible=ok,
-            singular_set=d["rank_condition"]["equation"],
+            note=d.get("note"),
+            rank_condition=RankCondition.from_document(d["rank_condition"]),
+            assumption1=d.get("assumption1"),
+            assumption1_detail=d.get("assumption1_detail"),
             form=d.get("form"),
             form_summary=d.get("form_summary"),
-            f_tilde=tuple(d.get("f_tilde", ())),
+            reasons=tuple(Reason(r["id"], r["holds"], r["statement"]) for r in d.get("reasons", ())),
+            f_tilde=tuple(x[0] if isinstance(x, list) else x for x in d.get("f_tilde", ())),
             G_tilde=tuple(tuple(row) for row in d.get("G_tilde", ())),
+            psi=MappingProxyType(dict(d["psi"])) if d.get("psi") is not None else None,
             stlc=ControllabilityTest.from_document(d["stlc"]) if ok else None,
             stlc_input_change=ControllabilityTest.from_document(d["stlc_input_change"]) if ok else None,
             brockett_holds=d["brockett"]["necessary_condition_holds"] if ok else None,
@@ -105,12 +205,19 @@ class Analysis:
     m: int
     coordinates: tuple[str, ...]
     plane: str
+    B: tuple[tuple[str, ...], ...]  # the entries of (3), as sympy prints them
+    c: tuple[str, ...]
+    e: tuple[str, ...]
+    J: tuple[tuple[str, ...], ...]
+    grid: int  # the options it was computed with
+    symbolic: bool
     partitions: tuple[PartitionResult, ...]
     document: MappingProxyType = field(repr=False, compare=False)
 
     @classmethod
     def from_document(cls, doc: dict) -> Analysis:
         """From an ``analysis.json`` document (no sympy, no numpy)."""
+        matrix = lambda key: tuple(tuple(row) for row in doc[key]["str"])  # noqa: E731
         return cls(
             robot=doc["robot"],
             title=doc["title"],
@@ -118,9 +225,20 @@ class Analysis:
             m=doc["m"],
             coordinates=tuple(doc["coordinates"]),
             plane=doc["plane"],
+            B=matrix("B"),
+            c=tuple(row[0] for row in doc["c"]["str"]),
+            e=tuple(row[0] for row in doc["e"]["str"]),
+            J=matrix("J"),
+            grid=doc["options"]["grid"],
+            symbolic=doc["options"]["symbolic"],
             partitions=tuple(PartitionResult.from_document(p) for p in doc["partitions"]),
             document=_frozen(doc),
         )
+
+    @property
+    def admissible(self) -> tuple[PartitionResult, ...]:
+        """The partitions where (5) holds somewhere: those the feedback (7) exists for."""
+        return tuple(p for p in self.partitions if p.admissible)
 
     def to_document(self) -> dict:
         """The ``analysis.json`` document this was read from, as plain dicts and lists."""
@@ -140,12 +258,114 @@ class Analysis:
         for p in self.partitions:
             cells = [", ".join(p.passive), p.form or "not admissible", p.singular_set or "never"]
             if p.admissible:
-                for test in (p.stlc, p.stlc_input_change):
-                    cells.append(test.verdict + (f" (except where {test.exceptional_set})" if test.exceptional_set
-                                                 else "") if test.available else "not available")
+                cells += [p.stlc.summary, p.stlc_input_change.summary]
                 cells.append("holds" if p.brockett_holds else "fails")
             rows.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in cells) + "</tr>")
         head = "".join(f"<th>{h}</th>" for h in ("q_b", "form", "(5) fails where", "(26)", "(26) after u = T v",
                                                   "Brockett"))
         return (f"<p><b>{html.escape(self.robot)}</b>: {html.escape(self.title)} (n = {self.n}, m = {self.m}, "
                 f"{html.escape(self.plane)} plane)</p><table><tr>{head}</tr>{''.join(rows)}</table>")
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """One rectangular cycle of phase 2 (Sect. 5): amplitudes U, and its effect on q_b and q_b'."""
+
+    t0: float
+    duration: float
+    U: tuple[float, ...]
+    position_change: float
+    velocity_change: float
+    sides: MappingProxyType  # active coordinate -> side length U (delta/2)^2 of the rectangle (Fig. 3)
+
+
+@dataclass(frozen=True)
+class VelocityCurve:
+    """Fig. 4: the change of q_b' after one cycle against U2, at the first cycle's U1 (None: a cycle
+    that passes near the singular set)."""
+
+    U1: float
+    U2: tuple[float, ...]
+    velocity_change: tuple[float | None, ...]
+    U2_star: float
+    omitted: str
+
+
+@dataclass(frozen=True)
+class SteerResult:
+    """The result of `eectl steer`: the plan, its verification on the full model (3) and the
+    sampled trajectory (``trajectory.csv``)."""
+
+    robot: str
+    coordinates: tuple[str, ...]
+    active: tuple[str, ...]
+    passive: tuple[str, ...]
+    form: str
+    choice_reason: str  # why this partition
+    options: MappingProxyType  # as resolved (start, goal, bounds, cycle time, dt)
+    start_q: tuple[float, ...]
+    start_qd: tuple[float, ...]
+    goal_q: tuple[float, ...]
+    phase1_time: float
+    total_time: float
+    after_phase1_q: tuple[float, ...]
+    cycles: tuple[Cycle, ...]
+    velocity_curve: VelocityCurve | None
+    final_q: tuple[float, ...]  # reached on the full model (3)
+    final_qd: tuple[float, ...]
+    final_error: float
+    max_force: float
+    trajectory_csv: str = field(repr=False)
+    timing: MappingProxyType | None = field(default=None, compare=False)  # seconds, not in steer.json
+    document: MappingProxyType = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_document(cls, doc: dict, trajectory_csv: str, timing=None) -> SteerResult:
+        """From a ``steer.json`` document and its ``trajectory.csv`` (no sympy, no numpy)."""
+        return cls(
+            robot=doc["robot"],
+            coordinates=tuple(doc["coordinates"]),
+            active=tuple(doc["active"]),
+            passive=tuple(doc["passive"]),
+            form=doc["form"],
+            choice_reason=doc["partition_choice"]["reason"],
+            options=_frozen(doc["options"]),
+            start_q=tuple(doc["start"]["q"]),
+            start_qd=tuple(doc["start"]["qd"]),
+            goal_q=tuple(doc["goal"]["q"]),
+            phase1_time=doc["phase1_time"],
+            total_time=doc["total_time"],
+            after_phase1_q=tuple(doc["after_phase1"]["q"]),
+            cycles=tuple(Cycle(c["t0"], c["duration"], tuple(c["U"]), c["position_change"], c["velocity_change"],
+                               MappingProxyType(dict(c["sides"]))) for c in doc["cycles"]),
+            velocity_curve=None if (v := doc["velocity_change_curve"]) is None else VelocityCurve(
+                v["U1"], tuple(v["U2"]), tuple(v["velocity_change"]), v["U2_star"], v["omitted"]),
+            final_q=tuple(doc["final_state"]["q"]),
+            final_qd=tuple(doc["final_state"]["qd"]),
+            final_error=doc["final_error"],
+            max_force=doc["max_force"],
+            trajectory_csv=trajectory_csv,
+            timing=None if timing is None else MappingProxyType(dict(timing)),
+            document=_frozen(doc),
+        )
+
+    def to_document(self) -> dict:
+        """The ``steer.json`` document, as plain dicts and lists."""
+        return _thawed(self.document)
+
+    def trajectory(self) -> dict:
+        """``trajectory.csv`` as numpy arrays by column name (t, q, dq names, u1.., Fx, Fy)."""
+        import numpy as np
+
+        lines = self.trajectory_csv.strip().splitlines()
+        table = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+        return {name: table[:, i] for i, name in enumerate(lines[0].split(","))}
+
+    def _repr_html_(self) -> str:
+        q = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
+        rows = [("q_b", ", ".join(self.passive)), ("form", self.form), ("phase 1", f"{self.phase1_time:.6g} s"),
+                ("cycles", str(len(self.cycles))), ("total time", f"{self.total_time:.6g} s"),
+                ("reached (full model)", q(self.final_q)), ("final error", f"{self.final_error:.3g}")]
+        body = "".join(f"<tr><th>{h}</th><td>{html.escape(v)}</td></tr>" for h, v in rows)
+        return (f"<p><b>{html.escape(self.robot)}</b>: {q(self.start_q)} to {q(self.goal_q)}</p>"
+                f"<table>{body}</table>")

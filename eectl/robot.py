@@ -29,7 +29,7 @@ import numpy
 import sympy
 
 from eectl.budget import MAX_JOINTS
-from eectl.errors import BadInputError, ExpressionError, RobotFileError
+from eectl.errors import ExpressionError, OptionError, RobotFileError
 from eectl.expressions import check_arguments, check_name, exact_number, parse_expression
 from eectl.files import read_robot_bytes
 
@@ -123,10 +123,10 @@ class Robot:
         return self.explicit.ranges
 
     def passive_indices(self, names) -> tuple[int, ...]:
-        """Indices of the passive coordinates named by --passive (or [steer].passive), sorted."""
+        """Indices of the passive coordinates named by the passive option (or [steer].passive), sorted."""
         if len(names) != self.n - self.m or len(set(names)) != len(names) or not set(names) <= set(self.coordinates):
-            raise BadInputError(
-                f"--passive: expected {self.n - self.m} distinct names among {', '.join(self.coordinates)}, "
+            raise OptionError(
+                "passive", f"expected {self.n - self.m} distinct names among {', '.join(self.coordinates)}, "
                 f"got {', '.join(names)}"
             )
         return tuple(sorted(self.coordinates.index(p) for p in names))

@@ -301,7 +301,6 @@ STEER = {
     "velocity_change_curve": AnyOf(Const(None), {
         "U1": NUMBER, "U2": NUMBERS, "velocity_change": List(OPTIONAL_NUMBER), "U2_star": NUMBER, "omitted": TEXT,
     }),
-    "timing": Map(NAME, Num(0)),
 }
 
 
@@ -333,10 +332,11 @@ def trajectory_header(coordinates, m: int) -> str:
 
 
 class SteerEntry:
-    """A cached plan: ``{"steer": steer.json, "trajectory_csv": text}``, the CSV's header matching the plan."""
+    """A cached plan: ``{"steer": steer.json, "trajectory_csv": text, "timing": seconds by step}``, the CSV's
+    header matching the plan."""
 
     def check(self, value, where):
-        validate(value, {"steer": STEER, "trajectory_csv": TrajectoryCsv()}, where)
+        validate(value, {"steer": STEER, "trajectory_csv": TrajectoryCsv(), "timing": Map(NAME, Num(0))}, where)
         doc = value["steer"]
         header = trajectory_header(doc["coordinates"], len(doc["active"]))
         if value["trajectory_csv"].split("\n", 1)[0] != header:

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from click.testing import CliRunner
@@ -422,11 +423,11 @@ def test_a_cached_equation_is_never_evaluated(tmp_path, monkeypatch):
     from eectl.reproduction import _equation
 
     monkeypatch.chdir(tmp_path)
-    planted = {"rank_condition": {"equation": "__import__('os').system('touch pwned') = 0"}}
+    planted = SimpleNamespace(singular_set="__import__('os').system('touch pwned') = 0")
     with pytest.raises(ExpressionError):
         _equation(planted)
     assert not (tmp_path / "pwned").exists()
-    assert str(_equation({"rank_condition": {"equation": "4*sin(q3) + sin(2*q2 + q3) = 0"}})) == \
+    assert str(_equation(SimpleNamespace(singular_set="4*sin(q3) + sin(2*q2 + q3) = 0"))) == \
         "4*sin(q3) + sin(2*q2 + q3)"
 
 
@@ -451,8 +452,9 @@ def test_an_entry_that_is_not_a_regular_file_is_a_miss_not_a_hang(tmp_path, kind
 def test_a_planted_plan_with_a_bad_trajectory_is_a_miss(tmp_path, monkeypatch):
     from eectl.pipeline import cached_steer
 
-    doc, csv = cached_steer(PPR)
-    good = json.loads(json.dumps({"steer": doc, "trajectory_csv": csv}))
+    first = cached_steer(PPR)
+    doc, csv = first.to_document(), first.trajectory_csv
+    good = json.loads(json.dumps({"steer": doc, "trajectory_csv": csv, "timing": dict(first.timing)}))
     _planted(os.environ["EECTL_CACHE_DIR"], "steer", PPR, {}, good)
     progress = []
     cached_steer(PPR, progress=progress.append)
@@ -461,6 +463,6 @@ def test_a_planted_plan_with_a_bad_trajectory_is_a_miss(tmp_path, monkeypatch):
     assert planted["trajectory_csv"] != csv
     _planted(os.environ["EECTL_CACHE_DIR"], "steer", PPR, {}, planted)
     progress = []
-    again, again_csv = cached_steer(PPR, progress=progress.append)
+    again_csv = cached_steer(PPR, progress=progress.append).trajectory_csv
     assert "plan read from the cache" not in progress
     assert again_csv == csv

@@ -10,7 +10,7 @@ from eectl.cli import main
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 SPEC_FIELDS = {"robot", "coordinates", "active", "passive", "form", "segments", "cycles", "phase1_time",
-               "total_time", "final_state", "final_error", "max_force", "timing"}
+               "total_time", "final_state", "final_error", "max_force"}
 
 
 def run(args, tmp_path):
@@ -33,7 +33,7 @@ def test_the_four_commands_of_the_issue(tmp_path, args):
     assert SPEC_FIELDS <= doc.keys()
     assert doc["final_error"] <= 1e-9
     assert set(doc["final_state"]) == {"q", "qd"}
-    assert set(doc["timing"]) >= {"plan_s", "verify_s"}
+    assert "timing" not in doc  # seconds stay out of the file (reproducible byte for byte)
     for seg in doc["segments"]:
         assert set(seg) == {"t0", "t1", "u", "phase"} and seg["phase"] in (1, 2) and len(seg["u"]) == 2
     assert doc["segments"][-1]["t1"] == pytest.approx(doc["total_time"])
@@ -101,15 +101,17 @@ def test_unreachable_goals_exit_1_with_the_reason_and_write_nothing(tmp_path, ar
     assert not out.exists()
 
 
-def test_same_input_same_document_apart_from_timing(tmp_path):
-    first, out1 = run([ROBOTS / "ppr.toml", "--no-cache"], tmp_path / "a")
-    second, out2 = run([ROBOTS / "ppr.toml"], tmp_path / "b")  # from the cache: byte-identical
+def test_same_input_same_files_byte_for_byte_and_the_timing_on_stdout(tmp_path):
+    first, out1 = run([ROBOTS / "ppr.toml", "--no-cache", "--json"], tmp_path / "a")
+    second, out2 = run([ROBOTS / "ppr.toml", "--json"], tmp_path / "b")  # from the cache
     third, out3 = run([ROBOTS / "ppr.toml", "--no-cache"], tmp_path / "c")
-    assert (out1 / "steer.json").read_bytes() == (out2 / "steer.json").read_bytes()
-    a, c = (json.loads((o / "steer.json").read_text()) for o in (out1, out3))
-    a.pop("timing"), c.pop("timing")
-    assert a == c
-    assert (out1 / "trajectory.csv").read_bytes() == (out3 / "trajectory.csv").read_bytes()
+    for name in ("steer.json", "trajectory.csv"):
+        assert (out1 / name).read_bytes() == (out2 / name).read_bytes() == (out3 / name).read_bytes()
+    fresh, cached = json.loads(first.stdout), json.loads(second.stdout)
+    assert fresh["timing"]["plan_s"] > 0 and set(fresh["timing"]) == {"model_s", "plan_s", "verify_s"}
+    assert cached["timing"] == {**fresh["timing"], "cached": True}  # the seconds it took when computed
+    assert {k: v for k, v in fresh.items() if k != "timing"} == json.loads((out1 / "steer.json").read_text())
+    assert "verification" in third.stdout
 
 
 def test_a_cached_plan_needs_neither_sympy_nor_numpy(tmp_path):

@@ -8,7 +8,7 @@ import pytest
 
 from eectl import figures
 from eectl.pipeline import cached_steer
-from eectl.report import figure_data, trajectory_arrays
+from eectl.maps import figure_data
 
 ROOT = Path(__file__).resolve().parent.parent
 PPR = ROOT / "robots" / "ppr.toml"
@@ -19,13 +19,13 @@ def ppr(tmp_path_factory):
     """steer.json, trajectory and figure data of the Sect. 6.1 task, and of a plan with a phase 1."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
-        steer, csv = cached_steer(PPR)
-        with_phase1, csv1 = cached_steer(PPR, start=(0.3, 0.5, 0.2), start_velocity=(0.0, 0.05, 0.0))
+        steer = cached_steer(PPR)
+        with_phase1 = cached_steer(PPR, start=(0.3, 0.5, 0.2), start_velocity=(0.0, 0.05, 0.0))
         from eectl.pipeline import cached_analysis
 
         analysis = cached_analysis(PPR, grid=101, passive=None, symbolic=False)
-        data = figure_data(PPR, analysis, steer, csv)
-    return {"steer": steer, "csv": csv, "phase1": (with_phase1, csv1), "data": data}
+        data = figure_data(PPR, analysis, steer)
+    return {"steer": steer, "phase1": with_phase1, "data": data}
 
 
 def _texts(svg):
@@ -34,12 +34,12 @@ def _texts(svg):
 
 def _every_figure(ppr):
     steer, data, units = ppr["steer"], ppr["data"], ppr["data"]["units"]
-    columns = trajectory_arrays(ppr["csv"])
-    names = steer["coordinates"]
+    columns = steer.trajectory()
+    names = steer.coordinates
     t, q = columns["t"], np.column_stack([columns[x] for x in names])
     F = np.column_stack([columns["Fx"], columns["Fy"]])
-    s1, csv1 = ppr["phase1"]
-    c1 = trajectory_arrays(csv1)
+    s1 = ppr["phase1"]
+    c1 = s1.trajectory()
     q1, u1 = np.column_stack([c1[x] for x in names]), np.column_stack([c1["u1"], c1["u2"]])
     maps = data["maps"]["q2"]
     arm = data["arm"]
@@ -52,9 +52,9 @@ def _every_figure(ppr):
                  ["x [m]", "y [m]", "A'", "E'"]),
         "fig7-explicit": (lambda: figures.stroboscopic([], np.array(arm["path"]), np.array(arm["corners"]), ""),
                           ["x (units of the robot file)", "explicit model"]),
-        "phase1": (lambda: figures.phase1(c1["t"], q1, u1, names, units, s1["active"], s1["phase1_time"]),
+        "phase1": (lambda: figures.phase1(c1["t"], q1, u1, names, units, s1.active, s1.phase1_time),
                    ["Phase 1", "time t [s]", "u1", "q_a"]),
-        "whole": (lambda: figures.whole_motion(c1["t"], q1, names, units, s1["phase1_time"]),
+        "whole": (lambda: figures.whole_motion(c1["t"], q1, names, units, s1.phase1_time),
                   ["whole motion", "q2 [m]"]),
         "map26": (lambda: figures.condition26_map(maps, 1, 2, units, "(26) q_b = q2"), ["q3 [rad]", "holds", "singular"]),
         "detpsi": (lambda: figures.det_psi_map(maps, units, "det Psi q_b = q2"), ["q3 [rad]", "det Ψ"]),
@@ -75,8 +75,7 @@ def test_figure_renders_deterministically_with_labels(ppr, name):
 
 
 def test_phase1_task_has_a_phase1(ppr):
-    steer, _ = ppr["phase1"]
-    assert steer["phase1_time"] > 0
+    assert ppr["phase1"].phase1_time > 0
 
 
 def test_maps_of_a_two_dimensional_grid(tmp_path, monkeypatch):
@@ -85,15 +84,15 @@ def test_maps_of_a_two_dimensional_grid(tmp_path, monkeypatch):
 
     prr = ROOT / "robots" / "prr.toml"
     analysis = cached_analysis(prr, grid=101, passive=None, symbolic=False)
-    data = figure_data(prr, analysis, None, None)
+    data = figure_data(prr, analysis, None)
     maps = data["maps"]["q1"]
     assert maps["coordinates"] == ["q2", "q3"] and np.array(maps["singular"]).shape == (101, 101)
     # the fraction where (26) holds is the one analysis.json reports
-    stlc = analysis["partitions"][0]["stlc"]
-    assert np.mean(maps["holds"][f"{stlc['j']},{stlc['k']}"]) == pytest.approx(stlc["fraction_holds"])
+    stlc = analysis.partition("q1").stlc
+    assert np.mean(maps["holds"][f"{stlc.j},{stlc.k}"]) == pytest.approx(stlc.fraction_holds)
     det = np.array(maps["det_psi"], dtype=float)
     svg = figures.det_psi_map({**maps, "det_psi": det}, data["units"], "det Psi")
     assert "<image" in svg and "q2 [rad]" in _texts(svg)
     assert len(svg) < 200_000  # an embedded raster, not 10^4 vector cells
-    svg = figures.condition26_map(maps, stlc["j"], stlc["k"], data["units"], "(26)")
+    svg = figures.condition26_map(maps, stlc.j, stlc.k, data["units"], "(26)")
     assert "<image" in svg and "fails" in _texts(svg)

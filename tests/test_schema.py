@@ -19,14 +19,14 @@ TEST_ROBOTS = ROOT / "tests" / "data" / "robots"
 
 @pytest.fixture(scope="module")
 def ppr_analysis():
-    return json.loads(json.dumps(cached_analysis(ROBOTS / "ppr.toml", grid=11, passive=None, symbolic=False,
-                                                 use_cache=False)))
+    return cached_analysis(ROBOTS / "ppr.toml", grid=11, passive=None, symbolic=False,
+                           use_cache=False).to_document()
 
 
 @pytest.fixture(scope="module")
 def ppr_steer():
-    doc, csv = cached_steer(ROBOTS / "ppr.toml", use_cache=False)
-    return {"steer": json.loads(json.dumps(doc)), "trajectory_csv": csv}
+    result = cached_steer(ROBOTS / "ppr.toml", use_cache=False)
+    return {"steer": result.to_document(), "trajectory_csv": result.trajectory_csv, "timing": dict(result.timing)}
 
 
 # Every kind of robot the project ships or tests: chains, explicit, n - m = 2, gravity.
@@ -34,8 +34,8 @@ def ppr_steer():
                                   TEST_ROBOTS / "pprr.toml", TEST_ROBOTS / "rrr_vertical.toml"],
                          ids=lambda p: p.name)
 def test_fresh_analyses_validate(path):
-    doc = cached_analysis(path, grid=11, passive=None, symbolic=False, use_cache=False)
-    schema.validate(json.loads(json.dumps(doc)), schema.AnalysisDocument())
+    doc = cached_analysis(path, grid=11, passive=None, symbolic=False, use_cache=False).to_document()
+    schema.validate(doc, schema.AnalysisDocument())
 
 
 def test_fresh_ppr_documents_validate(ppr_analysis, ppr_steer):

@@ -96,9 +96,9 @@ def test_cycle_quadratures_agree_with_an_independent_integration(dynamics, name,
 
 
 def _verified(path, **given):
-    doc, csv = cached_steer(path, use_cache=False, **given)
-    assert doc["final_error"] <= 1e-9
-    return doc, csv
+    result = cached_steer(path, use_cache=False, **given)
+    assert result.final_error <= 1e-9
+    return result.to_document(), result.trajectory_csv
 
 
 def test_sect_61_task_on_the_stated_robot():

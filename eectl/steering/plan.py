@@ -111,7 +111,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
             return amplitudes
     raise UnreachableGoalError(
         f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {max_cycles} cycles of {4 * delta:g} s "
-        f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer --cycle-time or larger --max-accel"
+        f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer {{cycle_time}} or larger {{max_accel}}"
     )
 
 
@@ -320,7 +320,7 @@ def _check_shooting_budget():
         raise UnreachableGoalError(
             f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: in the general form (8)-(9) every cycle is "
             "solved by least squares on the integrated reduced model, and no cycle count and start tried reached the "
-            "goal; try --passive with a triangular or Caplygin partition, a longer --cycle-time or larger --max-accel")
+            "goal; try {passive} with a triangular or Caplygin partition, a longer {cycle_time} or larger {max_accel}")
 
 
 def _solve_shooting(model, state, delta, U_max, target):

@@ -10,8 +10,9 @@ import numpy as np
 from eectl import __version__
 from eectl.budget import MAX_SAMPLES
 from eectl.dynamics import derive
-from eectl.errors import BadInputError, ComputationError, SingularConfigurationError, UnreachableGoalError
+from eectl.errors import ComputationError, OptionError, SingularConfigurationError, UnreachableGoalError
 from eectl.linearization import linearize
+from eectl.results import Analysis
 from eectl.robot import Robot
 from eectl.simulation import simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
@@ -48,7 +49,7 @@ class SteerOptions:
 def resolve_options(robot: Robot, **given) -> SteerOptions:
     """Command-line values over the file's [steer] table over the defaults; checks lengths.
 
-    A --start given without --start-velocity starts at rest: the file's
+    A start given without a start velocity starts at rest: the file's
     start_velocity belongs to the file's start.
     """
     n, m, d = robot.n, robot.m, robot.steer
@@ -61,7 +62,7 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
         given = {**given, "start_velocity": (0.0,) * n}  # the file's start velocity goes with its start
     goal = pick("goal", None)
     if goal is None:
-        raise BadInputError("--goal: no goal given, and the robot file has no [steer].goal")
+        raise OptionError("goal", "no goal given, and the robot file has no [steer].goal")
     max_accel = pick("max_accel", (1.0,) * m)
     options = SteerOptions(
         start=tuple(pick("start", (0.0,) * n)),
@@ -76,28 +77,29 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     )
     for name, length in [("start", n), ("start_velocity", n), ("goal", n), ("max_accel", m), ("phase1_gain", m)]:
         value = getattr(options, name)
-        flag = f"--{name.replace('_', '-')}"
         if len(value) != length:
-            raise BadInputError(f"{flag}: expected {length} values, got {len(value)}")
+            raise OptionError(name, f"expected {length} values, got {len(value)}")
         if not all(np.isfinite(value)) or max(abs(x) for x in value) > LIMITS[name][1]:
-            raise BadInputError(f"{flag}: values must be finite, at most {LIMITS[name][1]:g} in size")
+            raise OptionError(name, f"values must be finite, at most {LIMITS[name][1]:g} in size")
     for name in ("max_accel", "phase1_gain"):
         if min(getattr(options, name)) < LIMITS[name][0]:
-            raise BadInputError(f"--{name.replace('_', '-')}: values must be at least {LIMITS[name][0]:g}")
+            raise OptionError(name, f"values must be at least {LIMITS[name][0]:g}")
     for name in ("cycle_time", "dt"):
         lo, hi = LIMITS[name]
         if not lo <= getattr(options, name) <= hi:
-            raise BadInputError(f"--{name.replace('_', '-')}: must lie in [{lo:g}, {hi:g}] s")
+            raise OptionError(name, f"must lie in [{lo:g}, {hi:g}] s")
     if options.cycle_time / options.dt > MAX_SAMPLES:
-        raise BadInputError(f"--cycle-time / --dt: one cycle would take {options.cycle_time / options.dt:.3g} samples "
-                            f"(at most {MAX_SAMPLES:,} in all); use a larger --dt")
+        raise OptionError("dt", f"one cycle of {{cycle_time}} would take {options.cycle_time / options.dt:.3g} samples "
+                                f"(at most {MAX_SAMPLES:,} in all); use a larger {{dt}}")
     if options.passive is not None:
         robot.passive_indices(options.passive)
     return options
 
 
-def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lambda message: None):
-    """Plan and verify; return (the steer.json document, the trajectory.csv text)."""
+def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message: None):
+    """Plan and verify; return (the steer.json document, the trajectory.csv text, seconds by step).
+
+    The timings stay out of steer.json, so that the same task gives the same document."""
     n, m = robot.n, robot.m
     if n - m != 1 or m != 2:
         raise ComputationError(
@@ -124,35 +126,29 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
                 break  # a plan in a preferred form exists: less special forms are not tried
             model = models[names]
             _check_phase1_length(model, start, options)
-            problem = _singular(model, start.q, options.goal, names)
+            problem = _singular(model, start.q, options.goal)
             if problem is None:
                 try:
                     plans[names] = _plan(model, start, options)
                 except UnreachableGoalError as error:
-                    problem = str(error)
+                    problem = error
                 except IntegrationError as error:
-                    problem = f"the reduced model could not be integrated along the plan ({error})"
+                    problem = UnreachableGoalError(f"the reduced model could not be integrated along the plan ({error})")
             tried.append({"passive": list(names), "form": form,
-                          "margin": plans[names][0].margin if names in plans else None, "problem": problem})
+                          "margin": plans[names][0].margin if names in plans else None,
+                          "problem": None if problem is None else str(problem)})
             if problem:
                 failures.append((names, problem))
     if not plans:
-        names, problem = failures[-1]
-        error = SingularConfigurationError if "singular" in problem else UnreachableGoalError
-        by_problem = {}  # one reason, the partitions it stops
-        for x, p in failures:
-            by_problem.setdefault(p, []).append(f"({', '.join(x)})")
-        raise error(f"q_b = ({', '.join(names)}): {problem}" if len(failures) == 1 else
-                    "no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}"
-                                                                for p, xs in by_problem.items()))
+        raise _no_plan(failures)
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[dict(candidates)[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     model = models[chosen]
     plan_s = time.perf_counter() - t_plan
 
     if the_plan.total_time / options.dt > MAX_SAMPLES:
-        raise BadInputError(f"--dt: the plan lasts {the_plan.total_time:.6g} s, {the_plan.total_time / options.dt:.3g} "
-                            f"samples at --dt {options.dt:g} (at most {MAX_SAMPLES:,}); use a larger --dt")
+        raise OptionError("dt", f"the plan lasts {the_plan.total_time:.6g} s, {the_plan.total_time / options.dt:.3g} "
+                                f"samples at {{dt}} {options.dt:g} (at most {MAX_SAMPLES:,}); use a larger {{dt}}")
     progress("verifying the plan on the full model (3)")
     t_verify = time.perf_counter()
     trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt)
@@ -166,19 +162,19 @@ def run_steer(robot: Robot, analysis: dict, options: SteerOptions, progress=lamb
             f"{np.linalg.norm(np.concatenate([the_plan.predicted.q - goal, the_plan.predicted.dq])):.3g}"
         )
     doc = _document(robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
-                    cycle_time, trajectory, error, {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s})
-    return doc, _csv(robot, trajectory)
+                    cycle_time, trajectory, error)
+    return doc, _csv(robot, trajectory), {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
 
 
 def _candidates(robot, analysis, options):
     """(passive names, form) of the admissible partitions to try, preferred forms first."""
-    parts = [p for p in analysis["partitions"] if p["admissible"]]
+    parts = list(analysis.admissible)
     if options.passive is not None:
-        parts = [p for p in parts if sorted(p["passive"]) == sorted(options.passive)]
+        parts = [p for p in parts if sorted(p.passive) == sorted(options.passive)]
         if not parts:
             raise ComputationError(f"q_b = ({', '.join(options.passive)}): the rank condition (5) fails everywhere")
-    parts.sort(key=lambda p: FORM_PREFERENCE[p["form"]])
-    return [(tuple(p["passive"]), p["form"]) for p in parts]
+    parts.sort(key=lambda p: FORM_PREFERENCE[p.form])
+    return [(p.passive, p.form) for p in parts]
 
 
 def _check_phase1_length(model, start, options):
@@ -187,21 +183,35 @@ def _check_phase1_length(model, start, options):
     pieces = phase1_pieces(start.q[a], start.dq[a], np.array(options.goal, float)[a], options.phase1_gain)
     T1 = pieces[-1][1] if pieces else 0.0
     if T1 / options.dt > MAX_SAMPLES:
-        raise BadInputError(f"--phase1-gain: phase 1 would last {T1:.3g} s, {T1 / options.dt:.3g} samples at --dt "
-                            f"{options.dt:g} (at most {MAX_SAMPLES:,}); use larger gains or a larger --dt")
+        raise OptionError("phase1_gain", f"phase 1 would last {T1:.3g} s, {T1 / options.dt:.3g} samples at {{dt}} "
+                                         f"{options.dt:g} (at most {MAX_SAMPLES:,}); use larger gains or a larger {{dt}}")
 
 
-def _singular(model, q0, goal, names):
+def _no_plan(failures) -> ComputationError:
+    """The error when no partition gives a plan: the last one's type, each reason once with the
+    partitions it stops."""
+    names, last = failures[-1]
+    if len(failures) == 1:
+        return type(last)(f"q_b = ({', '.join(names)}): {last.template}")
+    by_problem = {}
+    for x, p in failures:
+        by_problem.setdefault(p.template, []).append(f"({', '.join(x)})")
+    return type(last)("no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}"
+                                                                for p, xs in by_problem.items()))
+
+
+def _singular(model, q0, goal) -> SingularConfigurationError | None:
     for label, q in (("start", q0), ("goal", np.array(goal, float))):
         value = float(abs(model.det(q)))
         if value <= SINGULAR_TOL:
-            return (f"the {label} q = {np.round(q, 6).tolist()} is on the singular set of (5) for this "
-                    f"partition (normalized |det| = {value:.2g}): the feedback (7) is undefined there")
+            return SingularConfigurationError(
+                f"the {label} q = {np.round(q, 6).tolist()} is on the singular set of (5) for this "
+                f"partition (normalized |det| = {value:.2g}): the feedback (7) is undefined there")
     return None
 
 
 def _plan(model, start, options):
-    """The plan, and the cycle time it uses (with --fastest, the shortest cycle time
+    """The plan, and the cycle time it uses (with ``fastest``, the shortest cycle time
     whose plan needs no more cycles, at most two, than the first feasible one)."""
     def attempt(T, max_cycles=12):
         return plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles=max_cycles)
@@ -235,7 +245,7 @@ def _plan(model, start, options):
     return best, hi
 
 
-def _document(robot, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error, timing):
+def _document(robot, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error):
     names = robot.coordinates
     a = [names[i] for i in model.active]
     chosen_reason = (
@@ -267,7 +277,6 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
         "max_force": trajectory.max_force,
         "min_normalized_det": trajectory.min_det,
         "velocity_change_curve": _velocity_curve(model, the_plan, cycle_time, options.max_accel),
-        "timing": timing,
     }
 
 

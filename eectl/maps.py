@@ -1,0 +1,104 @@
+"""The numbers behind the report's figures, beyond the result documents: the controllability
+maps over the configuration grid, and the arm's link points and end-effector path along the plan.
+
+A stage of its own between the analysis and the report (cached like them, keyed on the robot
+file, the grid and the trajectory), so that the report only renders.  It reads the form of each
+partition from the `Analysis` instead of deciding it again; the maps need the linearization's
+numeric functions, which analysis.json cannot hold, so it derives the model once more.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from eectl.cache import Cache
+from eectl.files import read_robot_bytes
+from eectl.results import Analysis, SteerResult
+from eectl.schema import FIGURE_DATA
+
+#: Points per coordinate of the maps (the report's analysis grid).
+GRID = 101
+#: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
+FRAMES_PER_SIDE = 4
+
+
+def cached_figure_data(path, analysis: Analysis, steer: SteerResult | None, use_cache=True) -> dict:
+    """`figure_data`, from the cache when possible."""
+    content = read_robot_bytes(path)
+    digest = hashlib.sha256((steer.trajectory_csv if steer else "").encode()).hexdigest()
+    cache = Cache(enabled=use_cache)
+    key = cache.key("report-figures", content, {"trajectory": digest, "grid": GRID})
+    data = cache.get(key, FIGURE_DATA)
+    if data is None:
+        data = figure_data(path, analysis, steer)
+        cache.put(key, data)
+    return data
+
+
+def _nulls(values: np.ndarray) -> list:
+    """An array as nested lists, JSON null where it is not finite."""
+    return np.where(np.isfinite(values), values, None).tolist()
+
+
+def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
+    """What the figures need beyond the results, as plain JSON data.
+
+    ``units`` per coordinate; ``maps`` per partition (`grid_maps`, lists);
+    ``arm`` (frames of link points, the end-effector path and A'-E') when there is a plan.
+    """
+    import sympy
+
+    from eectl.controllability import grid_maps, psi_matrix
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.numeric import lambdify
+    from eectl.robot import load_robot
+
+    robot = load_robot(path)
+    dyn = derive(robot)
+    if robot.joints is not None:
+        units = {j.name: "m" if j.type == "prismatic" else "rad" for j in robot.joints}
+    else:
+        units = dict.fromkeys(robot.coordinates, "")
+    maps = {}
+    if dyn.n - dyn.m == 1:
+        for part in analysis.admissible:
+            lin = linearize(dyn, tuple(robot.coordinates.index(x) for x in part.passive))
+            g = grid_maps(lin, psi_matrix(lin, part.form), GRID, robot.ranges)
+            maps[",".join(part.passive)] = {
+                "coordinates": list(g.coordinates),
+                "axes": [a.tolist() for a in g.axes],
+                "singular": g.singular.tolist(),
+                "holds": {f"{j},{k}": v.tolist() for (j, k), v in g.holds.items()},
+                "det_psi": None if g.det_psi is None else _nulls(g.det_psi),
+                "psi": {f"{j},{k}": _nulls(v) for (j, k), v in g.psi.items()},
+            }
+    data = {"units": units, "maps": maps, "arm": None, "unit_xy": "m" if robot.joints is not None else ""}
+    if steer is None:
+        return data
+    columns = steer.trajectory()
+    q = np.column_stack([columns[x] for x in robot.coordinates])
+    tip = lambdify([sympy.Matrix(dyn.p)], dyn.q)
+    path_xy = np.asarray(tip(*q.T)[0])[:, 0, :].T  # (k, 2)
+    t = columns["t"]
+    corners_t, frame_t = [], []
+    for cycle in steer.cycles[:1]:  # Fig. 7 follows the first cycle, as in the paper
+        delta = cycle.duration / 4
+        corners_t = [cycle.t0 + i * delta for i in range(5)]
+        frame_t = [cycle.t0 + i * delta / FRAMES_PER_SIDE for i in range(4 * FRAMES_PER_SIDE + 1)]
+    index = lambda times: [int(np.argmin(np.abs(t - x))) for x in times]  # noqa: E731
+    frames = []
+    if dyn.points:
+        points = lambdify([sympy.Matrix([[sympy.sympify(x), sympy.sympify(y)] for x, y in dyn.points])], dyn.q)
+        for i in index(frame_t):
+            frames.append(np.asarray(points(*q[i])[0]).tolist())
+    window = (corners_t[0], corners_t[-1]) if corners_t else (float(t[0]), float(t[-1]))
+    keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    data["arm"] = {
+        "frames": frames,
+        "path": path_xy[keep].tolist(),
+        "corners": path_xy[index(corners_t)].tolist() if corners_t else [],
+    }
+    return data
