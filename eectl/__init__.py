@@ -1,28 +1,207 @@
 """eectl: redundant robots under end-effector commands (De Luca, Mattone, Oriolo).
 
-From Python (a notebook)::
+The command line's three steps as functions, for scripts and notebooks.  Each returns an
+immutable result of `eectl.results` and shares the cache with ``eectl analyze|steer|report``.
 
-    import eectl
-    a = eectl.analyze("robots/ppr.toml")      # cached like `eectl analyze`
-    a.partition("q2").form                     # 'caplygin'
-    a.partition("q2").stlc.verdict             # 'holds'
+Examples
+--------
+>>> import eectl
+>>> a = eectl.analyze("robots/ppr.toml", grid=21)
+>>> a.partition("q2").form
+'caplygin'
+>>> a.partition("q2").stlc.verdict
+'holds'
+>>> a.partition("q2").singular_set
+'cos(q3) = 0'
 """
 
 __version__ = "0.1.0"
 
+__all__ = ["load_robot", "analyze", "steer", "report"]
+
+
+def load_robot(path):
+    """Read and validate a robot file (the format of ``robot-format.md``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file (TOML).
+
+    Returns
+    -------
+    eectl.robot.Robot
+        Its coordinates, links or explicit model, parameters and ``[steer]`` defaults.
+
+    Raises
+    ------
+    eectl.errors.RobotFileError
+        The file breaks the format; the message names the file and the key (the CLI's exit 2).
+
+    Examples
+    --------
+    >>> r = eectl.load_robot("robots/prr.toml")
+    >>> r.coordinates, r.n, r.m
+    (('q1', 'q2', 'q3'), 3, 2)
+    """
+    from eectl.robot import load_robot as load
+
+    return load(path)
+
 
 def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cache: bool = True):
-    """`eectl analyze` as a function: the typed `eectl.results.Analysis` of a robot file.
+    """`eectl analyze` as a function: dynamics, feedback (7), forms, STLC and Brockett.
 
-    Bad input raises `eectl.errors.RobotFileError` or `BadInputError` (the CLI's exit 2), a
-    failed computation `ComputationError` (exit 1).  Nothing is written but the cache entry.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file.
+    grid : int, default 101
+        Grid points per coordinate for the fractions and maps of the controllability tests
+        (the verdicts do not depend on it).
+    passive : str or sequence of str, optional
+        The passive coordinates q_b (``"q2"`` or ``["q2"]``); default: every choice.
+    symbolic : bool, default False
+        Keep the ``[parameters]`` as symbols in the printed expressions.
+    cache : bool, default True
+        Read and fill the cache shared with the command line.
+
+    Returns
+    -------
+    eectl.results.Analysis
+
+    Raises
+    ------
+    eectl.errors.BadInputError
+        A bad robot file or option (the CLI's exit 2).
+    eectl.errors.ComputationError
+        A failed computation (the CLI's exit 1).
+
+    Examples
+    --------
+    >>> prr = eectl.analyze("robots/prr.toml", grid=21, passive="q1")
+    >>> p = prr.partition("q1")
+    >>> p.form, p.stlc.verdict, p.stlc_input_change.verdict
+    ('triangular', 'inconclusive', 'holds on part')
     """
     from eectl.errors import OptionError
     from eectl.pipeline import cached_analysis
 
-    if isinstance(passive, str):
-        passive = tuple(x.strip() for x in passive.split(",") if x.strip())
     if not isinstance(grid, int) or isinstance(grid, bool) or not 2 <= grid <= 100_000:
         raise OptionError("grid", f"{grid!r} is not an integer from 2 to 100000")
-    return cached_analysis(path, grid=grid, passive=tuple(passive) if passive else None, symbolic=symbolic,
+    return cached_analysis(path, grid=grid, passive=_names("passive", passive), symbolic=bool(symbolic),
                            use_cache=cache)
+
+
+def steer(path, *, goal=None, start=None, start_velocity=None, passive=None, cycle_time=None, max_accel=None,
+          phase1_gain=None, dt=None, fastest: bool = False, cache: bool = True):
+    """`eectl steer` as a function: plan the two-phase reconfiguration (Sect. 5) and verify it on
+    the full model (3).  Options left out come from the file's ``[steer]`` table.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file.
+    goal, start, start_velocity : sequence of float, optional
+        q at the goal (reached at rest), q and q' at the start, in the order of the coordinates.
+    passive : str or sequence of str, optional
+        The passive coordinates q_b; default: chosen (preferred form, then distance from (5)).
+    cycle_time : float, optional
+        T2 = 4 delta of one rectangular cycle (default 8 s).
+    max_accel, phase1_gain : sequence of float, optional
+        Bounds on the cycle amplitudes |U_i| and on |u_i| in phase 1.
+    dt : float, optional
+        Sampling step of the trajectory (default 0.01 s).
+    fastest : bool, default False
+        Use the shortest cycle time for which the task is feasible.
+    cache : bool, default True
+        Read and fill the cache shared with the command line.
+
+    Returns
+    -------
+    eectl.results.SteerResult
+        The plan, its verification, and the trajectory (``.trajectory()`` as arrays).
+
+    Raises
+    ------
+    eectl.errors.OptionError
+        A bad option, named (``goal``, ``cycle_time``, ...).
+    eectl.errors.ComputationError
+        No plan (``UnreachableGoalError``, ``SingularConfigurationError``), or one that misses.
+
+    Examples
+    --------
+    >>> s = eectl.steer("robots/ppr.toml")            # Sect. 6.1, from the file's [steer] table
+    >>> s.passive, len(s.cycles), round(s.cycles[0].U[1], 4)
+    (('q2',), 1, -0.6589)
+    >>> s.final_error < 1e-9
+    True
+    """
+    from eectl.pipeline import cached_steer
+
+    given = {"goal": goal, "start": start, "start_velocity": start_velocity, "max_accel": max_accel,
+             "phase1_gain": phase1_gain}
+    given = {name: _numbers(name, value) for name, value in given.items()}
+    given.update(cycle_time=_number("cycle_time", cycle_time), dt=_number("dt", dt),
+                 passive=_names("passive", passive), fastest=bool(fastest))
+    return cached_steer(path, use_cache=cache, **given)
+
+
+def report(path, *, out=None, cache: bool = True):
+    """`eectl report` as a function: the HTML and PDF report of a robot file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file.
+    out : str or os.PathLike, optional
+        A folder to write the files into (together, atomically); default: nothing is written.
+    cache : bool, default True
+        Read and fill the cache shared with the command line.
+
+    Returns
+    -------
+    eectl.report.Report
+        ``files`` (name -> bytes: report.html, report.pdf, analysis.json, steer.json,
+        trajectory.csv) and ``plan_error`` (why there is no plan, or None).
+    """
+    from eectl.report import build_report
+
+    result = build_report(path, use_cache=cache)
+    if out is not None:
+        from eectl.files import write_set
+
+        write_set(out, result.files)
+    return result
+
+
+def _names(option, value):
+    if value is None:
+        return None
+    names = tuple(x.strip() for x in value.split(",")) if isinstance(value, str) else tuple(value)
+    if not names or not all(isinstance(x, str) and x for x in names):
+        from eectl.errors import OptionError
+
+        raise OptionError(option, f"expected coordinate names, got {value!r}")
+    return names
+
+
+def _number(option, value):
+    return None if value is None else _numbers(option, [value])[0]
+
+
+def _numbers(option, values):
+    """A sequence of finite numbers of at most 1e6 in size, as the CLI accepts them."""
+    import math
+
+    from eectl.errors import OptionError
+
+    if values is None:
+        return None
+    try:
+        numbers = tuple(float(x) for x in values)
+    except (TypeError, ValueError):
+        raise OptionError(option, f"expected numbers, got {values!r}") from None
+    if not all(math.isfinite(x) and abs(x) <= 1e6 for x in numbers):
+        raise OptionError(option, "values must be finite numbers of at most 1e6 in size")
+    return numbers

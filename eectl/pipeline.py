@@ -40,6 +40,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> S
     """
     content = read_robot_bytes(path)
     cache = Cache(enabled=use_cache)
+    given = {k: v for k, v in given.items() if v is not None and v is not False}  # as left out
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(given.items())})
     entry = cache.get(key, schema.SteerEntry())
     if entry is None:

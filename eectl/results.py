@@ -1,8 +1,23 @@
-"""Typed, immutable views of the result documents, for Python and notebooks (issue 11).
+"""Typed, immutable results of the pipeline: the one place that knows the JSON layout (issue 11).
 
-``Analysis.from_document(doc)`` reads an ``analysis.json`` document (as `eectl.analyze`
-returns it, from the cache or not) without sympy; ``to_document()`` gives it back unchanged.
-A notebook shows an Analysis as a table (``_repr_html_``).
+``Analysis.from_document(doc)`` reads an ``analysis.json`` document, ``SteerResult.from_document``
+a ``steer.json`` with its ``trajectory.csv``, without sympy or numpy (a cache hit stays fast);
+``to_document()`` gives the document back unchanged.  Every consumer -- the text summaries,
+steer's choice of partitions, the figures, the report, the reproduction -- reads these.
+A notebook shows an Analysis or a SteerResult as a table (``_repr_html_``).
+
+Examples
+--------
+>>> a = eectl.analyze("robots/ppr.toml", grid=21)
+>>> [p.passive for p in a.admissible]
+[('q1',), ('q2',), ('q3',)]
+>>> q3 = a.partition("q3")
+>>> q3.form, q3.brockett_holds
+('general', False)
+>>> a.partition("q2").G_tilde
+(('5*tan(q3)/3', '-2/(9*cos(q3))'),)
+>>> Analysis.from_document(a.to_document()) == a
+True
 """
 
 from __future__ import annotations

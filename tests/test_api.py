@@ -1,0 +1,65 @@
+"""The Python API: the doctests of the public modules and the README's session "From Python" run here."""
+
+import doctest
+import re
+from pathlib import Path
+
+import pytest
+
+import eectl
+import eectl.results
+from eectl.errors import OptionError, UnreachableGoalError
+
+ROOT = Path(__file__).resolve().parents[1]
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+
+
+@pytest.mark.parametrize("module", [eectl, eectl.results], ids=lambda m: m.__name__)
+def test_the_doctests_of_the_public_modules(module, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the examples name robots/ as a user in a checkout would
+    failed, tried = doctest.testmod(module, optionflags=FLAGS, extraglobs={"eectl": eectl})
+    assert tried >= 3 and failed == 0
+
+
+def test_the_readme_session_from_python(monkeypatch, tmp_path):
+    """The README's "From Python" section is a doctest session: every line of it is run and checked."""
+    monkeypatch.chdir(ROOT)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = re.search(r"^## From Python\n(.*?)(?=^## )", readme, re.S | re.M).group(1)
+    session = "\n".join(re.findall(r"```pycon\n(.*?)```", section, re.S))
+    test = doctest.DocTestParser().get_doctest(session, {"OUT": str(tmp_path / "report")}, "README", "README.md", 0)
+    assert len(test.examples) >= 8
+    runner = doctest.DocTestRunner(optionflags=FLAGS)
+    runner.run(test)
+    assert runner.failures == 0
+    assert (tmp_path / "report" / "report.html").is_file()
+
+
+def test_options_are_named_as_python_spells_them():
+    with pytest.raises(OptionError, match=r"^cycle_time: must lie in") as caught:
+        eectl.steer(ROOT / "robots" / "ppr.toml", cycle_time=1e9, cache=False)
+    assert caught.value.option == "cycle_time"
+    with pytest.raises(OptionError, match=r"^goal: expected numbers"):
+        eectl.steer(ROOT / "robots" / "ppr.toml", goal="0,0,0")
+    with pytest.raises(OptionError, match=r"^goal: expected 3 values, got 2"):
+        eectl.steer(ROOT / "robots" / "ppr.toml", goal=(0, 0))
+    with pytest.raises(OptionError, match=r"^passive: expected 1 distinct names"):
+        eectl.analyze(ROOT / "robots" / "ppr.toml", passive=("q1", "q2"))
+    # the hint names the options the same way; the CLI spells them as flags (tests/test_cli_steer.py)
+    with pytest.raises(UnreachableGoalError, match=r"try a longer cycle_time or larger max_accel"):
+        eectl.steer(ROOT / "robots" / "ppr.toml", goal=(0.0, 3.0, 0.0), max_accel=(0.01, 0.01), cache=False)
+
+
+def test_steer_shares_the_cache_of_the_command_line(tmp_path):
+    from click.testing import CliRunner
+
+    from eectl.cli import main
+
+    result = CliRunner().invoke(main, ["steer", str(ROOT / "robots" / "ppr.toml"), "--goal", "0,0.1,0",
+                                       "--start", "0,0.3,0", "--out", str(tmp_path / "out")])
+    assert result.exit_code == 0, result.output
+    s = eectl.steer(ROOT / "robots" / "ppr.toml", goal=[0, 0.1, 0], start=[0, 0.3, 0])
+    assert s.timing["cached"] is True  # the same cache entry
+    assert s.to_document() == __import__("json").loads((tmp_path / "out" / "steer.json").read_text())
+    t = s.trajectory()
+    assert t["t"][-1] == pytest.approx(s.total_time) and t["q2"][-1] == pytest.approx(0.1, abs=1e-9)
