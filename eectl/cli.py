@@ -1,4 +1,4 @@
-"""The command line: a thin shell over the library (``eectl analyze|steer|report``).
+"""The command line: a thin shell over the library (``eectl analyze|steer|report|export-urdf``).
 
 Every failure is one line on stderr, ``eectl: error: ...``, with exit status
 2 (bad input or usage) or 1 (a computation that failed), never a traceback;
@@ -202,6 +202,27 @@ def report(robot, every, out, no_cache, time_limit):
         click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
     if worst:
         sys.exit(worst)
+
+
+@main.command("export-urdf", short_help="Write a robot file's chain as URDF.")
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), metavar="FILE",
+              help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).")
+def export_urdf(robot_file, out):
+    """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters]."""
+    from eectl.robot import load_robot
+    from eectl.urdf import write_urdf
+
+    robot = load_robot(robot_file)
+    text = write_urdf(robot)
+    if str(out) == "-":
+        click.echo(text, nl=False)
+        return
+    target = out or Path(f"{robot.name.lower()}.urdf")
+    if target.is_dir():
+        target = target / f"{robot.name.lower()}.urdf"
+    _write(target.parent, {target.name: text})
+    click.echo(str(target))
 
 
 def _check_writable(folder: Path) -> None:

@@ -183,7 +183,8 @@ def load_robot(path) -> Robot:
     Parameters
     ----------
     path : str or os.PathLike
-        A TOML file in the format of ``robot-format.md``.
+        A TOML file in the format of ``robot-format.md``, or a ``.urdf`` file
+        (see `eectl.urdf`), read as the table it maps to.
 
     Returns
     -------
@@ -248,7 +249,8 @@ def load_robot(path) -> Robot:
 
 def read_toml(path) -> dict:
     """The TOML table of a robot file, read as `load_robot` reads it (regular file, size, UTF-8,
-    byte order mark, nesting); RobotFileError otherwise.  Nothing is validated beyond TOML."""
+    byte order mark, nesting; a ``.urdf`` file mapped by `eectl.urdf`); RobotFileError otherwise.
+    Nothing is validated beyond TOML."""
     file = _File(str(path))
     return file.parse(file.read())
 
@@ -274,6 +276,10 @@ class _File:
         return read_robot_bytes(self.path)
 
     def parse(self, raw: bytes) -> dict:
+        if self.path.lower().endswith(".urdf"):  # a planar chain in URDF, mapped to the same table
+            from eectl.urdf import urdf_table
+
+            return urdf_table(raw, self.path)
         raw = raw.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark, as some editors write
         if not raw.strip():
             raise self.error("", "the file is empty (a robot file needs at least 'name')")
