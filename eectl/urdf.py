@@ -51,7 +51,7 @@ TOLERANCE = 1e-12
 _EXTENSION = "eectl"
 _EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source")
 _MOVING = ("revolute", "continuous", "prismatic")
-#: Names of the links and of the fixed joint that ``write_urdf`` adds; "end-effector" is no coordinate name.
+#: Names of the links that ``write_urdf`` adds (and of its fixed joint "end-effector-joint", no coordinate name).
 BASE_LINK, TIP = "base", "end-effector"
 
 
@@ -350,7 +350,7 @@ def write_urdf(robot) -> str:
     -------
     str
         A URDF with a root link ``base`` (the world), one link per joint named
-        ``link_<coordinate>``, a fixed joint and link ``end-effector`` at the tip,
+        ``link_<coordinate>``, a link ``end-effector`` fixed at the tip,
         and the ``<eectl>`` element with the plane and gravity.  Read back by
         :func:`urdf_table`, it gives the same chain up to rounding in the last digit.
     """
@@ -382,7 +382,7 @@ def write_urdf(robot) -> str:
                                effort="0", velocity="0")
         _link(root, link, number(joint.link.mass), number(joint.link.com), number(joint.link.inertia))
         parent, offset = link, (number(joint.link.length), 0.0)
-    element = ElementTree.SubElement(root, "joint", name=TIP, type="fixed")
+    element = ElementTree.SubElement(root, "joint", name=f"{TIP}-joint", type="fixed")
     ElementTree.SubElement(element, "parent", link=parent)
     ElementTree.SubElement(element, "child", link=TIP)
     _origin(element, offset, 0.0)

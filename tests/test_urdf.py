@@ -1,0 +1,342 @@
+"""URDF in and out (eectl/urdf.py, issue 11, part 4).
+
+- Round trip: robot file -> ``write_urdf`` -> ``load_robot`` gives the same B(q), c(q, q') + e(q),
+  p(q) and J(q) at random states, for every chain in robots/ and several in tests/data/robots/.
+- Pinocchio (an independent reader of URDF): its CRBA and RNEA on the exported URDF give eectl's B
+  and c + e, its frame kinematics p and J; and on a hand-written URDF that uses what the reader maps
+  (a fixed joint before the chain, joint origins off the link's x axis, a yawed prismatic joint,
+  fixed links with mass merged into the moving ones, a tilted inertial frame, the ``<eectl>`` element),
+  pinocchio and eectl agree on the same file.
+- Refusals: through the CLI, exit 2, one line naming the file and the element, nothing written.
+- ``eectl analyze x.urdf`` gives the analysis of the robot file it was exported from.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from eectl.cli import main
+from eectl.dynamics import derive
+from eectl.errors import RobotFileError
+from eectl.numeric import lambdify
+from eectl.robot import load_robot
+from eectl.urdf import TIP, write_urdf
+
+pytest.importorskip("yourdfpy", reason="reading URDF is the urdf extra: pip install -e '.[urdf]'")
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "tests" / "data" / "robots"
+CHAINS = [ROOT / "robots" / name for name in ("ppr.toml", "ppr_sect61_variant.toml", "prr.toml")] + [
+    DATA / name for name in ("ppp_horizontal.toml", "ppr_vertical_slider.toml", "pprr.toml", "prr_quarter_inertia.toml",
+                             "rrr_horizontal.toml", "rrr_vertical.toml")]
+#: A chain with what the shipped robots lack: a revolute offset, a prismatic joint at 60 degrees to a
+#: turned link, a base offset, parameters, a negative centre of mass, gravity other than 9.81.
+OFFSETS = """\
+name = "offsets"
+plane = "vertical"
+gravity = 3.7
+base = [0.25, -0.5]
+[parameters]
+l = 0.8
+[[joints]]
+name = "a"
+type = "revolute"
+axis = 0.4
+range = [-2, 2.5]
+link = { mass = 1.3, length = "l", com = "l/3", inertia = 0.07 }
+[[joints]]
+name = "s"
+type = "prismatic"
+axis = "pi/3"
+range = [-0.5, 0.75]
+link = { mass = 0.6, length = 0.3, com = -0.1, inertia = 0.02 }
+[[joints]]
+name = "b"
+type = "revolute"
+axis = -1.1
+link = { mass = 0.9, length = 0.7, com = 0.35, inertia = "0.9*0.7**2/12" }
+"""
+TOL = 1e-12  # relative to the largest entry: the round trip changes numbers in their last digit only
+
+
+def offsets_robot(tmp_path) -> Path:
+    path = tmp_path / "offsets.toml"
+    path.write_text(OFFSETS)
+    return path
+
+
+def functions(robot):
+    """B, c + e, p and J of a robot as numpy functions of (q, q')."""
+    dyn = derive(robot)
+    return [lambdify([M], dyn.q + dyn.dq) for M in (dyn.B, dyn.c + dyn.e, dyn.p, dyn.J)]
+
+
+def close(a, b, tol=TOL):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.allclose(a, b, rtol=0, atol=tol * max(1.0, np.abs(b).max()))
+
+
+def exported(path, tmp_path) -> Path:
+    target = tmp_path / (Path(path).stem + ".urdf")
+    target.write_text(write_urdf(load_robot(path)))
+    return target
+
+
+@pytest.mark.parametrize("path", [*CHAINS, "offsets"], ids=lambda p: Path(p).stem)
+def test_round_trip_keeps_the_model(path, tmp_path):
+    path = offsets_robot(tmp_path) if path == "offsets" else path
+    robot = load_robot(path)
+    back = load_robot(exported(path, tmp_path))
+    assert (back.name, back.title, back.source, back.plane, back.coordinates) == \
+        (robot.name, robot.title, robot.source, robot.plane, robot.coordinates)
+    assert float(back.gravity) == float(robot.gravity)
+    assert [float(x) for x in back.base] == [float(x) for x in robot.base]
+    assert [j.type for j in back.joints] == [j.type for j in robot.joints]
+    assert back.ranges == robot.ranges
+    rng = np.random.default_rng(11)
+    for before, after in zip(functions(robot), functions(back)):
+        for _ in range(8):
+            args = (*rng.uniform(-2, 2, robot.n), *rng.uniform(-1.5, 1.5, robot.n))
+            assert close(after(*args)[0], before(*args)[0])
+
+
+def test_export_refuses_an_explicit_model(tmp_path):
+    with pytest.raises(RobotFileError, match="explicit model"):
+        write_urdf(load_robot(ROOT / "robots" / "ppr_explicit.toml"))
+
+
+# --- pinocchio ------------------------------------------------------------------------------------
+
+
+def pinocchio_agrees(text, robot, tip, rng, states=10):
+    """Pinocchio's model of the URDF ``text`` against eectl's model of ``robot``, at random states."""
+    pin = pytest.importorskip("pinocchio", reason="pinocchio is a test extra: pip install -e '.[test]'")
+    model = pin.buildModelFromXML(text)
+    assert list(model.names)[1:] == list(robot.coordinates)  # pinocchio orders a chain base to tip
+    assert model.nq == model.nv == robot.n
+    model.gravity.linear = np.array([0, -float(robot.gravity), 0] if robot.plane == "vertical" else [0, 0, -9.81])
+    data, frame = model.createData(), model.getFrameId(tip, pin.FrameType.BODY)
+    B, h, p, J = functions(robot)
+    for _ in range(states):
+        q, v = rng.uniform(-2, 2, robot.n), rng.uniform(-1.5, 1.5, robot.n)
+        args = (*q, *v)
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        assert close(B(*args)[0], M, 1e-9)
+        assert close(h(*args)[0][:, 0], pin.rnea(model, data, q, v, np.zeros(robot.n)), 1e-9)
+        pin.framesForwardKinematics(model, data, q)
+        assert close(p(*args)[0][:, 0], data.oMf[frame].translation[:2], 1e-12)
+        Jp = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        assert close(J(*args)[0], Jp[:2], 1e-12)
+        assert np.allclose(data.oMf[frame].translation[2], 0, atol=1e-15)  # the chain stays in z = 0
+
+
+@pytest.mark.parametrize("path", [ROOT / "robots" / "ppr.toml", ROOT / "robots" / "prr.toml", DATA / "rrr_vertical.toml",
+                                  DATA / "ppr_vertical_slider.toml", "offsets"], ids=lambda p: Path(p).stem)
+def test_pinocchio_reads_the_exported_urdf_as_eectl_models_the_robot_file(path, tmp_path):
+    path = offsets_robot(tmp_path) if path == "offsets" else path
+    robot = load_robot(path)
+    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(5))
+
+
+def _at(x, y, angle):
+    """The point (x, y) turned by ``angle``, as URDF text."""
+    return f"{math.cos(angle) * x - math.sin(angle) * y!r} {math.sin(angle) * x + math.cos(angle) * y!r}"
+
+
+def general_urdf():
+    """A URDF that uses every mapping of the reader (see the module docstring); vertical plane, g = 9.81."""
+    d1 = math.atan2(0.3, 0.8)  # link 1's next joint and centre of mass lie along this direction
+    d2 = d1 - 0.75  # link 2 (prismatic; flange yaw 0.25, origin yaw 0.5) keeps link 1's robot-file frame
+    inertial = '<inertial><origin xyz="{} 0" rpy="{}"/><mass value="{}"/>' \
+               '<inertia ixx="{}" ixy="0.01" ixz="0.02" iyy="{}" iyz="-0.01" izz="{}"/></inertial>'
+    return f"""<?xml version="1.0"?>
+<robot name="general">
+  <eectl plane="vertical"/>
+  <link name="world"/>
+  <link name="base_link">{inertial.format("0.1 0.1", "0 0 0", 5.0, 0.1, 0.1, 0.1)}</link>
+  <joint name="mount" type="fixed">
+    <parent link="world"/><child link="base_link"/><origin xyz="0.2 -0.1 0" rpy="0 0 0.3"/>
+  </joint>
+  <joint name="j1" type="revolute">
+    <parent link="base_link"/><child link="l1"/><origin xyz="0.1 0.05 0" rpy="0 0 0.2"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/>
+  </joint>
+  <link name="l1">{inertial.format("0.4 0.15", "0 0 0", 1.2, 0.05, 0.05, 0.06)}</link>
+  <joint name="flange_mount" type="fixed">
+    <parent link="l1"/><child link="flange"/><origin xyz="0.6 0.225 0" rpy="0 0 0.25"/>
+  </joint>
+  <link name="flange">{inertial.format("0 0", "0.4 -0.2 0.7", 0.3, 0.01, 0.02, 0.015)}</link>
+  <joint name="j2" type="prismatic">
+    <parent link="flange"/><child link="l2"/><origin xyz="{_at(0.2, 0.075, -0.25)} 0" rpy="0 0 0.5"/>
+    <axis xyz="0.6 0.8 0"/><limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>
+  </joint>
+  <link name="l2">{inertial.format(_at(0.2, 0, d2), "0 0 0", 0.8, 0.02, 0.02, 0.03)}</link>
+  <joint name="j3" type="revolute">
+    <parent link="l2"/><child link="l3"/><origin xyz="{_at(0.5, 0, d2)} 0" rpy="0 0 -0.2"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+  <link name="l3">{inertial.format("0.3 0", "0.1 0.2 0.3", 0.7, 0.03, 0.04, 0.05)}</link>
+  <joint name="tool_mount" type="fixed">
+    <parent link="l3"/><child link="tool"/><origin xyz="0.6 0 0" rpy="0 0 0"/>
+  </joint>
+  <link name="tool">{inertial.format("0.05 0", "0 0 0", 0.2, 0.001, 0.001, 0.002)}</link>
+</robot>
+"""
+
+
+def test_pinocchio_and_eectl_read_a_general_urdf_alike(tmp_path):
+    text = general_urdf()
+    (tmp_path / "general.urdf").write_text(text)
+    robot = load_robot(tmp_path / "general.urdf")
+    assert robot.coordinates == ("j1", "j2", "j3") and robot.plane == "vertical"
+    assert [j.type for j in robot.joints] == ["revolute", "prismatic", "revolute"]
+    assert robot.ranges == ((-2.0, 2.0), (-0.5, 0.5), (-3.0, 3.0))
+    pinocchio_agrees(text, robot, "tool", np.random.default_rng(7))
+
+
+# --- refusals -------------------------------------------------------------------------------------
+
+ARM = """<?xml version="1.0"?>
+<robot name="arm">
+  <link name="base"/>
+  <joint name="j1" type="prismatic">
+    <parent link="base"/><child link="l1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
+  </joint>
+  <link name="l1"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/><child link="l2"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
+  </joint>
+  <link name="l2"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="j3" type="revolute">
+    <parent link="l2"/><child link="l3"/><origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
+  </joint>
+  <link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="tool" type="fixed"><parent link="l3"/><child link="tool"/><origin xyz="1 0 0"/></joint>
+  <link name="tool"/>
+</robot>
+"""
+BRANCH = '<joint name="j4" type="revolute"><parent link="l2"/><child link="l4"/><axis xyz="0 0 1"/></joint>' \
+         '<link name="l4"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>\n</robot>'
+J2 = '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>'
+J1 = '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>'
+REFUSED = {  # case: (text replaced, replacement, element named in the message)
+    "branching tree": ("\n</robot>", BRANCH, "link 'l2': the tree branches here"),
+    "revolute axis in the plane": (J2, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>', "joint 'j2' axis"),
+    "revolute axis -z": (J2, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 -1"/>', "joint 'j2' axis"),
+    "prismatic axis out of the plane": (J1, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0.6 0.8"/>', "joint 'j1' axis"),
+    "z offset": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0.1" rpy="0 0 0"/>', "joint 'j3' origin"),
+    "roll": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0" rpy="0.1 0 0"/>', "joint 'j3' origin"),
+    "floating joint": ('name="j1" type="prismatic"', 'name="j1" type="floating"', "joint 'j1' type"),
+    "planar joint": ('name="j1" type="prismatic"', 'name="j1" type="planar"', "joint 'j1' type"),
+    "mimic joint": (J2, J2 + '<mimic joint="j1"/>', "joint 'j2' mimic"),
+    "centre of mass off the link": ('<origin xyz="0.5 0 0"/>', '<origin xyz="0.5 0.2 0"/>', "link 'l2' inertial origin"),
+    "moving link without mass": ('<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>',
+                                 '<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="0"/>', "link 'l3'"),
+    "link fixed twice": ("\n</robot>", '<joint name="j5" type="fixed"><parent link="l1"/><child link="l3"/></joint></robot>',
+                         "joint 'j5'"),
+    "broken XML": ("</robot>", "</robo>", "not well-formed XML"),
+    "not a robot": (ARM, ARM.replace("robot", "sdf"), "<sdf>: the root element of a URDF must be <robot>"),
+    "a DTD": ('<?xml version="1.0"?>', '<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "1">]>', "DTD"),
+    "unknown eectl attribute": ('<link name="base"/>', '<eectl plane="vertical" g="9"/><link name="base"/>',
+                                "eectl g: unknown attribute"),
+    "bad plane (a shared check)": ('<link name="base"/>', '<eectl plane="upright"/><link name="base"/>', "plane:"),
+    "bad joint name (a shared check)": ('name="j3" type', 'name="j-3" type', "joints[3].name"),
+}
+
+
+@pytest.fixture
+def in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def refused(result, path, element):
+    """Exit 2 with one line on stderr naming the file and the element, and no traceback."""
+    assert result.exit_code == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"eectl: error: {path}: "), result.stderr
+    assert element in lines[0] and "Traceback" not in result.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("case", sorted(REFUSED))
+def test_a_urdf_that_is_not_a_planar_chain_is_refused(case, in_tmp):
+    old, new, element = REFUSED[case]
+    assert old in ARM
+    path = in_tmp / "arm.urdf"
+    path.write_text(ARM.replace(old, new, 1))
+    result = CliRunner().invoke(main, ["analyze", str(path), "--out", str(in_tmp / "out")])
+    refused(result, path, element)
+    assert not (in_tmp / "out").exists() and not (in_tmp / "cache").exists()
+
+
+def test_the_template_of_the_refusals_is_accepted(in_tmp):
+    (in_tmp / "arm.urdf").write_text(ARM)
+    robot = load_robot(in_tmp / "arm.urdf")
+    assert robot.coordinates == ("j1", "j2", "j3")
+    assert [(float(j.link.length), float(j.link.com)) for j in robot.joints] == [(0, 0), (1, 0.5), (1, 0.5)]
+
+
+def test_a_missing_urdf_file_is_refused(in_tmp):
+    result = CliRunner().invoke(main, ["analyze", "absent.urdf", "--out", "out"])
+    refused(result, "absent.urdf", "cannot read the file")
+
+
+def test_without_yourdfpy_a_urdf_needs_the_extra(in_tmp, monkeypatch):
+    monkeypatch.setitem(sys.modules, "yourdfpy", None)
+    (in_tmp / "arm.urdf").write_text(ARM)
+    line = refused(CliRunner().invoke(main, ["analyze", "arm.urdf"]), "arm.urdf", "")
+    assert line.endswith("reading URDF needs the urdf extra: pip install 'eectl[urdf]'")
+
+
+def test_export_urdf_refuses_an_explicit_model(in_tmp):
+    path = ROOT / "robots" / "ppr_explicit.toml"
+    refused(CliRunner().invoke(main, ["export-urdf", str(path)]), path, "explicit: an explicit model")
+    assert list(in_tmp.iterdir()) == []
+
+
+# --- the command line -----------------------------------------------------------------------------
+
+
+def test_export_urdf_writes_name_urdf_a_chosen_file_or_stdout(in_tmp):
+    ppr = ROOT / "robots" / "ppr.toml"
+    expected = write_urdf(load_robot(ppr))
+    result = CliRunner().invoke(main, ["export-urdf", str(ppr)])
+    assert result.exit_code == 0 and (in_tmp / "ppr.urdf").read_text() == expected
+    result = CliRunner().invoke(main, ["export-urdf", str(ppr), "--out", "sub/arm.urdf"])
+    assert result.exit_code == 0 and (in_tmp / "sub" / "arm.urdf").read_text() == expected
+    result = CliRunner().invoke(main, ["export-urdf", str(ppr), "--out", "-"])
+    assert result.exit_code == 0 and result.stdout == expected
+    assert sorted(p.name for p in in_tmp.iterdir()) == ["ppr.urdf", "sub"]  # no temporary left
+
+
+def test_analyze_a_urdf_gives_the_analysis_of_its_robot_file(in_tmp):
+    """The whole pipeline from a URDF, in a fresh interpreter, against the robot file it came from."""
+    ppr = ROOT / "robots" / "ppr.toml"
+    urdf = exported(ppr, in_tmp)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-m", "eectl", "analyze", str(urdf), "--grid", "21", "--out", "from_urdf"],
+                          capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = CliRunner().invoke(main, ["analyze", str(ppr), "--grid", "21", "--out", "from_toml"])
+    assert result.exit_code == 0, result.stderr
+    a, b = (json.loads((in_tmp / folder / "analysis.json").read_text())["partitions"] for folder in ("from_urdf", "from_toml"))
+    assert len(a) == len(b) == 3
+    for x, y in zip(a, b):
+        for key in ("passive", "active", "form", "assumption1"):
+            assert x[key] == y[key], key
+        for test in ("stlc", "brockett"):
+            assert x[test]["verdict"] == y[test]["verdict"]
+        assert x["stlc"]["fraction_holds"] == pytest.approx(y["stlc"]["fraction_holds"], abs=1e-12)
+        assert x["stlc"]["fraction_singular"] == pytest.approx(y["stlc"]["fraction_singular"], abs=1e-12)
+        assert x["brockett"]["necessary_condition_holds"] == y["brockett"]["necessary_condition_holds"]
