@@ -140,6 +140,18 @@ def _parse_xml(reader: _Reader, raw: bytes) -> ElementTree.Element:
         raise reader.error(f"<{root.tag}>", "the root element of a URDF must be <robot>")
     if "name" not in root.attrib:
         raise reader.error("robot", "missing attribute 'name'")
+    for tag in ("link", "joint"):
+        for element in root.findall(tag):
+            if not element.get("name"):
+                raise reader.error(tag, "an element without a 'name' attribute")
+    for joint in root.findall("joint"):  # what yourdfpy would stumble over without saying where
+        where = f"joint '{joint.get('name')}'"
+        if joint.get("type") is None:
+            raise reader.error(where, "missing attribute 'type'")
+        for role in ("parent", "child"):
+            element = joint.find(role)
+            if element is None or element.get("link") is None:
+                raise reader.error(f"{where} {role}", f'missing <{role} link="..."/>')
     return root
 
 
@@ -153,12 +165,12 @@ def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
     attributes = dict(elements[0].attrib)
     for name in attributes:
         if name not in _EXTENSION_ATTRIBUTES:
-            raise reader.error(f"{_EXTENSION} {name}", f"unknown attribute (known: {', '.join(_EXTENSION_ATTRIBUTES)})")
+            raise reader.error(f"{_EXTENSION} attribute '{name}'", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})")
     if "gravity" in attributes:
         try:
             attributes["gravity"] = float(attributes["gravity"])
         except ValueError:
-            raise reader.error(f"{_EXTENSION} gravity", f"{attributes['gravity']!r} is not a number") from None
+            raise reader.error(f"{_EXTENSION} attribute 'gravity'", f"{attributes['gravity']!r} is not a number") from None
     return attributes
 
 
@@ -179,7 +191,8 @@ def _chain(reader: _Reader, robot) -> list:
             if link not in links:
                 raise reader.error(f"{where} {role}", f"no link named {link!r}")
         if joint.child in parent_joint:
-            raise reader.error(where, f"link '{joint.child}' is already the child of joint '{parent_joint[joint.child].name}'")
+            raise reader.error(where, f"link '{joint.child}' is already the child of joint '{parent_joint[joint.child].name}' "
+                                      "(in a serial chain a link has one parent)")
         parent_joint[joint.child] = joint
         children.setdefault(joint.parent, []).append(joint)
     roots = [name for name in links if name not in parent_joint]
@@ -295,10 +308,10 @@ def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: 
     c, s = math.cos(turn), math.sin(turn)
     along, across = c * point[0] + s * point[1], -s * point[0] + c * point[1]
     if abs(across) > TOLERANCE * max(1.0, abs(along)):
-        line = "the line of its slide's link (the previous link's x axis)" if joint.type == "prismatic" else \
-            "the line from the joint to the next joint"
-        raise reader.error(element, f"{across:.3g} m off {line} of link '{joint.child}': "
-                                    "the robot format puts the next joint and the centre of mass on one line")
+        line = f"the x axis of link '{joint.child}' (a prismatic joint keeps the previous link's orientation)" \
+            if joint.type == "prismatic" else f"the line of link '{joint.child}' from joint '{joint.name}' to the next joint"
+        raise reader.error(element, f"{across:.3g} m off {line}: the robot format puts a link's next joint "
+                                    "and centre of mass on one line through its joint")
     return along
 
 
