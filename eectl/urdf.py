@@ -81,11 +81,11 @@ class _Body:
     izz: float
 
 
+@dataclass(frozen=True)
 class _Reader:
     """The URDF file being read: every refusal names the file and the element."""
 
-    def __init__(self, path: str):
-        self.path = path
+    path: str
 
     def error(self, element: str, problem: str) -> RobotFileError:
         return RobotFileError(self.path, element, problem)
@@ -97,7 +97,8 @@ class _Reader:
             raise self.error(element, "not a finite number")
         if abs(matrix[2, 3]) > TOLERANCE:
             raise self.error(element, f"z = {matrix[2, 3]:g}: the chain must lie in the plane z = 0")
-        if abs(matrix[2, 2] - 1) > TOLERANCE or numpy.abs(matrix[:2, 2]).max() > TOLERANCE:
+        tilt = max(numpy.abs(matrix[:2, 2]).max(), numpy.abs(matrix[2, :2]).max())
+        if tilt > TOLERANCE or matrix[2, 2] < 0:
             raise self.error(element, "turns out of the plane (roll and pitch must be 0)")
         return _Planar(float(matrix[0, 3]), float(matrix[1, 3]), math.atan2(matrix[1, 0], matrix[0, 0]))
 
@@ -236,13 +237,13 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
             bodies.append([(links[joint.child], placement)])
     if not moving:
         raise reader.error("robot", "no revolute, continuous or prismatic joint")
-    tip = (placement.x, placement.y)
+    tip = placement  # the last link of the chain, in the last moving link's frame
     masses = [_body(reader, parts, joint.name) for parts, (joint, _) in zip(bodies[1:], moving)]
     base = moving[0][1]
     tables, turn = [], 0.0  # turn: angle of the robot-file link frame against the URDF link frame (0: the world)
     for i, ((joint, origin), body) in enumerate(zip(moving, masses)):
         where = f"joint '{joint.name}'"
-        after = moving[i + 1][1] if i + 1 < len(moving) else _Planar(*tip)
+        after = moving[i + 1][1] if i + 1 < len(moving) else tip
         next_where = f"joint '{moving[i + 1][0].name}' origin" if i + 1 < len(moving) else "the end effector"
         if joint.type == "prismatic":
             direction = _in_plane_axis(reader, joint, where)
@@ -323,6 +324,8 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
         if inertial is None or not inertial.mass:
             continue
         where = f"link '{link.name}' inertial"
+        if inertial.mass < 0:
+            raise reader.error(f"{where} mass", f"negative mass ({inertial.mass:g})")
         if inertial.inertia is None:
             raise reader.error(where, "no <inertia>")
         frame = numpy.eye(4) if inertial.origin is None else numpy.asarray(inertial.origin, dtype=float)
