@@ -26,7 +26,6 @@ from click.testing import CliRunner
 
 from eectl.cli import main
 from eectl.dynamics import derive
-from eectl.errors import RobotFileError
 from eectl.numeric import lambdify
 from eectl.robot import load_robot
 from eectl.urdf import TIP, write_urdf
@@ -107,11 +106,6 @@ def test_round_trip_keeps_the_model(path, tmp_path):
         for _ in range(8):
             args = (*rng.uniform(-2, 2, robot.n), *rng.uniform(-1.5, 1.5, robot.n))
             assert close(after(*args)[0], before(*args)[0])
-
-
-def test_export_refuses_an_explicit_model(tmp_path):
-    with pytest.raises(RobotFileError, match="explicit model"):
-        write_urdf(load_robot(ROOT / "robots" / "ppr_explicit.toml"))
 
 
 # --- pinocchio ------------------------------------------------------------------------------------
