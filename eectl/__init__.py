@@ -26,7 +26,7 @@ def load_robot(path):
     Parameters
     ----------
     path : str or os.PathLike
-        A robot file (TOML).
+        A robot file: TOML, or URDF (a planar serial chain; see the README).
 
     Returns
     -------

@@ -37,7 +37,7 @@ def test_the_readme_session_from_python(monkeypatch, tmp_path):
 
 def test_options_are_named_as_python_spells_them():
     with pytest.raises(OptionError, match=r"^cycle_time: must lie in") as caught:
-        eectl.steer(ROOT / "robots" / "ppr.toml", cycle_time=1e9, cache=False)
+        eectl.steer(ROOT / "robots" / "ppr.toml", cycle_time=5000, cache=False)
     assert caught.value.option == "cycle_time"
     with pytest.raises(OptionError, match=r"^goal: expected numbers"):
         eectl.steer(ROOT / "robots" / "ppr.toml", goal="0,0,0")

@@ -4,7 +4,6 @@ value's type, every name that is not a name and every non-finite number is refus
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
 
 import pytest
