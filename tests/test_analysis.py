@@ -46,14 +46,14 @@ def test_gravity_lets_brocketts_necessary_condition_hold():
 def test_passive_names_are_checked_before_any_derivation():
     robot = load_robot(ROBOTS / "pprr.toml")
     for passive in [("q1",), ("q1", "q1"), ("q1", "q9")]:
-        with pytest.raises(BadInputError, match="--passive"):
+        with pytest.raises(BadInputError, match="^passive: expected 2"):
             analyze(robot, AnalysisOptions(grid=31, passive=passive))
 
 
 def test_a_grid_too_large_is_refused_before_it_is_evaluated():
     """100000 points per coordinate over (q2, q3) of the PRR would be 1e10 points."""
     robot = load_robot(Path(__file__).resolve().parent.parent / "robots" / "prr.toml")
-    with pytest.raises(BadInputError, match="--grid"):
+    with pytest.raises(BadInputError, match="^grid: "):
         analyze(robot, AnalysisOptions(grid=100_000, passive=("q1",)))
 
 
