@@ -42,8 +42,11 @@ def differences(old, new, where="$"):
         else:
             for i, (a, b) in enumerate(zip(old, new)):
                 yield from differences(a, b, f"{where}[{i}]")
-    elif isinstance(old, bool) or isinstance(new, bool) or not (
-            isinstance(old, (int, float)) and isinstance(new, (int, float))):
+    elif (
+        isinstance(old, bool)
+        or isinstance(new, bool)
+        or not (isinstance(old, (int, float)) and isinstance(new, (int, float)))
+    ):
         if old != new:
             yield f"{where}: {old!r} -> {new!r}"
     elif not math.isclose(old, new, rel_tol=REL, abs_tol=ABS):

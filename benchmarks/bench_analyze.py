@@ -134,7 +134,7 @@ def bench_grid(runs: int, n_points: int) -> tuple[list[float], int, float]:
     points = 1
     for axis in axes:
         points *= len(axis)
-    if points != n_points ** 2:
+    if points != n_points**2:
         sys.exit(f"benchmark: expected a 2-D grid, got coordinates {[str(c) for c in coords]}")
 
     rates = []
@@ -164,8 +164,10 @@ def main(argv=None) -> int:
     if args.runs < 1 or args.grid_runs < 1 or args.grid < 2:
         parser.error("--runs and --grid-runs must be >= 1, --grid >= 2")
 
-    print(f"eectl benchmark: {ROBOT.relative_to(REPO)}, python {sys.version.split()[0]}, "
-          f"{os.cpu_count()} CPUs, {args.runs} runs after 1 warm-up (grid: {args.grid_runs} runs)")
+    print(
+        f"eectl benchmark: {ROBOT.relative_to(REPO)}, python {sys.version.split()[0]}, "
+        f"{os.cpu_count()} CPUs, {args.runs} runs after 1 warm-up (grid: {args.grid_runs} runs)"
+    )
     print(f"eectl command: {' '.join(eectl_command())}")
 
     with tempfile.TemporaryDirectory(prefix="eectl-bench-") as tmp:
@@ -192,8 +194,12 @@ def main(argv=None) -> int:
         ("floor import numpy, scipy.integrate, wall s", floor_med, "", ""),
         ("      (cpu s, user+sys)", stats([s.cpu for s in floor]), "", ""),
         ("warm / floor, per pair", ratio_med, "<= 1.3 x", verdict(ratio_med[0] <= WARM_OVER_FLOOR_MAX)),
-        (f"grid  sweep_condition26 {args.grid}^2 = {points} pts, pts/s", rate_med, ">= 2e7",
-         verdict(rate_med[0] >= GRID_MIN_POINTS_PER_S)),
+        (
+            f"grid  sweep_condition26 {args.grid}^2 = {points} pts, pts/s",
+            rate_med,
+            ">= 2e7",
+            verdict(rate_med[0] >= GRID_MIN_POINTS_PER_S),
+        ),
     ]
 
     def fmt(x):
@@ -206,8 +212,9 @@ def main(argv=None) -> int:
     for name, (med, lo, hi), target, status in rows:
         print(f"{name:<{width}}  {fmt(med):>9}  {fmt(lo):>9}  {fmt(hi):>9}  {target:<9} {status}")
     print()
-    print(f"grid setup (load, derive, linearize, psi), one run: {setup:.2f} s; "
-          f"sweep median {points / rate_med[0]:.2f} s")
+    print(
+        f"grid setup (load, derive, linearize, psi), one run: {setup:.2f} s; sweep median {points / rate_med[0]:.2f} s"
+    )
     return 0
 
 

@@ -64,8 +64,7 @@ def peer_equations_of_motion(path: Path) -> None:
         com = origin.locatenew(f"G{i}", link.get("com", 0.0) * frame.x)
         com.set_vel(N, com.pos_from(O).dt(N))
         frame.set_ang_vel(N, frame.ang_vel_in(N))
-        body = me.RigidBody(f"B{i}", com, frame, link["mass"],
-                            (me.inertia(frame, 0, 0, link.get("inertia", 0.0)), com))
+        body = me.RigidBody(f"B{i}", com, frame, link["mass"], (me.inertia(frame, 0, 0, link.get("inertia", 0.0)), com))
         body.potential_energy = link["mass"] * g * com.pos_from(O).dot(N.y)
         bodies.append(body)
         joint = origin.locatenew(f"J{i + 1}", link.get("length", 0.0) * frame.x)
@@ -113,8 +112,20 @@ def main() -> None:
         for _ in range(args.runs):
             with tempfile.TemporaryDirectory() as tmp:
                 env = {**os.environ, "EECTL_CACHE_DIR": str(Path(tmp) / "cache")}
-                a, ok = timed([*eectl_command(), "analyze", str(chain), "--no-cache", "--out", str(Path(tmp) / "out"),
-                               "--time-limit", str(args.timeout)], env, args.timeout + 30)
+                a, ok = timed(
+                    [
+                        *eectl_command(),
+                        "analyze",
+                        str(chain),
+                        "--no-cache",
+                        "--out",
+                        str(Path(tmp) / "out"),
+                        "--time-limit",
+                        str(args.timeout),
+                    ],
+                    env,
+                    args.timeout + 30,
+                )
                 complete &= ok
                 b, _ = timed([sys.executable, __file__, "--peer", str(chain)], env, args.timeout)
             eectl_times.append(a)
@@ -122,8 +133,11 @@ def main() -> None:
             ratios.append(a / b)
         mark = "" if complete else ">"
         span = lambda xs: f"{statistics.median(xs):.2f} ({min(xs):.2f}-{max(xs):.2f})"  # noqa: E731
-        print(f"{chain.stem:<22} {n:>2}  {mark + span(eectl_times):>22}  {span(peer_times):>20}  "
-              f"{statistics.median(ratios):>6.2f}  <= {TARGET_S[n]:g} s and <= 1x peer", flush=True)
+        print(
+            f"{chain.stem:<22} {n:>2}  {mark + span(eectl_times):>22}  {span(peer_times):>20}  "
+            f"{statistics.median(ratios):>6.2f}  <= {TARGET_S[n]:g} s and <= 1x peer",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -62,8 +62,7 @@ def need_casadi():
     try:
         import casadi
     except ImportError:
-        sys.exit("benchmark: CasADi is not installed; it is a benchmark-only dependency:\n"
-                 "    pip install casadi")
+        sys.exit("benchmark: CasADi is not installed; it is a benchmark-only dependency:\n    pip install casadi")
     return casadi
 
 
@@ -177,12 +176,17 @@ class CasadiProblem:
         X0 = x0[:, None] * (1 - s) + xd[:, None] * s
         self.z0 = np.concatenate([X0.ravel(order="F"), np.zeros(m * intervals)])
 
-        self.solver = ca.nlpsol("ms", "ipopt", {"x": z, "f": objective, "g": g}, {
-            "expand": True,
-            "detect_simple_bounds": True,
-            "print_time": False,
-            "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10},
-        })
+        self.solver = ca.nlpsol(
+            "ms",
+            "ipopt",
+            {"x": z, "f": objective, "g": g},
+            {
+                "expand": True,
+                "detect_simple_bounds": True,
+                "print_time": False,
+                "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10},
+            },
+        )
         self.n, self.m, self.intervals, self.dt, self.x0, self.xd = n, m, intervals, dt, x0, xd
         self.q3 = q3
         self.build_s = time.perf_counter() - t0
@@ -203,8 +207,10 @@ class CasadiProblem:
     def segments(self, U):
         from eectl.steering.plan import Segment
 
-        return [Segment(i * self.dt, (i + 1) * self.dt, tuple(float(v) for v in U[:, i]), phase=2)
-                for i in range(self.intervals)]
+        return [
+            Segment(i * self.dt, (i + 1) * self.dt, tuple(float(v) for v in U[:, i]), phase=2)
+            for i in range(self.intervals)
+        ]
 
 
 # ----------------------------------------------------------------------------
@@ -227,15 +233,21 @@ def main(argv=None) -> int:
 
     robot, options, lin, model = load_task()
     horizon = options.cycle_time  # fixed, as in the paper: 4 delta = 8 s
-    print(f"eectl steer benchmark: {ROBOT.relative_to(REPO)}, python {sys.version.split()[0]}, "
-          f"casadi {ca.__version__}, {os.cpu_count()} CPUs, {args.runs} runs after 1 warm-up")
-    print(f"task: q = {list(options.start)}, q' = {list(options.start_velocity)} -> q = {list(options.goal)} "
-          f"at rest, q_b = {', '.join(options.passive)}, T = {horizon:g} s fixed, |u_i| <= {list(options.max_accel)}")
+    print(
+        f"eectl steer benchmark: {ROBOT.relative_to(REPO)}, python {sys.version.split()[0]}, "
+        f"casadi {ca.__version__}, {os.cpu_count()} CPUs, {args.runs} runs after 1 warm-up"
+    )
+    print(
+        f"task: q = {list(options.start)}, q' = {list(options.start_velocity)} -> q = {list(options.goal)} "
+        f"at rest, q_b = {', '.join(options.passive)}, T = {horizon:g} s fixed, |u_i| <= {list(options.max_accel)}"
+    )
 
     problem = CasadiProblem(ca, lin, options, args.intervals, args.rk4_steps, horizon)
-    print(f"CasADi: multiple shooting, N = {args.intervals}, RK4 x {args.rk4_steps} per interval, "
-          f"|q3| <= {Q3_MAX}, min int |u|^2; G~ from eectl = {problem.source}; "
-          f"NLP built in {problem.build_s:.2f} s (not counted)")
+    print(
+        f"CasADi: multiple shooting, N = {args.intervals}, RK4 x {args.rk4_steps} per interval, "
+        f"|q3| <= {Q3_MAX}, min int |u|^2; G~ from eectl = {problem.source}; "
+        f"NLP built in {problem.build_s:.2f} s (not counted)"
+    )
 
     eectl_s, casadi_s, ratios = [], [], []
     for i in range(args.runs + 1):  # pair by pair, eectl then CasADi; the first pair is the warm-up
@@ -275,8 +287,12 @@ def main(argv=None) -> int:
     rows = [
         ("plan time, eectl (timing.plan_s), s", e_med, "", ""),
         ("plan time, CasADi + IPOPT (solver(...)), s", c_med, "", ""),
-        ("CasADi / eectl, per pair", r_med, ">= 10 x (aim 50)",
-         verdict(r_med[0] >= SPEEDUP_MIN) + (" (aim met)" if r_med[0] >= SPEEDUP_AIM else " (aim not met)")),
+        (
+            "CasADi / eectl, per pair",
+            r_med,
+            ">= 10 x (aim 50)",
+            verdict(r_med[0] >= SPEEDUP_MIN) + (" (aim met)" if r_med[0] >= SPEEDUP_AIM else " (aim not met)"),
+        ),
     ]
 
     def fmt(x):
@@ -293,19 +309,25 @@ def main(argv=None) -> int:
     print()
     print(f"{'on the full model (3), F from (7)':<36}  {'eectl':>10}  {'CasADi':>10}  target")
     print("-" * 76)
-    print(f"{'terminal error |(q - q_d, q`)|':<36}  {e_error:>10.2e}  {c_error:>10.2e}  "
-          f"<= 1e-9: eectl {verdict(e_error <= ERROR_MAX)}, CasADi {verdict(c_error <= ERROR_MAX)}")
+    print(
+        f"{'terminal error |(q - q_d, q`)|':<36}  {e_error:>10.2e}  {c_error:>10.2e}  "
+        f"<= 1e-9: eectl {verdict(e_error <= ERROR_MAX)}, CasADi {verdict(c_error <= ERROR_MAX)}"
+    )
     print(f"{'peak force max |F|, N':<36}  {e_force:>10.4f}  {c_force:>10.4f}")
     print(f"{'input energy int |u|^2 dt':<36}  {e_energy:>10.4f}  {c_energy:>10.4f}")
     print(f"{'max |u_i|':<36}  {e_umax:>10.4f}  {c_umax:>10.4f}  <= 1")
     print(f"{'pieces of constant u':<36}  {len(e_segments):>10d}  {len(c_segments):>10d}")
     print()
-    print(f"IPOPT: {status}, {ipopt.get('iter_count')} iterations; |q3| <= {Q3_MAX}: "
-          f"max {c_q3_nodes:.4f} at the nodes, {c_q3_full:.4f} along the full-model motion; "
-          f"goal gap at the last node {c_gap:.1e} (RK4 model)")
-    print(f"eectl: passive {doc['passive']}, form {doc['form']}, cycles U = "
-          f"{[tuple(round(x, 6) for x in c['U']) for c in doc['cycles']]}; timing of the last run: "
-          + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in doc["timing"].items()))
+    print(
+        f"IPOPT: {status}, {ipopt.get('iter_count')} iterations; |q3| <= {Q3_MAX}: "
+        f"max {c_q3_nodes:.4f} at the nodes, {c_q3_full:.4f} along the full-model motion; "
+        f"goal gap at the last node {c_gap:.1e} (RK4 model)"
+    )
+    print(
+        f"eectl: passive {doc['passive']}, form {doc['form']}, cycles U = "
+        f"{[tuple(round(x, 6) for x in c['U']) for c in doc['cycles']]}; timing of the last run: "
+        + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in doc["timing"].items())
+    )
     return 0 if status == "Solve_Succeeded" else 1
 
 

@@ -89,12 +89,25 @@ def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cach
 
     if not isinstance(grid, int) or isinstance(grid, bool) or not 2 <= grid <= 100_000:
         raise OptionError("grid", f"{grid!r} is not an integer from 2 to 100000")
-    return cached_analysis(path, grid=grid, passive=_names("passive", passive), symbolic=bool(symbolic),
-                           use_cache=cache)
+    return cached_analysis(
+        path, grid=grid, passive=_names("passive", passive), symbolic=bool(symbolic), use_cache=cache
+    )
 
 
-def steer(path, *, goal=None, start=None, start_velocity=None, passive=None, cycle_time=None, max_accel=None,
-          phase1_gain=None, dt=None, fastest: bool = False, cache: bool = True):
+def steer(
+    path,
+    *,
+    goal=None,
+    start=None,
+    start_velocity=None,
+    passive=None,
+    cycle_time=None,
+    max_accel=None,
+    phase1_gain=None,
+    dt=None,
+    fastest: bool = False,
+    cache: bool = True,
+):
     """`eectl steer` as a function: plan the two-phase reconfiguration (Sect. 5) and verify it on
     the full model (3).  Options left out come from the file's ``[steer]`` table.
 
@@ -139,11 +152,20 @@ def steer(path, *, goal=None, start=None, start_velocity=None, passive=None, cyc
     """
     from eectl.pipeline import cached_steer
 
-    given = {"goal": goal, "start": start, "start_velocity": start_velocity, "max_accel": max_accel,
-             "phase1_gain": phase1_gain}
+    given = {
+        "goal": goal,
+        "start": start,
+        "start_velocity": start_velocity,
+        "max_accel": max_accel,
+        "phase1_gain": phase1_gain,
+    }
     given = {name: _numbers(name, value) for name, value in given.items()}
-    given.update(cycle_time=_number("cycle_time", cycle_time), dt=_number("dt", dt),
-                 passive=_names("passive", passive), fastest=bool(fastest))
+    given.update(
+        cycle_time=_number("cycle_time", cycle_time),
+        dt=_number("dt", dt),
+        passive=_names("passive", passive),
+        fastest=bool(fastest),
+    )
     return cached_steer(path, use_cache=cache, **given)
 
 

@@ -42,8 +42,9 @@ class AccessibilityResult:
 def _model(dyn):
     """q, dq -> B, h = c + e, J^T as arrays (n, n, P), (n, P), (n, m, P)."""
     values = dyn.parameters
-    return lambdify([dyn.B.xreplace(values), (dyn.c + dyn.e).xreplace(values), dyn.J.T.xreplace(values)],
-                    list(dyn.q) + list(dyn.dq))
+    return lambdify(
+        [dyn.B.xreplace(values), (dyn.c + dyn.e).xreplace(values), dyn.J.T.xreplace(values)], list(dyn.q) + list(dyn.dq)
+    )
 
 
 def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -55,7 +56,7 @@ def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> 
     rhs = np.einsum("ijp,jp->ip", B[:, a], u) + h[:, 0]
     with np.errstate(all="ignore"):
         x = np.linalg.solve(np.moveaxis(M, -1, 0), np.moveaxis(rhs, -1, 0)[..., None])[..., 0]
-    return x[:, dyn.m:].T  # (r, P)
+    return x[:, dyn.m :].T  # (r, P)
 
 
 def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:

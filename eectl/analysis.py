@@ -20,9 +20,9 @@ from eectl.controllability import (
     psi_matrix,
     psi_vectors,
     search_psi,
-    sweep_nonzero,
     sweep_condition26,
     sweep_input_change,
+    sweep_nonzero,
 )
 from eectl.dynamics import derive
 from eectl.forms import classify
@@ -59,7 +59,9 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: Non
     for passive in choices:
         names = [robot.coordinates[i] for i in passive]
         label = f"partition q_b = ({', '.join(names)})"
-        partitions.append(_partition(robot, dyn, passive, options, lambda step: progress(f"{label}: {step}")))
+        partitions.append(
+            _partition(robot, dyn, passive, options, lambda step, label=label: progress(f"{label}: {step}"))
+        )
     return {
         "eectl_version": __version__,
         "robot": robot.name,
@@ -158,9 +160,7 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
             "G_tilde": _strings(G_shown),
             "f_tilde_latex": _latex(f_shown),
             "G_tilde_latex": _latex(G_shown),
-            "G_tilde_factors": [
-                [_factor(x, dyn.q) for x in G_shown.row(i)] for i in range(G_shown.rows)
-            ],
+            "G_tilde_factors": [[_factor(x, dyn.q) for x in G_shown.row(i)] for i in range(G_shown.rows)],
         }
     )
     input_change_method = None
@@ -170,10 +170,13 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
     if r > 1 and dyn.m < r + 1:
         entry["psi"] = None
         progress("controllability: the accessibility rank over a fixed grid")
-        entry["stlc"] = {**_unavailable(
-            f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
-            f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"),
-            "accessibility": _accessibility(lin, robot)}
+        entry["stlc"] = {
+            **_unavailable(
+                f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
+                f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"
+            ),
+            "accessibility": _accessibility(lin, robot),
+        }
     elif r > 1:
         progress("controllability: psi~ (27) and the generalized condition (26) over the grid")
         vectors = psi_vectors(lin)
@@ -188,8 +191,7 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
         entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         structure = _structure(lin, robot)
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure)
-        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, options.grid,
-                                                                             structure)
+        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, options.grid, structure)
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
@@ -212,12 +214,19 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
         "singular_set_solutions": solutions,
         "brockett": brockett_method,
         "stlc_verdict": "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring; the exceptional set "
-        "from the real factors of psi_jk (the grid gives the fractions only)" if entry["stlc"]["available"]
+        "from the real factors of psi_jk (the grid gives the fractions only)"
+        if entry["stlc"]["available"]
         else "not available (see stlc.explanation)",
         **({"stlc_input_change_verdict": input_change_method} if input_change_method else {}),
-        **({"accessibility": "sampled: numerical rank (singular values above 1e-7 of the largest) of psi~ from "
-            "solves of (4) and central differences, on a fixed grid of about 4096 configurations; 'not accessible' "
-            "only for a linear model (exact)"} if "accessibility" in entry["stlc"] else {}),
+        **(
+            {
+                "accessibility": "sampled: numerical rank (singular values above 1e-7 of the largest) of psi~ from "
+                "solves of (4) and central differences, on a fixed grid of about 4096 configurations; 'not accessible' "
+                "only for a linear model (exact)"
+            }
+            if "accessibility" in entry["stlc"]
+            else {}
+        ),
     }
 
 
@@ -233,8 +242,10 @@ def _stlc(robot, lin, psi, form, n_points, structure) -> dict:
     results = sweep_condition26(lin, psi, n_points, robot.ranges)
     det, coords, ranges, where, any_equilibrium = structure
     psi = psi.xreplace(lin.dynamics.parameters)
-    rows = [(condition26(psi, r.j - 1, r.k - 1, det, coords, ranges) if any_equilibrium else NO_EQUILIBRIUM, r)
-            for r in results]
+    rows = [
+        (condition26(psi, r.j - 1, r.k - 1, det, coords, ranges) if any_equilibrium else NO_EQUILIBRIUM, r)
+        for r in results
+    ]
     return _stlc_entry(robot, lin, condition_label(form), rows, where, n_points)
 
 
@@ -247,13 +258,17 @@ def _stlc_general(robot, lin, vectors, n_points, structure) -> dict:
     vectors = {jk: v.xreplace(dyn.parameters) for jk, v in vectors.items()}
     rows = []
     for j in range(dyn.m):
-        verdict, ks, minor = condition26_general(vectors, j, dyn.m, det, coords, ranges) if any_equilibrium \
+        verdict, ks, minor = (
+            condition26_general(vectors, j, dyn.m, det, coords, ranges)
+            if any_equilibrium
             else (NO_EQUILIBRIUM, (), sympy.Integer(0))
+        )
         k = ks[0] if ks else (j + 1) % dyn.m
         rows.append((verdict, sweep_nonzero(lin, minor, j + 1, k + 1, n_points, robot.ranges)))
     r = dyn.n - dyn.m
-    return _stlc_entry(robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}",
-                       rows, where, n_points)
+    return _stlc_entry(
+        robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}", rows, where, n_points
+    )
 
 
 def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
@@ -274,8 +289,16 @@ def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
         "verdict_reason": verdict.reason,
         "equilibria": where,
         "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
-        "pairs": [{"j": g.j, "k": g.k, "fraction_holds": g.fraction_holds, "verdict": v.verdict,
-                   "exceptional_set": v.exceptional_set} for v, g in rows],
+        "pairs": [
+            {
+                "j": g.j,
+                "k": g.k,
+                "fraction_holds": g.fraction_holds,
+                "verdict": v.verdict,
+                "exceptional_set": v.exceptional_set,
+            }
+            for v, g in rows
+        ],
         "accessibility_rank": [
             {"q": [float(v) for v in point], "rank": rank, "state_dimension": 2 * lin.dynamics.n}
             for point, rank in zip(samples, ranks)
@@ -290,8 +313,13 @@ def _unavailable(why: str) -> dict:
 
 def _accessibility(lin, robot) -> dict:
     access = accessibility_over_grid(lin, robot.ranges)
-    return {"generic_rank": access.generic_rank, "state_dimension": access.state_dimension,
-            "fraction_full_rank": access.fraction_full, "points": access.points, "verdict": access.verdict}
+    return {
+        "generic_rank": access.generic_rank,
+        "state_dimension": access.state_dimension,
+        "fraction_full_rank": access.fraction_full,
+        "points": access.points,
+        "verdict": access.verdict,
+    }
 
 
 def _structure(lin, robot):
@@ -307,8 +335,13 @@ def _stlc_input_change(robot, lin, psi, n_points, structure) -> dict:
     """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README)."""
     result = sweep_input_change(lin, psi, n_points, robot.ranges)
     det, coords, ranges, _, any_equilibrium = structure
-    verdict = input_change(psi.xreplace(lin.dynamics.parameters), det, coords, ranges,
-                           lambda: search_psi(lin, psi, robot.ranges)) if any_equilibrium else NO_EQUILIBRIUM
+    verdict = (
+        input_change(
+            psi.xreplace(lin.dynamics.parameters), det, coords, ranges, lambda: search_psi(lin, psi, robot.ranges)
+        )
+        if any_equilibrium
+        else NO_EQUILIBRIUM
+    )
     g = result.grid
     definite = 1.0 - g.fraction_singular - g.fraction_holds
     entry = {

@@ -37,9 +37,7 @@ def deadline(seconds: float | None, step=lambda: "computing"):
         return
 
     def expire(signum, frame):
-        raise DeadlineExceeded(
-            f"the time limit of {seconds:g} s was reached (at: {step()}); raise {{time_limit}}"
-        )
+        raise DeadlineExceeded(f"the time limit of {seconds:g} s was reached (at: {step()}); raise {{time_limit}}")
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds, 1.0)

@@ -62,8 +62,11 @@ class _Eectl(click.Group):
             if debug:
                 raise
             if type(error).__name__ == "LinAlgError":  # numpy's, met where B(q) or det (5) is singular
-                _fail(f"a singular matrix was met ({error}): B(q) or the feedback (7) is singular at a "
-                      "configuration the checks did not sample", 1)
+                _fail(
+                    f"a singular matrix was met ({error}): B(q) or the feedback (7) is singular at a "
+                    "configuration the checks did not sample",
+                    1,
+                )
             _fail(f"internal error ({type(error).__name__}: {error}); EECTL_DEBUG=1 shows the traceback", 1)
         sys.exit(code or 0)
 
@@ -107,11 +110,16 @@ def _folder(ctx, param, value):
 def common_options(command):
     """--out, --no-cache and --time-limit, shared by every command."""
     options = [
-        click.option("--out", callback=_folder, metavar="DIR",
-                     help="Output folder (default reports/<name>/)."),
+        click.option("--out", callback=_folder, metavar="DIR", help="Output folder (default reports/<name>/)."),
         click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache)."),
-        click.option("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, show_default=True, callback=_positive,
-                     help="Seconds a robot's computation may take before it is stopped (exit 1)."),
+        click.option(
+            "--time-limit",
+            type=float,
+            default=DEFAULT_TIME_LIMIT,
+            show_default=True,
+            callback=_positive,
+            help="Seconds a robot's computation may take before it is stopped (exit 1).",
+        ),
     ]
     return functools.reduce(lambda c, option: option(c), reversed(options), command)
 
@@ -125,8 +133,13 @@ def main():
 @main.command(short_help="Dynamics, linearization, forms, STLC and Brockett of a robot.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--passive", callback=_names, help="Passive coordinates q_b, comma-separated (default: every choice).")
-@click.option("--grid", type=click.IntRange(2, 100_000), default=101, show_default=True,
-              help="Grid points per coordinate for the controllability test.")
+@click.option(
+    "--grid",
+    type=click.IntRange(2, 100_000),
+    default=101,
+    show_default=True,
+    help="Grid points per coordinate for the controllability test.",
+)
 @click.option("--symbolic", is_flag=True, help="Keep the [parameters] as symbols in the printed expressions.")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
@@ -139,8 +152,9 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     _check_writable(out or Path("reports"))
     progress = _Progress()
     with deadline(time_limit, lambda: progress.step):
-        result = cached_analysis(robot_file, grid=grid, passive=passive, symbolic=symbolic,
-                                 use_cache=not no_cache, progress=progress)
+        result = cached_analysis(
+            robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
+        )
     text = dumps_json(result.to_document())
     _write(out or Path("reports") / result.robot.lower(), {"analysis.json": text})
     click.echo(text.rstrip("\n") if as_json else analysis_summary(result))
@@ -152,8 +166,9 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
 @click.option("--goal", callback=_numbers, help="q at the goal, reached with q' = 0 (default [steer].goal).")
 @click.option("--passive", callback=_names, help="Passive coordinates q_b (default [steer].passive, else chosen).")
-@click.option("--cycle-time", type=float, callback=_positive,
-              help="Duration T2 = 4 delta of one rectangular cycle (default 8 s).")
+@click.option(
+    "--cycle-time", type=float, callback=_positive, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s)."
+)
 @click.option("--max-accel", callback=_numbers, help="Bounds on the cycle amplitudes |U_i| (default 1 each).")
 @click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
 @click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
@@ -172,8 +187,10 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
-    _write(out or Path("reports") / result.robot.lower(),
-           {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)})
+    _write(
+        out or Path("reports") / result.robot.lower(),
+        {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)},
+    )
     # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
     click.echo(dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else steer_summary(result))
 
@@ -194,7 +211,7 @@ def report(robot, every, out, no_cache, time_limit):
     _check_writable(out or Path("reports"))
     progress = _Progress()
     worst = 0
-    for path, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
+    for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
         if isinstance(result, EectlError):
             if not every:
                 raise result
@@ -210,8 +227,12 @@ def report(robot, every, out, no_cache, time_limit):
 
 @main.command("export-urdf", short_help="Write a robot file's chain as URDF.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", type=click.Path(path_type=Path), metavar="FILE",
-              help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).")
+@click.option(
+    "--out",
+    type=click.Path(path_type=Path),
+    metavar="FILE",
+    help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
+)
 def export_urdf(robot_file, out):
     """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters]."""
     from eectl.robot import load_robot

@@ -53,11 +53,7 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
                 value += g[k].diff(q_b) * g[j] + g[j].diff(q_b) * g[k]
                 gj = [int(i == j) for i in range(m)] + [g[j]]
                 gk = [int(i == k) for i in range(m)] + [g[k]]
-                value -= sum(
-                    f.diff(dq_ab[r], dq_ab[s]) * gj[r] * gk[s]
-                    for r in range(m + 1)
-                    for s in range(m + 1)
-                )
+                value -= sum(f.diff(dq_ab[r], dq_ab[s]) * gj[r] * gk[s] for r in range(m + 1) for s in range(m + 1))
             elif form == "triangular":
                 value -= f.diff(lin.dq_a[j], lin.dq_a[k])
             psi[j, k] = psi[k, j] = normalized(value)
@@ -83,8 +79,11 @@ def psi_vectors(lin: Linearization) -> dict:
             for c in range(r):
                 value = G[c, k].diff(q_a[j]) + G[c, j].diff(q_a[k])
                 value += sum(G[c, k].diff(q_b[l]) * G[l, j] + G[c, j].diff(q_b[l]) * G[l, k] for l in range(r))
-                value -= sum(f[c].diff(dq_ab[a], dq_ab[b]) * g_hat[k][a] * g_hat[j][b]
-                             for a in range(dyn.n) for b in range(dyn.n))
+                value -= sum(
+                    f[c].diff(dq_ab[a], dq_ab[b]) * g_hat[k][a] * g_hat[j][b]
+                    for a in range(dyn.n)
+                    for b in range(dyn.n)
+                )
                 column.append(normalized(value))
             out[j, k] = sympy.ImmutableMatrix(column)
     return out
@@ -156,8 +155,9 @@ def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
     coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
     if n_points ** len(coords) > MAX_GRID_POINTS:
         raise OptionError(
-            "grid", f"{n_points} points per coordinate over {len(coords)} coordinates is "
-            f"{n_points ** len(coords):.3g} points, more than {MAX_GRID_POINTS:.0e}"
+            "grid",
+            f"{n_points} points per coordinate over {len(coords)} coordinates is "
+            f"{n_points ** len(coords):.3g} points, more than {MAX_GRID_POINTS:.0e}",
         )
     axes = [np.linspace(*ranges[i], n_points) for i, _ in coords]
     return [q for _, q in coords], axes
@@ -215,7 +215,11 @@ class _PsiGrid:
     def result(self, j, k, holds, singular):
         fraction_holds, fraction_singular = holds / self.total, singular / self.total
         return GridResult(
-            j, k, fraction_holds, fraction_singular, self.total,
+            j,
+            k,
+            fraction_holds,
+            fraction_singular,
+            self.total,
             tuple(str(c) for c in self.coords),
         )
 
@@ -312,6 +316,7 @@ def grid_maps(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> G
         det_psi=joined(dets) if m == 2 else None,
         psi={(j + 1, k + 1): joined(v) for (j, k), v in psis.items()},
     )
+
 
 # ----------------------------------------------------------------------------
 # Beyond Prop. 3: condition (26) after a constant change of inputs u = T v
@@ -497,8 +502,10 @@ def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult
         )
     generic_rank = _generic_jacobian_rank(f0, lin.dynamics)
     r = lin.dynamics.n - lin.dynamics.m
-    sampled = (f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} "
-               "pseudo-random configurations")
+    sampled = (
+        f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} "
+        "pseudo-random configurations"
+    )
     if generic_rank == r:
         return BrockettResult(
             True,

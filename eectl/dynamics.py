@@ -69,8 +69,7 @@ class Dynamics:
         for i in range(n):
             for j in range(n):
                 C[i, j] = sum(
-                    (B[i, j].diff(q[k]) + B[i, k].diff(q[j]) - B[j, k].diff(q[i])) * dq[k] / 2
-                    for k in range(n)
+                    (B[i, j].diff(q[k]) + B[i, k].diff(q[j]) - B[j, k].diff(q[i])) * dq[k] / 2 for k in range(n)
                 )
         return sympy.ImmutableMatrix(C)
 
@@ -150,9 +149,7 @@ class _PlanarVector:
         return _PlanarVector(out)
 
     def dot(self, other):
-        return sympy.Add(
-            *(c1 * c2 * sympy.cos(p1 - p2) for c1, p1 in self.terms for c2, p2 in other.terms)
-        )
+        return sympy.Add(*(c1 * c2 * sympy.cos(p1 - p2) for c1, p1 in self.terms for c2, p2 in other.terms))
 
     def xy(self):
         return (

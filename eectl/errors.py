@@ -11,8 +11,21 @@ speaks of flags.
 import re
 
 #: The options a message may name, as ``{name}`` (see `EectlError.render`).
-OPTIONS = ("goal", "start", "start_velocity", "passive", "cycle_time", "max_accel", "phase1_gain", "dt",
-           "fastest", "grid", "time_limit", "out", "all")
+OPTIONS = (
+    "goal",
+    "start",
+    "start_velocity",
+    "passive",
+    "cycle_time",
+    "max_accel",
+    "phase1_gain",
+    "dt",
+    "fastest",
+    "grid",
+    "time_limit",
+    "out",
+    "all",
+)
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 
 

@@ -104,9 +104,7 @@ def check_name(text: str) -> None:
     eectl.errors.ExpressionError: 'pi' is reserved (the constant pi)
     """
     if not _NAME.fullmatch(text):
-        raise ExpressionError(
-            f"{text!r} is not a valid name (letters, digits and '_', not starting with a digit)"
-        )
+        raise ExpressionError(f"{text!r} is not a valid name (letters, digits and '_', not starting with a digit)")
     if keyword.iskeyword(text):
         raise ExpressionError(f"{text!r} is reserved (a Python keyword)")
     if text == "pi":
@@ -146,9 +144,7 @@ def parse_expression(text: str, names: Mapping[str, sympy.Expr]) -> sympy.Expr:
     if not isinstance(text, str):
         raise ExpressionError(f"expected an expression string, got {type(text).__name__}")
     if len(text) > MAX_LENGTH:
-        raise ExpressionError(
-            f"expression too long ({len(text)} characters, at most {MAX_LENGTH})"
-        )
+        raise ExpressionError(f"expression too long ({len(text)} characters, at most {MAX_LENGTH})")
     if not text.strip():
         raise ExpressionError("empty expression")
     expr = _Parser(_tokenize(text), names).parse()
@@ -245,17 +241,13 @@ def _number(token: _Token) -> sympy.Rational:
     whole, fraction, exponent = match["int"], match["frac"] or "", match["exp"]
     mantissa_digits = (whole + fraction).lstrip("0")
     if len(whole) + len(fraction) > MAX_LITERAL_DIGITS:
-        raise ExpressionError(
-            f"number too large: {token.text[:20]}... has more than {MAX_LITERAL_DIGITS} digits"
-        )
+        raise ExpressionError(f"number too large: {token.text[:20]}... has more than {MAX_LITERAL_DIGITS} digits")
     if exponent is not None and len(exponent.lstrip("+-").lstrip("0")) > 4:
         raise ExpressionError(f"number too large: exponent of {token.text!r}")
     shift = int(exponent or 0) - len(fraction)
     mantissa = int(whole + fraction)
     if mantissa and len(mantissa_digits) + shift > MAX_DIGITS:
-        raise ExpressionError(
-            f"number too large: {token.text!r} has more than {MAX_DIGITS} digits"
-        )
+        raise ExpressionError(f"number too large: {token.text!r} has more than {MAX_DIGITS} digits")
     if mantissa and shift < -MAX_DIGITS:
         raise ExpressionError(
             f"number too small to keep exactly: {token.text!r} needs more than {MAX_DIGITS} decimal places"
@@ -360,9 +352,7 @@ class _Parser:
         name = token.text
         if self._accept("("):
             if name not in FUNCTIONS:
-                raise ExpressionError(
-                    f"function {name!r} is not allowed (allowed: {' '.join(FUNCTIONS)})"
-                )
+                raise ExpressionError(f"function {name!r} is not allowed (allowed: {' '.join(FUNCTIONS)})")
             argument = self._expression()
             self._expect_close()
             if name == "exp":
@@ -421,13 +411,9 @@ def _checked_power(base: sympy.Expr, exponent: sympy.Expr) -> sympy.Expr:
         # The digits of the numbers in the result are about |exponent| times
         # the digits of the rational numbers in the base (sympy distributes
         # integer powers over products).
-        height = sum(
-            math.log10(max(abs(r.p), abs(r.q))) for r in base.atoms(sympy.Rational)
-        )
+        height = sum(math.log10(max(abs(r.p), abs(r.q))) for r in base.atoms(sympy.Rational))
         if abs(float(exponent)) * height > MAX_DIGITS:
             raise ExpressionError(f"number too large: a power with more than {MAX_DIGITS} digits")
         if base.free_symbols and abs(exponent) > MAX_SYMBOLIC_EXPONENT:
-            raise ExpressionError(
-                f"exponent too large ({exponent}; at most {MAX_SYMBOLIC_EXPONENT} on a symbol)"
-            )
+            raise ExpressionError(f"exponent too large ({exponent}; at most {MAX_SYMBOLIC_EXPONENT} on a symbol)")
     return base**exponent

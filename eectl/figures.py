@@ -66,7 +66,7 @@ def to_svg(draw, prefix: str) -> str:
         fig.savefig(buffer, format="svg", metadata={"Date": None, "Creator": "eectl (matplotlib)"})
     text = buffer.getvalue()
     text = re.sub(r'id="([^"]+)"', rf'id="{prefix}-\1"', text)
-    text = re.sub(r'url\(#([^)]+)\)', rf'url(#{prefix}-\1)', text)
+    text = re.sub(r"url\(#([^)]+)\)", rf"url(#{prefix}-\1)", text)
     return re.sub(r'xlink:href="#([^"]+)"', rf'xlink:href="#{prefix}-\1"', text)
 
 
@@ -93,18 +93,35 @@ def rectangular_path(steer: SteerResult, units: dict) -> str:
         for number, cycle in enumerate(steer.cycles):
             corners = rectangle_corners(origin, [cycle.sides[x] for x in active])
             closed = np.vstack([corners, corners[:1]])
-            ax.plot(closed[:, 0], closed[:, 1], "-", lw=1.6, color=f"C{number % 10}",
-                    label=f"cycle {number + 1}: U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})")
+            ax.plot(
+                closed[:, 0],
+                closed[:, 1],
+                "-",
+                lw=1.6,
+                color=f"C{number % 10}",
+                label=f"cycle {number + 1}: U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})",
+            )
             for side in range(4):
                 start, end = closed[side], closed[side + 1]
-                ax.annotate("", xy=start + 0.55 * (end - start), xytext=start + 0.45 * (end - start),
-                            arrowprops={"arrowstyle": "->", "color": f"C{number % 10}", "lw": 1.4})
+                ax.annotate(
+                    "",
+                    xy=start + 0.55 * (end - start),
+                    xytext=start + 0.45 * (end - start),
+                    arrowprops={"arrowstyle": "->", "color": f"C{number % 10}", "lw": 1.4},
+                )
             if number == 0:
                 centre = corners.mean(axis=0)
                 for name, point in zip(CORNERS, corners):
                     away = np.sign(point - centre)
-                    ax.annotate(name, point, xytext=(8 * away[0], 8 * away[1]), textcoords="offset points",
-                                ha="center", va="center", fontweight="bold")
+                    ax.annotate(
+                        name,
+                        point,
+                        xytext=(8 * away[0], 8 * away[1]),
+                        textcoords="offset points",
+                        ha="center",
+                        va="center",
+                        fontweight="bold",
+                    )
         ax.plot(*origin, "ko", ms=4)
         ax.set_xlabel(label(active[0], units[active[0]]))
         ax.set_ylabel(label(active[1], units[active[1]]))
@@ -131,8 +148,13 @@ def velocity_change_curve(steer: SteerResult, units: dict) -> str:
         ax.plot(curve.U2, change, "-", color="C0", lw=1.6, label=f"one cycle, U1 = {curve.U1:.4g}")
         ax.axhline(target, color="C3", ls="--", lw=1, label=f"required change {target:.4g}")
         ax.plot([curve.U2_star], [target], "o", color="C3", ms=6)
-        ax.annotate(f"U2* = {curve.U2_star:.4g}", (curve.U2_star, target), xytext=(10, -14),
-                    textcoords="offset points", color="C3")
+        ax.annotate(
+            f"U2* = {curve.U2_star:.4g}",
+            (curve.U2_star, target),
+            xytext=(10, -14),
+            textcoords="offset points",
+            color="C3",
+        )
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xlabel(label("U2", units[a2] and derivative_unit(units[a2], 2)))
         ax.set_ylabel(label(f"change of d{b} after one cycle", units[b] and derivative_unit(units[b], 1)))
@@ -229,8 +251,11 @@ def stroboscopic(frames, path, corners, unit="m"):
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(label("x", unit))
         ax.set_ylabel(label("y", unit))
-        title = "Stroboscopic arm motion along the cycle (Fig. 7)" if len(frames) else \
-            "End-effector path along the cycle (Fig. 7; no link geometry in an explicit model)"
+        title = (
+            "Stroboscopic arm motion along the cycle (Fig. 7)"
+            if len(frames)
+            else "End-effector path along the cycle (Fig. 7; no link geometry in an explicit model)"
+        )
         ax.set_title(title)
         ax.legend(loc="best", fontsize=8)
         return fig
@@ -267,8 +292,15 @@ def phase1(t, q, u, names, units, active, phase1_time):
 
 def whole_motion(t, q, names, units, phase1_time):
     """The whole motion (phase 1, then phase 2) of every joint variable."""
-    return joint_variables(t, q, names, units, (float(np.min(t)), float(np.max(t))), prefix="whole",
-                           title=f"The whole motion (phase 1 ends at T1 = {phase1_time:.4g} s)")
+    return joint_variables(
+        t,
+        q,
+        names,
+        units,
+        (float(np.min(t)), float(np.max(t))),
+        prefix="whole",
+        title=f"The whole motion (phase 1 ends at T1 = {phase1_time:.4g} s)",
+    )
 
 
 # ---------------------------------------------------------------------------- controllability maps
@@ -282,8 +314,12 @@ def _image(axes):
     A raster image (embedded PNG) keeps a 101 x 101 map small in the SVG."""
     (x, y) = axes
     dx, dy = (x[-1] - x[0]) / (2 * (len(x) - 1)), (y[-1] - y[0]) / (2 * (len(y) - 1))
-    return {"origin": "lower", "aspect": "auto", "interpolation": "nearest",
-            "extent": (x[0] - dx, x[-1] + dx, y[0] - dy, y[-1] + dy)}
+    return {
+        "origin": "lower",
+        "aspect": "auto",
+        "interpolation": "nearest",
+        "extent": (x[0] - dx, x[-1] + dx, y[0] - dy, y[-1] + dy),
+    }
 
 
 def _state_grid(maps, j, k):
@@ -310,8 +346,7 @@ def condition26_map(maps: dict, j: int, k: int, units: dict, title: str, excepti
             ax.set_ylabel(label(coords[1], units[coords[1]]))
             ax.grid(False)
         elif len(coords) == 1:
-            ax.scatter(axes[0], np.zeros_like(axes[0]), c=state, cmap=_STATE_COLOURS, vmin=0, vmax=2,
-                       marker="|", s=400)
+            ax.scatter(axes[0], np.zeros_like(axes[0]), c=state, cmap=_STATE_COLOURS, vmin=0, vmax=2, marker="|", s=400)
             ax.set_yticks([])
         if exceptional is not None:
             legend.append(_exceptional_set(ax, coords, axes, *exceptional))
@@ -350,8 +385,9 @@ def det_psi_map(maps: dict, units: dict, title: str) -> str:
         if len(coords) == 2:
             lim = float(np.nanmax(np.abs(shown))) if np.isfinite(shown).any() else 1.0
             cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="#444444")
-            mesh = ax.imshow(np.ma.masked_invalid(shown).T, cmap=cmap, norm=TwoSlopeNorm(0, -(lim or 1), lim or 1),
-                             **_image(axes))
+            mesh = ax.imshow(
+                np.ma.masked_invalid(shown).T, cmap=cmap, norm=TwoSlopeNorm(0, -(lim or 1), lim or 1), **_image(axes)
+            )
             if np.nanmin(det) < 0 < np.nanmax(det):
                 ax.contour(axes[0], axes[1], np.ma.masked_invalid(det).T, levels=[0], colors="k", linewidths=0.8)
             fig.colorbar(mesh, ax=ax, label=f"sign(det Ψ)·log10(1 + |det Ψ|/{s:.2g})")

@@ -45,9 +45,7 @@ def in_range_of_JT(J: sympy.ImmutableMatrix, v: sympy.ImmutableMatrix) -> bool:
     (remembered: c and e are tested once per robot, not once per partition)."""
     A = sympy.Matrix.hstack(J.T, v)
     n, m = J.shape[1], J.shape[0]
-    return all(
-        determinant_is_zero(A.extract(list(rows), list(range(m + 1)))) for rows in combinations(range(n), m + 1)
-    )
+    return all(determinant_is_zero(A.extract(list(rows), list(range(m + 1)))) for rows in combinations(range(n), m + 1))
 
 
 def assumption1(lin: Linearization) -> tuple[bool, str]:
@@ -56,8 +54,14 @@ def assumption1(lin: Linearization) -> tuple[bool, str]:
     q_b = lin.q_b
     if depends_on(dyn.B, q_b) or depends_on(dyn.e, q_b):
         return False, "B or e depends on q_b (q_b is not cyclic)"
-    relaxed = (f"{RELAXED}: the potential U depends on q_b (so the Lagrangian does), its gradient e does not; "
-               "Props. 1-2 use c and e only") if depends_on(sympy.Matrix([dyn.potential]), q_b) else None
+    relaxed = (
+        (
+            f"{RELAXED}: the potential U depends on q_b (so the Lagrangian does), its gradient e does not; "
+            "Props. 1-2 use c and e only"
+        )
+        if depends_on(sympy.Matrix([dyn.potential]), q_b)
+        else None
+    )
     if not depends_on(dyn.J, q_b):
         return True, relaxed or "B, e and J do not depend on q_b"
     theta = dyn.first_joint_angle
@@ -95,8 +99,13 @@ def classify(lin: Linearization) -> FormResult:
     f_on_qa = not depends_on(f, q_b + dq_b)
     f_zero = all(is_zero(x) for x in f)
     reasons = (
-        Reason("assumption1", "Assumption 1, relaxed: B, e and J (not the potential U) do not depend on q_b"
-               if a1_detail.startswith(RELAXED) else "Assumption 1: the Lagrangian and J do not depend on q_b", a1),
+        Reason(
+            "assumption1",
+            "Assumption 1, relaxed: B, e and J (not the potential U) do not depend on q_b"
+            if a1_detail.startswith(RELAXED)
+            else "Assumption 1: the Lagrangian and J do not depend on q_b",
+            a1,
+        ),
         Reason("prop1.13", "Prop. 1, condition (13): c'' is in the range of J^T", in_range_of_JT(dyn.J, c_second)),
         Reason("case1.15", "Case 1, condition (15): db_ik/dq_j = db_jk/dq_i for q_k in q_b", eq15),
         Reason("case1.c''=0", "Case 1: c does not depend on dq_b (c'' = 0)", all(is_zero(x) for x in c_second)),
@@ -112,7 +121,11 @@ def classify(lin: Linearization) -> FormResult:
     else:
         form = "general"
     if form == "general":
-        culprits = [name for name, bad in [("f~ depends on q_b or dq_b", not f_on_qa), ("G~ depends on q_b", not G_on_qa)] if bad]
+        culprits = [
+            name
+            for name, bad in [("f~ depends on q_b or dq_b", not f_on_qa), ("G~ depends on q_b", not G_on_qa)]
+            if bad
+        ]
         summary = "general: " + " and ".join(culprits)
     else:
         summary = _summary(form, {r.id: r.holds for r in reasons})
@@ -128,4 +141,7 @@ def _summary(form, holds):
             case = "Case 1" if holds["case1.15"] else ("Case 2" if holds["case2"] else "(13)")
             return f"triangular: Assumption 1 and Prop. 1 (13) hold, by {case}; f~ is not zero"
     name = "Caplygin" if form == "caplygin" else "triangular"
-    return f"{name}: read off f~ and G~ (definition (16)-(17) or (11)-(12)); Assumption 1 does not hold, so Props. 1-2 do not apply"
+    return (
+        f"{name}: read off f~ and G~ (definition (16)-(17) or (11)-(12)); "
+        "Assumption 1 does not hold, so Props. 1-2 do not apply"
+    )

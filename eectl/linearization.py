@@ -104,9 +104,7 @@ class Linearization:
         Baa, Bab, Bbb = self.blocks()
         m, r = Baa.shape[0], Bbb.shape[0]
         return sympy.ImmutableMatrix(
-            sympy.BlockMatrix(
-                [[sympy.eye(m), -Bab * Bbb.inv()], [-Bab.T * Baa.inv(), sympy.eye(r)]]
-            ).as_explicit()
+            sympy.BlockMatrix([[sympy.eye(m), -Bab * Bbb.inv()], [-Bab.T * Baa.inv(), sympy.eye(r)]]).as_explicit()
         )
 
     def blocks(self):
@@ -181,9 +179,11 @@ def _cramer(dynamics, active, passive, u):
 
     def numerator(i):
         s = -sign if i >= m else sign
-        replaced = lambda column: columns[:i] + [column] + columns[i + 1:]  # noqa: E731
-        return lambda: {1: minors.sympy(replaced(h), s),
-                        **{ui: minors.sympy(replaced(m + j), s) for ui, j in zip(u, active)}}
+        replaced = lambda column: columns[:i] + [column] + columns[i + 1 :]  # noqa: E731
+        return lambda: {
+            1: minors.sympy(replaced(h), s),
+            **{ui: minors.sympy(replaced(m + j), s) for ui, j in zip(u, active)},
+        }
 
     return det, [numerator(i) for i in range(n)], fourier_quotient
 
@@ -263,8 +263,11 @@ def roots_in_range(det: sympy.Expr, q: sympy.Symbol, lo: float, hi: float) -> li
         coeffs = [c[k % N] for k in range(K, -K - 1, -1)]  # z^(2K) ... z^0 of z^K sum c_k z^k
         z = np.roots(coeffs) if K else np.array([])
         angles = np.angle(z[np.abs(np.abs(z) - 1) < 1e-6])
-        found = [a + 2 * np.pi * j for a in angles
-                 for j in range(int(np.floor((lo - a) / (2 * np.pi))), int(np.ceil((hi - a) / (2 * np.pi))) + 1)]
+        found = [
+            a + 2 * np.pi * j
+            for a in angles
+            for j in range(int(np.floor((lo - a) / (2 * np.pi))), int(np.ceil((hi - a) / (2 * np.pi))) + 1)
+        ]
         step = np.pi / 12
         snap = lambda x: round(x / step) * step if abs(x - round(x / step) * step) < _SNAP else x  # noqa: E731
     elif not trig_only:

@@ -6,7 +6,6 @@ imported on that path.
 
 from __future__ import annotations
 
-
 from eectl import schema
 from eectl.cache import Cache
 from eectl.files import read_robot_bytes
@@ -56,5 +55,6 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> S
     else:
         progress("plan read from the cache")
         entry["timing"] = {**entry["timing"], "cached": True}
-    return SteerResult.from_document({**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"],
-                                     entry["timing"])
+    return SteerResult.from_document(
+        {**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"], entry["timing"]
+    )

@@ -34,8 +34,10 @@ from eectl.results import Analysis, SteerResult
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
 #: templates/ to eectl/templates), at the top of the repository in a checkout or an editable install.
 _PACKAGE = Path(__file__).resolve().parent
-TEMPLATES = next((p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
-                 _PACKAGE / "templates")
+TEMPLATES = next(
+    (p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
+    _PACKAGE / "templates",
+)
 #: The analysis grid of a report: the one of its maps.
 ANALYSIS_GRID = GRID
 
@@ -58,8 +60,9 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     from eectl.files import dumps_json
 
     path = Path(path)
-    analysis = cached_analysis(path, grid=ANALYSIS_GRID, passive=None, symbolic=False, use_cache=use_cache,
-                               progress=progress)
+    analysis = cached_analysis(
+        path, grid=ANALYSIS_GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress
+    )
     try:
         steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress), None
     except EectlError as error:
@@ -167,8 +170,9 @@ def robot_files(path, every: bool) -> list[Path]:
             continue  # a bad file: its own error comes with its report
         if name.lower() in seen:
             raise OptionError(
-                "all", f"{seen[name.lower()]} and {file} both name a robot '{name.lower()}' "
-                f"(case aside): their reports would share one folder; rename one"
+                "all",
+                f"{seen[name.lower()]} and {file} both name a robot '{name.lower()}' "
+                f"(case aside): their reports would share one folder; rename one",
             )
         seen[name.lower()] = file
     return found
@@ -206,8 +210,11 @@ def figures(analysis: Analysis, steer: SteerResult | None, data) -> dict:
         exceptional = None
         if stlc.exceptional_set:  # the zeros of psi_jk off the singular set
             exceptional = (stlc.exceptional_set, np.array(maps["psi"][f"{min(j, k)},{max(j, k)}"], dtype=float))
-        entry = {"condition26": fig.condition26_map(
-            maps, j, k, units, f"(26) with j = {j}, k = {k}, q_b = {key}", exceptional)}
+        entry = {
+            "condition26": fig.condition26_map(
+                maps, j, k, units, f"(26) with j = {j}, k = {k}, q_b = {key}", exceptional
+            )
+        }
         if maps["det_psi"] is not None:
             entry["det_psi"] = fig.det_psi_map(maps, units, f"det Psi (input change), q_b = {key}")
         out["maps"][key] = entry
@@ -263,7 +270,7 @@ def _inline(svg: str) -> str:
     declarations (implied for ``<svg>`` in HTML), and ``xlink:href`` becomes
     the SVG 2 ``href``: the page then holds no URL at all.
     """
-    svg = svg[svg.index("<svg"):]
+    svg = svg[svg.index("<svg") :]
     svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
     svg = re.sub(r'\s+xmlns(:\w+)?="[^"]*"', "", svg)
     return svg.replace("xlink:href=", "href=")
@@ -286,8 +293,9 @@ def _environment():
     return env
 
 
-def render_html(analysis: Analysis, steer: SteerResult | None, data, repro, plan_error, robot_bytes: bytes,
-                robot_name: str) -> str:
+def render_html(
+    analysis: Analysis, steer: SteerResult | None, data, repro, plan_error, robot_bytes: bytes, robot_name: str
+) -> str:
     """The report page (one string, self-contained).  The template reads the documents."""
     env = _environment()
     from markupsafe import Markup
@@ -305,9 +313,14 @@ def render_html(analysis: Analysis, steer: SteerResult | None, data, repro, plan
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
-        a=analysis.to_document(), s=None if steer is None else steer.to_document(), plan_error=plan_error,
+        a=analysis.to_document(),
+        s=None if steer is None else steer.to_document(),
+        plan_error=plan_error,
         figures=figures(analysis, steer, data),
-        repro=repro, css=css, footer=footer, units=data["units"],
+        repro=repro,
+        css=css,
+        footer=footer,
+        units=data["units"],
     )
 
 
@@ -324,4 +337,5 @@ def render_pdf(html: str) -> bytes:
     # the current time unless SOURCE_DATE_EPOCH is set (reproducible-builds.org): a fixed date.
     os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
     return weasyprint.HTML(string=html, base_url=str(TEMPLATES)).write_pdf(
-        pdf_identifier=identifier, uncompressed_pdf=False)
+        pdf_identifier=identifier, uncompressed_pdf=False
+    )

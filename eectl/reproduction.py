@@ -40,12 +40,12 @@ import sympy
 from eectl.cache import Cache
 from eectl.controllability import psi_matrix
 from eectl.dynamics import derive
+from eectl.errors import BadInputError
+from eectl.expressions import parse_expression
 from eectl.forms import classify
 from eectl.linearization import linearize
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.results import SteerResult
-from eectl.errors import BadInputError
-from eectl.expressions import parse_expression
 from eectl.robot import load_robot
 from eectl.schema import REPRODUCTION
 from eectl.trigform import is_zero
@@ -53,8 +53,12 @@ from eectl.trigform import is_zero
 #: The robot files each paper robot's reproduction needs (in the reported file's folder).
 FILES = {"ppr": ("ppr.toml", "ppr_explicit.toml", "ppr_sect61_variant.toml"), "prr": ("prr.toml",)}
 #: The joint types (or, for an explicit model, None) those files must have: the paper's robots.
-SHAPES = {"ppr.toml": ("prismatic", "prismatic", "revolute"), "ppr_explicit.toml": None,
-          "ppr_sect61_variant.toml": ("prismatic", "prismatic", "revolute"), "prr.toml": ("prismatic", "revolute", "revolute")}
+SHAPES = {
+    "ppr.toml": ("prismatic", "prismatic", "revolute"),
+    "ppr_explicit.toml": None,
+    "ppr_sect61_variant.toml": ("prismatic", "prismatic", "revolute"),
+    "prr.toml": ("prismatic", "revolute", "revolute"),
+}
 
 
 def paper_robot(path) -> str | None:
@@ -73,9 +77,12 @@ def _mismatch(folder: Path, paper: str) -> str | None:
             return str(error)
         types = None if robot.joints is None else tuple(j.type for j in robot.joints)
         if robot.coordinates != ("q1", "q2", "q3") or types != SHAPES[name]:
-            return (f"{name} is not the paper's {paper.upper()}: it needs the coordinates q1, q2, q3"
-                    + (f" and {', '.join(SHAPES[name])} joints" if SHAPES[name] else " (an explicit model)"))
+            return f"{name} is not the paper's {paper.upper()}: it needs the coordinates q1, q2, q3" + (
+                f" and {', '.join(SHAPES[name])} joints" if SHAPES[name] else " (an explicit model)"
+            )
     return None
+
+
 NAMES = "q1 q2 q3 dq1 dq2 dq3 a1 a2 a3 a4 a5 l l2 l3 m1 m2 m3 d2 d3 I2 I3".split()
 SYMBOLS = {name: sympy.Symbol(name, real=True) for name in NAMES}
 S = SYMBOLS
@@ -151,9 +158,13 @@ class _Sources:
     def get_dyn(self, key):
         cache = self.__dict__.setdefault("_dyn", {})
         if key not in cache:
-            base, symbolic = {"ppr": ("ppr", False), "ppr_explicit": ("ppr_explicit", True),
-                              "ppr_masses": ("ppr", True), "prr": ("prr", False),
-                              "prr_symbolic": ("prr", True)}[key]
+            base, symbolic = {
+                "ppr": ("ppr", False),
+                "ppr_explicit": ("ppr_explicit", True),
+                "ppr_masses": ("ppr", True),
+                "prr": ("prr", False),
+                "prr_symbolic": ("prr", True),
+            }[key]
             robot = self.robot(base)
             if key == "ppr_masses":
                 robot = _with_symbolic_links(robot)
@@ -183,13 +194,16 @@ def _with_symbolic_links(robot):
         extra.append((f"m{i + 1}", joint.link.mass.xreplace(robot.parameter_values)))
         if i == 2:
             link = replace(link, com=S["d3"], inertia=S["I3"])
-            extra += [("d3", joint.link.com.xreplace(robot.parameter_values)),
-                      ("I3", joint.link.inertia.xreplace(robot.parameter_values))]
+            extra += [
+                ("d3", joint.link.com.xreplace(robot.parameter_values)),
+                ("I3", joint.link.inertia.xreplace(robot.parameter_values)),
+            ]
         joints.append(replace(joint, link=link))
     return replace(robot, joints=tuple(joints), parameters=tuple(robot.parameters) + tuple(extra))
 
 
 # ---------------------------------------------------------------------------- the computed values
+
 
 def _g(src, key, qb, i):
     return src.lin(key, qb).G_tilde[0, i]
@@ -236,8 +250,9 @@ def _from_printed_fg(src, entries):
     printed = replace(
         lin,
         f_tilde=sympy.ImmutableMatrix([[parse(entries["prr.4.1.f"]["printed"])]]),
-        G_tilde=sympy.ImmutableMatrix([[parse(entries["prr.4.1.g1"]["printed"]),
-                                        parse(entries["prr.4.1.g2"]["printed"])]]),
+        G_tilde=sympy.ImmutableMatrix(
+            [[parse(entries["prr.4.1.g1"]["printed"]), parse(entries["prr.4.1.g2"]["printed"])]]
+        ),
     )
     return psi_matrix(printed, "triangular")
 
@@ -269,10 +284,17 @@ def _computations(src, entries):
         "ppr.a4": (lambda: sympy.cancel(ppr_b()[1, 2] / c3), "B23 / cos q3 of the same chain"),
         "ppr.c_in_range_JT": (
             lambda: _reason(src.partition("ppr", "q2"), "case2") and all(x == "0" for x in src.analysis("ppr").e),
-            "analysis.json of ppr.toml: reason case2 (c in R(J^T)) and e = 0"),
-        "ppr.alpha1": (lambda: _strip(_g(src, "ppr_explicit", "q2", 0), sympy.tan(q3)), f"g~1 / tan q3, q_b = q2, {expl}"),
+            "analysis.json of ppr.toml: reason case2 (c in R(J^T)) and e = 0",
+        ),
+        "ppr.alpha1": (
+            lambda: _strip(_g(src, "ppr_explicit", "q2", 0), sympy.tan(q3)),
+            f"g~1 / tan q3, q_b = q2, {expl}",
+        ),
         "ppr.beta1": (lambda: _strip(_g(src, "ppr_explicit", "q2", 1), 1 / c3), f"g~2 cos q3, q_b = q2, {expl}"),
-        "ppr.alpha2": (lambda: _strip(_g(src, "ppr_explicit", "q1", 0), 1 / sympy.tan(q3)), f"g~1 tan q3, q_b = q1, {expl}"),
+        "ppr.alpha2": (
+            lambda: _strip(_g(src, "ppr_explicit", "q1", 0), 1 / sympy.tan(q3)),
+            f"g~1 tan q3, q_b = q1, {expl}",
+        ),
         "ppr.beta2": (lambda: _strip(_g(src, "ppr_explicit", "q1", 1), 1 / s3), f"g~2 sin q3, q_b = q1, {expl}"),
         "ppr.alpha1.num": (lambda: _strip(_g(src, "ppr", "q2", 0), sympy.tan(q3)), f"g~1 / tan q3, q_b = q2, {num}"),
         "ppr.beta1.num": (lambda: _strip(_g(src, "ppr", "q2", 1), 1 / c3), f"g~2 cos q3, q_b = q2, {num}"),
@@ -288,58 +310,120 @@ def _computations(src, entries):
         "ppr.eq20.g2.num": (lambda: _g(src, "ppr", "q2", 1), f"g~2, q_b = q2, {num}"),
         "ppr.eq21.g1.num": (lambda: _g(src, "ppr", "q1", 0), f"g~1, q_b = q1, {num}"),
         "ppr.eq21.g2.num": (lambda: _g(src, "ppr", "q1", 1), f"g~2, q_b = q1, {num}"),
-        "ppr.singular_set.qb=q1": (lambda: _equation(src.partition("ppr", "q1")), "analysis.json of ppr.toml, q_b = q1: rank_condition.equation"),
-        "ppr.singular_set.qb=q2": (lambda: _equation(src.partition("ppr", "q2")), "analysis.json of ppr.toml, q_b = q2: rank_condition.equation"),
-        "ppr.singular_set.eq20": (lambda: _equation(src.partition("ppr", "q2")), "analysis.json of ppr.toml, q_b = q2: rank_condition.equation"),
-        "ppr.singular_set.eq21": (lambda: _equation(src.partition("ppr", "q1")), "analysis.json of ppr.toml, q_b = q1: rank_condition.equation"),
+        "ppr.singular_set.qb=q1": (
+            lambda: _equation(src.partition("ppr", "q1")),
+            "analysis.json of ppr.toml, q_b = q1: rank_condition.equation",
+        ),
+        "ppr.singular_set.qb=q2": (
+            lambda: _equation(src.partition("ppr", "q2")),
+            "analysis.json of ppr.toml, q_b = q2: rank_condition.equation",
+        ),
+        "ppr.singular_set.eq20": (
+            lambda: _equation(src.partition("ppr", "q2")),
+            "analysis.json of ppr.toml, q_b = q2: rank_condition.equation",
+        ),
+        "ppr.singular_set.eq21": (
+            lambda: _equation(src.partition("ppr", "q1")),
+            "analysis.json of ppr.toml, q_b = q1: rank_condition.equation",
+        ),
         "ppr.one_feedback_always_defined": (
-            lambda: not (set(src.partition("ppr", "q1").rank_condition.solutions["q3"])
-                         & set(src.partition("ppr", "q2").rank_condition.solutions["q3"])),
-            "analysis.json of ppr.toml: the singular q3 of q_b = q1 and of q_b = q2 are disjoint"),
-        "ppr.assumption1.qb=q1": (lambda: src.partition("ppr", "q1").assumption1, "analysis.json of ppr.toml, q_b = q1: assumption1"),
-        "ppr.caplygin.qb=q1": (lambda: src.partition("ppr", "q1").form == "caplygin", "analysis.json of ppr.toml, q_b = q1: form"),
-        "ppr.assumption1.qb=q2": (lambda: src.partition("ppr", "q2").assumption1, "analysis.json of ppr.toml, q_b = q2: assumption1"),
-        "ppr.caplygin.qb=q2": (lambda: src.partition("ppr", "q2").form == "caplygin", "analysis.json of ppr.toml, q_b = q2: form"),
+            lambda: (
+                not (
+                    set(src.partition("ppr", "q1").rank_condition.solutions["q3"])
+                    & set(src.partition("ppr", "q2").rank_condition.solutions["q3"])
+                )
+            ),
+            "analysis.json of ppr.toml: the singular q3 of q_b = q1 and of q_b = q2 are disjoint",
+        ),
+        "ppr.assumption1.qb=q1": (
+            lambda: src.partition("ppr", "q1").assumption1,
+            "analysis.json of ppr.toml, q_b = q1: assumption1",
+        ),
+        "ppr.caplygin.qb=q1": (
+            lambda: src.partition("ppr", "q1").form == "caplygin",
+            "analysis.json of ppr.toml, q_b = q1: form",
+        ),
+        "ppr.assumption1.qb=q2": (
+            lambda: src.partition("ppr", "q2").assumption1,
+            "analysis.json of ppr.toml, q_b = q2: assumption1",
+        ),
+        "ppr.caplygin.qb=q2": (
+            lambda: src.partition("ppr", "q2").form == "caplygin",
+            "analysis.json of ppr.toml, q_b = q2: form",
+        ),
         "ppr.4.2.cond1": (lambda: src.psi("ppr_explicit", "q2")[0, 1], f"psi_12 of (27), q_b = q2, {expl}"),
         "ppr.4.2.cond1.num": (lambda: src.psi("ppr", "q2")[0, 1], f"psi_12 of (27), q_b = q2, {num}"),
         "ppr.4.2.cond2": (lambda: sympy.diff(_g(src, "ppr_explicit", "q2", 0), q1), f"d g~1 / d q1, q_b = q2, {expl}"),
-        "ppr.4.2.conclusion.eq20": (lambda: _verdict_holds(src.partition("ppr", "q2"), 1, 2, generic=False),
-                                    "analysis.json of ppr.toml, q_b = q2: (29) with j = 1, k = 2 holds wherever defined"),
-        "ppr.4.2.conclusion.eq21": (lambda: _verdict_holds(src.partition("ppr", "q1"), 1, 2, generic=False),
-                                    "analysis.json of ppr.toml, q_b = q1: (29) with j = 1, k = 2 holds wherever defined"),
+        "ppr.4.2.conclusion.eq20": (
+            lambda: _verdict_holds(src.partition("ppr", "q2"), 1, 2, generic=False),
+            "analysis.json of ppr.toml, q_b = q2: (29) with j = 1, k = 2 holds wherever defined",
+        ),
+        "ppr.4.2.conclusion.eq21": (
+            lambda: _verdict_holds(src.partition("ppr", "q1"), 1, 2, generic=False),
+            "analysis.json of ppr.toml, q_b = q1: (29) with j = 1, k = 2 holds wherever defined",
+        ),
         "prr.B": (lambda: dyn("prr_symbolic").B, "derive(prr.toml, symbolic).B (in m_i, l_i, d_i, I_i)"),
         "prr.c": (lambda: list(dyn("prr_symbolic").c), "derive(prr.toml, symbolic).c"),
         "prr.c1": (lambda: dyn("prr_symbolic").c[0], "derive(prr.toml, symbolic).c[1]"),
         "prr.c2": (lambda: dyn("prr_symbolic").c[1], "derive(prr.toml, symbolic).c[2]"),
         "prr.c3": (lambda: dyn("prr_symbolic").c[2], "derive(prr.toml, symbolic).c[3]"),
         "prr.J": (lambda: dyn("prr_symbolic").J, "derive(prr.toml, symbolic).J"),
-        **{f"prr.a{i}": (lambda i=i: sympy.simplify(prr_a_sym()[f"a{i}"]), "read off B of prr.toml, symbolic")
-           for i in range(1, 6)},
-        **{f"prr.a{i}.num": (lambda i=i: sympy.simplify(prr_a_num()[f"a{i}"]), "read off B of prr.toml")
-           for i in range(1, 6)},
-        "prr.eq15": (lambda: _reason(src.partition("prr", "q1"), "case1.15"), "analysis.json of prr.toml, q_b = q1: reason case1.15"),
-        "prr.c_indep_dq1": (lambda: _reason(src.partition("prr", "q1"), "case1.c''=0"), "analysis.json of prr.toml, q_b = q1: reason case1.c''=0"),
-        "prr.assumption1.qb=q1": (lambda: src.partition("prr", "q1").assumption1, "analysis.json of prr.toml, q_b = q1: assumption1"),
+        **{
+            f"prr.a{i}": (lambda i=i: sympy.simplify(prr_a_sym()[f"a{i}"]), "read off B of prr.toml, symbolic")
+            for i in range(1, 6)
+        },
+        **{
+            f"prr.a{i}.num": (lambda i=i: sympy.simplify(prr_a_num()[f"a{i}"]), "read off B of prr.toml")
+            for i in range(1, 6)
+        },
+        "prr.eq15": (
+            lambda: _reason(src.partition("prr", "q1"), "case1.15"),
+            "analysis.json of prr.toml, q_b = q1: reason case1.15",
+        ),
+        "prr.c_indep_dq1": (
+            lambda: _reason(src.partition("prr", "q1"), "case1.c''=0"),
+            "analysis.json of prr.toml, q_b = q1: reason case1.c''=0",
+        ),
+        "prr.assumption1.qb=q1": (
+            lambda: src.partition("prr", "q1").assumption1,
+            "analysis.json of prr.toml, q_b = q1: assumption1",
+        ),
         "prr.eq19.f": (lambda: src.lin("prr", "q1").f_tilde[0], "f~, q_b = q1, prr.toml"),
         "prr.eq19.f.from_printed_c": (
             lambda: linearize(replace(dyn("prr"), c=_printed_prr_c_numeric(src, entries)), (0,)).f_tilde[0],
-            "f~ of linearize() on prr.toml's B, J with the printed c"),
+            "f~ of linearize() on prr.toml's B, J with the printed c",
+        ),
         "prr.eq19.g1": (lambda: _g(src, "prr", "q1", 0), "g~1, q_b = q1, prr.toml"),
         "prr.eq19.g2": (lambda: _g(src, "prr", "q1", 1), "g~2, q_b = q1, prr.toml"),
-        "prr.singular_surface": (lambda: _equation(src.partition("prr", "q1")), "analysis.json of prr.toml, q_b = q1: rank_condition.equation"),
-        "prr.triangular.qb=q1": (lambda: src.partition("prr", "q1").form == "triangular", "analysis.json of prr.toml, q_b = q1: form"),
+        "prr.singular_surface": (
+            lambda: _equation(src.partition("prr", "q1")),
+            "analysis.json of prr.toml, q_b = q1: rank_condition.equation",
+        ),
+        "prr.triangular.qb=q1": (
+            lambda: src.partition("prr", "q1").form == "triangular",
+            "analysis.json of prr.toml, q_b = q1: form",
+        ),
         "prr.4.1.f": (lambda: src.lin("prr", "q1").f_tilde[0], "f~, q_b = q1, prr.toml"),
         "prr.4.1.g1": (lambda: _g(src, "prr", "q1", 0), "g~1, q_b = q1, prr.toml"),
         "prr.4.1.g2": (lambda: _g(src, "prr", "q1", 1), "g~2, q_b = q1, prr.toml"),
         "prr.4.1.cond1": (lambda: src.psi("prr", "q1")[0, 1], "psi_12 of (27), q_b = q1, prr.toml"),
-        "prr.4.1.cond1.from_printed_fg": (lambda: _from_printed_fg(src, entries)[0, 1], "psi_12 of (28) from the printed f~, g~"),
+        "prr.4.1.cond1.from_printed_fg": (
+            lambda: _from_printed_fg(src, entries)[0, 1],
+            "psi_12 of (28) from the printed f~, g~",
+        ),
         "prr.4.1.cond2": (lambda: src.psi("prr", "q1")[1, 1], "psi_22 of (27), q_b = q1, prr.toml"),
-        "prr.4.1.cond2.from_printed_fg": (lambda: _from_printed_fg(src, entries)[1, 1], "psi_22 of (28) from the printed f~, g~"),
+        "prr.4.1.cond2.from_printed_fg": (
+            lambda: _from_printed_fg(src, entries)[1, 1],
+            "psi_22 of (28) from the printed f~, g~",
+        ),
         "prr.4.1.equilibria": (
             lambda: all(is_zero(x.subs({d: 0 for d in dyn("prr").dq})) for x in src.lin("prr", "q1").f_tilde),
-            "f~(q, 0) of prr.toml, q_b = q1"),
-        "prr.4.1.conclusion": (lambda: _verdict_holds(src.partition("prr", "q1"), 2, 1),
-                               "analysis.json of prr.toml, q_b = q1: (28) with j = 2, k = 1 holds (generically)"),
+            "f~(q, 0) of prr.toml, q_b = q1",
+        ),
+        "prr.4.1.conclusion": (
+            lambda: _verdict_holds(src.partition("prr", "q1"), 2, 1),
+            "analysis.json of prr.toml, q_b = q1: (28) with j = 2, k = 1 holds (generically)",
+        ),
     }
     return table
 
@@ -369,21 +453,23 @@ def _entry_rows(src, reference, robot):
         compare = same_zero_set if is_set else same
         if isinstance(value, list) and not isinstance(printed, list):
             value = sympy.Matrix(value)
-        rows.append({
-            "id": entry["id"],
-            "section": entry["section"],
-            "equation": entry["equation"],
-            "quantity": entry["quantity"],
-            "parameters": entry["parameters"],
-            "printed": entry["printed"],
-            "computed": shown(value),
-            "source": source,
-            "comparison": "same zero set (ratio a nonzero constant)" if is_set else "exact",
-            "reproduced": bool(compare(printed, value)),
-            "agrees_with_reference": bool(compare(derived, value)),
-            "recorded_reproduced": entry["reproduced"],
-            "note": entry["note"],
-        })
+        rows.append(
+            {
+                "id": entry["id"],
+                "section": entry["section"],
+                "equation": entry["equation"],
+                "quantity": entry["quantity"],
+                "parameters": entry["parameters"],
+                "printed": entry["printed"],
+                "computed": shown(value),
+                "source": source,
+                "comparison": "same zero set (ratio a nonzero constant)" if is_set else "exact",
+                "reproduced": bool(compare(printed, value)),
+                "agrees_with_reference": bool(compare(derived, value)),
+                "recorded_reproduced": entry["reproduced"],
+                "note": entry["note"],
+            }
+        )
     return rows
 
 
@@ -398,8 +484,15 @@ def _partition_rows(src, reference, robot):
         for key, suffix in groups:
             lin = src.lin(key, qb)
             psi = psi_matrix(lin, classify(lin).form)
-            values = {"det5": lin.rank_det, "f": lin.f_tilde[0], "g1": lin.G_tilde[0, 0], "g2": lin.G_tilde[0, 1],
-                      "psi11": psi[0, 0], "psi12": psi[0, 1], "psi22": psi[1, 1]}
+            values = {
+                "det5": lin.rank_det,
+                "f": lin.f_tilde[0],
+                "g1": lin.G_tilde[0, 0],
+                "g2": lin.G_tilde[0, 1],
+                "psi11": psi[0, 0],
+                "psi12": psi[0, 1],
+                "psi22": psi[1, 1],
+            }
             source = f"{key}.toml" + (", symbolic" if key == "ppr_explicit" else "")
             for field, value in values.items():
                 if field + suffix in ref:
@@ -410,15 +503,32 @@ def _partition_rows(src, reference, robot):
             ("form", partition.form, ref["form"].split()[0].lower()),
             ("cond26_generic", partition.stlc.verdict in ("holds", "holds generically"), ref["cond26_generic"]),
         ]:
-            rows.append({"robot": robot, "qb": qb, "qa": ref["qa"], "field": field, "reference": str(ref[field]),
-                         "computed": str(value), "agrees": value == derived,
-                         "source": f"analysis.json of {robot}.toml"})
+            rows.append(
+                {
+                    "robot": robot,
+                    "qb": qb,
+                    "qa": ref["qa"],
+                    "field": field,
+                    "reference": str(ref[field]),
+                    "computed": str(value),
+                    "agrees": value == derived,
+                    "source": f"analysis.json of {robot}.toml",
+                }
+            )
     return rows
 
 
 def _partition_row(ref, field, value, source):
-    return {"robot": ref["robot"], "qb": ref["qb"], "qa": ref["qa"], "field": field, "reference": ref[field],
-            "computed": shown(value), "agrees": bool(same(parse(ref[field]), value)), "source": source}
+    return {
+        "robot": ref["robot"],
+        "qb": ref["qb"],
+        "qa": ref["qa"],
+        "field": field,
+        "reference": ref[field],
+        "computed": shown(value),
+        "agrees": bool(same(parse(ref[field]), value)),
+        "source": source,
+    }
 
 
 def sect61_values(steer: SteerResult) -> dict:
@@ -444,17 +554,24 @@ def _sect61_rows(src, reference):
     rows = []
     for entry in reference["sect61"]:
         key = entry["id"]
-        rows.append({
-            "id": key, "section": entry["section"], "equation": entry["equation"], "quantity": entry["quantity"],
-            "printed": entry["printed"], "tolerance": entry["tolerance"],
-            "computed": stated[key], "variant": variant[key],
-            "reproduced": abs(stated[key] - entry["printed"]) <= entry["tolerance"],
-            "variant_reproduces": abs(variant[key] - entry["printed"]) <= entry["tolerance"],
-            "agrees_with_reference": abs(stated[key] - entry["derived"]) <= 1e-9
-            and abs(variant[key] - entry["variant"]) <= 1e-9,
-            "recorded_reproduced": entry["reproduced"],
-            "note": entry["note"],
-        })
+        rows.append(
+            {
+                "id": key,
+                "section": entry["section"],
+                "equation": entry["equation"],
+                "quantity": entry["quantity"],
+                "printed": entry["printed"],
+                "tolerance": entry["tolerance"],
+                "computed": stated[key],
+                "variant": variant[key],
+                "reproduced": abs(stated[key] - entry["printed"]) <= entry["tolerance"],
+                "variant_reproduces": abs(variant[key] - entry["printed"]) <= entry["tolerance"],
+                "agrees_with_reference": abs(stated[key] - entry["derived"]) <= 1e-9
+                and abs(variant[key] - entry["variant"]) <= 1e-9,
+                "recorded_reproduced": entry["reproduced"],
+                "note": entry["note"],
+            }
+        )
     return rows
 
 

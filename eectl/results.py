@@ -117,8 +117,10 @@ class ControllabilityTest:
             accessibility_ranks=tuple(r["rank"] for r in d.get("accessibility_rank", ())),
             T=tuple(tuple(row) for row in d["T"]) if d.get("T") else None,
             sample_q=tuple(d["sample_q"]) if d.get("sample_q") else None,
-            pairs=tuple(Pair(p["j"], p["k"], p["verdict"], p["exceptional_set"], p["fraction_holds"])
-                        for p in d.get("pairs", ())),
+            pairs=tuple(
+                Pair(p["j"], p["k"], p["verdict"], p["exceptional_set"], p["fraction_holds"])
+                for p in d.get("pairs", ())
+            ),
         )
 
     @property
@@ -140,8 +142,12 @@ class RankCondition:
 
     @classmethod
     def from_document(cls, d) -> RankCondition:
-        return cls(d["determinant"]["str"], d["equation"], d["everywhere"],
-                   MappingProxyType({q: tuple(v) for q, v in d["solutions"].items()}))
+        return cls(
+            d["determinant"]["str"],
+            d["equation"],
+            d["everywhere"],
+            MappingProxyType({q: tuple(v) for q, v in d["solutions"].items()}),
+        )
 
 
 @dataclass(frozen=True)
@@ -276,10 +282,13 @@ class Analysis:
                 cells += [p.stlc.summary, p.stlc_input_change.summary]
                 cells.append("holds" if p.brockett_holds else "fails")
             rows.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in cells) + "</tr>")
-        head = "".join(f"<th>{h}</th>" for h in ("q_b", "form", "(5) fails where", "(26)", "(26) after u = T v",
-                                                  "Brockett"))
-        return (f"<p><b>{html.escape(self.robot)}</b>: {html.escape(self.title)} (n = {self.n}, m = {self.m}, "
-                f"{html.escape(self.plane)} plane)</p><table><tr>{head}</tr>{''.join(rows)}</table>")
+        head = "".join(
+            f"<th>{h}</th>" for h in ("q_b", "form", "(5) fails where", "(26)", "(26) after u = T v", "Brockett")
+        )
+        return (
+            f"<p><b>{html.escape(self.robot)}</b>: {html.escape(self.title)} (n = {self.n}, m = {self.m}, "
+            f"{html.escape(self.plane)} plane)</p><table><tr>{head}</tr>{''.join(rows)}</table>"
+        )
 
 
 @dataclass(frozen=True)
@@ -351,10 +360,20 @@ class SteerResult:
             phase1_time=doc["phase1_time"],
             total_time=doc["total_time"],
             after_phase1_q=tuple(doc["after_phase1"]["q"]),
-            cycles=tuple(Cycle(c["t0"], c["duration"], tuple(c["U"]), c["position_change"], c["velocity_change"],
-                               MappingProxyType(dict(c["sides"]))) for c in doc["cycles"]),
-            velocity_curve=None if (v := doc["velocity_change_curve"]) is None else VelocityCurve(
-                v["U1"], tuple(v["U2"]), tuple(v["velocity_change"]), v["U2_star"], v["omitted"]),
+            cycles=tuple(
+                Cycle(
+                    c["t0"],
+                    c["duration"],
+                    tuple(c["U"]),
+                    c["position_change"],
+                    c["velocity_change"],
+                    MappingProxyType(dict(c["sides"])),
+                )
+                for c in doc["cycles"]
+            ),
+            velocity_curve=None
+            if (v := doc["velocity_change_curve"]) is None
+            else VelocityCurve(v["U1"], tuple(v["U2"]), tuple(v["velocity_change"]), v["U2_star"], v["omitted"]),
             final_q=tuple(doc["final_state"]["q"]),
             final_qd=tuple(doc["final_state"]["qd"]),
             final_error=doc["final_error"],
@@ -378,9 +397,14 @@ class SteerResult:
 
     def _repr_html_(self) -> str:
         q = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
-        rows = [("q_b", ", ".join(self.passive)), ("form", self.form), ("phase 1", f"{self.phase1_time:.6g} s"),
-                ("cycles", str(len(self.cycles))), ("total time", f"{self.total_time:.6g} s"),
-                ("reached (full model)", q(self.final_q)), ("final error", f"{self.final_error:.3g}")]
+        rows = [
+            ("q_b", ", ".join(self.passive)),
+            ("form", self.form),
+            ("phase 1", f"{self.phase1_time:.6g} s"),
+            ("cycles", str(len(self.cycles))),
+            ("total time", f"{self.total_time:.6g} s"),
+            ("reached (full model)", q(self.final_q)),
+            ("final error", f"{self.final_error:.3g}"),
+        ]
         body = "".join(f"<tr><th>{h}</th><td>{html.escape(v)}</td></tr>" for h, v in rows)
-        return (f"<p><b>{html.escape(self.robot)}</b>: {q(self.start_q)} to {q(self.goal_q)}</p>"
-                f"<table>{body}</table>")
+        return f"<p><b>{html.escape(self.robot)}</b>: {q(self.start_q)} to {q(self.goal_q)}</p><table>{body}</table>"

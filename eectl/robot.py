@@ -126,8 +126,9 @@ class Robot:
         """Indices of the passive coordinates named by the passive option (or [steer].passive), sorted."""
         if len(names) != self.n - self.m or len(set(names)) != len(names) or not set(names) <= set(self.coordinates):
             raise OptionError(
-                "passive", f"expected {self.n - self.m} distinct names among {', '.join(self.coordinates)}, "
-                f"got {', '.join(names)}"
+                "passive",
+                f"expected {self.n - self.m} distinct names among {', '.join(self.coordinates)}, "
+                f"got {', '.join(names)}",
             )
         return tuple(sorted(self.coordinates.index(p) for p in names))
 
@@ -148,7 +149,15 @@ def velocity_symbol(name: str) -> sympy.Symbol:
 
 
 _TOP_KEYS = (
-    "name", "title", "source", "plane", "gravity", "base", "parameters", "joints", "explicit",
+    "name",
+    "title",
+    "source",
+    "plane",
+    "gravity",
+    "base",
+    "parameters",
+    "joints",
+    "explicit",
     "steer",
 )
 _JOINT_KEYS = ("name", "type", "axis", "range", "link")
@@ -215,8 +224,7 @@ def load_robot(path) -> Robot:
     if file.real(gravity, "gravity", limit=1e3) <= 0:
         raise file.error("gravity", "must be positive")
     base = tuple(
-        file.expression(x, f"base[{i}]")
-        for i, x in _enumerate(file.array(data.get("base", [0, 0]), "base", 2))
+        file.expression(x, f"base[{i}]") for i, x in _enumerate(file.array(data.get("base", [0, 0]), "base", 2))
     )
     if "joints" in data:
         joints, explicit = _joints(file, data["joints"]), None
@@ -228,8 +236,7 @@ def load_robot(path) -> Robot:
     if n <= m:
         raise file.error(
             redundancy_key,
-            f"the robot is not redundant: n = {n} joints for m = {m} task coordinates "
-            "(need n > m)",
+            f"the robot is not redundant: n = {n} joints for m = {m} task coordinates (need n > m)",
         )
     return Robot(
         name=name,
@@ -384,7 +391,9 @@ class _File:
         infinite (``1/a`` with a = 0) or applies a function to a number too large to evaluate."""
         value = expr.xreplace(self.values)
         if value.has(*_NOT_FINITE):
-            raise self.error(key, f"{_shorten(str(expr))} is not finite with the parameter values (a division by zero?)")
+            raise self.error(
+                key, f"{_shorten(str(expr))} is not finite with the parameter values (a division by zero?)"
+            )
         try:
             check_arguments(value)
         except ExpressionError as exc:
@@ -440,9 +449,7 @@ def _shorten(text: str, limit: int = 40) -> str:
 def _robot_name(file: _File, data: dict) -> str:
     name = file.string(file.required(data, "", "name"), "name")
     if not _FOLDER_NAME.fullmatch(name):
-        raise file.error(
-            "name", f"{_shorten(name)} is not a folder name: use letters, digits, '_' and '-'"
-        )
+        raise file.error("name", f"{_shorten(name)} is not a folder name: use letters, digits, '_' and '-'")
     return name
 
 
@@ -453,17 +460,14 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
     if "joints" in data:
         joints = data["joints"]
         if not isinstance(joints, list):
-            raise file.error(
-                "joints", f"expected an array of tables [[joints]], got {_kind(joints)}"
-            )
+            raise file.error("joints", f"expected an array of tables [[joints]], got {_kind(joints)}")
         if not joints:
             raise file.error("joints", "expected at least one joint")
         if len(joints) > MAX_JOINTS:
             raise file.error("joints", f"{len(joints)} joints: eectl analyses chains of at most {MAX_JOINTS}")
         keys = [f"joints[{i}].name" for i, _ in _enumerate(joints)]
         names = [
-            file.required(file.table(joint, f"joints[{i}]"), f"joints[{i}]", "name")
-            for i, joint in _enumerate(joints)
+            file.required(file.table(joint, f"joints[{i}]"), f"joints[{i}]", "name") for i, joint in _enumerate(joints)
         ]
     elif "explicit" in data:
         explicit = file.table(data["explicit"], "explicit")
@@ -472,8 +476,9 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
         if not names:
             raise file.error("explicit.coordinates", "expected at least one coordinate")
         if len(names) > MAX_JOINTS:
-            raise file.error("explicit.coordinates",
-                             f"{len(names)} coordinates: eectl analyses models of at most {MAX_JOINTS}")
+            raise file.error(
+                "explicit.coordinates", f"{len(names)} coordinates: eectl analyses models of at most {MAX_JOINTS}"
+            )
         keys = [f"explicit.coordinates[{i}]" for i, _ in _enumerate(names)]
     else:
         raise file.error("joints", "missing: describe the robot with [[joints]] or [explicit]")
@@ -620,8 +625,10 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     used = [i for i, c in enumerate(coordinates) if coordinate_symbol(c) in B.free_symbols]
     lo, hi = numpy.array(ranges, dtype=float).T
     points_per = max(2, min(_GRID_POINTS, int(_GRID_MAX ** (1 / max(1, len(used))))) | 1)
-    axes = [numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
-            for i in range(len(coordinates))]
+    axes = [
+        numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
+        for i in range(len(coordinates))
+    ]
     grid = numpy.stack(numpy.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(coordinates))
     random = numpy.random.default_rng(_SEED).uniform(lo, hi, size=(_SAMPLES, len(coordinates)))
     q = numpy.concatenate([grid, random])
@@ -642,8 +649,7 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     if negative.any():
         raise file.error("explicit.inertia", f"not positive definite at {_where(q[negative][0])} {checked}")
     if singular.any():
-        raise file.error("explicit.inertia",
-                         f"not positive definite: singular at {_where(q[singular][0])} {checked}")
+        raise file.error("explicit.inertia", f"not positive definite: singular at {_where(q[singular][0])} {checked}")
 
 
 def _where(q) -> str:

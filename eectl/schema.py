@@ -180,15 +180,26 @@ _SWEEP = {  # condition (26) over the grid, in the inputs of (8) or after an inp
     "grid": GRID,
 }
 _UNAVAILABLE = {"available": Const(False), "verdict": VERDICT, "explanation": TEXT}
-_ACCESSIBILITY = {"generic_rank": INTEGER, "state_dimension": INTEGER, "fraction_full_rank": FRACTION,
-                  "points": INTEGER, "verdict": Const("accessible", "accessible off a thin set", "not accessible",
-                                                      "undecided")}
+_ACCESSIBILITY = {
+    "generic_rank": INTEGER,
+    "state_dimension": INTEGER,
+    "fraction_full_rank": FRACTION,
+    "points": INTEGER,
+    "verdict": Const("accessible", "accessible off a thin set", "not accessible", "undecided"),
+}
 _STLC = AnyOf(
     {
         **_SWEEP,
         "equilibria": TEXT,
-        "pairs": List({"j": Num(1, 64, True), "k": Num(1, 64, True), "fraction_holds": FRACTION, "verdict": VERDICT,
-                       "exceptional_set": OPTIONAL_TEXT}),
+        "pairs": List(
+            {
+                "j": Num(1, 64, True),
+                "k": Num(1, 64, True),
+                "fraction_holds": FRACTION,
+                "verdict": VERDICT,
+                "exceptional_set": OPTIONAL_TEXT,
+            }
+        ),
         "accessibility_rank": List({"q": NUMBERS, "rank": INTEGER, "state_dimension": INTEGER}),
         "accessibility": _ACCESSIBILITY,
     },
@@ -277,19 +288,35 @@ STEER = {
     "partition_choice": {
         "chosen": List(NAME),
         "reason": TEXT,
-        "candidates": List({"passive": List(NAME), "form": FORM, "margin": OPTIONAL_NUMBER,
-                            "problem": AnyOf(Const(None), TEXT)}),
+        "candidates": List(
+            {"passive": List(NAME), "form": FORM, "margin": OPTIONAL_NUMBER, "problem": AnyOf(Const(None), TEXT)}
+        ),
     },
     "options": {
-        "start": NUMBERS, "start_velocity": NUMBERS, "goal": NUMBERS, "passive": AnyOf(Const(None), List(NAME)),
-        "cycle_time": Num(0), "max_accel": NUMBERS, "phase1_gain": NUMBERS, "dt": Num(0), "fastest": BOOL,
+        "start": NUMBERS,
+        "start_velocity": NUMBERS,
+        "goal": NUMBERS,
+        "passive": AnyOf(Const(None), List(NAME)),
+        "cycle_time": Num(0),
+        "max_accel": NUMBERS,
+        "phase1_gain": NUMBERS,
+        "dt": Num(0),
+        "fastest": BOOL,
         "cycle_time_used": Num(0),
     },
     "start": _STATE,
     "goal": _STATE,
     "segments": List({"t0": NUMBER, "t1": NUMBER, "u": NUMBERS, "phase": Const(1, 2)}),
-    "cycles": List({"t0": NUMBER, "duration": Num(0), "U": NUMBERS, "velocity_change": NUMBER,
-                    "position_change": NUMBER, "sides": Map(NAME, NUMBER)}),
+    "cycles": List(
+        {
+            "t0": NUMBER,
+            "duration": Num(0),
+            "U": NUMBERS,
+            "velocity_change": NUMBER,
+            "position_change": NUMBER,
+            "sides": Map(NAME, NUMBER),
+        }
+    ),
     "phase1_time": Num(0),
     "total_time": Num(0),
     "after_phase1": _STATE,
@@ -298,9 +325,16 @@ STEER = {
     "final_error": Num(0),
     "max_force": Num(0),
     "min_normalized_det": Num(0),
-    "velocity_change_curve": AnyOf(Const(None), {
-        "U1": NUMBER, "U2": NUMBERS, "velocity_change": List(OPTIONAL_NUMBER), "U2_star": NUMBER, "omitted": TEXT,
-    }),
+    "velocity_change_curve": AnyOf(
+        Const(None),
+        {
+            "U1": NUMBER,
+            "U2": NUMBERS,
+            "velocity_change": List(OPTIONAL_NUMBER),
+            "U2_star": NUMBER,
+            "omitted": TEXT,
+        },
+    ),
 }
 
 
@@ -362,14 +396,17 @@ _MAP_VALUES = List(AnyOf(NUMBER, BOOL, Const(None), Json()))
 FIGURE_DATA = {
     "units": Map(NAME, Const("m", "rad", "")),
     "unit_xy": Const("m", ""),
-    "maps": Map(Str(r"[A-Za-z0-9_,]+"), {
-        "coordinates": List(NAME),
-        "axes": List(NUMBERS),
-        "singular": Json(),
-        "holds": Map(Str(r"[0-9]+,[0-9]+"), Json()),
-        "det_psi": Json(),
-        "psi": Map(Str(r"[0-9]+,[0-9]+"), Json()),
-    }),
+    "maps": Map(
+        Str(r"[A-Za-z0-9_,]+"),
+        {
+            "coordinates": List(NAME),
+            "axes": List(NUMBERS),
+            "singular": Json(),
+            "holds": Map(Str(r"[0-9]+,[0-9]+"), Json()),
+            "det_psi": Json(),
+            "psi": Map(Str(r"[0-9]+,[0-9]+"), Json()),
+        },
+    ),
     "arm": AnyOf(Const(None), {"frames": Json(), "path": List(NUMBERS), "corners": List(NUMBERS)}),
 }
 
@@ -379,20 +416,52 @@ REPRODUCTION = AnyOf(
     {
         "robot": Const("ppr", "prr"),
         "missing": List(TEXT, 0),
-        "entries": List({
-            "id": TEXT, "section": TEXT, "equation": TEXT, "quantity": TEXT, "parameters": TEXT,
-            "printed": TEXT, "computed": TEXT, "source": TEXT, "comparison": TEXT, "reproduced": BOOL,
-            "agrees_with_reference": BOOL, "recorded_reproduced": BOOL, "note": TEXT,
-        }),
-        "partitions": List({
-            "robot": TEXT, "qb": TEXT, "qa": TEXT, "field": TEXT, "reference": TEXT, "computed": TEXT,
-            "agrees": BOOL, "source": TEXT,
-        }),
-        "sect61": List({
-            "id": TEXT, "section": TEXT, "equation": TEXT, "quantity": TEXT, "printed": NUMBER,
-            "tolerance": NUMBER, "computed": NUMBER, "variant": NUMBER, "reproduced": BOOL,
-            "variant_reproduces": BOOL, "agrees_with_reference": BOOL, "recorded_reproduced": BOOL, "note": TEXT,
-        }),
+        "entries": List(
+            {
+                "id": TEXT,
+                "section": TEXT,
+                "equation": TEXT,
+                "quantity": TEXT,
+                "parameters": TEXT,
+                "printed": TEXT,
+                "computed": TEXT,
+                "source": TEXT,
+                "comparison": TEXT,
+                "reproduced": BOOL,
+                "agrees_with_reference": BOOL,
+                "recorded_reproduced": BOOL,
+                "note": TEXT,
+            }
+        ),
+        "partitions": List(
+            {
+                "robot": TEXT,
+                "qb": TEXT,
+                "qa": TEXT,
+                "field": TEXT,
+                "reference": TEXT,
+                "computed": TEXT,
+                "agrees": BOOL,
+                "source": TEXT,
+            }
+        ),
+        "sect61": List(
+            {
+                "id": TEXT,
+                "section": TEXT,
+                "equation": TEXT,
+                "quantity": TEXT,
+                "printed": NUMBER,
+                "tolerance": NUMBER,
+                "computed": NUMBER,
+                "variant": NUMBER,
+                "reproduced": BOOL,
+                "variant_reproduces": BOOL,
+                "agrees_with_reference": BOOL,
+                "recorded_reproduced": BOOL,
+                "note": TEXT,
+            }
+        ),
         "counts": Map(NAME, Num(0, 1e9, True)),
     },
 )

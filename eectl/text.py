@@ -69,11 +69,16 @@ def analysis_summary(a: Analysis) -> str:
 
 
 def _accessibility(a: Accessibility) -> str:
-    return (f"  accessibility rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank "
-            f"{a.generic_rank} of {a.state_dimension}, full at {_percent(a.fraction_full_rank)} "
-            f"of {a.points} regular points)"
-            + ("; so not STLC: the rank condition is necessary for analytic systems"
-               if a.verdict == "not accessible" else ""))
+    return (
+        f"  accessibility rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank "
+        f"{a.generic_rank} of {a.state_dimension}, full at {_percent(a.fraction_full_rank)} "
+        f"of {a.points} regular points)"
+        + (
+            "; so not STLC: the rank condition is necessary for analytic systems"
+            if a.verdict == "not accessible"
+            else ""
+        )
+    )
 
 
 def _verdict(test: ControllabilityTest) -> str:
@@ -133,6 +138,8 @@ def steer_summary(s: SteerResult) -> str:
         f"  final error {s.final_error:.3g}, largest |F| {s.max_force:.6g} N",
     ]
     if s.timing:
-        lines.append(f"  plan {1000 * s.timing['plan_s']:.1f} ms, verification {1000 * s.timing['verify_s']:.0f} ms"
-                     + (" (when computed; read from the cache)" if s.timing.get("cached") else ""))
+        lines.append(
+            f"  plan {1000 * s.timing['plan_s']:.1f} ms, verification {1000 * s.timing['verify_s']:.0f} ms"
+            + (" (when computed; read from the cache)" if s.timing.get("cached") else "")
+        )
     return "\n".join(lines)

@@ -327,7 +327,7 @@ class Minors:
     def __init__(self, matrix: sympy.Matrix, expand_last: bool = False):
         self.R, entries = _ring_of(*matrix)
         self.n, k = matrix.shape
-        self.A = [entries[i * k:(i + 1) * k] for i in range(self.n)]
+        self.A = [entries[i * k : (i + 1) * k] for i in range(self.n)]
         self.last = k - 1 if expand_last else None
         self._minor = _minors(self.R, self.A)
         self._sympy = {}
@@ -343,7 +343,7 @@ class Minors:
             value = self.R.R.zero
             for r in rows:
                 if self.A[r][self.last]:
-                    term = self.A[r][self.last] * self._minor(rows[:r] + rows[r + 1:], cols[:-1])
+                    term = self.A[r][self.last] * self._minor(rows[:r] + rows[r + 1 :], cols[:-1])
                     value = value + term if (r + self.n - 1) % 2 == 0 else value - term
             value = self.R.reduce(value)
         return value if sign > 0 else -value
@@ -382,7 +382,7 @@ def _minors(R, A):
         total = R.R.zero
         for position, j in enumerate(columns):
             if A[rows[0]][j]:
-                term = A[rows[0]][j] * minor(rows[1:], columns[:position] + columns[position + 1:])
+                term = A[rows[0]][j] * minor(rows[1:], columns[:position] + columns[position + 1 :])
                 total = total - term if position % 2 else total + term
         memo[key] = out = R.reduce(total)
         return out
@@ -398,7 +398,7 @@ def determinant_is_zero(matrix: sympy.Matrix) -> bool:
     except NotTrigonometricPolynomial:
         return is_zero(matrix.det(method="berkowitz"))
     n = matrix.rows
-    A = [entries[i * n:(i + 1) * n] for i in range(n)]
+    A = [entries[i * n : (i + 1) * n] for i in range(n)]
     return not _minors(R, A)(tuple(range(n)), tuple(range(n)))
 
 
@@ -560,8 +560,10 @@ def decision_method(*exprs) -> str:
         return f"heuristic: sympy.simplify where the Fourier normal form does not apply ({what})"
     constants = _constants(whole)
     if constants is None:
-        return ("exact up to sympy's expression domain: Fourier normal form with coefficients in EX "
-                "(constants such as pi or E as coefficients), whose zero test is heuristic")
+        return (
+            "exact up to sympy's expression domain: Fourier normal form with coefficients in EX "
+            "(constants such as pi or E as coefficients), whose zero test is heuristic"
+        )
     domain, beta = constants
     where = "the Gaussian rationals QQ(i)" if domain == QQ_I else f"the algebraic number field {domain}"
     offsets = f"; angle offsets are powers of exp(i*{beta}), transcendental (Lindemann)" if beta else ""

@@ -166,12 +166,16 @@ def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
     attributes = dict(elements[0].attrib)
     for name in attributes:
         if name not in _EXTENSION_ATTRIBUTES:
-            raise reader.error(f"{_EXTENSION} attribute '{name}'", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})")
+            raise reader.error(
+                f"{_EXTENSION} attribute '{name}'", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})"
+            )
     if "gravity" in attributes:
         try:
             attributes["gravity"] = float(attributes["gravity"])
         except ValueError:
-            raise reader.error(f"{_EXTENSION} attribute 'gravity'", f"{attributes['gravity']!r} is not a number") from None
+            raise reader.error(
+                f"{_EXTENSION} attribute 'gravity'", f"{attributes['gravity']!r} is not a number"
+            ) from None
     return attributes
 
 
@@ -192,20 +196,28 @@ def _chain(reader: _Reader, robot) -> list:
             if link not in links:
                 raise reader.error(f"{where} {role}", f"no link named {link!r}")
         if joint.child in parent_joint:
-            raise reader.error(where, f"link '{joint.child}' is already the child of joint '{parent_joint[joint.child].name}' "
-                                      "(in a serial chain a link has one parent)")
+            raise reader.error(
+                where,
+                f"link '{joint.child}' is already the child of joint '{parent_joint[joint.child].name}' "
+                "(in a serial chain a link has one parent)",
+            )
         parent_joint[joint.child] = joint
         children.setdefault(joint.parent, []).append(joint)
     roots = [name for name in links if name not in parent_joint]
     if len(roots) != 1:
-        problem = "no root link (the joints form a loop)" if not roots else \
-            f"{len(roots)} root links ({', '.join(roots)}): a serial chain has one"
+        problem = (
+            "no root link (the joints form a loop)"
+            if not roots
+            else f"{len(roots)} root links ({', '.join(roots)}): a serial chain has one"
+        )
         raise reader.error("robot", problem)
     chain, link = [], roots[0]
     while link in children:
         if len(children[link]) > 1:
             branches = ", ".join(f"'{j.name}'" for j in children[link])
-            raise reader.error(f"link '{link}'", f"the tree branches here (joints {branches}): eectl reads serial chains")
+            raise reader.error(
+                f"link '{link}'", f"the tree branches here (joints {branches}): eectl reads serial chains"
+            )
         chain.append(children[link][0])
         link = children[link][0].child
     if len(chain) != len(robot.joints):
@@ -223,8 +235,11 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
     for joint in chain:
         where = f"joint '{joint.name}'"
         if joint.type not in (*_MOVING, "fixed"):
-            raise reader.error(f"{where} type", f"{joint.type!r} joints are not accepted "
-                                                "(a planar serial chain has revolute, continuous, prismatic and fixed joints)")
+            raise reader.error(
+                f"{where} type",
+                f"{joint.type!r} joints are not accepted "
+                "(a planar serial chain has revolute, continuous, prismatic and fixed joints)",
+            )
         if joint.mimic is not None:
             raise reader.error(f"{where} mimic", "mimic joints are not accepted: every joint is a coordinate")
         origin = reader.planar(joint.origin, f"{where} origin")
@@ -256,9 +271,12 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
             turn = new_turn
         length = _on_line(reader, (after.x, after.y), turn, next_where, joint)
         com = _on_line(reader, body.com, turn, f"link '{joint.child}' inertial origin", joint)
-        table = {"name": joint.name, "type": "prismatic" if joint.type == "prismatic" else "revolute",
-                 "axis": math.remainder(axis, math.tau),
-                 "link": {"mass": body.mass, "length": length, "com": com, "inertia": body.izz}}
+        table = {
+            "name": joint.name,
+            "type": "prismatic" if joint.type == "prismatic" else "revolute",
+            "axis": math.remainder(axis, math.tau),
+            "link": {"mass": body.mass, "length": length, "com": com, "inertia": body.izz},
+        }
         limit = joint.limit
         if joint.type != "continuous" and limit is not None and limit.lower is not None and limit.upper is not None:
             table["range"] = [limit.lower, limit.upper]
@@ -269,17 +287,24 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
 def _check_normal_axis(reader: _Reader, joint, where: str) -> None:
     axis = _unit_axis(reader, joint, where)
     if abs(axis[0]) > TOLERANCE or abs(axis[1]) > TOLERANCE:
-        raise reader.error(f"{where} axis", f"{_vector(joint.axis)} is not normal to the plane: a revolute joint turns about z")
+        raise reader.error(
+            f"{where} axis", f"{_vector(joint.axis)} is not normal to the plane: a revolute joint turns about z"
+        )
     if axis[2] < 0:
-        raise reader.error(f"{where} axis", f"{_vector(joint.axis)} turns clockwise: eectl's joint angles turn about +z; "
-                                            "use axis 0 0 1 and negate the coordinate and its limits")
+        raise reader.error(
+            f"{where} axis",
+            f"{_vector(joint.axis)} turns clockwise: eectl's joint angles turn about +z; "
+            "use axis 0 0 1 and negate the coordinate and its limits",
+        )
 
 
 def _in_plane_axis(reader: _Reader, joint, where: str) -> float:
     """The sliding direction of a prismatic joint, as an angle in its joint frame."""
     axis = _unit_axis(reader, joint, where)
     if abs(axis[2]) > TOLERANCE:
-        raise reader.error(f"{where} axis", f"{_vector(joint.axis)} is not in the plane: a prismatic joint slides in z = 0")
+        raise reader.error(
+            f"{where} axis", f"{_vector(joint.axis)} is not in the plane: a prismatic joint slides in z = 0"
+        )
     return math.atan2(axis[1], axis[0])
 
 
@@ -309,10 +334,16 @@ def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: 
     c, s = math.cos(turn), math.sin(turn)
     along, across = c * point[0] + s * point[1], -s * point[0] + c * point[1]
     if abs(across) > TOLERANCE * max(1.0, abs(along)):
-        line = f"the x axis of link '{joint.child}' (a prismatic joint keeps the previous link's orientation)" \
-            if joint.type == "prismatic" else f"the line of link '{joint.child}' from joint '{joint.name}' to the next joint"
-        raise reader.error(element, f"{across:.3g} m off {line}: the robot format puts a link's next joint "
-                                    "and centre of mass on one line through its joint")
+        line = (
+            f"the x axis of link '{joint.child}' (a prismatic joint keeps the previous link's orientation)"
+            if joint.type == "prismatic"
+            else f"the line of link '{joint.child}' from joint '{joint.name}' to the next joint"
+        )
+        raise reader.error(
+            element,
+            f"{across:.3g} m off {line}: the robot format puts a link's next joint "
+            "and centre of mass on one line through its joint",
+        )
     return along
 
 
@@ -329,7 +360,9 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
         if inertial.inertia is None:
             raise reader.error(where, "no <inertia>")
         frame = numpy.eye(4) if inertial.origin is None else numpy.asarray(inertial.origin, dtype=float)
-        if not (numpy.isfinite(frame).all() and numpy.isfinite(inertial.inertia).all() and math.isfinite(inertial.mass)):
+        if not (
+            numpy.isfinite(frame).all() and numpy.isfinite(inertial.inertia).all() and math.isfinite(inertial.mass)
+        ):
             raise reader.error(where, "not a finite number")
         if abs(frame[2, 3]) > TOLERANCE:
             raise reader.error(f"{where} origin", f"z = {frame[2, 3]:g}: the chain must lie in the plane z = 0")
@@ -337,8 +370,11 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
         com = placement.apply(float(frame[0, 3]), float(frame[1, 3]))
         pieces.append(_Body(float(inertial.mass), com, float(turned[2, 2])))
     if not pieces:
-        raise reader.error(f"link '{parts[0][0].name}'", f"no <inertial> with a positive <mass>: eectl needs the mass "
-                                                          f"of every link that moves (joint '{joint_name}')")
+        raise reader.error(
+            f"link '{parts[0][0].name}'",
+            f"no <inertial> with a positive <mass>: eectl needs the mass "
+            f"of every link that moves (joint '{joint_name}')",
+        )
     if len(pieces) == 1:
         return pieces[0]
     mass = sum(p.mass for p in pieces)
@@ -371,8 +407,11 @@ def write_urdf(robot) -> str:
         :func:`urdf_table`, it gives the same chain up to rounding in the last digit.
     """
     if robot.joints is None:
-        raise RobotFileError(robot.path, "explicit", "an explicit model has no links and joints to write as URDF "
-                                                     "(export-urdf writes [[joints]] chains)")
+        raise RobotFileError(
+            robot.path,
+            "explicit",
+            "an explicit model has no links and joints to write as URDF (export-urdf writes [[joints]] chains)",
+        )
     values = robot.parameter_values
 
     def number(expr) -> float:
@@ -394,8 +433,9 @@ def write_urdf(robot) -> str:
         else:  # the joint frame keeps the previous link's orientation and slides along `axis` in it
             _origin(element, offset, 0.0)
             ElementTree.SubElement(element, "axis", xyz=f"{math.cos(axis)!r} {math.sin(axis)!r} 0")
-        ElementTree.SubElement(element, "limit", lower=repr(joint.range[0]), upper=repr(joint.range[1]),
-                               effort="0", velocity="0")
+        ElementTree.SubElement(
+            element, "limit", lower=repr(joint.range[0]), upper=repr(joint.range[1]), effort="0", velocity="0"
+        )
         _link(root, link, number(joint.link.mass), number(joint.link.com), number(joint.link.inertia))
         parent, offset = link, (number(joint.link.length), 0.0)
     element = ElementTree.SubElement(root, "joint", name=f"{TIP}-joint", type="fixed")
@@ -416,5 +456,6 @@ def _link(root: ElementTree.Element, name: str, mass: float, com: float, izz: fl
     inertial = ElementTree.SubElement(ElementTree.SubElement(root, "link", name=name), "inertial")
     ElementTree.SubElement(inertial, "origin", xyz=f"{com!r} 0 0", rpy="0 0 0")
     ElementTree.SubElement(inertial, "mass", value=repr(mass))
-    ElementTree.SubElement(inertial, "inertia", ixx=repr(izz / 2), ixy="0", ixz="0", iyy=repr(izz / 2), iyz="0",
-                           izz=repr(izz))
+    ElementTree.SubElement(
+        inertial, "inertia", ixx=repr(izz / 2), ixy="0", ixz="0", iyy=repr(izz / 2), iyz="0", izz=repr(izz)
+    )

@@ -48,19 +48,31 @@ def condition26(psi: sympy.Matrix, j: int, k: int, det: sympy.Expr, coords, rang
     """The verdict of (26) for the pair (j, k) (0-based), from psi_jj and psi_jk."""
     exact = "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring"
     if not is_zero(psi[j, j]):
-        return Verdict(INCONCLUSIVE, None, f"psi_{j + 1}{j + 1} is not identically zero, so (26) can hold only "
-                       "on its zero set, a thin set", exact)
+        return Verdict(
+            INCONCLUSIVE,
+            None,
+            f"psi_{j + 1}{j + 1} is not identically zero, so (26) can hold only on its zero set, a thin set",
+            exact,
+        )
     if is_zero(psi[j, k]):
-        return Verdict(INCONCLUSIVE, None, f"psi_{j + 1}{j + 1} and psi_{j + 1}{k + 1} are both identically "
-                       "zero: (26) holds nowhere", exact)
+        return Verdict(
+            INCONCLUSIVE,
+            None,
+            f"psi_{j + 1}{j + 1} and psi_{j + 1}{k + 1} are both identically zero: (26) holds nowhere",
+            exact,
+        )
     equation = zero_set(sympy.fraction(psi[j, k])[0], det, coords, ranges)
-    return _off(equation, f"psi_{j + 1}{j + 1} = 0 identically and psi_{j + 1}{k + 1} vanishes at no configuration "
-                "of the ranges where (5) holds", f"psi_{j + 1}{j + 1} = 0 identically; psi_{j + 1}{k + 1} vanishes "
-                "only where {}", exact)
+    return _off(
+        equation,
+        f"psi_{j + 1}{j + 1} = 0 identically and psi_{j + 1}{k + 1} vanishes at no configuration "
+        "of the ranges where (5) holds",
+        f"psi_{j + 1}{j + 1} = 0 identically; psi_{j + 1}{k + 1} vanishes only where {{}}",
+        exact,
+    )
 
 
 def _off(equation, holds_reason, generic_reason, method) -> Verdict:
-    """"holds" when there is no exceptional set, else "holds generically" off ``equation``
+    """ "holds" when there is no exceptional set, else "holds generically" off ``equation``
     (``generic_reason`` names it at its "{}")."""
     if equation is None:
         return Verdict(HOLDS, None, holds_reason, method)
@@ -76,8 +88,17 @@ def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, rang
     vec = lambda a, b: psi[min(a, b), max(a, b)]  # noqa: E731
     r = vec(j, j).rows
     if not all(is_zero(x) for x in vec(j, j)):
-        return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} is not identically zero, so the condition can hold "
-                       "only on its zero set, a thin set", exact), (), sympy.Integer(0)
+        return (
+            Verdict(
+                INCONCLUSIVE,
+                None,
+                f"psi~_{j + 1}{j + 1} is not identically zero, so the condition can hold "
+                "only on its zero set, a thin set",
+                exact,
+            ),
+            (),
+            sympy.Integer(0),
+        )
     others = [k for k in range(m) if k != j]
     minors = []
     for ks in combinations(others, r):
@@ -85,13 +106,26 @@ def condition26_general(psi: dict, j: int, m: int, det: sympy.Expr, coords, rang
         if minor != 0:
             minors.append((ks, minor))
     if not minors:
-        return Verdict(INCONCLUSIVE, None, f"psi~_{j + 1}{j + 1} = 0 but the psi~_{j + 1}k, k != {j + 1}, never span "
-                       f"R^{r}: every {r} x {r} minor is identically zero", exact), (), sympy.Integer(0)
+        return (
+            Verdict(
+                INCONCLUSIVE,
+                None,
+                f"psi~_{j + 1}{j + 1} = 0 but the psi~_{j + 1}k, k != {j + 1}, never span "
+                f"R^{r}: every {r} x {r} minor is identically zero",
+                exact,
+            ),
+            (),
+            sympy.Integer(0),
+        )
     equations = [zero_set(sympy.fraction(minor)[0], det, coords, ranges) for _, minor in minors]
     equation = None if any(e is None for e in equations) else " and ".join(equations)
-    verdict = _off(equation, f"psi~_{j + 1}{j + 1} = 0 identically and the psi~_{j + 1}k span R^{r} at every "
-                   "configuration of the ranges where (5) holds", f"psi~_{j + 1}{j + 1} = 0 identically; the "
-                   f"psi~_{j + 1}k span R^{r} except where {{}}", exact)
+    verdict = _off(
+        equation,
+        f"psi~_{j + 1}{j + 1} = 0 identically and the psi~_{j + 1}k span R^{r} at every "
+        "configuration of the ranges where (5) holds",
+        f"psi~_{j + 1}{j + 1} = 0 identically; the psi~_{j + 1}k span R^{r} except where {{}}",
+        exact,
+    )
     return (verdict, *minors[0])
 
 
@@ -108,8 +142,14 @@ def zero_set(expr: sympy.Expr, det: sympy.Expr, coords, ranges) -> str | None:
         return None
     factors = _factors(expr)
     singular = _factors(det) if det.free_symbols else ()
-    kept = [f for f in factors if f.free_symbols & set(coords) and not _never_zero(f, coords)
-            and not any(_proportional(f, g) for g in singular) and _regular_roots(f, det, coords, ranges)]
+    kept = [
+        f
+        for f in factors
+        if f.free_symbols & set(coords)
+        and not _never_zero(f, coords)
+        and not any(_proportional(f, g) for g in singular)
+        and _regular_roots(f, det, coords, ranges)
+    ]
     if not kept:
         return None
     return f"{sympy.Mul(*kept)} = 0"
@@ -177,21 +217,37 @@ def input_change(psi: sympy.Matrix, det: sympy.Expr, coords, ranges, search) -> 
     if m == 2 and (is_zero(psi[0, 0]) or is_zero(psi[1, 1])):
         exact = "exact: a zero diagonal entry of Psi (Fourier ring), so det Psi = -psi_12^2"
         if is_zero(psi[0, 1]):
-            return Verdict(INCONCLUSIVE, None, "Psi has a zero diagonal entry and psi_12 = 0 identically: it is "
-                           "semidefinite everywhere", exact)
+            return Verdict(
+                INCONCLUSIVE,
+                None,
+                "Psi has a zero diagonal entry and psi_12 = 0 identically: it is semidefinite everywhere",
+                exact,
+            )
         equation = zero_set(sympy.fraction(psi[0, 1])[0], det, coords, ranges)
-        return _off(equation, "det Psi = -psi_12^2 < 0 wherever (5) holds",
-                    "det Psi = -psi_12^2 < 0 except where {}", exact)
+        return _off(
+            equation, "det Psi = -psi_12^2 < 0 wherever (5) holds", "det Psi = -psi_12^2 < 0 except where {}", exact
+        )
     indefinite, definite = search()
-    sampled = ("sampled: the eigenvalues of Psi on a fixed search grid (independent of --grid); "
-               "indefinite and definite parts are open sets")
+    sampled = (
+        "sampled: the eigenvalues of Psi on a fixed search grid (independent of --grid); "
+        "indefinite and definite parts are open sets"
+    )
     if indefinite and definite is not None:
-        return Verdict(PART, None, f"Psi is indefinite at some configurations and definite at others (e.g. q = "
-                       f"({', '.join(f'{x:.4g}' for x in definite)})), both on open sets", sampled)
+        return Verdict(
+            PART,
+            None,
+            f"Psi is indefinite at some configurations and definite at others (e.g. q = "
+            f"({', '.join(f'{x:.4g}' for x in definite)})), both on open sets",
+            sampled,
+        )
     if indefinite:
         equation = "det(Psi) = 0" if m == 2 else "Psi singular"
-        return Verdict(GENERIC, equation, "Psi is indefinite at every point of the search grid off the zero set "
-                       "of det Psi", sampled)
+        return Verdict(
+            GENERIC,
+            equation,
+            "Psi is indefinite at every point of the search grid off the zero set of det Psi",
+            sampled,
+        )
     return Verdict(INCONCLUSIVE, None, "Psi is semidefinite at every point of the search grid", sampled)
 
 
@@ -208,9 +264,15 @@ def equilibria(f0, coords, ranges, det) -> tuple[str, bool]:
     equations = [zero_set(sympy.fraction(normal_form(x))[0], det, coords, ranges) for x in f0]
     if any(e is None for e in equations):
         return "none: f~(q, 0) != 0 at every regular configuration of the ranges", False
-    return (f"the configurations with f~(q, 0) = 0 ({'; '.join(equations)}); the verdict is for these, "
-            "the grid's fractions are over all configurations"), True
+    return (
+        f"the configurations with f~(q, 0) = 0 ({'; '.join(equations)}); the verdict is for these, "
+        "the grid's fractions are over all configurations"
+    ), True
 
 
-NO_EQUILIBRIUM = Verdict(INCONCLUSIVE, None, "no equilibrium: f~(q, 0) != 0 wherever (5) holds, so Prop. 3 "
-                         "does not apply", "exact: f~(q, 0) has no zero off the singular set (its factors)")
+NO_EQUILIBRIUM = Verdict(
+    INCONCLUSIVE,
+    None,
+    "no equilibrium: f~(q, 0) != 0 wherever (5) holds, so Prop. 3 does not apply",
+    "exact: f~(q, 0) has no zero off the singular set (its factors)",
+)

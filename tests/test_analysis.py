@@ -61,9 +61,13 @@ def test_every_partition_says_how_its_decisions_were_made():
     """issue 10: exact or sampled, per kind of decision, in analysis.json."""
     (p,) = _analysis("rrr_vertical", passive=("q1",))["partitions"]
     d = p["decisions"]
-    assert d["zero_and_dependence_tests"] == "exact: Fourier normal form with coefficients in the Gaussian rationals QQ(i)"
+    assert (
+        d["zero_and_dependence_tests"] == "exact: Fourier normal form with coefficients in the Gaussian rationals QQ(i)"
+    )
     # gravity: f~(q, 0) is not identically zero, so Brockett's rank is sampled
-    assert d["brockett"].startswith("sampled: generic rank") and not p["brockett"]["verdict"].startswith("fails: f~(q, 0) = 0")
+    assert d["brockett"].startswith("sampled: generic rank") and not p["brockett"]["verdict"].startswith(
+        "fails: f~(q, 0) = 0"
+    )
     (h,) = _analysis("rrr_horizontal", passive=("q1",))["partitions"]
     assert h["decisions"]["brockett"] == "exact: f~(q, 0) = 0 identically (normal form)"
     (n2,) = _analysis("pprr", passive=("q1", "q2"))["partitions"]

@@ -55,8 +55,19 @@ def test_steer_shares_the_cache_of_the_command_line(tmp_path):
 
     from eectl.cli import main
 
-    result = CliRunner().invoke(main, ["steer", str(ROOT / "robots" / "ppr.toml"), "--goal", "0,0.1,0",
-                                       "--start", "0,0.3,0", "--out", str(tmp_path / "out")])
+    result = CliRunner().invoke(
+        main,
+        [
+            "steer",
+            str(ROOT / "robots" / "ppr.toml"),
+            "--goal",
+            "0,0.1,0",
+            "--start",
+            "0,0.3,0",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+    )
     assert result.exit_code == 0, result.output
     s = eectl.steer(ROOT / "robots" / "ppr.toml", goal=[0, 0.1, 0], start=[0, 0.3, 0])
     assert s.timing["cached"] is True  # the same cache entry

@@ -174,7 +174,7 @@ def test_unwritable_cache_directory(tmp_path, key):
 
 def test_key_is_stable_for_equal_inputs():
     a = Cache.key("analysis", b"content", {"grid": 101, "passive": ["q2"], "symbolic": False})
-    b = Cache.key("analysis", bytes(b"content"), {"symbolic": False, "passive": ["q2"], "grid": 101})
+    b = Cache.key("analysis", b"content", {"symbolic": False, "passive": ["q2"], "grid": 101})
     assert a == b
     assert len(a) == 64 and int(a, 16) >= 0
 
@@ -221,7 +221,11 @@ def invoke(args):
 def run(args, env, cwd):
     return subprocess.run(
         [sys.executable, "-m", "eectl", *map(str, args)],
-        capture_output=True, text=True, env=env, cwd=cwd, timeout=300,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=cwd,
+        timeout=300,
     )
 
 
@@ -266,7 +270,10 @@ def test_concurrent_runs_share_the_cache(tmp_path):
     procs = [
         subprocess.Popen(
             [sys.executable, "-m", "eectl", "analyze", str(PRR), "--out", str(tmp_path / f"out{i}")],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=env,
+            cwd=tmp_path,
         )
         for i in (1, 2)
     ]
@@ -320,6 +327,7 @@ def test_killed_before_rename_leaves_no_file(tmp_path, monkeypatch):
 
 def test_failed_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     target = tmp_path / "analysis.json"
+
     def disk_full(fd):
         raise OSError(28, "No space left on device")
 
@@ -346,7 +354,10 @@ def test_killed_run_leaves_no_partial_files(tmp_path):
     env = {**os.environ, "EECTL_CACHE_DIR": str(cache_dir)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "eectl", "analyze", str(PRR), "--no-cache", "--out", str(out)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        cwd=tmp_path,
     )
     try:
         # Let it get into the computation (past the imports), then kill it ~0.5 s later.
@@ -412,7 +423,10 @@ def test_a_planted_analysis_that_fails_its_schema_is_a_miss(tmp_path, monkeypatc
     assert "read from the cache" not in result.stderr and "deriving" in result.stderr
     assert json.loads((tmp_path / "reports" / "ppr" / "analysis.json").read_text()) == fresh
     assert sorted(p.relative_to(tmp_path).parts[0] for p in tmp_path.rglob("*") if p.is_file()) == [
-        "cache", "fresh", "reports"]
+        "cache",
+        "fresh",
+        "reports",
+    ]
     assert json.loads(entry.read_text())["value"] == fresh  # the entry is good again
 
 
@@ -427,8 +441,9 @@ def test_a_cached_equation_is_never_evaluated(tmp_path, monkeypatch):
     with pytest.raises(ExpressionError):
         _equation(planted)
     assert not (tmp_path / "pwned").exists()
-    assert str(_equation(SimpleNamespace(singular_set="4*sin(q3) + sin(2*q2 + q3) = 0"))) == \
-        "4*sin(q3) + sin(2*q2 + q3)"
+    assert (
+        str(_equation(SimpleNamespace(singular_set="4*sin(q3) + sin(2*q2 + q3) = 0"))) == "4*sin(q3) + sin(2*q2 + q3)"
+    )
 
 
 @pytest.mark.parametrize("kind", ["fifo", "device", "link"])

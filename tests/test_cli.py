@@ -38,7 +38,12 @@ def run(args, env=None, cwd=None, **kwargs):
     """Run ``python -m eectl ARGS`` in a fresh interpreter."""
     return subprocess.run(
         [sys.executable, "-m", "eectl", *map(str, args)],
-        capture_output=True, text=True, env=env or os.environ.copy(), cwd=cwd, timeout=300, **kwargs,
+        capture_output=True,
+        text=True,
+        env=env or os.environ.copy(),
+        cwd=cwd,
+        timeout=300,
+        **kwargs,
     )
 
 
@@ -72,8 +77,9 @@ def _analyze_once(tmp_path_factory, robot, *options):
     out = base / "out"
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(base)
-        result = invoke(["analyze", robot, "--json", "--out", out, *options],
-                        env={"EECTL_CACHE_DIR": str(base / "cache")})
+        result = invoke(
+            ["analyze", robot, "--json", "--out", out, *options], env={"EECTL_CACHE_DIR": str(base / "cache")}
+        )
     assert result.exit_code == 0, result.output
     return result, out
 
@@ -269,7 +275,9 @@ def test_symbolic_keeps_the_parameters(explicit_symbolic_doc):
     assert explicit_symbolic_doc["options"]["symbolic"] is True
     names = {"a1", "a2", "a3", "a4", "l"}
     assert set(explicit_symbolic_doc["parameters"]) == names
-    symbols = set().union(*(sympy.sympify(x).free_symbols for x in explicit_symbolic_doc["partitions"][0]["G_tilde"][0]))
+    symbols = set().union(
+        *(sympy.sympify(x).free_symbols for x in explicit_symbolic_doc["partitions"][0]["G_tilde"][0])
+    )
     assert {s.name for s in symbols} >= {"a1", "a2", "a4", "l"}
 
 
@@ -330,7 +338,11 @@ def test_warm_cache_imports_no_sympy(tmp_path):
 
     warm = subprocess.run(
         [sys.executable, "-c", WARM_SCRIPT, str(PPR), str(tmp_path / "warm")],
-        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=300,
     )
     assert warm.returncode == 0, warm.stderr
     assert "cache" in warm.stderr
@@ -438,6 +450,7 @@ def test_a_bad_time_limit_is_a_usage_error(in_tmp, value):
 
 def test_no_home_directory_means_no_cache(in_tmp, monkeypatch):
     """HOME unset and a uid without a passwd entry: every command still runs, uncached."""
+
     def no_home(cls):
         raise RuntimeError("Could not determine home directory.")
 
@@ -461,8 +474,8 @@ def test_an_internal_error_is_one_line(in_tmp, monkeypatch):
     result = invoke(["analyze", PPR])
     assert result.exit_code == 1
     assert result.stderr.strip().splitlines() == [
-        "eectl: error: internal error (TypeError: something eectl did not foresee); "
-        "EECTL_DEBUG=1 shows the traceback"]
+        "eectl: error: internal error (TypeError: something eectl did not foresee); EECTL_DEBUG=1 shows the traceback"
+    ]
 
 
 @pytest.mark.parametrize("args", [["--bogus"], ["analyse", PPR], ["analyze"], ["steer", PPR, "--grid", "3"]])

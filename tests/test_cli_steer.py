@@ -9,8 +9,20 @@ from click.testing import CliRunner
 from eectl.cli import main
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
-SPEC_FIELDS = {"robot", "coordinates", "active", "passive", "form", "segments", "cycles", "phase1_time",
-               "total_time", "final_state", "final_error", "max_force"}
+SPEC_FIELDS = {
+    "robot",
+    "coordinates",
+    "active",
+    "passive",
+    "form",
+    "segments",
+    "cycles",
+    "phase1_time",
+    "total_time",
+    "final_state",
+    "final_error",
+    "max_force",
+}
 
 
 def run(args, tmp_path):
@@ -19,13 +31,28 @@ def run(args, tmp_path):
     return result, out
 
 
-@pytest.mark.parametrize("args", [
-    [ROBOTS / "ppr.toml"],
-    [ROBOTS / "ppr.toml", "--start", "0.3,-0.2,0.4", "--goal", "0,0,0"],
-    [ROBOTS / "ppr.toml", "--start", "0,0.2,0", "--goal", "0,0,0"],
-    [ROBOTS / "prr.toml", "--start", "0,0.3,0.6", "--goal", "0.2,0.3,0.6", "--passive", "q1",
-     "--cycle-time", "8", "--max-accel", "1,1"],
-], ids=["sect61", "phase1", "rest", "prr"])
+@pytest.mark.parametrize(
+    "args",
+    [
+        [ROBOTS / "ppr.toml"],
+        [ROBOTS / "ppr.toml", "--start", "0.3,-0.2,0.4", "--goal", "0,0,0"],
+        [ROBOTS / "ppr.toml", "--start", "0,0.2,0", "--goal", "0,0,0"],
+        [
+            ROBOTS / "prr.toml",
+            "--start",
+            "0,0.3,0.6",
+            "--goal",
+            "0.2,0.3,0.6",
+            "--passive",
+            "q1",
+            "--cycle-time",
+            "8",
+            "--max-accel",
+            "1,1",
+        ],
+    ],
+    ids=["sect61", "phase1", "rest", "prr"],
+)
 def test_the_four_commands_of_the_issue(tmp_path, args):
     result, out = run(args, tmp_path)
     assert result.exit_code == 0, result.output
@@ -57,28 +84,31 @@ def test_the_csv_ends_at_total_time_when_dt_does_not_divide_it(tmp_path):
     assert all(0 < b - a <= 0.0123 + 1e-9 for a, b in zip(times, times[1:]))
 
 
-@pytest.mark.parametrize("args,word", [
-    (["--goal", "1,2"], "--goal"),
-    (["--goal", "a,b,c"], "--goal"),
-    (["--max-accel", "0,1"], "--max-accel"),
-    (["--max-accel", "1"], "--max-accel"),
-    (["--passive", "q9"], "--passive"),
-    (["--cycle-time", "-1"], "--cycle-time"),
-    (["--dt", "1e-9"], "--dt"),
-    # issue 9: values that were replaced silently, overflowed, or ran for minutes with unbounded memory
-    (["--dt", "0"], "--dt"),
-    (["--dt", "nan"], "--dt"),
-    (["--dt", "inf"], "--dt"),
-    (["--dt", "8e-6"], "--dt"),
-    (["--cycle-time", "nan"], "--cycle-time"),
-    (["--cycle-time", "10000"], "--cycle-time"),
-    (["--start", "1e300,0,0"], "--start"),
-    (["--goal", "nan,0,0"], "--goal"),
-    (["--max-accel", "1e300,1e300"], "--max-accel"),
-    (["--phase1-gain", "1e-12,1e-12"], "--phase1-gain"),
-    (["--phase1-gain", "1e-5,1e-5", "--start", "0.9,0,0.5", "--dt", "0.001"], "--phase1-gain"),
-    (["--cycle-time", "900", "--dt", "0.001"], "--cycle-time"),
-])
+@pytest.mark.parametrize(
+    "args,word",
+    [
+        (["--goal", "1,2"], "--goal"),
+        (["--goal", "a,b,c"], "--goal"),
+        (["--max-accel", "0,1"], "--max-accel"),
+        (["--max-accel", "1"], "--max-accel"),
+        (["--passive", "q9"], "--passive"),
+        (["--cycle-time", "-1"], "--cycle-time"),
+        (["--dt", "1e-9"], "--dt"),
+        # issue 9: values that were replaced silently, overflowed, or ran for minutes with unbounded memory
+        (["--dt", "0"], "--dt"),
+        (["--dt", "nan"], "--dt"),
+        (["--dt", "inf"], "--dt"),
+        (["--dt", "8e-6"], "--dt"),
+        (["--cycle-time", "nan"], "--cycle-time"),
+        (["--cycle-time", "10000"], "--cycle-time"),
+        (["--start", "1e300,0,0"], "--start"),
+        (["--goal", "nan,0,0"], "--goal"),
+        (["--max-accel", "1e300,1e300"], "--max-accel"),
+        (["--phase1-gain", "1e-12,1e-12"], "--phase1-gain"),
+        (["--phase1-gain", "1e-5,1e-5", "--start", "0.9,0,0.5", "--dt", "0.001"], "--phase1-gain"),
+        (["--cycle-time", "900", "--dt", "0.001"], "--cycle-time"),
+    ],
+)
 def test_bad_values_exit_2_and_write_nothing(tmp_path, args, word):
     result, out = run([ROBOTS / "ppr.toml", *args], tmp_path)
     assert result.exit_code == 2
@@ -90,10 +120,13 @@ def test_bad_values_exit_2_and_write_nothing(tmp_path, args, word):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args,word", [
-    (["--goal", "0,3,0", "--max-accel", "0.01,0.01"], "cycles"),
-    (["--start", "0,0,1.5707963267948966", "--goal", "0,0,0", "--passive", "q2"], "singular"),
-])
+@pytest.mark.parametrize(
+    "args,word",
+    [
+        (["--goal", "0,3,0", "--max-accel", "0.01,0.01"], "cycles"),
+        (["--start", "0,0,1.5707963267948966", "--goal", "0,0,0", "--passive", "q2"], "singular"),
+    ],
+)
 def test_unreachable_goals_exit_1_with_the_reason_and_write_nothing(tmp_path, args, word):
     result, out = run([ROBOTS / "ppr.toml", *args], tmp_path)
     assert result.exit_code == 1
@@ -125,7 +158,9 @@ def test_a_cached_plan_needs_neither_sympy_nor_numpy(tmp_path):
         "try:\n    main()\nexcept SystemExit as e:\n    assert e.code in (0, None)\n"
         "assert 'sympy' not in sys.modules and 'numpy' not in sys.modules\n"
     )
-    first = subprocess.run([sys.executable, "-c", script.replace("assert 'sympy'", "pass  # ")], capture_output=True, text=True)
+    first = subprocess.run(
+        [sys.executable, "-c", script.replace("assert 'sympy'", "pass  # ")], capture_output=True, text=True
+    )
     assert first.returncode == 0, first.stderr
     second = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert second.returncode == 0, second.stderr

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import sympy
 
+from eectl.accessibility import accessibility_rank
 from eectl.controllability import (
     lie_bracket,
     psi_general,
@@ -11,7 +12,6 @@ from eectl.controllability import (
     state_space,
     sweep_condition26,
 )
-from eectl.accessibility import accessibility_rank
 from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices
 from eectl.trigform import is_zero
@@ -124,8 +124,9 @@ def test_prr_psi_is_indefinite_almost_everywhere_and_definite_on_an_open_part(dy
     ranges = [(-np.pi, np.pi)] * 3
     result = sweep_input_change(lin, psi, 101, ranges)
     assert result.grid.fraction_holds > 0.99
-    verdict = input_change(psi, lin.rank_det, list(lin.dynamics.q), dict(zip(lin.dynamics.q, ranges)),
-                           lambda: search_psi(lin, psi, ranges))
+    verdict = input_change(
+        psi, lin.rank_det, list(lin.dynamics.q), dict(zip(lin.dynamics.q, ranges)), lambda: search_psi(lin, psi, ranges)
+    )
     assert verdict.verdict == "holds on part"
     indefinite, witness = search_psi(lin, psi, ranges)
     P = np.array(psi.subs(dict(zip(lin.dynamics.q, witness))).evalf(), dtype=float)
@@ -154,8 +155,13 @@ def test_definite_psi_is_inconclusive():
     psi = psi_matrix(lin, classify(lin).form)
     result = sweep_input_change(lin, psi, 21, robot.ranges)
     assert result.grid.fraction_holds == 0.0
-    verdict = input_change(psi, lin.rank_det, list(lin.dynamics.q), dict(zip(lin.dynamics.q, robot.ranges)),
-                           lambda: search_psi(lin, psi, robot.ranges))
+    verdict = input_change(
+        psi,
+        lin.rank_det,
+        list(lin.dynamics.q),
+        dict(zip(lin.dynamics.q, robot.ranges)),
+        lambda: search_psi(lin, psi, robot.ranges),
+    )
     assert verdict.verdict == "inconclusive"
     assert result.T is None
 

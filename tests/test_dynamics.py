@@ -3,14 +3,13 @@
 import numpy as np
 import pytest
 import sympy
+from conftest import ROBOTS
 from scipy.integrate import solve_ivp
 
 from eectl.dynamics import derive
 from eectl.numeric import lambdify
 from eectl.robot import load_robot
 from eectl.trigform import is_zero
-
-from conftest import ROBOTS
 
 
 def _random_states(dyn, count, seed=1):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from eectl import figures
-from eectl.pipeline import cached_steer
 from eectl.maps import figure_data
+from eectl.pipeline import cached_steer
 
 ROOT = Path(__file__).resolve().parent.parent
 PPR = ROOT / "robots" / "ppr.toml"
@@ -46,23 +46,35 @@ def _every_figure(ppr):
     return {
         "fig3": (lambda: figures.rectangular_path(steer, units), ["q1 [m]", "q3 [rad]", "A", "B", "C", "D"]),
         "fig4": (lambda: figures.velocity_change_curve(steer, units), ["U2 [rad/s²]", "dq2", "[m/s]", "U2*"]),
-        "fig5": (lambda: figures.joint_variables(t, q, names, units, (0, 8)), ["q1 [m]", "q2 [m]", "q3 [rad]", "time t [s]"]),
+        "fig5": (
+            lambda: figures.joint_variables(t, q, names, units, (0, 8)),
+            ["q1 [m]", "q2 [m]", "q3 [rad]", "time t [s]"],
+        ),
         "fig6": (lambda: figures.forces(t, F, (0, 8)), ["Fx", "Fy", "[N]", "time t [s]"]),
-        "fig7": (lambda: figures.stroboscopic(arm["frames"], np.array(arm["path"]), np.array(arm["corners"])),
-                 ["x [m]", "y [m]", "A'", "E'"]),
-        "fig7-explicit": (lambda: figures.stroboscopic([], np.array(arm["path"]), np.array(arm["corners"]), ""),
-                          ["x (units of the robot file)", "explicit model"]),
-        "phase1": (lambda: figures.phase1(c1["t"], q1, u1, names, units, s1.active, s1.phase1_time),
-                   ["Phase 1", "time t [s]", "u1", "q_a"]),
-        "whole": (lambda: figures.whole_motion(c1["t"], q1, names, units, s1.phase1_time),
-                  ["whole motion", "q2 [m]"]),
-        "map26": (lambda: figures.condition26_map(maps, 1, 2, units, "(26) q_b = q2"), ["q3 [rad]", "holds", "singular"]),
+        "fig7": (
+            lambda: figures.stroboscopic(arm["frames"], np.array(arm["path"]), np.array(arm["corners"])),
+            ["x [m]", "y [m]", "A'", "E'"],
+        ),
+        "fig7-explicit": (
+            lambda: figures.stroboscopic([], np.array(arm["path"]), np.array(arm["corners"]), ""),
+            ["x (units of the robot file)", "explicit model"],
+        ),
+        "phase1": (
+            lambda: figures.phase1(c1["t"], q1, u1, names, units, s1.active, s1.phase1_time),
+            ["Phase 1", "time t [s]", "u1", "q_a"],
+        ),
+        "whole": (lambda: figures.whole_motion(c1["t"], q1, names, units, s1.phase1_time), ["whole motion", "q2 [m]"]),
+        "map26": (
+            lambda: figures.condition26_map(maps, 1, 2, units, "(26) q_b = q2"),
+            ["q3 [rad]", "holds", "singular"],
+        ),
         "detpsi": (lambda: figures.det_psi_map(maps, units, "det Psi q_b = q2"), ["q3 [rad]", "det Ψ"]),
     }
 
 
-@pytest.mark.parametrize("name", ["fig3", "fig4", "fig5", "fig6", "fig7", "fig7-explicit", "phase1", "whole",
-                                  "map26", "detpsi"])
+@pytest.mark.parametrize(
+    "name", ["fig3", "fig4", "fig5", "fig6", "fig7", "fig7-explicit", "phase1", "whole", "map26", "detpsi"]
+)
 def test_figure_renders_deterministically_with_labels(ppr, name):
     draw, labels = _every_figure(ppr)[name]
     first, second = draw(), draw()

@@ -27,8 +27,13 @@ PPR_TEXT = (ROOT / "robots" / "ppr.toml").read_text()
 PPR = tomllib.loads(PPR_TEXT)
 MEMORY_LIMIT = 3 * 2**30  # bytes of address space for one run
 WALL_LIMIT = 120  # seconds: the child's own --time-limit is far below this
-FUZZ = settings(max_examples=20, deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=20,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
+)
 
 
 def _limit_memory():
@@ -37,8 +42,15 @@ def _limit_memory():
 
 def run_eectl(args, cwd):
     env = {**os.environ, "EECTL_CACHE_DIR": str(Path(cwd) / "cache")}
-    return subprocess.run([sys.executable, "-m", "eectl", *map(str, args)], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=WALL_LIMIT, preexec_fn=_limit_memory)
+    return subprocess.run(
+        [sys.executable, "-m", "eectl", *map(str, args)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=WALL_LIMIT,
+        preexec_fn=_limit_memory,
+    )
 
 
 def assert_clean_ending(result, out: Path):
@@ -54,6 +66,7 @@ def assert_clean_ending(result, out: Path):
 
 
 # ---------------------------------------------------------------------------- robot files
+
 
 def toml_value(value) -> str:
     """A value as TOML text (inline tables and arrays, so one line)."""
@@ -86,14 +99,35 @@ def leaf_paths(value, path=()):
 
 PATHS = [p for p in leaf_paths(PPR) if p]
 EXPRESSION_CHARACTERS = "0123456789+-*/()., eEpisnqcoxtalmdg_²１٣\u00a0"
-HOSTILE = ["exp(exp(exp(exp(exp(1)))))", "l²", "１", "2 + sin(10**299)", "1/(1-1)", "10**10**10", "(" * 60,
-           "__import__('os').system('id')", "sqrt(-1)", "9" * 200, "1e99999", "sin(pi)**2 + cos(pi)**2 - 1"]
+HOSTILE = [
+    "exp(exp(exp(exp(exp(1)))))",
+    "l²",
+    "１",
+    "2 + sin(10**299)",
+    "1/(1-1)",
+    "10**10**10",
+    "(" * 60,
+    "__import__('os').system('id')",
+    "sqrt(-1)",
+    "9" * 200,
+    "1e99999",
+    "sin(pi)**2 + cos(pi)**2 - 1",
+]
 scalars = st.one_of(
-    st.integers(-10**30, 10**30), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
-    st.text(EXPRESSION_CHARACTERS, max_size=30), st.sampled_from(HOSTILE),
+    st.integers(-(10**30), 10**30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.booleans(),
+    st.text(EXPRESSION_CHARACTERS, max_size=30),
+    st.sampled_from(HOSTILE),
 )
-values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(
-    st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=8), inner, max_size=3), max_leaves=8)
+values = st.recursive(
+    scalars,
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(st.text("abcdefghijklmnopqrstuvwxyz_", min_size=1, max_size=8), inner, max_size=3)
+    ),
+    max_leaves=8,
+)
 
 
 def replaced(data, path, value):
@@ -125,17 +159,30 @@ def test_a_robot_file_with_characters_inserted(tmp_path_factory, position, inser
 
 # ---------------------------------------------------------------------------- option values
 
-numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.sampled_from(
-    ["0", "-0", "1e-12", "1e300", "8e-6", "10000", "nan", "inf", "", ",", "1,,2", "0x10", "１"]))
+numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from(["0", "-0", "1e-12", "1e300", "8e-6", "10000", "nan", "inf", "", ",", "1,,2", "0x10", "１"]),
+)
 vectors = st.lists(numbers, min_size=1, max_size=4).map(",".join)
-OPTIONS = {"--dt": numbers, "--cycle-time": numbers, "--start": vectors, "--goal": vectors,
-           "--start-velocity": vectors, "--max-accel": vectors, "--phase1-gain": vectors, "--passive": st.text(max_size=8),
-           "--time-limit": numbers}
+OPTIONS = {
+    "--dt": numbers,
+    "--cycle-time": numbers,
+    "--start": vectors,
+    "--goal": vectors,
+    "--start-velocity": vectors,
+    "--max-accel": vectors,
+    "--phase1-gain": vectors,
+    "--passive": st.text(max_size=8),
+    "--time-limit": numbers,
+}
 
 
 @FUZZ
-@given(options=st.dictionaries(st.sampled_from(sorted(OPTIONS)), st.just(None), min_size=1, max_size=3).flatmap(
-    lambda chosen: st.fixed_dictionaries({k: OPTIONS[k] for k in chosen})))
+@given(
+    options=st.dictionaries(st.sampled_from(sorted(OPTIONS)), st.just(None), min_size=1, max_size=3).flatmap(
+        lambda chosen: st.fixed_dictionaries({k: OPTIONS[k] for k in chosen})
+    )
+)
 def test_steer_with_random_option_values(tmp_path_factory, options):
     folder = tmp_path_factory.mktemp("fuzz")
     args = [x for name, value in options.items() for x in (f"{name}={value}",)]

@@ -24,8 +24,15 @@ SYMBOLS = {name: sympy.Symbol(name, real=True) for name in NAMES}
 # Numeric parameter sets named in the file (Sect. 6.1 for the PPR, Sect. 3.1 for the PRR)
 VALUES = {
     "ppr": {"a1": 3, "a2": 2, "a3": sympy.Rational(4, 3), "a4": 1, "l": 2},
-    "prr": {"a1": 3, "a2": sympy.Rational(9, 4), "a3": sympy.Rational(5, 4), "a4": sympy.Rational(1, 2),
-            "a5": sympy.Rational(3, 2), "l2": 1, "l3": 1},
+    "prr": {
+        "a1": 3,
+        "a2": sympy.Rational(9, 4),
+        "a3": sympy.Rational(5, 4),
+        "a4": sympy.Rational(1, 2),
+        "a5": sympy.Rational(3, 2),
+        "l2": 1,
+        "l3": 1,
+    },
 }
 
 

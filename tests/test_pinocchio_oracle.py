@@ -30,11 +30,17 @@ def random_chain(rng, n, plane):
     joints = []
     text = f'name = "chain"\nplane = "{plane}"\nbase = [{rng.uniform(-1, 1):.3f}, {rng.uniform(-1, 1):.3f}]\n'
     for i, kind in enumerate(types):
-        axis, mass, length = round(rng.uniform(-1, 1), 3), round(rng.uniform(0.3, 2), 3), round(rng.uniform(0.3, 1.5), 3)
+        axis, mass, length = (
+            round(rng.uniform(-1, 1), 3),
+            round(rng.uniform(0.3, 2), 3),
+            round(rng.uniform(0.3, 1.5), 3),
+        )
         com, inertia = round(rng.uniform(0, length), 3), round(rng.uniform(0.01, 0.3), 4)
         joints.append((kind, axis, mass, length, com, inertia))
-        text += (f'[[joints]]\nname = "q{i + 1}"\ntype = "{kind}"\naxis = {axis}\n'
-                 f"link = {{ mass = {mass}, length = {length}, com = {com}, inertia = {inertia} }}\n")
+        text += (
+            f'[[joints]]\nname = "q{i + 1}"\ntype = "{kind}"\naxis = {axis}\n'
+            f"link = {{ mass = {mass}, length = {length}, com = {com}, inertia = {inertia} }}\n"
+        )
     return text, joints
 
 
@@ -51,8 +57,11 @@ def pinocchio_chain(joints, base, gravity):
             # from joint i-1's frame to link i-1's frame (a prismatic joint keeps the orientation),
             # along link i-1 to joint i, then turned by this joint's axis
             undo = rz(-axis0) if kind0 == "prismatic" else np.eye(3)
-            placement = pin.SE3(undo, np.zeros(3)) * pin.SE3(np.eye(3), np.array([length0, 0, 0])) \
+            placement = (
+                pin.SE3(undo, np.zeros(3))
+                * pin.SE3(np.eye(3), np.array([length0, 0, 0]))
                 * pin.SE3(rz(axis), np.zeros(3))
+            )
         joint_model = pin.JointModelRZ() if kind == "revolute" else pin.JointModelPX()
         parent = model.addJoint(parent, joint_model, placement, f"q{i + 1}")
         link = pin.SE3(rz(-axis) if kind == "prismatic" else np.eye(3), np.zeros(3))
@@ -60,15 +69,20 @@ def pinocchio_chain(joints, base, gravity):
         model.appendBodyToJoint(parent, link.act(body), pin.SE3.Identity())
         previous = (kind, axis, length)
     kind, axis, length = previous
-    tip = pin.SE3(rz(-axis) if kind == "prismatic" else np.eye(3), np.zeros(3)) \
-        * pin.SE3(np.eye(3), np.array([length, 0, 0]))
+    tip = pin.SE3(rz(-axis) if kind == "prismatic" else np.eye(3), np.zeros(3)) * pin.SE3(
+        np.eye(3), np.array([length, 0, 0])
+    )
     frame = model.addFrame(pin.Frame("tip", parent, 0, tip, pin.FrameType.OP_FRAME))
     model.gravity.linear = np.array(gravity)
     return model, frame
 
 
-CASES = [(seed, n, plane) for seed, (n, plane) in enumerate(
-    [(3, "horizontal"), (3, "vertical"), (4, "horizontal"), (4, "vertical"), (5, "vertical"), (6, "horizontal")])]
+CASES = [
+    (seed, n, plane)
+    for seed, (n, plane) in enumerate(
+        [(3, "horizontal"), (3, "vertical"), (4, "horizontal"), (4, "vertical"), (5, "vertical"), (6, "horizontal")]
+    )
+]
 
 
 @pytest.mark.parametrize("seed, n, plane", CASES, ids=[f"n{n}-{plane}" for _, n, plane in CASES])

@@ -219,9 +219,27 @@ def test_valid_chains_load_with_the_values_written(tmp_path_factory, chain):
 
 # Values that a broken file may hold where a number, a string or a table belongs.
 _HOSTILE = [
-    "__import__('os').system('true')", "().__class__", "lambda: 0", "[x for x in ()]",
-    "foo", "q1", "m1 +", "sqrt(-1)", "1/0", "10**10**10", "((((((((((1))))))))))" * 3,
-    "exp(1000000)", "pi", "tan(pi/2)", "", " ", "1e400", "0", "-1", "nan", "inf",
+    "__import__('os').system('true')",
+    "().__class__",
+    "lambda: 0",
+    "[x for x in ()]",
+    "foo",
+    "q1",
+    "m1 +",
+    "sqrt(-1)",
+    "1/0",
+    "10**10**10",
+    "((((((((((1))))))))))" * 3,
+    "exp(1000000)",
+    "pi",
+    "tan(pi/2)",
+    "",
+    " ",
+    "1e400",
+    "0",
+    "-1",
+    "nan",
+    "inf",
 ]
 _JUNK = st.recursive(
     st.none()
@@ -342,8 +360,10 @@ def test_inertia_and_tip_follow_the_spec_kinematics(tmp_path_factory, chain, see
     rng = np.random.default_rng(seed)
     h = 1e-6
     for q in rng.uniform(-2, 2, (5, dyn.n)):
-        steps = [(_spec_kinematics(values, base, q + h * e), _spec_kinematics(values, base, q - h * e))
-                 for e in np.eye(dyn.n)]
+        steps = [
+            (_spec_kinematics(values, base, q + h * e), _spec_kinematics(values, base, q - h * e))
+            for e in np.eye(dyn.n)
+        ]
         Jw = np.array([(plus[0] - minus[0]) / (2 * h) for plus, minus in steps]).T  # (links, n)
         Jv = np.array([(plus[1] - minus[1]) / (2 * h) for plus, minus in steps])  # (n, links, 2)
         expected = sum(
@@ -457,4 +477,3 @@ def test_a_coordinate_named_like_an_input_is_refused(tmp_path_factory):
     path.write_text(to_toml(_rrr(["u1", "q2", "q3"])))
     with pytest.raises(RobotFileError, match=r"joints\[1\]\.name.*reserved"):
         load_robot(path)
-

@@ -122,11 +122,24 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
     out, _ = built
     png = tmp_path / "page.png"
     subprocess.run(
-        [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={png}", "--window-size=1200,1600",
-         (out / "ppr" / "report.html").as_uri()],
-        check=True, capture_output=True, timeout=120,
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--screenshot={png}",
+            "--window-size=1200,1600",
+            (out / "ppr" / "report.html").as_uri(),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
     )
     grey = np.asarray(Image.open(png).convert("L"))
     assert grey.shape == (1600, 1200)
@@ -135,15 +148,21 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
     assert len(np.unique(colours, axis=0)) > 50
 
 
-@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)")
+@pytest.mark.skipif(
+    shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)"
+)
 def test_pdf_pages_as_images(built, tmp_path):
     import weasyprint
 
     out, _ = built
     html = (out / "ppr" / "report.html").read_text()
     expected = len(weasyprint.HTML(string=html).render().pages)
-    subprocess.run(["pdftoppm", "-png", "-r", "30", str(out / "ppr" / "report.pdf"), str(tmp_path / "page")],
-                   check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        ["pdftoppm", "-png", "-r", "30", str(out / "ppr" / "report.pdf"), str(tmp_path / "page")],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     pages = sorted(tmp_path.glob("page-*.png"))
     assert len(pages) == expected and expected >= 5
 

@@ -58,11 +58,23 @@ def test_bad_input_raises_the_errors_the_cli_maps_to_exit_2(tmp_path):
 
 def test_a_cached_analysis_needs_neither_sympy_nor_numpy(tmp_path):
     env = {**os.environ, "EECTL_CACHE_DIR": str(tmp_path / "cache")}
-    code = ("import sys, eectl; a = eectl.analyze(sys.argv[1], grid=21); "
-            "print(a.partition('q2').form, 'sympy' in sys.modules, 'numpy' in sys.modules)")
-    first = subprocess.run([sys.executable, "-c", code, str(ROOT / "robots" / "ppr.toml")], env=env,
-                           capture_output=True, text=True, timeout=600)
-    again = subprocess.run([sys.executable, "-c", code, str(ROOT / "robots" / "ppr.toml")], env=env,
-                           capture_output=True, text=True, timeout=600)
+    code = (
+        "import sys, eectl; a = eectl.analyze(sys.argv[1], grid=21); "
+        "print(a.partition('q2').form, 'sympy' in sys.modules, 'numpy' in sys.modules)"
+    )
+    first = subprocess.run(
+        [sys.executable, "-c", code, str(ROOT / "robots" / "ppr.toml")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    again = subprocess.run(
+        [sys.executable, "-c", code, str(ROOT / "robots" / "ppr.toml")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert first.stdout.split() == ["caplygin", "True", "True"], first.stderr
     assert again.stdout.split() == ["caplygin", "False", "False"], again.stderr

@@ -74,9 +74,7 @@ def test_prr_chain():
     assert parameters["d3"] == sympy.Rational(1, 2)
     assert all(v.is_Rational for v in parameters.values())
     link2 = robot.joints[1].link
-    assert (link2.mass, link2.length, link2.com, link2.inertia) == tuple(
-        symbol(k) for k in ("m2", "l2", "d2", "I2")
-    )
+    assert (link2.mass, link2.length, link2.com, link2.inertia) == tuple(symbol(k) for k in ("m2", "l2", "d2", "I2"))
     assert robot.base == (0, 0)
     assert robot.steer.passive == ("q1",)
     assert robot.steer.start_velocity is None
@@ -91,8 +89,7 @@ def test_ppr_explicit():
     assert robot.joints is None
     model = robot.explicit
     expected = sympy.Matrix(
-        [[a1, 0, -a4 * sympy.sin(q3)], [0, a2, a4 * sympy.cos(q3)],
-         [-a4 * sympy.sin(q3), a4 * sympy.cos(q3), a3]]
+        [[a1, 0, -a4 * sympy.sin(q3)], [0, a2, a4 * sympy.cos(q3)], [-a4 * sympy.sin(q3), a4 * sympy.cos(q3), a3]]
     )
     assert model.inertia == expected
     assert isinstance(model.inertia, sympy.ImmutableMatrix)

@@ -18,8 +18,7 @@ TEST_ROBOTS = ROOT / "tests" / "data" / "robots"
 
 @pytest.fixture(scope="module")
 def ppr_analysis():
-    return cached_analysis(ROBOTS / "ppr.toml", grid=11, passive=None, symbolic=False,
-                           use_cache=False).to_document()
+    return cached_analysis(ROBOTS / "ppr.toml", grid=11, passive=None, symbolic=False, use_cache=False).to_document()
 
 
 @pytest.fixture(scope="module")
@@ -29,9 +28,11 @@ def ppr_steer():
 
 
 # Every kind of robot the project ships or tests: chains, explicit, n - m = 2, gravity.
-@pytest.mark.parametrize("path", [ROBOTS / "prr.toml", ROBOTS / "ppr_explicit.toml",
-                                  TEST_ROBOTS / "pprr.toml", TEST_ROBOTS / "rrr_vertical.toml"],
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path",
+    [ROBOTS / "prr.toml", ROBOTS / "ppr_explicit.toml", TEST_ROBOTS / "pprr.toml", TEST_ROBOTS / "rrr_vertical.toml"],
+    ids=lambda p: p.name,
+)
 def test_fresh_analyses_validate(path):
     doc = cached_analysis(path, grid=11, passive=None, symbolic=False, use_cache=False).to_document()
     schema.validate(doc, schema.AnalysisDocument())
@@ -85,40 +86,45 @@ def test_every_leaf_of_another_type_is_refused(ppr_analysis, ppr_steer):
             assert not schema.is_valid(_replaced(doc, path, _other_type(value)), kind), path
 
 
-@pytest.mark.parametrize("path, value", [
-    (("robot",), "../../escape"),
-    (("robot",), "ppr/../../x"),
-    (("robot",), ""),
-    (("coordinates", 0), "__import__('os')"),
-    (("partitions", 0, "passive", 0), "q1; rm -rf"),
-    (("partitions", 0, "form"), "<script>"),
-    (("partitions", 0, "stlc", "fraction_holds"), 1.5),
-    (("n",), 10**9),
-    (("content_hash",), "not a hash"),
-])
+@pytest.mark.parametrize(
+    "path, value",
+    [
+        (("robot",), "../../escape"),
+        (("robot",), "ppr/../../x"),
+        (("robot",), ""),
+        (("coordinates", 0), "__import__('os')"),
+        (("partitions", 0, "passive", 0), "q1; rm -rf"),
+        (("partitions", 0, "form"), "<script>"),
+        (("partitions", 0, "stlc", "fraction_holds"), 1.5),
+        (("n",), 10**9),
+        (("content_hash",), "not a hash"),
+    ],
+)
 def test_values_out_of_their_range_are_refused(ppr_analysis, path, value):
     assert not schema.is_valid(_replaced(ppr_analysis, path, value), schema.AnalysisDocument())
 
 
 def test_unknown_and_missing_keys_are_refused(ppr_analysis):
     assert not schema.is_valid({**ppr_analysis, "extra": 1}, schema.AnalysisDocument())
-    assert not schema.is_valid({k: v for k, v in ppr_analysis.items() if k != "partitions"},
-                               schema.AnalysisDocument())
+    assert not schema.is_valid({k: v for k, v in ppr_analysis.items() if k != "partitions"}, schema.AnalysisDocument())
 
 
 def test_a_partition_naming_an_unknown_coordinate_is_refused(ppr_analysis):
-    assert not schema.is_valid(_replaced(ppr_analysis, ("partitions", 0, "passive"), ["q9"]),
-                               schema.AnalysisDocument())
+    assert not schema.is_valid(_replaced(ppr_analysis, ("partitions", 0, "passive"), ["q9"]), schema.AnalysisDocument())
 
 
-@pytest.mark.parametrize("mutate", [
-    lambda csv: csv.replace("\n0,", "\nnan,", 1),
-    lambda csv: csv.replace("\n0,", "\ninf,", 1),
-    lambda csv: csv.replace("t,", "__import__('os'),", 1),
-    lambda csv: csv + "1,2\n",
-    lambda csv: csv.rstrip("\n"),
-    lambda csv: csv.split("\n", 1)[0] + "\n",
-], ids=["nan", "inf", "header", "short row", "no final newline", "no rows"])
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda csv: csv.replace("\n0,", "\nnan,", 1),
+        lambda csv: csv.replace("\n0,", "\ninf,", 1),
+        lambda csv: csv.replace("t,", "__import__('os'),", 1),
+        lambda csv: csv + "1,2\n",
+        lambda csv: csv.rstrip("\n"),
+        lambda csv: csv.split("\n", 1)[0] + "\n",
+    ],
+    ids=["nan", "inf", "header", "short row", "no final newline", "no rows"],
+)
 def test_bad_trajectories_are_refused(ppr_steer, mutate):
     entry = {**ppr_steer, "trajectory_csv": mutate(ppr_steer["trajectory_csv"])}
     assert entry["trajectory_csv"] != ppr_steer["trajectory_csv"]

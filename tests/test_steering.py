@@ -122,8 +122,11 @@ def test_the_variant_robot_reproduces_the_printed_numbers():
     doc, _ = _verified(ROOT / "robots" / "ppr_sect61_variant.toml")
     (cycle,) = doc["cycles"]
     entries = {e["id"]: e for e in REFERENCE["sect61"]}
-    for key, value in [("ppr.6.1.U2_star", cycle["U"][1]), ("ppr.6.1.U1_star", cycle["U"][0]),
-                       ("ppr.fig4.max_velocity_change", max(map(abs, doc["velocity_change_curve"]["velocity_change"])))]:
+    for key, value in [
+        ("ppr.6.1.U2_star", cycle["U"][1]),
+        ("ppr.6.1.U1_star", cycle["U"][0]),
+        ("ppr.fig4.max_velocity_change", max(map(abs, doc["velocity_change_curve"]["velocity_change"]))),
+    ]:
         assert value == pytest.approx(entries[key]["variant"], abs=1e-9)
         assert abs(value - entries[key]["printed"]) <= entries[key]["tolerance"]
 
@@ -155,15 +158,22 @@ def test_two_cycles_of_opposite_velocity_change_when_starting_at_rest():
 
 def test_several_cycles_when_one_cannot_give_the_velocity_change():
     """q2' = 0.4 needs more than the 0.228 m/s one cycle gives under |U2| <= 1."""
-    doc, _ = _verified(ROOT / "robots" / "ppr.toml", start=(0.0, 0.5, 0.0), start_velocity=(0.0, 0.4, 0.0),
-                       goal=(0.0, 0.0, 0.0))
+    doc, _ = _verified(
+        ROOT / "robots" / "ppr.toml", start=(0.0, 0.5, 0.0), start_velocity=(0.0, 0.4, 0.0), goal=(0.0, 0.0, 0.0)
+    )
     assert len(doc["cycles"]) >= 2
     assert all(abs(U) <= 1.0 for c in doc["cycles"] for U in c["U"])
 
 
 def test_prr_plan_with_drift():
-    doc, _ = _verified(ROOT / "robots" / "prr.toml", start=(0.0, 0.3, 0.6), goal=(0.2, 0.3, 0.6),
-                       passive=("q1",), cycle_time=8.0, max_accel=(1.0, 1.0))
+    doc, _ = _verified(
+        ROOT / "robots" / "prr.toml",
+        start=(0.0, 0.3, 0.6),
+        goal=(0.2, 0.3, 0.6),
+        passive=("q1",),
+        cycle_time=8.0,
+        max_accel=(1.0, 1.0),
+    )
     assert doc["form"] == "triangular" and len(doc["cycles"]) == 1
 
 
@@ -174,8 +184,13 @@ def test_unreachable_goal_is_refused():
 
 def test_singular_start_is_refused():
     with pytest.raises(SingularConfigurationError, match="singular"):
-        cached_steer(ROOT / "robots" / "ppr.toml", use_cache=False, start=(0.0, 0.0, math.pi / 2),
-                     goal=(0.0, 0.0, 0.0), passive=("q2",))
+        cached_steer(
+            ROOT / "robots" / "ppr.toml",
+            use_cache=False,
+            start=(0.0, 0.0, math.pi / 2),
+            goal=(0.0, 0.0, 0.0),
+            passive=("q2",),
+        )
 
 
 def test_fastest_cycle_is_shorter_and_still_reaches_the_goal():

@@ -56,7 +56,9 @@ def test_rational_offsets_are_exact_and_canonical():
     assert not is_zero(sympy.cos(x + r1) - sympy.cos(x + r2))
     # a numeric identity between offsets: cos(2r) = 2 cos(r)^2 - 1
     assert is_zero(sympy.cos(2 * r1) - 2 * sympy.cos(r1) ** 2 + 1)
-    assert "exp(i*1/1000)" in decision_method(sympy.cos(x - sympy.Rational(3, 10)), sympy.sin(y + sympy.Rational(1, 1000)))
+    assert "exp(i*1/1000)" in decision_method(
+        sympy.cos(x - sympy.Rational(3, 10)), sympy.sin(y + sympy.Rational(1, 1000))
+    )
 
 
 def test_pi_rational_axes_and_radicals_live_in_a_number_field():
@@ -67,7 +69,10 @@ def test_pi_rational_axes_and_radicals_live_in_a_number_field():
     assert not is_zero(sympy.cos(x + sympy.pi / 3) - sympy.cos(x))
     assert is_zero(sympy.cos(2 * x + sympy.pi / 7) ** 2 + sympy.sin(2 * x + sympy.pi / 7) ** 2 - 1)
     assert "number field" in decision_method(e / (2 + 5 * sympy.sqrt(3)))
-    assert decision_method(sympy.sin(x) * a) == "exact: Fourier normal form with coefficients in the Gaussian rationals QQ(i)"
+    assert (
+        decision_method(sympy.sin(x) * a)
+        == "exact: Fourier normal form with coefficients in the Gaussian rationals QQ(i)"
+    )
 
 
 def test_outside_the_exact_domains_the_method_says_so():
@@ -88,11 +93,13 @@ def test_minors_are_the_determinants_of_the_chosen_columns_in_their_order():
     from eectl.trigform import Minors
 
     d = sympy.Symbol("d", real=True)
-    G = sympy.Matrix([
-        [sympy.cos(x), 1, sympy.sin(x + y - sympy.Rational(3, 10)), 2 * d * sympy.cos(y)],
-        [sympy.sin(y), sympy.cos(x - y), a, d**2 * sympy.sin(x)],
-        [3, sympy.sin(x) * sympy.cos(y), sympy.cos(2 * y), d + 1],
-    ])
+    G = sympy.Matrix(
+        [
+            [sympy.cos(x), 1, sympy.sin(x + y - sympy.Rational(3, 10)), 2 * d * sympy.cos(y)],
+            [sympy.sin(y), sympy.cos(x - y), a, d**2 * sympy.sin(x)],
+            [3, sympy.sin(x) * sympy.cos(y), sympy.cos(2 * y), d + 1],
+        ]
+    )
     for expand_last in (False, True):
         minors = Minors(G, expand_last=expand_last)
         for columns in itertools.permutations(range(4), 3):

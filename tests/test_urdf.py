@@ -35,8 +35,16 @@ pytest.importorskip("yourdfpy", reason="reading URDF is the urdf extra: pip inst
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"
 CHAINS = [ROOT / "robots" / name for name in ("ppr.toml", "ppr_sect61_variant.toml", "prr.toml")] + [
-    DATA / name for name in ("ppp_horizontal.toml", "ppr_vertical_slider.toml", "pprr.toml", "prr_quarter_inertia.toml",
-                             "rrr_horizontal.toml", "rrr_vertical.toml")]
+    DATA / name
+    for name in (
+        "ppp_horizontal.toml",
+        "ppr_vertical_slider.toml",
+        "pprr.toml",
+        "prr_quarter_inertia.toml",
+        "rrr_horizontal.toml",
+        "rrr_vertical.toml",
+    )
+]
 #: A chain with what the shipped robots lack: a revolute offset, a prismatic joint at 60 degrees to a
 #: turned link, a base offset, parameters, a negative centre of mass, gravity other than 9.81.
 OFFSETS = """\
@@ -95,8 +103,13 @@ def test_round_trip_keeps_the_model(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
     back = load_robot(exported(path, tmp_path))
-    assert (back.name, back.title, back.source, back.plane, back.coordinates) == \
-        (robot.name, robot.title, robot.source, robot.plane, robot.coordinates)
+    assert (back.name, back.title, back.source, back.plane, back.coordinates) == (
+        robot.name,
+        robot.title,
+        robot.source,
+        robot.plane,
+        robot.coordinates,
+    )
     assert float(back.gravity) == float(robot.gravity)
     assert [float(x) for x in back.base] == [float(x) for x in robot.base]
     assert [j.type for j in back.joints] == [j.type for j in robot.joints]
@@ -134,8 +147,17 @@ def pinocchio_agrees(text, robot, tip, rng, states=10):
         assert np.allclose(data.oMf[frame].translation[2], 0, atol=1e-15)  # the chain stays in z = 0
 
 
-@pytest.mark.parametrize("path", [ROOT / "robots" / "ppr.toml", ROOT / "robots" / "prr.toml", DATA / "rrr_vertical.toml",
-                                  DATA / "ppr_vertical_slider.toml", "offsets"], ids=lambda p: Path(p).stem)
+@pytest.mark.parametrize(
+    "path",
+    [
+        ROOT / "robots" / "ppr.toml",
+        ROOT / "robots" / "prr.toml",
+        DATA / "rrr_vertical.toml",
+        DATA / "ppr_vertical_slider.toml",
+        "offsets",
+    ],
+    ids=lambda p: Path(p).stem,
+)
 def test_pinocchio_reads_the_exported_urdf_as_eectl_models_the_robot_file(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
@@ -151,8 +173,10 @@ def general_urdf():
     """A URDF that uses every mapping of the reader (see the module docstring); vertical plane, g = 9.81."""
     d1 = math.atan2(0.3, 0.8)  # link 1's next joint and centre of mass lie along this direction
     d2 = d1 - 0.75  # link 2 (prismatic; flange yaw 0.25, origin yaw 0.5) keeps link 1's robot-file frame
-    inertial = '<inertial><origin xyz="{} 0" rpy="{}"/><mass value="{}"/>' \
-               '<inertia ixx="{}" ixy="0.01" ixz="0.02" iyy="{}" iyz="-0.01" izz="{}"/></inertial>'
+    inertial = (
+        '<inertial><origin xyz="{} 0" rpy="{}"/><mass value="{}"/>'
+        '<inertia ixx="{}" ixy="0.01" ixz="0.02" iyy="{}" iyz="-0.01" izz="{}"/></inertial>'
+    )
     return f"""<?xml version="1.0"?>
 <robot name="general">
   <eectl plane="vertical"/>
@@ -206,45 +230,68 @@ ARM = """<?xml version="1.0"?>
   <joint name="j1" type="prismatic">
     <parent link="base"/><child link="l1"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>
   </joint>
-  <link name="l1"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <link name="l1"><inertial><mass value="1"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
   <joint name="j2" type="revolute">
     <parent link="l1"/><child link="l2"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
   </joint>
-  <link name="l2"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
   <joint name="j3" type="revolute">
     <parent link="l2"/><child link="l3"/><origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
   </joint>
-  <link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>
+    <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
   <joint name="tool" type="fixed"><parent link="l3"/><child link="tool"/><origin xyz="1 0 0"/></joint>
   <link name="tool"/>
 </robot>
 """
-BRANCH = '<joint name="j4" type="revolute"><parent link="l2"/><child link="l4"/><axis xyz="0 0 1"/></joint>' \
-         '<link name="l4"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>\n</robot>'
+BRANCH = (
+    '<joint name="j4" type="revolute"><parent link="l2"/><child link="l4"/><axis xyz="0 0 1"/></joint>'
+    '<link name="l4"><inertial><mass value="1"/>'
+    '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>\n</robot>'
+)
 J2 = '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>'
 J1 = '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>'
 REFUSED = {  # case: (text replaced, replacement, element named in the message)
     "branching tree": ("\n</robot>", BRANCH, "link 'l2': the tree branches here"),
     "revolute axis in the plane": (J2, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>', "joint 'j2' axis"),
     "revolute axis -z": (J2, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 -1"/>', "joint 'j2' axis"),
-    "prismatic axis out of the plane": (J1, '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0.6 0.8"/>', "joint 'j1' axis"),
+    "prismatic axis out of the plane": (
+        J1,
+        '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0.6 0.8"/>',
+        "joint 'j1' axis",
+    ),
     "z offset": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0.1" rpy="0 0 0"/>', "joint 'j3' origin"),
     "roll": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0" rpy="0.1 0 0"/>', "joint 'j3' origin"),
     "floating joint": ('name="j1" type="prismatic"', 'name="j1" type="floating"', "joint 'j1' type"),
     "planar joint": ('name="j1" type="prismatic"', 'name="j1" type="planar"', "joint 'j1' type"),
     "mimic joint": (J2, J2 + '<mimic joint="j1"/>', "joint 'j2' mimic"),
-    "centre of mass off the link": ('<origin xyz="0.5 0 0"/>', '<origin xyz="0.5 0.2 0"/>', "link 'l2' inertial origin"),
-    "moving link without mass": ('<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>',
-                                 '<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="0"/>', "link 'l3'"),
-    "link fixed twice": ("\n</robot>", '<joint name="j5" type="fixed"><parent link="l1"/><child link="l3"/></joint></robot>',
-                         "joint 'j5'"),
+    "centre of mass off the link": (
+        '<origin xyz="0.5 0 0"/>',
+        '<origin xyz="0.5 0.2 0"/>',
+        "link 'l2' inertial origin",
+    ),
+    "moving link without mass": (
+        '<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>',
+        '<link name="l3"><inertial><origin xyz="0.5 0 0"/><mass value="0"/>',
+        "link 'l3'",
+    ),
+    "link fixed twice": (
+        "\n</robot>",
+        '<joint name="j5" type="fixed"><parent link="l1"/><child link="l3"/></joint></robot>',
+        "joint 'j5'",
+    ),
     "joint without parent": ('<parent link="l1"/>', "", "joint 'j2' parent: missing"),
     "a link off the chain": ('<link name="base"/>', '<link name="base"/><link name="stray"/>', "robot: 2 root links"),
     "broken XML": ("</robot>", "</robo>", "not well-formed XML"),
     "not a robot": (ARM, ARM.replace("robot", "sdf"), "<sdf>: the root element of a URDF must be <robot>"),
     "a DTD": ('<?xml version="1.0"?>', '<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "1">]>', "DTD"),
-    "unknown eectl attribute": ('<link name="base"/>', '<eectl plane="vertical" g="9"/><link name="base"/>',
-                                "eectl attribute 'g': unknown"),
+    "unknown eectl attribute": (
+        '<link name="base"/>',
+        '<eectl plane="vertical" g="9"/><link name="base"/>',
+        "eectl attribute 'g': unknown",
+    ),
     "bad plane (a shared check)": ('<link name="base"/>', '<eectl plane="upright"/><link name="base"/>', "plane:"),
     "bad joint name (a shared check)": ('name="j3" type', 'name="j-3" type', "joints[3].name"),
 }
@@ -321,12 +368,20 @@ def test_analyze_a_urdf_gives_the_analysis_of_its_robot_file(in_tmp):
     ppr = ROOT / "robots" / "ppr.toml"
     urdf = exported(ppr, in_tmp)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    done = subprocess.run([sys.executable, "-m", "eectl", "analyze", str(urdf), "--grid", "21", "--out", "from_urdf"],
-                          capture_output=True, text=True, env=env, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "-m", "eectl", "analyze", str(urdf), "--grid", "21", "--out", "from_urdf"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     result = CliRunner().invoke(main, ["analyze", str(ppr), "--grid", "21", "--out", "from_toml"])
     assert result.exit_code == 0, result.stderr
-    a, b = (json.loads((in_tmp / folder / "analysis.json").read_text())["partitions"] for folder in ("from_urdf", "from_toml"))
+    a, b = (
+        json.loads((in_tmp / folder / "analysis.json").read_text())["partitions"]
+        for folder in ("from_urdf", "from_toml")
+    )
     assert len(a) == len(b) == 3
     for x, y in zip(a, b):
         for key in ("passive", "active", "form", "assumption1"):

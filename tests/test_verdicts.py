@@ -25,8 +25,11 @@ def _verdicts(doc):
             continue
         s, c = p["stlc"], p["stlc_input_change"]
         out[tuple(p["passive"])] = (
-            s["verdict"], s["exceptional_set"], [(r["verdict"], r["exceptional_set"]) for r in s["pairs"]],
-            c["verdict"], c["exceptional_set"],
+            s["verdict"],
+            s["exceptional_set"],
+            [(r["verdict"], r["exceptional_set"]) for r in s["pairs"]],
+            c["verdict"],
+            c["exceptional_set"],
         )
     return out
 
@@ -90,8 +93,10 @@ def test_zero_set_keeps_only_zeros_inside_the_ranges():
 def test_a_vertical_slider_as_q_b_relaxes_assumption_1_and_has_no_equilibrium():
     """U = g (m1 + m2 + m3) q1 + ...: e is free of q1, L is not; f~(q, 0) is the constant pull of
     gravity along q1, so there is no equilibrium and Prop. 3 says nothing."""
-    doc = analyze(load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
-                  AnalysisOptions(grid=21, passive=("q1",)))
+    doc = analyze(
+        load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
+        AnalysisOptions(grid=21, passive=("q1",)),
+    )
     p = doc["partitions"][0]
     assert p["assumption1"] is True
     assert p["assumption1_detail"].startswith("relaxed: B, e and J, not U, are free of q_b")
@@ -99,8 +104,10 @@ def test_a_vertical_slider_as_q_b_relaxes_assumption_1_and_has_no_equilibrium():
     assert p["stlc"]["verdict"] == p["stlc_input_change"]["verdict"] == "inconclusive"
     assert p["stlc"]["equilibria"].startswith("none")
     # with q2 (horizontal) passive, the equilibria are the configurations with link 3 vertical
-    q2 = analyze(load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
-                 AnalysisOptions(grid=21, passive=("q2",)))["partitions"][0]
+    q2 = analyze(
+        load_robot(ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml"),
+        AnalysisOptions(grid=21, passive=("q2",)),
+    )["partitions"][0]
     assert q2["assumption1_detail"] == "B, e and J do not depend on q_b"
     assert "cos(q3) = 0" in q2["stlc"]["equilibria"]
 
@@ -157,14 +164,18 @@ def test_generalized_condition_26_for_two_passive_coordinates():
 
 
 def test_two_inputs_cannot_span_two_passive_directions_besides_u_j():
-    doc = analyze(load_robot(ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml"),
-                  AnalysisOptions(grid=5, passive=("q1", "q2")))
+    doc = analyze(
+        load_robot(ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml"),
+        AnalysisOptions(grid=5, passive=("q1", "q2")),
+    )
     stlc = doc["partitions"][0]["stlc"]
     assert stlc["available"] is False and "m >= n - m + 1" in stlc["explanation"]
 
 
-@pytest.mark.parametrize("path,passive", [(SLIDERS, (3, 4)), (FILES["prr"], (0,)),
-                                          (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,))])
+@pytest.mark.parametrize(
+    "path,passive",
+    [(SLIDERS, (3, 4)), (FILES["prr"], (0,)), (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,))],
+)
 def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
     """The step of the proof the README carries over from the paper: at rest, [f, [f, [g_j, [f, g_j]]]]
     has no component outside the q_b velocities, so the degree-4 brackets neutralize it."""
@@ -182,9 +193,16 @@ def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
         assert np.abs(value[: dyn.n + dyn.m]).max() <= 1e-9 * max(1.0, np.abs(value).max())
 
 
-@pytest.mark.parametrize("path,passive", [(SLIDERS, (3, 4)), (FILES["prr"], (0,)), (FILES["prr"], (1,)),
-                                          (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,)),
-                                          (ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml", (0, 2))])
+@pytest.mark.parametrize(
+    "path,passive",
+    [
+        (SLIDERS, (3, 4)),
+        (FILES["prr"], (0,)),
+        (FILES["prr"], (1,)),
+        (ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml", (2,)),
+        (ROOT / "benchmarks" / "chains" / "chain4_horizontal.toml", (0, 2)),
+    ],
+)
 def test_numeric_psi_from_solves_of_4_matches_the_symbolic_27(path, passive):
     from eectl.accessibility import psi_numeric
     from eectl.controllability import psi_vectors
@@ -209,8 +227,11 @@ def test_rank_at_rest_matches_the_symbolic_lie_brackets():
     from eectl.dynamics import derive
     from eectl.linearization import linearize
 
-    for path, passive in [(FILES["prr"], (0,)), (SLIDERS, (3, 4)),
-                          (ROOT / "tests" / "data" / "robots" / "ppp_horizontal.toml", (0,))]:
+    for path, passive in [
+        (FILES["prr"], (0,)),
+        (SLIDERS, (3, 4)),
+        (ROOT / "tests" / "data" / "robots" / "ppp_horizontal.toml", (0,)),
+    ]:
         dyn = derive(load_robot(path))
         lin = linearize(dyn, passive)
         x, f, gs = state_space(lin)

@@ -24,10 +24,14 @@ from eectl.steering.model import NumericModel
 
 #: The eight pieces of one cycle: (start, end) in units of delta, signs of (u1, u2).
 CYCLE_PIECES = (
-    (0.0, 0.5, (1, 0)), (0.5, 1.0, (-1, 0)),
-    (1.0, 1.5, (0, 1)), (1.5, 2.0, (0, -1)),
-    (2.0, 2.5, (-1, 0)), (2.5, 3.0, (1, 0)),
-    (3.0, 3.5, (0, -1)), (3.5, 4.0, (0, 1)),
+    (0.0, 0.5, (1, 0)),
+    (0.5, 1.0, (-1, 0)),
+    (1.0, 1.5, (0, 1)),
+    (1.5, 2.0, (0, -1)),
+    (2.0, 2.5, (-1, 0)),
+    (2.5, 3.0, (1, 0)),
+    (3.0, 3.5, (0, -1)),
+    (3.5, 4.0, (0, 1)),
 )
 
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)

@@ -32,7 +32,7 @@ class NumericModel:
     det_scale: float
 
     @classmethod
-    def build(cls, lin: Linearization, form: str, ranges) -> "NumericModel":
+    def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
         dyn = lin.dynamics
         params = dyn.parameters
         B, h, J = (M.xreplace(params) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
@@ -47,10 +47,18 @@ class NumericModel:
         quadrature = not depends_on(G, lin.q_b) and not depends_on(f, lin.q_b + lin.dq_b)
         caplygin = quadrature and all(is_zero(x) for x in f)
         return cls(
-            n=dyn.n, m=dyn.m, active=lin.active, passive=lin.passive, form=form,
-            quadrature=quadrature, caplygin=caplygin,
+            n=dyn.n,
+            m=dyn.m,
+            active=lin.active,
+            passive=lin.passive,
+            form=form,
+            quadrature=quadrature,
+            caplygin=caplygin,
             G_depends_on_first_active=depends_on(G, [lin.q_a[0]]),
-            _full=full, _reduced=reduced, _det=det_f, det_scale=scale,
+            _full=full,
+            _reduced=reduced,
+            _det=det_f,
+            det_scale=scale,
         )
 
     def full(self, q, dq):

@@ -67,14 +67,17 @@ class Plan:
     margin: float  # smallest |det (5)| / max |det (5)| along the planned path
 
 
-def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain,
-         max_cycles: int = 12) -> Plan:
+def plan(
+    model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain, max_cycles: int = 12
+) -> Plan:
     """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2)."""
     a, b = list(model.active), list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
     after1 = propagate(model, start, p1)
-    after1 = State(np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq))
+    after1 = State(
+        np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
+    )
     T1 = p1[-1][1] if p1 else 0.0
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
@@ -86,9 +89,18 @@ def plan(model: NumericModel, start: State, goal_q, cycle_time: float, max_accel
             t += U.duration
             continue
         end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
-        cycles.append(Cycle(t, cycle_time, tuple(float(x) for x in U),
-                            float(end.dq[b][0] - state.dq[b][0]), float(end.q[b][0] - state.q[b][0])))
-        segments += [Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)]
+        cycles.append(
+            Cycle(
+                t,
+                cycle_time,
+                tuple(float(x) for x in U),
+                float(end.dq[b][0] - state.dq[b][0]),
+                float(end.q[b][0] - state.q[b][0]),
+            )
+        )
+        segments += [
+            Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)
+        ]
         state, t = end, t + cycle_time
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
 
@@ -101,8 +113,10 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
         return []
     if _sequential(model):
         attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] if abs(v0) > PLAN_TOL else []
-        attempts += [lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
-                     for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)]
+        attempts += [
+            lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
+            for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
+        ]
     else:
         attempts = [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(1, max_cycles + 1)]
     for attempt in attempts:
@@ -267,11 +281,7 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
     grid = np.linspace(-U_max[1], U_max[1], 9)
     values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
     roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
-    roots += [
-        _root(excess, x0, x1)
-        for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:])
-        if f0 * f1 < 0
-    ]
+    roots += [_root(excess, x0, x1) for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:]) if f0 * f1 < 0]
     roots = [r for r in roots if r is not None]
     return float(min(roots, key=abs)) if roots else None
 
@@ -279,6 +289,7 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
 def _root(f, x0, x1):
     """A root of f in [x0, x1] by Brent's method, or None where f is undefined inside the bracket
     (NaN, or no value: the cycle meets the singular set of (7)) or the integration fails."""
+
     def value(x):
         y = f(x)
         if y is None or not np.isfinite(y):
@@ -318,9 +329,11 @@ def shooting_budget(seconds: float | None = None):
 def _check_shooting_budget():
     if time.monotonic() > _SHOOTING_DEADLINE.get():
         raise UnreachableGoalError(
-            f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: in the general form (8)-(9) every cycle is "
-            "solved by least squares on the integrated reduced model, and no cycle count and start tried reached the "
-            "goal; try {passive} with a triangular or Caplygin partition, a longer {cycle_time} or larger {max_accel}")
+            f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: "
+            "in the general form (8)-(9) every cycle is solved by least squares on the integrated reduced model, "
+            "and no cycle count and start tried reached the goal; "
+            "try {passive} with a triangular or Caplygin partition, a longer {cycle_time} or larger {max_accel}"
+        )
 
 
 def _solve_shooting(model, state, delta, U_max, target):
@@ -335,7 +348,16 @@ def _solve_shooting(model, state, delta, U_max, target):
             return np.array([1e3, 1e3])  # the cycle runs into the singular set of (7)
         return np.array([end.q[b] - target[0], end.dq[b] - target[1]])
 
-    for s1, s2 in [(0.3, 0.3), (-0.3, 0.3), (0.3, -0.3), (-0.3, -0.3), (0.7, 0.7), (-0.7, 0.7), (0.7, -0.7), (-0.7, -0.7)]:
+    for s1, s2 in [
+        (0.3, 0.3),
+        (-0.3, 0.3),
+        (0.3, -0.3),
+        (-0.3, -0.3),
+        (0.7, 0.7),
+        (-0.7, 0.7),
+        (0.7, -0.7),
+        (-0.7, -0.7),
+    ]:
         x0 = np.array([s1, s2]) * U_max
         fit = least_squares(residual, x0, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100)
         if np.abs(fit.fun).max() <= PLAN_TOL:

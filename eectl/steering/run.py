@@ -27,8 +27,15 @@ SINGULAR_TOL = 1e-6
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
 #: Accepted (smallest, largest) size of each option (SI units): positions and velocities, the
 #: bounds on u, the cycle time and the sampling step.
-LIMITS = {"start": (0, 1e3), "start_velocity": (0, 1e3), "goal": (0, 1e3), "max_accel": (1e-6, 1e3),
-          "phase1_gain": (1e-6, 1e3), "cycle_time": (1e-3, 1e3), "dt": (1e-5, 1e2)}
+LIMITS = {
+    "start": (0, 1e3),
+    "start_velocity": (0, 1e3),
+    "goal": (0, 1e3),
+    "max_accel": (1e-6, 1e3),
+    "phase1_gain": (1e-6, 1e3),
+    "cycle_time": (1e-3, 1e3),
+    "dt": (1e-5, 1e2),
+}
 
 
 @dataclass(frozen=True)
@@ -89,8 +96,11 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
         if not lo <= getattr(options, name) <= hi:
             raise OptionError(name, f"must lie in [{lo:g}, {hi:g}] s")
     if options.cycle_time / options.dt > MAX_SAMPLES:
-        raise OptionError("dt", f"one cycle of {{cycle_time}} would take {options.cycle_time / options.dt:.3g} samples "
-                                f"(at most {MAX_SAMPLES:,} in all); use a larger {{dt}}")
+        raise OptionError(
+            "dt",
+            f"one cycle of {{cycle_time}} would take {options.cycle_time / options.dt:.3g} samples "
+            f"(at most {MAX_SAMPLES:,} in all); use a larger {{dt}}",
+        )
     if options.passive is not None:
         robot.passive_indices(options.passive)
     return options
@@ -133,10 +143,17 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
                 except UnreachableGoalError as error:
                     problem = error
                 except IntegrationError as error:
-                    problem = UnreachableGoalError(f"the reduced model could not be integrated along the plan ({error})")
-            tried.append({"passive": list(names), "form": form,
-                          "margin": plans[names][0].margin if names in plans else None,
-                          "problem": None if problem is None else str(problem)})
+                    problem = UnreachableGoalError(
+                        f"the reduced model could not be integrated along the plan ({error})"
+                    )
+            tried.append(
+                {
+                    "passive": list(names),
+                    "form": form,
+                    "margin": plans[names][0].margin if names in plans else None,
+                    "problem": None if problem is None else str(problem),
+                }
+            )
             if problem:
                 failures.append((names, problem))
     if not plans:
@@ -147,8 +164,11 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
     plan_s = time.perf_counter() - t_plan
 
     if the_plan.total_time / options.dt > MAX_SAMPLES:
-        raise OptionError("dt", f"the plan lasts {the_plan.total_time:.6g} s, {the_plan.total_time / options.dt:.3g} "
-                                f"samples at {{dt}} {options.dt:g} (at most {MAX_SAMPLES:,}); use a larger {{dt}}")
+        raise OptionError(
+            "dt",
+            f"the plan lasts {the_plan.total_time:.6g} s, {the_plan.total_time / options.dt:.3g} "
+            f"samples at {{dt}} {options.dt:g} (at most {MAX_SAMPLES:,}); use a larger {{dt}}",
+        )
     progress("verifying the plan on the full model (3)")
     t_verify = time.perf_counter()
     trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt)
@@ -161,8 +181,9 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
             "the reduced model predicted "
             f"{np.linalg.norm(np.concatenate([the_plan.predicted.q - goal, the_plan.predicted.dq])):.3g}"
         )
-    doc = _document(robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan,
-                    cycle_time, trajectory, error)
+    doc = _document(
+        robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan, cycle_time, trajectory, error
+    )
     return doc, _csv(robot, trajectory), {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
 
 
@@ -183,8 +204,11 @@ def _check_phase1_length(model, start, options):
     pieces = phase1_pieces(start.q[a], start.dq[a], np.array(options.goal, float)[a], options.phase1_gain)
     T1 = pieces[-1][1] if pieces else 0.0
     if T1 / options.dt > MAX_SAMPLES:
-        raise OptionError("phase1_gain", f"phase 1 would last {T1:.3g} s, {T1 / options.dt:.3g} samples at {{dt}} "
-                                         f"{options.dt:g} (at most {MAX_SAMPLES:,}); use larger gains or a larger {{dt}}")
+        raise OptionError(
+            "phase1_gain",
+            f"phase 1 would last {T1:.3g} s, {T1 / options.dt:.3g} samples at {{dt}} "
+            f"{options.dt:g} (at most {MAX_SAMPLES:,}); use larger gains or a larger {{dt}}",
+        )
 
 
 def _no_plan(failures) -> ComputationError:
@@ -196,8 +220,9 @@ def _no_plan(failures) -> ComputationError:
     by_problem = {}
     for x, p in failures:
         by_problem.setdefault(p.template, []).append(f"({', '.join(x)})")
-    return type(last)("no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}"
-                                                                for p, xs in by_problem.items()))
+    return type(last)(
+        "no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}" for p, xs in by_problem.items())
+    )
 
 
 def _singular(model, q0, goal) -> SingularConfigurationError | None:
@@ -206,13 +231,15 @@ def _singular(model, q0, goal) -> SingularConfigurationError | None:
         if value <= SINGULAR_TOL:
             return SingularConfigurationError(
                 f"the {label} q = {np.round(q, 6).tolist()} is on the singular set of (5) for this "
-                f"partition (normalized |det| = {value:.2g}): the feedback (7) is undefined there")
+                f"partition (normalized |det| = {value:.2g}): the feedback (7) is undefined there"
+            )
     return None
 
 
 def _plan(model, start, options):
     """The plan, and the cycle time it uses (with ``fastest``, the shortest cycle time
     whose plan needs no more cycles, at most two, than the first feasible one)."""
+
     def attempt(T, max_cycles=12):
         return plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles=max_cycles)
 
@@ -249,8 +276,9 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
     names = robot.coordinates
     a = [names[i] for i in model.active]
     chosen_reason = (
-        "given (--passive or [steer].passive)" if options.passive is not None else
-        f"{form} form preferred, then the largest smallest |det (5)| along the planned path "
+        "given (--passive or [steer].passive)"
+        if options.passive is not None
+        else f"{form} form preferred, then the largest smallest |det (5)| along the planned path "
         f"(normalized by its largest value over the joint ranges)"
     )
     return {
@@ -285,8 +313,11 @@ def _cycle_entry(model, names, c):
     a1, a2 = (names[i] for i in model.active)
     d1, d2 = c.U[0] * delta**2 / 4, c.U[1] * delta**2 / 4  # side lengths: U (delta/2)^2
     return {
-        "t0": c.t0, "duration": c.duration, "U": list(c.U),
-        "velocity_change": c.velocity_change, "position_change": c.position_change,
+        "t0": c.t0,
+        "duration": c.duration,
+        "U": list(c.U),
+        "velocity_change": c.velocity_change,
+        "position_change": c.position_change,
         "sides": {a1: d1, a2: d2},
     }
 
@@ -312,8 +343,13 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
             continue
         end = propagate(model, state, pieces)
         change.append(float(end.dq[b] - state.dq[b]))
-    return {"U1": first.U[0], "U2": U2.tolist(), "velocity_change": change, "U2_star": first.U[1],
-            "omitted": "None where the cycle passes within 1e-3 (normalized |det (5)|) of the singular set"}
+    return {
+        "U1": first.U[0],
+        "U2": U2.tolist(),
+        "velocity_change": change,
+        "U2_star": first.U[1],
+        "omitted": "None where the cycle passes within 1e-3 (normalized |det (5)|) of the singular set",
+    }
 
 
 def _csv(robot, trajectory) -> str:
