@@ -12,7 +12,9 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
+from eectl.cli import main
 from eectl.errors import RobotFileError
 from eectl.robot import load_robot
 
@@ -40,24 +42,42 @@ def test_load_robot_refuses(name):
     assert len(message.splitlines()) <= 3
 
 
+def _refused(name, tmp_path, code, stderr):
+    """Exit status 2, one short message naming the file and the key, no traceback, nothing written."""
+    assert code == 2, stderr
+    assert "Traceback" not in stderr
+    assert 1 <= len(stderr.strip().splitlines()) <= 3
+    assert name in stderr and EXPECTED[name]["key"] in stderr
+    assert not any(path.is_file() for path in tmp_path.rglob("*"))
+
+
 @pytest.mark.parametrize("name", CASES)
+def test_cli_refuses(name, tmp_path, monkeypatch):
+    """``eectl analyze`` on every file of the corpus, in-process (click's runner)."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path / "cache"))
+    result = CliRunner().invoke(main, ["analyze", str(CORPUS / name), "--out", str(tmp_path / "out")])
+    _refused(name, tmp_path, result.exit_code, result.stderr)
+
+
+#: A few files of the corpus also run as a real process: what the runner cannot show (the
+#: interpreter's own output on stderr, an exit status set by the process) is seen there.
+SUBPROCESS_CASES = [
+    "binary_garbage.toml",
+    "bad_folder_name.toml",
+    "hidden_division_by_zero.toml",
+    "unknown_function.toml",
+]
+
+
+@pytest.mark.parametrize("name", SUBPROCESS_CASES)
 def test_cli_refuses_subprocess(name, tmp_path):
-    """``eectl analyze`` exits with status 2, one short message, nothing written."""
-    out = tmp_path / "out"
-    cache = tmp_path / "cache"
     result = subprocess.run(
-        [sys.executable, "-m", "eectl", "analyze", str(CORPUS / name), "--out", str(out)],
+        [sys.executable, "-m", "eectl", "analyze", str(CORPUS / name), "--out", str(tmp_path / "out")],
         capture_output=True,
         text=True,
-        env={**os.environ, "EECTL_CACHE_DIR": str(cache)},
+        env={**os.environ, "EECTL_CACHE_DIR": str(tmp_path / "cache")},
         cwd=tmp_path,
         timeout=120,
     )
-    assert result.returncode == 2, result.stderr
-    assert "Traceback" not in result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert 1 <= len(lines) <= 3
-    assert name in result.stderr
-    assert EXPECTED[name]["key"] in result.stderr
-    assert not out.exists()
-    assert not any(path.is_file() for path in tmp_path.rglob("*"))
+    _refused(name, tmp_path, result.returncode, result.stderr)
