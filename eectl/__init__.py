@@ -183,11 +183,11 @@ def report(path, *, out=None, cache: bool = True):
 
     Returns
     -------
-    eectl.report.Report
+    eectl.render.Report
         ``files`` (name -> bytes: report.html, report.pdf, analysis.json, steer.json,
         trajectory.csv) and ``plan_error`` (why there is no plan, or None).
     """
-    from eectl.report import build_report
+    from eectl.render import build_report
 
     result = build_report(path, use_cache=cache)
     if out is not None:

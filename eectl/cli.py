@@ -205,7 +205,7 @@ def report(robot, every, out, no_cache, time_limit):
     With --all, --out is the parent of the <name>/ folders (default reports/); a
     robot that fails is reported on its own line and the others are written.
     """
-    from eectl.report import build_reports, robot_files
+    from eectl.render import build_reports, robot_files
 
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))

@@ -74,3 +74,16 @@ def test_steer_shares_the_cache_of_the_command_line(tmp_path):
     assert s.to_document() == __import__("json").loads((tmp_path / "out" / "steer.json").read_text())
     t = s.trajectory()
     assert t["t"][-1] == pytest.approx(s.total_time) and t["q2"][-1] == pytest.approx(0.1, abs=1e-9)
+
+
+def test_no_submodule_hides_a_function_of_the_api():
+    """Importing every module of the package leaves eectl.load_robot, analyze, steer and report the functions
+    (a submodule named like one of them would replace it on import, as eectl/report.py once did)."""
+    import importlib
+    import pkgutil
+
+    for module in pkgutil.walk_packages(eectl.__path__, "eectl."):
+        if module.name != "eectl.__main__":  # runs the command line
+            importlib.import_module(module.name)
+    for name in eectl.__all__:
+        assert callable(getattr(eectl, name)) and getattr(eectl, name).__module__ == "eectl", name

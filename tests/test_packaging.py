@@ -44,7 +44,7 @@ def test_an_installed_wheel_finds_its_templates_outside_the_repository(wheel, tm
         timeout=600,
     )
     code = (
-        "import eectl.report as r; "
+        "import eectl.render as r; "
         "assert (r.TEMPLATES / 'report.html.j2').read_text().strip() and (r.TEMPLATES / 'report.css').is_file(); "
         "print(r.TEMPLATES)"
     )

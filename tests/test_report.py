@@ -1,4 +1,4 @@
-"""eectl.report and `eectl report`: the page renders strictly, is self-contained, lists every printed value
+"""eectl.render and `eectl report`: the page renders strictly, is self-contained, lists every printed value
 of the reference file, is deterministic, and looks like a page in a browser and in the PDF."""
 
 import re
@@ -12,7 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from eectl.cli import main
-from eectl.report import _environment, build_report
+from eectl.render import _environment, build_report
 from eectl.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent

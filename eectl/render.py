@@ -1,4 +1,4 @@
-"""`eectl report`: a short technical note on one robot, as self-contained HTML and as PDF.
+"""`eectl report` (`eectl.render`): a short technical note on one robot, as self-contained HTML and as PDF.
 
 jinja2 enters eectl here (autoescape, StrictUndefined), WeasyPrint too.  The
 page only renders: the `Analysis` and `SteerResult` of the pipeline (from the cache when
