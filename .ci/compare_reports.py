@@ -53,6 +53,17 @@ def differences(old, new, where="$"):
         yield f"{where}: {old!r} -> {new!r} (beyond rel {REL:g} / abs {ABS:g})"
 
 
+def _typed(path: Path) -> dict:
+    """The regenerated document, read through eectl's typed result layer (`eectl.results`), the one
+    place that knows the layout: a document it cannot read fails here, before any number is compared."""
+    from eectl.results import Analysis, SteerResult
+
+    doc = json.loads(path.read_text())
+    if path.name == "analysis.json":
+        return Analysis.from_document(doc).to_document()
+    return SteerResult.from_document(doc, (path.parent / "trajectory.csv").read_text()).to_document()
+
+
 def main(folder="reports") -> int:
     failed = False
     for path in sorted(Path(folder).glob("*/*.json")):
@@ -62,7 +73,8 @@ def main(folder="reports") -> int:
         if old is None:
             print(f"{path}: new (not committed yet)")
             continue
-        found = list(differences(old, json.loads(path.read_text())))
+        new = _typed(path)
+        found = list(differences(old, new))
         for line in found[:20]:
             print(f"{path}: {line}")
         if len(found) > 20:

@@ -1,4 +1,4 @@
-"""A wheel (`pip install .`, not -e) carries the report's templates (issue 11, part 3)."""
+"""A wheel (`pip install .`, not -e) carries the report's templates and reports from outside the checkout (issue 11, part 3)."""
 
 import subprocess
 import sys
@@ -35,26 +35,44 @@ def test_the_wheel_holds_the_templates(wheel):
     )
 
 
-def test_an_installed_wheel_finds_its_templates_outside_the_repository(wheel, tmp_path):
-    target = tmp_path / "site"
+def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path):
+    """The wheel in a fresh venv (its dependencies seen from this interpreter's site-packages, so that no
+    network is needed): `eectl report robots/ppr.toml` run from a folder outside the checkout, with the
+    robot file copied there, writes the whole report, and the eectl it runs is the wheel's."""
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    python = venv / "bin" / "python"
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
+        [str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
         check=True,
         capture_output=True,
         timeout=600,
     )
-    code = (
-        "import eectl.render as r; "
-        "assert (r.TEMPLATES / 'report.html.j2').read_text().strip() and (r.TEMPLATES / 'report.css').is_file(); "
-        "print(r.TEMPLATES)"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code],
-        cwd=tmp_path,
+    work = tmp_path / "elsewhere"
+    (work / "robots").mkdir(parents=True)
+    for path in (ROOT / "robots").glob("*.toml"):  # the reproduction looks up its robot files beside it
+        (work / "robots" / path.name).write_bytes(path.read_bytes())
+    env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp_path), "EECTL_CACHE_DIR": str(tmp_path / "cache")}
+    where = subprocess.run(
+        [str(python), "-c", "import eectl.render as r; print(r.__file__); print(r.TEMPLATES)"],
+        cwd=work,
         capture_output=True,
         text=True,
-        env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
+        env=env,
         timeout=120,
     )
+    module, templates = where.stdout.split()
+    assert Path(module).is_relative_to(venv) and Path(templates) == Path(module).parent / "templates", where.stderr
+    done = subprocess.run(
+        [str(venv / "bin" / "eectl"), "report", "robots/ppr.toml"],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+    )
     assert done.returncode == 0, done.stderr
-    assert Path(done.stdout.strip()) == target / "eectl" / "templates"
+    files = {p.name for p in (work / "reports" / "ppr").iterdir()}
+    assert files == {"analysis.json", "steer.json", "trajectory.csv", "report.html", "report.pdf"}
+    assert (work / "reports" / "ppr" / "report.pdf").read_bytes().startswith(b"%PDF")
+    assert "Reproduction" in (work / "reports" / "ppr" / "report.html").read_text()
