@@ -1,4 +1,4 @@
-"""A wheel (`pip install .`, not -e) carries the report's templates and reports from outside the checkout (issue 11, part 3)."""
+"""A wheel (`pip install .`, not -e) holds the templates and reports from outside the checkout (issue 11, part 3)."""
 
 import subprocess
 import sys
