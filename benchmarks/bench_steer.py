@@ -10,7 +10,7 @@ The task is the one of Sect. 6.1 and of the ``[steer]`` table of
 q_b = q2 passive, horizon 8 s, |u_i| <= 1.  It is solved two ways:
 
 1. eectl: ``cached_steer(robots/ppr.toml, use_cache=False)``; the figure timed is
-   ``timing.plan_s`` of steer.json (phase 1 + the rectangular cycles solved for
+   ``SteerResult.timing["plan_s"]`` (not in steer.json) (phase 1 + the rectangular cycles solved for
    U*, without building the numeric model and without the full-model check);
    the terminal error and the peak force are the full-model figures of
    steer.json (``final_error``, ``max_force``), the input energy is the sum of
@@ -101,8 +101,8 @@ def run_eectl():
     """One `eectl steer` computation without the cache; (plan seconds, steer.json document)."""
     from eectl.pipeline import cached_steer
 
-    doc, _ = cached_steer(ROBOT, use_cache=False)
-    return doc["timing"]["plan_s"], doc
+    result = cached_steer(ROBOT, use_cache=False)
+    return result.timing["plan_s"], {**result.to_document(), "timing": dict(result.timing)}
 
 
 # ----------------------------------------------------------------------------
