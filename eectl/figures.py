@@ -73,6 +73,20 @@ def to_svg(draw, prefix: str) -> str:
 # ---------------------------------------------------------------------------- Fig. 3
 
 
+def skewed_loop(origin, cycle, samples: int = 16) -> np.ndarray:
+    """The q_a path of a skewed cycle (`eectl.steering.cycle.cycle_pieces`), sampled: (k, 2)."""
+    from eectl.steering.cycle import cycle_pieces
+
+    delta = cycle.duration / (3 + cycle.skew)
+    q, dq, points = np.array(origin, dtype=float), np.zeros(2), [np.array(origin, dtype=float)]
+    for t0, t1, u in cycle_pieces(delta, (*cycle.U, cycle.skew)):
+        u, h = np.asarray(u, dtype=float), t1 - t0
+        for t in np.linspace(0, h, samples)[1:]:
+            points.append(q + dq * t + 0.5 * u * t * t)
+        q, dq = q + dq * h + 0.5 * u * h * h, dq + u * h
+    return np.array(points)
+
+
 def rectangle_corners(origin, sides):
     """Corners A, B, C, D of the rectangle of Sect. 6 in the q_a plane.
 
@@ -84,13 +98,31 @@ def rectangle_corners(origin, sides):
 
 
 def rectangular_path(steer: SteerResult, units: dict) -> str:
-    """Fig. 3: the rectangular path of every cycle in the q_a plane, corners A-D."""
+    """Fig. 3: the rectangular path of every cycle in the q_a plane, corners A-D (a skewed cycle: its loop)."""
     active = steer.active
     origin = [steer.after_phase1_q[steer.coordinates.index(x)] for x in active]
 
     def draw():
         fig, ((ax,),) = _new(5.0, 4.2)
         for number, cycle in enumerate(steer.cycles):
+            if cycle.skew != 1.0:  # q_a1 and q_a2 move together for a while: the loop cuts two corners
+                loop = skewed_loop(origin, cycle)
+                ax.plot(
+                    loop[:, 0],
+                    loop[:, 1],
+                    "--",
+                    lw=1.6,
+                    color=f"C{number % 10}",
+                    label=f"cycle {number + 1} (skewed {cycle.skew:g}): U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})",
+                )
+                mid = len(loop) // 4
+                ax.annotate(
+                    "",
+                    xy=loop[mid + 1],
+                    xytext=loop[mid],
+                    arrowprops={"arrowstyle": "->", "color": f"C{number % 10}", "lw": 1.4},
+                )
+                continue
             corners = rectangle_corners(origin, [cycle.sides[x] for x in active])
             closed = np.vstack([corners, corners[:1]])
             ax.plot(

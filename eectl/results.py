@@ -301,6 +301,7 @@ class Cycle:
     position_change: float
     velocity_change: float
     sides: MappingProxyType  # active coordinate -> side length U (delta/2)^2 of the rectangle (Fig. 3)
+    skew: float = 1.0  # below 1: q_a2 starts skew * delta after q_a1, cutting two corners (a skewed cycle)
 
 
 @dataclass(frozen=True)
@@ -368,6 +369,7 @@ class SteerResult:
                     c["position_change"],
                     c["velocity_change"],
                     MappingProxyType(dict(c["sides"])),
+                    c.get("skew", 1.0),
                 )
                 for c in doc["cycles"]
             ),

@@ -315,6 +315,7 @@ STEER = {
             "velocity_change": NUMBER,
             "position_change": NUMBER,
             "sides": Map(NAME, NUMBER),
+            "skew?": Num(0.0, 1.0),
         }
     ),
     "phase1_time": Num(0),

@@ -71,7 +71,7 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float) -> Trajectory:
     if not segments:
         rows_t, rows_x, rows_u = [np.array([0.0])], [x[None, :]], [np.zeros((1, model.m))]
     t, X, U = np.concatenate(rows_t), np.concatenate(rows_x), np.concatenate(rows_u)
-    F = np.array([model.feedback(xq[:n], xq[n:], uq)[0] for xq, uq in zip(X, U)])
+    F = model.forces(X[:, :n], X[:, n:], U)
     dets = np.abs(model.det(X[:, :n].T))
     peak = max(peak, float(np.linalg.norm(F, axis=1).max()))
     arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]

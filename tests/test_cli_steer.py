@@ -192,7 +192,9 @@ def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "steer.json").read_text())
     assert len(doc["cycles"]) == 2 and doc["final_error"] <= 1e-9
-    cycle_time = 8  # robots/ppr.toml's [steer]: a coast lasts longer than any piece of a cycle
-    coasts = [s for s in doc["segments"] if s["phase"] == 2 and s["u"] == [0.0, 0.0] and s["t1"] - s["t0"] > cycle_time]
-    assert len(coasts) == 1
+    first, last = doc["cycles"]
+    end_of_first = first["t0"] + first["duration"]
+    (coast,) = [s for s in doc["segments"] if s["t0"] >= end_of_first - 1e-9 and s["t1"] <= last["t0"] + 1e-9]
+    assert coast["u"] == [0.0, 0.0] and coast["t1"] - coast["t0"] > 0  # q_b coasts between the two cycles
+    assert first["velocity_change"] == pytest.approx(-last["velocity_change"], rel=1e-9)
     assert doc["final_state"]["q"] == pytest.approx([0, 3, 0.3], abs=1e-9)

@@ -108,3 +108,14 @@ def test_maps_of_a_two_dimensional_grid(tmp_path, monkeypatch):
     assert len(svg) < 200_000  # an embedded raster, not 10^4 vector cells
     svg = figures.condition26_map(maps, stlc.j, stlc.k, data["units"], "(26)")
     assert "<image" in svg and "fails" in _texts(svg)
+
+
+def test_fig3_draws_the_loop_of_a_skewed_cycle(tmp_path, monkeypatch):
+    """A skewed cycle (issue 13) is drawn as the loop q_a follows, which closes, not as a rectangle."""
+    steer = cached_steer(PPR, start=(0.25, 0.79, 1.73), goal=(-0.55, -0.4, 2.35), passive=("q2",))
+    (skewed,) = [c for c in steer.cycles if c.skew != 1.0]
+    origin = [steer.goal_q[0], steer.goal_q[2]]
+    loop = figures.skewed_loop(origin, skewed)
+    assert np.allclose(loop[0], loop[-1], atol=1e-12) and np.ptp(loop[:, 0]) > 0 and np.ptp(loop[:, 1]) > 0
+    svg = figures.rectangular_path(steer, {"q1": "m", "q2": "m", "q3": "rad"})
+    assert "skewed 0.5" in _texts(svg)

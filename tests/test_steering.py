@@ -214,3 +214,73 @@ def test_full_model_verification_is_independent_of_the_plan(dynamics):
         tr = simulate(model, start.q, start.dq, segments, 0.05)
         error = np.linalg.norm(np.concatenate([tr.final_q, tr.final_dq]))
         assert (error <= 1e-9) == ok
+
+
+# ---------------------------------------------------------------------------- issue 13: free coasts, skewed cycles
+
+
+def _ppr_q2_model():
+    from eectl.dynamics import derive
+
+    robot = load_robot(ROOT / "robots" / "ppr.toml")
+    return NumericModel.build(linearize(derive(robot), (1,)), "caplygin", robot.ranges)
+
+
+def test_at_q3_beyond_pi_over_2_rectangles_change_dq2_one_way_and_skewed_cycles_both():
+    """PPR, q_b = q2: a rectangle's change of q2' is 2/9 int sin q3 / cos^2 q3 q3'^2 dt, positive wherever
+    sin q3 > 0; the skewed cycle adds - int dg1/dq3 q1' q3' dt, of the sign of U1 U2."""
+    from eectl.steering.plan import _effects
+
+    model = _ppr_q2_model()
+    state = State(np.array([-0.55, 0.0, 2.35]), np.zeros(3))
+    _, table = _effects(model, state, 2.0, np.array([1.0, 1.0]))
+    rectangles = [dv for U, dv, _ in table if len(U) == 2 and U[1] != 0]
+    skewed = [dv for U, dv, _ in table if len(U) == 3 and U[1] != 0 and U[0] != 0]
+    assert len(rectangles) > 50 and min(rectangles) > 0
+    assert min(skewed) < 0 < max(skewed)
+
+
+def test_a_skewed_cycle_closes_in_q_a_and_lasts_3_plus_skew_delta():
+    from eectl.steering.cycle import cycle_duration
+
+    model = _ppr_q2_model()
+    start = State(np.array([0.1, 0.2, 0.4]), np.array([0.0, 0.05, 0.0]))
+    U = (0.7, -0.4, 0.5)
+    pieces = cycle_pieces(2.0, U)
+    assert pieces[-1][1] == cycle_duration(2.0, U) == 7.0
+    end = propagate(model, start, pieces)
+    assert np.allclose(end.q[[0, 2]], start.q[[0, 2]], atol=1e-14) and np.allclose(end.dq[[0, 2]], 0, atol=1e-14)
+    assert cycle_pieces(2.0, (0.7, -0.4, 1.0)) == cycle_pieces(2.0, (0.7, -0.4))  # skew 1: the rectangle
+
+
+def test_caplygin_move_that_needs_the_other_sign_uses_a_skewed_cycle_and_a_coast():
+    """Refused before: at q3 = 2.35 no rectangle clear of cos q3 = 0 makes q2' negative."""
+    doc, csv = _verified(
+        ROOT / "robots" / "ppr.toml", start=(0.25, 0.79, 1.73), goal=(-0.55, -0.4, 2.35), passive=("q2",)
+    )
+    assert any(c.get("skew", 1.0) < 1 for c in doc["cycles"])
+    assert doc["final_state"]["q"] == pytest.approx([-0.55, -0.4, 2.35], abs=1e-9)
+    assert float(csv.strip().splitlines()[-1].split(",")[0]) == pytest.approx(doc["total_time"])
+
+
+def test_triangular_rest_to_rest_move_with_a_coast():
+    """PRR, q_b = q1 (triangular: f~ = 0 at rest in q_a, so q1 coasts at constant speed between cycles)."""
+    doc, _ = _verified(ROOT / "robots" / "prr.toml", start=(0.0, 0.3, 0.6), goal=(-0.7, 0.9, 1.2), passive=("q1",))
+    assert doc["form"] == "triangular" and len(doc["cycles"]) == 2
+    first, last = doc["cycles"]
+    gap = [
+        s for s in doc["segments"] if s["t0"] >= first["t0"] + first["duration"] - 1e-9 and s["t1"] <= last["t0"] + 1e-9
+    ]
+    assert [s["u"] for s in gap] == [[0.0, 0.0]]
+
+
+def test_a_phase_1_across_the_singular_set_is_refused_with_the_reason():
+    """q3 from 3.06 to 0.9 crosses cos q3 = 0: refused before any cycle is searched."""
+    with pytest.raises(UnreachableGoalError, match=r"phase 1, the bang-bang move of q_a .* crosses"):
+        cached_steer(
+            ROOT / "robots" / "ppr.toml",
+            use_cache=False,
+            start=(0.075, -0.9, 3.06),
+            goal=(0.13, -0.58, 0.9),
+            passive=("q2",),
+        )

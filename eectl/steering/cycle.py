@@ -51,8 +51,37 @@ class State:
 
 
 def cycle_pieces(delta: float, U) -> list[tuple[float, float, tuple[float, float]]]:
-    """(t0, t1, u) of one rectangular cycle with amplitudes U = (U1, U2), from t = 0."""
-    return [(a * delta, b * delta, (s1 * U[0], s2 * U[1])) for a, b, (s1, s2) in CYCLE_PIECES]
+    """(t0, t1, u) of one cycle with amplitudes U = (U1, U2), from t = 0.
+
+    ``U = (U1, U2, skew)`` with skew in (0, 1) is a skewed cycle: u2's four pieces start
+    skew * delta after u1's instead of delta, so that q_a1 and q_a2 move together for a while
+    and the loop in the q_a plane cuts two corners of the rectangle.  In the triangular and
+    Caplygin forms a rectangle's q_b' change often has one sign only at a given q_a (for the
+    PPR with q_b = q2 it is 2/9 int sin q3 / cos^2 q3 q3'^2 dt); the joint motion adds the
+    bracket term - int dg1/dq3 q1' q3' dt, whose sign follows U1 U2, so that both signs
+    are available.  Its duration is (3 + skew) delta.
+    """
+    skew = U[2] if len(U) > 2 else 1.0
+    if skew == 1.0:
+        return [(a * delta, b * delta, (s1 * U[0], s2 * U[1])) for a, b, (s1, s2) in CYCLE_PIECES]
+    profile = ((0.0, 0.5, 1), (0.5, 1.0, -1), (2.0, 2.5, -1), (2.5, 3.0, 1))  # out, and back, in delta
+    first = [(a, b, sign) for a, b, sign in profile]
+    second = [(a + skew, b + skew, sign) for a, b, sign in profile]
+    cuts = sorted({x for a, b, _ in first + second for x in (a, b)} | {0.0})
+
+    def level(pieces, t):
+        return next((sign for a, b, sign in pieces if a <= t < b), 0)
+
+    out = []
+    for t0, t1 in zip(cuts, cuts[1:]):
+        mid = 0.5 * (t0 + t1)
+        out.append((t0 * delta, t1 * delta, (level(first, mid) * U[0], level(second, mid) * U[1])))
+    return out
+
+
+def cycle_duration(delta: float, U) -> float:
+    """The length of the cycle `cycle_pieces` gives: 4 delta for a rectangle."""
+    return (3.0 + (U[2] if len(U) > 2 else 1.0)) * delta
 
 
 def propagate(model: NumericModel, state: State, pieces) -> State:

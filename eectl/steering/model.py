@@ -87,3 +87,17 @@ class NumericModel:
         F_qbdd = np.linalg.solve(M, B[:, a] @ np.asarray(u, dtype=float) + h)
         F = F_qbdd[: self.m]
         return F, np.linalg.solve(B, J.T @ F - h)
+
+    def forces(self, q, dq, u):
+        """F of (7) at k states at once: q, dq of shape (k, n), u of shape (k, m); (k, m)."""
+        k = len(q)
+        B, h, J = (np.broadcast_to(np.asarray(x, dtype=float), np.shape(x)[:2] + (k,)) for x in self._full(*q.T, *dq.T))
+        B, h, J = (
+            np.moveaxis(B, -1, 0),
+            np.moveaxis(h, -1, 0)[..., 0],
+            np.moveaxis(J, -1, 0),
+        )  # (k, n, n), (k, n), (k, m, n)
+        a, b = list(self.active), list(self.passive)
+        M = np.concatenate([np.swapaxes(J, 1, 2), -B[:, :, b]], axis=2)
+        rhs = np.einsum("kij,kj->ki", B[:, :, a], u) + h
+        return np.linalg.solve(M, rhs[..., None])[:, : self.m, 0]

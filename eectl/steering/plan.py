@@ -16,6 +16,7 @@ removed by several cycles, then the rest-to-rest move follows.
 
 from __future__ import annotations
 
+import itertools
 import time
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -25,12 +26,14 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from eectl.errors import UnreachableGoalError
-from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate, propagate_many
+from eectl.steering.cycle import IntegrationError, State, cycle_duration, cycle_pieces, propagate, propagate_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
+#: Smallest normalized |det (5)| along phase 1 and along the cycles of a free-coast plan.
+CLEARANCE = 1e-3
 #: Seconds of least-squares shooting (the general form's cycles) one plan may spend before it
 #: gives up with the reason, instead of trying every cycle count and start for minutes.
 SHOOTING_BUDGET_S = 20.0
@@ -54,6 +57,7 @@ class Cycle:
     U: tuple[float, float]
     velocity_change: float
     position_change: float
+    skew: float = 1.0  # 1: the paper's rectangle; below 1, a skewed cycle (`cycle_pieces`)
 
 
 @dataclass(frozen=True)
@@ -80,28 +84,37 @@ def plan(
     )
     T1 = p1[-1][1] if p1 else 0.0
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
+    if segments and path_margin(model, start, segments) <= CLEARANCE:
+        raise UnreachableGoalError(
+            "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
+            f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
+        )
     amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
     cycles, state, t = [], after1, T1
     for U in amplitudes:
         if isinstance(U, Coast):  # u = 0: q_a rests, q_b moves at constant velocity
+            if U.duration <= 0:
+                continue
             state = propagate(model, state, [(0.0, U.duration, (0.0, 0.0))])
             segments.append(Segment(t, t + U.duration, (0.0, 0.0), 2))
             t += U.duration
             continue
         end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
+        duration = cycle_duration(cycle_time / 4, U)
         cycles.append(
             Cycle(
                 t,
-                cycle_time,
-                tuple(float(x) for x in U),
+                duration,
+                (float(U[0]), float(U[1])),
                 float(end.dq[b][0] - state.dq[b][0]),
                 float(end.q[b][0] - state.q[b][0]),
+                float(U[2]) if len(U) > 2 else 1.0,
             )
         )
         segments += [
             Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)
         ]
-        state, t = end, t + cycle_time
+        state, t = end, t + duration
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
 
 
@@ -111,14 +124,20 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     p0, v0 = state.q[b], state.dq[b]
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
         return []
+    one = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] if abs(v0) > PLAN_TOL else []
+    coast = [lambda: _coast_plan(model, state, p_goal, delta, U_max)] if model.quadrature else []
     if _sequential(model):
-        attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] if abs(v0) > PLAN_TOL else []
-        attempts += [
-            lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
-            for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
-        ]
+        attempts = (
+            one
+            + coast
+            + [
+                lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
+                for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
+            ]
+        )
     else:
-        attempts = [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(1, max_cycles + 1)]
+        attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] + coast
+        attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
     for attempt in attempts:
         amplitudes = attempt()
         if amplitudes is not None and len(amplitudes) <= max_cycles:
@@ -165,10 +184,96 @@ def _coast(model, state, p_goal, delta, U_max):
     return None
 
 
+#: The cycle shapes of the free-coast plan: the paper's rectangle, and the skewed cycle.
+SKEWS = (1.0, 0.5)
+#: Of the first cycles this many are tried, largest coast speed first; for each, the smallest
+#: STOPS_PER_SPEED cycles of the grid that bracket the stopping one.
+COAST_CANDIDATES = 24
+STOPS_PER_SPEED = 4
+
+
+def _effects(model, state, delta, U_max):
+    """(rest, table): ``state`` with q_b' = 0, and (U, change of q_b', change of q_b) of a grid of
+    cycles from it that keep off the singular set of (5) (`_clear`).
+
+    In the triangular and Caplygin forms a cycle's effect does not depend on (q_b, q_b'), apart
+    from q_b' times its duration in q_b, so one table serves every cycle of the plan at this q_a.
+    """
+    b = model.passive[0]
+    rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
+    U1s = np.array([0.0, 1.0, -1.0, 0.5, -0.5, 0.25, -0.25, 0.125, -0.125]) * U_max[0]
+    U2s = np.linspace(-1.0, 1.0, 17) * U_max[1]
+    table = []
+    for skew in SKEWS:
+        variants = [(u1, u2) if skew == 1.0 else (u1, u2, skew) for u1 in U1s for u2 in U2s]
+        variants = [U for U in variants if _clear(model, rest, delta, U)]
+        ends = _many(model, rest, [cycle_pieces(delta, U) for U in variants]) if variants else []
+        table += [(U, e.dq[b], e.q[b] - rest.q[b]) for U, e in zip(variants, ends) if np.isfinite(e.dq[b])]
+    return rest, table
+
+
+def _coast_plan(model, state, p_goal, delta, U_max):
+    """Triangular and Caplygin forms, q_a at rest: a cycle (or none) takes q_b' to a speed w toward
+    the goal, q_b coasts at w for a free time tau (u = 0: f~(q_a, 0) = 0), a cycle removes w.
+
+    Every cycle's effect is that of `_effects`, so tau comes out in closed form and only the
+    last cycle's velocity equation is solved (Brent, between neighbours of the grid).  Rectangles
+    and skewed cycles are both tried: where a rectangle changes q_b' one way only, the skewed
+    cycle gives the other sign.  None when no pair of the grid, clear of the singular set of (5),
+    does it.
+    """
+    b = model.passive[0]
+    p0, v0 = state.q[b], state.dq[b]
+    rest, table = _effects(model, state, delta, U_max)
+    lines = {}  # (U1, skew) -> [(U2, change of q_b')] of neighbouring grid points
+    for U, dv, _ in table:
+        lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
+    brackets = [
+        (key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(sorted(pts), sorted(pts)[1:])
+    ]
+    firsts = [(None, 0.0, 0.0)] + table  # None: coast at the speed q_b has
+    speeds = [(first, v0 + dv, dp) for first, dv, dp in firsts]
+    ahead = lambda f, w: np.sign(w) == np.sign(p_goal - p0 - v0 * _duration(delta, f))  # noqa: E731
+    speeds = sorted((x for x in speeds if abs(x[1]) > 1e-9 and ahead(x[0], x[1])), key=lambda x: -abs(x[1]))
+    brackets.sort(key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])))  # small cycles first
+    for first, w, dp1 in speeds[:COAST_CANDIDATES]:
+        stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
+        for key, x0, x1, _, _ in list(itertools.islice(stops, STOPS_PER_SPEED)):
+            last = _last_cycle(model, rest, delta, key, x0, x1, -w)
+            if last is None:
+                continue
+            dv2, dp2 = _effect(model, rest, delta, last)
+            tau = (p_goal - p0 - v0 * _duration(delta, first) - dp1 - w * cycle_duration(delta, last) - dp2) / w
+            if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
+                return ([] if first is None else [first]) + [Coast(float(tau)), last]
+    return None
+
+
+def _duration(delta, U):
+    return 0.0 if U is None else cycle_duration(delta, U)
+
+
+def _effect(model, rest, delta, U):
+    end = propagate(model, rest, cycle_pieces(delta, U))
+    b = model.passive[0]
+    return end.dq[b], end.q[b] - rest.q[b]
+
+
+def _last_cycle(model, rest, delta, key, x0, x1, target):
+    """The cycle on the grid line ``key`` = (U1, skew) between U2 = x0 and x1 whose change of q_b'
+    is ``target``, clear of the singular set; None if Brent's method finds none."""
+    U1, skew = key
+    shape = (lambda x: (U1, x)) if skew == 1.0 else (lambda x: (U1, x, skew))
+    x = _root(lambda x: _effect(model, rest, delta, shape(x))[0] - target, x0, x1)
+    if x is None or not _clear(model, rest, delta, shape(float(x))):
+        return None
+    return shape(float(x))
+
+
 def _clear(model, state, delta, U):
-    """Whether the cycle U from ``state`` keeps off the singular set of (5) (margin 1e-3)."""
+    """Whether the cycle U from ``state`` keeps off the singular set of (5) (by CLEARANCE)."""
     pieces = [Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(delta, U)]
-    return path_margin(model, state, pieces) > 1e-3
+    return path_margin(model, state, pieces) > CLEARANCE
 
 
 def _interpolated(model, state, p_goal, delta, U_max, k):
@@ -280,8 +385,13 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
 
     grid = np.linspace(-U_max[1], U_max[1], 9)
     values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
-    roots = [float(x) for x, f in zip(grid, values) if abs(f) <= PLAN_TOL]
-    roots += [_root(excess, x0, x1) for x0, x1, f0, f1 in zip(grid, grid[1:], values, values[1:]) if f0 * f1 < 0]
+    clear = [_clear(model, state, delta, (U1, x)) for x in grid]  # a bracket across the singular set means nothing
+    roots = [float(x) for x, f, ok in zip(grid, values, clear) if ok and abs(f) <= PLAN_TOL]
+    roots += [
+        _root(excess, x0, x1)
+        for x0, x1, f0, f1, ok0, ok1 in zip(grid, grid[1:], values, values[1:], clear, clear[1:])
+        if ok0 and ok1 and f0 * f1 < 0
+    ]
     roots = [r for r in roots if r is not None]
     return float(min(roots, key=abs)) if roots else None
 

@@ -309,10 +309,10 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
 
 
 def _cycle_entry(model, names, c):
-    delta = c.duration / 4
+    delta = c.duration / (3 + c.skew)  # 4 delta for a rectangle
     a1, a2 = (names[i] for i in model.active)
     d1, d2 = c.U[0] * delta**2 / 4, c.U[1] * delta**2 / 4  # side lengths: U (delta/2)^2
-    return {
+    entry = {
         "t0": c.t0,
         "duration": c.duration,
         "U": list(c.U),
@@ -320,6 +320,7 @@ def _cycle_entry(model, names, c):
         "position_change": c.position_change,
         "sides": {a1: d1, a2: d2},
     }
+    return entry if c.skew == 1.0 else {**entry, "skew": c.skew}
 
 
 def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
@@ -336,7 +337,7 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
     U2 = np.linspace(-max_accel[1], max_accel[1], samples)
     change = []
     for x in U2:
-        pieces = cycle_pieces(cycle_time / 4, (first.U[0], x))
+        pieces = cycle_pieces(cycle_time / 4, (first.U[0], x, first.skew))
         segments = [Segment(t0, t1, u, 2) for t0, t1, u in pieces]
         if path_margin(model, state, segments) <= 1e3 * SINGULAR_TOL:
             change.append(None)

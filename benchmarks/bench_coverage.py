@@ -1,0 +1,158 @@
+"""Coverage of `eectl steer` on random tasks (issue 13, part 4): a benchmark, not a timed test.
+
+For every robot file in robots/ it draws N seeded tasks: start and goal uniform in the joint
+ranges, the start at rest (set "rest") and, in a second set, with a random start velocity
+(set "moving", each component uniform in [-0.1, 0.1] per second); half of each set with the
+file's [steer].passive, half letting eectl choose.  Each task is planned and verified on the
+full model as `eectl steer --no-cache` does it, under a deadline, and falls in one class:
+
+- reached: the plan's full-model end state is within 1e-6 of the goal (eectl's own check);
+- refused: eectl says why it cannot (exit status 1 or 2 with a reason), e.g. a start on the
+  singular set of the chosen partition, or no plan under the bounds;
+- failed: anything else (the deadline, an internal error).
+
+A task counts as "off the singular sets" when its start and goal are, by the margin
+MARGIN of normalized |det (5)|, off the singular set of some admissible partition (of the
+file's partition when it is given).  Printed per robot and set: the counts, the plan time
+(median, 95th percentile, max; plan and full-model verification), the maneuver time and the
+full-model terminal error of the reached tasks, and the reasons of the refusals, grouped.
+
+Usage: python benchmarks/bench_coverage.py [--tasks N] [--seed S] [--deadline SECONDS] [--robot NAME]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+MARGIN = 1e-3
+SPEED = 0.1
+
+
+def tasks(robot, n, seed, moving):
+    """(start, start velocity, goal, passive or None) of n tasks, seeded."""
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(robot.ranges).T
+    out = []
+    for i in range(n):
+        start, goal = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        velocity = rng.uniform(-SPEED, SPEED, robot.n) if moving else np.zeros(robot.n)
+        passive = robot.steer.passive if i % 2 == 0 else None
+        out.append((tuple(start), tuple(velocity), tuple(goal), passive))
+    return out
+
+
+def off_singular_sets(models, start, goal, passive):
+    """Whether start and goal are off the singular set of one admissible partition (margin MARGIN)."""
+    for names, model in models.items():
+        if passive is not None and sorted(names) != sorted(passive):
+            continue
+        if min(abs(model.det(np.array(start))), abs(model.det(np.array(goal)))) > MARGIN:
+            return True
+    return False
+
+
+def run(path, n, seed, deadline_s):
+    from eectl.budget import deadline
+    from eectl.dynamics import derive
+    from eectl.errors import BadInputError, ComputationError, DeadlineExceeded
+    from eectl.linearization import linearize
+    from eectl.pipeline import cached_analysis
+    from eectl.robot import load_robot
+    from eectl.steering.model import NumericModel
+    from eectl.steering.run import resolve_options, run_steer
+
+    robot = load_robot(path)
+    if robot.n - robot.m != 1:
+        return None
+    analysis = cached_analysis(path, grid=101, passive=None, symbolic=False)
+    dyn = derive(robot)
+    models = {
+        p.passive: NumericModel.build(linearize(dyn, robot.passive_indices(p.passive)), p.form, robot.ranges)
+        for p in analysis.admissible
+    }
+    rows = []
+    for label, moving in (("rest", False), ("moving", True)):
+        for start, velocity, goal, passive in tasks(robot, n, seed, moving):
+            given = {"start": start, "start_velocity": velocity, "goal": goal, "passive": passive}
+            row = {"set": label, "off": off_singular_sets(models, start, goal, passive)}
+            began = time.perf_counter()
+            try:
+                with deadline(deadline_s, lambda: "planning"):
+                    doc, _, timing = run_steer(robot, analysis, resolve_options(robot, **given))
+                row.update(kind="reached", plan_s=timing["plan_s"] + timing["verify_s"],
+                           maneuver_s=doc["total_time"], error=doc["final_error"])
+            except DeadlineExceeded:
+                row.update(kind="failed", reason=f"over the {deadline_s:g} s deadline")
+            except (ComputationError, BadInputError) as error:
+                row.update(kind="refused", reason=_reason(str(error)))
+            except Exception as error:  # noqa: BLE001 - a benchmark classifies every outcome
+                row.update(kind="failed", reason=f"{type(error).__name__}: {error}"[:120])
+            row["wall_s"] = time.perf_counter() - began
+            rows.append(row)
+    return rows
+
+
+def _reason(message):
+    """A refusal's reason without its numbers, so that alike reasons group."""
+    import re
+
+    return re.sub(r"-?\d+(\.\d+)?(e-?\d+)?", "#", message)[:160]
+
+
+def _stats(values):
+    if not values:
+        return "-"
+    v = np.array(values)
+    return f"median {np.median(v):.3g}, p95 {np.percentile(v, 95):.3g}, max {v.max():.3g}"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--tasks", type=int, default=10, help="tasks per robot and set (default 10)")
+    parser.add_argument("--seed", type=int, default=20261216)
+    parser.add_argument("--deadline", type=float, default=30.0, help="seconds per task (default 30)")
+    parser.add_argument("--robot", action="append", help="only this robot file name (repeatable)")
+    args = parser.parse_args()
+    os.environ.setdefault("EECTL_CACHE_DIR", str(Path("/tmp") / "eectl-bench-coverage-cache"))
+    paths = sorted((ROOT / "robots").glob("*.toml"))
+    if args.robot:
+        paths = [p for p in paths if p.stem in args.robot]
+    total = collections.Counter()
+    for path in paths:
+        rows = run(path, args.tasks, args.seed, args.deadline)
+        if rows is None:
+            print(f"{path.name}: not n - m = 1, skipped")
+            continue
+        for label in ("rest", "moving"):
+            part = [r for r in rows if r["set"] == label]
+            counts = collections.Counter(r["kind"] for r in part)
+            off = [r for r in part if r["off"]]
+            reached_off = sum(r["kind"] == "reached" for r in off)
+            reached = [r for r in part if r["kind"] == "reached"]
+            total.update({"tasks": len(part), "off": len(off), "reached_off": reached_off, **counts})
+            print(f"{path.name} [{label}]: {len(part)} tasks, reached {counts['reached']}, refused "
+                  f"{counts['refused']}, failed {counts['failed']}; off the singular sets {len(off)}, of which "
+                  f"reached {reached_off}")
+            print(f"  plan + verification [s]: {_stats([r['plan_s'] for r in reached])}")
+            print(f"  wall per task [s]: {_stats([r['wall_s'] for r in part])}")
+            print(f"  maneuver [s]: {_stats([r['maneuver_s'] for r in reached])}")
+            print(f"  terminal error: {_stats([r['error'] for r in reached])}")
+            for reason, k in collections.Counter(r["reason"] for r in part if "reason" in r).most_common():
+                print(f"  {k} x {reason}")
+    if total["off"]:
+        print(f"all: {total['tasks']} tasks, reached {total['reached']}, refused {total['refused']}, failed "
+              f"{total['failed']}; off the singular sets {total['off']}, reached "
+              f"{total['reached_off']} ({100 * total['reached_off'] / total['off']:.0f} %)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
