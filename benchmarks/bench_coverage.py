@@ -26,6 +26,7 @@ import argparse
 import collections
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -37,7 +38,7 @@ SPEED = 0.1
 
 
 def tasks(robot, n, seed, moving):
-    """(start, start velocity, goal, passive or None) of n tasks, seeded."""
+    """(start, start velocity, goal, the file's passive or None: chosen by eectl) of n tasks, seeded."""
     rng = np.random.default_rng(seed)
     lo, hi = np.array(robot.ranges).T
     out = []
@@ -59,7 +60,15 @@ def off_singular_sets(models, start, goal, passive):
     return False
 
 
-def run(path, n, seed, deadline_s):
+def without_passive(path: Path, folder: Path) -> Path:
+    """A copy of the robot file without [steer].passive, so that eectl chooses the partition."""
+    lines = path.read_text().splitlines(keepends=True)
+    copy = folder / path.name
+    copy.write_text("".join(x for x in lines if not x.startswith("passive =")))
+    return copy
+
+
+def run(path, n, seed, deadline_s, folder):
     from eectl.budget import deadline
     from eectl.dynamics import derive
     from eectl.errors import BadInputError, ComputationError, DeadlineExceeded
@@ -69,7 +78,7 @@ def run(path, n, seed, deadline_s):
     from eectl.steering.model import NumericModel
     from eectl.steering.run import resolve_options, run_steer
 
-    robot = load_robot(path)
+    robot, chooser = load_robot(path), load_robot(without_passive(path, folder))
     if robot.n - robot.m != 1:
         return None
     analysis = cached_analysis(path, grid=101, passive=None, symbolic=False)
@@ -84,11 +93,17 @@ def run(path, n, seed, deadline_s):
             given = {"start": start, "start_velocity": velocity, "goal": goal, "passive": passive}
             row = {"set": label, "off": off_singular_sets(models, start, goal, passive)}
             began = time.perf_counter()
+            which = robot if passive is not None else chooser
             try:
                 with deadline(deadline_s, lambda: "planning"):
-                    doc, _, timing = run_steer(robot, analysis, resolve_options(robot, **given))
-                row.update(kind="reached", plan_s=timing["plan_s"] + timing["verify_s"],
-                           maneuver_s=doc["total_time"], error=doc["final_error"])
+                    doc, _, timing = run_steer(which, analysis, resolve_options(which, **given))
+                row.update(
+                    kind="reached",
+                    plan_s=timing["plan_s"] + timing["verify_s"],
+                    maneuver_s=doc["total_time"],
+                    error=doc["final_error"],
+                    switched=any("passive" in s for s in doc["segments"]),
+                )
             except DeadlineExceeded:
                 row.update(kind="failed", reason=f"over the {deadline_s:g} s deadline")
             except (ComputationError, BadInputError) as error:
@@ -126,8 +141,9 @@ def main():
     if args.robot:
         paths = [p for p in paths if p.stem in args.robot]
     total = collections.Counter()
+    folder = Path(tempfile.mkdtemp(prefix="eectl-bench-coverage-"))
     for path in paths:
-        rows = run(path, args.tasks, args.seed, args.deadline)
+        rows = run(path, args.tasks, args.seed, args.deadline, folder)
         if rows is None:
             print(f"{path.name}: not n - m = 1, skipped")
             continue
@@ -138,19 +154,26 @@ def main():
             reached_off = sum(r["kind"] == "reached" for r in off)
             reached = [r for r in part if r["kind"] == "reached"]
             total.update({"tasks": len(part), "off": len(off), "reached_off": reached_off, **counts})
-            print(f"{path.name} [{label}]: {len(part)} tasks, reached {counts['reached']}, refused "
-                  f"{counts['refused']}, failed {counts['failed']}; off the singular sets {len(off)}, of which "
-                  f"reached {reached_off}")
-            print(f"  plan + verification [s]: {_stats([r['plan_s'] for r in reached])}")
+            print(
+                f"{path.name} [{label}]: {len(part)} tasks, reached {counts['reached']}, refused "
+                f"{counts['refused']}, failed {counts['failed']}; off the singular sets {len(off)}, of which "
+                f"reached {reached_off}"
+            )
+            print(
+                f"  plan + verification [s]: {_stats([r['plan_s'] for r in reached])}; "
+                f"{sum(r['switched'] for r in reached)} of the reached change partition on the way"
+            )
             print(f"  wall per task [s]: {_stats([r['wall_s'] for r in part])}")
             print(f"  maneuver [s]: {_stats([r['maneuver_s'] for r in reached])}")
             print(f"  terminal error: {_stats([r['error'] for r in reached])}")
             for reason, k in collections.Counter(r["reason"] for r in part if "reason" in r).most_common():
                 print(f"  {k} x {reason}")
     if total["off"]:
-        print(f"all: {total['tasks']} tasks, reached {total['reached']}, refused {total['refused']}, failed "
-              f"{total['failed']}; off the singular sets {total['off']}, reached "
-              f"{total['reached_off']} ({100 * total['reached_off'] / total['off']:.0f} %)")
+        print(
+            f"all: {total['tasks']} tasks, reached {total['reached']}, refused {total['refused']}, failed "
+            f"{total['failed']}; off the singular sets {total['off']}, reached "
+            f"{total['reached_off']} ({100 * total['reached_off'] / total['off']:.0f} %)"
+        )
     return 0
 
 

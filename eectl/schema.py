@@ -306,7 +306,7 @@ STEER = {
     },
     "start": _STATE,
     "goal": _STATE,
-    "segments": List({"t0": NUMBER, "t1": NUMBER, "u": NUMBERS, "phase": Const(1, 2)}),
+    "segments": List({"t0": NUMBER, "t1": NUMBER, "u": NUMBERS, "phase": Const(1, 2), "passive?": List(NAME)}),
     "cycles": List(
         {
             "t0": NUMBER,

@@ -38,41 +38,47 @@ class Trajectory:
     min_det: float
 
 
-def simulate(model: NumericModel, q0, dq0, segments, dt: float) -> Trajectory:
+def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> Trajectory:
     """Integrate (3) with F from (7) over the piecewise-constant segments, sampled every dt and at
-    the end."""
+    the end.  A segment whose ``passive`` is set is driven by the feedback of ``models[passive]``
+    (a plan that changes partition); the others by ``model``'s."""
     n = model.n
     x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
     total = segments[-1].t1 if segments else 0.0
     # every dt, and always a last sample at the end (trajectory.csv ends at total_time, issue 13)
     times = np.arange(0.0, total, dt)
     times = np.append(times[times < total - 1e-9 * dt], total)
-    rows_t, rows_x, rows_u = [], [], []
+    rows_t, rows_x, rows_u, rows_F, dets = [], [], [], [], []
     peak = 0.0
     for index, seg in enumerate(segments):
         u = np.asarray(seg.u, float)
+        feedback = model if seg.passive is None else models[seg.passive]
 
-        def rhs(t, y, u=u):
-            _, qdd = model.feedback(y[:n], y[n:], u)
+        def rhs(t, y, u=u, feedback=feedback):
+            _, qdd = feedback.feedback(y[:n], y[n:], u)
             return np.concatenate([y[n:], qdd])
 
-        peak = max(peak, _force(model, x, u))
+        peak = max(peak, _force(feedback, x, u))
         sol = solve_ivp(rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
         if not sol.success:
             raise ComputationError(f"the simulation of the full model failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         last = index == len(segments) - 1
         inside = times[(times >= seg.t0) & ((times < seg.t1) | (last & (times <= seg.t1)))]
         if inside.size:
+            X = sol.sol(inside).T
+            U = np.repeat(u[None, :], inside.size, axis=0)
             rows_t.append(inside)
-            rows_x.append(sol.sol(inside).T)
-            rows_u.append(np.repeat(u[None, :], inside.size, axis=0))
+            rows_x.append(X)
+            rows_u.append(U)
+            rows_F.append(feedback.forces(X[:, :n], X[:, n:], U))
+            dets.append(np.abs(feedback.det(X[:, :n].T)))
         x = sol.y[:, -1]
-        peak = max(peak, _force(model, x, u))
+        peak = max(peak, _force(feedback, x, u))
     if not segments:
         rows_t, rows_x, rows_u = [np.array([0.0])], [x[None, :]], [np.zeros((1, model.m))]
-    t, X, U = np.concatenate(rows_t), np.concatenate(rows_x), np.concatenate(rows_u)
-    F = model.forces(X[:, :n], X[:, n:], U)
-    dets = np.abs(model.det(X[:, :n].T))
+        rows_F, dets = [model.forces(x[None, :n], x[None, n:], rows_u[0])], [np.abs(np.atleast_1d(model.det(x[:n])))]
+    t, X, U, F = np.concatenate(rows_t), np.concatenate(rows_x), np.concatenate(rows_u), np.concatenate(rows_F)
+    dets = np.concatenate(dets)
     peak = max(peak, float(np.linalg.norm(F, axis=1).max()))
     arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
     for a in arrays:

@@ -284,3 +284,21 @@ def test_a_phase_1_across_the_singular_set_is_refused_with_the_reason():
             goal=(0.13, -0.58, 0.9),
             passive=("q2",),
         )
+
+
+def test_a_task_across_both_singular_sets_changes_partition_on_the_way(tmp_path):
+    """PPR, eectl choosing: q3 from -2.873 to 2.95 crosses sin q3 = 0 (q_b = q1 singular) and cos q3 = 0
+    (q_b = q2 singular); each stretch goes to the partition that is regular there, and the plan is
+    verified on the full model like any other."""
+    text = (ROOT / "robots" / "ppr.toml").read_text().replace('passive = ["q2"]\n', "")
+    path = tmp_path / "ppr.toml"
+    path.write_text(text)
+    first = cached_steer(path, start=(-0.923, -0.641, -2.873), goal=(0.647, 0.148, 2.95))
+    doc = first.to_document()
+    assert first.final_error <= 1e-9
+    used = [tuple(s["passive"]) for s in doc["segments"]]
+    assert len(set(used)) == 2 and used[-1] == tuple(doc["passive"])
+    assert "changes partition on the way" in doc["partition_choice"]["reason"]
+    assert doc["final_state"]["q"] == pytest.approx([0.647, 0.148, 2.95], abs=1e-9)
+    again = cached_steer(path, start=(-0.923, -0.641, -2.873), goal=(0.647, 0.148, 2.95))
+    assert again.timing["cached"] and again.to_document()["segments"] == doc["segments"]  # the schema takes it

@@ -42,12 +42,16 @@ _SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=
 
 @dataclass(frozen=True)
 class Segment:
-    """A piece of constant auxiliary input u of (8) (in the order of the active coordinates)."""
+    """A piece of constant auxiliary input u of (8) (in the order of the active coordinates).
+
+    ``passive`` names the partition whose feedback (7) drives it when a plan switches partitions
+    (`switching_plan`); None: the plan's one partition."""
 
     t0: float
     t1: float
     u: tuple[float, ...]
     phase: int
+    passive: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -493,3 +497,90 @@ def path_margin(model, start, segments):
     if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
         return 0.0
     return float(np.abs(det).min())
+
+
+# ---------------------------------------------------------------------------- changing partition on the way
+
+#: Smallest normalized |det (5)| a partition must keep along its stretch of the way: well above
+#: CLEARANCE, so that the passive coordinate of a stretch is not thrown far by a nearly singular feedback.
+LEG_CLEARANCE = 0.2
+
+
+def switching_plan(models: dict, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12) -> tuple:
+    """A plan that changes partition on the way, where no one partition's phase 1 keeps off its
+    singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
+
+    Along the segment from the start to the goal configuration, stretches are given to the
+    partitions whose |det (5)| stays above LEG_CLEARANCE, each as long as it can go; on each
+    stretch but the last, the phase 1 of its partition takes its active coordinates to the
+    stretch's end, at rest (its passive coordinate moves as the reduced model says); the last
+    partition then plans as `plan` does from there.  Returns (plan, passive indices of the last
+    partition); UnreachableGoalError when the stretches do not cover the way.
+    """
+    goal_q = np.asarray(goal_q, dtype=float)
+    legs, last = _legs(models, start.q, goal_q)
+    segments, state, t, margins = [], start, 0.0, []
+    for key, waypoint in legs:
+        model = models[key]
+        a = list(model.active)
+        pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
+        leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
+        margins.append(path_margin(model, state, leg))
+        if margins[-1] <= CLEARANCE:
+            raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
+        end = propagate(model, state, pieces)
+        on = np.isin(range(model.n), a)
+        state = State(np.where(on, waypoint, end.q), np.where(on, 0.0, end.dq))
+        segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
+        t += pieces[-1][1] if pieces else 0.0
+    tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+    segments += [Segment(t + x.t0, t + x.t1, x.u, x.phase, last) for x in tail.segments]
+    cycles = tuple(Cycle(t + c.t0, c.duration, c.U, c.velocity_change, c.position_change, c.skew) for c in tail.cycles)
+    whole = Plan(
+        tuple(segments),
+        cycles,
+        t + tail.phase1_time,
+        t + tail.total_time,
+        tail.after_phase1,
+        tail.predicted,
+        min([tail.margin, *margins]),
+    )
+    return whole, last
+
+
+def _legs(models, q0, q1, samples=401):
+    """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1."""
+    s = np.linspace(0.0, 1.0, samples)
+    path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
+    ok = {key: np.abs(model.det(path)) > LEG_CLEARANCE for key, model in models.items()}
+
+    def reach(key, i):  # the last sample of the regular run of ``key`` from i
+        run = ok[key][i:]
+        return i - 1 + (len(run) if run.all() else int(np.argmin(run)))
+
+    legs, i, current = [], 0, None
+    while True:
+        ends = {key: reach(key, i) for key in models if ok[key][i] and key != current}
+        if not ends:
+            break
+        key = max(ends, key=ends.get)
+        if ends[key] == samples - 1:
+            return legs, key
+        # hand over to the partition that goes farthest from a sample of this run, midway in the overlap
+        handover = {}
+        for other in models:
+            if other == key:
+                continue
+            starts = [c for c in range(i, ends[key] + 1) if ok[other][c] and reach(other, c) > ends[key]]
+            if starts:
+                handover[other] = (reach(other, starts[0]), (starts[0] + ends[key]) // 2)
+        if not handover:
+            break
+        following = max(handover, key=lambda k: handover[k][0])
+        c = handover[following][1]
+        legs.append((key, path[:, c]))
+        i, current = c, key
+    raise UnreachableGoalError(
+        f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCE:g} along the way from the start to "
+        "the goal configuration"
+    )

@@ -18,7 +18,7 @@ from eectl.simulation import simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Segment, path_margin, plan, shooting_budget
+from eectl.steering.plan import Segment, path_margin, plan, shooting_budget, switching_plan
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
@@ -130,8 +130,12 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
+    special = {k: models[k] for k, form in candidates if form != "general"}
+    switching = options.passive is None and len(special) > 1  # change partition on the way, if need be
     with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
         for names, form in candidates:
+            if not plans and switching and form == "general":  # before the general form's long searches
+                switching = _switch(special, start, options, failures, plans)
             if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
                 break  # a plan in a preferred form exists: less special forms are not tried
             model = models[names]
@@ -156,10 +160,13 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
             )
             if problem:
                 failures.append((names, problem))
+        if not plans and switching:
+            _switch(special, start, options, failures, plans)
     if not plans:
         raise _no_plan(failures)
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[dict(candidates)[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
+    switches = any(s.passive is not None for s in the_plan.segments)
     model = models[chosen]
     plan_s = time.perf_counter() - t_plan
 
@@ -171,7 +178,7 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
         )
     progress("verifying the plan on the full model (3)")
     t_verify = time.perf_counter()
-    trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt)
+    trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt, models)
     verify_s = time.perf_counter() - t_verify
     goal = np.array(options.goal, float)
     error = float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
@@ -182,7 +189,17 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
             f"{np.linalg.norm(np.concatenate([the_plan.predicted.q - goal, the_plan.predicted.dq])):.3g}"
         )
     doc = _document(
-        robot, options, model, chosen, dict(candidates)[chosen], tried, the_plan, cycle_time, trajectory, error
+        switches,
+        robot,
+        options,
+        model,
+        chosen,
+        dict(candidates)[chosen],
+        tried,
+        the_plan,
+        cycle_time,
+        trajectory,
+        error,
     )
     return doc, _csv(robot, trajectory), {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
 
@@ -272,7 +289,7 @@ def _plan(model, start, options):
     return best, hi
 
 
-def _document(robot, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error):
+def _document(switches, robot, options, model, passive, form, tried, the_plan, cycle_time, trajectory, error):
     names = robot.coordinates
     a = [names[i] for i in model.active]
     chosen_reason = (
@@ -281,6 +298,12 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
         else f"{form} form preferred, then the largest smallest |det (5)| along the planned path "
         f"(normalized by its largest value over the joint ranges)"
     )
+    if switches:
+        chosen_reason = (
+            "no one partition's phase 1 keeps off its singular set: the plan changes partition on the "
+            "way (each segment's passive names the partition whose feedback drives it), and ends in "
+            "this one"
+        )
     return {
         "eectl_version": __version__,
         "robot": robot.name,
@@ -294,7 +317,7 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
         "options": {**asdict(options), "cycle_time_used": cycle_time},
         "start": {"q": list(options.start), "qd": list(options.start_velocity)},
         "goal": {"q": list(options.goal), "qd": [0.0] * robot.n},
-        "segments": [asdict(s) | {"u": list(s.u)} for s in the_plan.segments],
+        "segments": [_segment_entry(s) for s in the_plan.segments],
         "cycles": [_cycle_entry(model, names, c) for c in the_plan.cycles],
         "phase1_time": the_plan.phase1_time,
         "total_time": the_plan.total_time,
@@ -306,6 +329,25 @@ def _document(robot, options, model, passive, form, tried, the_plan, cycle_time,
         "min_normalized_det": trajectory.min_det,
         "velocity_change_curve": _velocity_curve(model, the_plan, cycle_time, options.max_accel),
     }
+
+
+def _segment_entry(s):
+    entry = {"t0": s.t0, "t1": s.t1, "u": list(s.u), "phase": s.phase}
+    return entry if s.passive is None else {**entry, "passive": list(s.passive)}
+
+
+def _switch(models, start, options, failures, plans) -> bool:
+    """Try `switching_plan` over ``models``: its plan goes into ``plans`` under its last partition,
+    or its reason into ``failures``.  False: it has been tried."""
+    try:
+        whole, last = switching_plan(
+            models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
+        )
+    except (UnreachableGoalError, IntegrationError) as error:
+        failures.append((("changing partition on the way",), UnreachableGoalError(str(error))))
+    else:
+        plans[last] = (whole, options.cycle_time)
+    return False
 
 
 def _cycle_entry(model, names, c):
