@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import itertools
 import os
 import sys
 import tempfile
@@ -91,7 +92,11 @@ def run(path, n, seed, deadline_s, folder):
     for label, moving in (("rest", False), ("moving", True)):
         for start, velocity, goal, passive in tasks(robot, n, seed, moving):
             given = {"start": start, "start_velocity": velocity, "goal": goal, "passive": passive}
-            row = {"set": label, "off": off_singular_sets(models, start, goal, passive)}
+            row = {
+                "set": label,
+                "off": off_singular_sets(models, start, goal, passive),
+                "mode": "file's passive" if passive is not None else "eectl chooses",
+            }
             began = time.perf_counter()
             which = robot if passive is not None else chooser
             try:
@@ -147,15 +152,17 @@ def main():
         if rows is None:
             print(f"{path.name}: not n - m = 1, skipped")
             continue
-        for label in ("rest", "moving"):
-            part = [r for r in rows if r["set"] == label]
+        for label, mode in itertools.product(("rest", "moving"), ("file's passive", "eectl chooses")):
+            part = [r for r in rows if r["set"] == label and r["mode"] == mode]
             counts = collections.Counter(r["kind"] for r in part)
             off = [r for r in part if r["off"]]
             reached_off = sum(r["kind"] == "reached" for r in off)
             reached = [r for r in part if r["kind"] == "reached"]
             total.update({"tasks": len(part), "off": len(off), "reached_off": reached_off, **counts})
+            if mode == "eectl chooses":
+                total.update({"chosen_off": len(off), "chosen_reached_off": reached_off})
             print(
-                f"{path.name} [{label}]: {len(part)} tasks, reached {counts['reached']}, refused "
+                f"{path.name} [{label}, {mode}]: {len(part)} tasks, reached {counts['reached']}, refused "
                 f"{counts['refused']}, failed {counts['failed']}; off the singular sets {len(off)}, of which "
                 f"reached {reached_off}"
             )
@@ -168,6 +175,11 @@ def main():
             print(f"  terminal error: {_stats([r['error'] for r in reached])}")
             for reason, k in collections.Counter(r["reason"] for r in part if "reason" in r).most_common():
                 print(f"  {k} x {reason}")
+    if total["chosen_off"]:
+        print(
+            f"eectl choosing the partition: of {total['chosen_off']} tasks off the singular sets, reached "
+            f"{total['chosen_reached_off']} ({100 * total['chosen_reached_off'] / total['chosen_off']:.0f} %)"
+        )
     if total["off"]:
         print(
             f"all: {total['tasks']} tasks, reached {total['reached']}, refused {total['refused']}, failed "

@@ -36,7 +36,7 @@ PLAN_TOL = 1e-11
 CLEARANCE = 1e-3
 #: Seconds of least-squares shooting (the general form's cycles) one plan may spend before it
 #: gives up with the reason, instead of trying every cycle count and start for minutes.
-SHOOTING_BUDGET_S = 20.0
+SHOOTING_BUDGET_S = 5.0
 _SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=float("inf"))
 
 
