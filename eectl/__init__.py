@@ -213,9 +213,8 @@ def _number(option, value):
 
 
 def _numbers(option, values):
-    """A sequence of finite numbers of at most 1e6 in size, as the CLI accepts them."""
-    import math
-
+    """A sequence of finite numbers within the size the CLI accepts (`eectl.budget.MAX_OPTION_VALUE`)."""
+    from eectl.budget import OPTION_VALUE_PROBLEM, option_values_ok
     from eectl.errors import OptionError
 
     if values is None:
@@ -224,6 +223,6 @@ def _numbers(option, values):
         numbers = tuple(float(x) for x in values)
     except (TypeError, ValueError):
         raise OptionError(option, f"expected numbers, got {values!r}") from None
-    if not all(math.isfinite(x) and abs(x) <= 1e6 for x in numbers):
-        raise OptionError(option, "values must be finite numbers of at most 1e6 in size")
+    if not option_values_ok(numbers):
+        raise OptionError(option, OPTION_VALUE_PROBLEM)
     return numbers

@@ -8,6 +8,7 @@ naming the step it was on).  The README's "Limits" section lists the same number
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 
@@ -17,6 +18,16 @@ from eectl.errors import DeadlineExceeded
 MAX_FILE_BYTES = 1_000_000
 #: Most joints (or explicit coordinates) of a robot.
 MAX_JOINTS = 8
+#: Largest size of a number given as an option (positions, velocities, bounds, times), and the
+#: problem a larger or non-finite one is refused with, on the command line and in Python.
+MAX_OPTION_VALUE = 1e6
+OPTION_VALUE_PROBLEM = "values must be finite numbers of at most 1e6 in size"
+
+
+def option_values_ok(numbers) -> bool:
+    return all(math.isfinite(x) and abs(x) <= MAX_OPTION_VALUE for x in numbers)
+
+
 #: Most rows of trajectory.csv (samples of the whole motion at --dt).
 MAX_SAMPLES = 200_000
 #: Default time limit of one command (one robot), in seconds.

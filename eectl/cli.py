@@ -17,7 +17,7 @@ from pathlib import Path
 import click
 
 from eectl import __version__
-from eectl.budget import DEFAULT_TIME_LIMIT, deadline
+from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, option_values_ok
 from eectl.errors import BadInputError, EectlError, flag
 
 
@@ -88,8 +88,8 @@ def _numbers(ctx, param, value):
         numbers = tuple(float(v) for v in value.split(","))
     except ValueError:
         raise click.BadParameter("expected comma-separated numbers, e.g. 0,0.5,0") from None
-    if not all(math.isfinite(x) and abs(x) <= 1e6 for x in numbers):
-        raise click.BadParameter("values must be finite numbers of at most 1e6 in size")
+    if not option_values_ok(numbers):
+        raise click.BadParameter(OPTION_VALUE_PROBLEM)
     return numbers
 
 

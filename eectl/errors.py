@@ -20,10 +20,8 @@ OPTIONS = (
     "max_accel",
     "phase1_gain",
     "dt",
-    "fastest",
     "grid",
     "time_limit",
-    "out",
     "all",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")

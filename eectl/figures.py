@@ -73,18 +73,12 @@ def to_svg(draw, prefix: str) -> str:
 # ---------------------------------------------------------------------------- Fig. 3
 
 
-def skewed_loop(origin, cycle, samples: int = 16) -> np.ndarray:
+def skewed_loop(origin, cycle) -> np.ndarray:
     """The q_a path of a skewed cycle (`eectl.steering.cycle.cycle_pieces`), sampled: (k, 2)."""
-    from eectl.steering.cycle import cycle_pieces
+    from eectl.steering.cycle import cycle_pieces, qa_samples
 
     delta = cycle.duration / (3 + cycle.skew)
-    q, dq, points = np.array(origin, dtype=float), np.zeros(2), [np.array(origin, dtype=float)]
-    for t0, t1, u in cycle_pieces(delta, (*cycle.U, cycle.skew)):
-        u, h = np.asarray(u, dtype=float), t1 - t0
-        for t in np.linspace(0, h, samples)[1:]:
-            points.append(q + dq * t + 0.5 * u * t * t)
-        q, dq = q + dq * h + 0.5 * u * h * h, dq + u * h
-    return np.array(points)
+    return qa_samples(origin, np.zeros(2), cycle_pieces(delta, (*cycle.U, cycle.skew)))
 
 
 def rectangle_corners(origin, sides):
@@ -105,42 +99,19 @@ def rectangular_path(steer: SteerResult, units: dict) -> str:
     def draw():
         fig, ((ax,),) = _new(5.0, 4.2)
         for number, cycle in enumerate(steer.cycles):
+            colour, amplitudes = f"C{number % 10}", f"U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})"
             if cycle.skew != 1.0:  # q_a1 and q_a2 move together for a while: the loop cuts two corners
-                loop = skewed_loop(origin, cycle)
-                ax.plot(
-                    loop[:, 0],
-                    loop[:, 1],
-                    "--",
-                    lw=1.6,
-                    color=f"C{number % 10}",
-                    label=f"cycle {number + 1} (skewed {cycle.skew:g}): U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})",
-                )
-                mid = len(loop) // 4
-                ax.annotate(
-                    "",
-                    xy=loop[mid + 1],
-                    xytext=loop[mid],
-                    arrowprops={"arrowstyle": "->", "color": f"C{number % 10}", "lw": 1.4},
-                )
+                path, style, name = skewed_loop(origin, cycle), "--", f"cycle {number + 1} (skewed {cycle.skew:g})"
+                arrows = [(path[len(path) // 4], path[len(path) // 4 + 1])]
+            else:
+                corners = rectangle_corners(origin, [cycle.sides[x] for x in active])
+                path, style, name = np.vstack([corners, corners[:1]]), "-", f"cycle {number + 1}"
+                arrows = [(a + 0.45 * (b - a), a + 0.55 * (b - a)) for a, b in zip(path, path[1:])]
+            ax.plot(path[:, 0], path[:, 1], style, lw=1.6, color=colour, label=f"{name}: {amplitudes}")
+            for tail, head in arrows:
+                ax.annotate("", xy=head, xytext=tail, arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.4})
+            if cycle.skew != 1.0:
                 continue
-            corners = rectangle_corners(origin, [cycle.sides[x] for x in active])
-            closed = np.vstack([corners, corners[:1]])
-            ax.plot(
-                closed[:, 0],
-                closed[:, 1],
-                "-",
-                lw=1.6,
-                color=f"C{number % 10}",
-                label=f"cycle {number + 1}: U = ({cycle.U[0]:.4g}, {cycle.U[1]:.4g})",
-            )
-            for side in range(4):
-                start, end = closed[side], closed[side + 1]
-                ax.annotate(
-                    "",
-                    xy=start + 0.55 * (end - start),
-                    xytext=start + 0.45 * (end - start),
-                    arrowprops={"arrowstyle": "->", "color": f"C{number % 10}", "lw": 1.4},
-                )
             if number == 0:
                 centre = corners.mean(axis=0)
                 for name, point in zip(CORNERS, corners):

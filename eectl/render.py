@@ -38,8 +38,6 @@ TEMPLATES = next(
     (p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
     _PACKAGE / "templates",
 )
-#: The analysis grid of a report: the one of its maps.
-ANALYSIS_GRID = GRID
 
 
 @dataclass(frozen=True)
@@ -60,9 +58,7 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     from eectl.files import dumps_json
 
     path = Path(path)
-    analysis = cached_analysis(
-        path, grid=ANALYSIS_GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress
-    )
+    analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
     try:
         steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress), None
     except EectlError as error:
@@ -303,18 +299,19 @@ def render_html(
     css = Markup((TEMPLATES / "report.css").read_text(encoding="utf-8"))  # eectl's own stylesheet
     from eectl.reproduction import reference_path
 
+    a, s = analysis.to_document(), None if steer is None else steer.to_document()
     footer = {
         "eectl_version": __version__,
         "robot_file": robot_name,
         "sha256": hashlib.sha256(robot_bytes).hexdigest(),
-        "analysis_options": analysis.to_document()["options"],
-        "steer_options": None if steer is None else steer.to_document()["options"],
+        "analysis_options": a["options"],
+        "steer_options": None if s is None else s["options"],
         "reference_sha256": hashlib.sha256(reference_path().read_bytes()).hexdigest(),
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
-        a=analysis.to_document(),
-        s=None if steer is None else steer.to_document(),
+        a=a,
+        s=s,
         plan_error=plan_error,
         figures=figures(analysis, steer, data),
         repro=repro,

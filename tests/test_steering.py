@@ -236,7 +236,8 @@ def test_at_q3_beyond_pi_over_2_rectangles_change_dq2_one_way_and_skewed_cycles_
     _, table = _effects(model, state, 2.0, np.array([1.0, 1.0]))
     rectangles = [dv for U, dv, _ in table if len(U) == 2 and U[1] != 0]
     skewed = [dv for U, dv, _ in table if len(U) == 3 and U[1] != 0 and U[0] != 0]
-    assert len(rectangles) > 50 and min(rectangles) > 0
+    # most of the 9 x 16 rectangles with U2 != 0 of the grid keep off cos q3 = 0 from q3 = 2.35
+    assert len(rectangles) > 9 * 16 // 2 and min(rectangles) > 0
     assert min(skewed) < 0 < max(skewed)
 
 

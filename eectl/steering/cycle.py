@@ -84,6 +84,19 @@ def cycle_duration(delta: float, U) -> float:
     return (3.0 + (U[2] if len(U) > 2 else 1.0)) * delta
 
 
+def qa_samples(q_a, dq_a, pieces, per_piece: int = 17) -> np.ndarray:
+    """q_a along consecutive pieces (t0, t1, u) of constant u from (q_a, q_a'), each a known
+    quadratic: the start, then ``per_piece`` points of every piece, its ends included; (k, m)."""
+    q_a, dq_a = np.asarray(q_a, dtype=float), np.asarray(dq_a, dtype=float)
+    samples, s = [q_a[None, :]], np.linspace(0.0, 1.0, per_piece)
+    for t0, t1, u in pieces:
+        u, h = np.asarray(u, dtype=float), t1 - t0
+        t = s * h
+        samples.append((q_a[:, None] + dq_a[:, None] * t + 0.5 * u[:, None] * t**2).T)
+        q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
+    return np.vstack(samples)
+
+
 def propagate(model: NumericModel, state: State, pieces) -> State:
     """The reduced model (8)-(9) over consecutive pieces (t0, t1, u) of constant u."""
     if model.quadrature and pieces:

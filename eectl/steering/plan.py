@@ -26,7 +26,15 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from eectl.errors import UnreachableGoalError
-from eectl.steering.cycle import IntegrationError, State, cycle_duration, cycle_pieces, propagate, propagate_many
+from eectl.steering.cycle import (
+    IntegrationError,
+    State,
+    cycle_duration,
+    cycle_pieces,
+    propagate,
+    propagate_many,
+    qa_samples,
+)
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 
@@ -229,20 +237,19 @@ def _coast_plan(model, state, p_goal, delta, U_max):
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
     rest, table = _effects(model, state, delta, U_max)
-    lines = {}  # (U1, skew) -> [(U2, change of q_b')] of neighbouring grid points
+    lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending as the grid is built
     for U, dv, _ in table:
         lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
-    brackets = [
-        (key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(sorted(pts), sorted(pts)[1:])
-    ]
-    firsts = [(None, 0.0, 0.0)] + table  # None: coast at the speed q_b has
-    speeds = [(first, v0 + dv, dp) for first, dv, dp in firsts]
+    brackets = sorted(  # neighbours on a grid line, small cycles first
+        ((key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])),
+        key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
+    )
+    speeds = [(first, v0 + dv, dp) for first, dv, dp in [(None, 0.0, 0.0), *table]]  # None: no first cycle
     ahead = lambda f, w: np.sign(w) == np.sign(p_goal - p0 - v0 * _duration(delta, f))  # noqa: E731
     speeds = sorted((x for x in speeds if abs(x[1]) > 1e-9 and ahead(x[0], x[1])), key=lambda x: -abs(x[1]))
-    brackets.sort(key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])))  # small cycles first
     for first, w, dp1 in speeds[:COAST_CANDIDATES]:
         stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
-        for key, x0, x1, _, _ in list(itertools.islice(stops, STOPS_PER_SPEED)):
+        for key, x0, x1, _, _ in itertools.islice(stops, STOPS_PER_SPEED):
             last = _last_cycle(model, rest, delta, key, x0, x1, -w)
             if last is None:
                 continue
@@ -483,16 +490,9 @@ def path_margin(model, start, segments):
     """Smallest normalized |det (5)| on the planned q_a path (q_b held at its start value);
     0 where det (5) changes sign between samples (the path crosses the singular set)."""
     a = list(model.active)
-    q_a, dq_a = start.q[a].astype(float), start.dq[a].astype(float)
-    samples = [q_a]
-    s = np.linspace(0.0, 1.0, 17)
-    for seg in segments:
-        u, h = np.asarray(seg.u, float), seg.t1 - seg.t0
-        t = s * h
-        samples.append((q_a[:, None] + dq_a[:, None] * t + 0.5 * u[:, None] * t**2).T)
-        q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
-    path = np.repeat(start.q.astype(float)[:, None], sum(len(np.atleast_2d(x)) for x in samples), axis=1)
-    path[a] = np.vstack([np.atleast_2d(x) for x in samples]).T
+    samples = qa_samples(start.q[a], start.dq[a], [(s.t0, s.t1, s.u) for s in segments])
+    path = np.repeat(start.q.astype(float)[:, None], len(samples), axis=1)
+    path[a] = samples.T
     det = model.det(path)
     if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
         return 0.0

@@ -135,7 +135,8 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
     with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
         for names, form in candidates:
             if not plans and switching and form == "general":  # before the general form's long searches
-                switching = _switch(special, start, options, failures, plans)
+                _switch(special, start, options, failures, plans)
+                switching = False
             if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
                 break  # a plan in a preferred form exists: less special forms are not tried
             model = models[names]
@@ -336,18 +337,20 @@ def _segment_entry(s):
     return entry if s.passive is None else {**entry, "passive": list(s.passive)}
 
 
-def _switch(models, start, options, failures, plans) -> bool:
+def _switch(models, start, options, failures, plans) -> None:
     """Try `switching_plan` over ``models``: its plan goes into ``plans`` under its last partition,
-    or its reason into ``failures``.  False: it has been tried."""
+    or its reason into ``failures``."""
     try:
         whole, last = switching_plan(
             models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
         )
-    except (UnreachableGoalError, IntegrationError) as error:
-        failures.append((("changing partition on the way",), UnreachableGoalError(str(error))))
+    except UnreachableGoalError as error:
+        failures.append((("changing partition on the way",), error))
+    except IntegrationError as error:
+        problem = UnreachableGoalError(f"the reduced model could not be integrated ({error})")
+        failures.append((("changing partition on the way",), problem))
     else:
         plans[last] = (whole, options.cycle_time)
-    return False
 
 
 def _cycle_entry(model, names, c):
