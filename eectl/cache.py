@@ -40,11 +40,17 @@ def default_directory() -> Path | None:
         return None
 
 
-def _code_digest() -> str:
+#: Modules that only present results (the terminal, the report's page and its figures): what they
+#: compute is never cached, so a change there leaves the cached analyses and plans valid.
+PRESENTATION = frozenset({"__main__.py", "cli.py", "text.py", "render.py", "figures.py", "typeset.py"})
+
+
+def _code_digest(package: Path = Path(__file__).parent) -> str:
     """Digest of eectl's own source, so that a changed derivation never reads stale results."""
     digest = hashlib.sha256()
-    for source in sorted(Path(__file__).parent.rglob("*.py")):
-        digest.update(source.read_bytes())
+    for source in sorted(package.rglob("*.py")):
+        if source.parent != package or source.name not in PRESENTATION:
+            digest.update(source.read_bytes())
     return digest.hexdigest()
 
 

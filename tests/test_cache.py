@@ -481,3 +481,23 @@ def test_a_planted_plan_with_a_bad_trajectory_is_a_miss(tmp_path, monkeypatch):
     again_csv = cached_steer(PPR, progress=progress.append).trajectory_csv
     assert "plan read from the cache" not in progress
     assert again_csv == csv
+
+
+def test_the_code_digest_follows_the_derivation_not_the_presentation(tmp_path):
+    """Editing a module that only presents results keeps the cache; editing a derivation does not."""
+    import shutil
+
+    from eectl import cache
+
+    package = tmp_path / "eectl"
+    shutil.copytree(Path(cache.__file__).parent, package, ignore=shutil.ignore_patterns("__pycache__"))
+    before = cache._code_digest(package)
+    assert before == cache.CODE_DIGEST
+    for name in sorted(cache.PRESENTATION & {p.name for p in package.glob("*.py")}):
+        (package / name).write_text((package / name).read_text() + "\n# edited\n")
+    assert cache._code_digest(package) == before
+    (package / "steering" / "text.py").write_text("# a module of the same name elsewhere counts\n")
+    changed = cache._code_digest(package)
+    assert changed != before
+    (package / "dynamics.py").write_text((package / "dynamics.py").read_text() + "\n# edited\n")
+    assert cache._code_digest(package) != changed
