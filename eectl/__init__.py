@@ -106,6 +106,10 @@ def steer(
     phase1_gain=None,
     dt=None,
     fastest: bool = False,
+    plant=None,
+    noise=None,
+    seed=None,
+    hold: bool = False,
     cache: bool = True,
 ):
     """`eectl steer` as a function: plan the two-phase reconfiguration (Sect. 5) and verify it on
@@ -127,6 +131,13 @@ def steer(
         Sampling step of the trajectory (default 0.01 s).
     fastest : bool, default False
         Use the shortest cycle time for which the task is feasible.
+    plant : str or os.PathLike, optional
+        A second robot file with the same coordinates: the verified plan is then run on it, F of (7)
+        computed with the model's dynamics (``SteerResult.execution``; the trajectory is that run).
+    noise : float, optional
+        Standard deviation of the noise on each measured q_i and q_i' (seeded by ``seed``, default 0).
+    hold : bool, default False
+        A sampled controller: F computed every ``dt`` and held (implied by ``noise``).
     cache : bool, default True
         Read and fill the cache shared with the command line.
 
@@ -165,6 +176,10 @@ def steer(
         dt=_number("dt", dt),
         passive=_names("passive", passive),
         fastest=bool(fastest),
+        plant=plant,
+        noise=noise,
+        seed=seed,
+        hold=bool(hold),
     )
     return cached_steer(path, use_cache=cache, **given)
 

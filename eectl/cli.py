@@ -173,6 +173,14 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
 @click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
+@click.option(
+    "--plant",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Run the verified plan on this robot file (same coordinates, other parameters).",
+)
+@click.option("--noise", type=float, help="Std. deviation of the noise on each measured q_i, q_i' (implies --hold).")
+@click.option("--seed", type=click.IntRange(0), help="Seed of the measurement noise (default 0).")
+@click.option("--hold", is_flag=True, help="Sampled controller: F computed every --dt and held.")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of a summary.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):

@@ -23,6 +23,9 @@ OPTIONS = (
     "grid",
     "time_limit",
     "all",
+    "plant",
+    "noise",
+    "seed",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

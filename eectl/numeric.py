@@ -22,7 +22,8 @@ def lambdify(exprs, args):
     callable
         ``f(*values)`` returning a list with one float array per expression,
         broadcast against the arguments (a constant expression gives a full
-        array, not a scalar), matrices as arrays of shape ``(rows, cols, ...)``.
+        array, not a scalar), matrices as arrays of shape ``(rows, cols, ...)``;
+        ``f.at(*floats)`` the same at one point, faster.
     """
     flat, shapes = [], []
     for expr in exprs:
@@ -33,6 +34,24 @@ def lambdify(exprs, args):
             shapes.append(None)
             flat.append(sympy.sympify(expr))
     compiled = sympy.lambdify(list(args), flat, modules="numpy", cse=True)
+    scalar = []  # the math-module version, compiled on first use
+
+    def at(*values):
+        """The same at one point of floats, as arrays of the shapes above: without numpy's
+        per-call overhead (the right-hand sides of the simulations call it thousands of times)."""
+        if not scalar:
+            scalar.append(sympy.lambdify(list(args), flat, modules="math", cse=True))
+        try:
+            out = scalar[0](*values)
+        except (ValueError, ZeroDivisionError, OverflowError):  # math raises where numpy gives inf/nan
+            return evaluate(*values)
+        result, i = [], 0
+        for s in shapes:
+            size = 1 if s is None else s[0] * s[1]
+            part = np.array(out[i : i + size], dtype=float)
+            result.append(part[0] if s is None else part.reshape(s))
+            i += size
+        return result
 
     def evaluate(*values):
         values = [np.asarray(v, dtype=float) for v in values]
@@ -51,6 +70,7 @@ def lambdify(exprs, args):
                 i += size
         return result
 
+    evaluate.at = at
     return evaluate
 
 

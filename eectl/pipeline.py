@@ -6,6 +6,8 @@ imported on that path.
 
 from __future__ import annotations
 
+import hashlib
+
 from eectl import schema
 from eectl.cache import Cache
 from eectl.files import read_robot_bytes
@@ -40,7 +42,10 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> S
     content = read_robot_bytes(path)
     cache = Cache(enabled=use_cache)
     given = {k: v for k, v in given.items() if v is not None and v is not False}  # as left out
-    key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(given.items())})
+    plant = given.pop("plant", None)
+    run = {k: given.pop(k) for k in ("noise", "seed", "hold") if k in given}
+    keyed = {**given, **run, **({"plant": hashlib.sha256(read_robot_bytes(plant)).hexdigest()} if plant else {})}
+    key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(keyed.items())})
     entry = cache.get(key, schema.SteerEntry())
     if entry is None:
         from eectl.robot import load_robot
@@ -49,7 +54,12 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> S
         robot = load_robot(path)
         options = resolve_options(robot, **given)
         analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
-        doc, csv, timing = run_steer(robot, analysis, options, progress)
+        execution = None
+        if plant is not None or run:
+            from eectl.steering.plant import Execution
+
+            execution = Execution(load_robot(plant) if plant is not None else None, **run)
+        doc, csv, timing = run_steer(robot, analysis, options, progress, execution)
         entry = {"steer": doc, "trajectory_csv": csv, "timing": timing}
         cache.put(key, entry)
     else:

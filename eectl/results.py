@@ -342,6 +342,10 @@ class SteerResult:
     max_force: float
     trajectory_csv: str = field(repr=False)
     timing: MappingProxyType | None = field(default=None, compare=False)  # seconds, not in steer.json
+    #: The run on a plant, with noise or sampled (``--plant``, ``--noise``, ``--hold``): its
+    #: plant's name and hash, how it was measured, the end state, the distance to the goal and the
+    #: largest |F| there; trajectory.csv is then that run.  None otherwise.
+    execution: MappingProxyType | None = None
     document: MappingProxyType = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -382,6 +386,7 @@ class SteerResult:
             max_force=doc["max_force"],
             trajectory_csv=trajectory_csv,
             timing=None if timing is None else MappingProxyType(dict(timing)),
+            execution=None if "execution" not in doc else _frozen(doc["execution"]),
             document=_frozen(doc),
         )
 

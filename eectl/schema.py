@@ -336,6 +336,15 @@ STEER = {
             "omitted": TEXT,
         },
     ),
+    "execution?": {
+        "plant": AnyOf(Const(None), {"robot": ROBOT_NAME, "content_hash": HASH}),
+        "noise": Num(0),
+        "seed": Num(0, integer=True),
+        "sampled": BOOL,
+        "final_state": _STATE,
+        "final_error": Num(0),
+        "max_force": Num(0),
+    },
 }
 
 

@@ -86,6 +86,89 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
     return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)))
 
 
+def execute(model: NumericModel, plant, execution, q0, dq0, segments, dt: float, models=None) -> Trajectory:
+    """The plan run on ``plant`` (`eectl.steering.plant.Plant`) as ``execution`` says: F of (7) from
+    the model's dynamics at the measured state, the motion by the plant's (3).
+
+    Continuous (no noise, no hold): F follows the true state, integrated as in `simulate`.
+    Sampled: at every t = k dt and at each switching instant the controller measures the state
+    (plus seeded Gaussian noise of standard deviation ``execution.noise``) and holds its F until
+    the next sample; the trajectory is sampled at those instants and at the end.
+    """
+    n = model.n
+    x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
+    rng = np.random.default_rng(execution.seed)
+    total = segments[-1].t1 if segments else 0.0
+    grid = np.arange(0.0, total, dt)
+    rows = []  # (t, x, u, F)
+    for seg in segments:
+        u = np.asarray(seg.u, float)
+        feedback = model if seg.passive is None else models[seg.passive]
+        if not execution.sampled:
+
+            def rhs(t, y, u=u, feedback=feedback):
+                F, _ = feedback.feedback(y[:n], y[n:], u)
+                return np.concatenate([y[n:], plant.accelerations(y[:n], y[n:], F)])
+
+            sol = _integrate(rhs, seg.t0, seg.t1, x)
+            inside = grid[(grid >= seg.t0) & (grid < seg.t1)]
+            for t, y in zip(inside, sol.sol(inside).T if inside.size else ()):
+                rows.append((t, y, u, feedback.feedback(y[:n], y[n:], u)[0]))
+            x = sol.y[:, -1]
+            continue
+        instants = np.concatenate([[seg.t0], grid[(grid > seg.t0) & (grid < seg.t1)], [seg.t1]])
+        for t0, t1 in zip(instants[:-1], instants[1:]):
+            measured = x + (rng.normal(0.0, execution.noise, 2 * n) if execution.noise > 0 else 0.0)
+            F, _ = feedback.feedback(measured[:n], measured[n:], u)
+            rows.append((t0, x, u, F))
+
+            x = _held(plant, F, x, t1 - t0)
+    last_u = np.asarray(segments[-1].u, float) if segments else np.zeros(model.m)
+    last = model if not segments or segments[-1].passive is None else models[segments[-1].passive]
+    rows.append((total, x, last_u, last.feedback(x[:n], x[n:], last_u)[0]))
+    t = np.array([r[0] for r in rows])
+    X = np.array([r[1] for r in rows])
+    U = np.array([r[2] for r in rows])
+    F = np.array([r[3] for r in rows])
+    dets = np.abs(model.det(X[:, :n].T))
+    arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
+    for a in arrays:
+        a.setflags(write=False)
+    return Trajectory(*arrays, max_force=float(np.linalg.norm(F, axis=1).max()), min_det=float(np.min(dets)))
+
+
+#: Longest step of the classical Runge-Kutta method inside an interval of a sampled controller:
+#: with F held the motion is smooth there, and the local error O(h^5) at 5 ms is below 1e-10
+#: for the robots' time scales of 0.1 s and more (tests/test_plant.py compares with DOP853).
+HOLD_STEP = 0.005
+
+
+def _held(plant, F, x, duration):
+    """The plant's state after ``duration`` with F held (RK4, steps of at most HOLD_STEP)."""
+    steps = max(1, int(np.ceil(duration / HOLD_STEP)))
+    n, h = len(x) // 2, duration / steps
+
+    def f(y):
+        return np.concatenate([y[n:], plant.accelerations(y[:n], y[n:], F)])
+
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f(x + 0.5 * h * k1)
+        k3 = f(x + 0.5 * h * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if not np.all(np.isfinite(x)):
+        raise ComputationError("the simulation of the plant met a singular configuration (B or (7))")
+    return x
+
+
+def _integrate(rhs, t0, t1, x):
+    sol = solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+    if not sol.success:
+        raise ComputationError(f"the simulation of the plant failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+    return sol
+
+
 def _force(model, x, u):
     n = model.n
     return float(np.linalg.norm(model.feedback(x[:n], x[n:], u)[0]))

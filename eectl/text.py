@@ -137,6 +137,15 @@ def steer_summary(s: SteerResult) -> str:
         f"  reached on the full model (3): q = {fmt(s.final_q)}, q' = {fmt(s.final_qd)}",
         f"  final error {s.final_error:.3g}, largest |F| {s.max_force:.6g} N",
     ]
+    if s.execution:
+        run = s.execution
+        on = f"plant {run['plant']['robot']}" if run["plant"] else "the model"
+        how = f"sampled every {s.options['dt']:g} s" if run["sampled"] else "continuous F"
+        noise = f", measurement noise {run['noise']:g} (seed {run['seed']})" if run["noise"] else ""
+        lines.append(
+            f"  run on {on} ({how}{noise}): q = {fmt(run['final_state']['q'])}, "
+            f"error {run['final_error']:.3g} (trajectory.csv is this run)"
+        )
     if s.timing:
         lines.append(
             f"  plan {1000 * s.timing['plan_s']:.1f} ms, verification {1000 * s.timing['verify_s']:.0f} ms"

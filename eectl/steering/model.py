@@ -63,7 +63,7 @@ class NumericModel:
 
     def full(self, q, dq):
         """B (n, n), h = c + e (n,), J (m, n) at one state."""
-        B, h, J = self._full(*q, *dq)
+        B, h, J = self._full.at(*q, *dq)
         return B, h.reshape(-1), J
 
     def reduced(self, q, dq):

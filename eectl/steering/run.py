@@ -14,11 +14,12 @@ from eectl.errors import ComputationError, OptionError, SingularConfigurationErr
 from eectl.linearization import linearize
 from eectl.results import Analysis
 from eectl.robot import Robot
-from eectl.simulation import simulate
+from eectl.simulation import execute, simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import Segment, path_margin, plan, shooting_budget, switching_plan
+from eectl.steering.plant import Plant
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
@@ -106,10 +107,13 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     return options
 
 
-def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message: None):
+def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message: None, execution=None):
     """Plan and verify; return (the steer.json document, the trajectory.csv text, seconds by step).
 
-    The timings stay out of steer.json, so that the same task gives the same document."""
+    With an `Execution`, the verified plan is then run on its plant (or on the model, with noise
+    or a sampled controller): steer.json gains ``execution`` with the end state reached there, and
+    trajectory.csv is that run.  The timings stay out of steer.json, so that the same task gives
+    the same document."""
     n, m = robot.n, robot.m
     if n - m != 1 or m != 2:
         raise ComputationError(
@@ -118,6 +122,7 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
         )
     progress(f"building the numeric models of {robot.name}")
     t_model = time.perf_counter()
+    plant = None if execution is None else Plant.of(execution.plant or robot, robot)  # bad input first
     dyn = derive(robot)
     candidates = _candidates(robot, analysis, options)
     models = {}
@@ -182,7 +187,7 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
     trajectory = simulate(model, options.start, options.start_velocity, the_plan.segments, options.dt, models)
     verify_s = time.perf_counter() - t_verify
     goal = np.array(options.goal, float)
-    error = float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
+    error = _error(trajectory, goal)
     if not error <= GOAL_TOL:
         raise ComputationError(
             f"the plan misses the goal on the full model by {error:.3g} (more than {GOAL_TOL:g}); "
@@ -202,7 +207,26 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
         trajectory,
         error,
     )
-    return doc, _csv(robot, trajectory), {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
+    timing = {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
+    if execution is not None:
+        progress("running the plan on the plant" if execution.plant else "running the plan with noise / sampling")
+        t_run = time.perf_counter()
+        trajectory = execute(
+            model, plant, execution, options.start, options.start_velocity, the_plan.segments, options.dt, models
+        )
+        doc["execution"] = {
+            **execution.document(),
+            "final_state": {"q": trajectory.final_q.tolist(), "qd": trajectory.final_dq.tolist()},
+            "final_error": _error(trajectory, goal),
+            "max_force": trajectory.max_force,
+        }
+        timing["execute_s"] = time.perf_counter() - t_run
+    return doc, _csv(robot, trajectory), timing
+
+
+def _error(trajectory, goal) -> float:
+    """Norm of (q - q_d, q') at the end, the distance to the goal at rest."""
+    return float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
 
 
 def _candidates(robot, analysis, options):

@@ -1,0 +1,93 @@
+"""The robot a plan runs on, apart from the model it was planned on (issue 15, part 1).
+
+The controller computes F by (7) with the model's dynamics from what it measures; the motion
+follows the plant's full dynamics (3), B_p(q) q'' + h_p(q, q') = J_p(q)^T F.  A plant is a
+second robot file with the same coordinates: a real robot's masses, inertias and lengths are
+known to a few percent, and ``eectl steer --plant`` shows what that does to the plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from eectl.dynamics import derive
+from eectl.errors import OptionError
+from eectl.numeric import lambdify
+from eectl.robot import Robot
+
+
+@dataclass(frozen=True)
+class Execution:
+    """How the plan is run after its verification: on which plant, measured how.
+
+    ``noise``: standard deviation of the Gaussian noise added to every measured q_i and q_i'
+    (SI units), seeded by ``seed``; ``hold``: F is computed at the samples t = k dt (and at the
+    plan's switching instants) and held in between.  Noise implies ``hold``: a measurement
+    happens at a sample.
+    """
+
+    plant: Robot | None
+    noise: float = 0.0
+    seed: int = 0
+    hold: bool = False
+
+    def __post_init__(self):
+        if not (isinstance(self.noise, int | float) and 0 <= self.noise <= 1e3):
+            raise OptionError("noise", f"must be a number in [0, 1000] (SI units), got {self.noise!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
+            raise OptionError("seed", f"must be an integer in [0, 2^63), got {self.seed!r}")
+
+    @property
+    def sampled(self) -> bool:
+        return self.hold or self.noise > 0
+
+    def document(self) -> dict:
+        """The ``execution`` entry of steer.json, before its results (no path: the name and hash)."""
+        plant = self.plant
+        return {
+            "plant": None if plant is None else {"robot": plant.name, "content_hash": plant.content_hash},
+            "noise": self.noise,
+            "seed": self.seed,
+            "sampled": self.sampled,
+        }
+
+
+@dataclass(frozen=True)
+class Plant:
+    """The full dynamics (3) of the robot that moves, as a numpy function of the state and F."""
+
+    _full: object
+
+    @classmethod
+    def of(cls, robot: Robot, model: Robot) -> Plant:
+        """The plant ``robot`` for the model ``model``: same coordinates and force components, else
+        bad input naming --plant."""
+        if _shape(robot) != _shape(model):
+            raise OptionError(
+                "plant",
+                f"{robot.path}: {_describe(robot)} differs from the model's {_describe(model)}; a plant is the "
+                "same robot with other parameters",
+            )
+        dyn = derive(robot)
+        params = dyn.parameters
+        B, h, J = (M.xreplace(params) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
+        return cls(lambdify([B, h, J], list(dyn.q) + list(dyn.dq)))
+
+    def accelerations(self, q, dq, F) -> np.ndarray:
+        """q'' of (3) under the end-effector force F."""
+        B, h, J = self._full.at(*q, *dq)
+        return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
+
+
+def _shape(robot: Robot):
+    """What a plant shares with its model: the coordinates, m and the joint types of a chain."""
+    joints = None if robot.joints is None else tuple(j.type for j in robot.joints)
+    return robot.coordinates, robot.m, joints
+
+
+def _describe(robot: Robot) -> str:
+    coordinates, m, joints = _shape(robot)
+    kind = "an explicit model" if joints is None else "joints " + "".join(t[0].upper() for t in joints)
+    return f"({', '.join(coordinates)}, m = {m}, {kind})"
