@@ -110,6 +110,9 @@ def steer(
     noise=None,
     seed=None,
     hold: bool = False,
+    replan: bool = False,
+    tolerance=None,
+    max_cycles=None,
     cache: bool = True,
 ):
     """`eectl steer` as a function: plan the two-phase reconfiguration (Sect. 5) and verify it on
@@ -138,6 +141,10 @@ def steer(
         Standard deviation of the noise on each measured q_i and q_i' (seeded by ``seed``, default 0).
     hold : bool, default False
         A sampled controller: F computed every ``dt`` and held (implied by ``noise``).
+    replan, tolerance, max_cycles : optional
+        Re-plan from the measured state after phase 1 and each cycle, until every |q_i - q_d,i| and
+        |q_i'| is at most ``tolerance`` (default 1e-4) or ``max_cycles`` cycles (default 20) have run:
+        ``execution["replan"]`` then says whether it was reached (no exception when it was not).
     cache : bool, default True
         Read and fill the cache shared with the command line.
 
@@ -180,6 +187,9 @@ def steer(
         noise=noise,
         seed=seed,
         hold=bool(hold),
+        replan=bool(replan),
+        tolerance=tolerance,
+        max_cycles=max_cycles,
     )
     return cached_steer(path, use_cache=cache, **given)
 

@@ -181,6 +181,9 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--noise", type=float, help="Std. deviation of the noise on each measured q_i, q_i' (implies --hold).")
 @click.option("--seed", type=click.IntRange(0), help="Seed of the measurement noise (default 0).")
 @click.option("--hold", is_flag=True, help="Sampled controller: F computed every --dt and held.")
+@click.option("--replan", is_flag=True, help="Measure after phase 1 and each cycle, and plan the rest from there.")
+@click.option("--tolerance", type=float, help="Re-planning stops within this of q_d and rest (default 1e-4).")
+@click.option("--max-cycles", type=int, help="Re-planning stops after this many cycles (default 20; exit 1).")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of a summary.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):
@@ -201,6 +204,13 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     )
     # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
     click.echo(dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else steer_summary(result))
+    replan = (result.execution or {}).get("replan")
+    if replan and not replan["reached"]:  # the files are the result of the run: written, then exit 1
+        _fail(
+            f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}; "
+            f"final error {result.execution['final_error']:.3g}",
+            1,
+        )
 
 
 @main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")

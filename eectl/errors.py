@@ -26,6 +26,8 @@ OPTIONS = (
     "plant",
     "noise",
     "seed",
+    "tolerance",
+    "max_cycles",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

@@ -43,7 +43,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> S
     cache = Cache(enabled=use_cache)
     given = {k: v for k, v in given.items() if v is not None and v is not False}  # as left out
     plant = given.pop("plant", None)
-    run = {k: given.pop(k) for k in ("noise", "seed", "hold") if k in given}
+    run = {k: given.pop(k) for k in ("noise", "seed", "hold", "replan", "tolerance", "max_cycles") if k in given}
     keyed = {**given, **run, **({"plant": hashlib.sha256(read_robot_bytes(plant)).hexdigest()} if plant else {})}
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(keyed.items())})
     entry = cache.get(key, schema.SteerEntry())

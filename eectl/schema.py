@@ -341,6 +341,13 @@ STEER = {
         "noise": Num(0),
         "seed": Num(0, integer=True),
         "sampled": BOOL,
+        "replan?": {
+            "tolerance": Num(0),
+            "max_cycles": Num(1, integer=True),
+            "reached": BOOL,
+            "stopped": AnyOf(Const(None), TEXT),
+            "history": List({"t": Num(0), "after": TEXT, "error": Num(0), "largest_measured": Num(0)}),
+        },
         "final_state": _STATE,
         "final_error": Num(0),
         "max_force": Num(0),

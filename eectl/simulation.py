@@ -86,25 +86,33 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
     return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)))
 
 
-def execute(model: NumericModel, plant, execution, q0, dq0, segments, dt: float, models=None) -> Trajectory:
-    """The plan run on ``plant`` (`eectl.steering.plant.Plant`) as ``execution`` says: F of (7) from
-    the model's dynamics at the measured state, the motion by the plant's (3).
+def execute(model: NumericModel, plant, q0, dq0, segments, dt: float, models=None, **measurement) -> Trajectory:
+    """`plant_rows` as a Trajectory."""
+    return joined(model, [plant_rows(model, plant, q0, dq0, segments, dt, models, **measurement)])
+
+
+def plant_rows(model: NumericModel, plant, q0, dq0, segments, dt: float, models=None, noise=0.0, rng=None, hold=False):
+    """The segments run on ``plant`` (`eectl.steering.plant.Plant`): F of (7) from the model's
+    dynamics at the measured state, the motion by the plant's (3).
 
     Continuous (no noise, no hold): F follows the true state, integrated as in `simulate`.
     Sampled: at every t = k dt and at each switching instant the controller measures the state
-    (plus seeded Gaussian noise of standard deviation ``execution.noise``) and holds its F until
-    the next sample; the trajectory is sampled at those instants and at the end.
+    (plus Gaussian noise of standard deviation ``noise`` from the generator ``rng``) and holds
+    its F until the next sample; the trajectory is sampled at those instants and at the end.
+    The segments may start after t = 0 (a re-planned stretch): the samples stay on t = k dt.
+    Returns the rows (t, x = (q, q'), u, F), the last one at the end of the last segment.
     """
     n = model.n
     x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
-    rng = np.random.default_rng(execution.seed)
+    sampled = hold or noise > 0
     total = segments[-1].t1 if segments else 0.0
-    grid = np.arange(0.0, total, dt)
+    begin = segments[0].t0 if segments else 0.0
+    grid = np.arange(np.ceil(begin / dt), np.ceil(total / dt)) * dt
     rows = []  # (t, x, u, F)
     for seg in segments:
         u = np.asarray(seg.u, float)
         feedback = model if seg.passive is None else models[seg.passive]
-        if not execution.sampled:
+        if not sampled:
 
             def rhs(t, y, u=u, feedback=feedback):
                 F, _ = feedback.feedback(y[:n], y[n:], u)
@@ -118,20 +126,27 @@ def execute(model: NumericModel, plant, execution, q0, dq0, segments, dt: float,
             continue
         instants = np.concatenate([[seg.t0], grid[(grid > seg.t0) & (grid < seg.t1)], [seg.t1]])
         for t0, t1 in zip(instants[:-1], instants[1:]):
-            measured = x + (rng.normal(0.0, execution.noise, 2 * n) if execution.noise > 0 else 0.0)
+            measured = x + (rng.normal(0.0, noise, 2 * n) if noise > 0 else 0.0)
             F, _ = feedback.feedback(measured[:n], measured[n:], u)
             rows.append((t0, x, u, F))
-
             x = _held(plant, F, x, t1 - t0)
     last_u = np.asarray(segments[-1].u, float) if segments else np.zeros(model.m)
     last = model if not segments or segments[-1].passive is None else models[segments[-1].passive]
     rows.append((total, x, last_u, last.feedback(x[:n], x[n:], last_u)[0]))
+    return rows
+
+
+def joined(model: NumericModel, pieces) -> Trajectory:
+    """One Trajectory of lists of (t, x, u, F) rows run one after the other: each piece's last row
+    is the next one's first state, so it is dropped but for the last piece."""
+    rows = [row for piece in pieces[:-1] for row in piece[:-1]] + list(pieces[-1])
+    n = model.n
     t = np.array([r[0] for r in rows])
     X = np.array([r[1] for r in rows])
     U = np.array([r[2] for r in rows])
     F = np.array([r[3] for r in rows])
     dets = np.abs(model.det(X[:, :n].T))
-    arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
+    arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, X[-1, :n], X[-1, n:])]
     for a in arrays:
         a.setflags(write=False)
     return Trajectory(*arrays, max_force=float(np.linalg.norm(F, axis=1).max()), min_det=float(np.min(dets)))

@@ -118,3 +118,36 @@ def test_bad_execution_options_are_refused_before_anything_is_written(tmp_path, 
     assert len(lines) == 1 and named in lines[0]
     assert "Traceback" not in result.output
     assert not out.exists()
+
+
+def test_replanning_brings_a_perturbed_plant_within_the_tolerance(tmp_path):
+    """Each re-plan asks for the change still missing: the miss contracts cycle by cycle."""
+    s = eectl.steer(ROBOTS / "ppr.toml", plant=perturbed(tmp_path), replan=True)
+    replan = s.execution["replan"]
+    assert replan["reached"] and replan["stopped"] is None
+    assert replan["history"][-1]["largest_measured"] <= 1e-4
+    after_cycles = [h["error"] for h in replan["history"] if h["after"] == "cycle"]
+    assert len(after_cycles) >= 2 and all(b < 0.6 * a for a, b in zip(after_cycles, after_cycles[1:]))
+    assert s.execution["final_error"] < 2e-4  # the norm over 6 components, each within 1e-4
+    t = s.trajectory()["t"]
+    assert t[-1] == pytest.approx(replan["history"][-1]["t"]) and np.all(np.diff(t) > 0)
+
+
+def test_replanning_that_runs_out_of_cycles_writes_its_files_and_exits_1(tmp_path):
+    out = tmp_path / "out"
+    plant = perturbed(tmp_path, masses=(1.2, 0.8, 1.2), inertia=1.3)
+    args = ["steer", str(ROBOTS / "ppr.toml"), "--plant", str(plant), "--replan", "--max-cycles", "1"]
+    result = CliRunner().invoke(main, [*args, "--tolerance", "1e-8", "--out", str(out)])
+    assert result.exit_code == 1, result.output
+    assert "1 cycle run" in result.output and "Traceback" not in result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["execution"]["replan"]["reached"] is False
+    assert (out / "trajectory.csv").exists()
+
+
+@pytest.mark.parametrize("args", [["--tolerance", "0"], ["--max-cycles", "0"], ["--tolerance", "inf"]])
+def test_bad_replanning_options_are_refused(tmp_path, args):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["steer", str(ROBOTS / "ppr.toml"), "--replan", *args, "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert args[0] in result.output and not out.exists()

@@ -16,6 +16,7 @@ from eectl.dynamics import derive
 from eectl.errors import OptionError
 from eectl.numeric import lambdify
 from eectl.robot import Robot
+from eectl.steering.replan import MAX_CYCLES, TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -25,19 +26,27 @@ class Execution:
     ``noise``: standard deviation of the Gaussian noise added to every measured q_i and q_i'
     (SI units), seeded by ``seed``; ``hold``: F is computed at the samples t = k dt (and at the
     plan's switching instants) and held in between.  Noise implies ``hold``: a measurement
-    happens at a sample.
+    happens at a sample.  ``replan``: after phase 1 and each cycle, plan the rest from the
+    measured state (`eectl.steering.replan`) until within ``tolerance`` or ``max_cycles`` cycles.
     """
 
     plant: Robot | None
     noise: float = 0.0
     seed: int = 0
     hold: bool = False
+    replan: bool = False
+    tolerance: float = TOLERANCE
+    max_cycles: int = MAX_CYCLES
 
     def __post_init__(self):
         if not (isinstance(self.noise, int | float) and 0 <= self.noise <= 1e3):
             raise OptionError("noise", f"must be a number in [0, 1000] (SI units), got {self.noise!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**63:
+        if not _integer(self.seed, 0, 2**63):
             raise OptionError("seed", f"must be an integer in [0, 2^63), got {self.seed!r}")
+        if not (isinstance(self.tolerance, int | float) and 1e-12 <= self.tolerance <= 1):
+            raise OptionError("tolerance", f"must be a number in [1e-12, 1], got {self.tolerance!r}")
+        if not _integer(self.max_cycles, 1, 1001):
+            raise OptionError("max_cycles", f"must be an integer in [1, 1000], got {self.max_cycles!r}")
 
     @property
     def sampled(self) -> bool:
@@ -46,12 +55,15 @@ class Execution:
     def document(self) -> dict:
         """The ``execution`` entry of steer.json, before its results (no path: the name and hash)."""
         plant = self.plant
-        return {
+        doc = {
             "plant": None if plant is None else {"robot": plant.name, "content_hash": plant.content_hash},
             "noise": self.noise,
             "seed": self.seed,
             "sampled": self.sampled,
         }
+        return (
+            doc if not self.replan else {**doc, "replan": {"tolerance": self.tolerance, "max_cycles": self.max_cycles}}
+        )
 
 
 @dataclass(frozen=True)
@@ -79,6 +91,10 @@ class Plant:
         """q'' of (3) under the end-effector force F."""
         B, h, J = self._full.at(*q, *dq)
         return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
+
+
+def _integer(value, lo, hi) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and lo <= value < hi
 
 
 def _shape(robot: Robot):

@@ -20,6 +20,7 @@ from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import Segment, path_margin, plan, shooting_budget, switching_plan
 from eectl.steering.plant import Plant
+from eectl.steering.replan import replanned_run
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
@@ -211,15 +212,39 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
     if execution is not None:
         progress("running the plan on the plant" if execution.plant else "running the plan with noise / sampling")
         t_run = time.perf_counter()
-        trajectory = execute(
-            model, plant, execution, options.start, options.start_velocity, the_plan.segments, options.dt, models
-        )
+        rng = np.random.default_rng(execution.seed)
+        measurement = {"noise": execution.noise, "rng": rng, "hold": execution.hold}
+        if execution.replan:
+            run = replanned_run(
+                model,
+                models,
+                plant,
+                the_plan,
+                options,
+                **measurement,
+                tolerance=execution.tolerance,
+                max_cycles=execution.max_cycles,
+            )
+            trajectory = run.trajectory
+        else:
+            trajectory = execute(
+                model,
+                plant,
+                options.start,
+                options.start_velocity,
+                the_plan.segments,
+                options.dt,
+                models,
+                **measurement,
+            )
         doc["execution"] = {
             **execution.document(),
             "final_state": {"q": trajectory.final_q.tolist(), "qd": trajectory.final_dq.tolist()},
             "final_error": _error(trajectory, goal),
             "max_force": trajectory.max_force,
         }
+        if execution.replan:
+            doc["execution"]["replan"].update(reached=run.reached, stopped=run.stopped, history=list(run.history))
         timing["execute_s"] = time.perf_counter() - t_run
     return doc, _csv(robot, trajectory), timing
 
