@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import shutil
 import sys
 import warnings
 from pathlib import Path
@@ -21,15 +22,18 @@ from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, opt
 from eectl.errors import BadInputError, EectlError, flag
 
 
-class _Progress:
-    """Progress on stderr; remembers the step, for the message of a deadline."""
+def _progress():
+    """Progress on stderr (`eectl.text.Progress`): a bar on a terminal, plain lines elsewhere."""
+    from eectl.text import Progress
 
-    def __init__(self):
-        self.step = "starting"
+    return Progress(live=sys.stderr.isatty())
 
-    def __call__(self, message: str) -> None:
-        self.step = message
-        click.echo(f"eectl: {message}", err=True)
+
+def _summary(summary, result) -> str:
+    """A table of `eectl.text` for stdout: the terminal's width and styles there, else plain text."""
+    if sys.stdout.isatty():
+        return summary(result, width=shutil.get_terminal_size().columns, color=True)
+    return summary(result)
 
 
 def _fail(message: str, code: int):
@@ -150,14 +154,13 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     from eectl.text import analysis_summary
 
     _check_writable(out or Path("reports"))
-    progress = _Progress()
-    with deadline(time_limit, lambda: progress.step):
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_analysis(
             robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
         )
     text = dumps_json(result.to_document())
     _write(out or Path("reports") / result.robot.lower(), {"analysis.json": text})
-    click.echo(text.rstrip("\n") if as_json else analysis_summary(result))
+    click.echo(text.rstrip("\n") if as_json else _summary(analysis_summary, result))
 
 
 @main.command(short_help="Plan the two-phase reconfiguration and verify it on the full model.")
@@ -182,8 +185,7 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     from eectl.text import steer_summary
 
     _check_writable(out or Path("reports"))
-    progress = _Progress()
-    with deadline(time_limit, lambda: progress.step):
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
@@ -192,7 +194,9 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)},
     )
     # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
-    click.echo(dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else steer_summary(result))
+    click.echo(
+        dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else _summary(steer_summary, result)
+    )
 
 
 @main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")
@@ -209,18 +213,18 @@ def report(robot, every, out, no_cache, time_limit):
 
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))
-    progress = _Progress()
     worst = 0
-    for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
-        if isinstance(result, EectlError):
-            if not every:
-                raise result
-            click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
-            worst = max(worst, result.exit_code)
-            continue
-        folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
-        _write(folder, result.files)
-        click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
+    with _progress() as progress:
+        for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
+            if isinstance(result, EectlError):
+                if not every:
+                    raise result
+                click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
+                worst = max(worst, result.exit_code)
+                continue
+            folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
+            _write(folder, result.files)
+            click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
     if worst:
         sys.exit(worst)
 

@@ -1,78 +1,190 @@
-"""Human-readable summaries of the result documents (stdout of the CLI)."""
+"""The terminal: the tables of `eectl analyze` and `eectl steer` (stdout) and the progress lines (stderr).
+
+The tables are drawn with rich into a string.  Off a terminal (a pipe, a file, CI, click's test
+runner) they are plain text, no escape codes, at the fixed width PLAIN_WIDTH whatever the
+environment says; on a terminal they take its width, with bold headings.
+"""
 
 from __future__ import annotations
 
-from eectl.results import Accessibility, Analysis, ControllabilityTest, RankCondition, SteerResult
+import io
+import math
+import sys
+import time
 
-FORM_NAMES = {"caplygin": "Caplygin (16)-(17)", "triangular": "triangular (11)-(12)", "general": "general (8)-(9)"}
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from eectl.results import Accessibility, Analysis, ControllabilityTest, PartitionResult, RankCondition, SteerResult
+
+#: Columns of the output off a terminal: the analysis table (7 columns, det (5) up to DET_SHOWN
+#: characters) fits without breaking a verdict, and 120 columns (the width of this project's code)
+#: read whole in a CI log, a pager or an editor.
+PLAIN_WIDTH = 120
+
+FORM_NAMES = {"caplygin": "Čaplygin (16)-(17)", "triangular": "triangular (11)-(12)", "general": "general (8)-(9)"}
+
+#: Formulas longer than this are named by their length on the terminal (the full expression is in
+#: analysis.json): thousands of characters of f~ help nobody at a prompt.
+MAX_SHOWN = 1000
+#: The longest det (5) shown whole in the analysis table (the detail below gives it whole).
+DET_SHOWN = 36
+#: Where the values of a detail grid start (its labels, up to 18 characters, and the padding).
+VALUE_COLUMN = 24
 
 
 def _percent(x: float) -> str:
     return f"{100 * x:.1f} %"
 
 
-def analysis_summary(a: Analysis) -> str:
-    """The stdout table of `eectl analyze`."""
-    lines = [
-        f"{a.robot}: {a.title}  (n = {a.n}, m = {a.m}, {a.plane} plane)",
-        f"  B = {_rows(a.B)}",
-        f"  c = {_column(a.c)}",
-        f"  e = {_column(a.e)}",
-        f"  J = {_rows(a.J)}",
-    ]
+def _render(*parts, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """Rich renderables as text of ``width`` columns; ANSI styles only with ``color``."""
+    console = Console(
+        file=io.StringIO(),
+        width=width,
+        color_system="standard" if color else None,
+        force_terminal=color,
+        legacy_windows=False,
+        markup=False,
+        emoji=False,
+        highlight=False,
+    )
+    for part in parts:
+        console.print(part)
+    return "\n".join(line.rstrip() for line in console.file.getvalue().rstrip("\n").splitlines())
+
+
+def _details() -> Table:
+    """A two-column grid: a label, and its value wrapped in the rest of the width."""
+    grid = Table.grid(padding=(0, 2), pad_edge=True)
+    grid.add_column(style="bold", no_wrap=True)
+    grid.add_column(overflow="fold")
+    return grid
+
+
+def _matrix(rows, room: int):
+    """Rows of entries between brackets, aligned in columns three spaces apart; entry by entry,
+    ``(i,j)  entry``, when a row would not fit in ``room`` columns."""
+    entries = [[_shown(x) for x in r] for r in rows]
+    if max(sum(len(x) + 3 for x in r) for r in entries) + 1 > room:
+        listed = Table.grid(padding=(0, 2))
+        listed.add_column(no_wrap=True)
+        listed.add_column(overflow="fold")
+        for i, r in enumerate(entries, 1):
+            for j, x in enumerate(r, 1):
+                listed.add_row(f"({i},{j})", x)
+        return listed
+    grid = Table.grid(padding=(0, 1))
+    grid.add_column(no_wrap=True)
+    for i in range(len(entries[0])):
+        if i:
+            grid.add_column(width=1)  # a spacer: entries hold spaces too
+        grid.add_column(overflow="fold")
+    grid.add_column(no_wrap=True)
+    for r in entries:
+        grid.add_row("[", *[cell for i, x in enumerate(r) for cell in ([""] if i else []) + [x]], "]")
+    return grid
+
+
+# ----------------------------------------------------------------------------
+# eectl analyze
+
+
+def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl analyze`: the model, a table of the partitions, then each partition's detail."""
+    room = width - VALUE_COLUMN
+    model = _details()
+    for name, rows in (("B", a.B), ("c", [[x] for x in a.c]), ("e", [[x] for x in a.e]), ("J", a.J)):
+        model.add_row(f"{name} =", _matrix(rows, room))
+    head = f"{a.robot}: {a.title}  (n = {a.n}, m = {a.m}, {a.plane} plane)"
+    details = [part for p in a.partitions for part in _partition_details(a, p, room)]
+    return _render(head, model, "", _partition_table(a), *details, width=width, color=color)
+
+
+def _partition_table(a: Analysis) -> Table:
+    table = Table(box=box.SQUARE, header_style="bold", title_justify="left")
+    for name in ("q_b", "admissible", "form", "det (5)", "STLC (26)", "input change", "Brockett"):
+        table.add_column(name, overflow="fold")
     for p in a.partitions:
-        lines.append("")
-        lines.append(f"q_b = ({', '.join(p.passive)}), q_a = ({', '.join(p.active)})")
-        rank = p.rank_condition
-        lines.append(f"  rank condition (5): det = {_shown(rank.determinant)}" + _where(rank))
+        det = _short(p.rank_condition.determinant, DET_SHOWN)
         if not p.admissible:
-            lines.append(f"  not admissible: {p.note}")
+            table.add_row(f"({', '.join(p.passive)})", "no", "-", det, "-", "-", "-")
             continue
-        lines.append(f"  Assumption 1: {'yes' if p.assumption1 else 'no'} ({p.assumption1_detail})")
-        lines.append(f"  form: {FORM_NAMES[p.form]} -- {p.form_summary}")
-        for r in p.reasons:
-            lines.append(f"    [{'x' if r.holds else ' '}] {r.statement}")
-        lines.append(f"  f~ = {_column(p.f_tilde)}")
-        lines.append(f"  G~ = {_rows(p.G_tilde)}")
-        stlc = p.stlc
-        for jk, value in (p.psi or {}).items():
-            lines.append(f"  psi_{jk.replace(',', '')} = {_shown(value)}")
-        if stlc.available:
-            over = ", ".join(stlc.grid_coordinates) or "no coordinate"
-            lines.append(
-                f"  STLC, condition {stlc.condition} with j = {stlc.j}, k = {stlc.k}: "
-                f"holds at {_percent(stlc.fraction_holds)} of {stlc.grid_points} grid points over ({over}), "
-                f"singular at {_percent(stlc.fraction_singular)} -> {_verdict(stlc)}"
-            )
-            lines.append(f"    {stlc.reason}; equilibria: {stlc.equilibria}")
-            lines.append(_accessibility(stlc.accessibility))
-            if stlc.accessibility_ranks:
-                ranks = ", ".join(map(str, stlc.accessibility_ranks))
-                lines.append(f"  accessibility rank at sample equilibria: {ranks} (of {2 * a.n})")
-        else:
-            lines.append(f"  STLC: {stlc.reason}")
-            if stlc.accessibility:
-                lines.append(_accessibility(stlc.accessibility))
-        change = p.stlc_input_change
-        if change.available:
-            lines.append(
-                f"  STLC, (26) after an input change u = T v: Psi indefinite at {_percent(change.fraction_holds)} "
-                f"of the grid points -> {_verdict(change)}"
-            )
-            lines.append(f"    {change.reason}")
-            if change.T:
-                T = "; ".join(", ".join(f"{x:.4g}" for x in row) for row in change.T)
-                q = ", ".join(f"{x:.4g}" for x in change.sample_q)
-                lines.append(f"    for example T = [{T}] at q = ({q})")
-        lines.append(f"  Brockett (Prop. 4): {p.brockett}")
-    return "\n".join(lines)
+        table.add_row(
+            f"({', '.join(p.passive)})",
+            "yes",
+            FORM_NAMES[p.form].replace(" ", "\n"),
+            det,
+            _cell(p.stlc, p.stlc.condition if p.stlc.available else None),
+            _cell(p.stlc_input_change, None),
+            "holds" if p.brockett_holds else "fails",
+        )
+    return table
+
+
+def _cell(test: ControllabilityTest, condition: str | None) -> str:
+    """A verdict and the fraction of the grid where its condition holds."""
+    if not test.available:
+        return "not available"
+    label = f"{condition} " if condition and len(condition) <= 4 else ""
+    return f"{test.verdict}\n{label}at {_percent(test.fraction_holds)}"
+
+
+def _partition_details(a: Analysis, p: PartitionResult, room: int) -> list:
+    """A blank line, the partition's heading and the grid of its results."""
+    d = _details()
+    heading = f"q_b = ({', '.join(p.passive)}), q_a = ({', '.join(p.active)})"
+    rank = p.rank_condition
+    d.add_row("rank condition (5)", f"det = {_shown(rank.determinant)}; {_where(rank)}")
+    if not p.admissible:
+        d.add_row("not admissible", p.note)
+        return ["", heading, d]
+    d.add_row("Assumption 1", f"{'yes' if p.assumption1 else 'no'} ({p.assumption1_detail})")
+    reasons = "\n".join(f"[{'x' if r.holds else ' '}] {r.statement}" for r in p.reasons)
+    d.add_row("form", f"{FORM_NAMES[p.form]} -- {p.form_summary}\n{reasons}")
+    d.add_row("f~ =", _matrix([[x] for x in p.f_tilde], room))
+    d.add_row("G~ =", _matrix(p.G_tilde, room))
+    for jk, value in (p.psi or {}).items():
+        d.add_row(f"psi_{jk.replace(',', '')} =", _shown(value))
+    stlc = p.stlc
+    if stlc.available:
+        over = ", ".join(stlc.grid_coordinates) or "no coordinate"
+        d.add_row(
+            f"STLC, {stlc.condition}" if len(stlc.condition) <= 4 else "STLC",
+            (f"condition {stlc.condition}\n" if len(stlc.condition) > 4 else "")
+            + f"j = {stlc.j}, k = {stlc.k}: holds at {_percent(stlc.fraction_holds)} of {stlc.grid_points} "
+            f"grid points over ({over}), singular at {_percent(stlc.fraction_singular)} -> {_verdict(stlc)}\n"
+            f"{stlc.reason}\nequilibria: {stlc.equilibria}",
+        )
+    else:
+        d.add_row("STLC", stlc.reason)
+    if stlc.accessibility:
+        ranks = ", ".join(map(str, stlc.accessibility_ranks))
+        d.add_row(
+            "accessibility",
+            _accessibility(stlc.accessibility)
+            + (f"\nrank at sample equilibria: {ranks} (of {2 * a.n})" if stlc.accessibility_ranks else ""),
+        )
+    change = p.stlc_input_change
+    if change.available:
+        example = ""
+        if change.T:
+            T = "; ".join(", ".join(f"{x:.4g}" for x in row) for row in change.T)
+            example = f"\nfor example T = [{T}] at q = ({', '.join(f'{x:.4g}' for x in change.sample_q)})"
+        d.add_row(
+            "(26) after u = T v",
+            f"Psi indefinite at {_percent(change.fraction_holds)} of the grid points -> {_verdict(change)}\n"
+            f"{change.reason}{example}",
+        )
+    d.add_row("Brockett (Prop. 4)", p.brockett)
+    return ["", heading, d]
 
 
 def _accessibility(a: Accessibility) -> str:
     return (
-        f"  accessibility rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank "
-        f"{a.generic_rank} of {a.state_dimension}, full at {_percent(a.fraction_full_rank)} "
-        f"of {a.points} regular points)"
+        f"rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank {a.generic_rank} of "
+        f"{a.state_dimension}, full at {_percent(a.fraction_full_rank)} of {a.points} regular points)"
         + (
             "; so not STLC: the rank condition is necessary for analytic systems"
             if a.verdict == "not accessible"
@@ -89,24 +201,11 @@ def _verdict(test: ControllabilityTest) -> str:
 
 def _where(rank: RankCondition) -> str:
     if rank.everywhere:
-        return "  (vanishes everywhere)"
+        return "vanishes everywhere"
     if rank.equation is None:
-        return "  (never vanishes)"
+        return "never vanishes"
     sols = "; ".join(f"{q} in {{{', '.join(f'{v:.4g}' for v in vals)}}}" for q, vals in rank.solutions.items())
-    return f"  (fails where {_shown(rank.equation)}" + (f": {sols} in range" if sols else "") + ")"
-
-
-def _rows(rows) -> str:
-    return "[" + "; ".join(", ".join(_shown(x) for x in r) for r in rows) + "]"
-
-
-def _column(col) -> str:
-    return "[" + "; ".join(_shown(x) for x in col) + "]"
-
-
-#: Formulas longer than this are named by their length on the terminal (the full expression is in
-#: analysis.json): thousands of characters of f~ help nobody at a prompt.
-MAX_SHOWN = 1000
+    return f"fails where {_shown(rank.equation)}" + (f": {sols} in range" if sols else "")
 
 
 def _shown(expression: str) -> str:
@@ -115,31 +214,159 @@ def _shown(expression: str) -> str:
     return f"<{len(expression):,} characters: see analysis.json>".replace(",", " ")
 
 
-def steer_summary(s: SteerResult) -> str:
-    """The stdout summary of `eectl steer`."""
+def _short(expression: str, size: int) -> str:
+    """At most ``size`` characters: the terms of a sum that fit, then an ellipsis (cut after a whole
+    term, never inside a parenthesis, where the sum allows it)."""
+    if len(expression) <= size:
+        return expression
+    depth, cuts = 0, []
+    for i, char in enumerate(expression[: size - 4]):
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if depth == 0 and expression[i : i + 3] in (" + ", " - "):
+            cuts.append(i + 3)
+    return (expression[: cuts[-1]] if cuts and cuts[-1] > size // 3 else expression[: size - 2] + " ") + "…"
+
+
+# ----------------------------------------------------------------------------
+# eectl steer
+
+
+def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl steer`: the task, a table of phase 1 and the cycles, the verification."""
     fmt = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
     b = s.passive[0]
-    lines = [
-        f"{s.robot}: from q = {fmt(s.start_q)}, q' = {fmt(s.start_qd)} to q = {fmt(s.goal_q)} at rest",
-        f"  passive q_b = ({', '.join(s.passive)}), form {FORM_NAMES[s.form]}: {s.choice_reason}",
-        f"  phase 1: {s.phase1_time:.6g} s (time-optimal bang-bang, |u_i| <= "
-        f"{', '.join(f'{g:g}' for g in s.options['phase1_gain'])})",
-    ]
+    head = f"{s.robot}: from q = {fmt(s.start_q)}, q' = {fmt(s.start_qd)} to q = {fmt(s.goal_q)} at rest"
+    partition = _details()
+    partition.add_row("partition", f"q_b = ({', '.join(s.passive)}), form {FORM_NAMES[s.form]}: {s.choice_reason}")
+
+    table = Table(box=box.SQUARE, header_style="bold")
+    table.add_column("")
+    for name in ("from t (s)", "duration (s)", *(f"U{i} ({q})" for i, q in enumerate(s.active, 1)), f"change of {b}"):
+        table.add_column(name, justify="right")
+    table.add_column(f"change of d{b}", justify="right")
+    bounds = (f"|u{i}| <= {g:g}" for i, g in enumerate(s.options["phase1_gain"], 1))
+    blank = [""] * (len(s.active) + 2)
+    table.add_row("phase 1 (bang-bang)", "0", f"{s.phase1_time:.6g}", *bounds, "", "")
     for i, c in enumerate(s.cycles, 1):
-        lines.append(
-            f"  cycle {i}: U = ({c.U[0]:.6g}, {c.U[1]:.6g}), {c.duration:g} s, "
-            f"change of {b}: {c.position_change:.6g}, of d{b}: {c.velocity_change:.6g}"
+        U = (f"{u:.6g}" for u in c.U)
+        table.add_row(
+            f"cycle {i}", f"{c.t0:.6g}", f"{c.duration:g}", *U, f"{c.position_change:.6g}", f"{c.velocity_change:.6g}"
         )
     if not s.cycles:
-        lines.append("  phase 2: not needed")
-    lines += [
-        f"  total time {s.total_time:.6g} s",
-        f"  reached on the full model (3): q = {fmt(s.final_q)}, q' = {fmt(s.final_qd)}",
-        f"  final error {s.final_error:.3g}, largest |F| {s.max_force:.6g} N",
-    ]
+        table.add_row("phase 2", "", "not needed", *blank)
+    table.add_section()
+    table.add_row("total", "", f"{s.total_time:.6g}", *blank)
+
+    result = _details()
+    result.add_row("reached on (3)", f"q = {fmt(s.final_q)}, q' = {fmt(s.final_qd)}")
+    result.add_row("final error", f"{s.final_error:.3g}")
+    result.add_row("largest |F|", f"{s.max_force:.6g} N")
     if s.timing:
-        lines.append(
-            f"  plan {1000 * s.timing['plan_s']:.1f} ms, verification {1000 * s.timing['verify_s']:.0f} ms"
-            + (" (when computed; read from the cache)" if s.timing.get("cached") else "")
+        result.add_row(
+            "time spent",
+            f"plan {1000 * s.timing['plan_s']:.1f} ms, verification {1000 * s.timing['verify_s']:.0f} ms"
+            + (" (when computed; read from the cache)" if s.timing.get("cached") else ""),
         )
-    return "\n".join(lines)
+    return _render(head, partition, table, result, width=width, color=color)
+
+
+# ----------------------------------------------------------------------------
+# progress on stderr
+
+
+#: A step shows how far it is only after running this long (seconds) ...
+QUIET_S = 2.0
+#: ... then at most once per this many seconds, or per a tenth of its time so far, up to LONGEST_GAP_S.
+EVERY_S = 1.0
+LONGEST_GAP_S = 30.0
+
+
+def duration(seconds: float) -> str:
+    """``7 s``, ``4 min 10 s``, ``2 h 5 min``."""
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60} s"
+    return f"{s // 3600} h {s % 3600 // 60} min"
+
+
+def how_far(done: float, elapsed: float) -> str:
+    """``40 % (6 s, about 9 s left)``: the fraction done, the time so far and the time left at that pace."""
+    left = elapsed * (1 - done) / done if done > 0 else math.inf
+    return f"{100 * done:.0f} % ({duration(elapsed)}" + (f", about {duration(left)} left)" if done < 1 else ")")
+
+
+class Progress:
+    """Progress on stderr, ``eectl: MESSAGE`` lines; called as ``progress(message)`` when a step
+    starts and ``progress(message, done)`` with the fraction done of a long one.
+
+    The fraction of a step is shown once it has run QUIET_S seconds, with the time left at its
+    pace so far: as plain lines, throttled (off a terminal, or in a worker process), or as a
+    bar redrawn in place (``live``, on a terminal).  ``step`` is the last step started, for the
+    message of a deadline.  Used as a context manager, it ends the bar on the way out.
+    """
+
+    def __init__(self, live: bool = False, clock=time.monotonic):
+        self.step = "starting"
+        self.live = live
+        self._clock = clock
+        self._started: dict[str, float] = {}
+        self._shown: dict[str, float] = {}
+        self._bar = None
+
+    def __call__(self, message: str, done: float | None = None) -> None:
+        now = self._clock()
+        if done is None:
+            self._end_bar()
+            self.step = message
+            self._started[message] = now
+            self._write(message)
+            return
+        elapsed = now - self._started.setdefault(message, now)
+        if elapsed < QUIET_S or done <= 0:
+            return
+        if self.live:
+            self._draw(message, done, elapsed)
+            return
+        if now - self._shown.get(message, -math.inf) >= min(LONGEST_GAP_S, max(EVERY_S, elapsed / 10)):
+            self._shown[message] = now
+            self._write(f"{message}: {how_far(done, elapsed)}")
+
+    def _write(self, line: str) -> None:
+        print(f"eectl: {line}", file=sys.stderr, flush=True)
+
+    def _draw(self, message: str, done: float, elapsed: float) -> None:
+        from rich.progress import BarColumn, TextColumn
+        from rich.progress import Progress as Bar
+
+        if self._bar is None or self._bar[1] != message:
+            self._end_bar()
+            bar = Bar(
+                TextColumn(f"eectl: {message}", markup=False),
+                BarColumn(),
+                TextColumn("{task.fields[how_far]}", markup=False),
+                console=Console(stderr=True, highlight=False),
+                transient=True,
+                auto_refresh=False,
+            )
+            bar.start()
+            self._bar = (bar, message, bar.add_task("", total=1.0, how_far=""))
+        bar, _, task = self._bar
+        bar.update(task, completed=done, how_far=how_far(done, elapsed))
+        bar.refresh()
+
+    def _end_bar(self) -> None:
+        if self._bar is not None:
+            self._bar[0].stop()
+            self._bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._end_bar()
+
+    def __getstate__(self):
+        """Sent to a worker process (``report --all``): plain lines there, two bars would collide."""
+        return {**self.__dict__, "live": False, "_bar": None, "_clock": time.monotonic}
