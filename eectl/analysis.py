@@ -50,18 +50,31 @@ class AnalysisOptions:
         return d
 
 
-def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message: None) -> dict:
-    """Run the whole analysis and return the ``analysis.json`` document."""
+def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, done=None: None) -> dict:
+    """Run the whole analysis and return the ``analysis.json`` document.
+
+    ``progress(message)`` names each step as it starts, ``progress(message, done)`` tells the
+    fraction done of a long one (the partitions, the sweeps of the grid).
+    """
     choices = _choices(robot, options.passive)
     progress(f"deriving the dynamics of {robot.name}")
     dyn = derive(robot, symbolic=options.symbolic)
     partitions = []
-    for passive in choices:
+    every = f"the {len(choices)} choices of q_b"
+    progress(every, 0.0)
+    for number, passive in enumerate(choices, 1):
         names = [robot.coordinates[i] for i in passive]
-        label = f"partition q_b = ({', '.join(names)})"
+        label = f"partition {number} of {len(choices)}: q_b = ({', '.join(names)})"
         partitions.append(
-            _partition(robot, dyn, passive, options, lambda step, label=label: progress(f"{label}: {step}"))
+            _partition(
+                robot,
+                dyn,
+                passive,
+                options,
+                lambda step, done=None, label=label: progress(f"{label}: {step}", done),
+            )
         )
+        progress(every, number / len(choices))
     return {
         "eectl_version": __version__,
         "robot": robot.name,
@@ -128,7 +141,7 @@ def _typesettable(x):
     return sympy.Symbol(rf"\text{{(an expression of {expression_size(x)} nodes: see its str form)}}")
 
 
-def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict:
+def _partition(robot, dyn, passive, options, progress) -> dict:
     progress("partial feedback linearization (5)-(9)")
     lin = linearize(dyn, passive)
     entry = {
@@ -178,20 +191,27 @@ def _partition(robot, dyn, passive, options, progress=lambda step: None) -> dict
             "accessibility": _accessibility(lin, robot),
         }
     elif r > 1:
-        progress("controllability: psi~ (27) and the generalized condition (26) over the grid")
+        sweep = "psi~ (27) and the generalized condition (26) over the grid"
+        progress(sweep)
         vectors = psi_vectors(lin)
         entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
-        entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot))
+        done = lambda fraction: progress(sweep, fraction)  # noqa: E731
+        entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot), done)
     else:
-        progress("controllability: psi (27) and condition (26) over the grid")
+        sweep = f"psi (27) and condition {condition_label(form.form)} over the grid"
+        progress(sweep)
         psi = psi_matrix(lin, form.form)
         psi_shown = shown(psi)
         m = dyn.m
         entry["psi"] = {f"{j + 1},{k + 1}": _str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
         structure = _structure(lin, robot)
-        entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure)
-        entry["stlc_input_change"], input_change_method = _stlc_input_change(robot, lin, psi, options.grid, structure)
+        entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure, lambda f: progress(sweep, f))
+        change = "(26) after an input change u = T v, over the grid"
+        progress(change)
+        entry["stlc_input_change"], input_change_method = _stlc_input_change(
+            robot, lin, psi, options.grid, structure, lambda f: progress(change, f)
+        )
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
@@ -236,10 +256,11 @@ def _factor(x, q) -> dict:
     return {"coefficient": _str(coefficient), "function": _str(function)}
 
 
-def _stlc(robot, lin, psi, form, n_points, structure) -> dict:
+def _stlc(robot, lin, psi, form, n_points, structure, done) -> dict:
     """Condition (26) for every ordered pair: the verdict from the structure of psi
-    (`verdicts.condition26`), the fractions from the grid; the strongest pair is reported."""
-    results = sweep_condition26(lin, psi, n_points, robot.ranges)
+    (`verdicts.condition26`), the fractions from the grid (``done(fraction)`` as it goes); the
+    strongest pair is reported."""
+    results = sweep_condition26(lin, psi, n_points, robot.ranges, done)
     det, coords, ranges, where, any_equilibrium = structure
     psi = psi.xreplace(lin.dynamics.parameters)
     rows = [
@@ -249,10 +270,10 @@ def _stlc(robot, lin, psi, form, n_points, structure) -> dict:
     return _stlc_entry(robot, lin, condition_label(form), rows, where, n_points)
 
 
-def _stlc_general(robot, lin, vectors, n_points, structure) -> dict:
+def _stlc_general(robot, lin, vectors, n_points, structure, done) -> dict:
     """The generalized (26) for n - m > 1 (README): for each j, psi~_jj = 0 and the psi~_jk span
     R^(n - m); the verdict from the structure, the fraction from the grid (the first minor that
-    is not identically zero)."""
+    is not identically zero; ``done(fraction)`` of the m sweeps as they go)."""
     dyn = lin.dynamics
     det, coords, ranges, where, any_equilibrium = structure
     vectors = {jk: v.xreplace(dyn.parameters) for jk, v in vectors.items()}
@@ -264,7 +285,8 @@ def _stlc_general(robot, lin, vectors, n_points, structure) -> dict:
             else (NO_EQUILIBRIUM, (), sympy.Integer(0))
         )
         k = ks[0] if ks else (j + 1) % dyn.m
-        rows.append((verdict, sweep_nonzero(lin, minor, j + 1, k + 1, n_points, robot.ranges)))
+        sweep = sweep_nonzero(lin, minor, j + 1, k + 1, n_points, robot.ranges, lambda f, j=j: done((j + f) / dyn.m))
+        rows.append((verdict, sweep))
     r = dyn.n - dyn.m
     return _stlc_entry(
         robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}", rows, where, n_points
@@ -331,9 +353,10 @@ def _structure(lin, robot):
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 
-def _stlc_input_change(robot, lin, psi, n_points, structure) -> dict:
-    """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README)."""
-    result = sweep_input_change(lin, psi, n_points, robot.ranges)
+def _stlc_input_change(robot, lin, psi, n_points, structure, done) -> dict:
+    """Condition (26) in the inputs v of u = T v: Psi indefinite (the argument is in the README);
+    ``done(fraction)`` of the grid as it goes."""
+    result = sweep_input_change(lin, psi, n_points, robot.ranges, done)
     det, coords, ranges, _, any_equilibrium = structure
     verdict = (
         input_change(

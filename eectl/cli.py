@@ -128,15 +128,28 @@ def common_options(command):
     return functools.reduce(lambda c, option: option(c), reversed(options), command)
 
 
-@click.group(cls=_Eectl)
+#: Help as wide as the terminal, up to 100 columns (click's default stops at 80).
+HELP_WIDTH = 100
+
+
+@click.group(cls=_Eectl, context_settings={"max_content_width": HELP_WIDTH})
 @click.version_option(__version__, prog_name="eectl")
 def main():
-    """Analysis and steering of redundant robots driven by end-effector forces."""
+    """Analysis and steering of redundant robots driven by end-effector forces.
+
+    The commands share cached results: report reuses what analyze and steer derived for the
+    same file. Results go to stdout, progress to stderr; see 'eectl COMMAND --help'.
+    """
 
 
 @main.command(short_help="Dynamics, linearization, forms, STLC and Brockett of a robot.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--passive", callback=_names, help="Passive coordinates q_b, comma-separated (default: every choice).")
+@click.option(
+    "--passive",
+    callback=_names,
+    metavar="NAMES",
+    help="Passive coordinates q_b, comma-separated (default: every choice).",
+)
 @click.option(
     "--grid",
     type=click.IntRange(2, 100_000),
@@ -148,7 +161,18 @@ def main():
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
 def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_json):
-    """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE."""
+    """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE.
+
+    For every choice of passive coordinates q_b (or the one of --passive): the rank condition
+    (5), the linearization (7)-(9), the form of Sect. 3, condition (26) of Prop. 3 over a grid
+    of configurations (and after an input change u = T v), and Brockett's condition, Prop. 4.
+    Prints a table of the choices and the detail of each; writes DIR/analysis.json.
+
+    \b
+    Examples:
+      eectl analyze robots/ppr.toml
+      eectl analyze robots/prr.toml --passive q1 --grid 401 --out /tmp/prr
+    """
     from eectl.files import dumps_json
     from eectl.pipeline import cached_analysis
     from eectl.text import analysis_summary
@@ -163,23 +187,55 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     click.echo(text.rstrip("\n") if as_json else _summary(analysis_summary, result))
 
 
-@main.command(short_help="Plan the two-phase reconfiguration and verify it on the full model.")
+@main.command(short_help="Steer to a goal in two phases, verified on the full model.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--start", callback=_numbers, help="q at the start, comma-separated (default [steer].start or zeros).")
-@click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
-@click.option("--goal", callback=_numbers, help="q at the goal, reached with q' = 0 (default [steer].goal).")
-@click.option("--passive", callback=_names, help="Passive coordinates q_b (default [steer].passive, else chosen).")
+@click.option(
+    "--start", callback=_numbers, metavar="Q", help="q at the start, comma-separated (default [steer].start or zeros)."
+)
+@click.option(
+    "--start-velocity",
+    callback=_numbers,
+    metavar="QD",
+    help="q' at the start (default [steer].start_velocity or zeros).",
+)
+@click.option(
+    "--goal", callback=_numbers, metavar="Q", help="q at the goal, reached with q' = 0 (default [steer].goal)."
+)
+@click.option(
+    "--passive",
+    callback=_names,
+    metavar="NAMES",
+    help="Passive coordinates q_b (default [steer].passive, else chosen).",
+)
 @click.option(
     "--cycle-time", type=float, callback=_positive, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s)."
 )
-@click.option("--max-accel", callback=_numbers, help="Bounds on the cycle amplitudes |U_i| (default 1 each).")
-@click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
+@click.option(
+    "--max-accel", callback=_numbers, metavar="U", help="Bounds on the cycle amplitudes |U_i| (default 1 each)."
+)
+@click.option(
+    "--phase1-gain",
+    callback=_numbers,
+    metavar="GAMMA",
+    help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).",
+)
 @click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
 @common_options
-@click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of a summary.")
+@click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of the table.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):
-    """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model."""
+    """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model.
+
+    Phase 1 brings the active coordinates q_a to the goal in the shortest time; phase 2
+    moves the passive q_b with rectangular cycles in q_a. The plan is simulated on the full
+    model (3). Prints a table of the phases and cycles; writes DIR/steer.json and
+    DIR/trajectory.csv. The defaults come from the file's [steer] table.
+
+    \b
+    Examples:
+      eectl steer robots/ppr.toml
+      eectl steer robots/ppr.toml --start 0.3,-0.2,0.4 --goal 0,0,0 --out /tmp/ppr
+    """
     from eectl.files import dumps_json
     from eectl.pipeline import cached_steer
     from eectl.text import steer_summary
@@ -199,7 +255,7 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     )
 
 
-@main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")
+@main.command(short_help="HTML and PDF report of one robot or of a folder's robots.")
 @click.argument("robot", type=click.Path(path_type=Path))
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
 @common_options
@@ -208,6 +264,11 @@ def report(robot, every, out, no_cache, time_limit):
 
     With --all, --out is the parent of the <name>/ folders (default reports/); a
     robot that fails is reported on its own line and the others are written.
+
+    \b
+    Examples:
+      eectl report robots/ppr.toml
+      eectl report --all robots/
     """
     from eectl.render import build_reports, robot_files
 
@@ -238,7 +299,12 @@ def report(robot, every, out, no_cache, time_limit):
     help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
 )
 def export_urdf(robot_file, out):
-    """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters]."""
+    """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters].
+
+    \b
+    Example:
+      eectl export-urdf robots/prr.toml --out -
+    """
     from eectl.robot import load_robot
     from eectl.urdf import write_urdf
 

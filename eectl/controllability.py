@@ -9,6 +9,7 @@ configurations (every configuration with zero velocity is an equilibrium).
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,8 +188,10 @@ class _PsiGrid:
         self.total = int(np.prod([len(a) for a in self.axes])) if self.axes else 1
         self.m = m
 
-    def chunks(self, values=False):
-        """Yield (chunk axes, singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None)."""
+    def chunks(self, values=False, done=lambda fraction: None):
+        """Yield (chunk axes, singular mask, {jk: psi_jk == 0 mask}, {jk: psi_jk values} or None);
+        ``done(fraction)`` after each chunk, with the fraction of the grid's points gone through."""
+        evaluated = 0
         for chunk in _grid_chunks(self.axes):
             dn = self.det.numerator(chunk)
             # singular where det (5) itself is zero (relative to its scale), not where a power of it
@@ -211,6 +214,8 @@ class _PsiGrid:
                     with np.errstate(all="ignore"):
                         vals[jk] = np.broadcast_to(n / dens[f.den], bad.shape)
             yield chunk, bad, zero, vals
+            evaluated += math.prod(len(axis) for axis in chunk)
+            done(evaluated / self.total)
 
     def result(self, j, k, holds, singular):
         fraction_holds, fraction_singular = holds / self.total, singular / self.total
@@ -231,8 +236,10 @@ def _grid_function(expr, coords, ranges) -> GridFunction:
     return GridFunction(expr, list(coords), [list(r) for r in ranges])
 
 
-def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> list[GridResult]:
-    """Fractions of the grid where (26) holds, for every ordered pair j != k.
+def sweep_condition26(
+    lin: Linearization, psi: sympy.Matrix, n_points: int, ranges, done=lambda fraction: None
+) -> list[GridResult]:
+    """Fractions of the grid where (26) holds, for every ordered pair j != k (``done``: as in `_PsiGrid.chunks`).
 
     psi_jj = 0 where it is identically zero or where its numerator is zero.
     """
@@ -241,7 +248,7 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
     pairs = [(j, k) for j in range(m) for k in range(m) if j != k]
     holds = dict.fromkeys(pairs, 0)
     singular = 0
-    for _, bad, zero, _ in grid.chunks():
+    for _, bad, zero, _ in grid.chunks(done=done):
         singular += int(bad.sum())
         for j, k in pairs:
             ok = zero[(j, j)] & ~zero[(min(j, k), max(j, k))] & ~bad
@@ -249,12 +256,14 @@ def sweep_condition26(lin: Linearization, psi: sympy.Matrix, n_points: int, rang
     return [grid.result(j + 1, k + 1, holds[(j, k)], singular) for j, k in pairs]
 
 
-def sweep_nonzero(lin: Linearization, expr: sympy.Expr, j: int, k: int, n_points: int, ranges) -> GridResult:
+def sweep_nonzero(
+    lin: Linearization, expr: sympy.Expr, j: int, k: int, n_points: int, ranges, done=lambda fraction: None
+) -> GridResult:
     """Fractions of the grid where ``expr`` (a minor of the psi~_jk for n - m > 1) is nonzero and
-    where the model is singular, with the tolerances of `_PsiGrid`."""
+    where the model is singular, with the tolerances of `_PsiGrid` (``done``: as in `_PsiGrid.chunks`)."""
     grid = _PsiGrid(lin, sympy.Matrix([[expr]]), n_points, ranges)
     holds = singular = 0
-    for _, bad, zero, _ in grid.chunks():
+    for _, bad, zero, _ in grid.chunks(done=done):
         singular += int(bad.sum())
         holds += int((np.logical_not(zero[(0, 0)]) & ~bad).sum())
     return grid.result(j, k, holds, singular)
@@ -336,13 +345,16 @@ class InputChangeResult:
     T: tuple[tuple[float, ...], ...] | None
 
 
-def sweep_input_change(lin: Linearization, psi: sympy.Matrix, n_points: int, ranges) -> InputChangeResult:
-    """Fraction of the grid where Psi is indefinite (both signs among its eigenvalues)."""
+def sweep_input_change(
+    lin: Linearization, psi: sympy.Matrix, n_points: int, ranges, done=lambda fraction: None
+) -> InputChangeResult:
+    """Fraction of the grid where Psi is indefinite (both signs among its eigenvalues); ``done``: as in
+    `_PsiGrid.chunks`."""
     grid = _PsiGrid(lin, psi, n_points, ranges)
     m = grid.m
     holds = singular = 0
     sample = None
-    for chunk, bad, _, vals in grid.chunks(values=True):
+    for chunk, bad, _, vals in grid.chunks(values=True, done=done):
         P, eig, indefinite = _indefinite(vals, bad, m)
         holds += int(indefinite.sum())
         singular += int(bad.sum())

@@ -12,7 +12,9 @@ from eectl.files import read_robot_bytes
 from eectl.results import Analysis, SteerResult
 
 
-def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=lambda m: None) -> Analysis:
+def cached_analysis(
+    path, *, grid, passive, symbolic, use_cache=True, progress=lambda message, done=None: None
+) -> Analysis:
     """The analysis of a robot file (its ``analysis.json``), from the cache when possible."""
     content = read_robot_bytes(path)
     options = {"grid": grid, "passive": list(passive) if passive else None, "symbolic": symbolic}
@@ -31,7 +33,7 @@ def cached_analysis(path, *, grid, passive, symbolic, use_cache=True, progress=l
     return Analysis.from_document({**doc, "robot_file": str(path)})
 
 
-def cached_steer(path, *, use_cache=True, progress=lambda m: None, **given) -> SteerResult:
+def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: None, **given) -> SteerResult:
     """The plan of a robot file (steer.json, trajectory.csv), from the cache when possible.
 
     The key is the file's content with the options as given (the file holds the

@@ -49,7 +49,7 @@ class Report:
     plan_error: str | None
 
 
-def build_report(path, *, use_cache=True, progress=lambda message: None) -> Report:
+def build_report(path, *, use_cache=True, progress=lambda message, done=None: None) -> Report:
     """Analyse and steer ``path`` (cached), then render report.html and report.pdf.
 
     A robot whose steering fails (an error of exit status 1, or a file without
@@ -83,7 +83,7 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     return Report(analysis.robot, files, plan_error)
 
 
-def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None, time_limit=None):
+def build_reports(paths, *, use_cache=True, progress=lambda message, done=None: None, workers=None, time_limit=None):
     """`build_report` for several robot files, in up to ``workers`` processes (default: 2 or the CPU count).
 
     Yields ``(path, Report or EectlError)`` in the order of ``paths``: a robot
@@ -100,29 +100,38 @@ def build_reports(paths, *, use_cache=True, progress=lambda message: None, worke
 
     paths = [Path(p) for p in paths]
     workers = workers or min(2, os.cpu_count() or 1)
+    every = f"the {len(paths)} reports"
+    progress(every, 0.0)
     if workers <= 1 or len(paths) <= 1:
-        for path in paths:
+        for number, path in enumerate(paths, 1):
             yield path, _build_one(path, use_cache, progress, time_limit)
+            progress(every, number / len(paths))
         return
     with ProcessPoolExecutor(workers) as pool:
         if use_cache:
             papers = sorted({(paper, p.parent) for p in paths if (paper := paper_robot(p))})
+            if papers:
+                names = " and ".join(paper.upper() for paper, _ in papers)
+                progress(f"the values the paper prints for the {names}, first (the reports share them)")
             list(pool.map(_warm_reproduction, papers, [time_limit] * len(papers)))
         futures = [pool.submit(_build_one, path, use_cache, progress, time_limit) for path in paths]
-        for path, future in zip(paths, futures):
+        for number, (path, future) in enumerate(zip(paths, futures), 1):
             yield path, future.result()
+            progress(every, number / len(paths))
 
 
 def _build_one(path, use_cache, progress, time_limit):
-    """`build_report` under a deadline; its error, if any, is returned (it crosses processes)."""
+    """`build_report` under a deadline; its error, if any, is returned (it crosses processes).
+    Every progress line names the robot file, ``[ppr] drawing the figures``: two workers interleave."""
     from eectl.budget import deadline
     from eectl.errors import ComputationError
 
     step = ["starting"]
 
-    def track(message):
-        step[0] = message
-        progress(message)
+    def track(message, done=None):
+        if done is None:
+            step[0] = message
+        progress(f"[{path.stem}] {message}", done)
 
     try:
         with deadline(time_limit, lambda: f"{step[0]} ({path.name})"):

@@ -282,8 +282,10 @@ LONGEST_GAP_S = 30.0
 
 
 def duration(seconds: float) -> str:
-    """``7 s``, ``4 min 10 s``, ``2 h 5 min``."""
+    """``< 1 s``, ``7 s``, ``4 min 10 s``, ``2 h 5 min``."""
     s = round(seconds)
+    if s < 1:
+        return "< 1 s"
     if s < 60:
         return f"{s} s"
     if s < 3600:
@@ -299,7 +301,8 @@ def how_far(done: float, elapsed: float) -> str:
 
 class Progress:
     """Progress on stderr, ``eectl: MESSAGE`` lines; called as ``progress(message)`` when a step
-    starts and ``progress(message, done)`` with the fraction done of a long one.
+    starts and ``progress(message, done)`` with the fraction done of a long one (``done = 0``
+    starts the clock of a fraction without a line of its own).
 
     The fraction of a step is shown once it has run QUIET_S seconds, with the time left at its
     pace so far: as plain lines, throttled (off a terminal, or in a worker process), or as a
@@ -323,8 +326,11 @@ class Progress:
             self._started[message] = now
             self._write(message)
             return
+        if done <= 0:  # the clock of a fraction that has no step line
+            self._started[message] = now
+            return
         elapsed = now - self._started.setdefault(message, now)
-        if elapsed < QUIET_S or done <= 0:
+        if elapsed < QUIET_S or done >= 1:  # short, or over: the next step's line follows
             return
         if self.live:
             self._draw(message, done, elapsed)

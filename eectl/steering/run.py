@@ -106,7 +106,7 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     return options
 
 
-def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message: None):
+def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message, done=None: None):
     """Plan and verify; return (the steer.json document, the trajectory.csv text, seconds by step).
 
     The timings stay out of steer.json, so that the same task gives the same document."""
@@ -126,7 +126,6 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
         models[names] = NumericModel.build(linearize(dyn, passive), form, robot.ranges)
     model_s = time.perf_counter() - t_model
 
-    progress("planning")
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
@@ -139,6 +138,7 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
                 switching = False
             if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
                 break  # a plan in a preferred form exists: less special forms are not tried
+            progress(f"planning with q_b = ({', '.join(names)}), {form} form")
             model = models[names]
             _check_phase1_length(model, start, options)
             problem = _singular(model, start.q, options.goal)
