@@ -55,6 +55,17 @@ def _render(*parts, width: int = PLAIN_WIDTH, color: bool = False) -> str:
     return "\n".join(line.rstrip() for line in console.file.getvalue().rstrip("\n").splitlines())
 
 
+#: Below this width a table drops its frame (and keeps a rule under its head) so that 80 columns
+#: hold the analysis table without breaking a word.
+FRAMED_WIDTH = 100
+
+
+def _table(width: int) -> Table:
+    if width >= FRAMED_WIDTH:
+        return Table(box=box.SQUARE, header_style="bold")
+    return Table(box=box.SIMPLE_HEAD, header_style="bold", show_edge=False, collapse_padding=True, pad_edge=False)
+
+
 def _details() -> Table:
     """A two-column grid: a label, and its value wrapped in the rest of the width."""
     grid = Table.grid(padding=(0, 2), pad_edge=True)
@@ -99,13 +110,13 @@ def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False)
         model.add_row(f"{name} =", _matrix(rows, room))
     head = f"{a.robot}: {a.title}  (n = {a.n}, m = {a.m}, {a.plane} plane)"
     details = [part for p in a.partitions for part in _partition_details(a, p, room)]
-    return _render(head, model, "", _partition_table(a), *details, width=width, color=color)
+    return _render(head, model, "", _partition_table(a, width), *details, width=width, color=color)
 
 
-def _partition_table(a: Analysis) -> Table:
-    table = Table(box=box.SQUARE, header_style="bold", title_justify="left")
+def _partition_table(a: Analysis, width: int) -> Table:
+    table = _table(width)
     for name in ("q_b", "admissible", "form", "det (5)", "STLC (26)", "input change", "Brockett"):
-        table.add_column(name, overflow="fold")
+        table.add_column(name)
     for p in a.partitions:
         det = _short(p.rank_condition.determinant, DET_SHOWN)
         if not p.admissible:
@@ -127,8 +138,8 @@ def _cell(test: ControllabilityTest, condition: str | None) -> str:
     """A verdict and the fraction of the grid where its condition holds."""
     if not test.available:
         return "not available"
-    label = f"{condition} " if condition and len(condition) <= 4 else ""
-    return f"{test.verdict}\n{label}at {_percent(test.fraction_holds)}"
+    label = f"{condition}, " if condition and len(condition) <= 4 else "at "
+    return f"{test.verdict}\n{label}{_percent(test.fraction_holds)}"
 
 
 def _partition_details(a: Analysis, p: PartitionResult, room: int) -> list:
@@ -239,14 +250,14 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     partition = _details()
     partition.add_row("partition", f"q_b = ({', '.join(s.passive)}), form {FORM_NAMES[s.form]}: {s.choice_reason}")
 
-    table = Table(box=box.SQUARE, header_style="bold")
+    table = _table(width)
     table.add_column("")
     for name in ("from t (s)", "duration (s)", *(f"U{i} ({q})" for i, q in enumerate(s.active, 1)), f"change of {b}"):
         table.add_column(name, justify="right")
     table.add_column(f"change of d{b}", justify="right")
     bounds = (f"|u{i}| <= {g:g}" for i, g in enumerate(s.options["phase1_gain"], 1))
     blank = [""] * (len(s.active) + 2)
-    table.add_row("phase 1 (bang-bang)", "0", f"{s.phase1_time:.6g}", *bounds, "", "")
+    table.add_row("phase 1, bang-bang", "0", f"{s.phase1_time:.6g}", *bounds, "", "")
     for i, c in enumerate(s.cycles, 1):
         U = (f"{u:.6g}" for u in c.U)
         table.add_row(
