@@ -14,7 +14,7 @@ import time
 
 from rich import box
 from rich.console import Console
-from rich.table import Table
+from rich.table import Column, Table
 
 from eectl.results import Accessibility, Analysis, ControllabilityTest, PartitionResult, RankCondition, SteerResult
 
@@ -307,7 +307,11 @@ def duration(seconds: float) -> str:
 def how_far(done: float, elapsed: float) -> str:
     """``40 % (6 s, about 9 s left)``: the fraction done, the time so far and the time left at that pace."""
     left = elapsed * (1 - done) / done if done > 0 else math.inf
-    return f"{100 * done:.0f} % ({duration(elapsed)}" + (f", about {duration(left)} left)" if done < 1 else ")")
+    if done >= 1:
+        return f"100 % ({duration(elapsed)})"
+    return f"{100 * done:.0f} % ({duration(elapsed)}, " + (
+        "almost done)" if left < 1 else f"about {duration(left)} left)"
+    )
 
 
 class Progress:
@@ -359,13 +363,14 @@ class Progress:
 
         if self._bar is None or self._bar[1] != message:
             self._end_bar()
-            bar = Bar(
-                TextColumn(f"eectl: {message}", markup=False),
-                BarColumn(),
-                TextColumn("{task.fields[how_far]}", markup=False),
+            bar = Bar(  # the message gives way (an ellipsis) to the bar and the time left
+                TextColumn(f"eectl: {message}", markup=False, table_column=Column(no_wrap=True, ratio=1)),
+                BarColumn(bar_width=20),
+                TextColumn("{task.fields[how_far]}", markup=False, table_column=Column(no_wrap=True)),
                 console=Console(stderr=True, highlight=False),
                 transient=True,
                 auto_refresh=False,
+                expand=True,
             )
             bar.start()
             self._bar = (bar, message, bar.add_task("", total=1.0, how_far=""))
