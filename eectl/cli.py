@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import shutil
 import sys
 import warnings
 from pathlib import Path
@@ -21,15 +22,18 @@ from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, opt
 from eectl.errors import BadInputError, EectlError, flag
 
 
-class _Progress:
-    """Progress on stderr; remembers the step, for the message of a deadline."""
+def _progress():
+    """Progress on stderr (`eectl.text.Progress`): a bar on a terminal, plain lines elsewhere."""
+    from eectl.text import Progress
 
-    def __init__(self):
-        self.step = "starting"
+    return Progress(live=sys.stderr.isatty())
 
-    def __call__(self, message: str) -> None:
-        self.step = message
-        click.echo(f"eectl: {message}", err=True)
+
+def _summary(summary, result) -> str:
+    """A table of `eectl.text` for stdout: the terminal's width and styles there, else plain text."""
+    if sys.stdout.isatty():
+        return summary(result, width=shutil.get_terminal_size().columns, color=True)
+    return summary(result)
 
 
 def _fail(message: str, code: int):
@@ -124,15 +128,28 @@ def common_options(command):
     return functools.reduce(lambda c, option: option(c), reversed(options), command)
 
 
-@click.group(cls=_Eectl)
+#: Help as wide as the terminal, up to 100 columns (click's default stops at 80).
+HELP_WIDTH = 100
+
+
+@click.group(cls=_Eectl, context_settings={"max_content_width": HELP_WIDTH})
 @click.version_option(__version__, prog_name="eectl")
 def main():
-    """Analysis and steering of redundant robots driven by end-effector forces."""
+    """Analysis and steering of redundant robots driven by end-effector forces.
+
+    The commands share cached results: report reuses what analyze and steer derived for the
+    same file. Results go to stdout, progress to stderr; see 'eectl COMMAND --help'.
+    """
 
 
 @main.command(short_help="Dynamics, linearization, forms, STLC and Brockett of a robot.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--passive", callback=_names, help="Passive coordinates q_b, comma-separated (default: every choice).")
+@click.option(
+    "--passive",
+    callback=_names,
+    metavar="NAMES",
+    help="Passive coordinates q_b, comma-separated (default: every choice).",
+)
 @click.option(
     "--grid",
     type=click.IntRange(2, 100_000),
@@ -144,33 +161,64 @@ def main():
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
 def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_json):
-    """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE."""
+    """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE.
+
+    For every choice of passive coordinates q_b (or the one of --passive): the rank condition
+    (5), the linearization (7)-(9), the form of Sect. 3, condition (26) of Prop. 3 over a grid
+    of configurations (and after an input change u = T v), and Brockett's condition, Prop. 4.
+    Prints a table of the choices and the detail of each; writes DIR/analysis.json.
+
+    \b
+    Examples:
+      eectl analyze robots/ppr.toml
+      eectl analyze robots/prr.toml --passive q1 --grid 401 --out /tmp/prr
+    """
     from eectl.files import dumps_json
     from eectl.pipeline import cached_analysis
     from eectl.text import analysis_summary
 
     _check_writable(out or Path("reports"))
-    progress = _Progress()
-    with deadline(time_limit, lambda: progress.step):
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_analysis(
             robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
         )
     text = dumps_json(result.to_document())
     _write(out or Path("reports") / result.robot.lower(), {"analysis.json": text})
-    click.echo(text.rstrip("\n") if as_json else analysis_summary(result))
+    click.echo(text.rstrip("\n") if as_json else _summary(analysis_summary, result))
 
 
-@main.command(short_help="Plan the two-phase reconfiguration and verify it on the full model.")
+@main.command(short_help="Steer to a goal in two phases, verified on the full model.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--start", callback=_numbers, help="q at the start, comma-separated (default [steer].start or zeros).")
-@click.option("--start-velocity", callback=_numbers, help="q' at the start (default [steer].start_velocity or zeros).")
-@click.option("--goal", callback=_numbers, help="q at the goal, reached with q' = 0 (default [steer].goal).")
-@click.option("--passive", callback=_names, help="Passive coordinates q_b (default [steer].passive, else chosen).")
+@click.option(
+    "--start", callback=_numbers, metavar="Q", help="q at the start, comma-separated (default [steer].start or zeros)."
+)
+@click.option(
+    "--start-velocity",
+    callback=_numbers,
+    metavar="QD",
+    help="q' at the start (default [steer].start_velocity or zeros).",
+)
+@click.option(
+    "--goal", callback=_numbers, metavar="Q", help="q at the goal, reached with q' = 0 (default [steer].goal)."
+)
+@click.option(
+    "--passive",
+    callback=_names,
+    metavar="NAMES",
+    help="Passive coordinates q_b (default [steer].passive, else chosen).",
+)
 @click.option(
     "--cycle-time", type=float, callback=_positive, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s)."
 )
-@click.option("--max-accel", callback=_numbers, help="Bounds on the cycle amplitudes |U_i| (default 1 each).")
-@click.option("--phase1-gain", callback=_numbers, help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).")
+@click.option(
+    "--max-accel", callback=_numbers, metavar="U", help="Bounds on the cycle amplitudes |U_i| (default 1 each)."
+)
+@click.option(
+    "--phase1-gain",
+    callback=_numbers,
+    metavar="GAMMA",
+    help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).",
+)
 @click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
 @click.option(
@@ -185,16 +233,26 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--tolerance", type=float, help="Re-planning stops within this of q_d and rest (default 1e-4).")
 @click.option("--max-cycles", type=int, help="Re-planning stops after this many cycles (default 20; exit 1).")
 @common_options
-@click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of a summary.")
+@click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of the table.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):
-    """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model."""
+    """Plan the two-phase reconfiguration of Sect. 5-6 and verify it on the full model.
+
+    Phase 1 brings the active coordinates q_a to the goal in the shortest time; phase 2
+    moves the passive q_b with rectangular cycles in q_a. The plan is simulated on the full
+    model (3). Prints a table of the phases and cycles; writes DIR/steer.json and
+    DIR/trajectory.csv. The defaults come from the file's [steer] table.
+
+    \b
+    Examples:
+      eectl steer robots/ppr.toml
+      eectl steer robots/ppr.toml --start 0.3,-0.2,0.4 --goal 0,0,0 --out /tmp/ppr
+    """
     from eectl.files import dumps_json
     from eectl.pipeline import cached_steer
     from eectl.text import steer_summary
 
     _check_writable(out or Path("reports"))
-    progress = _Progress()
-    with deadline(time_limit, lambda: progress.step):
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
@@ -203,7 +261,9 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)},
     )
     # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
-    click.echo(dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else steer_summary(result))
+    click.echo(
+        dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else _summary(steer_summary, result)
+    )
     replan = (result.execution or {}).get("replan")
     if replan and not replan["reached"]:  # the files are the result of the run: written, then exit 1
         _fail(
@@ -213,7 +273,7 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         )
 
 
-@main.command(short_help="HTML and PDF report of a robot (or of every robot in a folder).")
+@main.command(short_help="HTML and PDF report of one robot or of a folder's robots.")
 @click.argument("robot", type=click.Path(path_type=Path))
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
 @common_options
@@ -222,23 +282,28 @@ def report(robot, every, out, no_cache, time_limit):
 
     With --all, --out is the parent of the <name>/ folders (default reports/); a
     robot that fails is reported on its own line and the others are written.
+
+    \b
+    Examples:
+      eectl report robots/ppr.toml
+      eectl report --all robots/
     """
     from eectl.render import build_reports, robot_files
 
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))
-    progress = _Progress()
     worst = 0
-    for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
-        if isinstance(result, EectlError):
-            if not every:
-                raise result
-            click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
-            worst = max(worst, result.exit_code)
-            continue
-        folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
-        _write(folder, result.files)
-        click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
+    with _progress() as progress:
+        for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
+            if isinstance(result, EectlError):
+                if not every:
+                    raise result
+                click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
+                worst = max(worst, result.exit_code)
+                continue
+            folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
+            _write(folder, result.files)
+            click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
     if worst:
         sys.exit(worst)
 
@@ -252,7 +317,12 @@ def report(robot, every, out, no_cache, time_limit):
     help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
 )
 def export_urdf(robot_file, out):
-    """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters]."""
+    """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters].
+
+    \b
+    Example:
+      eectl export-urdf robots/prr.toml --out -
+    """
     from eectl.robot import load_robot
     from eectl.urdf import write_urdf
 

@@ -108,7 +108,9 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     return options
 
 
-def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message: None, execution=None):
+def run_steer(
+    robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message, done=None: None, execution=None
+):
     """Plan and verify; return (the steer.json document, the trajectory.csv text, seconds by step).
 
     With an `Execution`, the verified plan is then run on its plant (or on the model, with noise
@@ -132,7 +134,6 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
         models[names] = NumericModel.build(linearize(dyn, passive), form, robot.ranges)
     model_s = time.perf_counter() - t_model
 
-    progress("planning")
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
@@ -145,6 +146,7 @@ def run_steer(robot: Robot, analysis: Analysis, options: SteerOptions, progress=
                 switching = False
             if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
                 break  # a plan in a preferred form exists: less special forms are not tried
+            progress(f"planning with q_b = ({', '.join(names)}), {form} form")
             model = models[names]
             _check_phase1_length(model, start, options)
             problem = _singular(model, start.q, options.goal)
