@@ -308,6 +308,70 @@ def report(robot, every, out, no_cache, time_limit):
         sys.exit(worst)
 
 
+@main.command(short_help="Monte Carlo: the plan on plants with parameter errors.")
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--perturb", type=float, required=True, metavar="P", help="Each link mass, inertia, length times U[1-P, 1+P]."
+)
+@click.option("--trials", type=int, default=100, show_default=True, help="Number of plants drawn.")
+@click.option("--replan", is_flag=True, help="Also run each plant with re-planning after every cycle.")
+@click.option("--seed", type=click.IntRange(0), default=0, show_default=True, help="Seed of the plants' factors.")
+@click.option("--tolerance", type=float, help="Within this of q_d and rest counts as reached (default 1e-4).")
+@click.option("--max-cycles", type=int, help="Re-planning stops after this many cycles (default 20).")
+@click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the trials on (default: local workers).")
+@click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Local worker processes.")
+@common_options
+@click.option("--json", "as_json", is_flag=True, help="Print robustness.json instead of the table.")
+def robustness(
+    robot_file,
+    perturb,
+    trials,
+    replan,
+    seed,
+    tolerance,
+    max_cycles,
+    scheduler,
+    workers,
+    out,
+    no_cache,
+    time_limit,
+    as_json,
+):
+    """Run the file's [steer] plan on TRIALS plants whose link masses, inertias and lengths are each
+    off by a factor uniform in [1 - P, 1 + P] (seeded), open loop and with --replan re-planned,
+    on Dask workers; writes DIR/robustness.json with the distribution of the final errors.
+
+    \b
+    Examples:
+      eectl robustness robots/ppr.toml --perturb 0.1 --trials 100 --replan
+      eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
+    """
+    from eectl.files import dumps_json
+    from eectl.robustness import check
+    from eectl.robustness import robustness as run
+    from eectl.text import robustness_summary
+
+    check(perturb, trials)
+    _check_writable(out or Path("reports"))
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
+        doc = run(
+            robot_file,
+            perturb=perturb,
+            trials=trials,
+            replan=replan,
+            seed=seed,
+            tolerance=tolerance,
+            max_cycles=max_cycles,
+            scheduler=scheduler,
+            workers=workers,
+            use_cache=not no_cache,
+            progress=progress,
+        )
+    text = dumps_json(doc)
+    _write(out or Path("reports") / doc["robot"].lower(), {"robustness.json": text})
+    click.echo(text.rstrip("\n") if as_json else _summary(robustness_summary, doc))
+
+
 @main.command("export-urdf", short_help="Write a robot file's chain as URDF.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(

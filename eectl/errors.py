@@ -28,6 +28,9 @@ OPTIONS = (
     "seed",
     "tolerance",
     "max_cycles",
+    "perturb",
+    "trials",
+    "scheduler",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

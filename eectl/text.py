@@ -298,6 +298,35 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     return _render(head, partition, table, result, width=width, color=color)
 
 
+def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl robustness`: the distribution of the final errors, open loop and re-planned."""
+    head = (
+        f"{doc['robot']}: {doc['trials']} plants, each of {len(doc['factors'])} link parameters times "
+        f"U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}] (seed {doc['seed']}); nominal plan's error "
+        f"{doc['task']['nominal_error']:.2g}"
+    )
+    table = _table(width)
+    for name in ("run", "median error", "95th percentile", "worst", f"within {doc['tolerance']:g}", "failed", "cycles"):
+        table.add_column(name, justify="left" if name == "run" else "right")
+    number = lambda x: "-" if x is None else f"{x:.3g}"  # noqa: E731
+    for key, label in (("open_loop", "open loop"), ("replanned", "re-planned")):
+        if key not in doc:
+            continue
+        r = doc[key]
+        cycles = r.get("cycles")
+        shown = "" if not cycles else f"{number(cycles['median'])} (p95 {number(cycles['p95'])}, max {cycles['max']})"
+        table.add_row(
+            label,
+            number(r["median"]),
+            number(r["p95"]),
+            number(r["worst"]),
+            f"{100 * r['within_tolerance']:.1f} %",
+            str(r["failed"]),
+            shown,
+        )
+    return _render(head, table, width=width, color=color)
+
+
 # ----------------------------------------------------------------------------
 # progress on stderr
 

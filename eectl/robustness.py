@@ -1,0 +1,311 @@
+"""`eectl robustness`: the plan of a robot file run on many plants whose parameters are off
+(Monte Carlo, issue 15, parts 3 and 4), open loop and re-planned, on Dask.
+
+The plan, the model and the plants' dynamics are derived once, here: the plants' B, h, J are
+compiled with a factor per link mass, inertia and length as extra arguments (a link's COM
+distance scales with its length), so that each trial is a numeric simulation only.  What the
+workers get pickles as numbers and generated source (`eectl.numeric.Compiled`), never a sympy
+object.  Trial i draws its factors from a generator seeded by (seed, i): the results do not
+depend on the number of workers nor on the order in which they finish.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import sympy
+
+from eectl.errors import BadInputError, OptionError
+
+#: Largest relative parameter error accepted (factors in [1 - p, 1 + p]; 1 - p stays > 0.5).
+MAX_PERTURB = 0.5
+
+
+@dataclass(frozen=True)
+class Family:
+    """B, h, J of the plants as a numpy function of (q, q', factors), and the factors' names."""
+
+    full: object  # eectl.numeric.Compiled
+    names: tuple[str, ...]
+
+    def plant(self, factors):
+        return _Bound(self.full, tuple(float(f) for f in factors))
+
+
+@dataclass(frozen=True)
+class _Bound:
+    """One plant of a `Family` (the interface of `eectl.steering.plant.Plant`)."""
+
+    full: object
+    factors: tuple[float, ...]
+
+    def accelerations(self, q, dq, F):
+        B, h, J = self.full.at(*q, *dq, *self.factors)
+        return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
+
+
+def family(robot) -> Family:
+    """The robot's dynamics with a factor on every link mass, inertia and length."""
+    from eectl.dynamics import derive
+    from eectl.numeric import lambdify
+
+    if robot.joints is None:
+        raise BadInputError(
+            f"{robot.path}: an explicit model has no link parameters to perturb; give a [[joints]] chain"
+        )
+    joints, names, symbols = [], [], []
+    for joint in robot.joints:
+        link, scaled = joint.link, {}
+        for field, others in (("mass", ()), ("inertia", ()), ("length", ("com",))):
+            if sympy.sympify(getattr(link, field)) != 0:
+                k = sympy.Symbol(f"k_{field}_{joint.name}", real=True)  # a [parameters] symbol, value 1
+                names.append(f"{field} of {joint.name}")
+                symbols.append(k)
+                scaled.update({x: getattr(link, x) * k for x in (field, *others)})
+        joints.append(replace(joint, link=replace(link, **scaled)))
+    factors = tuple((k.name, sympy.Integer(1)) for k in symbols)
+    variant = replace(
+        robot,
+        joints=tuple(joints),
+        parameters=robot.parameters + factors,
+        content_hash="perturbed:" + robot.content_hash,
+    )
+    dyn = derive(variant, symbolic=True)  # the factors stay symbols; the file's parameters get their values
+    values = {s: v for s, v in dyn.parameters.items() if s not in set(symbols)}
+    B, h, J = (M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
+    return Family(lambdify([B, h, J], [*dyn.q, *dyn.dq, *symbols]), tuple(names))
+
+
+def factors(seed: int, trial: int, size: int, perturb: float) -> np.ndarray:
+    """The factors of one trial, uniform in [1 - perturb, 1 + perturb]."""
+    return np.random.default_rng([seed, trial]).uniform(1 - perturb, 1 + perturb, size)
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything a worker needs for any trial (numbers and compiled functions only)."""
+
+    model: object  # NumericModel of the plan's partition
+    models: dict
+    family: Family
+    plan: object  # the nominal steering.plan.Plan
+    options: object  # SteerOptions
+    perturb: float
+    seed: int
+    replan: bool
+    tolerance: float
+    max_cycles: int
+
+
+def trial(task: Task, i: int) -> dict:
+    """Trial i: the plant's factors, the open-loop error and, with re-planning, its error and cycles."""
+    from eectl.simulation import execute
+    from eectl.steering.replan import replanned_run
+
+    k = factors(task.seed, i, len(task.family.names), task.perturb)
+    plant = task.family.plant(k)
+    o = task.options
+    goal = np.asarray(o.goal, float)
+
+    def error(trajectory):
+        return float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
+
+    def worst(trajectory):
+        return float(np.abs(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])).max())
+
+    out = {"trial": i, "factors": k.tolist()}
+    try:
+        run = execute(task.model, plant, o.start, o.start_velocity, task.plan.segments, o.dt, task.models)
+        out["open_loop"] = {"error": error(run), "largest": worst(run)}
+    except Exception as problem:  # noqa: BLE001 - a plant that fails is a trial outcome, counted
+        out["open_loop"] = {"error": None, "largest": None, "failed": str(problem)}
+    if task.replan:
+        try:
+            r = replanned_run(
+                task.model, task.models, plant, task.plan, o, 0.0, None, False, task.tolerance, task.max_cycles
+            )
+            out["replanned"] = {
+                "error": error(r.trajectory),
+                "largest": worst(r.trajectory),
+                "reached": r.reached,
+                "cycles": sum(h["after"] == "cycle" for h in r.history),
+            }
+        except Exception as problem:  # noqa: BLE001
+            out["replanned"] = {
+                "error": None,
+                "largest": None,
+                "reached": False,
+                "cycles": None,
+                "failed": str(problem),
+            }
+    return out
+
+
+def check(perturb, trials) -> None:
+    if not (isinstance(perturb, int | float) and 0 <= perturb < MAX_PERTURB):
+        raise OptionError("perturb", f"must lie in [0, {MAX_PERTURB:g}), got {perturb!r}")
+    if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= 10_000_000:
+        raise OptionError("trials", f"must be an integer in [1, 10^7], got {trials!r}")
+
+
+def run_trials(task: Task, trials: int, scheduler=None, workers=2, progress=lambda message, done=None: None):
+    """The trials on Dask: a LocalCluster of ``workers`` processes, or the cluster at ``scheduler``
+    (an address; ``"inprocess"`` runs threads in this process, for the tests)."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    try:
+        if scheduler is None or scheduler == "inprocess":
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=scheduler is None,
+                dashboard_address=None,
+                silence_logs=50,
+            )
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout="5s")
+            except (OSError, TimeoutError, ValueError) as error:
+                raise OptionError("scheduler", f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
+        with client:
+            shared = client.scatter(task, broadcast=True)
+            futures = client.map(trial, [shared] * trials, range(trials), pure=False)
+            results = [None] * trials
+            progress(f"{trials} trials on {len(client.scheduler_info()['workers'])} workers", 0)
+            for done, future in enumerate(as_completed(futures), 1):
+                r = future.result()
+                results[r["trial"]] = r
+                progress(f"{trials} trials on the workers", done / trials)
+            return results
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def summary(results, key, tolerance) -> dict:
+    """Median, 95th percentile and worst of the final errors (norm) and the fraction of trials whose
+    every coordinate and velocity ends within ``tolerance``; failed trials count as not within."""
+    rows = [r[key] for r in results]
+    errors = np.array([np.inf if x["error"] is None else x["error"] for x in rows])
+    largest = np.array([np.inf if x["largest"] is None else x["largest"] for x in rows])
+    out = {
+        "median": float(np.median(errors)),
+        "p95": float(np.percentile(errors, 95)),
+        "worst": float(errors.max()),
+        "within_tolerance": float(np.mean(largest <= tolerance)),
+        "failed": int(sum("failed" in x for x in rows)),
+    }
+    if key == "replanned":
+        cycles = np.array([x["cycles"] for x in rows if x["cycles"] is not None])
+        out["cycles"] = {
+            "median": float(np.median(cycles)) if cycles.size else None,
+            "p95": float(np.percentile(cycles, 95)) if cycles.size else None,
+            "max": int(cycles.max()) if cycles.size else None,
+        }
+    return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}
+
+
+def robustness(
+    path,
+    *,
+    perturb,
+    trials,
+    replan=False,
+    seed=0,
+    tolerance=None,
+    max_cycles=None,
+    scheduler=None,
+    workers=2,
+    use_cache=True,
+    progress=lambda message, done=None: None,
+) -> dict:
+    """The robustness.json document: the file's [steer] task planned once (cached), run on
+    ``trials`` plants with factors in [1 - perturb, 1 + perturb], open loop and re-planned."""
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.pipeline import cached_steer
+    from eectl.robot import load_robot
+    from eectl.steering import plan as plans
+    from eectl.steering.model import NumericModel
+    from eectl.steering.plant import Execution
+    from eectl.steering.run import SteerOptions
+
+    check(perturb, trials)
+    settings = Execution(
+        None,
+        replan=replan,
+        **{k: v for k, v in (("tolerance", tolerance), ("max_cycles", max_cycles)) if v is not None},
+    )
+    robot = load_robot(path)
+    progress("the plants' dynamics, with a factor per link mass, inertia and length")
+    fam = family(robot)  # an explicit model is refused before anything is planned
+    nominal = cached_steer(path, use_cache=use_cache, progress=progress)
+    dyn = derive(robot)
+    forms = {p.passive: p.form for p in nominal_partitions(path, use_cache, progress)}
+    doc = nominal.to_document()
+    names = {tuple(s.get("passive", doc["passive"])) for s in doc["segments"]} | {tuple(doc["passive"])}
+    models = {
+        x: NumericModel.build(linearize(dyn, tuple(robot.coordinates.index(c) for c in x)), forms[x], robot.ranges)
+        for x in names
+    }
+    passive_index = {x: tuple(robot.coordinates.index(c) for c in x) for x in names}
+    segments = tuple(
+        plans.Segment(
+            s["t0"], s["t1"], tuple(s["u"]), s["phase"], passive_index[tuple(s["passive"])] if "passive" in s else None
+        )
+        for s in doc["segments"]
+    )
+    cycles = tuple(
+        plans.Cycle(c.t0, c.duration, tuple(c.U), c.velocity_change, c.position_change, c.skew) for c in nominal.cycles
+    )
+    the_plan = plans.Plan(segments, cycles, nominal.phase1_time, nominal.total_time, None, None, 0.0)
+    model = models[tuple(doc["passive"])]
+    by_index = {passive_index[x]: m for x, m in models.items()}
+    given = {k: tuple(v) if isinstance(v, list) else v for k, v in doc["options"].items()}
+    given["cycle_time"] = given.pop("cycle_time_used")
+    options = SteerOptions(**given)
+    task = Task(
+        model,
+        by_index,
+        fam,
+        the_plan,
+        options,
+        float(perturb),
+        int(seed),
+        replan,
+        settings.tolerance,
+        settings.max_cycles,
+    )
+    results = run_trials(task, trials, scheduler, workers, progress)
+    out = {
+        "robot": robot.name,
+        "content_hash": robot.content_hash,
+        "task": {
+            "start": doc["start"],
+            "goal": doc["goal"],
+            "passive": doc["passive"],
+            "nominal_error": doc["final_error"],
+        },
+        "perturb": perturb,
+        "trials": trials,
+        "seed": seed,
+        "factors": list(fam.names),
+        "tolerance": settings.tolerance,
+        "open_loop": summary(results, "open_loop", settings.tolerance),
+        "results": results,
+    }
+    if replan:
+        out["max_cycles"] = settings.max_cycles
+        out["replanned"] = summary(results, "replanned", settings.tolerance)
+    return out
+
+
+def nominal_partitions(path, use_cache, progress):
+    from eectl.pipeline import cached_analysis
+
+    return cached_analysis(
+        path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress
+    ).admissible
