@@ -49,26 +49,41 @@ def _model(dyn):
 
 def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
     """q_b'' of (4) with q_a'' = u at the points (columns) of q, dq, u: shapes (n, P), (n, P), (m, P)."""
-    dyn = lin.dynamics
-    B, h, JT = _model(dyn)(*q, *dq)
-    a, b = list(lin.active), list(lin.passive)
-    M = np.concatenate([JT, -B[:, b]], axis=1)  # [J^T | -B_b] [F; q_b''] = B_a u + h
-    rhs = np.einsum("ijp,jp->ip", B[:, a], u) + h[:, 0]
-    with np.errstate(all="ignore"):
-        x = np.linalg.solve(np.moveaxis(M, -1, 0), np.moveaxis(rhs, -1, 0)[..., None])[..., 0]
-    return x[:, dyn.m :].T  # (r, P)
+    return solve_qbdd(lambda q, dq: _model(lin.dynamics)(*q, *dq), lin.active, lin.passive, q, dq, u)
 
 
 def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4)."""
-    dyn = lin.dynamics
-    n, m, P = dyn.n, dyn.m, q.shape[1]
+    solve = lambda q, dq, u: _solve(lin, q, dq, u)  # noqa: E731
+    return psi_from_solves(solve, lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
+
+
+def solve_qbdd(model, active, passive, q, dq, u) -> np.ndarray:
+    """q_b'' of (4) with q_a'' = u, from ``model(q, dq) -> (B, h, J^T)`` batched over the columns."""
+    B, h, JT = model(q, dq)
+    a, b = list(active), list(passive)
+    M = np.concatenate([JT, -B[:, b]], axis=1)  # [J^T | -B_b] [F; q_b''] = B_a u + h
+    rhs = np.einsum("ijp,jp->ip", B[:, a], u) + h[:, 0]
+    M, rhs = np.moveaxis(M, -1, 0), np.moveaxis(rhs, -1, 0)[..., None]
+    with np.errstate(all="ignore"):
+        try:
+            x = np.linalg.solve(M, rhs)[..., 0]
+        except np.linalg.LinAlgError:  # an exactly singular point: NaN there, the others solved
+            exact = np.abs(np.linalg.det(M)) > 0
+            x = np.full(rhs.shape[:2], np.nan)
+            x[exact] = np.linalg.solve(M[exact], rhs[exact])[..., 0]
+    return x[:, JT.shape[1] :].T  # (r, P)
+
+
+def psi_from_solves(solve, n: int, m: int, active, passive, q: np.ndarray) -> np.ndarray:
+    """psi~_jk(q) of (27) from ``solve(q, dq, u) -> q_b''`` of (4) (batched over the columns)."""
+    P = q.shape[1]
     zero_u, zero_dq = np.zeros((m, P)), np.zeros((n, P))
-    order = list(lin.active) + list(lin.passive)
+    order = list(active) + list(passive)
 
     def g_tilde(qq):  # (r, m, P): the columns of G~, with f~(q, 0) removed
-        f0 = _solve(lin, qq, zero_dq, zero_u)
-        return np.stack([_solve(lin, qq, zero_dq, np.eye(m)[:, [i]].repeat(P, 1)) - f0 for i in range(m)], 1)
+        f0 = solve(qq, zero_dq, zero_u)
+        return np.stack([solve(qq, zero_dq, np.eye(m)[:, [i]].repeat(P, 1)) - f0 for i in range(m)], 1)
 
     G = g_tilde(q)
     dG = []  # dG[i]: dG~/dq_i, (r, m, P)
@@ -77,16 +92,16 @@ def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
         step[i] = STEP
         dG.append((g_tilde(q + step) - g_tilde(q - step)) / (2 * STEP))
     # velocity Hessian of f~ (quadratic in q'), in (a, b) order: H[c, s, t] = d2 f~_c / dq'_s dq'_t / 2
-    f0 = _solve(lin, q, zero_dq, zero_u)
-    single = [_solve(lin, q, np.eye(n)[:, [s]].repeat(P, 1), zero_u) - f0 for s in order]
+    f0 = solve(q, zero_dq, zero_u)
+    single = [solve(q, np.eye(n)[:, [s]].repeat(P, 1), zero_u) - f0 for s in order]
     H = np.empty((f0.shape[0], n, n, P))
     for s in range(n):
         H[:, s, s] = single[s]
         for t in range(s + 1, n):
             both = np.eye(n)[:, [order[s]]] + np.eye(n)[:, [order[t]]]
-            H[:, s, t] = H[:, t, s] = (_solve(lin, q, both.repeat(P, 1), zero_u) - f0 - single[s] - single[t]) / 2
+            H[:, s, t] = H[:, t, s] = (solve(q, both.repeat(P, 1), zero_u) - f0 - single[s] - single[t]) / 2
     g_hat = np.concatenate([np.eye(m)[:, :, None].repeat(P, 2), G], axis=0)  # (n, m, P): columns g^_i
-    a, b = list(lin.active), list(lin.passive)
+    a, b = list(active), list(passive)
     out = []
     for j in range(m):
         for k in range(j, m):

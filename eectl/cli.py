@@ -372,6 +372,49 @@ def robustness(
     click.echo(text.rstrip("\n") if as_json else _summary(robustness_summary, doc))
 
 
+def _params(ctx, param, values):
+    from eectl.sweep import parse
+
+    if not values:
+        raise click.BadParameter("give at least one NAME=LO:HI:N")
+    return [parse(v) for v in values]
+
+
+@main.command(short_help="Forms and STLC tests over a grid of [parameters] values.")
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option(
+    "--param",
+    "params",
+    multiple=True,
+    callback=_params,
+    metavar="NAME=LO:HI:N",
+    help="A [parameters] entry and N values from LO to HI (repeat for a grid).",
+)
+@click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the points on (default: local workers).")
+@click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Local worker processes.")
+@common_options
+@click.option("--json", "as_json", is_flag=True, help="Print sweep.json instead of the table.")
+def sweep(robot_file, params, scheduler, workers, out, no_cache, time_limit, as_json):
+    """For every value of the swept [parameters] of ROBOT_FILE, the form of each choice of q_b and
+    the fractions of a configuration grid where condition (26) holds and where Psi is indefinite
+    (the input-change test), numerically from one derivation; writes DIR/sweep.json.
+
+    \b
+    Example:
+      eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
+    """
+    from eectl.files import dumps_json
+    from eectl.sweep import sweep as run
+    from eectl.text import sweep_summary
+
+    _check_writable(out or Path("reports"))
+    with _progress() as progress, deadline(time_limit, lambda: progress.step):
+        doc = run(robot_file, params, scheduler=scheduler, workers=workers, progress=progress)
+    text = dumps_json(doc)
+    _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text})
+    click.echo(text.rstrip("\n") if as_json else _summary(sweep_summary, doc))
+
+
 @main.command("export-urdf", short_help="Write a robot file's chain as URDF.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(

@@ -31,6 +31,7 @@ OPTIONS = (
     "perturb",
     "trials",
     "scheduler",
+    "param",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

@@ -149,42 +149,6 @@ def check(perturb, trials) -> None:
         raise OptionError("trials", f"must be an integer in [1, 10^7], got {trials!r}")
 
 
-def run_trials(task: Task, trials: int, scheduler=None, workers=2, progress=lambda message, done=None: None):
-    """The trials on Dask: a LocalCluster of ``workers`` processes, or the cluster at ``scheduler``
-    (an address; ``"inprocess"`` runs threads in this process, for the tests)."""
-    from distributed import Client, LocalCluster, as_completed
-
-    cluster = None
-    try:
-        if scheduler is None or scheduler == "inprocess":
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=scheduler is None,
-                dashboard_address=None,
-                silence_logs=50,
-            )
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(scheduler, timeout="5s")
-            except (OSError, TimeoutError, ValueError) as error:
-                raise OptionError("scheduler", f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
-        with client:
-            shared = client.scatter(task, broadcast=True)
-            futures = client.map(trial, [shared] * trials, range(trials), pure=False)
-            results = [None] * trials
-            progress(f"{trials} trials on {len(client.scheduler_info()['workers'])} workers", 0)
-            for done, future in enumerate(as_completed(futures), 1):
-                r = future.result()
-                results[r["trial"]] = r
-                progress(f"{trials} trials on the workers", done / trials)
-            return results
-    finally:
-        if cluster is not None:
-            cluster.close()
-
-
 def summary(results, key, tolerance) -> dict:
     """Median, 95th percentile and worst of the final errors (norm) and the fraction of trials whose
     every coordinate and velocity ends within ``tolerance``; failed trials count as not within."""
@@ -279,7 +243,11 @@ def robustness(
         settings.tolerance,
         settings.max_cycles,
     )
-    results = run_trials(task, trials, scheduler, workers, progress)
+    from eectl import cluster
+
+    results = cluster.run(
+        trial, task, range(trials), scheduler=scheduler, workers=workers, label="trials", progress=progress
+    )
     out = {
         "robot": robot.name,
         "content_hash": robot.content_hash,

@@ -327,6 +327,46 @@ def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False)
     return _render(head, table, width=width, color=color)
 
 
+def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl sweep`: per choice of q_b, the forms met and the range of each fraction."""
+    names = [p["name"] for p in doc["parameters"]]
+    ranges = ", ".join(
+        f"{p['name']} in [{p['values'][0]:g}, {p['values'][-1]:g}] ({len(p['values'])})" for p in doc["parameters"]
+    )
+    head = f"{doc['robot']}: {len(doc['points'])} parameter points, {ranges}"
+    table = _table(width)
+    for name in ("q_b", "forms (points)", "(26) holds, least", "at", "most", "at", "Psi indefinite, least", "most"):
+        table.add_column(name, justify="left" if name in ("q_b", "forms (points)", "at") else "right")
+    at = lambda point: ", ".join(f"{n} = {v:g}" for n, v in zip(names, point["values"]))  # noqa: E731
+    for i, first in enumerate(doc["points"][0]["partitions"]):
+        rows = [(p, p["partitions"][i]) for p in doc["points"]]
+        forms = {}
+        for _, r in rows:
+            forms[r.get("form", "not admissible")] = forms.get(r.get("form", "not admissible"), 0) + 1
+        measured = [(p, r) for p, r in rows if r.get("condition26") is not None]
+        if not measured:
+            table.add_row(f"({', '.join(first['passive'])})", _forms(forms), *["-"] * 6)
+            continue
+        low = min(measured, key=lambda pr: pr[1]["condition26"])
+        high = max(measured, key=lambda pr: pr[1]["condition26"])
+        change = [r["input_change"] for _, r in measured if r.get("input_change") is not None]
+        table.add_row(
+            f"({', '.join(first['passive'])})",
+            _forms(forms),
+            _percent(low[1]["condition26"]),
+            at(low[0]),
+            _percent(high[1]["condition26"]),
+            at(high[0]),
+            _percent(min(change)) if change else "-",
+            _percent(max(change)) if change else "-",
+        )
+    return _render(head, table, width=width, color=color)
+
+
+def _forms(counts: dict) -> str:
+    return ", ".join(f"{form} ({k})" for form, k in sorted(counts.items()))
+
+
 # ----------------------------------------------------------------------------
 # progress on stderr
 

@@ -1,0 +1,203 @@
+"""`eectl sweep`: the forms and the controllability tests over a grid of `[parameters]` values
+(issue 15, part 5), the paper's "relate [the conditions] to the dynamic properties of the mechanism".
+
+The dynamics are derived once with the swept parameters as symbols and compiled with them as
+arguments; at each parameter point everything is numeric: for every choice of q_b, det (5) and
+psi~ of (27) at rest over a configuration grid (`eectl.accessibility.psi_from_solves`, by solves
+of (4)), hence the fraction of the grid where (26) holds (best pair) and, for m = 2, where Psi is
+indefinite (the input-change test), and the form, from whether f~ and G~ change with q_b and
+q_b' at seeded random states.  These are grid findings, not the exact verdicts of `analyze`:
+at one parameter point, a robot file with those values gets those.  The points run on Dask.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import sympy
+
+from eectl.errors import OptionError
+
+#: Configuration grid points per coordinate the model depends on.
+POINTS = 41
+#: Largest number of parameter points.
+MAX_POINTS = 100_000
+#: |psi_jk| below this times the largest |psi_jk| at the same point counts as zero (central
+#: differences are good to about 1e-10 of it); |det (5)| below 1e-9 of its largest value is singular.
+ZERO, SINGULAR = 1e-6, 1e-9
+#: Random states of the form test, and the relative change that counts as a dependence.
+STATES, DEPENDS = 8, 1e-8
+
+
+def parse(text: str) -> tuple[str, float, float, int]:
+    """``NAME=LO:HI:N`` -> (name, lo, hi, N): N values from LO to HI (N = 1: LO alone)."""
+    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
+    if not m:
+        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text!r}")
+    try:
+        lo, hi = float(m[2]), float(m[3])
+    except ValueError:
+        raise OptionError("param", f"{text!r}: LO and HI must be numbers") from None
+    count = int(m[4])
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and 1 <= count <= 10_000):
+        raise OptionError("param", f"{text!r}: need finite LO <= HI and 1 <= N <= 10000")
+    return m[1], lo, hi, count
+
+
+@dataclass(frozen=True)
+class SweepModel:
+    """What a worker needs (numbers and compiled code): B, h, J^T of (q, q', swept values)."""
+
+    full: object  # eectl.numeric.Compiled
+    n: int
+    m: int
+    partitions: tuple  # (names of q_b, active indices, passive indices)
+    grid_coordinates: tuple  # indices of the coordinates the grid spans
+    q: np.ndarray  # (n, P): the configuration grid
+    ranges: tuple
+
+
+def sweep_model(robot, names) -> SweepModel:
+    from eectl.dynamics import derive
+    from eectl.numeric import lambdify
+
+    known = dict(robot.parameters)
+    for name in names:
+        if name not in known:
+            raise OptionError("param", f"{robot.path}: '{name}' is not in [parameters] ({', '.join(known) or 'none'})")
+    dyn = derive(robot, symbolic=True)
+    swept = [sympy.Symbol(name, real=True) for name in names]
+    values = {s: v for s, v in dyn.parameters.items() if s not in set(swept)}
+    B, h, JT = (M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, dyn.J.T))
+    full = lambdify([B, h, JT], [*dyn.q, *dyn.dq, *swept])
+    n, m = dyn.n, dyn.m
+    partitions = tuple(
+        (tuple(robot.coordinates[i] for i in b), tuple(i for i in range(n) if i not in b), b)
+        for b in itertools.combinations(range(n), n - m)
+    )
+    free = set().union(*(x.free_symbols for x in (*B, *h, *JT)))
+    index = tuple(i for i, q in enumerate(dyn.q) if q in free)
+    axes = [np.linspace(*robot.ranges[i], POINTS) for i in index]
+    q = np.array([[(lo + hi) / 2] for lo, hi in robot.ranges]).repeat(POINTS ** len(index), 1)
+    for i, grid in zip(index, np.meshgrid(*axes, indexing="ij")):
+        q[i] = grid.ravel()
+    return SweepModel(full, n, m, partitions, index, q, tuple(robot.ranges))
+
+
+def point(model: SweepModel, values) -> list[dict]:
+    """Every partition's findings at one parameter point."""
+    from eectl.accessibility import psi_from_solves, solve_qbdd
+
+    values = tuple(float(v) for v in values)
+
+    def evaluate(q, dq):
+        return model.full(*q, *dq, *values)
+
+    out = []
+    for names, active, passive in model.partitions:
+        solve = lambda q, dq, u, a=active, b=passive: solve_qbdd(evaluate, a, b, q, dq, u)  # noqa: E731
+        B, _, JT = evaluate(model.q, np.zeros_like(model.q))
+        M = np.concatenate([JT, -B[:, list(passive)]], axis=1)
+        det = np.linalg.det(np.moveaxis(M, -1, 0))
+        scale = float(np.abs(det).max(initial=0.0))
+        regular = np.abs(det) > SINGULAR * scale if scale > 0 else np.zeros(det.shape, bool)
+        entry = {"passive": list(names), "admissible": bool(regular.any()), "singular": 1 - float(regular.mean())}
+        if regular.any():
+            entry["form"] = _form(solve, model, passive, regular)
+            entry.update(
+                _conditions(
+                    psi_from_solves(solve, model.n, model.m, active, passive, model.q[:, regular]), model.m, det.size
+                )
+            )
+        out.append(entry)
+    return out
+
+
+def _form(solve, model, passive, regular) -> str:
+    """caplygin (f~ = 0, no q_b), triangular (f~ and G~ free of q_b and q_b'), else general."""
+    for seed in range(10):  # a draw that lands exactly on a singular point is drawn again
+        try:
+            return _form_at(solve, model, passive, regular, np.random.default_rng(seed))
+        except np.linalg.LinAlgError:
+            continue
+    return "general"
+
+
+def _form_at(solve, model, passive, regular, rng) -> str:
+    n, m = model.n, model.m
+    q = model.q[:, regular][:, rng.integers(0, int(regular.sum()), STATES)]
+    dq = rng.uniform(-1, 1, (n, STATES))
+    moved_q, moved_dq = q.copy(), dq.copy()
+    for b in passive:
+        lo, hi = model.ranges[b]
+        moved_q[b] = rng.uniform(lo, hi, STATES)
+        moved_dq[b] = rng.uniform(-1, 1, STATES)
+    columns = [np.zeros((m, STATES))] + [np.eye(m)[:, [i]].repeat(STATES, 1) for i in range(m)]
+
+    def fG(q, dq):
+        f = solve(q, dq, columns[0])
+        return f, [solve(q, np.zeros_like(dq), u) - solve(q, np.zeros_like(dq), columns[0]) for u in columns[1:]]
+
+    (f, G), (f2, G2) = fG(q, dq), fG(moved_q, moved_dq)
+    size = max(1.0, float(np.abs(f).max()), *(float(np.abs(g).max()) for g in G))
+    moves = max(float(np.abs(f - f2).max()), *(float(np.abs(g - g2).max()) for g, g2 in zip(G, G2)))
+    if moves > DEPENDS * size:
+        return "general"
+    return "caplygin" if float(np.abs(f).max()) <= DEPENDS * size else "triangular"
+
+
+def _conditions(psi, m, total) -> dict:
+    """Fractions of the grid where (26) holds (best ordered pair) and where Psi is indefinite (m = 2)."""
+    if psi.shape[0] != 1:
+        return {"condition26": None, "input_change": None, "note": "n - m > 1: see analyze"}
+    finite = np.isfinite(psi).all(axis=(0, 1))
+    psi = psi[0][:, finite]  # (pairs, P): psi_jk for j <= k
+    pairs = [(j, k) for j in range(m) for k in range(j, m)]
+    value = {jk: psi[i] for i, jk in enumerate(pairs)}
+    scale = np.abs(psi).max(axis=0)  # per point: psi has poles at the singular set
+    zero = {jk: np.abs(v) <= ZERO * scale for jk, v in value.items()}
+    best = max(
+        ((j, k) for j in range(m) for k in range(m) if j != k),
+        key=lambda jk: int(np.sum(zero[(jk[0], jk[0])] & ~zero[tuple(sorted(jk))])),
+    )
+    holds = int(np.sum(zero[(best[0], best[0])] & ~zero[tuple(sorted(best))]))
+    out = {"condition26": holds / total, "pair": [best[0] + 1, best[1] + 1]}
+    if m == 2:
+        det = value[(0, 0)] * value[(1, 1)] - value[(0, 1)] ** 2
+        out["input_change"] = int(np.sum(det < -ZERO * scale**2)) / total
+    return out
+
+
+def sweep(path, params, *, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
+    """The sweep.json document of ``params`` [(name, lo, hi, N)]."""
+    from eectl import cluster
+    from eectl.robot import load_robot
+
+    robot = load_robot(path)
+    names = [p[0] for p in params]
+    if len(set(names)) != len(names):
+        raise OptionError("param", "a parameter is swept twice")
+    axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
+    if math.prod(len(a) for a in axes) > MAX_POINTS:
+        raise OptionError("param", f"{math.prod(len(a) for a in axes)} parameter points (at most {MAX_POINTS})")
+    progress(f"deriving the dynamics of {robot.name} with {', '.join(names)} as symbols")
+    model = sweep_model(robot, names)
+    points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]
+    results = cluster.run(
+        point, model, points, scheduler=scheduler, workers=workers, label="parameter points", progress=progress
+    )
+    return {
+        "robot": robot.name,
+        "content_hash": robot.content_hash,
+        "parameters": [{"name": n, "values": a.tolist()} for n, a in zip(names, axes)],
+        "configuration_grid": {
+            "coordinates": [robot.coordinates[i] for i in model.grid_coordinates],
+            "points_per_coordinate": POINTS,
+        },
+        "tolerances": {"psi_zero": ZERO, "singular": SINGULAR, "form_dependence": DEPENDS},
+        "points": [{"values": list(p), "partitions": r} for p, r in zip(points, results)],
+    }

@@ -1,0 +1,73 @@
+"""`eectl sweep`: forms and STLC tests over [parameters] values (issue 15, part 5)."""
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import eectl
+from eectl import sweep as S
+from eectl.cli import main
+from eectl.robot import load_robot
+
+ROBOTS = Path(__file__).resolve().parent.parent / "robots"
+
+
+@pytest.fixture(scope="module")
+def prr():
+    return S.sweep_model(load_robot(ROBOTS / "prr.toml"), ["I2", "I3"])
+
+
+def test_quarter_inertias_make_26_hold_where_unit_inertias_do_not(prr):
+    """The PRR with q_b = q1: (26) holds off a thin set at I2 = I3 = 1/4, on a thin set only at 1."""
+    quarter, unit = S.point(prr, (0.25, 0.25))[0], S.point(prr, (1.0, 1.0))[0]
+    assert quarter["passive"] == unit["passive"] == ["q1"]
+    assert quarter["condition26"] > 0.9 and quarter["condition26"] + quarter["singular"] > 0.95
+    assert unit["condition26"] < 0.1
+
+
+def test_at_the_files_values_the_sweep_agrees_with_analyze(prr):
+    analysis = eectl.analyze(ROBOTS / "prr.toml")
+    found = {tuple(p["passive"]): p for p in S.point(prr, (1.0, 1.0))}
+    for part in analysis.admissible:
+        mine = found[part.passive]
+        assert mine["form"] == part.form
+        # the same test on a 41-point grid instead of 101: fractions within a few percent
+        assert abs(mine["input_change"] - part.stlc_input_change.fraction_holds) < 0.05
+
+
+@pytest.mark.parametrize(
+    "text, parsed",
+    [("I2=0.05:2:40", ("I2", 0.05, 2.0, 40)), (" l = 1:1:1 ", ("l", 1.0, 1.0, 1))],
+)
+def test_param_parses(text, parsed):
+    assert S.parse(text) == parsed
+
+
+def test_the_cli_writes_sweep_json(tmp_path):
+    out = tmp_path / "out"
+    args = ["sweep", str(ROBOTS / "prr.toml"), "--param", "I2=0.25:1:2", "--param", "I3=0.25:0.25:1"]
+    result = CliRunner().invoke(main, [*args, "--scheduler", "inprocess", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "sweep.json").read_text())
+    assert [p["values"] for p in doc["points"]] == [[0.25, 0.25], [1.0, 0.25]]
+    assert doc["configuration_grid"]["coordinates"] == ["q2", "q3"]
+    assert "(q1)" in result.output
+
+
+@pytest.mark.parametrize(
+    "params, named",
+    [
+        (["--param", "X=1:2:3"], "'X' is not in [parameters]"),
+        (["--param", "I2=2:1:3"], "LO <= HI"),
+        (["--param", "I2=0.1-2"], "NAME=LO:HI:N"),
+        (["--param", "I2=1:2:2", "--param", "I2=1:2:2"], "swept twice"),
+        ([], "--param"),
+    ],
+)
+def test_bad_params_are_refused(tmp_path, params, named):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["sweep", str(ROBOTS / "prr.toml"), *params, "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert named in result.output and "Traceback" not in result.output and not out.exists()
