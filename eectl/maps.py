@@ -22,6 +22,8 @@ from eectl.schema import FIGURE_DATA
 GRID = 101
 #: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
 FRAMES_PER_SIDE = 4
+#: Frames of the animation of the whole motion (HTML report), at most; coordinates to this many decimals.
+ANIMATION_FRAMES, ANIMATION_DECIMALS = 200, 4
 
 
 def cached_figure_data(path, analysis: Analysis, steer: SteerResult | None, use_cache=True) -> dict:
@@ -45,8 +47,9 @@ def _nulls(values: np.ndarray) -> list:
 def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
     """What the figures need beyond the results, as plain JSON data.
 
-    ``units`` per coordinate; ``maps`` per partition (`grid_maps`, lists);
-    ``arm`` (frames of link points, the end-effector path and A'-E') when there is a plan.
+    ``units`` per coordinate; ``maps`` per partition (`grid_maps`, lists); ``sketch`` (the chain at
+    one configuration, `sketch`; None for an explicit model); ``arm`` (frames of link points, the
+    end-effector path and A'-E', and ``motion``: frames of the whole motion) when there is a plan.
     """
     import sympy
 
@@ -76,6 +79,13 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
                 "psi": {f"{j},{k}": _nulls(v) for (j, k), v in g.psi.items()},
             }
     data = {"units": units, "maps": maps, "arm": None, "unit_xy": "m" if robot.joints is not None else ""}
+    points = None
+    if dyn.points:
+        points = lambdify([sympy.Matrix([[sympy.sympify(x), sympy.sympify(y)] for x, y in dyn.points])], dyn.q)
+        q0 = steer.start_q if steer else [lo + 0.6 * (hi - lo) for lo, hi in robot.ranges]
+        data["sketch"] = sketch(robot, lambda q: np.asarray(points(*q)[0], dtype=float), q0)
+    else:
+        data["sketch"] = None
     if steer is None:
         return data
     columns = steer.trajectory()
@@ -89,16 +99,46 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
         corners_t = [cycle.t0 + i * delta for i in range(5)]
         frame_t = [cycle.t0 + i * delta / FRAMES_PER_SIDE for i in range(4 * FRAMES_PER_SIDE + 1)]
     index = lambda times: [int(np.argmin(np.abs(t - x))) for x in times]  # noqa: E731
-    frames = []
-    if dyn.points:
-        points = lambdify([sympy.Matrix([[sympy.sympify(x), sympy.sympify(y)] for x, y in dyn.points])], dyn.q)
-        for i in index(frame_t):
-            frames.append(np.asarray(points(*q[i])[0]).tolist())
+    frames = [np.asarray(points(*q[i])[0]).tolist() for i in index(frame_t)] if points else []
+    shown = np.unique(np.linspace(0, len(t) - 1, min(len(t), ANIMATION_FRAMES)).round().astype(int))
+    motion = {
+        "t": np.round(t[shown], ANIMATION_DECIMALS).tolist(),
+        "frames": [np.round(points(*q[i])[0], ANIMATION_DECIMALS).tolist() for i in shown] if points else [],
+        "path": np.round(path_xy[shown], ANIMATION_DECIMALS).tolist(),
+    }
     window = (corners_t[0], corners_t[-1]) if corners_t else (float(t[0]), float(t[-1]))
     keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     data["arm"] = {
         "frames": frames,
         "path": path_xy[keep].tolist(),
         "corners": path_xy[index(corners_t)].tolist() if corners_t else [],
+        "motion": motion,
     }
     return data
+
+
+def sketch(robot, points, q) -> dict:
+    """The chain at the configuration ``q`` (the robot sketch, the paper's Figs. 1-2).
+
+    ``points(q)``: base, link origins and tip, (n + 2, 2) (`eectl.dynamics` ``points``).  Per joint,
+    ``direction`` is the unit vector along which q_i moves its link (prismatic: the slide, exact as
+    the points are affine in q_i) or the direction of its link at q_i = 0 (revolute: the reference of
+    the angle), or None when that link has no length.
+    """
+    q = np.asarray(q, dtype=float)
+    at = points(q)
+    directions = []
+    for i, joint in enumerate(robot.joints):
+        if joint.type == "prismatic":
+            step = points(q + np.eye(len(q))[i])[i + 1] - at[i + 1]
+        else:
+            zero = points(np.where(np.arange(len(q)) == i, 0.0, q))
+            ahead = [p - zero[i + 1] for p in zero[i + 2 :] if np.hypot(*(p - zero[i + 1])) > 1e-9]
+            step = ahead[0] if ahead else None
+        directions.append(None if step is None else (step / np.hypot(*step)).tolist())
+    return {
+        "q": q.tolist(),
+        "points": at.tolist(),
+        "joints": [{"name": j.name, "type": j.type} for j in robot.joints],
+        "directions": directions,
+    }

@@ -408,7 +408,24 @@ FIGURE_DATA = {
             "psi": Map(Str(r"[0-9]+,[0-9]+"), Json()),
         },
     ),
-    "arm": AnyOf(Const(None), {"frames": Json(), "path": List(NUMBERS), "corners": List(NUMBERS)}),
+    "sketch": AnyOf(
+        Const(None),
+        {
+            "q": NUMBERS,
+            "points": List(NUMBERS),
+            "joints": List({"name": NAME, "type": Const("prismatic", "revolute")}),
+            "directions": List(AnyOf(Const(None), NUMBERS)),
+        },
+    ),
+    "arm": AnyOf(
+        Const(None),
+        {
+            "frames": Json(),
+            "path": List(NUMBERS),
+            "corners": List(NUMBERS),
+            "motion": {"t": NUMBERS, "frames": Json(), "path": List(NUMBERS)},
+        },
+    ),
 }
 
 #: The Reproduction section's data (eectl.reproduction): strings shown in the report, booleans, numbers.
