@@ -127,12 +127,11 @@ def _steady(values: np.ndarray) -> np.ndarray:
     return values
 
 
-def _minimum_span(ax, values, span=1.0, axis="y"):
-    """Give a constant curve an axis of ``span`` around it instead of a range of rounding noise."""
+def _minimum_span(ax, values, span=1.0):
+    """Give a constant curve a y axis of ``span`` around it instead of a range of rounding noise."""
     values = np.asarray(values, dtype=float)
     if values.size and np.ptp(values) == 0:
-        centre = float(values[0])
-        (ax.set_ylim if axis == "y" else ax.set_xlim)(centre - span / 2, centre + span / 2)
+        ax.set_ylim(values[0] - span / 2, values[0] + span / 2)
 
 
 # ---------------------------------------------------------------------------- robot sketch (Figs. 1-2)
@@ -694,7 +693,7 @@ def det_psi_map(maps: dict, units: dict, title: str) -> Figure:
         ax.grid(False)
     elif len(coords) == 1:
         negative = np.nan_to_num(det, nan=0.0) < 0
-        colours = (_sign_colours()(0.999), _sign_colours()(0.0), STATE_COLOURS[2])  # > 0, < 0, singular
+        colours = (_sign_colours()(0.8), _sign_colours()(0.2), STATE_COLOURS[2])  # > 0, < 0, singular
         _state_bands(ax, axes[0], np.where(np.isfinite(det), np.where(negative, 1, 0), 2), colours)
         ax.plot(axes[0], det, "-", color="C0", lw=1.4)
         ax.axhline(0, color="k", lw=0.6)
@@ -773,12 +772,21 @@ def animation(motion: dict, joints, unit: str = "m", width: float = 480.0) -> st
         f'values="0;{fmt(bar)}"/></rect>',
         f'<text x="55" y="{fmt(height + 19)}" text-anchor="end" font-size="11">t = {number(t[0])} s</text>',
         f'<text x="{fmt(width - 55)}" y="{fmt(height + 19)}" font-size="11">{number(t[-1])} s</text>',
-        f'<text x="6" y="14" font-size="11" fill="#555">x, y in {unit or "units of the robot file"}; '
-        f"{len(t)} frames</text>",
+        f'<text x="6" y="14" font-size="11" fill="#555">{len(t)} frames</text>',
+        *_scale_bar(scale, width, height, unit),
         "</svg>",
     ]
     return "\n".join(parts)
 
 
-def title_id(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9]+", "-", text).strip("-").lower()[:40]
+def _scale_bar(scale, width, height, unit):
+    """A bar of a round length (1, 2 or 5 times a power of 10) near a fifth of the width, labelled."""
+    target = width / 5 / scale
+    power = 10.0 ** np.floor(np.log10(target))
+    length = max(x * power for x in (1, 2, 5) if x * power <= target)
+    x1, y = width - 10, height - 12
+    return [
+        f'<path d="M{x1 - length * scale:.1f},{y} h{length * scale:.1f}" stroke="#000" stroke-width="2"/>',
+        f'<text x="{x1 - length * scale / 2:.1f}" y="{y - 5}" text-anchor="middle" font-size="11">'
+        f"{length:g} {unit or '(units of the robot file)'}</text>",
+    ]

@@ -345,7 +345,7 @@ def _fig4_caption(analysis: Analysis, steer: SteerResult, repro) -> str:
         singular = analysis.partition(",".join(steer.passive)).rank_condition.equation
         text += (
             f" No value for U2 from {number(missing.min())} to {number(missing.max())} (shaded): there the cycle "
-            f"passes within 10⁻³ (normalized |det (5)|) of the singular set {singular} of the input "
+            f"passes within 10⁻³ (normalized |det (5)|) of the singular set {readable(singular)} of the input "
             "transformation, where u of (8) needs unbounded forces."
         )
     printed = [r for r in (repro or {}).get("sect61", []) if r["id"] == "ppr.fig4.max_velocity_change"]
@@ -369,7 +369,7 @@ def figure_files(robot: str, plots: dict) -> dict:
     for name, plot in plots.items():
         if isinstance(plot, Plot):
             files[f"{name}.svg"], files[f"{name}.pdf"] = plot.svg.encode(), plot.pdf
-            lines += [f"## {name}.svg, {name}.pdf", "", plot.caption, ""]
+            lines += [f"## `{name}.svg`, `{name}.pdf`", "", plot.caption, ""]
     files["figures.md"] = "\n".join(lines).encode()
     return files
 

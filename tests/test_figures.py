@@ -211,7 +211,7 @@ def test_fig4_shades_where_the_prr_cycle_meets_the_singular_set(robots):
     assert "no value: the cycle meets the singular set" in _texts(svg)
     plots = report_figures(robots["prr"]["analysis"], steer, robots["prr"]["data"])
     assert "No value for U2 from -1 to -0.72" in plots["fig4"].caption
-    assert "4*sin(q3) + sin(2*q2 + q3) = 0" in plots["fig4"].caption
+    assert "4·sin(q3) + sin(2·q2 + q3) = 0" in plots["fig4"].caption
     assert "required change 0" in _texts(svg)  # 5.6e-15 is rounding noise
 
 
@@ -248,7 +248,7 @@ def test_report_figures_and_their_files(robots):
     assert sorted(files) == sorted([f"{n}.svg" for n in names] + [f"{n}.pdf" for n in names] + ["figures.md"])
     captions = files["figures.md"].decode()
     for name in names:
-        assert f"## {name}.svg, {name}.pdf\n\n{plots[name].caption}\n" in captions
+        assert f"## `{name}.svg`, `{name}.pdf`\n\n{plots[name].caption}\n" in captions
         assert files[f"{name}.pdf"].startswith(b"%PDF") and b"/CreationDate" not in files[f"{name}.pdf"]
     again = figure_files("PPR", report_figures(robot["analysis"], robot["steer"], robot["data"]))
     assert again == files

@@ -37,14 +37,20 @@ def test_the_cli_writes_every_file(built):
     out, _ = built
     for name in ("ppr", "prr"):
         files = sorted(p.name for p in (out / name).iterdir())
-        assert files == ["analysis.json", "report.html", "report.pdf", "steer.json", "trajectory.csv"]
+        figures = sorted({p.stem for p in (out / name).glob("*.svg")})
+        assert {"sketch", "fig3", "fig4", "fig5", "fig6", "fig7"} <= set(figures)
+        per_figure = [f"{x}.{kind}" for x in figures for kind in ("pdf", "svg")]
+        documents = ["analysis.json", "figures.md", "report.html", "report.pdf", "steer.json", "trajectory.csv"]
+        assert files == sorted(documents + per_figure)
         assert not list((out / name).glob(".*.tmp"))
 
 
 def test_same_inputs_give_byte_identical_html_and_pdf(built):
+    """Every file, the figures' own SVG and PDF files and figures.md too."""
     out, again = built
-    assert again.files["report.html"] == (out / "ppr" / "report.html").read_bytes()
-    assert again.files["report.pdf"] == (out / "ppr" / "report.pdf").read_bytes()
+    assert sorted(again.files) == sorted(p.name for p in (out / "ppr").iterdir())
+    for name, data in again.files.items():
+        assert data == (out / "ppr" / name).read_bytes(), name
 
 
 def test_the_pdf_carries_no_date(built):
@@ -65,7 +71,8 @@ def test_html_is_self_contained(built):
         html = (out / name / "report.html").read_text()
         assert "http://" not in html and "https://" not in html
         assert not re.search(r"""(src|href)\s*=\s*["'](?!#|data:)""", html), "only fragment and data: references"
-        assert html.count("<svg") >= 7  # Figs. 3-7 and the maps, inline
+        assert html.count("<svg") >= 8  # the sketch, Figs. 3-7, the maps and the animation, inline
+        assert html.count('<figure class="animation"') == 1 and "<animate " in html
         assert "sha256" in html and "eectl 0.1.0" in html
 
 
