@@ -310,7 +310,7 @@ def rectangular_path(steer: SteerResult, units: dict) -> Figure:
         else:
             corners = rectangle_corners(origin, sides)
             path, style, name = np.vstack([corners, corners[:1]]), "-", f"cycle {number_ + 1}"
-            arrows = [(a + 0.45 * (b - a), a + 0.55 * (b - a)) for a, b in zip(path, path[1:]) if np.any(a != b)]
+            arrows = [(a + 0.4 * (b - a), a + 0.5 * (b - a)) for a, b in zip(path, path[1:]) if np.any(a != b)]
         if len(still) == 1:
             (moving,) = [x for x in active if x not in still]
             name += f" (U{active.index(still[0]) + 1} = 0: the cycle moves only {moving})"

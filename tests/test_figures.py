@@ -85,6 +85,18 @@ def _figures_of(robot):
             ["x (units of the robot file)", "explicit model"],
         ),
     }
+    if "phase1" in robot:
+        s1 = robot["phase1"]
+        c1 = s1.trajectory()
+        q1, u1 = np.column_stack([c1[x] for x in names]), np.column_stack([c1["u1"], c1["u2"]])
+        drawn["phase1"] = (
+            lambda: figures.phase1(c1["t"], q1, u1, names, units, s1.active, s1.phase1_time),
+            ["Phase 1", "time t [s]", "u1 (q1)", "q_a"],
+        )
+        drawn["whole"] = (
+            lambda: figures.whole_motion(c1["t"], q1, names, units, s1.phase1_time),
+            ["whole motion", "q2 [m]"],
+        )
     for part in robot["analysis"].admissible:
         (key,), stlc = part.passive, part.stlc
         maps = data["maps"][key]
@@ -106,7 +118,7 @@ def _figures_of(robot):
 def _cases():
     names = ["sketch", "fig3", "fig3-U1=0", "fig4", "fig5", "fig6", "fig7", "fig7-explicit"]
     names += [f"{kind}-{x}" for kind in ("map26", "detpsi") for x in ("q1", "q2", "q3")]
-    return [(robot, x) for robot in ("ppr", "prr") for x in names]
+    return [(robot, x) for robot in ("ppr", "prr") for x in names] + [("ppr", "phase1"), ("ppr", "whole")]
 
 
 def _drawn_texts(fig):
@@ -187,18 +199,20 @@ def test_figures_are_sized_for_the_page_with_fonts_of_8_pt(robots):
         assert min(sizes) >= 8, (name, min(sizes))
 
 
-def test_fig5_draws_a_constant_coordinate_constant(ppr):
-    """q1 of the Sect. 6.1 task moves by rounding noise (1e-16): drawn as 0 on an axis of unit span."""
-    steer = ppr["steer"]
-    columns = steer.trajectory()
-    names = steer.coordinates
-    q = np.column_stack([columns[x] for x in names])
-    fig = figures.joint_variables(columns["t"], q, names, ppr["data"]["units"], (8, 16))
-    ax = fig.axes[names.index("q1")]
-    assert np.all(ax.lines[0].get_ydata() == ax.lines[0].get_ydata()[0])
-    assert np.ptp(ax.get_ylim()) == pytest.approx(1.0)
-    fig.canvas.draw()
-    assert ax.yaxis.get_offset_text().get_text() == ""
+def test_fig5_draws_a_constant_coordinate_constant():
+    """A coordinate that moves by rounding noise (4e-16) is drawn as 0 on an axis of unit span, not
+    on an axis labelled x1e-16; a moving one keeps its curve."""
+    t = np.linspace(0, 8, 801)
+    q = np.column_stack([4e-16 * np.sin(t), 0.5 * np.cos(t), 3 + 1e-17 * t])
+    fig = figures.joint_variables(t, q, ["q1", "q2", "q3"], {"q1": "m", "q2": "m", "q3": "rad"}, (0, 8))
+    with matplotlib.rc_context(figures.STYLE):
+        fig.canvas.draw()
+    for ax, value in zip(fig.axes[::2], (0.0, 3.0)):
+        assert np.all(ax.lines[0].get_ydata() == value)
+        assert ax.get_ylim() == pytest.approx((value - 0.5, value + 0.5))
+        assert ax.yaxis.get_offset_text().get_text() == ""
+        assert not any("e-" in x.get_text() or "−1" in x.get_text() for x in ax.get_yticklabels())
+    assert np.ptp(fig.axes[1].lines[0].get_ydata()) == pytest.approx(1.0, abs=1e-3)
 
 
 def test_fig4_shades_where_the_prr_cycle_meets_the_singular_set(robots):
@@ -266,14 +280,6 @@ def test_the_animation_plays_the_whole_motion_without_a_url(ppr):
 
 def test_phase1_task_has_a_phase1(ppr):
     assert ppr["phase1"].phase1_time > 0
-    s1, units = ppr["phase1"], ppr["data"]["units"]
-    c1 = s1.trajectory()
-    names = s1.coordinates
-    q1, u1 = np.column_stack([c1[x] for x in names]), np.column_stack([c1["u1"], c1["u2"]])
-    svg = figures.svg(figures.phase1(c1["t"], q1, u1, names, units, s1.active, s1.phase1_time), "phase1")
-    assert all(x in _texts(svg) for x in ("Phase 1", "time t [s]", "u1 (q1)", "q_a"))
-    svg = figures.svg(figures.whole_motion(c1["t"], q1, names, units, s1.phase1_time), "whole")
-    assert "whole motion" in _texts(svg) and "q2 [m]" in _texts(svg)
 
 
 def test_maps_of_a_two_dimensional_grid(robots):
