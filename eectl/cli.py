@@ -210,7 +210,7 @@ def report(robot, every, out, no_cache, time_limit):
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))
     progress = _Progress()
-    worst = 0
+    worst, warned = 0, False
     for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
         if isinstance(result, EectlError):
             if not every:
@@ -220,6 +220,11 @@ def report(robot, every, out, no_cache, time_limit):
             continue
         folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
         _write(folder, result.files)
+        if result.pdf_skipped:  # the HTML is written (exit 0); a PDF of an earlier run would not match it
+            (folder / "report.pdf").unlink(missing_ok=True)
+            if not warned:
+                click.echo(f"eectl: warning: {result.pdf_skipped}", err=True)
+            warned = True
         click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
     if worst:
         sys.exit(worst)

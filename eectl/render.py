@@ -47,6 +47,7 @@ class Report:
     robot: str
     files: dict
     plan_error: str | None
+    pdf_skipped: str | None = None  # why report.pdf is not among the files (the PDF engine cannot load)
 
 
 def build_report(path, *, use_cache=True, progress=lambda message: None) -> Report:
@@ -74,13 +75,15 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
         progress("reproduction of the paper's printed values")
     repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
     html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name)
-    progress("rendering the PDF")
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
         files["trajectory.csv"] = steer.trajectory_csv.encode()
-    files["report.pdf"] = render_pdf(html)
-    return Report(analysis.robot, files, plan_error)
+    skipped = pdf_engine_problem()
+    if skipped is None:
+        progress("rendering the PDF")
+        files["report.pdf"] = render_pdf(html)
+    return Report(analysis.robot, files, plan_error, skipped)
 
 
 def build_reports(paths, *, use_cache=True, progress=lambda message: None, workers=None, time_limit=None):
@@ -272,6 +275,14 @@ def _inline(svg: str) -> str:
     return svg.replace("xlink:href=", "href=")
 
 
+def breakable(text) -> str:
+    """`readable`, with a line-break opportunity after each product, quotient, comma and ``[``, so that a
+    long expression wraps at a space or an operator, never inside a name or a number."""
+    from markupsafe import Markup, escape
+
+    return Markup(re.sub(r"([·/,\[])", r"\1<wbr>", str(escape(readable(text)))))
+
+
 def _environment():
     import jinja2
     from markupsafe import Markup
@@ -283,6 +294,7 @@ def _environment():
         keep_trailing_newline=True,
     )
     env.filters["readable"] = readable
+    env.filters["wrap"] = breakable
     env.filters["num"] = _number
     env.filters["mark"] = lambda ok: "✓" if ok else "✗"
     env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
@@ -315,10 +327,75 @@ def render_html(
         plan_error=plan_error,
         figures=figures(analysis, steer, data),
         repro=repro,
+        repro_view=reproduction_view(repro),
         css=css,
         footer=footer,
         units=data["units"],
     )
+
+
+def reproduction_view(repro) -> dict | None:
+    """The Reproduction section's tables, from the rows of `eectl.reproduction.reproduction`.
+
+    ``summary``: a run of reproduced values of one section is one row, every other printed value a row of
+    its own with printed and computed shortened and the cause in one line (the ``cause`` of the
+    reference file); ``causes`` by id; ``partitions``: the rows of Appendix A.2 by q_b and source.
+    """
+    if not repro or not repro.get("entries"):
+        return None
+    from itertools import groupby
+
+    from eectl.reproduction import load_reference
+
+    reference = load_reference()
+    causes = {e["id"]: e.get("cause", "") for e in reference["entry"] + reference["sect61"]}
+    summary = []
+    for r in repro["entries"] + repro["sect61"]:
+        last = summary[-1] if summary else None
+        if r["reproduced"] and last and last["reproduced"] and last["section"] == r["section"]:
+            last["ids"].append(r["id"])
+            continue
+        numeric = "tolerance" in r  # a number of Sect. 6.1, the others are expressions or claims
+        summary.append(
+            {
+                **{k: r[k] for k in ("section", "equation", "quantity", "reproduced")},
+                "ids": [r["id"]],
+                "printed": _number(r["printed"]) if numeric else _short(r["printed"]),
+                "computed": _number(r["computed"], 4) if numeric else _short(r["computed"]),
+                "cause": causes[r["id"]],
+            }
+        )
+    partitions = [
+        {"qb": qb, "source": source, "rows": list(rows)}
+        for (qb, source), rows in groupby(repro["partitions"], key=lambda r: (r["qb"], r["source"]))
+    ]
+    return {"summary": summary, "causes": causes, "partitions": partitions}
+
+
+def _short(text, width=36) -> str:
+    """`readable`, cut to about ``width`` characters at a space or an operator (the whole is in the appendix)."""
+    text = readable(text)
+    if len(text) <= width:
+        return text
+    cut = max(text.rfind(c, 0, width) for c in " ·,(")
+    return text[: cut if cut > width // 2 else width].rstrip(" ·,(") + " …"
+
+
+#: What WeasyPrint needs from the system, for the one line of `eectl report` when it is missing.
+PDF_PACKAGES = "pango (Debian/Ubuntu: apt-get install libpango-1.0-0 libpangoft2-1.0-0)"
+
+
+def pdf_engine_problem() -> str | None:
+    """None if WeasyPrint loads; else why not, in one line naming the system packages to install.
+
+    WeasyPrint raises OSError on import when its system libraries (pango, pangoft2) are missing.
+    """
+    try:
+        import weasyprint  # noqa: F401
+    except (OSError, ImportError) as error:
+        reason = " ".join(str(error).split(":")[0].split())  # cffi: "cannot load library 'libpango-1.0-0'"
+        return f"report.pdf skipped: WeasyPrint cannot load ({reason}); install {PDF_PACKAGES}"
+    return None
 
 
 def render_pdf(html: str) -> bytes:

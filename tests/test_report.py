@@ -1,31 +1,47 @@
 """eectl.render and `eectl report`: the page renders strictly, is self-contained, lists every printed value
 of the reference file, is deterministic, and looks like a page in a browser and in the PDF."""
 
+import html as html_text
+import importlib.abc
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import jinja2
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from markupsafe import escape
 
 from eectl.cli import main
-from eectl.render import _environment, build_report
+from eectl.render import _environment, build_report, pdf_engine_problem
 from eectl.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
 CHROMIUM = "/usr/bin/chromium"
 
+#: The tests that read report.pdf need WeasyPrint's system libraries (pango); without them they skip.
+needs_pdf = pytest.mark.skipif(pdf_engine_problem() is not None, reason=str(pdf_engine_problem()))
+needs_pdftotext = pytest.mark.skipif(
+    shutil.which("pdftotext") is None, reason="pdftotext is not installed (apt-get install poppler-utils)"
+)
+
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
+def cache(tmp_path_factory):
+    """One cache for the module's reports of the PPR and the PRR."""
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, cache):
     """`eectl report` on the PPR and the PRR (one shared cache), written by the CLI."""
     out = tmp_path_factory.mktemp("reports")
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        mp.setenv("EECTL_CACHE_DIR", str(cache))
         for name in ("ppr", "prr"):
             result = CliRunner().invoke(main, ["report", str(ROBOTS / f"{name}.toml"), "--out", str(out / name)])
             assert result.exit_code == 0, result.output
@@ -33,6 +49,7 @@ def built(tmp_path_factory):
     return out, again
 
 
+@needs_pdf
 def test_the_cli_writes_every_file(built):
     out, _ = built
     for name in ("ppr", "prr"):
@@ -41,12 +58,14 @@ def test_the_cli_writes_every_file(built):
         assert not list((out / name).glob(".*.tmp"))
 
 
+@needs_pdf
 def test_same_inputs_give_byte_identical_html_and_pdf(built):
     out, again = built
     assert again.files["report.html"] == (out / "ppr" / "report.html").read_bytes()
     assert again.files["report.pdf"] == (out / "ppr" / "report.pdf").read_bytes()
 
 
+@needs_pdf
 def test_the_pdf_carries_no_date(built):
     out, _ = built
     pdf = (out / "ppr" / "report.pdf").read_bytes()
@@ -69,16 +88,29 @@ def test_html_is_self_contained(built):
         assert "sha256" in html and "eectl 0.1.0" in html
 
 
+def _overview(page: str) -> str:
+    """The summary table of Sect. 4, as HTML."""
+    return re.search(r'<table class="repro overview">.*?</table>', page, re.S).group(0)
+
+
 def test_reproduction_lists_every_reference_entry(built):
+    """The summary names every printed value (a run of reproduced ones shares a row); Appendix A holds each in full."""
     out, _ = built
     reference = load_reference()
     pages = {name: (out / name / "report.html").read_text() for name in ("ppr", "prr")}
-    for entry in reference["entry"]:
-        assert f"<code>{entry['id']}</code>" in pages[entry["robot"]], entry["id"]
-    for entry in reference["sect61"]:
-        assert f"<code>{entry['id']}</code>" in pages["ppr"], entry["id"]
+    for entry in reference["entry"] + [dict(e, robot="ppr") for e in reference["sect61"]]:
+        page = pages[entry["robot"]]
+        assert f"<code>{entry['id']}</code>" in _overview(page), entry["id"]
+        assert f'id="a-{entry["id"]}"' in page, entry["id"]
+        if not entry["reproduced"]:  # its own row, with its cause in one line
+            assert f"cause: {escape(entry['cause'])}</td>" in _overview(page), entry["id"]
     for entry in reference["partition"]:
-        assert f"<td>{entry['qb']}</td><td>det5</td>" in pages[entry["robot"]]
+        assert f'<th colspan="4">q_b = {entry["qb"]} · ' in pages[entry["robot"]]
+    for robot in ("ppr", "prr"):  # one screen: a row per difference, one per run of reproduced values
+        differ = [e for e in reference["entry"] if e["robot"] == robot and not e["reproduced"]]
+        differ += [e for e in reference["sect61"] if robot == "ppr" and not e["reproduced"]]
+        assert _overview(pages[robot]).count('<tbody class="differs">') == len(differ) > 0
+        assert _overview(pages[robot]).count("<tbody") <= 20
 
 
 def test_reproduction_marks_agree_with_the_reference_file(built, tmp_path, monkeypatch):
@@ -106,7 +138,8 @@ def test_a_robot_without_a_plan_still_gets_a_report(tmp_path):
     assert result.exit_code == 0, result.output
     html = (tmp_path / "out" / "report.html").read_text()
     assert "no plan: " in html and "singular" in html
-    assert (tmp_path / "out" / "report.pdf").exists() and not (tmp_path / "out" / "steer.json").exists()
+    assert (tmp_path / "out" / "report.pdf").exists() == (pdf_engine_problem() is None)
+    assert not (tmp_path / "out" / "steer.json").exists()
     assert "does not treat this robot" in html
 
 
@@ -148,6 +181,7 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
     assert len(np.unique(colours, axis=0)) > 50
 
 
+@needs_pdf
 @pytest.mark.skipif(
     shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)"
 )
@@ -180,7 +214,7 @@ def test_all_reports_the_good_robots_and_names_the_bad_one(tmp_path):
     assert result.exit_code == 2, result.output
     errors = [x for x in result.stderr.splitlines() if x.startswith("eectl: error: ")]
     assert len(errors) == 1 and "broken.toml" in errors[0] and "joints[1].link.mass" in errors[0]
-    assert (tmp_path / "out" / "good" / "report.pdf").exists()
+    assert (tmp_path / "out" / "good" / "report.html").exists()
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["good"]
 
 
@@ -209,3 +243,92 @@ def test_a_paper_file_name_with_another_robot_gets_no_reproduction(tmp_path):
     assert paper_robot(tmp_path / "ppr.toml") == "ppr" and paper_robot(tmp_path / "my_arm.toml") is None
     result = reproduction("ppr", tmp_path, use_cache=False)
     assert result["missing"] == [] and "ppr.toml is not the paper's PPR" in result["mismatch"]
+
+
+# --- the page in print: no number broken, no header split or overlapped (issue 14, parts 5 and 8) -----
+
+_WORD = re.compile(r'<word xMin="([\d.]+)" yMin="([\d.]+)" xMax="([\d.]+)" yMax="([\d.]+)">(.*?)</word>')
+_NUMBER = re.compile(r"-?\d+(\.\d+)?(e[-+]\d+)?")
+
+
+def _pdf_words(pdf: Path) -> list[list[tuple]]:
+    """The words of each page, as (x0, y0, x1, y1, text), by ``pdftotext -bbox-layout``."""
+    xml = subprocess.run(["pdftotext", "-bbox-layout", str(pdf), "-"], check=True, capture_output=True, text=True)
+    return [
+        [(float(a), float(b), float(c), float(d), html_text.unescape(w)) for a, b, c, d, w in _WORD.findall(page)]
+        for page in xml.stdout.split("<page ")[1:]
+    ]
+
+
+@needs_pdf
+@needs_pdftotext
+def test_no_table_cell_of_the_reproduction_breaks_a_number(built):
+    """Each number of the summary and of the Sect. 6.1 table is one word on one line of the PDF
+    (a number wrapped mid-digit, "-0.65891 83348", would be two words)."""
+    out, _ = built
+    page = (out / "ppr" / "report.html").read_text()
+    tables = re.findall(r'<table class="repro (?:overview|sect61)">.*?</table>', page, re.S)
+    cells = [c for table in tables for c in re.findall(r'<td class="(?:num|value)">([^<]*)</td>', table)]
+    numbers = [c for c in cells if _NUMBER.fullmatch(c)]
+    assert len(numbers) >= 20 and "-0.6589183348" in numbers
+    words = [w[4] for words in _pdf_words(out / "ppr" / "report.pdf") for w in words]
+    for number in set(numbers):
+        assert words.count(number) >= numbers.count(number), number
+
+
+HEADERS = {
+    "overview": "sect., eq. printed value printed eectl now reproduced",
+    "sect61": "value printed ± ppr.toml ✓ variant ✓ cause",
+    "partitions": "field reference derivation eectl now agree",
+}
+
+
+@needs_pdf
+@needs_pdftotext
+@pytest.mark.parametrize("table", sorted(HEADERS))
+def test_no_header_of_the_reproduction_tables_is_split_or_overlapped(built, table):
+    """The header row of each table is found on one baseline, word after word, with no two words overlapping
+    (the old "repr." and "variant" were drawn over each other)."""
+    out, _ = built
+    expected = HEADERS[table].split()
+    rows = []
+    for words in _pdf_words(out / "ppr" / "report.pdf"):
+        for first in (w for w in words if w[4] == expected[0]):
+            row = sorted(w for w in words if abs(w[1] - first[1]) < 1 and w[0] >= first[0])[: len(expected)]
+            if [w[4] for w in row] == expected:
+                rows.append(row)
+    assert rows, f"the header of the {table} table is not on one line: {HEADERS[table]}"
+    for row in rows:
+        assert all(a[2] <= b[0] for a, b in zip(row, row[1:])), row
+
+
+# --- without the PDF engine's system libraries (issue 14, part 6) --------------------------------
+
+
+class _NoPango(importlib.abc.MetaPathFinder):
+    """``import weasyprint`` fails as it does when libpango-1.0 is missing (cffi's OSError)."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] == "weasyprint":
+            raise OSError("cannot load library 'libpango-1.0-0': libpango-1.0-0: cannot open shared object file")
+        return None
+
+
+def test_without_pango_the_html_is_written_and_the_pdf_skipped_in_one_line(built, cache, tmp_path, monkeypatch):
+    out, _ = built
+    monkeypatch.setenv("EECTL_CACHE_DIR", str(cache))
+    for name in [m for m in sys.modules if m.split(".")[0] == "weasyprint"]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setattr(sys, "meta_path", [_NoPango(), *sys.meta_path])
+    folder = tmp_path / "ppr"
+    folder.mkdir()
+    (folder / "report.pdf").write_bytes(b"%PDF of an earlier run")  # would not match the new HTML
+    result = CliRunner().invoke(main, ["report", str(ROBOTS / "ppr.toml"), "--out", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in folder.iterdir()) == ["analysis.json", "report.html", "steer.json", "trajectory.csv"]
+    assert (folder / "report.html").read_bytes() == (out / "ppr" / "report.html").read_bytes()
+    assert result.stdout.strip() == str(folder / "report.html")
+    [warning] = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert warning.startswith("eectl: warning: report.pdf skipped: WeasyPrint cannot load")
+    assert "libpango-1.0-0 libpangoft2-1.0-0" in warning and "install pango" in warning
+    assert all(line.startswith("eectl: ") for line in result.stderr.splitlines()), result.stderr
