@@ -358,10 +358,12 @@ def reproduction_view(repro) -> dict | None:
         numeric = "tolerance" in r  # a number of Sect. 6.1, the others are expressions or claims
         summary.append(
             {
-                **{k: r[k] for k in ("section", "equation", "quantity", "reproduced")},
+                **{k: r[k] for k in ("section", "equation", "reproduced")},
+                "quantity": _short(r["quantity"], 64),
                 "ids": [r["id"]],
-                "printed": _number(r["printed"]) if numeric else _short(r["printed"]),
-                "computed": _number(r["computed"], 4) if numeric else _short(r["computed"]),
+                "numeric": numeric,
+                "printed": _number(r["printed"]) if numeric else _short(readable(r["printed"])),
+                "computed": _number(r["computed"], 4) if numeric else _short(readable(r["computed"])),
                 "cause": causes[r["id"]],
             }
         )
@@ -372,9 +374,8 @@ def reproduction_view(repro) -> dict | None:
     return {"summary": summary, "causes": causes, "partitions": partitions}
 
 
-def _short(text, width=36) -> str:
-    """`readable`, cut to about ``width`` characters at a space or an operator (the whole is in the appendix)."""
-    text = readable(text)
+def _short(text, width=30) -> str:
+    """``text`` cut to about ``width`` characters at a space or an operator (the whole is in the appendix)."""
     if len(text) <= width:
         return text
     cut = max(text.rfind(c, 0, width) for c in " ·,(")
