@@ -54,7 +54,9 @@ def build_report(path, *, use_cache=True, progress=lambda message: None) -> Repo
     """Analyse and steer ``path`` (cached), then render report.html and report.pdf.
 
     A robot whose steering fails (an error of exit status 1, or a file without
-    a goal) still gets a report, with the reason in its plan section.
+    a goal) still gets a report, with the reason in its plan section.  Without
+    WeasyPrint's system libraries the files are all but report.pdf, and
+    ``pdf_skipped`` says why in one line (`pdf_engine_problem`).
     """
     from eectl.files import dumps_json
 
