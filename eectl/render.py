@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eectl import __version__
+from eectl import __version__, typeset
 from eectl.errors import BadInputError, EectlError, OptionError
 from eectl.files import read_robot_bytes
 from eectl.maps import GRID, cached_figure_data
@@ -246,17 +246,55 @@ _SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
 
 
 def readable(text) -> str:
-    """A sympy string made easier to read: powers as superscripts, products as a middle dot."""
+    """A sympy string made easier to read: powers as superscripts, products as a middle dot.
+
+    Only a ``*`` between two operands is a product (sympy writes ``3*sin(q3)``): the star of
+    prose such as ``U2* = 0.3`` or ``(U2*)`` stays.
+    """
     text = str(text)
     text = re.sub(r"\*\*(-?\d+)", lambda m: m.group(1).translate(_SUPERSCRIPT), text)
-    return text.replace("*", "·")
+    return re.sub(r"(?<=[\w)])\*(?=[\w(])", "·", text)
 
 
-def _number(x, digits=6) -> str:
-    """A number with ``digits`` significant digits; -0 is shown as 0, None as a dash."""
-    if x is None:
-        return "–"
-    return f"{(x + 0.0) if x != 0 else 0.0:.{digits}g}"
+#: eectl's plain-text notation in the analysis' sentences, and how the report prints it.
+_PROSE = (
+    (r"\bCaplygin\b", "Čaplygin"),
+    (r"\bcaplygin\b", "Čaplygin"),
+    (r"\bpsi~", "ψ̃"),
+    (r"\bf~", "f̃"),
+    (r"\bG~", "G̃"),
+    (r"\bg~", "g̃"),
+    (r"\bJ\^T\b", "Jᵀ"),
+    (r"\bc''", "c″"),
+    (r"\bdb_(\w+)/dq_(\w+)", r"∂b_\1/∂q_\2"),
+    (r"\bdq_([ab])\b", r"q̇_\1"),
+    (r"\bpsi_(\d)(\d)\b", lambda m: "ψ" + typeset.subscript(m.group(1) + m.group(2))),
+    (r"\bPsi\b", "Ψ"),
+    (r"\bpsi\b", "ψ"),
+    (r"\bU(\d)\*", lambda m: "U" + typeset.subscript(m.group(1)) + "*"),
+    (r"\^(\d+)", lambda m: m.group(1).translate(_SUPERSCRIPT)),
+    (r"<=", "≤"),
+    (r">=", "≥"),
+    (r"->", "→"),
+)
+
+
+def prose(text) -> str:
+    """A sentence of the analysis with the paper's notation: Čaplygin, f̃, G̃, Jᵀ, ψ₁₂, U₂*, ≤."""
+    text = str(text)
+    for pattern, replacement in _PROSE:
+        text = re.sub(pattern, replacement, text)
+    return text
+
+
+#: The forms of Sect. 3 by their key in analysis.json.
+FORM_NAMES = {"caplygin": "Čaplygin (16)–(17)", "triangular": "triangular (11)–(12)", "general": "general (8)–(9)"}
+
+
+def _quantities(values, units, digits=6, per="") -> str:
+    """``(0 m, 0.5 m, 0 rad)``: numbers read together (`typeset.numbers`), each with its unit (+ ``per``)."""
+    shown = typeset.numbers(values, digits)
+    return "(" + ", ".join(f"{x} {u}{per}" if u else x for x, u in zip(shown, units)) + ")"
 
 
 def _inline(svg: str) -> str:
@@ -272,6 +310,107 @@ def _inline(svg: str) -> str:
     return svg.replace("xlink:href=", "href=")
 
 
+# ---------------------------------------------------------------------------- the links
+
+
+#: The link fields of a robot file (robot-format.md): key, what it is, unit, default when absent.
+LINK_FIELDS = (
+    ("length", "length", "m", 0),
+    ("mass", "mass", "kg", None),
+    ("com", "COM distance", "m", 0),
+    ("inertia", "central inertia", "kg·m²", 0),
+)
+
+
+def _robot_table(robot_bytes: bytes, robot_name: str) -> dict:
+    """The robot file as the table it was loaded from (it has loaded: it is valid)."""
+    if robot_name.lower().endswith(".urdf"):
+        from eectl.urdf import urdf_table
+
+        return urdf_table(robot_bytes, robot_name)
+    import tomllib
+
+    return tomllib.loads(robot_bytes.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
+
+
+def _written(raw, values: dict) -> dict:
+    """A value of the robot file as written, and its value where it is an expression.
+
+    ``text``: a string as written; a float by its shortest repr, which is how the file wrote it
+    unless it used an exponent or trailing zeros (``1e3``, ``1.50``).  ``value``: an expression's
+    value in the parameters (None for a plain number).
+    """
+    if isinstance(raw, str):
+        from eectl.expressions import parse_expression
+
+        expr = parse_expression(raw, {k: typeset.parse(v) for k, v in values.items()})
+        value = _plain(expr)
+        return {"text": raw, "value": None if value == raw else value, "default": False}
+    return {"text": repr(raw) if isinstance(raw, float) else str(raw), "value": None, "default": False}
+
+
+def _plain(expr) -> str:
+    """An exact number as the page's text: 0.083333, 1/3, π/2 ≈ 1.5708."""
+    import sympy
+
+    if expr.is_Rational:
+        return typeset.decimal(expr.p, expr.q, smallest=1) or f"{expr} ≈ {typeset.number(float(expr))}"
+    return f"{sympy.sstr(expr)} ≈ {typeset.number(float(expr))}".replace("pi", "π")
+
+
+def links(table: dict, parameters: dict) -> dict | None:
+    """The links of a chain for the report's table, values as written; None for an explicit model.
+
+    ``rows``: per joint its name, type, axis (rad), the link fields of `LINK_FIELDS` and its range;
+    ``parameters``: each parameter as written, its value, and the link fields that use it.
+    """
+    if "joints" not in table:
+        return None
+    rows, uses = [], {}
+    for i, joint in enumerate(table["joints"], 1):
+        link = joint.get("link", {})
+        unit = "m" if joint["type"] == "prismatic" else "rad"
+        row = {"name": joint["name"], "type": joint["type"], "axis": _field(joint, "axis", 0, parameters)}
+        for name, label, field_unit, default in LINK_FIELDS:
+            row[name] = _field(link, name, default, parameters)
+            if isinstance(link.get(name), str):
+                for word in sorted(set(re.findall(r"[A-Za-z_]\w*", link[name])) & set(parameters)):
+                    exact = link[name].strip() == word  # the parameter is the field: it has its unit
+                    uses.setdefault(word, []).append((f"{label} of link {i}", field_unit if exact else None))
+        lo, hi = joint.get("range", ("-pi", "pi") if unit == "rad" else (-1, 1))
+        row["range"] = f"[{_written(lo, parameters)['text']}, {_written(hi, parameters)['text']}] {unit}"
+        rows.append(row)
+    written = table.get("parameters", {})
+    params = [
+        {
+            "name": name,
+            **_written(raw, parameters),
+            "uses": [f"{u} [{unit}]" if unit else u for u, unit in uses.get(name, [])],
+        }
+        for name, raw in written.items()
+    ]
+    return {"rows": rows, "parameters": params}
+
+
+def _field(table: dict, name: str, default, parameters: dict) -> dict:
+    if name in table:
+        return _written(table[name], parameters)
+    return {"text": str(default), "value": None, "default": True}
+
+
+class _Math:
+    """The template's math: a `typeset.Typesetter` for the page, its SVG marked safe (eectl's own)."""
+
+    def __init__(self, velocities):
+        self._ts = typeset.Typesetter(velocities)
+
+    def __getattr__(self, name):
+        from markupsafe import Markup
+
+        method = getattr(self._ts, name)
+        return lambda *args, **kwargs: Markup(method(*args, **kwargs))
+
+
 def _environment():
     import jinja2
     from markupsafe import Markup
@@ -283,7 +422,13 @@ def _environment():
         keep_trailing_newline=True,
     )
     env.filters["readable"] = readable
-    env.filters["num"] = _number
+    env.filters["prose"] = prose
+    env.filters["num"] = typeset.number
+    env.filters["nums"] = lambda values, digits=6: ", ".join(typeset.numbers(values, digits))
+    env.filters["quantities"] = _quantities
+    env.filters["sub"] = typeset.subscript
+    env.filters["extract"] = lambda key, mapping: mapping[key]
+    env.globals["FORM_NAMES"] = FORM_NAMES
     env.filters["mark"] = lambda ok: "✓" if ok else "✗"
     env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
     return env
@@ -310,6 +455,10 @@ def render_html(
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
+        math=_Math(a["velocities"]),
+        links=links(_robot_table(robot_bytes, robot_name), a["parameters"]),
+        tolerance=typeset.TOLERANCE,
+        fold=typeset.FOLD,
         a=a,
         s=s,
         plan_error=plan_error,

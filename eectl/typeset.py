@@ -1,0 +1,442 @@
+"""The report's math and numbers as a reader wants them (`eectl.typeset`).
+
+Math: eectl's expression strings (``str`` of a sympy expression, as in analysis.json) are read back
+with sympy and printed as LaTeX by `to_latex`, then drawn as inline SVG by ziamath: every glyph of
+its STIX Two Math font is an SVG path, so the page needs no font, no TeX and no JavaScript, and
+WeasyPrint draws the same picture in the PDF.  A matrix is set entry by entry and framed with
+brackets here (ziamath lays out a whole ``bmatrix`` several times over, in seconds); a sum too wide
+for the text column is split over lines at its terms, and an expression longer than `FOLD`
+characters of LaTeX is folded (``<details>``) with its size named.
+
+Numbers: a float smaller than `TOLERANCE` times the scale of the values shown with it is rounding
+noise and is shown as 0; a rational of the exact decimal arithmetic (denominator 2^a 5^b, as
+``0.083333`` of a robot file becomes 83333/1000000) is shown as its decimal.
+
+Every rendering is deterministic (no ids but those derived from the page order); renderings are
+cached per string within the process.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+from dataclasses import dataclass
+
+#: Relative size below which a float is rounding noise: |x| < TOLERANCE * max(1, scale) is shown as 0.
+TOLERANCE = 1e-12
+#: Font size of the math, in CSS px (the body text is 10 pt = 13.3 px).
+FONT_SIZE = 14.0
+#: Widest SVG, in CSS px: the A4 text column is 182 mm = 688 px; the screen column is wider.
+COLUMN = 640.0
+#: Expressions whose LaTeX is longer than this many characters are folded (``<details>``).
+FOLD = 400
+#: Rationals with a denominator below this stay fractions (1/2, 3/5, 4/3); larger denominators
+#: 2^a 5^b are shown as their exact decimal (83333/1000000 -> 0.083333).
+SMALL_DENOMINATOR = 10
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+_SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+# ---------------------------------------------------------------------------- numbers
+
+
+def number(x, digits: int = 6, scale: float = 0.0) -> str:
+    """``x`` with ``digits`` significant digits; noise below `TOLERANCE` of ``max(1, |scale|)`` as 0.
+
+    Powers of ten are written ×10ⁿ; None is a dash.
+
+    >>> number(4.441e-16), number(-7.236e-16, scale=1), number(0.5), number(1.5e-7, 3)
+    ('0', '0', '0.5', '1.5×10⁻⁷')
+    """
+    if x is None:
+        return "–"
+    x = float(x)
+    if not math.isfinite(x):
+        return str(x)
+    if abs(x) < TOLERANCE * max(1.0, abs(scale)):
+        return "0"
+    text = f"{x:.{digits}g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}×10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+    return text
+
+
+def numbers(values, digits: int = 6) -> list[str]:
+    """`number` of each value with the scale of the largest: a vector or a matrix's entries read together."""
+    values = list(values)
+    scale = max((abs(float(v)) for v in values if v is not None), default=0.0)
+    return [number(v, digits, scale) for v in values]
+
+
+def subscript(text: str) -> str:
+    """Digits as Unicode subscripts: ``U2`` -> ``U₂``."""
+    return str(text).translate(_SUBSCRIPT)
+
+
+def decimal(p: int, q: int, smallest: int = SMALL_DENOMINATOR) -> str | None:
+    """The exact decimal of p/q (reduced) when q = 2^a 5^b, q >= ``smallest``; else None.
+
+    >>> decimal(27777888889, 1000000000000), decimal(1, 2), decimal(1, 3, smallest=1)
+    ('0.027777888889', None, None)
+    """
+    if q == 1 or q < smallest:
+        return None
+    twos = fives = 0
+    rest = q
+    while rest % 2 == 0:
+        rest, twos = rest // 2, twos + 1
+    while rest % 5 == 0:
+        rest, fives = rest // 5, fives + 1
+    if rest != 1:
+        return None
+    places = max(twos, fives)
+    digits = str(abs(p) * 10**places // q).rjust(places + 1, "0")
+    return ("-" if p < 0 else "") + digits[:-places] + "." + digits[-places:]
+
+
+# ---------------------------------------------------------------------------- LaTeX
+
+
+#: Names of eectl's expression grammar that are not symbols.
+_FUNCTIONS = frozenset({"sin", "cos", "tan", "sqrt", "exp", "pi", "log", "Abs", "sign"})
+
+
+def _printer_class():
+    from sympy import Rational, fraction
+    from sympy.printing.latex import LatexPrinter
+
+    class Printer(LatexPrinter):
+        """sympy's LaTeX with decimals for 2^a 5^b rationals and q̇ for the velocities ``dq``."""
+
+        def __init__(self, velocities):
+            super().__init__({"mat_str": "bmatrix"})
+            self.velocities = velocities
+
+        def _print_Rational(self, expr):
+            shown = decimal(expr.p, expr.q)
+            return shown if shown is not None else super()._print_Rational(expr)
+
+        def _print_Mul(self, expr):
+            coefficient, rest = expr.as_coeff_Mul()
+            if not isinstance(coefficient, Rational) or coefficient.q == 1 or rest == 1:
+                return super()._print_Mul(expr)
+            if decimal(coefficient.p, coefficient.q) is None and fraction(rest)[1] != 1:
+                return super()._print_Mul(expr)  # a quotient: sympy's one fraction bar
+            # the paper's way: the coefficient ahead, as 3/2 sin(q2) or 0.083333 q3
+            sign, coefficient = ("- ", -coefficient) if coefficient < 0 else ("", coefficient)
+            body = self._print(rest)
+            if rest.is_Add:
+                body = rf"\left({body}\right)"
+            return f"{sign}{self._print_Rational(coefficient)} {body}"
+
+        def _print_Symbol(self, expr, style="plain"):
+            if expr.name in self.velocities:
+                base, _, index = super()._print_Symbol(type(expr)(expr.name[1:])).partition("_")
+                return rf"\dot{{{base}}}" + (f"_{index}" if index else "")
+            return super()._print_Symbol(expr, style)
+
+    return Printer
+
+
+@functools.lru_cache(maxsize=None)
+def _printer(velocities: frozenset):
+    return _printer_class()(velocities)
+
+
+def parse(expression: str):
+    """An expression string of eectl's (sympy ``str``) back as a sympy expression.
+
+    Every identifier that is not a function of the grammar is a plain Symbol, so that parameter
+    names such as ``I2`` or ``E`` are not read as sympy's constants.
+    """
+    from sympy import Symbol
+    from sympy.parsing.sympy_parser import parse_expr
+
+    names = set(re.findall(r"[A-Za-z_]\w*", expression)) - _FUNCTIONS
+    return parse_expr(expression, local_dict={name: Symbol(name) for name in names})
+
+
+def to_latex(expression, velocities=frozenset()) -> str:
+    """LaTeX of an expression (a string of eectl's, or a sympy expression), flat for ziamath.
+
+    ``velocities``: the names of the joint velocities (``dq3`` -> q̇₃).  Function arguments lose
+    sympy's ``\\left( \\right)`` and one-character subscripts their braces: each group costs
+    ziamath a second layout of everything inside it.
+
+    >>> to_latex("27777888889*sin(q3)/1000000000000 + 4/3")
+    '0.027777888889 \\\\sin(q_3) + \\\\frac{4}{3}'
+    """
+    expr = parse(expression) if isinstance(expression, str) else expression
+    text = _printer(frozenset(velocities)).doprint(expr)
+    return _flat(text)
+
+
+def _flat(text: str) -> str:
+    # sympy writes a function call \sin{\left(x \right)} (the space before \right is its own)
+    text = re.sub(r"(\\[A-Za-z]+(?:\^\{[^{}]*\})?)\{\\left\(", r"\1(", text).replace(r" \right)}", ")")
+    return re.sub(r"([_^]){(\w)}", r"\1\2", text)
+
+
+def terms(expression, velocities=frozenset()) -> list[str]:
+    """The LaTeX of each term of a sum, with its sign (``+ t`` or ``- t``), in sympy's printing order."""
+    expr = parse(expression) if isinstance(expression, str) else expression
+    if not expr.is_Add:
+        return [to_latex(expr, velocities)]
+    printer = _printer(frozenset(velocities))
+    out = []
+    for term in printer._as_ordered_terms(expr):
+        if term.could_extract_minus_sign():
+            out.append("- " + to_latex(-term, velocities))
+        else:
+            out.append("+ " + to_latex(term, velocities))
+    return out
+
+
+# ---------------------------------------------------------------------------- SVG
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """One ziamath rendering: its glyph symbols by id, the drawing itself, and its box around the baseline."""
+
+    symbols: tuple[tuple[str, str], ...]
+    body: str
+    x0: float  # left edge in the drawing's own coordinates
+    width: float
+    ascent: float  # above the baseline (y = 0)
+    descent: float  # below it
+
+
+_SYMBOL = re.compile(r'<symbol id="([^"]+)"[^>]*?(?:/>|>.*?</symbol>)', re.S)  # an empty glyph (space) self-closes
+
+
+@functools.lru_cache(maxsize=None)
+def draw(latex: str) -> Drawing:
+    """ziamath's SVG of ``latex`` (inline style), taken apart for composition; cached per string."""
+    import ziamath
+
+    ziamath.config.svg2 = True  # glyphs as <symbol> + <use>: a third of the size of repeated paths
+    svg = ziamath.Latex(latex, size=FONT_SIZE).svg()
+    x0, y0, width, height = (float(v) for v in re.search(r'viewBox="([^"]+)"', svg).group(1).split())
+    inner = svg[svg.index(">") + 1 : svg.rindex("</svg>")]
+    symbols = tuple((m.group(1), m.group(0)) for m in _SYMBOL.finditer(inner))
+    body = _SYMBOL.sub("", inner)
+    return Drawing(symbols, body, x0, width, -y0, height + y0)
+
+
+@dataclass(frozen=True)
+class Placed:
+    """A drawing at (x, baseline) in a composed picture."""
+
+    drawing: Drawing
+    x: float
+    baseline: float
+
+
+def compose(pieces: list[Placed], width: float, top: float, bottom: float, extra: str = "", label: str = "") -> str:
+    """One SVG element of ``pieces`` (and ``extra`` SVG, e.g. brackets), the page's baseline at y = 0.
+
+    ``top``/``bottom``: the extent above and below the baseline.  Glyph ids get the prefix ``@``,
+    which `Typesetter` replaces by one unique per SVG of the page.
+    """
+    symbols = {}
+    parts = []
+    for p in pieces:
+        symbols.update((k, v) for k, v in p.drawing.symbols if k not in symbols)
+        parts.append(f'<g transform="translate({_f(p.x - p.drawing.x0)} {_f(p.baseline)})">{p.drawing.body}</g>')
+    height = top + bottom
+    body = "".join(v for _, v in sorted(symbols.items())) + "".join(parts) + extra
+    body = body.replace('id="', 'id="@').replace('href="#', 'href="#@')
+    return (
+        f'<svg class="math" role="img" aria-label="{_escape(label)}" width="{_f(width)}" height="{_f(height)}" '
+        f'viewBox="0 {_f(-top)} {_f(width)} {_f(height)}" style="vertical-align: {_f(-bottom)}px">{body}</svg>'
+    )
+
+
+def _f(x: float) -> str:
+    return f"{x:.3f}".rstrip("0").rstrip(".")
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;")
+
+
+def bracketed(rows: list[list[Drawing]], lhs: Drawing | None = None) -> tuple[list[Placed], float, float, float, str]:
+    """A matrix of drawings between square brackets, after ``lhs`` if given.
+
+    Entries are centred in their columns and share a baseline per row; the block is centred on
+    the math axis (a quarter em above the baseline), as TeX centres a matrix.
+    Returns the placed pieces, the width, the extent above and below the baseline, and the brackets.
+    """
+    em = FONT_SIZE
+    gap, lead, pad, serif = em, 0.35 * em, 0.25 * em, 0.3 * em
+    columns = [max(r[j].width for r in rows) for j in range(len(rows[0]))]
+    ascents = [max(d.ascent for d in r) for r in rows]
+    descents = [max(d.descent for d in r) for r in rows]
+    total = sum(ascents) + sum(descents) + lead * (len(rows) - 1) + 2 * pad
+    axis = 0.25 * em
+    top, bottom = total / 2 + axis, total / 2 - axis  # the block's extent around the baseline
+    x = 0.0
+    pieces = []
+    if lhs is not None:
+        pieces.append(Placed(lhs, 0.0, 0.0))
+        x = lhs.width + 0.3 * em
+    left = x + 1
+    x = left + serif + pad
+    y = -top + pad
+    for r, row in enumerate(rows):
+        y += ascents[r]
+        cx = x
+        for j, d in enumerate(row):
+            pieces.append(Placed(d, cx + (columns[j] - d.width) / 2, y))
+            cx += columns[j] + gap
+        y += descents[r] + lead
+    right = x + sum(columns) + gap * (len(columns) - 1) + pad + serif
+    y0, y1 = _f(-top + 1), _f(bottom - 1)
+    brackets = (
+        f'<path d="M{_f(left + serif)} {y0}H{_f(left)}V{y1}H{_f(left + serif)}'
+        f"M{_f(right - serif)} {y0}H{_f(right)}V{y1}H{_f(right - serif)}"
+        '" fill="none" stroke="currentColor" stroke-width="1"/>'
+    )
+    return pieces, right + 1, max(top, lhs.ascent if lhs else 0), max(bottom, lhs.descent if lhs else 0), brackets
+
+
+class Typesetter:
+    """The math of one page: SVG elements with ids unique on the page (numbered in page order).
+
+    Parameters
+    ----------
+    velocities : names of the joint velocities (``dq1``, ...), typeset as q̇.
+    """
+
+    def __init__(self, velocities=()):
+        self.velocities = frozenset(velocities)
+        self.count = 0
+
+    def _svg(self, composed: str) -> str:
+        self.count += 1
+        return composed.replace('id="@', f'id="m{self.count}-').replace('href="#@', f'href="#m{self.count}-')
+
+    def latex(self, expression) -> str:
+        return to_latex(expression, self.velocities)
+
+    def math(self, latex: str, label: str = "") -> str:
+        """One line of LaTeX as an inline SVG element."""
+        d = draw(latex)
+        return self._svg(compose([Placed(d, 0.0, 0.0)], d.width, d.ascent, d.descent, label=label or latex))
+
+    def expression(self, expression, lhs: str | None = None) -> str:
+        """``lhs = expression`` (or the expression alone) as SVG.
+
+        Too wide for `COLUMN`: a sum is split over lines at its terms, a fraction is written N/D
+        with N and D below; longer than `FOLD` characters of LaTeX: folded, with its size named.
+        """
+        from sympy import fraction
+
+        expr = parse(expression) if isinstance(expression, str) else expression
+        latex = self.latex(expr)
+        head = f"{lhs} = " if lhs else ""
+        label = f"{lhs} = {expression}" if lhs else str(expression)
+        if len(latex) <= FOLD and draw(head + latex).width <= COLUMN:
+            return self.math(head + latex, label)
+        numerator, denominator = fraction(expr)
+        if denominator != 1:
+            blocks = [(head + r"\frac{N}{D}, \quad \text{where}", None), ("N = ", numerator), ("D = ", denominator)]
+        else:
+            blocks = [(head, expr)]
+        svg = self._svg(self._stack(blocks, label))
+        if len(latex) <= FOLD:
+            return svg
+        size = f"{len(str(expression)):,}".replace(",", " ")
+        summary = (self.math(lhs) + " — " if lhs else "") + f"an expression of {size} characters"
+        return f'<details class="long"><summary>{summary}</summary>{svg}</details>'
+
+    def _stack(self, blocks, label: str) -> str:
+        """Lines of ``(head, expression)`` blocks, one under the other; a sum continues under its first term."""
+        gap = 0.4 * FONT_SIZE
+        pieces, y, width, top = [], 0.0, 0.0, None
+        for head, expr in blocks:
+            indent = draw(head + "{}").width if head else 0.0
+            for i, line in enumerate(self._pack(head, expr, indent)):
+                d = draw(head + line if i == 0 else "{}" + line)
+                if top is None:
+                    top = d.ascent
+                else:
+                    y += gap + d.ascent
+                x = 0.0 if i == 0 else indent
+                pieces.append(Placed(d, x, y))
+                width = max(width, x + d.width)
+                y += d.descent
+        return compose(pieces, width, top, y, label=label)
+
+    def _pack(self, head: str, expr, indent: float) -> list[str]:
+        """The terms of ``expr`` packed greedily into lines narrower than `COLUMN` (widths of the
+        terms drawn alone plus the space of a binary operator); the first line without its ``+``."""
+        if expr is None:
+            return [""]
+        lines, width = [[]], indent
+        for part in terms(expr, self.velocities):
+            w = draw(part).width + 0.45 * FONT_SIZE
+            if lines[-1] and width + w > COLUMN:
+                lines.append([])
+                width = indent
+            lines[-1].append(part)
+            width += w
+        text = [" ".join(line) for line in lines]
+        text[0] = text[0].removeprefix("+ ")
+        return text
+
+    def matrix(self, rows, lhs: str | None = None) -> str:
+        """A matrix of expressions in brackets, after ``lhs =``; entry by entry (``lhs_ij = …``) when
+        it would be wider than `COLUMN` or an entry is longer than `FOLD`."""
+        latex = [[self.latex(x) for x in row] for row in rows]
+        head = draw(f"{lhs} =") if lhs else None
+        if all(len(x) <= FOLD for row in latex for x in row):
+            pieces, width, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], head)
+            if width <= COLUMN:
+                label = f"{lhs} = " if lhs else ""
+                label += "[" + "; ".join(", ".join(str(x) for x in row) for row in rows) + "]"
+                return self._svg(compose(pieces, width, top, bottom, brackets, label))
+        name = re.sub(r"\\left\(.*|\(.*", "", lhs) if lhs else "M"
+        items = []
+        for i, row in enumerate(rows, 1):
+            for j, x in enumerate(row, 1):
+                index = f"{i}{j}" if len(rows) > 1 and len(row) > 1 else f"{i if len(rows) > 1 else j}"
+                items.append(f"<li>{self.expression(x, f'{name}_{{{index}}}')}</li>")
+        return '<ul class="entries">' + "".join(items) + "</ul>"
+
+    def equation(self, text: str) -> str:
+        """An equation of eectl's, ``"lhs = rhs"`` (as the singular set ``sin(q3) = 0``)."""
+        left, _, right = str(text).partition(" = ")
+        try:
+            return self.expression(right, self.latex(left)) if right else self.expression(left)
+        except (SyntaxError, TypeError, ValueError):  # not one equation of expressions: shown as text
+            return "<code>" + _escape(str(text)) + "</code>"
+
+    def product(self, coefficient: str, function: str, lhs: str) -> str:
+        """``lhs = coefficient · function``, as the factors of G̃ (17)."""
+        return self.math(
+            rf"{lhs} = {self.latex(coefficient)} \cdot {self.latex(function)}", f"{lhs} = {coefficient} * {function}"
+        )
+
+    def numbers(self, rows, lhs: str | None = None, digits: int = 4) -> str:
+        """A matrix of floats in brackets, read together (`numbers`: noise shown as 0)."""
+        flat = numbers([x for row in rows for x in row], digits)
+        width = len(rows[0])
+        latex = [[_latex_number(x) for x in flat[i : i + width]] for i in range(0, len(flat), width)]
+        pieces, w, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], draw(f"{lhs} ="))
+        return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = [{'; '.join(map(str, rows))}]"))
+
+
+_UNSUPERSCRIPT = {v: k for k, v in zip("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")}
+
+
+def _latex_number(text: str) -> str:
+    """`number`'s text as LaTeX: ``1.5×10⁻⁷`` -> ``1.5 \\times 10^{-7}``."""
+    mantissa, times, exponent = text.partition("×10")
+    if not times:
+        return text
+    return rf"{mantissa} \times 10^{{{''.join(_UNSUPERSCRIPT[c] for c in exponent)}}}"
