@@ -353,6 +353,8 @@ def _plain(expr) -> str:
     """An exact number as the page's text: 0.083333, 1/3, π/2 ≈ 1.5708."""
     import sympy
 
+    if expr.is_Integer:
+        return str(expr)
     if expr.is_Rational:
         return typeset.decimal(expr.p, expr.q, smallest=1) or f"{expr} ≈ {typeset.number(float(expr))}"
     return f"{sympy.sstr(expr)} ≈ {typeset.number(float(expr))}".replace("pi", "π")

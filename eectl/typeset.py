@@ -141,7 +141,7 @@ def _printer_class():
     return Printer
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _printer(velocities: frozenset):
     return _printer_class()(velocities)
 
@@ -213,7 +213,7 @@ class Drawing:
 _SYMBOL = re.compile(r'<symbol id="([^"]+)"[^>]*?(?:/>|>.*?</symbol>)', re.S)  # an empty glyph (space) self-closes
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def draw(latex: str) -> Drawing:
     """ziamath's SVG of ``latex`` (inline style), taken apart for composition; cached per string."""
     import ziamath
@@ -380,7 +380,7 @@ class Typesetter:
         lines, width = [[]], indent
         for part in terms(expr, self.velocities):
             w = draw(part).width + 0.45 * FONT_SIZE
-            if lines[-1] and width + w > COLUMN:
+            if lines[-1] and width + w > 0.95 * COLUMN:  # 5 %: the terms' widths drawn alone are estimates
                 lines.append([])
                 width = indent
             lines[-1].append(part)

@@ -1,0 +1,131 @@
+"""eectl.typeset and the report's sections 1-3: typeset math as self-contained SVG, numbers as a reader
+wants them (noise as 0, the file's decimals), the table of the links with units, the paper's notation."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from eectl import typeset
+from eectl.render import _robot_table, links, prose, readable, render_html
+from eectl.results import Analysis, SteerResult
+from eectl.typeset import COLUMN, FOLD, TOLERANCE, Typesetter, number, numbers, to_latex
+
+ROOT = Path(__file__).resolve().parent.parent
+ROBOTS = ROOT / "robots"
+REPORTS = ROOT / "reports"  # the shipped reports' documents: rendered again, nothing recomputed
+
+
+def _page(name: str) -> str:
+    """Sections 1-3 of the report of ``robots/<name>.toml`` from its shipped analysis and plan."""
+    folder = REPORTS / name
+    analysis = Analysis.from_document(json.loads((folder / "analysis.json").read_text()))
+    steer = SteerResult.from_document(
+        json.loads((folder / "steer.json").read_text()), (folder / "trajectory.csv").read_text()
+    )
+    robot_bytes = (ROBOTS / f"{name}.toml").read_bytes()
+    units = {x: ("rad" if x == "q3" or (name == "prr" and x == "q2") else "m") for x in analysis.coordinates}
+    data = {"units": units, "maps": {}, "arm": None, "unit_xy": "m"}
+    return render_html(analysis, steer, data, None, None, robot_bytes, f"{name}.toml")
+
+
+@pytest.fixture(scope="module")
+def pages():
+    return {name: _page(name) for name in ("ppr", "prr")}
+
+
+def _widths(svg: str) -> list[float]:
+    return [float(w) for w in re.findall(r'<svg class="math"[^>]* width="([\d.]+)"', svg)]
+
+
+def test_the_inertia_matrix_is_an_svg_of_glyph_paths_in_brackets():
+    B = json.loads((REPORTS / "ppr" / "analysis.json").read_text())["B"]["str"]
+    svg = Typesetter(("dq1", "dq2", "dq3")).matrix(B, "B(q)")
+    assert svg.startswith('<svg class="math"') and svg.count("<svg") == 1
+    assert "<text" not in svg and "font-family" not in svg  # every glyph is a path: no font needed
+    assert svg.count("<symbol") > 10 and "<path" in svg
+    ids = re.findall(r'id="([^"]+)"', svg)
+    hrefs = set(re.findall(r'href="#([^"]+)"', svg))
+    assert len(ids) == len(set(ids)) and hrefs <= set(ids)  # self-contained: every glyph used is defined
+    # the brackets: two vertical strokes with serifs at the top and bottom, [ and ]
+    bracket = re.search(r'<path d="M([\d.]+) ([-\d.]+)H([\d.]+)V([-\d.]+)H([\d.]+)M', svg)
+    assert bracket and float(bracket[1]) > float(bracket[3]) and bracket[1] == bracket[5]
+    assert "sin(q3)" in svg and "4/3" in svg  # the label (aria) keeps the expression
+
+
+def test_decimals_of_the_file_are_decimals_and_small_fractions_stay():
+    assert to_latex("83333*q3/1000000") == r"0.083333 q_3"
+    latex = to_latex("27777888889*sin(q3)/1000000000000 + 4/3 + cos(q3)/2")
+    assert "0.027777888889" in latex and "1000000000000" not in latex
+    assert r"\frac{4}{3}" in latex and r"\frac{1}{2} \cos(q_3)" in latex
+    assert to_latex("-dq3**2*cos(q3)", {"dq3"}) == r"- \dot{q}_3^2 \cos(q_3)"
+    assert typeset.decimal(1, 3, smallest=1) is None and typeset.decimal(1, 20) == "0.05"
+
+
+def test_noise_below_the_stated_tolerance_is_zero_on_both_sides_of_it():
+    assert TOLERANCE == 1e-12
+    assert number(4.441e-16) == "0" and number(-7.236e-16) == "0" and number(5.579e-15) == "0"
+    assert number(0.99e-12) == "0"
+    assert number(1.01e-12, 3) == "1.01×10⁻¹²"
+    assert number(5e-10, scale=1e3) == "0" and number(5e-10, scale=1e2) == "5×10⁻¹⁰"
+    assert numbers([0.0, 4.441e-16, 0.5]) == ["0", "0", "0.5"]
+    assert numbers([-1.0, -7.236e-16, 3e-13, 0.9762]) == ["-1", "0", "0", "0.9762"]
+    assert numbers([1e-13, 2e-13]) == ["0", "0"]  # a vector of noise alone is noise: scale max(1, |x|)
+
+
+def test_a_long_expression_is_folded_with_its_size_and_no_svg_is_wider_than_the_column():
+    expression = " + ".join(f"{k}*cos({k}*q2 + q3)" for k in range(1, 60))
+    assert len(to_latex(expression)) > FOLD
+    html = Typesetter().expression(expression, r"\det\,\Psi")
+    assert html.startswith('<details class="long">')
+    assert f"an expression of {len(expression):,} characters".replace(",", " ") in html
+    assert len(_widths(html)) == 2 and max(_widths(html)) <= COLUMN  # the name in the summary, the lines
+    fraction = "(" + expression + ")/(3*cos(q2) + 2*cos(q2 - q3) + 5)"
+    assert max(_widths(Typesetter().expression(fraction))) <= COLUMN  # N/D, N split over lines
+
+
+def test_notation_in_prose_and_the_star_of_prose_kept():
+    assert readable("3*sin(q3)**2") == "3·sin(q3)²"
+    assert readable("U2* = 0.31 (U2*)") == "U2* = 0.31 (U2*)"
+    assert prose("U2* marked") == "U₂* marked"
+    assert (
+        prose("Caplygin: f~ = 0, c'' in the range of J^T, det Psi = -psi_12^2")
+        == ("Čaplygin: f̃ = 0, c″ in the range of Jᵀ, det Ψ = -ψ₁₂² ").strip()
+    )
+
+
+def test_the_links_tables_give_units_and_values_as_written():
+    parameters = json.loads((REPORTS / "prr" / "analysis.json").read_text())["parameters"]
+    prr = links(_robot_table((ROBOTS / "prr.toml").read_bytes(), "prr.toml"), parameters)
+    q2 = prr["rows"][1]
+    assert (q2["length"]["text"], q2["inertia"]["text"], q2["com"]["text"]) == ("l2", "I2", "d2")
+    assert q2["com"]["value"] == "0.5" and q2["range"] == "[-pi, pi] rad" and prr["rows"][0]["range"] == "[-1, 1] m"
+    uses = {p["name"]: p["uses"] for p in prr["parameters"]}
+    assert uses["l2"] == ["length of link 2 [m]"] and uses["I2"] == ["central inertia of link 2 [kg·m²]"]
+    ppr = links(_robot_table((ROBOTS / "ppr.toml").read_bytes(), "ppr.toml"), {"l": "2"})
+    q3 = ppr["rows"][2]
+    assert q3["inertia"] == {"text": "1.0*l**2/12", "value": "1/3 ≈ 0.333333", "default": False}
+    assert ppr["rows"][1]["axis"]["text"] == "1.5707963267948966"  # the float as the file wrote it
+    assert links(_robot_table((ROBOTS / "ppr_explicit.toml").read_bytes(), "ppr_explicit.toml"), {}) is None
+
+
+def test_the_page_has_units_the_paper_notation_and_typeset_math(pages):
+    for name, html in pages.items():
+        links_table = html[html.index('<table class="data links">') :]
+        links_table = links_table[: links_table.index("</table>")]
+        for unit in ("[rad]", "[m]", "[kg]", "[kg·m²]"):
+            assert unit in links_table, (name, unit)
+        assert "U2·" not in html and "Caplygin" not in html.replace("caplygin", "")
+        assert "27777888889" not in html and "f~" not in html and "J^T" not in html
+        section = html[html.index('<section id="model">') : html.index('<section id="reproduction">')]
+        assert "<code>" + "-sin(q3)" not in section and 'class="matrix"' not in section  # no monospace matrices
+        assert max(_widths(section)) <= COLUMN
+        assert "t₀ [s]" in section and "/s²]" in section  # the plan's tables have units
+    assert "Čaplygin (16)–(17)" in pages["ppr"] and "Čaplygin form" in pages["ppr"]  # the form's name, in prose too
+    assert "length of link 2 [m]" in pages["prr"] and "central inertia of link 2 [kg·m²]" in pages["prr"]
+
+
+def test_the_page_renders_byte_identically(pages):
+    typeset.draw.cache_clear()
+    assert _page("ppr") == pages["ppr"]
