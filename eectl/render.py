@@ -412,6 +412,15 @@ class _Math:
         method = getattr(self._ts, name)
         return lambda *args, **kwargs: Markup(method(*args, **kwargs))
 
+    def equation(self, text):
+        """An equation of eectl's typeset; one that is not made of expressions (``det(Psi) = 0``) as prose."""
+        from markupsafe import Markup
+
+        try:
+            return Markup(self._ts.equation(text))
+        except (SyntaxError, TypeError, ValueError):
+            return Markup.escape(prose(re.sub(r"det\((\w+)\)", r"det \1", text)))
+
 
 def _environment():
     import jinja2

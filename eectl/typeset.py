@@ -218,6 +218,8 @@ def draw(latex: str) -> Drawing:
     """ziamath's SVG of ``latex`` (inline style), taken apart for composition; cached per string."""
     import ziamath
 
+    # ziamath spaces a leading minus as a binary one; TeX does not (after "(", "=", or at the start)
+    latex = re.sub(r"(^|\\left\(|\(|\{|=) ?- ", r"\1{-}", latex)
     ziamath.config.svg2 = True  # glyphs as <symbol> + <use>: a third of the size of repeated paths
     svg = ziamath.Latex(latex, size=FONT_SIZE).svg()
     x0, y0, width, height = (float(v) for v in re.search(r'viewBox="([^"]+)"', svg).group(1).split())
@@ -411,10 +413,7 @@ class Typesetter:
     def equation(self, text: str) -> str:
         """An equation of eectl's, ``"lhs = rhs"`` (as the singular set ``sin(q3) = 0``)."""
         left, _, right = str(text).partition(" = ")
-        try:
-            return self.expression(right, self.latex(left)) if right else self.expression(left)
-        except (SyntaxError, TypeError, ValueError):  # not one equation of expressions: shown as text
-            return "<code>" + _escape(str(text)) + "</code>"
+        return self.expression(right, self.latex(left)) if right else self.expression(left)
 
     def product(self, coefficient: str, function: str, lhs: str) -> str:
         """``lhs = coefficient · function``, as the factors of G̃ (17)."""
