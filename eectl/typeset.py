@@ -325,10 +325,10 @@ class Typesetter:
     def latex(self, expression) -> str:
         return to_latex(expression, self.velocities)
 
-    def math(self, latex: str, label: str = "") -> str:
+    def math(self, latex: str) -> str:
         """One line of LaTeX as an inline SVG element."""
         d = draw(latex)
-        return self._svg(compose([Placed(d, 0.0, 0.0)], d.width, d.ascent, d.descent, label=label or latex))
+        return self._svg(compose([Placed(d, 0.0, 0.0)], d.width, d.ascent, d.descent, label=latex))
 
     def expression(self, expression, lhs: str | None = None) -> str:
         """``lhs = expression`` (or the expression alone) as SVG.
@@ -341,9 +341,9 @@ class Typesetter:
         expr = parse(expression) if isinstance(expression, str) else expression
         latex = self.latex(expr)
         head = f"{lhs} = " if lhs else ""
-        label = f"{lhs} = {expression}" if lhs else str(expression)
+        label = head + latex  # what a screen reader reads: the LaTeX, as the eye reads the drawing
         if len(latex) <= FOLD and draw(head + latex).width <= COLUMN:
-            return self.math(head + latex, label)
+            return self.math(head + latex)
         numerator, denominator = fraction(expr)
         if denominator != 1:
             blocks = [(head + r"\frac{N}{D}, \quad \text{where}", None), ("N = ", numerator), ("D = ", denominator)]
@@ -399,8 +399,7 @@ class Typesetter:
         if all(len(x) <= FOLD for row in latex for x in row):
             pieces, width, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], head)
             if width <= COLUMN:
-                label = f"{lhs} = " if lhs else ""
-                label += "[" + "; ".join(", ".join(str(x) for x in row) for row in rows) + "]"
+                label = (f"{lhs} = " if lhs else "") + _bmatrix(latex)
                 return self._svg(compose(pieces, width, top, bottom, brackets, label))
         name = re.sub(r"\\left\(.*|\(.*", "", lhs) if lhs else "M"
         items = []
@@ -417,17 +416,20 @@ class Typesetter:
 
     def product(self, coefficient: str, function: str, lhs: str) -> str:
         """``lhs = coefficient · function``, as the factors of G̃ (17)."""
-        return self.math(
-            rf"{lhs} = {self.latex(coefficient)} \cdot {self.latex(function)}", f"{lhs} = {coefficient} * {function}"
-        )
+        return self.math(rf"{lhs} = {self.latex(coefficient)} \cdot {self.latex(function)}")
 
-    def numbers(self, rows, lhs: str | None = None, digits: int = 4) -> str:
+    def numbers(self, rows, lhs: str, digits: int = 4) -> str:
         """A matrix of floats in brackets, read together (`numbers`: noise shown as 0)."""
         flat = numbers([x for row in rows for x in row], digits)
         width = len(rows[0])
         latex = [[_latex_number(x) for x in flat[i : i + width]] for i in range(0, len(flat), width)]
         pieces, w, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], draw(f"{lhs} ="))
-        return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = [{'; '.join(map(str, rows))}]"))
+        return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = {_bmatrix(latex)}"))
+
+
+def _bmatrix(rows) -> str:
+    """The LaTeX of a matrix of LaTeX entries (the label of its drawing)."""
+    return r"\begin{bmatrix}" + r" \\ ".join(" & ".join(row) for row in rows) + r"\end{bmatrix}"
 
 
 _UNSUPERSCRIPT = {v: k for k, v in zip("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")}

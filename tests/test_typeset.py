@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
+import sympy
 
 from eectl import typeset
 from eectl.render import _robot_table, links, prose, readable, render_html
@@ -51,7 +52,7 @@ def test_the_inertia_matrix_is_an_svg_of_glyph_paths_in_brackets():
     # the brackets: two vertical strokes with serifs at the top and bottom, [ and ]
     bracket = re.search(r'<path d="M([\d.]+) ([-\d.]+)H([\d.]+)V([-\d.]+)H([\d.]+)M', svg)
     assert bracket and float(bracket[1]) > float(bracket[3]) and bracket[1] == bracket[5]
-    assert "sin(q3)" in svg and "4/3" in svg  # the label (aria) keeps the expression
+    assert r"\sin(q_3)" in svg and r"\frac{4}{3}" in svg  # the label (aria) reads as the drawing
 
 
 def test_decimals_of_the_file_are_decimals_and_small_fractions_stay():
@@ -61,6 +62,19 @@ def test_decimals_of_the_file_are_decimals_and_small_fractions_stay():
     assert r"\frac{4}{3}" in latex and r"\frac{1}{2} \cos(q_3)" in latex
     assert to_latex("-dq3**2*cos(q3)", {"dq3"}) == r"- \dot{q}_3^2 \cos(q_3)"
     assert typeset.decimal(1, 3, smallest=1) is None and typeset.decimal(1, 20) == "0.05"
+
+
+def test_an_inertia_written_0_083333_reads_as_written_in_the_typeset_B(tmp_path):
+    from eectl.dynamics import derive
+    from eectl.robot import load_robot
+
+    text = (ROBOTS / "ppr.toml").read_text().replace('inertia = "1.0*l**2/12"', "inertia = 0.083333")
+    (tmp_path / "user.toml").write_text(text)
+    B = derive(load_robot(tmp_path / "user.toml")).B
+    assert B[2, 2] == sympy.Rational(1083333, 1000000)  # exact: 1 * (l/2)^2 + 0.083333
+    svg = Typesetter().matrix([[str(x) for x in B.row(i)] for i in range(3)], "B(q)")
+    assert "1.083333" in svg and "1083333" not in svg  # in the label too: the drawing itself is paths
+    assert to_latex(str(B[2, 2])) == "1.083333"
 
 
 def test_noise_below_the_stated_tolerance_is_zero_on_both_sides_of_it():
