@@ -335,61 +335,71 @@ class Typesetter:
 
         Too wide for `COLUMN`: a sum is split over lines at its terms, a fraction is written N/D
         with N and D below; longer than `FOLD` characters of LaTeX: folded, with its size named.
+        A sum is drawn term by term (each term once, cached), so that its width is known before
+        anything is drawn twice.
         """
         from sympy import fraction
 
         expr = parse(expression) if isinstance(expression, str) else expression
         latex = self.latex(expr)
         head = f"{lhs} = " if lhs else ""
-        label = head + latex  # what a screen reader reads: the LaTeX, as the eye reads the drawing
-        if len(latex) <= FOLD and draw(head + latex).width <= COLUMN:
-            return self.math(head + latex)
         numerator, denominator = fraction(expr)
+        if len(latex) <= FOLD:
+            if expr.is_Add:
+                row = self._row(head, expr)
+                if _width(row[1]) <= COLUMN:
+                    return self._svg(self._stack([row], head + latex))
+            elif max(_width(self._row("", numerator)[1]), _width(self._row("", denominator)[1])) <= COLUMN:
+                whole = draw(head + latex)  # a product or a fraction narrow enough: drawn as one
+                if whole.width <= COLUMN:
+                    return self.math(head + latex)
         if denominator != 1:
-            blocks = [(head + r"\frac{N}{D}, \quad \text{where}", None), ("N = ", numerator), ("D = ", denominator)]
+            heads = [(head + r"\frac{N}{D}, \quad \text{where}", None), ("N = ", numerator), ("D = ", denominator)]
         else:
-            blocks = [(head, expr)]
-        svg = self._svg(self._stack(blocks, label))
+            heads = [(head, expr)]
+        rows = [(0.0, [draw(h)]) if e is None else self._row(h, e) for h, e in heads]
+        svg = self._svg(self._stack(rows, head + latex))
         if len(latex) <= FOLD:
             return svg
         size = f"{len(str(expression)):,}".replace(",", " ")
         summary = (self.math(lhs) + " — " if lhs else "") + f"an expression of {size} characters"
         return f'<details class="long"><summary>{summary}</summary>{svg}</details>'
 
-    def _stack(self, blocks, label: str) -> str:
-        """Lines of ``(head, expression)`` blocks, one under the other; a sum continues under its first term."""
-        gap = 0.4 * FONT_SIZE
-        pieces, y, width, top = [], 0.0, 0.0, None
-        for head, expr in blocks:
-            indent = draw(head + "{}").width if head else 0.0
-            for i, line in enumerate(self._pack(head, expr, indent)):
-                d = draw(head + line if i == 0 else "{}" + line)
-                if top is None:
-                    top = d.ascent
-                else:
-                    y += gap + d.ascent
-                x = 0.0 if i == 0 else indent
-                pieces.append(Placed(d, x, y))
-                width = max(width, x + d.width)
-                y += d.descent
-        return compose(pieces, width, top, y, label=label)
+    def _row(self, head: str, expr) -> tuple[float, list[Drawing]]:
+        """``head + expr`` drawn term by term: the first term with the head, the others as ``{}+ t``
+        (the empty group makes the sign binary, with its spaces); and the width of the head."""
+        parts = terms(expr, self.velocities)
+        first = draw(head + parts[0].removeprefix("+ "))
+        return (draw(head + "{}").width if head else 0.0), [first] + [draw("{}" + part) for part in parts[1:]]
 
-    def _pack(self, head: str, expr, indent: float) -> list[str]:
-        """The terms of ``expr`` packed greedily into lines narrower than `COLUMN` (widths of the
-        terms drawn alone plus the space of a binary operator); the first line without its ``+``."""
-        if expr is None:
-            return [""]
-        lines, width = [[]], indent
-        for part in terms(expr, self.velocities):
-            w = draw(part).width + 0.45 * FONT_SIZE
-            if lines[-1] and width + w > 0.95 * COLUMN:  # 5 %: the terms' widths drawn alone are estimates
-                lines.append([])
-                width = indent
-            lines[-1].append(part)
-            width += w
-        text = [" ".join(line) for line in lines]
-        text[0] = text[0].removeprefix("+ ")
-        return text
+    def _stack(self, rows: list[tuple[float, list[Drawing]]], label: str) -> str:
+        """Rows of drawings (`_row`) one under the other, each broken into lines narrower than
+        `COLUMN`; continuation lines start under the first term (as in an aligned environment)."""
+        gap = 0.4 * FONT_SIZE
+        lines = []  # (indent, drawings)
+        for indent, row in rows:
+            lines.append((0.0, [row[0]]))
+            x = row[0].width
+            for d in row[1:]:
+                if x + d.width > COLUMN:
+                    lines.append((indent, []))
+                    x = indent
+                lines[-1][1].append(d)
+                x += d.width
+        pieces, y, width, top = [], 0.0, 0.0, None
+        for indent, line in lines:
+            ascent, descent = max(d.ascent for d in line), max(d.descent for d in line)
+            if top is None:
+                top = ascent
+            else:
+                y += gap + ascent
+            x = indent
+            for d in line:
+                pieces.append(Placed(d, x, y))
+                x += d.width
+            width = max(width, x)
+            y += descent
+        return compose(pieces, width, top, y, label=label)
 
     def matrix(self, rows, lhs: str | None = None) -> str:
         """A matrix of expressions in brackets, after ``lhs =``; entry by entry (``lhs_ij = …``) when
@@ -425,6 +435,10 @@ class Typesetter:
         latex = [[_latex_number(x) for x in flat[i : i + width]] for i in range(0, len(flat), width)]
         pieces, w, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], draw(f"{lhs} ="))
         return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = {_bmatrix(latex)}"))
+
+
+def _width(row: list[Drawing]) -> float:
+    return sum(d.width for d in row)
 
 
 def _bmatrix(rows) -> str:
