@@ -210,7 +210,9 @@ def report(path, *, out=None, cache: bool = True):
     -------
     eectl.render.Report
         ``files`` (name -> bytes: report.html, report.pdf, analysis.json, steer.json,
-        trajectory.csv) and ``plan_error`` (why there is no plan, or None).
+        trajectory.csv, each figure as SVG and PDF, figures.md), ``plan_error`` (why there is
+        no plan, or None) and ``pdf_skipped`` (why report.pdf is missing: WeasyPrint cannot load
+        pango; or None).
     """
     from eectl.render import build_report
 
