@@ -610,9 +610,11 @@ def render_html(
     plan_error,
     robot_bytes: bytes,
     robot_name: str,
-    plots: dict,
+    plots: dict | None = None,
 ) -> str:
-    """The report page (one string, self-contained).  The template reads the documents."""
+    """The report page (one string, self-contained).  The template reads the documents;
+    ``plots``: `figures` of the same inputs, when the caller has them already."""
+    plots = plots if plots is not None else figures(analysis, steer, data, repro)
     env = _environment()
     from markupsafe import Markup
 

@@ -73,6 +73,13 @@ def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path)
     )
     assert done.returncode == 0, done.stderr
     files = {p.name for p in (work / "reports" / "ppr").iterdir()}
-    assert files == {"analysis.json", "steer.json", "trajectory.csv", "report.html", "report.pdf"}
+    assert {f for f in files if not f.endswith((".svg", ".pdf"))} == {
+        "analysis.json",
+        "steer.json",
+        "trajectory.csv",
+        "report.html",
+        "figures.md",
+    }
+    assert {"report.pdf", "fig3.svg", "fig3.pdf", "sketch.svg"} <= files
     assert (work / "reports" / "ppr" / "report.pdf").read_bytes().startswith(b"%PDF")
     assert "Reproduction" in (work / "reports" / "ppr" / "report.html").read_text()

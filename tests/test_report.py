@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from markupsafe import escape
 
 from eectl.cli import main
-from eectl.render import _environment, build_report, pdf_engine_problem
+from eectl.render import _environment, build_report, pdf_engine_problem, prose
 from eectl.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -110,7 +110,7 @@ def test_reproduction_lists_every_reference_entry(built):
         assert f"<code>{entry['id']}</code>" in _overview(page), entry["id"]
         assert f'id="a-{entry["id"]}"' in page, entry["id"]
         if not entry["reproduced"]:  # its own row, with its cause in one line
-            assert f"cause: {escape(entry['cause'])}</td>" in _overview(page), entry["id"]
+            assert f"cause: {escape(prose(entry['cause']))}</td>" in _overview(page), entry["id"]
     for entry in reference["partition"]:
         assert f'<th colspan="4">q_b = {entry["qb"]} · ' in pages[entry["robot"]]
     for robot in ("ppr", "prr"):  # one screen: a row per difference, one per run of reproduced values
@@ -332,7 +332,9 @@ def test_without_pango_the_html_is_written_and_the_pdf_skipped_in_one_line(built
     (folder / "report.pdf").write_bytes(b"%PDF of an earlier run")  # would not match the new HTML
     result = CliRunner().invoke(main, ["report", str(ROBOTS / "ppr.toml"), "--out", str(folder)])
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in folder.iterdir()) == ["analysis.json", "report.html", "steer.json", "trajectory.csv"]
+    written = sorted(p.name for p in folder.iterdir() if p.suffix not in (".svg", ".pdf"))
+    assert written == ["analysis.json", "figures.md", "report.html", "steer.json", "trajectory.csv"]
+    assert "report.pdf" not in {p.name for p in folder.iterdir()} and (folder / "fig3.pdf").exists()
     assert (folder / "report.html").read_bytes() == (out / "ppr" / "report.html").read_bytes()
     assert result.stdout.strip() == str(folder / "report.html")
     [warning] = [line for line in result.stderr.splitlines() if "warning" in line]
