@@ -256,9 +256,14 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
+    replanned = (result.execution or {}).get("replan")
     _write(
         out or Path("reports") / result.robot.lower(),
-        {"trajectory.csv": result.trajectory_csv, "steer.json": dumps_json(doc)},
+        {
+            "trajectory.csv": result.trajectory_csv,
+            **(_figure("replan", result) if replanned else {}),
+            "steer.json": dumps_json(doc),
+        },
     )
     # --json: steer.json with the seconds spent (not in the file, so that it is reproducible byte for byte)
     click.echo(
@@ -373,7 +378,7 @@ def robustness(
             progress=progress,
         )
     text = dumps_json(doc)
-    _write(out or Path("reports") / doc["robot"].lower(), {"robustness.json": text})
+    _write(out or Path("reports") / doc["robot"].lower(), {"robustness.json": text, **_figure("robustness", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(robustness_summary, doc))
 
 
@@ -416,7 +421,7 @@ def sweep(robot_file, params, scheduler, workers, out, no_cache, time_limit, as_
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         doc = run(robot_file, params, scheduler=scheduler, workers=workers, progress=progress)
     text = dumps_json(doc)
-    _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text})
+    _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text, **_figure("sweep", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(sweep_summary, doc))
 
 
@@ -448,6 +453,19 @@ def export_urdf(robot_file, out):
         target = target / f"{robot.name.lower()}.urdf"
     _write(target.parent, {target.name: text})
     click.echo(str(target))
+
+
+def _figure(name: str, result) -> dict:
+    """``<name>.svg`` and ``<name>.pdf`` of a result of steer --replan, robustness or sweep."""
+    from eectl import figures
+
+    if name == "replan":
+        run = result.execution
+        replan = run["replan"]
+        fig = figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"])
+    else:
+        fig = (figures.robustness_histogram if name == "robustness" else figures.sweep_map)(result)
+    return {f"{name}.svg": figures.svg(fig, name).encode(), f"{name}.pdf": figures.pdf(fig)}
 
 
 def _check_writable(folder: Path) -> None:

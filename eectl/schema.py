@@ -347,6 +347,7 @@ STEER = {
             "reached": BOOL,
             "stopped": AnyOf(Const(None), TEXT),
             "history": List({"t": Num(0), "after": TEXT, "error": Num(0), "largest_measured": Num(0)}),
+            "open_loop_error": Num(0),
         },
         "final_state": _STATE,
         "final_error": Num(0),

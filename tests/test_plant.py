@@ -129,6 +129,7 @@ def test_replanning_brings_a_perturbed_plant_within_the_tolerance(tmp_path):
     after_cycles = [h["error"] for h in replan["history"] if h["after"] == "cycle"]
     assert len(after_cycles) >= 2 and all(b < 0.6 * a for a, b in zip(after_cycles, after_cycles[1:]))
     assert s.execution["final_error"] < 2e-4  # the norm over 6 components, each within 1e-4
+    assert replan["open_loop_error"] > 1e-3  # the same plant without re-planning
     t = s.trajectory()["t"]
     assert t[-1] == pytest.approx(replan["history"][-1]["t"]) and np.all(np.diff(t) > 0)
 
@@ -143,6 +144,7 @@ def test_replanning_that_runs_out_of_cycles_writes_its_files_and_exits_1(tmp_pat
     doc = json.loads((out / "steer.json").read_text())
     assert doc["execution"]["replan"]["reached"] is False
     assert (out / "trajectory.csv").exists()
+    assert (out / "replan.svg").read_text().count("<svg") == 1 and (out / "replan.pdf").read_bytes()[:4] == b"%PDF"
 
 
 @pytest.mark.parametrize("args", [["--tolerance", "0"], ["--max-cycles", "0"], ["--tolerance", "inf"]])

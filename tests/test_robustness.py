@@ -91,6 +91,7 @@ def test_the_cli_writes_robustness_json(tmp_path):
     doc = json.loads((out / "robustness.json").read_text())
     assert doc["trials"] == 2 and "replanned" not in doc and doc["open_loop"]["median"] > 1e-4
     assert "open loop" in result.output
+    assert (out / "robustness.svg").exists() and (out / "robustness.pdf").read_bytes()[:4] == b"%PDF"
 
 
 @pytest.mark.parametrize(

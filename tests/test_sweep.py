@@ -54,6 +54,7 @@ def test_the_cli_writes_sweep_json(tmp_path):
     assert [p["values"] for p in doc["points"]] == [[0.25, 0.25], [1.0, 0.25]]
     assert doc["configuration_grid"]["coordinates"] == ["q2", "q3"]
     assert "(q1)" in result.output
+    assert (out / "sweep.svg").exists() and (out / "sweep.pdf").read_bytes()[:4] == b"%PDF"
 
 
 @pytest.mark.parametrize(

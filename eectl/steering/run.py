@@ -245,8 +245,24 @@ def run_steer(
             "final_error": _error(trajectory, goal),
             "max_force": trajectory.max_force,
         }
-        if execution.replan:
-            doc["execution"]["replan"].update(reached=run.reached, stopped=run.stopped, history=list(run.history))
+        if execution.replan:  # beside it, the open-loop plan on the same plant (the same noise draws)
+            measurement["rng"] = np.random.default_rng(execution.seed)
+            open_loop = execute(
+                model,
+                plant,
+                options.start,
+                options.start_velocity,
+                the_plan.segments,
+                options.dt,
+                models,
+                **measurement,
+            )
+            doc["execution"]["replan"].update(
+                reached=run.reached,
+                stopped=run.stopped,
+                history=list(run.history),
+                open_loop_error=_error(open_loop, goal),
+            )
         timing["execute_s"] = time.perf_counter() - t_run
     return doc, _csv(robot, trajectory), timing
 
