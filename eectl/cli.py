@@ -357,11 +357,9 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
     from eectl.files import dumps_json
-    from eectl.robustness import check
     from eectl.robustness import robustness as run
     from eectl.text import robustness_summary
 
-    check(perturb, trials)
     _check_writable(out or Path("reports"))
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         doc = run(

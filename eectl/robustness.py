@@ -30,19 +30,10 @@ class Family:
     names: tuple[str, ...]
 
     def plant(self, factors):
-        return _Bound(self.full, tuple(float(f) for f in factors))
+        """The plant of these factors (`eectl.steering.plant.Plant`)."""
+        from eectl.steering.plant import Plant
 
-
-@dataclass(frozen=True)
-class _Bound:
-    """One plant of a `Family` (the interface of `eectl.steering.plant.Plant`)."""
-
-    full: object
-    factors: tuple[float, ...]
-
-    def accelerations(self, q, dq, F):
-        B, h, J = self.full.at(*q, *dq, *self.factors)
-        return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
+        return Plant(self.full, tuple(float(f) for f in factors))
 
 
 def family(robot) -> Family:

@@ -126,7 +126,7 @@ def plant_rows(model: NumericModel, plant, q0, dq0, segments, dt: float, models=
             continue
         instants = np.concatenate([[seg.t0], grid[(grid > seg.t0) & (grid < seg.t1)], [seg.t1]])
         for t0, t1 in zip(instants[:-1], instants[1:]):
-            measured = x + (rng.normal(0.0, noise, 2 * n) if noise > 0 else 0.0)
+            measured = measure(x, noise, rng)
             F, _ = feedback.feedback(measured[:n], measured[n:], u)
             rows.append((t0, x, u, F))
             x = _held(plant, F, x, t1 - t0)
@@ -134,6 +134,11 @@ def plant_rows(model: NumericModel, plant, q0, dq0, segments, dt: float, models=
     last = model if not segments or segments[-1].passive is None else models[segments[-1].passive]
     rows.append((total, x, last_u, last.feedback(x[:n], x[n:], last_u)[0]))
     return rows
+
+
+def measure(x, noise: float, rng):
+    """The state (q, q') as the controller measures it: plus Gaussian noise of std ``noise``."""
+    return x + rng.normal(0.0, noise, len(x)) if noise > 0 else x
 
 
 def joined(model: NumericModel, pieces) -> Trajectory:

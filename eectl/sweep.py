@@ -98,9 +98,9 @@ def point(model: SweepModel, values) -> list[dict]:
         return model.full(*q, *dq, *values)
 
     out = []
+    B, _, JT = evaluate(model.q, np.zeros_like(model.q))  # det (5) of every partition comes from these
     for names, active, passive in model.partitions:
         solve = lambda q, dq, u, a=active, b=passive: solve_qbdd(evaluate, a, b, q, dq, u)  # noqa: E731
-        B, _, JT = evaluate(model.q, np.zeros_like(model.q))
         M = np.concatenate([JT, -B[:, list(passive)]], axis=1)
         det = np.linalg.det(np.moveaxis(M, -1, 0))
         scale = float(np.abs(det).max(initial=0.0))

@@ -127,8 +127,10 @@ def test_replanning_brings_a_perturbed_plant_within_the_tolerance(tmp_path):
     assert replan["reached"] and replan["stopped"] is None
     assert replan["history"][-1]["largest_measured"] <= 1e-4
     after_cycles = [h["error"] for h in replan["history"] if h["after"] == "cycle"]
+    # a 3-5 % plant misses each asked change by a few percent of it (README): a cycle removes well over
+    # 40 % of the error even counting the drift of the phase-1 corrections between cycles
     assert len(after_cycles) >= 2 and all(b < 0.6 * a for a, b in zip(after_cycles, after_cycles[1:]))
-    assert s.execution["final_error"] < 2e-4  # the norm over 6 components, each within 1e-4
+    assert s.execution["final_error"] < 6**0.5 * 1e-4  # the norm over 6 components, each within 1e-4
     assert replan["open_loop_error"] > 1e-3  # the same plant without re-planning
     t = s.trajectory()["t"]
     assert t[-1] == pytest.approx(replan["history"][-1]["t"]) and np.all(np.diff(t) > 0)

@@ -59,7 +59,9 @@ def study():
 def test_replanning_reaches_the_tolerance_where_the_open_loop_plan_misses(study):
     assert study["task"]["nominal_error"] < 1e-9
     assert study["open_loop"]["within_tolerance"] == 0.0 and study["open_loop"]["median"] > 1e-3
-    assert study["replanned"]["within_tolerance"] == 1.0 and study["replanned"]["worst"] < 2e-4
+    assert (
+        study["replanned"]["within_tolerance"] == 1.0 and study["replanned"]["worst"] < 6**0.5 * 1e-4
+    )  # 6 components within 1e-4
     assert study["replanned"]["cycles"]["max"] <= 20 and study["open_loop"]["failed"] == 0
     assert [r["trial"] for r in study["results"]] == [0, 1, 2, 3]
 

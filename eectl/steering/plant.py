@@ -68,9 +68,13 @@ class Execution:
 
 @dataclass(frozen=True)
 class Plant:
-    """The full dynamics (3) of the robot that moves, as a numpy function of the state and F."""
+    """The full dynamics (3) of the robot that moves, as a numpy function of the state and F.
+
+    ``extra``: trailing arguments of the compiled B, h, J (the factors of one plant of
+    `eectl.robustness.Family`)."""
 
     _full: object
+    extra: tuple[float, ...] = ()
 
     @classmethod
     def of(cls, robot: Robot, model: Robot) -> Plant:
@@ -89,7 +93,7 @@ class Plant:
 
     def accelerations(self, q, dq, F) -> np.ndarray:
         """q'' of (3) under the end-effector force F."""
-        B, h, J = self._full.at(*q, *dq)
+        B, h, J = self._full.at(*q, *dq, *self.extra)
         return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
 
 

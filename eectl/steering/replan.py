@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from eectl.errors import EectlError
-from eectl.simulation import joined, plant_rows
+from eectl.simulation import joined, measure, plant_rows
 from eectl.steering.cycle import State
 from eectl.steering.plan import plan
 
@@ -55,7 +55,7 @@ def replanned_run(model, models, plant, nominal, options, noise, rng, hold, tole
         pieces.append(rows)
         x, t = rows[-1][1], rows[-1][0]
         cycles += label == "cycle"
-        measured = x + (rng.normal(0.0, noise, 2 * n) if noise > 0 else 0.0)
+        measured = measure(x, noise, rng)
         off = np.concatenate([measured[:n] - goal, measured[n:]])
         history.append(
             {

@@ -214,8 +214,12 @@ def run_steer(
     if execution is not None:
         progress("running the plan on the plant" if execution.plant else "running the plan with noise / sampling")
         t_run = time.perf_counter()
-        rng = np.random.default_rng(execution.seed)
-        measurement = {"noise": execution.noise, "rng": rng, "hold": execution.hold}
+
+        def measurement():  # the same noise draws for the open-loop and the re-planned run
+            return {"noise": execution.noise, "rng": np.random.default_rng(execution.seed), "hold": execution.hold}
+
+        start, segments = (options.start, options.start_velocity), the_plan.segments
+        trajectory = open_loop = execute(model, plant, *start, segments, options.dt, models, **measurement())
         if execution.replan:
             run = replanned_run(
                 model,
@@ -223,40 +227,18 @@ def run_steer(
                 plant,
                 the_plan,
                 options,
-                **measurement,
+                **measurement(),
                 tolerance=execution.tolerance,
                 max_cycles=execution.max_cycles,
             )
             trajectory = run.trajectory
-        else:
-            trajectory = execute(
-                model,
-                plant,
-                options.start,
-                options.start_velocity,
-                the_plan.segments,
-                options.dt,
-                models,
-                **measurement,
-            )
         doc["execution"] = {
             **execution.document(),
             "final_state": {"q": trajectory.final_q.tolist(), "qd": trajectory.final_dq.tolist()},
             "final_error": _error(trajectory, goal),
             "max_force": trajectory.max_force,
         }
-        if execution.replan:  # beside it, the open-loop plan on the same plant (the same noise draws)
-            measurement["rng"] = np.random.default_rng(execution.seed)
-            open_loop = execute(
-                model,
-                plant,
-                options.start,
-                options.start_velocity,
-                the_plan.segments,
-                options.dt,
-                models,
-                **measurement,
-            )
+        if execution.replan:  # beside it, the open-loop plan on the same plant
             doc["execution"]["replan"].update(
                 reached=run.reached,
                 stopped=run.stopped,
