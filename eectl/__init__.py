@@ -194,7 +194,7 @@ def steer(
     return cached_steer(path, use_cache=cache, **given)
 
 
-def report(path, *, out=None, cache: bool = True):
+def report(path, *, out=None, cache: bool = True, plant=None, replan=False, robustness=None, trials=20, sweep=()):
     """`eectl report` as a function: the HTML and PDF report of a robot file.
 
     Parameters
@@ -205,6 +205,10 @@ def report(path, *, out=None, cache: bool = True):
         A folder to write the files into (together, atomically); default: nothing is written.
     cache : bool, default True
         Read and fill the cache shared with the command line.
+    plant, replan, robustness, trials, sweep : optional
+        The studies of the report's Sect. 5, as the options of `eectl report`: a plant file (run
+        re-planned with ``replan``), P of a Monte Carlo over ``trials`` plants, and swept
+        parameters as ``"NAME=LO:HI:N"`` strings.
 
     Returns
     -------
@@ -214,9 +218,14 @@ def report(path, *, out=None, cache: bool = True):
         no plan, or None) and ``pdf_skipped`` (why report.pdf is missing: WeasyPrint cannot load
         pango; or None).
     """
-    from eectl.render import build_report
+    from pathlib import Path
 
-    result = build_report(path, use_cache=cache)
+    from eectl.render import Studies, build_report
+    from eectl.sweep import parse
+
+    swept = tuple(parse(x) if isinstance(x, str) else tuple(x) for x in sweep)
+    studies = Studies(None if plant is None else Path(plant), bool(replan), robustness, trials, swept)
+    result = build_report(path, use_cache=cache, studies=studies)
     if out is not None:
         from eectl.files import write_set
 

@@ -7,6 +7,7 @@ Every failure is one line on stderr, ``eectl: error: ...``, with exit status
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -19,7 +20,7 @@ import click
 
 from eectl import __version__
 from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, option_values_ok
-from eectl.errors import BadInputError, EectlError, flag
+from eectl.errors import BadInputError, EectlError, OptionError, flag
 
 
 def _progress():
@@ -278,31 +279,87 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         )
 
 
+#: The options of `eectl robustness` / `eectl sweep` by the names `eectl report` gives them.
+_REPORT_OPTIONS = {"perturb": "robustness", "param": "sweep"}
+
+
+@contextlib.contextmanager
+def _named_as_report_options():
+    """An `OptionError` about a study's option, re-raised with the name `eectl report` gives it."""
+    try:
+        yield
+    except OptionError as error:
+        if error.option not in _REPORT_OPTIONS:
+            raise
+        raise OptionError(_REPORT_OPTIONS[error.option], error.problem) from None
+
+
+def _sweep_params(ctx, param, values):
+    with _named_as_report_options():
+        return _params(ctx, param, values) if values else ()
+
+
 @main.command(short_help="HTML and PDF report of one robot or of a folder's robots.")
 @click.argument("robot", type=click.Path(path_type=Path))
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
+@click.option(
+    "--plant",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Sect. 5: run the plan on this robot file (same coordinates), as steer --plant.",
+)
+@click.option("--replan", is_flag=True, help="Sect. 5: re-plan on the plant after phase 1 and each cycle.")
+@click.option(
+    "--robustness", "perturb", type=float, metavar="P", help="Sect. 5: Monte Carlo over parameter errors of P."
+)
+@click.option("--trials", type=int, default=20, show_default=True, help="Plants drawn for --robustness.")
+@click.option(
+    "--sweep",
+    "params",
+    multiple=True,
+    callback=_sweep_params,
+    metavar="NAME=LO:HI:N",
+    help="Sect. 5: sweep a [parameters] entry, as eectl sweep --param (repeat for a grid).",
+)
 @common_options
-def report(robot, every, out, no_cache, time_limit):
+def report(robot, every, plant, replan, perturb, trials, params, out, no_cache, time_limit):
     """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder.
 
     With --all, --out is the parent of the <name>/ folders (default reports/); a
     robot that fails is reported on its own line and the others are written.
+    --plant, --robustness and --sweep add a Sect. 5 beyond the paper, with the
+    results of steer --plant, robustness --replan and sweep (shared through the cache).
 
     \b
     Examples:
       eectl report robots/ppr.toml
       eectl report --all robots/
+      eectl report robots/ppr.toml --plant my_ppr.toml --replan --robustness 0.05 --trials 20
     """
-    from eectl.render import build_reports, robot_files
+    from eectl.render import Studies, build_reports, robot_files
 
+    if every and (plant or params):
+        raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
+    studies = Studies(plant, replan, perturb, trials, tuple(params))
+    if perturb is not None:  # bad values refused before anything is computed, named as this command's options
+        from eectl.robustness import check
+
+        check(perturb, trials, "robustness")
+    if params:
+        from eectl.sweep import check
+
+        check(params, "sweep")
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))
     worst, warned = 0, False
     with _progress() as progress:
-        for _, result in build_reports(files, use_cache=not no_cache, progress=progress, time_limit=time_limit):
+        reports = build_reports(
+            files, use_cache=not no_cache, progress=progress, time_limit=time_limit, studies=studies
+        )
+        for _, result in reports:
             if isinstance(result, EectlError):
                 if not every:
-                    raise result
+                    with _named_as_report_options():
+                        raise result
                 click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
                 worst = max(worst, result.exit_code)
                 continue
@@ -313,7 +370,9 @@ def report(robot, every, out, no_cache, time_limit):
                 if not warned:
                     click.echo(f"eectl: warning: {result.pdf_skipped}", err=True)
                 warned = True
-            click.echo(f"{folder / 'report.html'}" + (f"  (no plan: {result.plan_error})" if result.plan_error else ""))
+            notes = [f"no plan: {result.plan_error}"] if result.plan_error else []
+            notes += [result.replan_missed] if result.replan_missed else []
+            click.echo(f"{folder / 'report.html'}" + "".join(f"  ({x})" for x in notes))
     if worst:
         sys.exit(worst)
 
@@ -357,12 +416,12 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
     from eectl.files import dumps_json
-    from eectl.robustness import robustness as run
+    from eectl.pipeline import cached_robustness
     from eectl.text import robustness_summary
 
     _check_writable(out or Path("reports"))
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        doc = run(
+        doc = cached_robustness(
             robot_file,
             perturb=perturb,
             trials=trials,
@@ -412,12 +471,14 @@ def sweep(robot_file, params, scheduler, workers, out, no_cache, time_limit, as_
       eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
     """
     from eectl.files import dumps_json
-    from eectl.sweep import sweep as run
+    from eectl.pipeline import cached_sweep
     from eectl.text import sweep_summary
 
     _check_writable(out or Path("reports"))
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        doc = run(robot_file, params, scheduler=scheduler, workers=workers, progress=progress)
+        doc = cached_sweep(
+            robot_file, params, scheduler=scheduler, workers=workers, use_cache=not no_cache, progress=progress
+        )
     text = dumps_json(doc)
     _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text, **_figure("sweep", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(sweep_summary, doc))
@@ -463,7 +524,8 @@ def _figure(name: str, result) -> dict:
         fig = figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"])
     else:
         fig = (figures.robustness_histogram if name == "robustness" else figures.sweep_map)(result)
-    return {f"{name}.svg": figures.svg(fig, name).encode(), f"{name}.pdf": figures.pdf(fig)}
+    svg, pdf = figures.svg_and_pdf(fig, name)
+    return {f"{name}.svg": svg.encode(), f"{name}.pdf": pdf}
 
 
 def _check_writable(folder: Path) -> None:

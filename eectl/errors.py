@@ -32,6 +32,9 @@ OPTIONS = (
     "trials",
     "scheduler",
     "param",
+    "replan",
+    "robustness",
+    "sweep",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

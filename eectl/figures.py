@@ -28,6 +28,7 @@ from matplotlib.colors import ListedColormap, SymLogNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Arc, FancyArrowPatch, Patch, Polygon
+from matplotlib.ticker import MaxNLocator
 
 from eectl.results import SteerResult
 
@@ -109,6 +110,13 @@ def pdf(fig: Figure) -> bytes:
         buffer = io.BytesIO()
         fig.savefig(buffer, format="pdf", metadata={"CreationDate": None, "ModDate": None, "Creator": "eectl"})
     return buffer.getvalue()
+
+
+def svg_and_pdf(fig: Figure, prefix: str) -> tuple[str, bytes]:
+    """`svg` and `pdf` of ``fig``: the layout is computed once, for the SVG, and kept for the PDF."""
+    text = svg(fig, prefix)
+    fig.set_layout_engine("none")  # the axes keep the positions the constrained layout gave them
+    return text, pdf(fig)
 
 
 def _legend_below(fig, handles=None, ncol=2):
@@ -830,6 +838,7 @@ def robustness_histogram(doc: dict) -> Figure:
     ax.set_xscale("log")
     ax.set_xlabel("final |(q - q_d, q')| on the plant")
     ax.set_ylabel("trials")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_title(f"{doc['trials']} plants, parameters times U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}]")
     _legend_below(fig, ncol=3)
     return fig

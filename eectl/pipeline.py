@@ -70,3 +70,42 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     return SteerResult.from_document(
         {**entry["steer"], "robot_file": str(path)}, entry["trajectory_csv"], entry["timing"]
     )
+
+
+def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
+    """The robustness.json document (`eectl.robustness.robustness`), from the cache when possible.
+
+    The key leaves out ``scheduler`` and ``workers``: the results do not depend on them.  Bad
+    options are never in the cache: they are refused by the computation."""
+    keyed = {k: v for k, v in sorted(options.items()) if k not in ("scheduler", "workers") and v is not None}
+
+    def compute():
+        from eectl.robustness import robustness
+
+        return robustness(path, use_cache=use_cache, progress=progress, **options)
+
+    return _cached_study("robustness", path, keyed, schema.ROBUSTNESS_DOCUMENT, use_cache, progress, compute)
+
+
+def cached_sweep(path, params, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
+    """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.sweep.sweep`), cached alike."""
+
+    def compute():
+        from eectl.sweep import sweep
+
+        return sweep(path, params, progress=progress, **options)
+
+    keyed = {"params": [list(p) for p in params]}
+    return _cached_study("sweep", path, keyed, schema.SWEEP_DOCUMENT, use_cache, progress, compute)
+
+
+def _cached_study(kind, path, keyed, document, use_cache, progress, compute) -> dict:
+    cache = Cache(enabled=use_cache)
+    key = cache.key(kind, read_robot_bytes(path), keyed)
+    doc = cache.get(key, document)
+    if doc is None:
+        doc = compute()
+        cache.put(key, doc)
+    else:
+        progress(f"the {kind} study read from the cache")
+    return doc

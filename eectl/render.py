@@ -48,26 +48,55 @@ class Report:
     files: dict
     plan_error: str | None
     pdf_skipped: str | None = None  # why report.pdf is not among the files (the PDF engine cannot load)
+    replan_missed: str | None = None  # why the re-planned run on the plant stopped short of its tolerance
 
 
-def build_report(path, *, use_cache=True, progress=lambda message, done=None: None) -> Report:
+@dataclass(frozen=True)
+class Studies:
+    """What a report carries beyond the paper (issue 15), each a cached step shared with
+    `eectl steer` / `robustness` / `sweep`: the plan run on ``plant`` (open loop, and re-planned
+    with ``replan``); ``trials`` plants with every link parameter times U[1 - ``perturb``,
+    1 + ``perturb``], open loop and re-planned; a sweep of [parameters] ((name, lo, hi, N), ...)."""
+
+    plant: Path | None = None
+    replan: bool = False
+    perturb: float | None = None
+    trials: int = 20
+    sweep: tuple = ()
+
+    def __post_init__(self):
+        if self.replan and self.plant is None:
+            raise OptionError("replan", "needs a plant to run on (give {plant})")
+
+
+def build_report(path, *, use_cache=True, progress=lambda message, done=None: None, studies=Studies()) -> Report:
     """Analyse and steer ``path`` (cached), then render report.html and report.pdf.
 
     A robot whose steering fails (an error of exit status 1, or a file without
     a goal) still gets a report, with the reason in its plan section.  Without
     WeasyPrint's system libraries the files are all but report.pdf, and
-    ``pdf_skipped`` says why in one line (`pdf_engine_problem`).
+    ``pdf_skipped`` says why in one line (`pdf_engine_problem`).  ``studies``
+    add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
     from eectl.files import dumps_json
+    from eectl.pipeline import cached_robustness, cached_sweep
 
     path = Path(path)
     analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
     try:
-        steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress), None
+        on_plant = {"plant": studies.plant, "replan": studies.replan}
+        steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress, **on_plant), None
     except EectlError as error:
         if isinstance(error, BadInputError) and not (isinstance(error, OptionError) and error.option == "goal"):
             raise  # a robot file without a goal still gets a report
         steer, plan_error = None, str(error)
+    robust = swept = None
+    if studies.perturb is not None and steer is not None:  # the trials run the file's plan
+        robust = cached_robustness(
+            path, perturb=studies.perturb, trials=studies.trials, replan=True, use_cache=use_cache, progress=progress
+        )
+    if studies.sweep:
+        swept = cached_sweep(path, studies.sweep, use_cache=use_cache, progress=progress)
     progress("drawing the figures")
     data = cached_figure_data(path, analysis, steer, use_cache)
     from eectl.reproduction import paper_robot, reproduction
@@ -76,21 +105,53 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     if paper:
         progress("reproduction of the paper's printed values")
     repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
-    plots = figures(analysis, steer, data, repro)
-    html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name, plots)
+    beyond = Beyond(studies.plant.name if studies.plant else None, robust, swept)
+    plots = figures(analysis, steer, data, repro, beyond)
+    html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name, plots, beyond)
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
         files["trajectory.csv"] = steer.trajectory_csv.encode()
+    for name, doc in (("robustness.json", robust), ("sweep.json", swept)):
+        if doc is not None:
+            files[name] = dumps_json(doc).encode()
     files.update(figure_files(analysis.robot, plots))
     skipped = pdf_engine_problem()
     if skipped is None:
         progress("rendering the PDF")
         files["report.pdf"] = render_pdf(html)
-    return Report(analysis.robot, files, plan_error, skipped)
+    return Report(analysis.robot, files, plan_error, skipped, _missed(steer))
 
 
-def build_reports(paths, *, use_cache=True, progress=lambda message, done=None: None, workers=None, time_limit=None):
+def _missed(steer: SteerResult | None) -> str | None:
+    replan = ((steer.execution or {}) if steer is not None else {}).get("replan")
+    if not replan or replan["reached"]:
+        return None
+    return f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}"
+
+
+@dataclass(frozen=True)
+class Beyond:
+    """Sect. 5 of the report: the plant's file name (its run is the plan's ``execution``), and the
+    robustness.json and sweep.json documents, each None when not asked for."""
+
+    plant: str | None = None
+    robustness: dict | None = None
+    sweep: dict | None = None
+
+    def __bool__(self):
+        return any(x is not None for x in (self.plant, self.robustness, self.sweep))
+
+
+def build_reports(
+    paths,
+    *,
+    use_cache=True,
+    progress=lambda message, done=None: None,
+    workers=None,
+    time_limit=None,
+    studies=Studies(),
+):
     """`build_report` for several robot files, in up to ``workers`` processes (default: 2 or the CPU count).
 
     Yields ``(path, Report or EectlError)`` in the order of ``paths``: a robot
@@ -111,7 +172,7 @@ def build_reports(paths, *, use_cache=True, progress=lambda message, done=None: 
     progress(every, 0.0)
     if workers <= 1 or len(paths) <= 1:
         for number, path in enumerate(paths, 1):
-            yield path, _build_one(path, use_cache, progress, time_limit)
+            yield path, _build_one(path, use_cache, progress, time_limit, studies)
             progress(every, number / len(paths))
         return
     with ProcessPoolExecutor(workers) as pool:
@@ -121,13 +182,13 @@ def build_reports(paths, *, use_cache=True, progress=lambda message, done=None: 
                 names = " and ".join(paper.upper() for paper, _ in papers)
                 progress(f"the values the paper prints for the {names}, first (the reports share them)")
             list(pool.map(_warm_reproduction, papers, [time_limit] * len(papers)))
-        futures = [pool.submit(_build_one, path, use_cache, progress, time_limit) for path in paths]
+        futures = [pool.submit(_build_one, path, use_cache, progress, time_limit, studies) for path in paths]
         for number, (path, future) in enumerate(zip(paths, futures), 1):
             yield path, future.result()
             progress(every, number / len(paths))
 
 
-def _build_one(path, use_cache, progress, time_limit):
+def _build_one(path, use_cache, progress, time_limit, studies):
     """`build_report` under a deadline; its error, if any, is returned (it crosses processes).
     Every progress line names the robot file, ``[ppr] drawing the figures``: two workers interleave."""
     from eectl.budget import deadline
@@ -142,7 +203,7 @@ def _build_one(path, use_cache, progress, time_limit):
 
     try:
         with deadline(time_limit, lambda: f"{step[0]} ({path.name})"):
-            return build_report(path, use_cache=use_cache, progress=track)
+            return build_report(path, use_cache=use_cache, progress=track, studies=studies)
     except EectlError as error:
         return error
     except (ArithmeticError, LookupError, TypeError, ValueError, MemoryError, RecursionError) as error:
@@ -214,18 +275,66 @@ class Plot:
     caption: str
 
 
-def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None) -> dict:
+def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None, beyond=None) -> dict:
     """Every figure of the report, by name (its file name without extension), in the page's order.
 
     Also ``animation`` (SVG markup of the whole motion, HTML only) when there is a plan with link
-    geometry; it has no file.
+    geometry; it has no file.  ``beyond`` (`Beyond`) adds the figures of Sect. 5.
     """
     from eectl import figures as fig
 
-    units, out = data["units"], {}
+    out = {}
 
     def add(name, figure, caption):
-        out[name] = Plot(fig.svg(figure, name), fig.pdf(figure), caption)
+        out[name] = Plot(*fig.svg_and_pdf(figure, name), caption)
+
+    _model_figures(analysis, steer, data, repro, add, out)
+    if beyond:
+        _beyond_figures(steer, beyond, add)
+    return out
+
+
+def _beyond_figures(steer, beyond, add) -> None:
+    """The figures of Sect. 5: the re-planned run, the Monte Carlo histogram, the sweep's map."""
+    from eectl import figures as fig
+
+    replan = ((steer.execution or {}) if steer is not None else {}).get("replan")
+    if replan:
+        add(
+            "replan",
+            fig.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"]),
+            f"Re-planning on the plant {beyond.plant}: the distance |(q − q_d, q̇)| to the goal at rest after each "
+            "stretch (phase 1 or a cycle), each planned on the model from the measured state, on a log scale; "
+            "the dashed line is the open-loop plan's miss on the same plant, the dotted one the tolerance.",
+        )
+    doc = beyond.robustness
+    if doc is not None:
+        add(
+            "robustness",
+            fig.robustness_histogram(doc),
+            f"Final errors |(q − q_d, q̇)| of the file's task on {doc['trials']} plants whose {len(doc['factors'])} "
+            f"link masses, inertias and lengths are each times a factor uniform in [{1 - doc['perturb']:g}, "
+            f"{1 + doc['perturb']:g}] (seed {doc['seed']}): the plan run open loop, and re-planned after every "
+            "stretch; log scale, the dotted line is the tolerance.",
+        )
+    doc = beyond.sweep
+    if doc is not None:
+        ranges = ", ".join(f"{p['name']} from {p['values'][0]:g} to {p['values'][-1]:g}" for p in doc["parameters"])
+        grid = doc["configuration_grid"]
+        add(
+            "sweep",
+            fig.sweep_map(doc),
+            f"Condition (26) over the parameters ({ranges}): for each choice of q_b, the share of a "
+            f"{grid['points_per_coordinate']}-point grid of ({', '.join(grid['coordinates'])}) where it holds, "
+            "computed numerically from one derivation with the swept parameters as symbols.",
+        )
+
+
+def _model_figures(analysis, steer, data, repro, add, out) -> None:
+    """The sketch, the maps of Sect. 2 and the figures of the plan (Sect. 3), into ``out``."""
+    from eectl import figures as fig
+
+    units = data["units"]
 
     sketch = data.get("sketch")
     if sketch:
@@ -274,7 +383,7 @@ def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None) -> 
                 f"det Ψ < 0 on {negative:.4g} % of the grid.",
             )
     if steer is None:
-        return out
+        return
     columns = steer.trajectory()
     names = steer.coordinates
     t = columns["t"]
@@ -326,7 +435,6 @@ def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None) -> 
         )
         if arm["motion"]["frames"]:
             out["animation"] = fig.animation(arm["motion"], joints, data["unit_xy"])
-    return out
 
 
 def _fig3_caption(steer: SteerResult) -> str:
@@ -611,10 +719,14 @@ def render_html(
     robot_bytes: bytes,
     robot_name: str,
     plots: dict | None = None,
+    beyond=None,
 ) -> str:
     """The report page (one string, self-contained).  The template reads the documents;
-    ``plots``: `figures` of the same inputs, when the caller has them already."""
-    plots = plots if plots is not None else figures(analysis, steer, data, repro)
+    ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`."""
+    from eectl import text
+
+    beyond = beyond or Beyond()
+    plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
     from markupsafe import Markup
 
@@ -645,6 +757,9 @@ def render_html(
         css=css,
         footer=footer,
         units=data["units"],
+        beyond=beyond,
+        robustness_table=beyond.robustness and (text.ROBUSTNESS_COLUMNS, text.robustness_rows(beyond.robustness)),
+        sweep_table=beyond.sweep and (text.SWEEP_COLUMNS, text.sweep_rows(beyond.sweep)),
     )
 
 

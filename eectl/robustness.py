@@ -133,9 +133,10 @@ def trial(task: Task, i: int) -> dict:
     return out
 
 
-def check(perturb, trials) -> None:
+def check(perturb, trials, option="perturb") -> None:
+    """Refuse P outside [0, `MAX_PERTURB`) (named as ``option``) and N not an integer in [1, 10^7]."""
     if not (isinstance(perturb, int | float) and 0 <= perturb < MAX_PERTURB):
-        raise OptionError("perturb", f"must lie in [0, {MAX_PERTURB:g}), got {perturb!r}")
+        raise OptionError(option, f"must lie in [0, {MAX_PERTURB:g}), got {perturb!r}")
     if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= 10_000_000:
         raise OptionError("trials", f"must be an integer in [1, 10^7], got {trials!r}")
 

@@ -500,3 +500,24 @@ REPRODUCTION = AnyOf(
         "counts": Map(NAME, Num(0, 1e9, True)),
     },
 )
+
+
+class StudyDocument:
+    """robustness.json or sweep.json of ``kind``: its robot, the file's hash and the rest plain JSON."""
+
+    def __init__(self, *required: str):
+        self.required = ("robot", "content_hash", *required)
+
+    def check(self, value, where):
+        Json().check(value, where)
+        if not isinstance(value, dict):
+            raise Invalid(f"{where}: expected a table")
+        for key in self.required:
+            if key not in value:
+                raise Invalid(f"{where}.{key}: missing")
+        ROBOT_NAME.check(value["robot"], f"{where}.robot")
+        HASH.check(value["content_hash"], f"{where}.content_hash")
+
+
+ROBUSTNESS_DOCUMENT = StudyDocument("perturb", "trials", "open_loop", "results")
+SWEEP_DOCUMENT = StudyDocument("parameters", "points")

@@ -172,18 +172,24 @@ def _conditions(psi, m, total) -> dict:
     return out
 
 
+def check(params, option="param") -> None:
+    """Refuse a parameter swept twice or a grid of more than `MAX_POINTS` points."""
+    names = [p[0] for p in params]
+    if len(set(names)) != len(names):
+        raise OptionError(option, "a parameter is swept twice")
+    if (points := math.prod(p[3] for p in params)) > MAX_POINTS:
+        raise OptionError(option, f"{points} parameter points (at most {MAX_POINTS})")
+
+
 def sweep(path, params, *, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
     """The sweep.json document of ``params`` [(name, lo, hi, N)]."""
     from eectl import cluster
     from eectl.robot import load_robot
 
+    check(params)
     robot = load_robot(path)
     names = [p[0] for p in params]
-    if len(set(names)) != len(names):
-        raise OptionError("param", "a parameter is swept twice")
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
-    if math.prod(len(a) for a in axes) > MAX_POINTS:
-        raise OptionError("param", f"{math.prod(len(a) for a in axes)} parameter points (at most {MAX_POINTS})")
     progress(f"deriving the dynamics of {robot.name} with {', '.join(names)} as symbols")
     model = sweep_model(robot, names)
     points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]

@@ -298,46 +298,47 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     return _render(head, partition, table, result, width=width, color=color)
 
 
-def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
-    """The stdout of `eectl robustness`: the distribution of the final errors, open loop and re-planned."""
-    head = (
-        f"{doc['robot']}: {doc['trials']} plants, each of {len(doc['factors'])} link parameters times "
-        f"U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}] (seed {doc['seed']}); nominal plan's error "
-        f"{doc['task']['nominal_error']:.2g}"
-    )
-    table = _table(width)
-    for name in ("run", "median error", "95th percentile", "worst", f"within {doc['tolerance']:g}", "failed", "cycles"):
-        table.add_column(name, justify="left" if name == "run" else "right")
+ROBUSTNESS_COLUMNS = ("run", "median error", "95th percentile", "worst", "within tolerance", "failed", "cycles")
+
+
+def robustness_rows(doc: dict) -> list[tuple[str, ...]]:
+    """A row per run (open loop, re-planned) of robustness.json, in `ROBUSTNESS_COLUMNS`."""
     number = lambda x: "-" if x is None else f"{x:.3g}"  # noqa: E731
+    rows = []
     for key, label in (("open_loop", "open loop"), ("replanned", "re-planned")):
         if key not in doc:
             continue
         r = doc[key]
         cycles = r.get("cycles")
         shown = "" if not cycles else f"{number(cycles['median'])} (p95 {number(cycles['p95'])}, max {cycles['max']})"
-        table.add_row(
-            label,
-            number(r["median"]),
-            number(r["p95"]),
-            number(r["worst"]),
-            f"{100 * r['within_tolerance']:.1f} %",
-            str(r["failed"]),
-            shown,
-        )
+        within = f"{100 * r['within_tolerance']:.1f} %"
+        rows.append((label, number(r["median"]), number(r["p95"]), number(r["worst"]), within, str(r["failed"]), shown))
+    return rows
+
+
+def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl robustness`: the distribution of the final errors, open loop and re-planned."""
+    head = (
+        f"{doc['robot']}: {doc['trials']} plants, each of {len(doc['factors'])} link parameters times "
+        f"U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}] (seed {doc['seed']}); nominal plan's error "
+        f"{doc['task']['nominal_error']:.2g}; tolerance {doc['tolerance']:g}"
+    )
+    table = _table(width)
+    for name in ROBUSTNESS_COLUMNS:
+        table.add_column(name, justify="left" if name == "run" else "right")
+    for row in robustness_rows(doc):
+        table.add_row(*row)
     return _render(head, table, width=width, color=color)
 
 
-def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
-    """The stdout of `eectl sweep`: per choice of q_b, the forms met and the range of each fraction."""
+SWEEP_COLUMNS = ("q_b", "forms (points)", "(26) holds, least", "at", "most", "at", "Psi indefinite, least", "most")
+
+
+def sweep_rows(doc: dict) -> list[tuple[str, ...]]:
+    """A row per choice of q_b of sweep.json, in `SWEEP_COLUMNS`: the forms met and each fraction's range."""
     names = [p["name"] for p in doc["parameters"]]
-    ranges = ", ".join(
-        f"{p['name']} in [{p['values'][0]:g}, {p['values'][-1]:g}] ({len(p['values'])})" for p in doc["parameters"]
-    )
-    head = f"{doc['robot']}: {len(doc['points'])} parameter points, {ranges}"
-    table = _table(width)
-    for name in ("q_b", "forms (points)", "(26) holds, least", "at", "most", "at", "Psi indefinite, least", "most"):
-        table.add_column(name, justify="left" if name in ("q_b", "forms (points)", "at") else "right")
     at = lambda point: ", ".join(f"{n} = {v:g}" for n, v in zip(names, point["values"]))  # noqa: E731
+    out = []
     for i, first in enumerate(doc["points"][0]["partitions"]):
         rows = [(p, p["partitions"][i]) for p in doc["points"]]
         forms = {}
@@ -345,26 +346,44 @@ def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> s
             forms[r.get("form", "not admissible")] = forms.get(r.get("form", "not admissible"), 0) + 1
         measured = [(p, r) for p, r in rows if r.get("condition26") is not None]
         if not measured:
-            table.add_row(f"({', '.join(first['passive'])})", _forms(forms), *["-"] * 6)
+            out.append((f"({', '.join(first['passive'])})", _forms(forms), *["-"] * 6))
             continue
         low = min(measured, key=lambda pr: pr[1]["condition26"])
         high = max(measured, key=lambda pr: pr[1]["condition26"])
         change = [r["input_change"] for _, r in measured if r.get("input_change") is not None]
-        table.add_row(
-            f"({', '.join(first['passive'])})",
-            _forms(forms),
-            _percent(low[1]["condition26"]),
-            at(low[0]),
-            _percent(high[1]["condition26"]),
-            at(high[0]),
-            _percent(min(change)) if change else "-",
-            _percent(max(change)) if change else "-",
+        out.append(
+            (
+                f"({', '.join(first['passive'])})",
+                _forms(forms),
+                _percent(low[1]["condition26"]),
+                at(low[0]),
+                _percent(high[1]["condition26"]),
+                at(high[0]),
+                _percent(min(change)) if change else "-",
+                _percent(max(change)) if change else "-",
+            )
         )
+    return out
+
+
+def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+    """The stdout of `eectl sweep`: per choice of q_b, the forms met and the range of each fraction."""
+    ranges = ", ".join(
+        f"{p['name']} in [{p['values'][0]:g}, {p['values'][-1]:g}] ({len(p['values'])})" for p in doc["parameters"]
+    )
+    head = f"{doc['robot']}: {len(doc['points'])} parameter points, {ranges}"
+    table = _table(width)
+    for name in SWEEP_COLUMNS:
+        table.add_column(name, justify="left" if name in ("q_b", "forms (points)", "at") else "right")
+    for row in sweep_rows(doc):
+        table.add_row(*row)
     return _render(head, table, width=width, color=color)
 
 
 def _forms(counts: dict) -> str:
-    return ", ".join(f"{form} ({k})" for form, k in sorted(counts.items()))
+    return ", ".join(
+        f"{FORM_NAMES[form].split()[0] if form in FORM_NAMES else form} ({k})" for form, k in sorted(counts.items())
+    )
 
 
 # ----------------------------------------------------------------------------

@@ -3,13 +3,13 @@ text of a figure overlaps another (a title, an axis label, a tick label, a legen
 
 import dataclasses
 import html
-import itertools
 import re
 from pathlib import Path
 
 import matplotlib
 import numpy as np
 import pytest
+from layout import assert_laid_out, drawn_texts, overlaps
 from matplotlib.text import Text
 
 from eectl import figures
@@ -121,47 +121,12 @@ def _cases():
     return [(robot, x) for robot in ("ppr", "prr") for x in names] + [("ppr", "phase1"), ("ppr", "whole")]
 
 
-def _drawn_texts(fig):
-    """Every text the figure draws, with its box on the canvas: titles, axis labels, the tick labels
-    inside each axis' view, annotations, legend entries, colour-bar labels."""
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    ticks, shown = set(), []
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            low, high = sorted(axis.get_view_interval())
-            slack = 1e-9 * max(1.0, abs(low), abs(high))
-            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
-                ticks.update({id(tick.label1), id(tick.label2)})
-                if low - slack <= tick.get_loc() <= high + slack:
-                    shown += [x for x in (tick.label1, tick.label2) if x.get_visible() and x.get_text()]
-    shown += [
-        x for x in fig.findobj(Text) if id(x) not in ticks and x.get_visible() and x.get_text().strip() and x.figure
-    ]
-    return [(x, x.get_window_extent(renderer)) for x in shown], fig.bbox
-
-
 @pytest.mark.parametrize(("robot", "name"), _cases())
 def test_no_text_overlaps_another_or_leaves_the_figure(robots, robot, name):
     """The legend off the axis labels, Fig. 3's corner labels apart when a side has length 0, det Psi's
     label inside the figure, Fig. 7's labels: no two drawn texts share a pixel."""
     draw, _ = _figures_of(robots[robot])[name]
-    with matplotlib.rc_context(figures.STYLE):
-        boxes, canvas = _drawn_texts(draw())
-    assert len(boxes) >= 6
-    for text, box in boxes:
-        assert canvas.x0 - 1 <= box.x0 and box.x1 <= canvas.x1 + 1, f"{text.get_text()!r} leaves the figure"
-        assert canvas.y0 - 1 <= box.y0 and box.y1 <= canvas.y1 + 1, f"{text.get_text()!r} leaves the figure"
-    assert not _overlaps(boxes), f"{robot} {name}"
-
-
-def _overlaps(boxes):
-    """The pairs of texts whose boxes share more than half a pixel each way."""
-    found = []
-    for (a, p), (b, r) in itertools.combinations(boxes, 2):
-        if min(min(p.x1, r.x1) - max(p.x0, r.x0), min(p.y1, r.y1) - max(p.y0, r.y0)) > 0.5:
-            found.append((a.get_text(), b.get_text()))
-    return found
+    assert_laid_out(draw(), f"{robot} {name}")
 
 
 def test_the_overlap_check_sees_an_overlap():
@@ -175,7 +140,7 @@ def test_the_overlap_check_sees_an_overlap():
     ax.plot([0, 1], [0, 1], label="a long legend entry")
     ax.set_xlabel("q3 [rad]")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.05))
-    assert _overlaps(_drawn_texts(fig)[0])
+    assert overlaps(drawn_texts(fig)[0])
 
 
 @pytest.mark.parametrize(("robot", "name"), _cases())

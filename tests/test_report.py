@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from markupsafe import escape
 
 from eectl.cli import main
-from eectl.render import _environment, build_report, pdf_engine_problem, prose
+from eectl.render import _environment, pdf_engine_problem, prose, render_pdf
 from eectl.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,13 +45,12 @@ def built(tmp_path_factory, cache):
         for name in ("ppr", "prr"):
             result = CliRunner().invoke(main, ["report", str(ROBOTS / f"{name}.toml"), "--out", str(out / name)])
             assert result.exit_code == 0, result.output
-        again = build_report(ROBOTS / "ppr.toml")  # from the warm cache
-    return out, again
+    return out
 
 
 @needs_pdf
 def test_the_cli_writes_every_file(built):
-    out, _ = built
+    out = built
     for name in ("ppr", "prr"):
         files = sorted(p.name for p in (out / name).iterdir())
         figures = sorted({p.stem for p in (out / name).glob("*.svg")})
@@ -63,17 +62,17 @@ def test_the_cli_writes_every_file(built):
 
 
 @needs_pdf
-def test_same_inputs_give_byte_identical_html_and_pdf(built):
-    """Every file, the figures' own SVG and PDF files and figures.md too."""
-    out, again = built
-    assert sorted(again.files) == sorted(p.name for p in (out / "ppr").iterdir())
-    for name, data in again.files.items():
-        assert data == (out / "ppr" / name).read_bytes(), name
+def test_the_same_page_gives_a_byte_identical_pdf(built):
+    """report.pdf made again from the written report.html. The page itself renders byte-identically
+    (test_typeset), so do the figures and their files (test_figures); .ci/run regenerates every
+    report in another process and compares."""
+    html = (built / "ppr" / "report.html").read_text(encoding="utf-8")
+    assert render_pdf(html) == (built / "ppr" / "report.pdf").read_bytes()
 
 
 @needs_pdf
 def test_the_pdf_carries_no_date(built):
-    out, _ = built
+    out = built
     pdf = (out / "ppr" / "report.pdf").read_bytes()
     assert b"/CreationDate" not in pdf and b"/ModDate" not in pdf
 
@@ -85,7 +84,7 @@ def test_template_is_strict():
 
 
 def test_html_is_self_contained(built):
-    out, _ = built
+    out = built
     for name in ("ppr", "prr"):
         html = (out / name / "report.html").read_text()
         assert "http://" not in html and "https://" not in html
@@ -102,7 +101,7 @@ def _overview(page: str) -> str:
 
 def test_reproduction_lists_every_reference_entry(built):
     """The summary names every printed value (a run of reproduced ones shares a row); Appendix A holds each in full."""
-    out, _ = built
+    out = built
     reference = load_reference()
     pages = {name: (out / name / "report.html").read_text() for name in ("ppr", "prr")}
     for entry in reference["entry"] + [dict(e, robot="ppr") for e in reference["sect61"]]:
@@ -159,7 +158,7 @@ def test_all_needs_a_folder(tmp_path):
 def test_chromium_screenshot_is_not_blank(built, tmp_path):
     from PIL import Image
 
-    out, _ = built
+    out = built
     png = tmp_path / "page.png"
     subprocess.run(
         [
@@ -195,7 +194,7 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
 def test_pdf_pages_as_images(built, tmp_path):
     import weasyprint
 
-    out, _ = built
+    out = built
     html = (out / "ppr" / "report.html").read_text()
     expected = len(weasyprint.HTML(string=html).render().pages)
     subprocess.run(
@@ -272,7 +271,7 @@ def _pdf_words(pdf: Path) -> list[list[tuple]]:
 def test_no_table_cell_of_the_reproduction_breaks_a_number(built):
     """Each number of the summary and of the Sect. 6.1 table is one word on one line of the PDF
     (a number wrapped mid-digit, "-0.65891 83348", would be two words)."""
-    out, _ = built
+    out = built
     page = (out / "ppr" / "report.html").read_text()
     tables = re.findall(r'<table class="repro (?:overview|sect61)">.*?</table>', page, re.S)
     cells = [c for table in tables for c in re.findall(r'<td class="(?:num|value)">([^<]*)</td>', table)]
@@ -296,7 +295,7 @@ HEADERS = {
 def test_no_header_of_the_reproduction_tables_is_split_or_overlapped(built, table):
     """The header row of each table is found on one baseline, word after word, with no two words overlapping
     (the old "repr." and "variant" were drawn over each other)."""
-    out, _ = built
+    out = built
     expected = HEADERS[table].split()
     rows = []
     for words in _pdf_words(out / "ppr" / "report.pdf"):
@@ -322,7 +321,7 @@ class _NoPango(importlib.abc.MetaPathFinder):
 
 
 def test_without_pango_the_html_is_written_and_the_pdf_skipped_in_one_line(built, cache, tmp_path, monkeypatch):
-    out, _ = built
+    out = built
     monkeypatch.setenv("EECTL_CACHE_DIR", str(cache))
     for name in [m for m in sys.modules if m.split(".")[0] == "weasyprint"]:
         monkeypatch.delitem(sys.modules, name)

@@ -272,7 +272,7 @@ def test_a_long_grid_reports_its_sweeps_with_the_time_left(capsys, monkeypatch):
 def test_report_progress_names_the_robot(monkeypatch, tmp_path):
     """With several robots every line says whose it is (two workers interleave their lines)."""
 
-    def fake_report(path, *, use_cache=True, progress):
+    def fake_report(path, *, use_cache=True, progress, studies):
         progress("drawing the figures")
         progress("psi (27) and condition (29) over the grid", 0.5)
         return eectl.render.Report(path.stem.upper(), {}, None)
