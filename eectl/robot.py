@@ -494,11 +494,24 @@ def _coordinate_names(file: _File, data: dict) -> tuple[str, ...]:
     return tuple(names)
 
 
-def _parameters(file: _File, data: dict, coordinates) -> tuple[tuple[str, sympy.Expr], ...]:
-    """``[parameters]`` in file order, each resolved to an exact real number."""
+def swept_parameters(robot: Robot, names) -> dict[sympy.Symbol, sympy.Expr]:
+    """The other ``[parameters]`` of ``robot`` as expressions of the parameters ``names`` (a sweep):
+    ``d2 = "l2/2"`` gives l2/2 when l2 is swept, its file value when it is not."""
+    file = _File(str(robot.path))
+    data = file.parse(file.read())
+    kept = {name: sympy.Symbol(name, real=True) for name in names}
+    resolved = _parameters(file, data, robot.coordinates, kept)
+    return {sympy.Symbol(k, real=True): v for k, v in resolved if k not in kept}
+
+
+def _parameters(file: _File, data: dict, coordinates, kept=None) -> tuple[tuple[str, sympy.Expr], ...]:
+    """``[parameters]`` in file order, each resolved to an exact real number; ``kept`` (name -> Symbol)
+    stay symbols, and the parameters defined from them expressions of them."""
     table = file.table(data.get("parameters", {}), "parameters")
-    values = {}
+    values = dict(kept or {})
     for name, raw in table.items():
+        if name in values:
+            continue
         key = f"parameters.{name}"
         file.identifier(name, key)
         if name in coordinates:
@@ -506,7 +519,7 @@ def _parameters(file: _File, data: dict, coordinates) -> tuple[tuple[str, sympy.
         if name.startswith("d") and name[1:] in coordinates:
             raise file.error(key, f"{name!r} clashes with the velocity of coordinate {name[1:]!r}")
         value = file.expression(raw, key, names=values)
-        if not value.is_real:
+        if not value.is_real and not (kept and value.free_symbols):  # an expression of swept ones is real
             raise file.error(key, f"{_shorten(str(value))} is not a real number")
         values[name] = value
     return tuple(values.items())

@@ -64,6 +64,7 @@ class SweepModel:
 def sweep_model(robot, names) -> SweepModel:
     from eectl.dynamics import derive
     from eectl.numeric import lambdify
+    from eectl.robot import swept_parameters
 
     known = dict(robot.parameters)
     for name in names:
@@ -71,7 +72,7 @@ def sweep_model(robot, names) -> SweepModel:
             raise OptionError("param", f"{robot.path}: '{name}' is not in [parameters] ({', '.join(known) or 'none'})")
     dyn = derive(robot, symbolic=True)
     swept = [sympy.Symbol(name, real=True) for name in names]
-    values = {s: v for s, v in dyn.parameters.items() if s not in set(swept)}
+    values = swept_parameters(robot, names)  # d2 = "l2/2" follows a swept l2
     B, h, JT = (M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, dyn.J.T))
     full = lambdify([B, h, JT], [*dyn.q, *dyn.dq, *swept])
     n, m = dyn.n, dyn.m

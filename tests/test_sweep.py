@@ -72,3 +72,23 @@ def test_bad_params_are_refused(tmp_path, params, named):
     result = CliRunner().invoke(main, ["sweep", str(ROBOTS / "prr.toml"), *params, "--out", str(out)])
     assert result.exit_code == 2, result.output
     assert named in result.output and "Traceback" not in result.output and not out.exists()
+
+
+def test_a_parameter_defined_from_a_swept_one_follows_it(tmp_path):
+    """PRR: d2 = "l2/2". Swept to l2 = 2, the point equals a file that says l2 = 2 (so d2 = 1), not
+    one with l2 = 2 and d2 = 1/2 kept."""
+    text = (ROBOTS / "prr.toml").read_text()
+    assert 'd2 = "l2/2"' in text and "l2 = 1.0" in text
+    follows, kept = tmp_path / "follows.toml", tmp_path / "kept.toml"
+    follows.write_text(text.replace("l2 = 1.0", "l2 = 2.0"))
+    kept.write_text(text.replace("l2 = 1.0", "l2 = 2.0").replace('d2 = "l2/2"', "d2 = 0.5"))
+    swept = S.point(S.sweep_model(load_robot(ROBOTS / "prr.toml"), ["l2"]), (2.0,))
+    for file, same in ((follows, True), (kept, False)):
+        fixed = S.point(S.sweep_model(load_robot(file), ["I3"]), (1.0,))  # I3 at its file value
+        close = all(
+            abs(a[k] - b[k]) < 1e-9
+            for a, b in zip(swept, fixed)
+            for k in ("condition26", "input_change")
+            if a.get(k) is not None and b.get(k) is not None
+        )
+        assert close is same, file.name
