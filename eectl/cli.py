@@ -318,10 +318,11 @@ def _sweep_params(ctx, param, values):
     multiple=True,
     callback=_sweep_params,
     metavar="NAME=LO:HI:N",
-    help="Sect. 5: sweep a [parameters] entry, as eectl sweep --param (repeat for a grid).",
+    help="Sect. 5: sweep a [parameters] entry or link value, as eectl sweep --param (repeat for a grid).",
 )
+@click.option("--sweep-exact", is_flag=True, help="Analyse every point of --sweep exactly, as sweep --exact.")
 @common_options
-def report(robot, every, plant, replan, perturb, trials, params, out, no_cache, time_limit):
+def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, out, no_cache, time_limit):
     """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder.
 
     With --all, --out is the parent of the <name>/ folders (default reports/); a
@@ -339,7 +340,7 @@ def report(robot, every, plant, replan, perturb, trials, params, out, no_cache, 
 
     if every and (plant or params):
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
-    studies = Studies(plant, replan, perturb, trials, tuple(params))
+    studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)
     if perturb is not None:  # bad values refused before anything is computed, named as this command's options
         from eectl.robustness import check
 
@@ -457,11 +458,12 @@ def _params(ctx, param, values):
     metavar="NAME=LO:HI:N",
     help="A [parameters] entry and N values from LO to HI (repeat for a grid).",
 )
+@click.option("--exact", is_flag=True, help="Also analyse every point as analyze does: exact forms and verdicts.")
 @click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the points on (default: local workers).")
 @click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Local worker processes.")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print sweep.json instead of the table.")
-def sweep(robot_file, params, scheduler, workers, out, no_cache, time_limit, as_json):
+def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_limit, as_json):
     """For every value of the swept [parameters] of ROBOT_FILE, the form of each choice of q_b and
     the fractions of a configuration grid where condition (26) holds and where Psi is indefinite
     (the input-change test), numerically from one derivation; writes DIR/sweep.json.
@@ -477,7 +479,13 @@ def sweep(robot_file, params, scheduler, workers, out, no_cache, time_limit, as_
     _check_writable(out or Path("reports"))
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         doc = cached_sweep(
-            robot_file, params, scheduler=scheduler, workers=workers, use_cache=not no_cache, progress=progress
+            robot_file,
+            params,
+            exact=exact,
+            scheduler=scheduler,
+            workers=workers,
+            use_cache=not no_cache,
+            progress=progress,
         )
     text = dumps_json(doc)
     _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text, **_figure("sweep", doc)})

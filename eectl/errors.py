@@ -35,6 +35,8 @@ OPTIONS = (
     "replan",
     "robustness",
     "sweep",
+    "sweep_exact",
+    "exact",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

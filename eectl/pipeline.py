@@ -87,15 +87,17 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
     return _cached_study("robustness", path, keyed, schema.ROBUSTNESS_DOCUMENT, use_cache, progress, compute)
 
 
-def cached_sweep(path, params, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
+def cached_sweep(
+    path, params, *, exact=False, use_cache=True, progress=lambda message, done=None: None, **options
+) -> dict:
     """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.sweep.sweep`), cached alike."""
 
     def compute():
         from eectl.sweep import sweep
 
-        return sweep(path, params, progress=progress, **options)
+        return sweep(path, params, exact=exact, progress=progress, **options)
 
-    keyed = {"params": [list(p) for p in params]}
+    keyed = {"params": [list(p) for p in params], **({"exact": True} if exact else {})}
     return _cached_study("sweep", path, keyed, schema.SWEEP_DOCUMENT, use_cache, progress, compute)
 
 

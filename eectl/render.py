@@ -56,17 +56,21 @@ class Studies:
     """What a report carries beyond the paper (issue 15), each a cached step shared with
     `eectl steer` / `robustness` / `sweep`: the plan run on ``plant`` (open loop, and re-planned
     with ``replan``); ``trials`` plants with every link parameter times U[1 - ``perturb``,
-    1 + ``perturb``], open loop and re-planned; a sweep of [parameters] ((name, lo, hi, N), ...)."""
+    1 + ``perturb``], open loop and re-planned; a sweep of [parameters] ((name, lo, hi, N), ...),
+    each point also analysed exactly with ``sweep_exact``."""
 
     plant: Path | None = None
     replan: bool = False
     perturb: float | None = None
     trials: int = 20
     sweep: tuple = ()
+    sweep_exact: bool = False
 
     def __post_init__(self):
         if self.replan and self.plant is None:
             raise OptionError("replan", "needs a plant to run on (give {plant})")
+        if self.sweep_exact and not self.sweep:
+            raise OptionError("sweep_exact", "needs points to analyse (give {sweep})")
 
 
 def build_report(path, *, use_cache=True, progress=lambda message, done=None: None, studies=Studies()) -> Report:
@@ -96,7 +100,7 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
             path, perturb=studies.perturb, trials=studies.trials, replan=True, use_cache=use_cache, progress=progress
         )
     if studies.sweep:
-        swept = cached_sweep(path, studies.sweep, use_cache=use_cache, progress=progress)
+        swept = cached_sweep(path, studies.sweep, exact=studies.sweep_exact, use_cache=use_cache, progress=progress)
     progress("drawing the figures")
     data = cached_figure_data(path, analysis, steer, use_cache)
     from eectl.reproduction import paper_robot, reproduction
@@ -723,8 +727,6 @@ def render_html(
 ) -> str:
     """The report page (one string, self-contained).  The template reads the documents;
     ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`."""
-    from eectl import text
-
     beyond = beyond or Beyond()
     plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
@@ -758,9 +760,22 @@ def render_html(
         footer=footer,
         units=data["units"],
         beyond=beyond,
-        robustness_table=beyond.robustness and (text.ROBUSTNESS_COLUMNS, text.robustness_rows(beyond.robustness)),
-        sweep_table=beyond.sweep and (text.SWEEP_COLUMNS, text.sweep_rows(beyond.sweep)),
+        tables=_study_tables(beyond),
     )
+
+
+def _study_tables(beyond) -> dict:
+    """Sect. 5's tables as (columns, rows), the terminal's (`eectl.text`), by study."""
+    from eectl import text
+
+    tables = {}
+    if beyond.robustness:
+        tables["robustness"] = (text.ROBUSTNESS_COLUMNS, text.robustness_rows(beyond.robustness))
+    if beyond.sweep:
+        tables["sweep"] = (text.SWEEP_COLUMNS, text.sweep_rows(beyond.sweep))
+        if beyond.sweep.get("exact"):
+            tables["sweep_exact"] = (text.SWEEP_EXACT_COLUMNS, text.sweep_exact_rows(beyond.sweep))
+    return tables
 
 
 def reproduction_view(repro) -> dict | None:

@@ -6,12 +6,15 @@ arguments; at each parameter point everything is numeric: for every choice of q_
 psi~ of (27) at rest over a configuration grid (`eectl.accessibility.psi_from_solves`, by solves
 of (4)), hence the fraction of the grid where (26) holds (best pair) and, for m = 2, where Psi is
 indefinite (the input-change test), and the form, from whether f~ and G~ change with q_b and
-q_b' at seeded random states.  These are grid findings, not the exact verdicts of `analyze`:
-at one parameter point, a robot file with those values gets those.  The points run on Dask.
+q_b' at seeded random states.  These are grid findings.  With ``exact``, every point is also
+analysed as `analyze` does a robot file with those values (the forms of Sect. 3 and the verdicts of
+Sect. 4, decided exactly), one `analyze` per point.  A swept name is a ``[parameters]`` entry or a
+link value ``JOINT.FIELD`` (``q3.mass``; mass, inertia, length, com).  The points run on Dask.
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 import re
@@ -27,7 +30,8 @@ POINTS = 41
 #: Largest number of parameter points.
 MAX_POINTS = 100_000
 #: |psi_jk| below this times the largest |psi_jk| at the same point counts as zero (central
-#: differences are good to about 1e-10 of it); |det (5)| below 1e-9 of its largest value is singular.
+#: differences are good to about 1e-10 of it); (5) is singular where |det| is below 1e-9 of the
+#: product of its columns' norms (Hadamard's bound).
 ZERO, SINGULAR = 1e-6, 1e-9
 #: Random states of the form test, and the relative change that counts as a dependence.
 STATES, DEPENDS = 8, 1e-8
@@ -35,7 +39,7 @@ STATES, DEPENDS = 8, 1e-8
 
 def parse(text: str) -> tuple[str, float, float, int]:
     """``NAME=LO:HI:N`` -> (name, lo, hi, N): N values from LO to HI (N = 1: LO alone)."""
-    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
+    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
     if not m:
         raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text!r}")
     try:
@@ -59,6 +63,87 @@ class SweepModel:
     grid_coordinates: tuple  # indices of the coordinates the grid spans
     q: np.ndarray  # (n, P): the configuration grid
     ranges: tuple
+
+
+LINK_FIELDS = ("mass", "inertia", "length", "com")
+
+
+def with_link_parameters(robot, names):
+    """``robot`` with every link value ``JOINT.FIELD`` of ``names`` made a parameter of its own
+    (value as in the file), and the names as parameters (``q3.mass`` -> ``q3_mass``)."""
+    from dataclasses import replace
+
+    joints, added, renamed = list(robot.joints or ()), [], []
+    taken = {k for k, _ in robot.parameters} | set(robot.coordinates)
+    for name in names:
+        if "." not in name:
+            renamed.append(name)
+            continue
+        joint, field = name.split(".")
+        where = [i for i, j in enumerate(joints) if j.name == joint]
+        if not where or field not in LINK_FIELDS:
+            known = ", ".join(j.name for j in joints) or "none: an explicit model"
+            raise OptionError(
+                "param", f"{robot.path}: {name!r} is not JOINT.FIELD (joints {known}; fields {', '.join(LINK_FIELDS)})"
+            )
+        symbol = f"{joint}_{field}"
+        while symbol in taken:
+            symbol += "_"
+        taken.add(symbol)
+        link = joints[where[0]].link
+        value = sympy.sympify(getattr(link, field)).xreplace(robot.parameter_values)
+        joints[where[0]] = replace(joints[where[0]], link=replace(link, **{field: sympy.Symbol(symbol, real=True)}))
+        added.append((symbol, value))
+        renamed.append(symbol)
+    if not added:
+        return robot, tuple(names)
+    digest = hashlib.sha256(f"{robot.content_hash} {names}".encode()).hexdigest()
+    variant = replace(robot, joints=tuple(joints), parameters=robot.parameters + tuple(added), content_hash=digest)
+    return variant, tuple(renamed)
+
+
+def robot_at(robot, names, others, values):
+    """``robot`` with the parameters ``names`` at ``values`` (read as a file reads numbers) and
+    ``others`` (`eectl.robot.swept_parameters`) following them: one point of the sweep as a robot."""
+    from dataclasses import replace
+
+    from eectl.expressions import exact_number
+
+    point = {sympy.Symbol(k, real=True): exact_number(float(v)) for k, v in zip(names, values)}
+    parameters = tuple(
+        (k, point.get(sympy.Symbol(k, real=True), others.get(sympy.Symbol(k, real=True), v)).xreplace(point))
+        for k, v in robot.parameters
+    )
+    digest = hashlib.sha256(f"{robot.content_hash} {names}={values}".encode()).hexdigest()
+    return replace(robot, parameters=parameters, content_hash=digest)
+
+
+@dataclass(frozen=True)
+class ExactTask:
+    """What a worker needs to analyse one point exactly: the robot (sympy inside: an exact
+    analysis is symbolic work), the swept names and the parameters that follow them."""
+
+    robot: object
+    names: tuple
+    others: dict
+
+
+def exact_point(task: ExactTask, values) -> list[dict]:
+    """Every partition's form and verdicts of (26) and of the input change at one point, as
+    `analyze` of a robot file with those values decides them (on a 41-point grid)."""
+    from eectl.analysis import AnalysisOptions, analyze
+
+    doc = analyze(robot_at(task.robot, task.names, task.others, values), AnalysisOptions(grid=POINTS))
+    out = []
+    for part in doc["partitions"]:
+        entry = {"passive": part["passive"], "admissible": part["admissible"]}
+        if part["admissible"]:
+            entry["form"] = part["form"]
+            for key, test in (("condition26", "stlc"), ("input_change", "stlc_input_change")):
+                found = part.get(test) or {}
+                entry[key] = found.get("verdict") if found.get("available", True) else None
+        out.append(entry)
+    return out
 
 
 def sweep_model(robot, names) -> SweepModel:
@@ -104,8 +189,8 @@ def point(model: SweepModel, values) -> list[dict]:
         solve = lambda q, dq, u, a=active, b=passive: solve_qbdd(evaluate, a, b, q, dq, u)  # noqa: E731
         M = np.concatenate([JT, -B[:, list(passive)]], axis=1)
         det = np.linalg.det(np.moveaxis(M, -1, 0))
-        scale = float(np.abs(det).max(initial=0.0))
-        regular = np.abs(det) > SINGULAR * scale if scale > 0 else np.zeros(det.shape, bool)
+        norms = np.prod(np.linalg.norm(M, axis=0), axis=0)  # Hadamard's bound on |det|, per point
+        regular = np.abs(det) > SINGULAR * np.where(norms > 0, norms, np.inf)  # (5) normalized
         entry = {"passive": list(names), "admissible": bool(regular.any()), "singular": 1 - float(regular.mean())}
         if regular.any():
             entry["form"] = _form(solve, model, passive, regular)
@@ -182,25 +267,30 @@ def check(params, option="param") -> None:
         raise OptionError(option, f"{points} parameter points (at most {MAX_POINTS})")
 
 
-def sweep(path, params, *, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
-    """The sweep.json document of ``params`` [(name, lo, hi, N)]."""
+def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
+    """The sweep.json document of ``params`` [(name, lo, hi, N)]; ``exact``: each point analysed too."""
     from eectl import cluster
-    from eectl.robot import load_robot
+    from eectl.robot import load_robot, swept_parameters
 
     check(params)
-    robot = load_robot(path)
-    names = [p[0] for p in params]
+    given = [p[0] for p in params]
+    robot, names = with_link_parameters(load_robot(path), given)
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
-    progress(f"deriving the dynamics of {robot.name} with {', '.join(names)} as symbols")
+    progress(f"deriving the dynamics of {robot.name} with {', '.join(given)} as symbols")
     model = sweep_model(robot, names)
     points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]
-    results = cluster.run(
-        point, model, points, scheduler=scheduler, workers=workers, label="parameter points", progress=progress
-    )
+    on = {"scheduler": scheduler, "workers": workers, "progress": progress}
+    results = cluster.run(point, model, points, label="parameter points", **on)
+    if exact:
+        task = ExactTask(robot, names, swept_parameters(robot, names))
+        for found, decided in zip(results, cluster.run(exact_point, task, points, label="exact analyses", **on)):
+            for entry, exact_entry in zip(found, decided):
+                entry["exact"] = {k: v for k, v in exact_entry.items() if k != "passive"}
     return {
         "robot": robot.name,
         "content_hash": robot.content_hash,
-        "parameters": [{"name": n, "values": a.tolist()} for n, a in zip(names, axes)],
+        "parameters": [{"name": n, "values": a.tolist()} for n, a in zip(given, axes)],
+        "exact": bool(exact),
         "configuration_grid": {
             "coordinates": [robot.coordinates[i] for i in model.grid_coordinates],
             "points_per_coordinate": POINTS,

@@ -366,6 +366,26 @@ def sweep_rows(doc: dict) -> list[tuple[str, ...]]:
     return out
 
 
+SWEEP_EXACT_COLUMNS = ("q_b", "forms, exact (points)", "(26) verdicts (points)", "input change verdicts (points)")
+
+
+def sweep_exact_rows(doc: dict) -> list[tuple[str, ...]]:
+    """With ``--exact``: a row per choice of q_b, in `SWEEP_EXACT_COLUMNS`, counting the points of
+    each form and verdict as `analyze` decided them."""
+    out = []
+    for i, first in enumerate(doc["points"][0]["partitions"]):
+        decided = [p["partitions"][i]["exact"] for p in doc["points"]]
+        counts = []
+        for key in ("form", "condition26", "input_change"):
+            found = {}
+            for entry in decided:
+                value = entry.get(key) if entry["admissible"] else "not admissible"
+                found[value or "-"] = found.get(value or "-", 0) + 1
+            counts.append(_forms(found))
+        out.append((f"({', '.join(first['passive'])})", *counts))
+    return out
+
+
 def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
     """The stdout of `eectl sweep`: per choice of q_b, the forms met and the range of each fraction."""
     ranges = ", ".join(
@@ -377,7 +397,15 @@ def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> s
         table.add_column(name, justify="left" if name in ("q_b", "forms (points)", "at") else "right")
     for row in sweep_rows(doc):
         table.add_row(*row)
-    return _render(head, table, width=width, color=color)
+    text = _render(head, table, width=width, color=color)
+    if not doc.get("exact"):
+        return text
+    exact = _table(width)
+    for name in SWEEP_EXACT_COLUMNS:
+        exact.add_column(name)
+    for row in sweep_exact_rows(doc):
+        exact.add_row(*row)
+    return text + "\n" + _render("each point analysed as analyze does (exact):", exact, width=width, color=color)
 
 
 def _forms(counts: dict) -> str:

@@ -19,7 +19,18 @@ from eectl.render import pdf_engine_problem
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 PPR, PLANT = ROBOTS / "ppr.toml", ROBOTS / "plants" / "ppr_measured.toml"
-STUDIES = ["--plant", str(PLANT), "--replan", "--robustness", "0.05", "--trials", "3", "--sweep", "l=1.5:2.5:3"]
+STUDIES = [
+    "--plant",
+    str(PLANT),
+    "--replan",
+    "--robustness",
+    "0.05",
+    "--trials",
+    "3",
+    "--sweep",
+    "l=1.5:2.5:3",
+    "--sweep-exact",
+]
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +74,7 @@ def test_the_report_holds_the_same_results_as_the_commands(reported, cache, monk
     out, _ = reported
     commands = {
         "robustness.json": ["robustness", str(PPR), "--perturb", "0.05", "--trials", "3", "--replan"],
-        "sweep.json": ["sweep", str(PPR), "--param", "l=1.5:2.5:3"],
+        "sweep.json": ["sweep", str(PPR), "--param", "l=1.5:2.5:3", "--exact"],
         "steer.json": ["steer", str(PPR), "--plant", str(PLANT), "--replan"],
     }
     for name, args in commands.items():
@@ -103,6 +114,10 @@ def test_the_tables_show_the_documents_numbers(reported):
     for row in text.sweep_rows(swept):
         assert "<tr>" + "".join(f"<td>{x}</td>" for x in row) + "</tr>" in cells, row
     assert "Čaplygin (3)" in page
+    assert swept["exact"]
+    for row in text.sweep_exact_rows(swept):  # every point analysed exactly: the PPR's forms at every l
+        assert "<tr>" + "".join(f"<td>{x}</td>" for x in row) + "</tr>" in cells, row
+    assert [x[1] for x in text.sweep_exact_rows(swept)] == ["Čaplygin (3)", "Čaplygin (3)", "general (3)"]
 
 
 def test_the_studies_figures_overlap_nothing(reported):

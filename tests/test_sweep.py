@@ -92,3 +92,57 @@ def test_a_parameter_defined_from_a_swept_one_follows_it(tmp_path):
             if a.get(k) is not None and b.get(k) is not None
         )
         assert close is same, file.name
+
+
+@pytest.fixture(scope="module")
+def exact_prr():
+    """The PRR at I2, I3 in {1/4, 1}, numeric and analysed exactly at every point (one worker thread)."""
+    return S.sweep(ROBOTS / "prr.toml", [("I2", 0.25, 1, 2), ("I3", 0.25, 1, 2)], exact=True, scheduler="inprocess")
+
+
+def test_exact_verdicts_at_quarter_and_unit_inertias(exact_prr):
+    """Sect. 4 on the PRR, q_b = q1: (26) holds generically at I2 = I3 = 1/4, inconclusive at 1 (as
+    `analyze` of robots/prr.toml and of tests/data/robots/prr_quarter_inertia.toml decide)."""
+    by_values = {tuple(p["values"]): {tuple(x["passive"]): x for x in p["partitions"]} for p in exact_prr["points"]}
+    assert by_values[(0.25, 0.25)][("q1",)]["exact"]["condition26"] == "holds generically"
+    assert by_values[(1.0, 1.0)][("q1",)]["exact"]["condition26"] == "inconclusive"
+    quarter = eectl.analyze(ROBOTS.parent / "tests" / "data" / "robots" / "prr_quarter_inertia.toml")
+    for part in quarter.partitions:
+        exact = by_values[(0.25, 0.25)][part.passive]["exact"]
+        assert exact["admissible"] == part.admissible
+        if part.admissible:
+            assert (exact["form"], exact["condition26"]) == (part.form, part.stlc.verdict)
+
+
+def test_the_numeric_sweep_agrees_with_the_exact_one_on_admissibility_and_form(exact_prr):
+    """At every point: where (5) vanishes identically (q_b = q3 at I3 = 1/4) the grid finds it singular
+    everywhere, and elsewhere the numeric form is the exact one."""
+    for p in exact_prr["points"]:
+        for x in p["partitions"]:
+            assert x["admissible"] == x["exact"]["admissible"], (p["values"], x["passive"])
+            assert x.get("form") == x["exact"].get("form"), (p["values"], x["passive"])
+    assert any(not x["exact"]["admissible"] for p in exact_prr["points"] for x in p["partitions"])
+
+
+def test_a_link_value_is_swept_as_a_file_with_that_value(tmp_path):
+    """PPR: q3.mass = 1.5 gives what a file with link 3's mass 1.5 gives; q3.mass = 1 what ppr.toml does."""
+    text = (ROBOTS / "ppr.toml").read_text()
+    heavier = tmp_path / "heavier.toml"
+    heavier.write_text(text.replace('link = { mass = 1.0, length = "l"', 'link = { mass = 1.5, length = "l"'))
+    robot, names = S.with_link_parameters(load_robot(ROBOTS / "ppr.toml"), ["q3.mass"])
+    assert names == ("q3_mass",)
+    model = S.sweep_model(robot, names)
+    for file, mass in ((heavier, 1.5), (ROBOTS / "ppr.toml", 1.0)):
+        fixed = S.point(S.sweep_model(load_robot(file), ["l"]), (2.0,))  # l at its file value
+        for a, b in zip(S.point(model, (mass,)), fixed):
+            assert a["form"] == b["form"]
+            for key in ("condition26", "input_change", "singular"):
+                assert a[key] == pytest.approx(b[key], abs=1e-12), (file.name, key)
+
+
+def test_a_link_value_that_does_not_exist_is_refused(tmp_path):
+    result = CliRunner().invoke(
+        main, ["sweep", str(ROBOTS / "ppr.toml"), "--param", "q9.mass=1:2:2", "--out", str(tmp_path / "out")]
+    )
+    assert result.exit_code == 2 and "'q9.mass' is not JOINT.FIELD" in result.output
+    assert not (tmp_path / "out").exists()
