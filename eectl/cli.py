@@ -257,12 +257,12 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
-    replanned = (result.execution or {}).get("replan")
+    replan = (result.execution or {}).get("replan")
     _write(
         out or Path("reports") / result.robot.lower(),
         {
             "trajectory.csv": result.trajectory_csv,
-            **(_figure("replan", result) if replanned else {}),
+            **(_figure("replan", result) if replan else {}),
             "steer.json": dumps_json(doc),
         },
     )
@@ -270,7 +270,6 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     click.echo(
         dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else _summary(steer_summary, result)
     )
-    replan = (result.execution or {}).get("replan")
     if replan and not replan["reached"]:  # the files are the result of the run: written, then exit 1
         _fail(
             f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}; "
@@ -456,7 +455,7 @@ def _params(ctx, param, values):
     multiple=True,
     callback=_params,
     metavar="NAME=LO:HI:N",
-    help="A [parameters] entry and N values from LO to HI (repeat for a grid).",
+    help="A [parameters] entry or a link value JOINT.FIELD (q3.mass), N values from LO to HI (repeat: a grid).",
 )
 @click.option("--exact", is_flag=True, help="Also analyse every point as analyze does: exact forms and verdicts.")
 @click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the points on (default: local workers).")

@@ -127,8 +127,13 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     return Report(analysis.robot, files, plan_error, skipped, _missed(steer))
 
 
+def _replan(steer: SteerResult | None) -> dict | None:
+    """The ``execution.replan`` entry of a plan run re-planned on a plant, else None."""
+    return ((steer.execution or {}) if steer is not None else {}).get("replan")
+
+
 def _missed(steer: SteerResult | None) -> str | None:
-    replan = ((steer.execution or {}) if steer is not None else {}).get("replan")
+    replan = _replan(steer)
     if not replan or replan["reached"]:
         return None
     return f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}"
@@ -302,7 +307,7 @@ def _beyond_figures(steer, beyond, add) -> None:
     """The figures of Sect. 5: the re-planned run, the Monte Carlo histogram, the sweep's map."""
     from eectl import figures as fig
 
-    replan = ((steer.execution or {}) if steer is not None else {}).get("replan")
+    replan = _replan(steer)
     if replan:
         add(
             "replan",

@@ -92,6 +92,7 @@ def test_html_is_self_contained(built):
         assert html.count("<svg") >= 8  # the sketch, Figs. 3-7, the maps and the animation, inline
         assert html.count('<figure class="animation"') == 1 and "<animate " in html
         assert "sha256" in html and "eectl 0.1.0" in html
+        assert 'id="robust"' not in html and "Beyond the paper" not in html  # no study asked for: no Sect. 5
 
 
 def _overview(page: str) -> str:
@@ -213,8 +214,8 @@ def test_pdf_pages_as_images(built, tmp_path):
 def test_all_reports_the_good_robots_and_names_the_bad_one(tmp_path):
     folder = tmp_path / "robots"
     folder.mkdir()
-    text = (ROBOTS / "ppr.toml").read_text().replace('name = "PPR"', 'name = "good"')
-    (folder / "good.toml").write_text(text)
+    text = (ROOT / "tests" / "data" / "robots" / "ppp_horizontal.toml").read_text()  # a short report
+    (folder / "good.toml").write_text(text.replace('name = "ppp_horizontal"', 'name = "good"'))
     shutil.copy(ROOT / "tests" / "data" / "bad" / "negative_mass.toml", folder / "broken.toml")
     result = CliRunner().invoke(main, ["report", "--all", str(folder), "--out", str(tmp_path / "out")])
     assert result.exit_code == 2, result.output

@@ -143,15 +143,6 @@ def test_the_pdf_has_section_5(reported):
     assert "5.2 Monte Carlo over parameter errors" in pdf and "5.3 Controllability over the design parameters" in pdf
 
 
-def test_a_report_without_studies_has_no_section_5(cache, monkeypatch, tmp_path):
-    """The committed reports: analysis.json etc. unchanged, no Sect. 5 (checked on the HTML only)."""
-    monkeypatch.setenv("EECTL_CACHE_DIR", str(cache))
-    from eectl.render import build_report
-
-    page = build_report(PPR).files["report.html"].decode()
-    assert 'id="robust"' not in page and "Beyond the paper" not in page
-
-
 @pytest.mark.parametrize(
     "args, named",
     [
