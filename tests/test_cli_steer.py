@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -198,3 +199,40 @@ def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     assert coast["u"] == [0.0, 0.0] and coast["t1"] - coast["t0"] > 0  # q_b coasts between the two cycles
     assert first["velocity_change"] == pytest.approx(-last["velocity_change"], rel=1e-9)
     assert doc["final_state"]["q"] == pytest.approx([0, 3, 0.3], abs=1e-9)
+
+
+def test_a_general_form_that_meets_its_singular_set_fails_fast_with_the_reason(tmp_path):
+    """issue 13, bounded time: the PRR chosen freely, q3 from 0.8 to -0.8 (phase 1 of q_b = q1 crosses
+    its singular set). With q_b = q2 the passive q2 drifts into that partition's own singular set:
+    DOP853 crept along the pole for over 10 minutes; now the integration stops there and says so."""
+    import time
+
+    text = (ROBOTS / "prr.toml").read_text()
+    free = tmp_path / "prr_free.toml"
+    free.write_text("\n".join(x for x in text.splitlines() if not x.startswith("passive")))
+    t0 = time.monotonic()
+    result, out = run([free, "--start", "0.2,0.3,0.8", "--goal", "0.5,-0.2,-0.8"], tmp_path)
+    assert result.exit_code == 1, result.output
+    [line] = [x for x in result.output.splitlines() if x.startswith("eectl: error")]
+    assert "q_b = (q2): the reduced model could not be integrated along the plan (the motion meets " in line
+    assert "the singular set of (5) at t = " in line and "q_b = (q1): phase 1" in line
+    assert not out.exists() or not any(out.iterdir())
+    assert time.monotonic() - t0 < 120  # the analysis and a 5 s shooting budget; it was > 600 s
+
+
+def test_the_integration_of_9_stops_at_the_singular_set():
+    """The reduced model (9) of the PRR, q_b = q2, run from the start above toward the goal: an
+    IntegrationError naming the singular set, not a creep along the pole."""
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.robot import load_robot
+    from eectl.steering.cycle import IntegrationError, State, propagate
+    from eectl.steering.model import NumericModel
+    from eectl.steering.phase1 import phase1_pieces
+
+    robot = load_robot(ROBOTS / "prr.toml")
+    model = NumericModel.build(linearize(derive(robot), (1,)), "general", robot.ranges)
+    start = State(np.array([0.2, 0.3, 0.8]), np.zeros(3))
+    pieces = phase1_pieces(start.q[[0, 2]], start.dq[[0, 2]], np.array([0.5, -0.8]), np.array([1.0, 1.0]))
+    with pytest.raises(IntegrationError, match="meets the singular set of \\(5\\)"):
+        propagate(model, start, pieces)

@@ -36,6 +36,10 @@ CYCLE_PIECES = (
 
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)
 RTOL, ATOL = 1e-12, 1e-13
+#: The integration of (9) along a piece stops, as failed, where the normalized |det (5)| falls below
+#: SINGULAR_STOP (f~ and G~ have poles there: the integrator would creep for minutes) or after
+#: MAX_EVALUATIONS right-hand sides (a stiff stretch; DOP853 takes 12 per step).
+SINGULAR_STOP, MAX_EVALUATIONS = 1e-4, 200_000
 
 
 class IntegrationError(ArithmeticError):
@@ -222,12 +226,20 @@ def _integrate(model, state, h, u):
     """q_b and q_b' after time h by integrating (9) along the known q_a(t)."""
     a, b = list(model.active), list(model.passive)
     r = len(b)
+    evaluations = [0]
 
     def rhs(t, y):
         q_a, dq_a = _qa_along(model, state, u, np.array([t]))
         q, dq = np.empty(model.n), np.empty(model.n)
         q[a], dq[a] = q_a[:, 0], dq_a[:, 0]
         q[b], dq[b] = y[:r], y[r:]
+        evaluations[0] += 1
+        if evaluations[0] > MAX_EVALUATIONS:
+            raise IntegrationError(f"(9) is stiff along the plan: {MAX_EVALUATIONS:,} steps' worth at t = {t:.6g} s")
+        if not abs(model.det(q[:, None])[0]) > SINGULAR_STOP:
+            raise IntegrationError(
+                f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
+            )
         f, G = model.reduced(q, dq)
         return np.concatenate([y[r:], f.reshape(-1) + G.reshape(r, -1) @ u])
 

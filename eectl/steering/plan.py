@@ -90,17 +90,17 @@ def plan(
     a, b = list(model.active), list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
-    after1 = propagate(model, start, p1)
-    after1 = State(
-        np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
-    )
     T1 = p1[-1][1] if p1 else 0.0
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
-    if segments and path_margin(model, start, segments) <= CLEARANCE:
+    if segments and path_margin(model, start, segments) <= CLEARANCE:  # before integrating along it
         raise UnreachableGoalError(
             "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
             f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
         )
+    after1 = propagate(model, start, p1)
+    after1 = State(
+        np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
+    )
     amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
     cycles, state, t = [], after1, T1
     for U in amplitudes:
