@@ -194,7 +194,18 @@ def steer(
     return cached_steer(path, use_cache=cache, **given)
 
 
-def report(path, *, out=None, cache: bool = True, plant=None, replan=False, robustness=None, trials=20, sweep=()):
+def report(
+    path,
+    *,
+    out=None,
+    cache: bool = True,
+    plant=None,
+    replan=False,
+    robustness=None,
+    trials=20,
+    sweep=(),
+    sweep_exact=False,
+):
     """`eectl report` as a function: the HTML and PDF report of a robot file.
 
     Parameters
@@ -205,10 +216,10 @@ def report(path, *, out=None, cache: bool = True, plant=None, replan=False, robu
         A folder to write the files into (together, atomically); default: nothing is written.
     cache : bool, default True
         Read and fill the cache shared with the command line.
-    plant, replan, robustness, trials, sweep : optional
+    plant, replan, robustness, trials, sweep, sweep_exact : optional
         The studies of the report's Sect. 5, as the options of `eectl report`: a plant file (run
         re-planned with ``replan``), P of a Monte Carlo over ``trials`` plants, and swept
-        parameters as ``"NAME=LO:HI:N"`` strings.
+        parameters as ``"NAME=LO:HI:N"`` strings (each point analysed exactly with ``sweep_exact``).
 
     Returns
     -------
@@ -220,11 +231,15 @@ def report(path, *, out=None, cache: bool = True, plant=None, replan=False, robu
     """
     from pathlib import Path
 
+    from eectl.errors import OptionError
     from eectl.render import Studies, build_report
     from eectl.sweep import parse
 
-    swept = tuple(parse(x) if isinstance(x, str) else tuple(x) for x in sweep)
-    studies = Studies(None if plant is None else Path(plant), bool(replan), robustness, trials, swept)
+    try:
+        swept = tuple(parse(x) if isinstance(x, str) else tuple(x) for x in sweep)
+    except OptionError as error:  # named as this function's keyword
+        raise OptionError("sweep", error.problem) from None
+    studies = Studies(None if plant is None else Path(plant), bool(replan), robustness, trials, swept, sweep_exact)
     result = build_report(path, use_cache=cache, studies=studies)
     if out is not None:
         from eectl.files import write_set

@@ -45,6 +45,13 @@ def test_options_are_named_as_python_spells_them():
         eectl.steer(ROOT / "robots" / "ppr.toml", goal=(0, 0))
     with pytest.raises(OptionError, match=r"^passive: expected 1 distinct names"):
         eectl.analyze(ROOT / "robots" / "ppr.toml", passive=("q1", "q2"))
+    # the report's studies (Sect. 5), refused before anything is computed
+    with pytest.raises(OptionError, match=r"^replan: needs a plant to run on \(give plant\)"):
+        eectl.report(ROOT / "robots" / "ppr.toml", replan=True)
+    with pytest.raises(OptionError, match=r"^sweep: expected NAME=LO:HI:N"):
+        eectl.report(ROOT / "robots" / "ppr.toml", sweep=["l=1:2"])
+    with pytest.raises(OptionError, match=r"^sweep_exact: needs points to analyse"):
+        eectl.report(ROOT / "robots" / "ppr.toml", sweep_exact=True)
     # the hint names the options the same way; the CLI spells them as flags (tests/test_cli_steer.py)
     with pytest.raises(UnreachableGoalError, match=r"try a longer cycle_time or larger max_accel"):
         eectl.steer(ROOT / "robots" / "ppr.toml", goal=(0.0, 3.0, 0.0), max_accel=(0.01, 0.01), cache=False)
