@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from eectl.dynamics import derive
 from eectl.errors import SingularConfigurationError, UnreachableGoalError
 from eectl.forms import classify
 from eectl.linearization import linearize
@@ -303,3 +304,45 @@ def test_a_task_across_both_singular_sets_changes_partition_on_the_way(tmp_path)
     assert doc["final_state"]["q"] == pytest.approx([0.647, 0.148, 2.95], abs=1e-9)
     again = cached_steer(path, start=(-0.923, -0.641, -2.873), goal=(0.647, 0.148, 2.95))
     assert again.timing["cached"] and again.to_document()["segments"] == doc["segments"]  # the schema takes it
+
+
+PRR_AROUND = ((-0.011, -1.897, -0.501), (0.656, 2.058, -0.165))  # start, goal: one region, the way crosses
+
+
+def _prr_q1():
+    robot = load_robot(ROOT / "robots" / "prr.toml")
+    return NumericModel.build(linearize(derive(robot), (0,)), "triangular", robot.ranges)
+
+
+def test_phase_1_goes_around_the_singular_set_inside_its_region():
+    """PRR, q_b = q1: the straight bang-bang move of (q2, q3) crosses 4 sin q3 + sin(2 q2 + q3) = 0,
+    but start and goal lie in one region of the regular set: the detour's legs keep clear and end
+    at the goal's q_a at rest."""
+    from eectl.steering import plan as P
+    from eectl.steering.cycle import qa_samples
+
+    model = _prr_q1()
+    start, goal = State(np.array(PRR_AROUND[0]), np.zeros(3)), np.array(PRR_AROUND[1])
+    straight = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
+    assert P.path_margin(model, start, [P.Segment(t0, t1, u, 1) for t0, t1, u in straight]) == 0.0
+    pieces = P.detour(model, start, goal, np.ones(2))
+    path = qa_samples(start.q[1:], start.dq[1:], pieces)
+    q = np.repeat(start.q[:, None], len(path), axis=1)
+    q[1:] = path.T
+    assert np.abs(model.det(q)).min() > P.DETOUR_CLEARANCE / 2
+    assert np.sign(model.det(q)).min() == np.sign(model.det(q)).max()  # never across
+    assert path[-1] == pytest.approx(goal[1:], abs=1e-12)
+    end = np.sum([np.asarray(u) * (t1 - t0) for t0, t1, u in pieces], axis=0)  # q_a' at the end
+    assert end == pytest.approx(np.zeros(2), abs=1e-12)
+
+
+def test_a_task_around_the_singular_set_is_planned_and_verified():
+    s = cached_steer(ROOT / "robots" / "prr.toml", start=PRR_AROUND[0], goal=PRR_AROUND[1], use_cache=False)
+    assert s.passive == ("q1",) and s.final_error <= 1e-9
+    assert s.final_q == pytest.approx(PRR_AROUND[1], abs=1e-9)
+
+
+def test_start_and_goal_in_different_regions_are_refused_with_that_reason():
+    """PPR, q_b = q2: cos q3 = 0 cuts q3 in [-pi, pi] into three regions; -2.5 and 2.5 are in two of them."""
+    with pytest.raises(UnreachableGoalError, match="lie in different regions of this partition's regular set"):
+        cached_steer(ROOT / "robots" / "ppr.toml", start=(0, 0, -2.5), goal=(0, 0.2, 2.5), use_cache=False)

@@ -30,6 +30,7 @@ class NumericModel:
     _reduced: object
     _det: object
     det_scale: float
+    ranges: tuple = ()  # (lo, hi) of every coordinate, the robot file's joint ranges
 
     @classmethod
     def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
@@ -59,6 +60,7 @@ class NumericModel:
             _reduced=reduced,
             _det=det_f,
             det_scale=scale,
+            ranges=tuple((float(lo), float(hi)) for lo, hi in ranges),
         )
 
     def full(self, q, dq):

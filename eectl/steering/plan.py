@@ -90,13 +90,11 @@ def plan(
     a, b = list(model.active), list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
-    T1 = p1[-1][1] if p1 else 0.0
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     if segments and path_margin(model, start, segments) <= CLEARANCE:  # before integrating along it
-        raise UnreachableGoalError(
-            "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
-            f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
-        )
+        p1 = detour(model, start, goal_q, phase1_gain)
+        segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
+    T1 = p1[-1][1] if p1 else 0.0
     after1 = propagate(model, start, p1)
     after1 = State(
         np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
@@ -150,10 +148,17 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     else:
         attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] + coast
         attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
+    spent = None
     for attempt in attempts:
-        amplitudes = attempt()
+        try:
+            amplitudes = attempt()
+        except UnreachableGoalError as error:  # a search out of its budget: the closed forms may still plan
+            spent = spent or error
+            continue
         if amplitudes is not None and len(amplitudes) <= max_cycles:
             return amplitudes
+    if spent is not None:
+        raise spent
     raise UnreachableGoalError(
         f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {max_cycles} cycles of {4 * delta:g} s "
         f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer {{cycle_time}} or larger {{max_accel}}"
@@ -451,7 +456,8 @@ def _check_shooting_budget():
     if time.monotonic() > _SHOOTING_DEADLINE.get():
         raise UnreachableGoalError(
             f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: "
-            "in the general form (8)-(9) every cycle is solved by least squares on the integrated reduced model, "
+            "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
+            "form (8)-(9), and the last resort of the others), "
             "and no cycle count and start tried reached the goal; "
             "try {passive} with a triangular or Caplygin partition, a longer {cycle_time} or larger {max_accel}"
         )
@@ -497,6 +503,85 @@ def path_margin(model, start, segments):
     if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
         return 0.0
     return float(np.abs(det).min())
+
+
+# ---------------------------------------------------------------------------- phase 1 around the singular set
+
+#: The detour's grid of the active ranges (points per coordinate) and the normalized |det (5)| its
+#: legs keep: well above CLEARANCE, so that the legs' bang-bang corners stay clear too.
+DETOUR_POINTS, DETOUR_CLEARANCE = 121, 0.02
+
+
+def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
+    """Phase 1 through waypoints, when the straight move of q_a crosses the singular set of (5).
+
+    On a grid of the active coordinates' ranges (q_b held at its start: triangular and Caplygin
+    forms, whose f~, G~ do not depend on q_b), the points with normalized |det (5)| above
+    DETOUR_CLEARANCE are joined to their 8 neighbours; a path from the start's point to the goal's
+    is shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep clear.  When the
+    start and the goal are in different regions of the regular set, no motion of q_a under this
+    partition's feedback joins them: UnreachableGoalError says so.
+    """
+    a = list(model.active)
+    crossing = (
+        "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
+        f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
+    )
+    if not model.quadrature or len(a) != 2 or not model.ranges:
+        raise UnreachableGoalError(crossing)
+    axes = [np.linspace(*model.ranges[i], DETOUR_POINTS) for i in a]
+    grid = np.repeat(start.q.astype(float)[:, None], DETOUR_POINTS**2, axis=1)
+    mesh = np.meshgrid(*axes, indexing="ij")
+    for i, values in zip(a, mesh):
+        grid[i] = values.ravel()
+    det = model.det(grid).reshape(DETOUR_POINTS, DETOUR_POINTS)
+    side = np.sign(model.det(start.q.astype(float)[:, None])[0])
+    ok = side * det > DETOUR_CLEARANCE  # clear, and on the start's side: neighbours never jump across
+    cell = lambda q: tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(axes, q[a]))  # noqa: E731
+    goal_q = np.asarray(goal_q, dtype=float)
+    route = _grid_path(ok, cell(start.q), cell(goal_q))
+    if route is None:
+        raise UnreachableGoalError(
+            crossing + "; the start and the goal of q_a lie in different regions of this partition's regular "
+            "set, so no motion under its feedback joins them (give another --passive, or let eectl choose)"
+        )
+    points = [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [goal_q[a]]
+    pieces, q, dq = [], start.q.astype(float).copy(), start.dq.astype(float).copy()  # q_b as at the start
+    while points:
+        for k in range(len(points) - 1, -1, -1):  # the farthest waypoint reachable in one clear leg
+            leg = phase1_pieces(q[a], dq[a], points[k], phase1_gain)
+            if path_margin(model, State(q, dq), [Segment(t0, t1, u, 1) for t0, t1, u in leg]) > DETOUR_CLEARANCE / 2:
+                break
+        else:
+            raise UnreachableGoalError(crossing + "; no detour around it keeps clear")
+        t = pieces[-1][1] if pieces else 0.0
+        pieces += [(t + t0, t + t1, u) for t0, t1, u in leg]
+        q[a], dq[a], points = points[k], 0.0, points[k + 1 :]  # each leg ends at rest
+    return pieces
+
+
+def _grid_path(ok, first, last):
+    """Cells from ``first`` to ``last`` through ``ok`` cells (8 neighbours; breadth first), or None."""
+    import collections
+
+    if not (ok[first] and ok[last]):
+        return None
+    came = {first: None}
+    queue = collections.deque([first])
+    while queue:
+        here = queue.popleft()
+        if here == last:
+            route = [here]
+            while came[route[-1]] is not None:
+                route.append(came[route[-1]])
+            return route[::-1]
+        i, j = here
+        for di, dj in itertools.product((-1, 0, 1), repeat=2):
+            there = (i + di, j + dj)
+            if 0 <= there[0] < ok.shape[0] and 0 <= there[1] < ok.shape[1] and ok[there] and there not in came:
+                came[there] = here
+                queue.append(there)
+    return None
 
 
 # ---------------------------------------------------------------------------- changing partition on the way
