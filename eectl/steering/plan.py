@@ -134,8 +134,11 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     p0, v0 = state.q[b], state.dq[b]
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
         return []
-    one = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] if abs(v0) > PLAN_TOL else []
+    single = lambda: _interpolated(model, state, p_goal, delta, U_max, 1)  # noqa: E731
     coast = [lambda: _coast_plan(model, state, p_goal, delta, U_max)] if model.quadrature else []
+    if coast:  # the one-cycle search first (Sect. 6.1), but not with the budget the closed forms may need
+        single = _briefly(single)
+    one = [single] if abs(v0) > PLAN_TOL else []
     if _sequential(model):
         attempts = (
             one
@@ -146,14 +149,14 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
             ]
         )
     else:
-        attempts = [lambda: _interpolated(model, state, p_goal, delta, U_max, 1)] + coast
+        attempts = [single] + coast
         attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
     spent = None
     for attempt in attempts:
         try:
             amplitudes = attempt()
         except UnreachableGoalError as error:  # a search out of its budget: the closed forms may still plan
-            spent = spent or error
+            spent = error  # the last: the whole budget's, when a brief search came first
             continue
         if amplitudes is not None and len(amplitudes) <= max_cycles:
             return amplitudes
@@ -163,6 +166,20 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
         f"no plan reaches q_b = {p_goal:.6g} with q_b' = 0 in up to {max_cycles} cycles of {4 * delta:g} s "
         f"under |U| <= ({U_max[0]:g}, {U_max[1]:g}); try a longer {{cycle_time}} or larger {{max_accel}}"
     )
+
+
+#: Seconds of the shooting budget a search gets when a closed-form plan can be tried after it.
+BRIEF_SEARCH_S = 1.0
+
+
+def _briefly(attempt):
+    """``attempt`` with at most BRIEF_SEARCH_S of what is left of the shooting budget."""
+
+    def run():
+        with shooting_budget(min(BRIEF_SEARCH_S, _SHOOTING_DEADLINE.get() - time.monotonic())):
+            return attempt()
+
+    return run
 
 
 @dataclass(frozen=True)
