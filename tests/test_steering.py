@@ -346,3 +346,17 @@ def test_start_and_goal_in_different_regions_are_refused_with_that_reason():
     """PPR, q_b = q2: cos q3 = 0 cuts q3 in [-pi, pi] into three regions; -2.5 and 2.5 are in two of them."""
     with pytest.raises(UnreachableGoalError, match="lie in different regions of this partition's regular set"):
         cached_steer(ROOT / "robots" / "ppr.toml", start=(0, 0, -2.5), goal=(0, 0.2, 2.5), use_cache=False)
+
+
+def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
+    """PRR, q_b = q1, a detour: after phase 1 q1 moves at 6.6 m/s away from the goal, and one cycle
+    changes q1' by at most 1.8 m/s. The same braking cycle is run until q1' turns round, then q1
+    coasts back and one cycle stops it; verified on the full model."""
+    s = cached_steer(
+        ROOT / "robots" / "prr.toml", start=(0.419, -1.913, -2.281), goal=(-0.357, 1.685, -0.075), use_cache=False
+    )
+    assert s.final_error <= 1e-8
+    braking = s.cycles[:-1]
+    assert len(braking) >= 3 and len({c.U for c in braking}) == 1  # one cycle, repeated
+    changes = [c.velocity_change for c in s.cycles]
+    assert changes[0] * changes[-1] < 0  # the last cycle undoes the speed the braking left

@@ -135,7 +135,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
         return []
     single = lambda: _interpolated(model, state, p_goal, delta, U_max, 1)  # noqa: E731
-    coast = [lambda: _coast_plan(model, state, p_goal, delta, U_max)] if model.quadrature else []
+    coast = [lambda: _coast_plan(model, state, p_goal, delta, U_max, max_cycles)] if model.quadrature else []
     if coast:  # the one-cycle search first (Sect. 6.1), but not with the budget the closed forms may need
         single = _briefly(single)
     one = [single] if abs(v0) > PLAN_TOL else []
@@ -246,9 +246,11 @@ def _effects(model, state, delta, U_max):
     return rest, table
 
 
-def _coast_plan(model, state, p_goal, delta, U_max):
+def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     """Triangular and Caplygin forms, q_a at rest: a cycle (or none) takes q_b' to a speed w toward
     the goal, q_b coasts at w for a free time tau (u = 0: f~(q_a, 0) = 0), a cycle removes w.
+    When one cycle cannot turn a speed away from the goal round, the same cycle is run several
+    times (up to ``max_cycles`` in all; each adds the same change to q_b').
 
     Every cycle's effect is that of `_effects`, so tau comes out in closed form and only the
     last cycle's velocity equation is solved (Brent, between neighbours of the grid).  Rectangles
@@ -266,19 +268,28 @@ def _coast_plan(model, state, p_goal, delta, U_max):
         ((key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])),
         key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
     )
-    speeds = [(first, v0 + dv, dp) for first, dv, dp in [(None, 0.0, 0.0), *table]]  # None: no first cycle
-    ahead = lambda f, w: np.sign(w) == np.sign(p_goal - p0 - v0 * _duration(delta, f))  # noqa: E731
-    speeds = sorted((x for x in speeds if abs(x[1]) > 1e-9 and ahead(x[0], x[1])), key=lambda x: -abs(x[1]))
-    for first, w, dp1 in speeds[:COAST_CANDIDATES]:
+    speeds = [(None, 1, v0, 0.0)]  # (first cycle, times run, q_b' then, q_b's move meanwhile); None: no cycle
+    for first, dv, dp in table:
+        T = cycle_duration(delta, first)
+        for j in range(1, max_cycles - 1):  # the same cycle j times: q_b' changes by j dv
+            speeds.append((first, j, v0 + j * dv, j * v0 * T + dv * T * j * (j - 1) / 2 + j * dp))
+            if np.sign(v0 + j * dv) != np.sign(v0):  # turned round: one stopping cycle can take it
+                break
+    ahead = lambda x: np.sign(x[2]) == np.sign(p_goal - p0 - x[3])  # noqa: E731
+    # one first cycle before several, the fastest speed first: a start at rest or at a small speed
+    # gets the plans it always got; a large speed away from the goal is braked by repeated cycles
+    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=lambda x: (x[1] > 1, -abs(x[2])))
+    tried = [x for x in speeds if x[1] == 1][:COAST_CANDIDATES] + [x for x in speeds if x[1] > 1][:COAST_CANDIDATES]
+    for first, j, w, moved in tried:
         stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
         for key, x0, x1, _, _ in itertools.islice(stops, STOPS_PER_SPEED):
             last = _last_cycle(model, rest, delta, key, x0, x1, -w)
             if last is None:
                 continue
             dv2, dp2 = _effect(model, rest, delta, last)
-            tau = (p_goal - p0 - v0 * _duration(delta, first) - dp1 - w * cycle_duration(delta, last) - dp2) / w
+            tau = (p_goal - p0 - moved - w * cycle_duration(delta, last) - dp2) / w
             if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
-                return ([] if first is None else [first]) + [Coast(float(tau)), last]
+                return ([] if first is None else [first] * j) + [Coast(float(tau)), last]
     return None
 
 
