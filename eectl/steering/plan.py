@@ -16,6 +16,7 @@ removed by several cycles, then the rest-to-rest move follows.
 
 from __future__ import annotations
 
+import collections
 import itertools
 import time
 from contextlib import contextmanager
@@ -278,7 +279,7 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     ahead = lambda x: np.sign(x[2]) == np.sign(p_goal - p0 - x[3])  # noqa: E731
     # one first cycle before several, the fastest speed first: a start at rest or at a small speed
     # gets the plans it always got; a large speed away from the goal is braked by repeated cycles
-    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=lambda x: (x[1] > 1, -abs(x[2])))
+    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=lambda x: -abs(x[2]))
     tried = [x for x in speeds if x[1] == 1][:COAST_CANDIDATES] + [x for x in speeds if x[1] > 1][:COAST_CANDIDATES]
     for first, j, w, moved in tried:
         stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
@@ -291,10 +292,6 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
             if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
                 return ([] if first is None else [first] * j) + [Coast(float(tau)), last]
     return None
-
-
-def _duration(delta, U):
-    return 0.0 if U is None else cycle_duration(delta, U)
 
 
 def _effect(model, rest, delta, U):
@@ -567,7 +564,13 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     ok = side * det > DETOUR_CLEARANCE  # clear, and on the start's side: neighbours never jump across
     cell = lambda q: tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(axes, q[a]))  # noqa: E731
     goal_q = np.asarray(goal_q, dtype=float)
-    route = _grid_path(ok, cell(start.q), cell(goal_q))
+    first, last = cell(start.q), cell(goal_q)
+    if not (ok[first] and ok[last]):
+        raise UnreachableGoalError(
+            crossing + f"; the start or the goal of q_a is within {DETOUR_CLEARANCE:g} of it, too close for a "
+            "way around"
+        )
+    route = _grid_path(ok, first, last)
     if route is None:
         raise UnreachableGoalError(
             crossing + "; the start and the goal of q_a lie in different regions of this partition's regular "
@@ -590,10 +593,6 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
 
 def _grid_path(ok, first, last):
     """Cells from ``first`` to ``last`` through ``ok`` cells (8 neighbours; breadth first), or None."""
-    import collections
-
-    if not (ok[first] and ok[last]):
-        return None
     came = {first: None}
     queue = collections.deque([first])
     while queue:
