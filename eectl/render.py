@@ -109,7 +109,9 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     if paper:
         progress("reproduction of the paper's printed values")
     repro = reproduction(paper, path.parent, use_cache=use_cache) if paper else None
-    beyond = Beyond(studies.plant.name if studies.plant else None, robust, swept)
+    skipped = ("no Monte Carlo over parameter errors: its trials run the file's plan, and there is none",)
+    skipped = skipped if studies.perturb is not None and steer is None else ()
+    beyond = Beyond(studies.plant.name if studies.plant else None, robust, swept, skipped)
     plots = figures(analysis, steer, data, repro, beyond)
     html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name, plots, beyond)
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
@@ -141,15 +143,17 @@ def _missed(steer: SteerResult | None) -> str | None:
 
 @dataclass(frozen=True)
 class Beyond:
-    """Sect. 5 of the report: the plant's file name (its run is the plan's ``execution``), and the
-    robustness.json and sweep.json documents, each None when not asked for."""
+    """Sect. 5 of the report: the plant's file name (its run is the plan's ``execution``), the
+    robustness.json and sweep.json documents, each None when not asked for, and the studies
+    asked for that could not run."""
 
     plant: str | None = None
     robustness: dict | None = None
     sweep: dict | None = None
+    skipped: tuple[str, ...] = ()  # a study asked for that could not run, and why
 
     def __bool__(self):
-        return any(x is not None for x in (self.plant, self.robustness, self.sweep))
+        return bool(self.skipped) or any(x is not None for x in (self.plant, self.robustness, self.sweep))
 
 
 def build_reports(

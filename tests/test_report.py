@@ -141,10 +141,13 @@ def test_a_robot_without_a_plan_still_gets_a_report(tmp_path):
     text = text.replace('passive = ["q2"]', 'passive = ["q1"]')
     robot = tmp_path / "no_plan.toml"
     robot.write_text(text)
-    result = CliRunner().invoke(main, ["report", str(robot), "--out", str(tmp_path / "out")])
+    args = ["report", str(robot), "--robustness", "0.05", "--out", str(tmp_path / "out")]
+    result = CliRunner().invoke(main, args)
     assert result.exit_code == 0, result.output
     html = (tmp_path / "out" / "report.html").read_text()
     assert "no plan: " in html and "singular" in html
+    assert "no Monte Carlo over parameter errors: its trials run the file&#39;s plan, and there is none" in html
+    assert not (tmp_path / "out" / "robustness.json").exists()
     assert (tmp_path / "out" / "report.pdf").exists() == (pdf_engine_problem() is None)
     assert not (tmp_path / "out" / "steer.json").exists()
     assert "does not treat this robot" in html
