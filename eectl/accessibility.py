@@ -18,7 +18,7 @@ import numpy as np
 
 from eectl.linearization import Linearization
 from eectl.memo import per_object
-from eectl.numeric import lambdify
+from eectl.numeric import full_model, lambdify
 from eectl.trigform import is_zero
 
 #: Points of the fixed grid (about this many in all, not --grid).
@@ -41,10 +41,7 @@ class AccessibilityResult:
 @per_object(maxsize=32)
 def _model(dyn):
     """q, dq -> B, h = c + e, J^T as arrays (n, n, P), (n, P), (n, m, P)."""
-    values = dyn.parameters
-    return lambdify(
-        [dyn.B.xreplace(values), (dyn.c + dyn.e).xreplace(values), dyn.J.T.xreplace(values)], list(dyn.q) + list(dyn.dq)
-    )
+    return full_model(dyn, transposed=True)
 
 
 def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -339,15 +339,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
 
     if every and (plant or params):
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
-    studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)
-    if perturb is not None:  # bad values refused before anything is computed, named as this command's options
-        from eectl.robustness import check
-
-        check(perturb, trials, "robustness")
-    if params:
-        from eectl.sweep import check
-
-        check(params, "sweep")
+    studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
     files = robot_files(robot, every)
     _check_writable(out or Path("reports"))
     worst, warned = 0, False

@@ -10,6 +10,15 @@ import sympy
 from eectl.trigform import normalized
 
 
+def full_model(dyn, values=None, extra=(), transposed=False) -> Compiled:
+    """B, h = c + e and J of (3) (J^T with ``transposed``) compiled as one function of (q, q', *extra),
+    the parameters replaced by ``values`` (default the file's, ``dyn.parameters``); those left in
+    the model are the ``extra`` arguments."""
+    values = dyn.parameters if values is None else values
+    J = dyn.J.T if transposed else dyn.J
+    return lambdify([M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, J)], [*dyn.q, *dyn.dq, *extra])
+
+
 def lambdify(exprs, args) -> Compiled:
     """Compile a list of sympy expressions (or matrices) into one numpy function.
 

@@ -71,6 +71,14 @@ class Studies:
             raise OptionError("replan", "needs a plant to run on (give {plant})")
         if self.sweep_exact and not self.sweep:
             raise OptionError("sweep_exact", "needs points to analyse (give {sweep})")
+        if self.perturb is not None:  # bad values refused before anything is computed
+            from eectl.robustness import check
+
+            check(self.perturb, self.trials, "robustness")
+        if self.sweep:
+            from eectl.sweep import check
+
+            check(self.sweep, "sweep")
 
 
 def build_report(path, *, use_cache=True, progress=lambda message, done=None: None, studies=Studies()) -> Report:

@@ -39,7 +39,7 @@ class Family:
 def family(robot) -> Family:
     """The robot's dynamics with a factor on every link mass, inertia and length."""
     from eectl.dynamics import derive
-    from eectl.numeric import lambdify
+    from eectl.numeric import full_model
 
     if robot.joints is None:
         raise BadInputError(
@@ -64,8 +64,7 @@ def family(robot) -> Family:
     )
     dyn = derive(variant, symbolic=True)  # the factors stay symbols; the file's parameters get their values
     values = {s: v for s, v in dyn.parameters.items() if s not in set(symbols)}
-    B, h, J = (M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
-    return Family(lambdify([B, h, J], [*dyn.q, *dyn.dq, *symbols]), tuple(names))
+    return Family(full_model(dyn, values, symbols), tuple(names))
 
 
 def factors(seed: int, trial: int, size: int, perturb: float) -> np.ndarray:

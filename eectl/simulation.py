@@ -120,8 +120,10 @@ def plant_rows(model: NumericModel, plant, q0, dq0, segments, dt: float, models=
 
             sol = _integrate(rhs, seg.t0, seg.t1, x)
             inside = grid[(grid >= seg.t0) & (grid < seg.t1)]
-            for t, y in zip(inside, sol.sol(inside).T if inside.size else ()):
-                rows.append((t, y, u, feedback.feedback(y[:n], y[n:], u)[0]))
+            if inside.size:  # F at the samples in one batched solve, as `simulate` does
+                Y = sol.sol(inside).T
+                F = feedback.forces(Y[:, :n], Y[:, n:], np.broadcast_to(u, (len(Y), len(u))))
+                rows += list(zip(inside, Y, [u] * len(Y), F))
             x = sol.y[:, -1]
             continue
         instants = np.concatenate([[seg.t0], grid[(grid > seg.t0) & (grid < seg.t1)], [seg.t1]])

@@ -148,7 +148,7 @@ def exact_point(task: ExactTask, values) -> list[dict]:
 
 def sweep_model(robot, names) -> SweepModel:
     from eectl.dynamics import derive
-    from eectl.numeric import lambdify
+    from eectl.numeric import full_model
     from eectl.robot import swept_parameters
 
     known = dict(robot.parameters)
@@ -158,14 +158,13 @@ def sweep_model(robot, names) -> SweepModel:
     dyn = derive(robot, symbolic=True)
     swept = [sympy.Symbol(name, real=True) for name in names]
     values = swept_parameters(robot, names)  # d2 = "l2/2" follows a swept l2
-    B, h, JT = (M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, dyn.J.T))
-    full = lambdify([B, h, JT], [*dyn.q, *dyn.dq, *swept])
+    full = full_model(dyn, values, swept, transposed=True)
     n, m = dyn.n, dyn.m
     partitions = tuple(
         (tuple(robot.coordinates[i] for i in b), tuple(i for i in range(n) if i not in b), b)
         for b in itertools.combinations(range(n), n - m)
     )
-    free = set().union(*(x.free_symbols for x in (*B, *h, *JT)))
+    free = set().union(*(M.xreplace(values).free_symbols for M in (dyn.B, dyn.c + dyn.e, dyn.J)))
     index = tuple(i for i, q in enumerate(dyn.q) if q in free)
     axes = [np.linspace(*robot.ranges[i], POINTS) for i in index]
     q = np.array([[(lo + hi) / 2] for lo, hi in robot.ranges]).repeat(POINTS ** len(index), 1)

@@ -50,6 +50,8 @@ def test_options_are_named_as_python_spells_them():
         eectl.report(ROOT / "robots" / "ppr.toml", replan=True)
     with pytest.raises(OptionError, match=r"^sweep: expected NAME=LO:HI:N"):
         eectl.report(ROOT / "robots" / "ppr.toml", sweep=["l=1:2"])
+    with pytest.raises(OptionError, match=r"^robustness: must lie in \[0, 0.5\)"):
+        eectl.report(ROOT / "robots" / "ppr.toml", robustness=0.6)
     with pytest.raises(OptionError, match=r"^sweep_exact: needs points to analyse"):
         eectl.report(ROOT / "robots" / "ppr.toml", sweep_exact=True)
     # the hint names the options the same way; the CLI spells them as flags (tests/test_cli_steer.py)

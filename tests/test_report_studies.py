@@ -89,7 +89,8 @@ def test_the_re_planned_run_is_reported_with_its_numbers(reported):
     replan = run["replan"]
     assert run["plant"]["robot"] == "PPR_measured"
     assert replan["reached"] and run["final_error"] <= 6**0.5 * 1e-4  # six components, each within 1e-4
-    assert replan["open_loop_error"] > 100 * run["final_error"]  # a few percent off: the open loop misses
+    # 3-5 % off: the open loop misses by 0.038 and the re-planned run ends at 8.5e-5 (measured)
+    assert replan["open_loop_error"] > 100 * run["final_error"]
     page = html.unescape((out / "report.html").read_text())
     section = page[page.index('<section id="robust">') : page.index("</section>", page.index('<section id="robust">'))]
     assert "5.1 The plan on the plant ppr_measured.toml" in section

@@ -355,7 +355,7 @@ def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     s = cached_steer(
         ROOT / "robots" / "prr.toml", start=(0.419, -1.913, -2.281), goal=(-0.357, 1.685, -0.075), use_cache=False
     )
-    assert s.final_error <= 1e-8
+    assert s.final_error <= 1e-8  # measured 3.1e-9 (a 600 s maneuver); eectl's own bound is 1e-6
     braking = s.cycles[:-1]
     assert len(braking) >= 3 and len({c.U for c in braking}) == 1  # one cycle, repeated
     changes = [c.velocity_change for c in s.cycles]

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eectl.linearization import Linearization
-from eectl.numeric import lambdify
+from eectl.numeric import full_model, lambdify
 from eectl.trigform import depends_on, is_zero
 
 
@@ -36,12 +36,10 @@ class NumericModel:
     def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
         dyn = lin.dynamics
         params = dyn.parameters
-        B, h, J = (M.xreplace(params) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
         f, G = lin.f_tilde.xreplace(params), lin.G_tilde.xreplace(params)
         det = lin.rank_det.xreplace(params)
-        args = list(dyn.q) + list(dyn.dq)
-        full = lambdify([B, h, J], args)
-        reduced = lambdify([f, G], args)
+        full = full_model(dyn)
+        reduced = lambdify([f, G], list(dyn.q) + list(dyn.dq))
         det_f = lambdify([det], dyn.q)
         coarse = np.meshgrid(*[np.linspace(lo, hi, 9) for lo, hi in ranges], indexing="ij", sparse=True)
         scale = float(np.nanmax(np.abs(det_f(*coarse)[0]))) or 1.0

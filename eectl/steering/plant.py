@@ -14,7 +14,7 @@ import numpy as np
 
 from eectl.dynamics import derive
 from eectl.errors import OptionError
-from eectl.numeric import lambdify
+from eectl.numeric import full_model
 from eectl.robot import Robot
 from eectl.steering.replan import MAX_CYCLES, TOLERANCE
 
@@ -86,10 +86,7 @@ class Plant:
                 f"{robot.path}: {_describe(robot)} differs from the model's {_describe(model)}; a plant is the "
                 "same robot with other parameters",
             )
-        dyn = derive(robot)
-        params = dyn.parameters
-        B, h, J = (M.xreplace(params) for M in (dyn.B, dyn.c + dyn.e, dyn.J))
-        return cls(lambdify([B, h, J], list(dyn.q) + list(dyn.dq)))
+        return cls(full_model(derive(robot)))
 
     def accelerations(self, q, dq, F) -> np.ndarray:
         """q'' of (3) under the end-effector force F."""
