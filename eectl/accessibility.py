@@ -44,14 +44,14 @@ def _model(dyn):
     return full_model(dyn, transposed=True)
 
 
-def _solve(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
+def reduced_qbdd(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
     """q_b'' of (4) with q_a'' = u at the points (columns) of q, dq, u: shapes (n, P), (n, P), (m, P)."""
     return solve_qbdd(lambda q, dq: _model(lin.dynamics)(*q, *dq), lin.active, lin.passive, q, dq, u)
 
 
 def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4)."""
-    solve = lambda q, dq, u: _solve(lin, q, dq, u)  # noqa: E731
+    solve = lambda q, dq, u: reduced_qbdd(lin, q, dq, u)  # noqa: E731
     return psi_from_solves(solve, lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
 
 
@@ -135,7 +135,8 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     the grid's rest points are not equilibria; the rank is that of the structure at equilibria."""
     dyn = lin.dynamics
     det_expr = lin.rank_det.xreplace(dyn.parameters)
-    free = set().union(det_expr.free_symbols, *(e.free_symbols for e in (*lin.f_tilde, *lin.G_tilde)))
+    entries = [*lin.f_entries, *(x for row in lin.G_entries for x in row)]
+    free = set().union(det_expr.free_symbols, *(e.free_symbols for e in entries))
     index = [i for i, q in enumerate(dyn.q) if q in free]
     per_axis = max(3, int(ACCESSIBILITY_POINTS ** (1 / len(index)))) if index else 1
     axes = [np.linspace(*ranges[i], per_axis) for i in index]
@@ -149,7 +150,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     best, full = int(ranks.max(initial=-1)), int((ranks == 2 * dyn.n).sum())
     if best == 2 * dyn.n:
         verdict = "accessible" if full == ranks.size else "accessible off a thin set"
-    elif all(is_zero(x) for x in lin.f_tilde) and not lin.G_tilde.free_symbols & set(dyn.q):
+    elif all(is_zero(x) for x in lin.f_entries) and not set().union(*(x.free_symbols for x in entries[len(lin.f_entries) :])) & set(dyn.q):
         verdict = "not accessible"  # linear: the brackets computed are all there are
     else:
         verdict = "undecided"

@@ -29,7 +29,7 @@ from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import decision_method, expression_size, tidy, worth_factoring
+from eectl.trigform import Quotient, decision_method, expression_size, tidy, worth_factoring
 from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
@@ -161,7 +161,8 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
     # written over powers of the singular-set function, where that is their denominator
     base = lin.rank_det.as_independent(*dyn.q, as_Add=False)[1].as_content_primitive()[1]
     shown = lambda M: M.applyfunc(lambda x: tidy(x, base=base))  # noqa: E731
-    f_shown, G_shown = shown(lin.f_tilde), shown(lin.G_tilde)
+    f_forms = [_reduced_entry(x, base, dyn.q) for x in lin.f_entries]
+    G_forms = [[_reduced_entry(x, base, dyn.q) for x in row] for row in lin.G_entries]
     entry.update(
         {
             "assumption1": form.assumption1,
@@ -169,11 +170,11 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
             "form": form.form,
             "form_summary": form.summary,
             "reasons": [asdict(r) for r in form.reasons],
-            "f_tilde": [_str(x) for x in f_shown],
-            "G_tilde": _strings(G_shown),
-            "f_tilde_latex": _latex(f_shown),
-            "G_tilde_latex": _latex(G_shown),
-            "G_tilde_factors": [[_factor(x, dyn.q) for x in G_shown.row(i)] for i in range(G_shown.rows)],
+            "f_tilde": [text for text, _, _ in f_forms],
+            "G_tilde": [[text for text, _, _ in row] for row in G_forms],
+            "f_tilde_latex": _latex(sympy.ImmutableMatrix([[typeset] for _, typeset, _ in f_forms])),
+            "G_tilde_latex": _latex(sympy.ImmutableMatrix([[typeset for _, typeset, _ in row] for row in G_forms])),
+            "G_tilde_factors": [[factor for _, _, factor in row] for row in G_forms],
         }
     )
     input_change_method = None
@@ -230,7 +231,8 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
     else:
         solutions = "not computed: det (5) depends on several coordinates (its equation is given)"
     return {
-        "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J, lin.f_tilde, lin.G_tilde),
+        # f~ and G~ are rational functions of these (Cramer's rule), in the same ring
+        "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J),
         "singular_set_solutions": solutions,
         "brockett": brockett_method,
         "stlc_verdict": "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring; the exceptional set "
@@ -248,6 +250,19 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
             else {}
         ),
     }
+
+
+def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:
+    """An entry of f~ or G~ as (str form, what is typeset, its factors for (20)-(21)).  A large
+    ring quotient is written straight from the ring as content * (numerator)/(denominator) and is
+    not typeset (issue 10: f~ of a 5-joint chain has thousands of terms)."""
+    if isinstance(x, Quotient) and x.large:
+        content, rest = x.text()
+        text = rest if content == "1" else f"{content}*{rest}"
+        placeholder = sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}")
+        return text, placeholder, {"coefficient": content, "function": rest}
+    shown = tidy(x.expr if isinstance(x, Quotient) else x, base=base)
+    return _str(shown), shown, _factor(shown, q)
 
 
 def _factor(x, q) -> dict:

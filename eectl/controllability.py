@@ -16,9 +16,10 @@ import numpy as np
 import sympy
 
 from eectl.errors import OptionError
+from eectl.accessibility import reduced_qbdd
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
-from eectl.trigform import is_zero, normalized
+from eectl.trigform import Quotient, is_zero, normalized
 from eectl.verdicts import search_points
 
 #: Largest number of grid points evaluated at once (bounded memory).
@@ -463,7 +464,7 @@ def _grid_chunks(axes):
 RANK_SAMPLES = 8
 
 
-def _generic_jacobian_rank(f: sympy.Matrix, dyn) -> int:
+def _generic_jacobian_rank(f, dyn) -> int:
     """The generic rank of df/dq: the largest numerical rank (singular values above 1e-6 of the
     largest) of the Jacobian by central differences (step 1e-5, error about 1e-10) at RANK_SAMPLES
     pseudo-random configurations in [-pi, pi]^n.
@@ -471,15 +472,20 @@ def _generic_jacobian_rank(f: sympy.Matrix, dyn) -> int:
     The rank of an analytic matrix function is its generic value off a proper analytic subset,
     so random points find it with probability 1; a rank drop found at every sample would need
     all of them within about 1e-6 of that subset.  (sympy's symbolic row reduction, used before,
-    took minutes on the quotients of a 4-joint vertical chain.)
+    took minutes on the quotients of a 4-joint vertical chain.)  ``f`` is a matrix of expressions or a
+    function of the configurations (columns, (n, P)) giving the values (rows, P).
     """
-    evaluate = lambdify([f.xreplace(dyn.parameters)], dyn.q)
+    if isinstance(f, sympy.MatrixBase):
+        compiled = lambdify([f.xreplace(dyn.parameters)], dyn.q)
+        evaluate = lambda q: np.asarray(compiled(*q)[0], dtype=float)[:, 0, :]  # noqa: E731
+    else:
+        evaluate = f
     rng = np.random.default_rng(20260601)
     n, h = dyn.n, 1e-5
     best = 0
     for q in rng.uniform(-np.pi, np.pi, (RANK_SAMPLES, dyn.n)):
         steps = np.concatenate([q + h * np.eye(n), q - h * np.eye(n)])  # (2n, n)
-        values = np.asarray(evaluate(*steps.T)[0], dtype=float)[:, 0, :]  # (rows, 2n)
+        values = evaluate(steps.T)  # (rows, 2n)
         A = (values[:, :n] - values[:, n:]) / (2 * h)
         if not np.isfinite(A).all():
             continue
@@ -498,7 +504,8 @@ class BrockettResult:
 
 def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult:
     """Whether q -> f~(q, 0) is onto near the origin (Prop. 4)."""
-    f0 = lin.f_tilde.xreplace({d: 0 for d in lin.dynamics.dq})
+    dq = lin.dynamics.dq
+    f0 = [x.at_zero(dq) if isinstance(x, Quotient) else x.xreplace({d: 0 for d in dq}) for x in lin.f_entries]
     if all(is_zero(x) for x in f0):
         if form == "caplygin":
             why = "Cor. 2: the model is in Caplygin form, f~ = 0"
@@ -512,7 +519,9 @@ def brockett(lin: Linearization, form: str, plane: str | None) -> BrockettResult
             "no smooth time-invariant feedback stabilizes an equilibrium (Prop. 4)",
             "exact: f~(q, 0) = 0 identically (normal form)",
         )
-    generic_rank = _generic_jacobian_rank(f0, lin.dynamics)
+    m = lin.dynamics.m
+    at_rest = lambda q: reduced_qbdd(lin, q, np.zeros_like(q), np.zeros((m, q.shape[1])))  # noqa: E731 -- f~(q, 0) by (4)
+    generic_rank = _generic_jacobian_rank(at_rest, lin.dynamics)
     r = lin.dynamics.n - lin.dynamics.m
     sampled = (
         f"sampled: generic rank of df~(q, 0)/dq by SVD of central differences at {RANK_SAMPLES} "

@@ -83,7 +83,7 @@ def classify(lin: Linearization) -> FormResult:
     """Decide the form of (8)-(9) and the conditions of Props. 1-2 for a partition."""
     dyn = lin.dynamics
     q_b, dq_b = lin.q_b, lin.dq_b
-    f, G = lin.f_tilde, lin.G_tilde
+    f, G = lin.f_entries, lin.G_entries  # decided in the ring, without their sympy forms
     a1, a1_detail = assumption1(lin)
     c_second = sympy.ImmutableMatrix(dyn.c - dyn.c.xreplace({d: 0 for d in dq_b}))  # c'' of Sect. 3
     B = dyn.B

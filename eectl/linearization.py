@@ -27,7 +27,7 @@ from eectl.numeric import lambdify
 from eectl.trigform import (
     Minors,
     NotTrigonometricPolynomial,
-    fourier_quotient,
+    Quotient,
     normalized,
     permutation_sign,
     worth_factoring,
@@ -47,10 +47,10 @@ class Linearization:
     F : ImmutableMatrix, (m, 1)
         The feedback (7) as a function of (q, q', u), unsimplified (a property built on first
         use from ``feedback``).
-    f_tilde : ImmutableMatrix, (n - m, 1)
-        Drift f~(q, q') of (9).
-    G_tilde : ImmutableMatrix, (n - m, m)
-        Input matrix G~(q) of (9).
+    f_entries, G_entries : tuple of (tuple of) trigform.Quotient or sympy.Expr
+        The entries of f~(q, q') and G~(q) of (9), as quotients in the Fourier ring where the
+        model allows it (decided there; ``f_tilde`` and ``G_tilde`` are their sympy matrices,
+        built on first use).
     u : tuple of sympy.Symbol
         Auxiliary inputs u1..um of (8).
     """
@@ -59,8 +59,8 @@ class Linearization:
     active: tuple[int, ...]
     passive: tuple[int, ...]
     rank_det: sympy.Expr
-    f_tilde: sympy.ImmutableMatrix
-    G_tilde: sympy.ImmutableMatrix
+    f_entries: tuple
+    G_entries: tuple
     u: tuple[sympy.Symbol, ...]
     feedback: Callable[[], sympy.ImmutableMatrix] = field(repr=False, compare=False)
 
@@ -69,6 +69,16 @@ class Linearization:
         """The feedback (7), built on first use (only the tests read it symbolically; steering
         solves (4) numerically)."""
         return self.feedback()
+
+    @functools.cached_property
+    def f_tilde(self) -> sympy.ImmutableMatrix:
+        """Drift f~(q, q') of (9), (n - m, 1)."""
+        return sympy.ImmutableMatrix([[_expr(x)] for x in self.f_entries])
+
+    @functools.cached_property
+    def G_tilde(self) -> sympy.ImmutableMatrix:
+        """Input matrix G~(q) of (9), (n - m, m)."""
+        return sympy.ImmutableMatrix([[_expr(x) for x in row] for row in self.G_entries])
 
     @property
     def q_a(self):
@@ -114,6 +124,10 @@ class Linearization:
         return B.extract(a, a), B.extract(a, b), B.extract(b, b)
 
 
+def _expr(x) -> sympy.Expr:
+    return x.expr if isinstance(x, Quotient) else x
+
+
 def input_symbols(m: int) -> tuple[sympy.Symbol, ...]:
     return tuple(sympy.Symbol(f"u{i + 1}", real=True) for i in range(m))
 
@@ -136,12 +150,12 @@ def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
     n, m = dynamics.n, dynamics.m
     active = tuple(i for i in range(n) if i not in passive)
     u = input_symbols(m)
-    # numerators[i]() / det: F_i for i < m (x_i), q_b'' after (-x_i); nothing is simplified yet.
-    det, numerators, quotient = _cramer(dynamics, active, passive, u)
-    qdd_b = [numerator() for numerator in numerators[m:]]
+    # numerators[i]: F_i for i < m (x_i), q_b'' after (-x_i), as keys of `value` and `quotient`
+    det, numerators, value, quotient = _cramer(dynamics, active, passive, u)
+    qdd_b = numerators[m:]
 
     def feedback():
-        parts = [numerator() for numerator in numerators[:m]]
+        parts = [{key: value(x) for key, x in num.items()} for num in numerators[:m]]
         return sympy.ImmutableMatrix([num[1] + sum(num[ui] * ui for ui in u) for num in parts]) / det
 
     return Linearization(
@@ -149,22 +163,23 @@ def _linearize(dynamics: Dynamics, passive: tuple[int, ...]) -> Linearization:
         active=active,
         passive=tuple(passive),
         rank_det=normalized(det),
-        f_tilde=sympy.ImmutableMatrix([[quotient(num[1], det)] for num in qdd_b]),
-        G_tilde=sympy.ImmutableMatrix([[quotient(num[ui], det) for ui in u] for num in qdd_b]),
+        f_entries=tuple(quotient(num[1]) for num in qdd_b),
+        G_entries=tuple(tuple(quotient(num[ui]) for ui in u) for num in qdd_b),
         u=u,
         feedback=feedback,
     )
 
 
 def _cramer(dynamics, active, passive, u):
-    """Cramer's rule for (4) with q_a'' = u: det (5) and, for each unknown x = (F, -q_b''), a
-    function giving its numerator (of -x_i for q_b'') split into the part free of u and the
-    coefficient of each u_j; and the function giving the normal form of a numerator over det.
+    """Cramer's rule for (4) with q_a'' = u: det (5); for each unknown x = (F, -q_b''), its
+    numerator (of -x_i for q_b'') split into the part free of u and the coefficient of each u_j,
+    each as a key; ``value(key)``, that numerator as an expression, and ``quotient(key)``, the
+    normal form of numerator / det.
 
     The rows of (4) read [J^T | B_b] [F; -q_b''] = B_a u + h, so every numerator is a
-    determinant of columns of G = [J^T | B | h] (`trigform.Minors`, shared by the partitions).
-    Rows are in (a, b) order as in (5); outside the Fourier ring, sympy's Berkowitz adjugate
-    over expanded expressions.
+    determinant of columns of G = [J^T | B | h] (`trigform.Minors`, shared by the partitions);
+    a key is its columns and sign.  Rows are in (a, b) order as in (5); outside the Fourier ring,
+    sympy's Berkowitz adjugate over expanded expressions, whose keys are the numerators.
     """
     n, m = dynamics.n, dynamics.m
     order = list(active) + list(passive)
@@ -179,13 +194,15 @@ def _cramer(dynamics, active, passive, u):
 
     def numerator(i):
         s = -sign if i >= m else sign
-        replaced = lambda column: columns[:i] + [column] + columns[i + 1 :]  # noqa: E731
-        return lambda: {
-            1: minors.sympy(replaced(h), s),
-            **{ui: minors.sympy(replaced(m + j), s) for ui, j in zip(u, active)},
-        }
+        replaced = lambda column: (tuple(columns[:i] + [column] + columns[i + 1 :]), s)  # noqa: E731
+        return {1: replaced(h), **{ui: replaced(m + j) for ui, j in zip(u, active)}}
 
-    return det, [numerator(i) for i in range(n)], fourier_quotient
+    return (
+        det,
+        [numerator(i) for i in range(n)],
+        lambda key: minors.sympy(*key),
+        lambda key: minors.quotient(key, (columns, sign)),
+    )
 
 
 @per_object(maxsize=32)
@@ -204,8 +221,8 @@ def _berkowitz_cramer(dynamics, active, passive, u):
     x_num = (matrix.adjugate(method="berkowitz") * rhs).applyfunc(sympy.expand)
     x_num = [-x if i >= m else x for i, x in enumerate(x_num)]
     zero_u = {ui: 0 for ui in u}
-    numerators = [lambda x=x: {1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
-    return det, numerators, lambda num, den: normalized(num / den)
+    numerators = [{1: x.subs(zero_u), **{ui: x.coeff(ui) for ui in u}} for x in x_num]
+    return det, numerators, lambda x: x, lambda x: normalized(x / det)
 
 
 def passive_choices(n: int, m: int):

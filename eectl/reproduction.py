@@ -249,10 +249,8 @@ def _from_printed_fg(src, entries):
     lin = src.lin("prr", "q1")
     printed = replace(
         lin,
-        f_tilde=sympy.ImmutableMatrix([[parse(entries["prr.4.1.f"]["printed"])]]),
-        G_tilde=sympy.ImmutableMatrix(
-            [[parse(entries["prr.4.1.g1"]["printed"]), parse(entries["prr.4.1.g2"]["printed"])]]
-        ),
+        f_entries=(parse(entries["prr.4.1.f"]["printed"]),),
+        G_entries=((parse(entries["prr.4.1.g1"]["printed"]), parse(entries["prr.4.1.g2"]["printed"])),),
     )
     return psi_matrix(printed, "triangular")
 

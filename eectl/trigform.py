@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import functools
 import math
+import types
 
+import flint
 import sympy
 from sympy.polys.domains import EX, QQ, QQ_I
 from sympy.polys.polyerrors import CoercionFailed
@@ -161,7 +163,7 @@ def _in_domain(domain, e):
 
 
 def _fourier_ring(expr, domain, beta):
-    ring_ = _FourierRing(expr, domain, beta)
+    ring_ = _new_ring(expr, domain, beta)
     return ring_.to_sympy(ring_.convert(expr)) if ring_.R is not None else sympy.expand(expr)
 
 
@@ -186,12 +188,16 @@ class _FourierRing:
         self.R = None
         if not names:
             return
-        self.R, *gens = ring(names, domain)
+        gens = self._make_ring(names)
         self.na = na = len(self.angles)
         self.z, self.w, self.x = gens[:na], gens[na : 2 * na], gens[2 * na :]
         self.symbol_gen = dict(zip(self.poly_symbols, self.x))
         self.half, self.half_i = self.number(sympy.Rational(1, 2)), self.number(-sympy.I / 2)
         self.memo = {}
+
+    def _make_ring(self, names):
+        self.R, *gens = ring(names, self.domain)
+        return gens
 
     def number(self, e):
         if self.domain == QQ_I and not all(part.is_Rational for part in e.as_real_imag()):
@@ -288,7 +294,7 @@ class _FourierRing:
         cos(k.q) and sin(k.q)."""
         domain, na = self.domain, self.na
         by_k: dict[tuple, list] = {}
-        for monom, coeff in poly.terms():
+        for monom, coeff in self._terms(poly):
             k = tuple(monom[i] - monom[na + i] for i in range(na))
             mono = sympy.Mul(*(s**e for s, e in zip(self.poly_symbols, monom[2 * na :])))
             by_k.setdefault(k, []).append((coeff, mono))
@@ -304,6 +310,212 @@ class _FourierRing:
             out.append(_coefficient(domain, a + b, lambda c: c) * sympy.cos(angle))
             out.append(_coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c) * sympy.sin(angle))
         return sympy.Add(*out)
+
+    def _terms(self, poly):
+        return poly.terms()
+
+    def symbols_in(self, p) -> set:
+        """The symbols that occur in the ring element p (angles through z_i or w_i)."""
+        na, used = self.na, set()
+        for monom in p.monoms():
+            used.update(s for i, s in enumerate(self.angles) if monom[i] or monom[na + i])
+            used.update(s for s, e in zip(self.poly_symbols, monom[2 * na :]) if e)
+        return used - {self.phase}
+
+    def at_zero(self, p, symbols):
+        """p with the polynomial variables ``symbols`` set to 0."""
+        for s in symbols:
+            if s in self.symbol_gen:
+                p = p.subs(self.symbol_gen[s], 0)
+        return p
+
+    def content(self, p):
+        """(rational content, p / content); here (1, p): the domain's numbers have no content."""
+        return sympy.Integer(1), p
+
+    def to_text(self, p) -> str:
+        return str(self.to_sympy(p))
+
+
+class _FlintRing(_FourierRing):
+    """The Fourier ring with FLINT's sparse polynomials over QQ (python-flint) for coefficients in
+    QQ(i): elements are `_Laurent` polynomials, i is one more generator j with j^2 = -1.
+
+    The arithmetic runs in C: the minors of a 5-joint chain take about a second instead of half
+    a minute in sympy's ring over the Gaussian rationals.
+    """
+
+    def _make_ring(self, names):
+        na = len(self.angles)
+        names = [f"z{i}" for i in range(na)] + [f"x{i}" for i in range(len(self.poly_symbols))] + ["j"]
+        ctx = flint.fmpq_mpoly_ctx.get(tuple(names), "lex")
+        *gens, self.j = ctx.gens()
+        self.na, self.nx = na, len(self.poly_symbols)
+        zero = (0,) * na
+        self.R = types.SimpleNamespace(zero=_Laurent(ctx.from_dict({}), zero), one=_Laurent(ctx.constant(1), zero))
+        z = [_Laurent(g, zero) for g in gens[:na]]
+        w = [_Laurent(ctx.constant(1), tuple(int(i == k) for k in range(na))) for i in range(na)]
+        return z + w + [_Laurent(g, zero) for g in gens[na:]]
+
+    def number(self, e):
+        re_, im = e.as_real_imag()
+        if not (re_.is_Rational and im.is_Rational):
+            raise _OutsideDomain
+        p = self.R.one.p * flint.fmpq(re_.p, re_.q) + flint.fmpq(im.p, im.q) * self.j
+        return _Laurent(p, self.R.zero.shift)
+
+    def reduce(self, p):
+        return p  # every _Laurent is kept in its canonical form
+
+    def diff(self, p, symbol):
+        """dp/d symbol: d z^k/dq_i = i k_i z^k (i = j)."""
+        zero = self.R.zero.shift
+        out = self.R.zero
+        if symbol in self.symbol_gen:
+            out = _Laurent(p.p.derivative(self.na + self.poly_symbols.index(symbol)), p.shift)
+        if symbol in self.angles:
+            i = self.angles.index(symbol)
+            euler = _Laurent(self.z[i].p * p.p.derivative(i) - p.shift[i] * p.p, p.shift)
+            out = out + euler * _Laurent(self.j, zero)
+        return out
+
+    def symbols_in(self, p) -> set:
+        degrees = p.p.degrees()
+        used = {s for i, s in enumerate(self.angles) if degrees[i] or p.shift[i]}
+        used |= {s for k, s in enumerate(self.poly_symbols) if degrees[self.na + k]}
+        return used - {self.phase}
+
+    def at_zero(self, p, symbols):
+        index = {self.na + self.poly_symbols.index(s): 0 for s in symbols if s in self.symbol_gen}
+        return _Laurent.canonical(p.p.subs(index), p.shift) if index else p
+
+    def content(self, p):
+        """(c, p / c): c > 0 the gcd of the numerators over the lcm of the denominators."""
+        coeffs = p.p.coeffs()
+        if not coeffs:
+            return sympy.Integer(1), p
+        top = functools.reduce(math.gcd, (int(c.p) for c in coeffs))
+        bottom = functools.reduce(math.lcm, (int(c.q) for c in coeffs))
+        return sympy.Rational(top, bottom), p * flint.fmpq(bottom, top)
+
+    def to_text(self, p) -> str:
+        """The Fourier form of p as text that sympy reads back: sums of rational * monomial *
+        cos(k.q) or sin(k.q), written term by term without building the expression (a 5-joint
+        chain's f~ entry: milliseconds instead of seconds)."""
+        na, by_k = self.na, {}
+        for monom, c in self._terms(p):
+            by_k.setdefault(tuple(monom[i] - monom[na + i] for i in range(na)), []).append((c, monom[2 * na :]))
+        terms = []
+        for k, (a, b) in _pairs(by_k):
+            cos, sin = {}, {}
+            for c, mono in a:
+                cos[mono] = cos.get(mono, 0) + c.x
+                sin[mono] = sin.get(mono, 0) - c.y  # i (a_k - a_-k): its real part
+            for c, mono in b:
+                cos[mono] = cos.get(mono, 0) + c.x
+                sin[mono] = sin.get(mono, 0) + c.y
+            angle = self._angle_text(k) if any(k) else None
+            for mono, value in cos.items():
+                if value:
+                    terms.append(self._term_text(value, mono, f"cos({angle})" if angle else None))
+            for mono, value in sin.items():
+                if value and angle:
+                    terms.append(self._term_text(value, mono, f"sin({angle})"))
+        return " + ".join(terms).replace("+ -", "- ") if terms else "0"
+
+    def _term_text(self, value, mono, trig):
+        factors = [f"{s}**{e}" if e > 1 else str(s) for s, e in zip(self.poly_symbols, mono) if e]
+        factors += [trig] if trig else []
+        number = str(sympy.Rational(int(value.numerator), int(value.denominator)))
+        if not factors:
+            return number
+        if number in ("1", "-1"):
+            return ("-" if number == "-1" else "") + "*".join(factors)
+        return "*".join([number] + factors)
+
+    def _angle_text(self, k):
+        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, self.angles) if ai != self.phase))
+        if self.phase is not None and k[-1]:
+            angle += k[-1] * self.beta
+        return str(angle)
+
+    def _terms(self, poly):
+        """(monomial as (z powers, w powers, x powers), coefficient in QQ(i))."""
+        na = self.na
+        for monom, c in poly.p.terms():
+            k = [monom[i] - poly.shift[i] for i in range(na)]
+            part = QQ(int(c.p), int(c.q))
+            coefficient = QQ_I(QQ.zero, part) if monom[-1] else QQ_I(part, QQ.zero)
+            yield tuple(max(x, 0) for x in k) + tuple(max(-x, 0) for x in k) + monom[na:-1], coefficient
+
+
+class _Laurent:
+    """p(z, x, j) / z^shift in canonical form: j^2 = -1 applied and p divisible by no z_i, so
+    that equal Laurent polynomials have equal (p, shift) and zero is p = 0."""
+
+    __slots__ = ("p", "shift")
+
+    def __init__(self, p, shift):
+        self.p, self.shift = p, shift
+
+    @classmethod
+    def canonical(cls, p, shift):
+        na = len(shift)
+        if not p:
+            return cls(p, (0,) * na)
+        if p.degrees()[-1] > 1:
+            p = p % (p.context().gen(p.context().nvars() - 1) ** 2 + 1)
+            if not p:
+                return cls(p, (0,) * na)
+        content = p.term_content().monoms()[0][:na]
+        if any(content):
+            p = p / _monomial(p, content)
+            shift = tuple(s - c for s, c in zip(shift, content))
+        return cls(p, shift)
+
+    def __bool__(self):
+        return bool(self.p)
+
+    def __len__(self):
+        return len(self.p)
+
+    def __neg__(self):
+        return _Laurent(-self.p, self.shift)
+
+    def __add__(self, other):
+        if self.shift == other.shift:
+            return _Laurent.canonical(self.p + other.p, self.shift)
+        shift = tuple(max(a, b) for a, b in zip(self.shift, other.shift))
+        return _Laurent.canonical(self._at(shift) + other._at(shift), shift)
+
+    def __sub__(self, other):
+        return self + (-other)
+
+    def __mul__(self, other):
+        if not isinstance(other, _Laurent):
+            return _Laurent.canonical(self.p * other, self.shift)
+        return _Laurent.canonical(self.p * other.p, tuple(a + b for a, b in zip(self.shift, other.shift)))
+
+    __rmul__ = __mul__
+
+    def __pow__(self, k):
+        return _Laurent.canonical(self.p**k, tuple(k * s for s in self.shift))
+
+    def _at(self, shift):
+        """p times the monomial that brings its shift to ``shift`` (componentwise >= its own)."""
+        up = tuple(a - b for a, b in zip(shift, self.shift))
+        return self.p * _monomial(self.p, up) if any(up) else self.p
+
+
+def _monomial(p, z_powers):
+    ctx = p.context()
+    return ctx.term(exp_vec=tuple(z_powers) + (0,) * (ctx.nvars() - len(z_powers)))
+
+
+def _new_ring(expr, domain, beta):
+    """The Fourier ring for ``expr``: in FLINT for the Gaussian rationals, else in sympy's ring
+    over the algebraic number field or the expression domain."""
+    return (_FlintRing if domain == QQ_I else _FourierRing)(expr, domain, beta)
 
 
 class Minors:
@@ -356,6 +568,75 @@ class Minors:
             self._sympy[key] = expr = self.R.to_sympy(value)
             _remember(expr, self.R, value, self.R.R.one)
         return self._sympy[key]
+
+
+    def quotient(self, num_key, den_key) -> "Quotient":
+        """det(num_key) / det(den_key), keys as (columns, sign), with the denominator's content
+        divided out: zero and dependence are decided on the ring elements, and the sympy normal
+        form (that of `fourier_quotient`) is built on first use.  A numerator of more than
+        SMALL_TERMS terms goes to sympy once, from the ring (expanding its sympy form over the
+        content took seconds per entry for a 5-joint chain)."""
+        num, den = self.det(*num_key), self.det(*den_key)
+        content = self.sympy(*den_key).as_content_primitive()[0]
+        scale = self.R.number(1 / content)
+
+        def build():
+            if len(num) <= SMALL_TERMS:
+                return fourier_quotient(self.sympy(*num_key), self.sympy(*den_key))
+            out = self.R.to_sympy(num * scale)
+            den_expr = self.sympy(*den_key) / content
+            out = out / den_expr if den_expr != 1 else out
+            _NORMAL_FORMS[out] = out
+            return out
+
+        return Quotient(self.R, num * scale, den * scale, build)
+
+
+class Quotient:
+    """num / den, elements of one Fourier ring: the decisions of `is_zero` and `depends_on` are
+    made on them, the sympy form (``expr``) is built only when something asks for it, and a
+    large one is written as text straight from the ring (`text`)."""
+
+    def __init__(self, R, num, den, build):
+        self.R, self.num, self.den, self._build = R, num, den, build
+
+    @functools.cached_property
+    def expr(self) -> sympy.Expr:
+        out = self._build()
+        _remember(out, self.R, self.num, self.den)
+        return out
+
+    @property
+    def large(self) -> bool:
+        """More than SMALL_TERMS terms in its numerator: too large to read or to typeset."""
+        return len(self.num) > SMALL_TERMS
+
+    @property
+    def terms(self) -> int:
+        return len(self.num) + len(self.den)
+
+    @functools.cached_property
+    def free_symbols(self) -> set:
+        return self.R.symbols_in(self.num) | self.R.symbols_in(self.den)
+
+    def at_zero(self, symbols) -> "Quotient":
+        """The quotient with ``symbols`` (polynomial variables, e.g. the velocities) set to 0."""
+        num, den = self.R.at_zero(self.num, symbols), self.R.at_zero(self.den, symbols)
+        return Quotient(self.R, num, den, lambda: normal_form(self.expr.xreplace({s: 0 for s in symbols})))
+
+    def text(self) -> tuple[str, str]:
+        """(rational content c, rest) with num / den = c * rest, as text sympy reads back."""
+        content, num = self.R.content(self.num)
+        rest = f"({self.R.to_text(num)})"
+        if self.den != self.R.R.one:
+            rest += f"/({self.R.to_text(self.den)})"
+        return str(content), rest
+
+
+#: Numerators up to this many ring terms take the path of `fourier_quotient` and are printed and
+#: typeset from sympy (the robots of robots/ and tests/ have at most 22: their forms stay as they
+#: were); larger ones are written from the ring, which is what a reader of them can use.
+SMALL_TERMS = 40
 
 
 def permutation_sign(sequence) -> int:
@@ -485,6 +766,8 @@ def is_zero(expr: sympy.Expr) -> bool:
 
     Uses the Fourier normal form when it applies and ``sympy.simplify`` otherwise.
     """
+    if isinstance(expr, Quotient):
+        return not expr.num
     expr = sympy.sympify(expr)
     if expr == 0:
         return True
@@ -512,13 +795,16 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     N/D depends on s iff N' D - N D' is not zero (' = d/ds), decided in the Fourier ring, where
     d/dq z = i z; outside the ring, by the normal form of the derivative.
     """
-    entries = expr if isinstance(expr, sympy.MatrixBase) else [sympy.sympify(expr)]
-    for x in entries:
+    if isinstance(expr, (sympy.MatrixBase, list, tuple)):
+        return any(depends_on(x, symbols) for x in expr)
+    for x in [expr if isinstance(expr, Quotient) else sympy.sympify(expr)]:
         present = [s for s in symbols if s in x.free_symbols]
         if not present:
             continue
         try:
-            if x in _IN_RING:
+            if isinstance(x, Quotient):
+                R, N, D = x.R, x.num, x.den
+            elif x in _IN_RING:
                 R, N, D = _IN_RING[x]
             else:
                 num, den = sympy.fraction(sympy.together(_sin_cos(x)))
@@ -539,7 +825,7 @@ def _ring_of(*exprs):
     if constants is None:
         raise NotTrigonometricPolynomial("constants outside the exact domains")
     try:
-        R = _FourierRing(whole, *constants)
+        R = _new_ring(whole, *constants)
         if R.R is None:
             raise NotTrigonometricPolynomial("no symbols")
         return R, [R.convert(e) for e in exprs]
