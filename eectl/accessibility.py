@@ -18,7 +18,7 @@ import numpy as np
 
 from eectl.linearization import Linearization
 from eectl.memo import per_object
-from eectl.numeric import full_model, lambdify
+from eectl.numeric import full_model
 from eectl.trigform import is_zero
 
 #: Points of the fixed grid (about this many in all, not --grid).
@@ -56,20 +56,24 @@ def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
 
 
 def solve_qbdd(model, active, passive, q, dq, u) -> np.ndarray:
-    """q_b'' of (4) with q_a'' = u, from ``model(q, dq) -> (B, h, J^T)`` batched over the columns."""
+    """q_b'' of (4) with q_a'' = u, from ``model(q, dq) -> (B, h, J^T)`` batched over the columns:
+    (r, P), or (r, P, K) for K inputs u of shape (m, P, K) at once (one model evaluation)."""
     B, h, JT = model(q, dq)
     a, b = list(active), list(passive)
     M = np.concatenate([JT, -B[:, b]], axis=1)  # [J^T | -B_b] [F; q_b''] = B_a u + h
-    rhs = np.einsum("ijp,jp->ip", B[:, a], u) + h[:, 0]
-    M, rhs = np.moveaxis(M, -1, 0), np.moveaxis(rhs, -1, 0)[..., None]
+    several = u.ndim == 3
+    u = u if several else u[..., None]
+    rhs = np.einsum("ijp,jpk->ipk", B[:, a], u) + h[:, 0][..., None]
+    M, rhs = np.moveaxis(M, -1, 0), np.moveaxis(rhs, 1, 0)  # (P, n, n), (P, n, K)
     with np.errstate(all="ignore"):
         try:
-            x = np.linalg.solve(M, rhs)[..., 0]
+            x = np.linalg.solve(M, rhs)
         except np.linalg.LinAlgError:  # an exactly singular point: NaN there, the others solved
             exact = np.abs(np.linalg.det(M)) > 0
-            x = np.full(rhs.shape[:2], np.nan)
-            x[exact] = np.linalg.solve(M[exact], rhs[exact])[..., 0]
-    return x[:, JT.shape[1] :].T  # (r, P)
+            x = np.full(rhs.shape, np.nan)
+            x[exact] = np.linalg.solve(M[exact], rhs[exact])
+    x = np.moveaxis(x[:, JT.shape[1] :], 0, 1)  # (r, P, K)
+    return x if several else x[..., 0]
 
 
 def psi_from_solves(solve, n: int, m: int, active, passive, q: np.ndarray) -> np.ndarray:
@@ -78,9 +82,11 @@ def psi_from_solves(solve, n: int, m: int, active, passive, q: np.ndarray) -> np
     zero_u, zero_dq = np.zeros((m, P)), np.zeros((n, P))
     order = list(active) + list(passive)
 
-    def g_tilde(qq):  # (r, m, P): the columns of G~, with f~(q, 0) removed
-        f0 = solve(qq, zero_dq, zero_u)
-        return np.stack([solve(qq, zero_dq, np.eye(m)[:, [i]].repeat(P, 1)) - f0 for i in range(m)], 1)
+    inputs = np.concatenate([np.zeros((m, P, 1)), np.eye(m)[:, None, :].repeat(P, 1)], axis=2)  # u = 0, e_1..e_m
+
+    def g_tilde(qq):  # (r, m, P): the columns of G~, with f~(q, 0) removed (one solve, m + 1 right-hand sides)
+        x = solve(qq, zero_dq, inputs)
+        return np.moveaxis(x[..., 1:] - x[..., :1], 2, 1)
 
     G = g_tilde(q)
     dG = []  # dG[i]: dG~/dq_i, (r, m, P)
@@ -143,7 +149,8 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     q = np.array([[(lo + hi) / 2] for lo, hi in ranges]).repeat(per_axis ** len(index), 1)
     for i, values in zip(index, np.meshgrid(*axes, indexing="ij")):
         q[i] = values.ravel()
-    det = np.asarray(lambdify([det_expr], dyn.q)(*q)[0], dtype=float)
+    B, _, JT = _model(dyn)(*q, *np.zeros_like(q))
+    det = np.linalg.det(np.moveaxis(np.concatenate([JT, B[:, list(lin.passive)]], axis=1), -1, 0))  # +-det (5)
     scale = float(np.abs(det[np.isfinite(det)]).max(initial=0.0)) or 1.0
     regular = np.isfinite(det) & (np.abs(det) > 1e-9 * scale)
     ranks = ranks_at_rest(lin, q[:, regular]) if regular.any() else np.array([], int)

@@ -27,6 +27,7 @@ from eectl.controllability import (
 from eectl.dynamics import derive
 from eectl.forms import classify
 from eectl.linearization import linearize, passive_choices, singular_set
+from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.robot import Robot
 from eectl.trigform import Quotient, decision_method, expression_size, tidy, worth_factoring
@@ -232,7 +233,7 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
         solutions = "not computed: det (5) depends on several coordinates (its equation is given)"
     return {
         # f~ and G~ are rational functions of these (Cramer's rule), in the same ring
-        "zero_and_dependence_tests": decision_method(dyn.B, dyn.c, dyn.e, dyn.J),
+        "zero_and_dependence_tests": _ring_method(dyn),
         "singular_set_solutions": solutions,
         "brockett": brockett_method,
         "stlc_verdict": "exact: psi_jj and psi_jk tested for identical zero in the Fourier ring; the exceptional set "
@@ -263,6 +264,12 @@ def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:
         return text, placeholder, {"coefficient": content, "function": rest}
     shown = tidy(x.expr if isinstance(x, Quotient) else x, base=base)
     return _str(shown), shown, _factor(shown, q)
+
+
+@per_object(maxsize=8)
+def _ring_method(dyn) -> str:
+    """How the zero and dependence tests decide for this robot (the same for every partition)."""
+    return decision_method(dyn.B, dyn.c, dyn.e, dyn.J)
 
 
 def _factor(x, q) -> dict:

@@ -16,6 +16,7 @@ from itertools import combinations
 import sympy
 
 from eectl.linearization import Linearization
+from eectl.memo import per_object
 from eectl.trigform import depends_on, determinant_is_zero, is_zero
 
 
@@ -79,6 +80,14 @@ def assumption1(lin: Linearization) -> tuple[bool, str]:
 RELAXED = "relaxed: B, e and J, not U, are free of q_b"
 
 
+@per_object(maxsize=64)
+def _symmetric_derivatives(dyn, k: int) -> bool:
+    """(15) for the column k of B: db_ik/dq_j = db_jk/dq_i for all i < j (remembered per robot:
+    the partitions share the columns)."""
+    B, q = dyn.B, dyn.q
+    return all(is_zero(B[i, k].diff(q[j]) - B[j, k].diff(q[i])) for i in range(dyn.n) for j in range(i + 1, dyn.n))
+
+
 def classify(lin: Linearization) -> FormResult:
     """Decide the form of (8)-(9) and the conditions of Props. 1-2 for a partition."""
     dyn = lin.dynamics
@@ -87,12 +96,7 @@ def classify(lin: Linearization) -> FormResult:
     a1, a1_detail = assumption1(lin)
     c_second = sympy.ImmutableMatrix(dyn.c - dyn.c.xreplace({d: 0 for d in dq_b}))  # c'' of Sect. 3
     B = dyn.B
-    eq15 = all(
-        is_zero(B[i, k].diff(dyn.q[j]) - B[j, k].diff(dyn.q[i]))
-        for k in lin.passive
-        for i in range(dyn.n)
-        for j in range(dyn.n)
-    )
+    eq15 = all(_symmetric_derivatives(dyn, k) for k in lin.passive)
     c_in_range = in_range_of_JT(dyn.J, dyn.c)
     e_in_range = in_range_of_JT(dyn.J, dyn.e)
     G_on_qa = not depends_on(G, q_b)

@@ -434,10 +434,15 @@ class _FlintRing(_FourierRing):
         return "*".join([number] + factors)
 
     def _angle_text(self, k):
-        angle = sympy.Add(*(ki * ai for ki, ai in zip(k, self.angles) if ai != self.phase))
+        """k.q plus the offset k_beta beta, as text (sympy's printer took a millisecond each)."""
+        parts = [
+            str(a) if ki == 1 else f"-{a}" if ki == -1 else f"{ki}*{a}"
+            for ki, a in zip(k, self.angles)
+            if ki and a != self.phase
+        ]
         if self.phase is not None and k[-1]:
-            angle += k[-1] * self.beta
-        return str(angle)
+            parts.append(str(k[-1] * self.beta))
+        return " + ".join(parts).replace("+ -", "- ")
 
     def _terms(self, poly):
         """(monomial as (z powers, w powers, x powers), coefficient in QQ(i))."""

@@ -106,3 +106,73 @@ def test_minors_are_the_determinants_of_the_chosen_columns_in_their_order():
             for sign in (1, -1):
                 expected = sign * G.extract([0, 1, 2], list(columns)).det()
                 assert is_zero(minors.sympy(columns, sign) - expected), (columns, sign, expand_last)
+
+
+def _random_fourier(rng, q, offsets):
+    """A random trigonometric polynomial with rational offsets and polynomial coefficients."""
+    terms = []
+    for _ in range(6):
+        k = [int(v) for v in rng.integers(-2, 3, len(q))]
+        angle = sum(ki * qi for ki, qi in zip(k, q)) + offsets[int(rng.integers(len(offsets)))]
+        trig = sympy.cos(angle) if rng.random() < 0.5 else sympy.sin(angle)
+        terms.append(sympy.Rational(int(rng.integers(-9, 10)), int(rng.integers(1, 7))) * a ** int(rng.integers(0, 3)) * trig)
+    return sympy.Add(*terms)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
+    """_FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
+    implementations of one canonical form: products, their Fourier forms and the text agree."""
+    import numpy as np
+
+    from eectl.trigform import QQ_I, _FlintRing, _FourierRing
+
+    rng = np.random.default_rng(seed)
+    q = sympy.symbols("q1 q2 q3", real=True)
+    offsets = [sympy.Integer(0), sympy.Rational(-735, 1000), sympy.Rational(117, 500)]
+    e1, e2 = _random_fourier(rng, q, offsets), _random_fourier(rng, q, offsets)
+    product = e1 * e2 - e2 * e1 + e1 * e2  # the commutator cancels in the ring
+    beta = sympy.Rational(1, 1000)
+    flint_ring, sympy_ring = _FlintRing(product, QQ_I, beta), _FourierRing(product, QQ_I, beta)
+    p, s = flint_ring.convert(product), sympy_ring.reduce(sympy_ring.convert(product))
+    form = flint_ring.to_sympy(p)
+    assert form == sympy_ring.to_sympy(s)
+    assert len(p) == len(s)
+    text = sympy.sympify(flint_ring.to_text(p), locals={str(v): v for v in (*q, a)})
+    assert sympy.expand(text - form) == 0
+    assert is_zero(form - product)
+    for symbol in q:  # d/dq in the ring, z -> i z, against sympy's derivative
+        assert flint_ring.to_sympy(flint_ring.diff(p, symbol)) == fourier(sympy.diff(form, symbol))
+    assert not flint_ring.convert(e1 * e2 - e2 * e1)  # zero is 0
+
+
+def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
+    """A partition of a measured 4-joint chain: the f~ entries beyond SMALL_TERMS are written as
+    text from the ring, and that text, its sympy form and the solve of (4) agree."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from eectl.accessibility import reduced_qbdd
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.robot import load_robot
+    from eectl.trigform import Quotient
+
+    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain4_horizontal.toml")
+    dyn = derive(robot)
+    lin = linearize(dyn, (0, 1))
+    large = [x for x in lin.f_entries if isinstance(x, Quotient) and x.large]
+    assert large, "the chain should have an f~ entry of more than SMALL_TERMS terms"
+    names = {str(s): s for s in (*dyn.q, *dyn.dq)}
+    rng = np.random.default_rng(7)
+    q, dq = rng.uniform(-1, 1, (dyn.n, 1)), rng.uniform(-1, 1, (dyn.n, 1))
+    solved = reduced_qbdd(lin, q, dq, np.zeros((dyn.m, 1)))[:, 0]
+    point = {**dict(zip(dyn.q, q[:, 0])), **dict(zip(dyn.dq, dq[:, 0]))}
+    for x in large:
+        content, rest = x.text()
+        value = float((sympy.sympify(content) * sympy.sympify(rest, locals=names)).xreplace(point))
+        assert value == pytest.approx(float(x.expr.xreplace(point)), rel=1e-9)
+        assert value == pytest.approx(solved[lin.f_entries.index(x)], rel=1e-8)
+        assert not is_zero(x) and depends_on(x, dyn.dq)
+        assert is_zero(x.at_zero(dyn.dq)) == is_zero(x.expr.xreplace({d: 0 for d in dyn.dq}))
