@@ -401,38 +401,43 @@ class _FlintRing(_FourierRing):
     def to_text(self, p) -> str:
         """The Fourier form of p as text that sympy reads back: sums of rational * monomial *
         cos(k.q) or sin(k.q), written term by term without building the expression (a 5-joint
-        chain's f~ entry: milliseconds instead of seconds)."""
-        na, by_k = self.na, {}
-        for monom, c in self._terms(p):
-            by_k.setdefault(tuple(monom[i] - monom[na + i] for i in range(na)), []).append((c, monom[2 * na :]))
+        chain's f~ entry: milliseconds instead of seconds).
+
+        With P = sum_k A_k z^k real, A_-k is conj(A_k), so the pair +-k gives
+        2 Re A_k cos(k.q) - 2 Im A_k sin(k.q): the real parts (no j) of both go to cos, the
+        imaginary parts (j) to sin, with the sign of the representative k (first entry > 0).
+        """
+        na, shift = self.na, p.shift
+        cos, sin = {}, {}  # (k, x powers) -> rational
+        for monom, c in p.p.terms():
+            k = tuple(monom[i] - shift[i] for i in range(na))
+            first = next((x for x in k if x), 0)
+            if first < 0:
+                k = tuple(-x for x in k)
+            key = (k, monom[na:-1])
+            if not monom[-1]:
+                cos[key] = cos.get(key, 0) + c
+            elif first:
+                sin[key] = sin.get(key, 0) + (c if first < 0 else -c)
         terms = []
-        for k, (a, b) in _pairs(by_k):
-            cos, sin = {}, {}
-            for c, mono in a:
-                cos[mono] = cos.get(mono, 0) + c.x
-                sin[mono] = sin.get(mono, 0) - c.y  # i (a_k - a_-k): its real part
-            for c, mono in b:
-                cos[mono] = cos.get(mono, 0) + c.x
-                sin[mono] = sin.get(mono, 0) + c.y
-            angle = self._angle_text(k) if any(k) else None
-            for mono, value in cos.items():
+        for table, name in ((cos, "cos"), (sin, "sin")):
+            for (k, mono), value in sorted(table.items()):
                 if value:
-                    terms.append(self._term_text(value, mono, f"cos({angle})" if angle else None))
-            for mono, value in sin.items():
-                if value and angle:
-                    terms.append(self._term_text(value, mono, f"sin({angle})"))
+                    trig = f"{name}({self._angle_text(k)})" if any(k) else None
+                    terms.append(self._term_text(value, mono, trig))
         return " + ".join(terms).replace("+ -", "- ") if terms else "0"
 
     def _term_text(self, value, mono, trig):
         factors = [f"{s}**{e}" if e > 1 else str(s) for s, e in zip(self.poly_symbols, mono) if e]
         factors += [trig] if trig else []
-        number = str(sympy.Rational(int(value.numerator), int(value.denominator)))
+        number = str(value)
         if not factors:
             return number
         if number in ("1", "-1"):
             return ("-" if number == "-1" else "") + "*".join(factors)
         return "*".join([number] + factors)
 
+    @functools.lru_cache(maxsize=4096)  # noqa: B019 -- the ring lives as long as its quotients
     def _angle_text(self, k):
         """k.q plus the offset k_beta beta, as text (sympy's printer took a millisecond each)."""
         parts = [
@@ -572,6 +577,8 @@ class Minors:
             value = self.det(*key)
             self._sympy[key] = expr = self.R.to_sympy(value)
             _remember(expr, self.R, value, self.R.R.one)
+            if expr.has(sympy.sin, sympy.cos):  # a Fourier form is its own normal form (rational ones are cancelled)
+                _NORMAL_FORMS[expr] = expr
         return self._sympy[key]
 
 
