@@ -30,7 +30,7 @@ from eectl.linearization import linearize, passive_choices, singular_set
 from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import Quotient, decision_method, expression_size, tidy, worth_factoring
+from eectl.trigform import Quotient, decision_method, expression_size, short_numbers, tidy, worth_factoring
 from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
@@ -121,8 +121,15 @@ def _large(x) -> bool:
     return expression_size(x) > MAX_TYPESET_SIZE
 
 
+def _unsorted(x) -> bool:
+    """Whether x is printed with its terms in sympy's internal order: when it is large, or has
+    measured numbers (0.1181 -> 1181/10000, multiplied through a chain), where sorting the terms
+    of every sum is most of the printing time and no help to a reader."""
+    return _large(x) or not short_numbers(x)
+
+
 def _str(x) -> str:
-    return sympy.sstr(x, order="none") if _large(x) else str(x)
+    return sympy.sstr(x, order="none") if _unsorted(x) else str(x)
 
 
 def _strings(M) -> list:
@@ -131,9 +138,10 @@ def _strings(M) -> list:
 
 def _latex(x) -> str:
     """LaTeX of an expression or matrix, an entry too large to typeset named by its size."""
+    order = {"order": "none"} if _unsorted(x) else {}
     if not isinstance(x, sympy.MatrixBase):
-        return sympy.latex(_typesettable(x))
-    return sympy.latex(x.applyfunc(_typesettable))
+        return sympy.latex(_typesettable(x), **order)
+    return sympy.latex(x.applyfunc(_typesettable), **order)
 
 
 def _typesettable(x):
@@ -262,7 +270,7 @@ def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:
         text = rest if content == "1" else f"{content}*{rest}"
         placeholder = sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}")
         return text, placeholder, {"coefficient": content, "function": rest}
-    shown = tidy(x.expr if isinstance(x, Quotient) else x, base=base)
+    shown = tidy(x, base=base)
     return _str(shown), shown, _factor(shown, q)
 
 

@@ -730,7 +730,7 @@ def _coefficient(domain, terms, scale):
         total[mono] = total.get(mono, domain.zero) + scale(c)
     expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
     small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
-    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 and _short_numbers(expr) else expr
+    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
 
 
 #: Coefficients of more terms than this are left expanded: factoring them is slow and, in an
@@ -790,7 +790,7 @@ def is_zero(expr: sympy.Expr) -> bool:
     if _NORMAL_FORMS.get(expr) is expr:
         return False  # a normal form other than 0 (the normal form is canonical: zero is 0)
     try:
-        num, _ = sympy.fraction(sympy.together(_sin_cos(expr)))
+        num, _ = _fraction(expr)
         R, (p,) = _ring_of(num)
         return not R.reduce(p)  # the numerator's Fourier form is zero: no sympy form is built
     except NotTrigonometricPolynomial:
@@ -819,7 +819,7 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
             elif x in _IN_RING:
                 R, N, D = _IN_RING[x]
             else:
-                num, den = sympy.fraction(sympy.together(_sin_cos(x)))
+                num, den = _fraction(x)
                 R, (N, D) = _ring_of(num, den)
             if any(R.reduce(R.diff(N, s) * D - N * R.diff(D, s)) for s in present):
                 return True
@@ -827,6 +827,16 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
             if any(not is_zero(x.diff(s)) for s in present):
                 return True
     return False
+
+
+def _fraction(expr):
+    """(numerator, denominator) of expr over one denominator, tan etc. as sin and cos; a sum of
+    products with no negative power is its own numerator (``together`` of the model's entries
+    was seconds per 5-joint chain)."""
+    expr = _sin_cos(expr)
+    if not any(p.exp.is_negative for p in expr.atoms(sympy.Pow)):
+        return expr, sympy.Integer(1)
+    return sympy.fraction(sympy.together(expr))
 
 
 def _ring_of(*exprs):
@@ -868,15 +878,16 @@ def decision_method(*exprs) -> str:
     return f"exact: Fourier normal form with coefficients in {where}{offsets}"
 
 
-def tidy(expr: sympy.Expr, base: sympy.Expr | None = None) -> sympy.Expr:
+def tidy(expr, base: sympy.Expr | None = None) -> sympy.Expr:
     """A readable form for output.
 
     The normal form with its rational content in front and sin/cos written as
     tan where they form one.  With ``base`` (e.g. the determinant of (5)), a
     quotient whose denominator is a power of it is written over that power
-    instead of over its expanded Fourier form.
+    instead of over its expanded Fourier form.  A `Quotient`'s expression is
+    a normal form already.
     """
-    expr = normalized(expr)
+    expr = expr.expr if isinstance(expr, Quotient) else normalized(expr)
     small = worth_factoring(expr)
     if not expr.has(sympy.sin, sympy.cos):
         return sympy.factor(expr) if small else expr
@@ -911,10 +922,11 @@ def expression_size(expr) -> int:
 def worth_factoring(expr) -> bool:
     """Whether factoring ``expr`` for display is cheap and helps a reader: at most
     MAX_FACTOR_SIZE nodes and no rational of more than MAX_FACTOR_DIGITS digits."""
-    return expression_size(expr) <= MAX_FACTOR_SIZE and _short_numbers(expr)
+    return expression_size(expr) <= MAX_FACTOR_SIZE and short_numbers(expr)
 
 
-def _short_numbers(expr) -> bool:
+def short_numbers(expr) -> bool:
+    """No rational of more than MAX_FACTOR_DIGITS digits in ``expr``."""
     bound = 10**MAX_FACTOR_DIGITS
     return all(abs(r.p) < bound and r.q < bound for r in expr.atoms(sympy.Rational))
 
