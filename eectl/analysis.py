@@ -125,7 +125,7 @@ def _unsorted(x) -> bool:
     """Whether x is printed with its terms in sympy's internal order: when it is large, or has
     measured numbers (0.1181 -> 1181/10000, multiplied through a chain), where sorting the terms
     of every sum is most of the printing time and no help to a reader."""
-    return _large(x) or not short_numbers(x)
+    return _large(x) or not short_numbers(sympy.Tuple(*x) if isinstance(x, list) else x)
 
 
 def _str(x) -> str:
