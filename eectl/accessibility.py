@@ -141,8 +141,8 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     the grid's rest points are not equilibria; the rank is that of the structure at equilibria."""
     dyn = lin.dynamics
     det_expr = lin.rank_det.xreplace(dyn.parameters)
-    entries = [*lin.f_entries, *(x for row in lin.G_entries for x in row)]
-    free = set().union(det_expr.free_symbols, *(e.free_symbols for e in entries))
+    g_entries = [x for row in lin.G_entries for x in row]
+    free = set().union(det_expr.free_symbols, *(e.free_symbols for e in (*lin.f_entries, *g_entries)))
     index = [i for i, q in enumerate(dyn.q) if q in free]
     per_axis = max(3, int(ACCESSIBILITY_POINTS ** (1 / len(index)))) if index else 1
     axes = [np.linspace(*ranges[i], per_axis) for i in index]
@@ -157,7 +157,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     best, full = int(ranks.max(initial=-1)), int((ranks == 2 * dyn.n).sum())
     if best == 2 * dyn.n:
         verdict = "accessible" if full == ranks.size else "accessible off a thin set"
-    elif all(is_zero(x) for x in lin.f_entries) and not set().union(*(x.free_symbols for x in entries[len(lin.f_entries) :])) & set(dyn.q):
+    elif all(is_zero(x) for x in lin.f_entries) and not set().union(*(x.free_symbols for x in g_entries)) & set(dyn.q):
         verdict = "not accessible"  # linear: the brackets computed are all there are
     else:
         verdict = "undecided"

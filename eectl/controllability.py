@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from eectl.errors import OptionError
 from eectl.accessibility import reduced_qbdd
+from eectl.errors import OptionError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import Quotient, is_zero, normalized

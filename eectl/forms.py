@@ -95,7 +95,6 @@ def classify(lin: Linearization) -> FormResult:
     f, G = lin.f_entries, lin.G_entries  # decided in the ring, without their sympy forms
     a1, a1_detail = assumption1(lin)
     c_second = sympy.ImmutableMatrix(dyn.c - dyn.c.xreplace({d: 0 for d in dq_b}))  # c'' of Sect. 3
-    B = dyn.B
     eq15 = all(_symmetric_derivatives(dyn, k) for k in lin.passive)
     c_in_range = in_range_of_JT(dyn.J, dyn.c)
     e_in_range = in_range_of_JT(dyn.J, dyn.e)

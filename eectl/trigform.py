@@ -350,7 +350,7 @@ class _FlintRing(_FourierRing):
         names = [f"z{i}" for i in range(na)] + [f"x{i}" for i in range(len(self.poly_symbols))] + ["j"]
         ctx = flint.fmpq_mpoly_ctx.get(tuple(names), "lex")
         *gens, self.j = ctx.gens()
-        self.na, self.nx = na, len(self.poly_symbols)
+        self.na = na
         zero = (0,) * na
         self.R = types.SimpleNamespace(zero=_Laurent(ctx.from_dict({}), zero), one=_Laurent(ctx.constant(1), zero))
         z = [_Laurent(g, zero) for g in gens[:na]]
@@ -577,12 +577,11 @@ class Minors:
             value = self.det(*key)
             self._sympy[key] = expr = self.R.to_sympy(value)
             _remember(expr, self.R, value, self.R.R.one)
-            if expr.has(sympy.sin, sympy.cos):  # a Fourier form is its own normal form (rational ones are cancelled)
+            if expr.has(sympy.sin, sympy.cos):  # its own normal form (a rational one is cancelled there)
                 _NORMAL_FORMS[expr] = expr
         return self._sympy[key]
 
-
-    def quotient(self, num_key, den_key) -> "Quotient":
+    def quotient(self, num_key, den_key) -> Quotient:
         """det(num_key) / det(den_key), keys as (columns, sign), with the denominator's content
         divided out: zero and dependence are decided on the ring elements, and the sympy normal
         form (that of `fourier_quotient`) is built on first use.  A numerator of more than
@@ -631,7 +630,7 @@ class Quotient:
     def free_symbols(self) -> set:
         return self.R.symbols_in(self.num) | self.R.symbols_in(self.den)
 
-    def at_zero(self, symbols) -> "Quotient":
+    def at_zero(self, symbols) -> Quotient:
         """The quotient with ``symbols`` (polynomial variables, e.g. the velocities) set to 0."""
         num, den = self.R.at_zero(self.num, symbols), self.R.at_zero(self.den, symbols)
         return Quotient(self.R, num, den, lambda: normal_form(self.expr.xreplace({s: 0 for s in symbols})))
@@ -809,24 +808,20 @@ def depends_on(expr: sympy.Expr, symbols) -> bool:
     """
     if isinstance(expr, (sympy.MatrixBase, list, tuple)):
         return any(depends_on(x, symbols) for x in expr)
-    for x in [expr if isinstance(expr, Quotient) else sympy.sympify(expr)]:
-        present = [s for s in symbols if s in x.free_symbols]
-        if not present:
-            continue
-        try:
-            if isinstance(x, Quotient):
-                R, N, D = x.R, x.num, x.den
-            elif x in _IN_RING:
-                R, N, D = _IN_RING[x]
-            else:
-                num, den = _fraction(x)
-                R, (N, D) = _ring_of(num, den)
-            if any(R.reduce(R.diff(N, s) * D - N * R.diff(D, s)) for s in present):
-                return True
-        except NotTrigonometricPolynomial:
-            if any(not is_zero(x.diff(s)) for s in present):
-                return True
-    return False
+    x = expr if isinstance(expr, Quotient) else sympy.sympify(expr)
+    present = [s for s in symbols if s in x.free_symbols]
+    if not present:
+        return False
+    try:
+        if isinstance(x, Quotient):
+            R, N, D = x.R, x.num, x.den
+        elif x in _IN_RING:
+            R, N, D = _IN_RING[x]
+        else:
+            R, (N, D) = _ring_of(*_fraction(x))
+        return any(R.reduce(R.diff(N, s) * D - N * R.diff(D, s)) for s in present)
+    except NotTrigonometricPolynomial:
+        return any(not is_zero(x.diff(s)) for s in present)
 
 
 def _fraction(expr):

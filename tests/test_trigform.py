@@ -115,7 +115,8 @@ def _random_fourier(rng, q, offsets):
         k = [int(v) for v in rng.integers(-2, 3, len(q))]
         angle = sum(ki * qi for ki, qi in zip(k, q)) + offsets[int(rng.integers(len(offsets)))]
         trig = sympy.cos(angle) if rng.random() < 0.5 else sympy.sin(angle)
-        terms.append(sympy.Rational(int(rng.integers(-9, 10)), int(rng.integers(1, 7))) * a ** int(rng.integers(0, 3)) * trig)
+        coefficient = sympy.Rational(int(rng.integers(-9, 10)), int(rng.integers(1, 7)))
+        terms.append(coefficient * a ** int(rng.integers(0, 3)) * trig)
     return sympy.Add(*terms)
 
 
