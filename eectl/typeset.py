@@ -31,6 +31,12 @@ FONT_SIZE = 14.0
 COLUMN = 640.0
 #: Expressions whose LaTeX is longer than this many characters are folded (``<details>``).
 FOLD = 400
+#: Expressions longer than this many characters are not typeset at all, only named by their size
+#: (analysis.json holds them in full); nor are those longer than `FOLD` with measured numbers (a
+#: rational of 13 digits or more): drawing B and f~ of a measured 4-joint chain, folded or not,
+#: took WeasyPrint minutes.
+UNTYPESET = 3000
+_MEASURED = re.compile(r"\d{13}")
 #: Rationals with a denominator below this stay fractions (1/2, 3/5, 4/3); larger denominators
 #: 2^a 5^b are shown as their exact decimal (83333/1000000 -> 0.083333).
 SMALL_DENOMINATOR = 10
@@ -334,12 +340,19 @@ class Typesetter:
         """``lhs = expression`` (or the expression alone) as SVG.
 
         Too wide for `COLUMN`: a sum is split over lines at its terms, a fraction is written N/D
-        with N and D below; longer than `FOLD` characters of LaTeX: folded, with its size named.
+        with N and D below; longer than `FOLD` characters of LaTeX: folded, with its size named;
+        longer than `UNTYPESET` characters, or than `FOLD` with measured numbers: only its size.
         A sum is drawn term by term (each term once, cached), so that its width is known before
         anything is drawn twice.
         """
         from sympy import fraction
 
+        text = str(expression)
+        characters = len(text)
+        if characters > UNTYPESET or (characters > FOLD and _MEASURED.search(text)):
+            size = f"{characters:,}".replace(",", " ")
+            name = self.math(lhs) + " — " if lhs else ""
+            return f'<p class="long">{name}an expression of {size} characters, not typeset: analysis.json holds it</p>'
         expr = parse(expression) if isinstance(expression, str) else expression
         latex = self.latex(expr)
         head = f"{lhs} = " if lhs else ""

@@ -143,3 +143,25 @@ def test_the_page_has_units_the_paper_notation_and_typeset_math(pages):
 def test_the_page_renders_byte_identically(pages):
     typeset.draw.cache_clear()
     assert _page("ppr") == pages["ppr"]
+
+
+def test_an_expression_too_long_to_read_is_named_by_its_size_and_not_drawn():
+    """Past UNTYPESET characters (a measured chain's f~) no SVG is made: the page names the size."""
+    from eectl.typeset import UNTYPESET
+
+    expression = " + ".join(f"{k}*cos({k}*q2 + q3 - 1234/1000)" for k in range(1, 140))
+    assert len(expression) > UNTYPESET
+    html = Typesetter().expression(expression, r"\tilde f_1")
+    assert "<svg" in html.split("—")[0] and "<svg" not in html.split("—")[1]  # the name only
+    size = f"{len(expression):,}".replace(",", " ")
+    assert f"an expression of {size} characters, not typeset" in html
+
+
+def test_a_folded_expression_of_measured_numbers_is_not_drawn_but_one_of_short_numbers_is():
+    """Past FOLD characters, measured rationals (13 digits and more) are not typeset; 1/2, 3/5 are."""
+    measured = " + ".join(f"{1234567890123 + k}*cos({k}*q2 + q3)/1000000000000" for k in range(1, 12))
+    short = " + ".join(f"{k}*cos({k}*q2 + q3)/{k + 1}" for k in range(1, 30))
+    assert len(measured) > FOLD and len(short) > FOLD
+    assert "not typeset" in Typesetter().expression(measured)
+    drawn = Typesetter().expression(short)
+    assert drawn.startswith('<details class="long">') and "not typeset" not in drawn
