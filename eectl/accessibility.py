@@ -140,9 +140,8 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     the system is not accessible, hence, being analytic, not STLC.  Where f~(q, 0) != 0 (gravity)
     the grid's rest points are not equilibria; the rank is that of the structure at equilibria."""
     dyn = lin.dynamics
-    det_expr = lin.rank_det.xreplace(dyn.parameters)
     g_entries = [x for row in lin.G_entries for x in row]
-    free = set().union(det_expr.free_symbols, *(e.free_symbols for e in (*lin.f_entries, *g_entries)))
+    free = set().union(lin.rank_det.free_symbols, *(e.free_symbols for e in (*lin.f_entries, *g_entries)))
     index = [i for i, q in enumerate(dyn.q) if q in free]
     per_axis = max(3, int(ACCESSIBILITY_POINTS ** (1 / len(index)))) if index else 1
     axes = [np.linspace(*ranges[i], per_axis) for i in index]

@@ -552,7 +552,7 @@ class Minors:
         self.A = [entries[i * k : (i + 1) * k] for i in range(self.n)]
         self.last = k - 1 if expand_last else None
         self._minor = _minors(self.R, self.A)
-        self._sympy = {}
+        self._sympy, self._contents = {}, {}
 
     def det(self, columns, sign: int = 1):
         """sign * det of the matrix of G's rows and ``columns`` in that order, a ring element."""
@@ -581,6 +581,15 @@ class Minors:
                 _NORMAL_FORMS[expr] = expr
         return self._sympy[key]
 
+    def _content(self, den_key):
+        """(rational content of det(den_key), its inverse in the ring), once per denominator: the
+        entries of a partition share det (5)."""
+        key = (tuple(den_key[0]), den_key[1])
+        if key not in self._contents:
+            content = self.sympy(*den_key).as_content_primitive()[0]
+            self._contents[key] = content, self.R.number(1 / content)
+        return self._contents[key]
+
     def quotient(self, num_key, den_key) -> Quotient:
         """det(num_key) / det(den_key), keys as (columns, sign), with the denominator's content
         divided out: zero and dependence are decided on the ring elements, and the sympy normal
@@ -588,8 +597,7 @@ class Minors:
         SMALL_TERMS terms goes to sympy once, from the ring (expanding its sympy form over the
         content took seconds per entry for a 5-joint chain)."""
         num, den = self.det(*num_key), self.det(*den_key)
-        content = self.sympy(*den_key).as_content_primitive()[0]
-        scale = self.R.number(1 / content)
+        content, scale = self._content(den_key)
 
         def build():
             if len(num) <= SMALL_TERMS:

@@ -173,7 +173,9 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
     for x in large:
         content, rest = x.text()
         value = float((sympy.sympify(content) * sympy.sympify(rest, locals=names)).xreplace(point))
+        # the same exact rational function evaluated in floats twice: rounding of a few thousand terms
         assert value == pytest.approx(float(x.expr.xreplace(point)), rel=1e-9)
+        # against the numeric solve of (4): a float linear solve of the 4 x 4 system, so a looser bound
         assert value == pytest.approx(solved[lin.f_entries.index(x)], rel=1e-8)
         assert not is_zero(x) and depends_on(x, dyn.dq)
         assert is_zero(x.at_zero(dyn.dq)) == is_zero(x.expr.xreplace({d: 0 for d in dyn.dq}))
