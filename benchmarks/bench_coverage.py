@@ -11,11 +11,12 @@ full model as `eectl steer --no-cache` does it, under a deadline, and falls in o
   singular set of the chosen partition, or no plan under the bounds;
 - failed: anything else (the deadline, an internal error).
 
-A task counts as "off the singular sets" when its start and goal are, by the margin
-MARGIN of normalized |det (5)|, off the singular set of some admissible partition (of the
-file's partition when it is given).  Printed per robot and set: the counts, the plan time
-(median, 95th percentile, max; plan and full-model verification), the maneuver time and the
-full-model terminal error of the reached tasks, and the reasons of the refusals, grouped.
+A task counts as "off the singular sets" when its start and its goal are each, by the margin
+MARGIN of normalized |det (5)|, off the singular set of some admissible partition (the goal off
+the file's partition's when it is given: that partition's cycles end the plan).  Printed per
+robot and set: the counts, the plan time (median, 95th percentile, max; plan and full-model
+verification), the maneuver time and the full-model terminal error of the reached tasks, and
+the reasons of the refusals, grouped.
 
 Usage: python benchmarks/bench_coverage.py [--tasks N] [--seed S] [--deadline SECONDS] [--robot NAME]
 """
@@ -52,13 +53,14 @@ def tasks(robot, n, seed, moving):
 
 
 def off_singular_sets(models, start, goal, passive):
-    """Whether start and goal are off the singular set of one admissible partition (margin MARGIN)."""
-    for names, model in models.items():
-        if passive is not None and sorted(names) != sorted(passive):
-            continue
-        if min(abs(model.det(np.array(start))), abs(model.det(np.array(goal)))) > MARGIN:
-            return True
-    return False
+    """Whether the start and the goal are each off the singular set of some admissible partition
+    (margin MARGIN); with a given partition, the goal off that one's (its cycles end the plan)."""
+
+    def clear(q, names):
+        return abs(models[names].det(np.array(q))) > MARGIN
+
+    goal_partitions = [k for k in models if passive is None or sorted(k) == sorted(passive)]
+    return any(clear(start, k) for k in models) and any(clear(goal, k) for k in goal_partitions)
 
 
 def without_passive(path: Path, folder: Path) -> Path:

@@ -125,7 +125,7 @@ def test_bad_values_exit_2_and_write_nothing(tmp_path, args, word):
     "args,word",
     [
         (["--goal", "0,3,0", "--max-accel", "0.01,0.01"], "cycles"),
-        (["--start", "0,0,1.5707963267948966", "--goal", "0,0,0", "--passive", "q2"], "singular"),
+        (["--goal", "0,0,1.5707963267948966", "--passive", "q2"], "singular"),
     ],
 )
 def test_unreachable_goals_exit_1_with_the_reason_and_write_nothing(tmp_path, args, word):
@@ -201,23 +201,21 @@ def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     assert doc["final_state"]["q"] == pytest.approx([0, 3, 0.3], abs=1e-9)
 
 
-def test_a_general_form_that_meets_its_singular_set_fails_fast_with_the_reason(tmp_path):
-    """issue 13, bounded time: the PRR chosen freely, q3 from 0.8 to -0.8 (phase 1 of q_b = q1 crosses
-    its singular set). With q_b = q2 the passive q2 drifts into that partition's own singular set:
-    DOP853 crept along the pole for over 10 minutes; now the integration stops there and says so."""
-    import time
+def test_a_prr_task_across_its_triangular_singular_set_is_planned_through_another_partition(tmp_path):
+    """issue 13: the PRR chosen freely, q3 from 0.8 to -0.8, crosses 4 sin q3 + sin(2 q2 + q3) = 0,
+    the singular set of q_b = q1.  It ran into a 600 s limit, then was refused (q_b = q2 drifts
+    into its own singular set); a stretch of another partition now takes (q2, q3) across, and
+    q_b = q1's plan goes on from there, verified on the full model."""
+    import json
 
     text = (ROBOTS / "prr.toml").read_text()
     free = tmp_path / "prr_free.toml"
     free.write_text("\n".join(x for x in text.splitlines() if not x.startswith("passive")))
-    t0 = time.monotonic()
     result, out = run([free, "--start", "0.2,0.3,0.8", "--goal", "0.5,-0.2,-0.8"], tmp_path)
-    assert result.exit_code == 1, result.output
-    [line] = [x for x in result.output.splitlines() if x.startswith("eectl: error")]
-    assert "q_b = (q2): the reduced model could not be integrated along the plan (the motion meets " in line
-    assert "the singular set of (5) at t = " in line and "q_b = (q1): phase 1" in line
-    assert not out.exists() or not any(out.iterdir())
-    assert time.monotonic() - t0 < 120  # the analysis and a 5 s shooting budget; it was > 600 s
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["passive"] == ["q1"] and doc["final_error"] <= 1e-9
+    assert {tuple(s["passive"]) for s in doc["segments"]} - {("q1",)}
 
 
 def test_the_integration_of_9_stops_at_the_singular_set():

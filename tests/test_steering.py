@@ -183,15 +183,25 @@ def test_unreachable_goal_is_refused():
         cached_steer(ROOT / "robots" / "ppr.toml", use_cache=False, goal=(0.0, 3.0, 0.0), max_accel=(0.01, 0.01))
 
 
-def test_singular_start_is_refused():
-    with pytest.raises(SingularConfigurationError, match="singular"):
+def test_singular_goal_is_refused():
+    with pytest.raises(SingularConfigurationError, match="goal .* singular"):
         cached_steer(
             ROOT / "robots" / "ppr.toml",
             use_cache=False,
-            start=(0.0, 0.0, math.pi / 2),
-            goal=(0.0, 0.0, 0.0),
+            start=(0.0, 0.0, 0.0),
+            goal=(0.0, 0.3, math.pi / 2),
             passive=("q2",),
         )
+
+
+def test_a_start_on_the_given_partitions_singular_set_leaves_it_with_another_partition():
+    """q3 = pi/2 is singular for q_b = q2 (cos q3 = 0), not for q_b = q1: q_b = q1's feedback takes
+    q3 off it, and the cycles are q_b = q2's, as given."""
+    doc, _ = _verified(
+        ROOT / "robots" / "ppr.toml", start=(0.0, 0.0, math.pi / 2), goal=(0.2, 0.3, 0.0), passive=("q2",)
+    )
+    assert doc["passive"] == ["q2"]
+    assert doc["segments"][0]["passive"] == ["q1"] and doc["segments"][-1]["passive"] == ["q2"]
 
 
 def test_fastest_cycle_is_shorter_and_still_reaches_the_goal():
@@ -276,16 +286,15 @@ def test_triangular_rest_to_rest_move_with_a_coast():
     assert [s["u"] for s in gap] == [[0.0, 0.0]]
 
 
-def test_a_phase_1_across_the_singular_set_is_refused_with_the_reason():
-    """q3 from 3.06 to 0.9 crosses cos q3 = 0: refused before any cycle is searched."""
-    with pytest.raises(UnreachableGoalError, match=r"phase 1, the bang-bang move of q_a .* crosses"):
-        cached_steer(
-            ROOT / "robots" / "ppr.toml",
-            use_cache=False,
-            start=(0.075, -0.9, 3.06),
-            goal=(0.13, -0.58, 0.9),
-            passive=("q2",),
-        )
+def test_a_phase_1_across_the_singular_set_is_refused_by_the_one_partition_with_the_reason():
+    """q3 from 3.06 to 0.9 crosses cos q3 = 0: q_b = q2's feedback alone cannot join them
+    (`eectl steer` then hands over to q_b = q1 on the way)."""
+    from eectl.steering.plan import SeparatedRegions, plan
+
+    model = _ppr_q2_model()
+    start = State(np.array([0.075, -0.9, 3.06]), np.zeros(3))
+    with pytest.raises(SeparatedRegions, match=r"phase 1, the bang-bang move of q_a .* opposite sides"):
+        plan(model, start, (0.13, -0.58, 0.9), 8.0, (1.0, 1.0), (1.0, 1.0))
 
 
 def test_a_task_across_both_singular_sets_changes_partition_on_the_way(tmp_path):
@@ -342,10 +351,14 @@ def test_a_task_around_the_singular_set_is_planned_and_verified():
     assert s.final_q == pytest.approx(PRR_AROUND[1], abs=1e-9)
 
 
-def test_start_and_goal_in_different_regions_are_refused_with_that_reason():
-    """PPR, q_b = q2: cos q3 = 0 cuts q3 in [-pi, pi] into three regions; -2.5 and 2.5 are in two of them."""
-    with pytest.raises(UnreachableGoalError, match="lie in different regions of this partition's regular set"):
-        cached_steer(ROOT / "robots" / "ppr.toml", start=(0, 0, -2.5), goal=(0, 0.2, 2.5), use_cache=False)
+def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_with_that_reason():
+    """PPR, q_b = q2: cos q3 = 0 cuts q3 in [-pi, pi] into three regions; -2.5 and 2.5 are in two of
+    them, on the same side (cos q3 < 0 at both)."""
+    from eectl.steering.plan import SeparatedRegions
+
+    start = State(np.array([0.0, 0.0, -2.5]), np.zeros(3))
+    with pytest.raises(SeparatedRegions, match="lie in different regions of this partition's regular set"):
+        plan(_ppr_q2_model(), start, (0, 0.2, 2.5), 8.0, (1.0, 1.0), (1.0, 1.0))
 
 
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
@@ -360,3 +373,28 @@ def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     assert len(braking) >= 3 and len({c.U for c in braking}) == 1  # one cycle, repeated
     changes = [c.velocity_change for c in s.cycles]
     assert changes[0] * changes[-1] < 0  # the last cycle undoes the speed the braking left
+
+
+def test_the_given_partition_is_kept_when_its_singular_set_lies_between_start_and_goal():
+    """PPR, q_b = q2: cos q3 = 0 at q3 = -pi/2 and pi/2 cuts q3 from -2.873 to 2.95 into three
+    regions no motion under q2's feedback joins.  Phase 1 hands q_a over to q_b = q1 across each
+    of them; the cycles are q_b = q2's, as given."""
+    doc, _ = _verified(
+        ROOT / "robots" / "ppr.toml", start=(-0.923, -0.641, -2.873), goal=(0.647, 0.148, 2.95), passive=("q2",)
+    )
+    by_partition = {}
+    for s in doc["segments"]:
+        by_partition.setdefault(tuple(s["passive"]), set()).add(s["phase"])
+    assert doc["passive"] == ["q2"] and by_partition == {("q1",): {1}, ("q2",): {1, 2}}
+
+
+def test_triangular_prr_crosses_its_singular_set_with_a_general_partition():
+    """PRR, q_b = q1 (triangular): 4 sin q3 + sin(2 q2 + q3) has opposite signs at the start and
+    the goal, so no motion under q1's feedback joins them.  A stretch of a general-form partition
+    (its reduced model (9) integrated) takes (q2, q3) across; the rest is q1's plan."""
+    doc, _ = _verified(
+        ROOT / "robots" / "prr.toml", start=(-0.517, 0.403, 3.06), goal=(-0.794, -2.484, 2.139), passive=("q1",)
+    )
+    partitions = {tuple(s["passive"]) for s in doc["segments"]}
+    assert doc["passive"] == ["q1"] and doc["form"] == "triangular"
+    assert partitions - {("q1",)} <= {("q2",), ("q3",)} and len(partitions) > 1

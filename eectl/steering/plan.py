@@ -565,6 +565,11 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     cell = lambda q: tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(axes, q[a]))  # noqa: E731
     goal_q = np.asarray(goal_q, dtype=float)
     first, last = cell(start.q), cell(goal_q)
+    if side * model.det(goal_q[:, None])[0] < 0:
+        raise SeparatedRegions(
+            crossing + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
+            "partition's feedback joins them"
+        )
     if not (ok[first] and ok[last]):
         raise UnreachableGoalError(
             crossing + f"; the start or the goal of q_a is within {DETOUR_CLEARANCE:g} of it, too close for a "
@@ -572,7 +577,7 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
         )
     route = _grid_path(ok, first, last)
     if route is None:
-        raise UnreachableGoalError(
+        raise SeparatedRegions(
             crossing + "; the start and the goal of q_a lie in different regions of this partition's regular "
             "set, so no motion under its feedback joins them (give another --passive, or let eectl choose)"
         )
@@ -589,6 +594,10 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
         pieces += [(t + t0, t + t1, u) for t0, t1, u in leg]
         q[a], dq[a], points = points[k], 0.0, points[k + 1 :]  # each leg ends at rest
     return pieces
+
+
+class SeparatedRegions(UnreachableGoalError):
+    """The start's q_a and the goal's lie in different regions of the partition's regular set."""
 
 
 def _grid_path(ok, first, last):
@@ -618,7 +627,9 @@ def _grid_path(ok, first, last):
 LEG_CLEARANCE = 0.2
 
 
-def switching_plan(models: dict, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12) -> tuple:
+def switching_plan(
+    models: dict, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12, final=None
+) -> tuple:
     """A plan that changes partition on the way, where no one partition's phase 1 keeps off its
     singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
 
@@ -626,11 +637,13 @@ def switching_plan(models: dict, start: State, goal_q, cycle_time, max_accel, ph
     partitions whose |det (5)| stays above LEG_CLEARANCE, each as long as it can go; on each
     stretch but the last, the phase 1 of its partition takes its active coordinates to the
     stretch's end, at rest (its passive coordinate moves as the reduced model says); the last
-    partition then plans as `plan` does from there.  Returns (plan, passive indices of the last
-    partition); UnreachableGoalError when the stretches do not cover the way.
+    partition then plans as `plan` does from there.  With ``final`` (a key of ``models``: the
+    partition the user gave), the last stretch and the cycles are that partition's.  Returns
+    (plan, passive indices of the last partition); UnreachableGoalError when the stretches do not
+    cover the way.
     """
     goal_q = np.asarray(goal_q, dtype=float)
-    legs, last = _legs(models, start.q, goal_q)
+    legs, last = _legs(models, start.q, goal_q, final)
     segments, state, t, margins = [], start, 0.0, []
     for key, waypoint in legs:
         model = models[key]
@@ -660,11 +673,16 @@ def switching_plan(models: dict, start: State, goal_q, cycle_time, max_accel, ph
     return whole, last
 
 
-def _legs(models, q0, q1, samples=401):
-    """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1."""
+def _legs(models, q0, q1, final=None, samples=401):
+    """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1;
+    the last is ``final`` when it is given."""
     s = np.linspace(0.0, 1.0, samples)
     path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
-    ok = {key: np.abs(model.det(path)) > LEG_CLEARANCE for key, model in models.items()}
+    # the last stretch ends in phase 1 of `plan`, which keeps its own clearance
+    ok = {
+        key: np.abs(model.det(path)) > (DETOUR_CLEARANCE if key == final else LEG_CLEARANCE)
+        for key, model in models.items()
+    }
 
     def reach(key, i):  # the last sample of the regular run of ``key`` from i
         run = ok[key][i:]
@@ -675,20 +693,25 @@ def _legs(models, q0, q1, samples=401):
         ends = {key: reach(key, i) for key in models if ok[key][i] and key != current}
         if not ends:
             break
+        if final in ends and ends[final] == samples - 1:
+            return legs, final
         key = max(ends, key=ends.get)
-        if ends[key] == samples - 1:
+        if ends[key] == samples - 1 and final is None:
             return legs, key
         # hand over to the partition that goes farthest from a sample of this run, midway in the overlap
         handover = {}
         for other in models:
             if other == key:
                 continue
-            starts = [c for c in range(i, ends[key] + 1) if ok[other][c] and reach(other, c) > ends[key]]
+            run = [c for c in range(i, ends[key] + 1) if ok[other][c]]
+            starts = [c for c in run if reach(other, c) > ends[key]]
+            if other == final:  # the given partition takes over wherever it can go on to the goal
+                starts = [c for c in run if reach(other, c) == samples - 1] or starts
             if starts:
                 handover[other] = (reach(other, starts[0]), (starts[0] + ends[key]) // 2)
         if not handover:
             break
-        following = max(handover, key=lambda k: handover[k][0])
+        following = max(handover, key=lambda k: (handover[k][0], k == final))
         c = handover[following][1]
         legs.append((key, path[:, c]))
         i, current = c, key
@@ -696,3 +719,147 @@ def _legs(models, q0, q1, samples=401):
         f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCE:g} along the way from the start to "
         "the goal configuration"
     )
+
+
+# ---------------------------------------------------------------------------- crossing with another partition
+
+#: Seconds a search for a way across the singular set (`crossing_plan`) may take, its plans included.
+CROSSING_BUDGET_S = 3.0
+_CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
+
+
+def _check_crossing_budget():
+    if time.monotonic() > _CROSSING_DEADLINE.get():
+        raise UnreachableGoalError(
+            f"no way across the singular set of (5) found within the {CROSSING_BUDGET_S:g} s allowed for the search"
+        )
+
+
+#: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
+#: partition on the far side, tried in turn), and how far before it the stretch starts.
+CROSSING_DEPTHS, CROSSING_BACKOFF = (0.05, 0.1, 0.2), 0.05
+
+
+def crossing_plan(
+    models: dict, key, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12, crossings=3
+) -> Plan:
+    """A plan for the triangular or Caplygin partition ``key`` whose singular set of (5) separates
+    the start's q_a from the goal's (`SeparatedRegions`): no motion under its feedback joins them,
+    but the robot can cross where another partition's feedback is defined.
+
+    Phase 1 of ``key`` takes q_a to rest just before the singular set (`_crossings`), a stretch of
+    another partition of ``models`` (any form: its phase 1, the reduced model (9) integrated)
+    takes ``key``'s q_a past it, and `plan` of ``key`` goes on from there, crossing again (up to
+    ``crossings`` times) if need be.
+    """
+    goal_q = np.asarray(goal_q, dtype=float)
+    token = None
+    if _CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
+        token = _CROSSING_DEADLINE.set(time.monotonic() + CROSSING_BUDGET_S)
+    try:
+        return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
+    finally:
+        if token is not None:
+            _CROSSING_DEADLINE.reset(token)
+
+
+def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings):
+    model, problem = models[key], None
+    for approach, crossed, margin in _crossings(models, key, start, goal_q, phase1_gain):
+        try:
+            try:
+                tail = plan(model, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+            except SeparatedRegions:
+                if crossings <= 1:
+                    raise
+                tail = _crossing_plan(
+                    models, key, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings - 1
+                )
+        except (UnreachableGoalError, IntegrationError) as error:
+            problem = error
+            continue
+        t = approach[-1].t1
+        return Plan(
+            tuple(approach) + tuple(Segment(t + x.t0, t + x.t1, x.u, x.phase, x.passive or key) for x in tail.segments),
+            tuple(Cycle(t + c.t0, c.duration, c.U, c.velocity_change, c.position_change, c.skew) for c in tail.cycles),
+            t + tail.phase1_time,
+            t + tail.total_time,
+            tail.after_phase1,
+            tail.predicted,
+            min(margin, tail.margin),
+        )
+    if problem is not None:
+        raise UnreachableGoalError(f"after crossing the singular set of (5) with another partition: {problem}")
+    raise UnreachableGoalError(
+        "no other partition's phase 1 takes q_a across the singular set of (5) clear of its own singular set"
+    )
+
+
+def _crossings(models, key, start, goal_q, phase1_gain):
+    """(segments, state at their end, smallest margin) of ways across the singular set of ``key``.
+
+    Along a ray of q_a from the start (toward the goal first, then along each active coordinate
+    of ``key`` both ways, within the joint ranges), phase 1 of ``key`` goes to rest where the
+    normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that), and
+    phase 1 of another partition takes ``key``'s q_a to where it is CROSSING_DEPTHS on the far
+    side; kept when that partition's q_a path keeps off its own singular set and the end state,
+    its passive coordinate integrated by (9), is on the far side by DETOUR_CLEARANCE.
+    """
+    model = models[key]
+    a = list(model.active)
+    rays = [(goal_q - start.q, list(models))]  # (direction to the far end, the partitions that may cross along it)
+    for i, sign in itertools.product(a, (1.0, -1.0)):
+        lo, hi = model.ranges[i] if model.ranges else (-np.pi, np.pi)
+        ray = np.zeros(model.n)
+        ray[i] = (hi if sign > 0 else lo) - start.q[i]
+        rays.append((ray, [k for k, x in models.items() if i in x.active]))  # those that drive q_i
+    for ray, helpers in rays:
+        path = start.q[:, None] + np.linspace(0.0, 1.0, 401) * ray[:, None]
+        det = model.det(path)
+        clear = np.flatnonzero(np.abs(det) >= CROSSING_BACKOFF)
+        if not clear.size:
+            continue
+        if clear[0] > 0:  # a start on (or near) the singular set: the other partition takes q_a off it
+            side, k = -np.sign(det[clear[0]]), 0
+        else:
+            side = np.sign(det[0])
+            across = np.flatnonzero(side * det <= 0)
+            if not across.size:
+                continue
+            k = across[0]
+        before = np.flatnonzero(side * det[:k] >= CROSSING_BACKOFF)
+        approach, state, margin = [], start, 1.0
+        if before.size and before[-1] > 0:
+            pieces = phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], phase1_gain)
+            approach = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
+            margin = path_margin(model, start, approach)
+            if margin <= CLEARANCE:
+                continue
+            state = _at_rest(model, propagate(model, start, pieces), path[:, before[-1]])
+        t = approach[-1].t1 if approach else 0.0
+        for depth, other in itertools.product(CROSSING_DEPTHS, helpers):
+            beyond = k + np.flatnonzero(-side * det[k:] >= depth)
+            if other == key or not beyond.size:
+                continue
+            _check_crossing_budget()
+            helper = models[other]
+            h = list(helper.active)
+            target = state.q.copy()
+            target[a] = path[a, beyond[0]]  # key's q_a past the crossing; key's q_b where it is
+            pieces = phase1_pieces(state.q[h], state.dq[h], target[h], phase1_gain)
+            helper_margin = path_margin(helper, state, [Segment(t0, t1, u, 1) for t0, t1, u in pieces])
+            if not pieces or helper_margin <= CLEARANCE:
+                continue
+            try:
+                crossed = _at_rest(helper, propagate(helper, state, pieces), target)
+            except IntegrationError:
+                continue
+            if -side * model.det(crossed.q[:, None])[0] > DETOUR_CLEARANCE:
+                stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
+                yield approach + stretch, crossed, min(margin, helper_margin)
+
+
+def _at_rest(model, state, target):
+    """``state`` with the active coordinates exactly at ``target``'s values and at rest (the end of phase 1)."""
+    on = np.isin(range(model.n), model.active)
+    return State(np.where(on, target, state.q), np.where(on, 0.0, state.dq))

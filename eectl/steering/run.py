@@ -18,7 +18,15 @@ from eectl.simulation import execute, simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Segment, path_margin, plan, shooting_budget, switching_plan
+from eectl.steering.plan import (
+    Segment,
+    SeparatedRegions,
+    crossing_plan,
+    path_margin,
+    plan,
+    shooting_budget,
+    switching_plan,
+)
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
 
@@ -128,23 +136,30 @@ def run_steer(
     plant = None if execution is None else Plant.of(execution.plant or robot, robot)  # bad input first
     dyn = derive(robot)
     candidates = _candidates(robot, analysis, options)
+    forms = {p.passive: p.form for p in analysis.admissible}
     models = {}
-    for names, form in candidates:
-        passive = tuple(robot.coordinates.index(x) for x in names)
-        models[names] = NumericModel.build(linearize(dyn, passive), form, robot.ranges)
+
+    def model_of(names):  # built on first use: a task planned in the given partition builds one
+        if names not in models:
+            passive = robot.passive_indices(names)
+            models[names] = NumericModel.build(linearize(dyn, passive), forms[names], robot.ranges)
+        return models[names]
+
+    for names, _ in candidates:
+        model_of(names)
     model_s = time.perf_counter() - t_model
 
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
-    special = {k: models[k] for k, form in candidates if form != "general"}
+    special = [k for k, form in forms.items() if form != "general"]
     switching = options.passive is None and len(special) > 1  # change partition on the way, if need be
     with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
         for names, form in candidates:
             if not plans and switching and form == "general":  # before the general form's long searches
-                _switch(special, start, options, failures, plans)
+                _switch({k: models[k] for k in special}, start, options, failures, plans)
                 switching = False
-            if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[dict(candidates)[k]] for k in plans):
+            if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[forms[k]] for k in plans):
                 break  # a plan in a preferred form exists: less special forms are not tried
             progress(f"planning with q_b = ({', '.join(names)}), {form} form")
             model = models[names]
@@ -159,6 +174,16 @@ def run_steer(
                     problem = UnreachableGoalError(
                         f"the reduced model could not be integrated along the plan ({error})"
                     )
+            if problem and form != "general" and _across(problem, model, start, options):
+                # the start's q_a and the goal's are apart, for this partition's feedback: other
+                # partitions take q_a across its singular set, and the cycles are this partition's
+                progress(f"planning with q_b = ({', '.join(names)}), crossing its singular set with another partition")
+                others = {k: model_of(k) for k in forms}
+                if options.passive is not None and len(special) > 1:
+                    _switch({k: models[k] for k in special}, start, options, failures, plans, final=names)
+                if names not in plans:
+                    _cross(others, names, start, options, failures, plans)
+                problem = None if names in plans else problem
             tried.append(
                 {
                     "passive": list(names),
@@ -170,10 +195,10 @@ def run_steer(
             if problem:
                 failures.append((names, problem))
         if not plans and switching:
-            _switch(special, start, options, failures, plans)
+            _switch({k: models[k] for k in special}, start, options, failures, plans)
     if not plans:
         raise _no_plan(failures)
-    chosen = min(plans, key=lambda k: (FORM_PREFERENCE[dict(candidates)[k]], -plans[k][0].margin))
+    chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     switches = any(s.passive is not None for s in the_plan.segments)
     model = models[chosen]
@@ -203,7 +228,7 @@ def run_steer(
         options,
         model,
         chosen,
-        dict(candidates)[chosen],
+        forms[chosen],
         tried,
         the_plan,
         cycle_time,
@@ -386,12 +411,33 @@ def _segment_entry(s):
     return entry if s.passive is None else {**entry, "passive": list(s.passive)}
 
 
-def _switch(models, start, options, failures, plans) -> None:
-    """Try `switching_plan` over ``models``: its plan goes into ``plans`` under its last partition,
-    or its reason into ``failures``."""
+def _across(problem, model, start, options) -> bool:
+    """Whether another partition may help: the start's q_a and the goal's lie in different regions
+    of ``model``'s regular set, or the start is on its singular set and the goal is not."""
+    if isinstance(problem, SeparatedRegions):
+        return True
+    goal = np.array(options.goal, float)
+    return isinstance(problem, SingularConfigurationError) and abs(model.det(goal)) > SINGULAR_TOL
+
+
+def _cross(models, names, start, options, failures, plans) -> None:
+    """Try `crossing_plan` of ``names`` over ``models``: its plan into ``plans``, or its reason into ``failures``."""
+    try:
+        whole = crossing_plan(
+            models, names, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
+        )
+    except (UnreachableGoalError, IntegrationError) as error:
+        failures.append((("crossing with another partition",), UnreachableGoalError(str(error))))
+    else:
+        plans[names] = (whole, options.cycle_time)
+
+
+def _switch(models, start, options, failures, plans, final=None) -> None:
+    """Try `switching_plan` over ``models`` (ending in ``final`` if given): its plan goes into
+    ``plans`` under its last partition, or its reason into ``failures``."""
     try:
         whole, last = switching_plan(
-            models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
+            models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain, final=final
         )
     except UnreachableGoalError as error:
         failures.append((("changing partition on the way",), error))
