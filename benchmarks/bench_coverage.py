@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-MARGIN = 1e-3
+MARGIN = 0.02
 SPEED = 0.1
 
 

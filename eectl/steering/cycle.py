@@ -101,25 +101,26 @@ def qa_samples(q_a, dq_a, pieces, per_piece: int = 17) -> np.ndarray:
     return np.vstack(samples)
 
 
-def propagate(model: NumericModel, state: State, pieces) -> State:
-    """The reduced model (8)-(9) over consecutive pieces (t0, t1, u) of constant u."""
+def propagate(model: NumericModel, state: State, pieces, evaluations: int = MAX_EVALUATIONS) -> State:
+    """The reduced model (8)-(9) over consecutive pieces (t0, t1, u) of constant u; where (9) is
+    integrated, at most ``evaluations`` right-hand sides per piece."""
     if model.quadrature and pieces:
-        fast = propagate_many(model, state, [pieces])
+        (fast,) = propagate_many(model, state, [pieces])
         if fast is not None:
-            return fast[0]
+            return fast
     for t0, t1, u in pieces:
-        state = _piece(model, state, t1 - t0, np.asarray(u, dtype=float))
+        state = _piece(model, state, t1 - t0, np.asarray(u, dtype=float), evaluations)
     return state
 
 
-def propagate_many(model: NumericModel, state: State, variants) -> list[State] | None:
+def propagate_many(model: NumericModel, state: State, variants) -> list[State | None]:
     """The end states of several input histories from one state, in one evaluation.
 
     ``variants`` are lists of pieces with the same times and different u
     (e.g. cycles with different U).  Triangular or Caplygin form only: f~ and
     G~ are evaluated at the Gauss nodes of every piece of every variant at
     once, each piece with the 24-point rule and with two 24-point half rules;
-    None (use the adaptive rule) where they disagree.
+    None (use the adaptive rule) for a variant where they disagree (`_agree`).
     """
     a, b = list(model.active), list(model.passive)
     times = np.array([(t0, t1) for t0, t1, _ in variants[0]], dtype=float)
@@ -148,10 +149,11 @@ def propagate_many(model: NumericModel, state: State, variants) -> list[State] |
     acc = f + np.einsum("rmvpjk,vpm->rvpjk", G, u)  # q_b'' at every node
     dv = np.einsum("rvpjk,pjk->rvpj", acc, w)
     dp = np.einsum("rvpjk,pjk->rvpj", acc, w * (h[:, None, None] - s))
+    size_v = np.einsum("rvpjk,pjk->rvpj", np.abs(acc), np.abs(w))[..., 0]
+    size_p = np.einsum("rvpjk,pjk->rvpj", np.abs(acc), np.abs(w * (h[:, None, None] - s)))[..., 0]
     halves_v, halves_p = dv[..., 1] + dv[..., 2], dp[..., 1] + dp[..., 2]
-    for whole, half in ((dv[..., 0], halves_v), (dp[..., 0], halves_p)):
-        if np.abs(whole - half).max() > 1e-14 * (1 + np.abs(half).max()):
-            return None
+    agree = _agree(dv[..., 0], halves_v, size_v) & _agree(dp[..., 0], halves_p, size_p)  # (r, V, P)
+    agree = agree.all(axis=(0, 2))
     # q_b' before each piece, then q_b(end) = q_b(0) + sum_p (q_b'(before p) h_p + dp_p)
     dq_before = state.dq[b][:, None, None] + np.concatenate(
         [np.zeros_like(halves_v[..., :1]), np.cumsum(halves_v, axis=-1)[..., :-1]], axis=-1
@@ -162,8 +164,16 @@ def propagate_many(model: NumericModel, state: State, variants) -> list[State] |
     for v in range(len(variants)):
         q_out, dq_out = state.q.astype(float).copy(), state.dq.astype(float).copy()
         q_out[a], dq_out[a], q_out[b], dq_out[b] = q_start[v, -1], dq_start[v, -1], q_b[:, v], dq_b[:, v]
-        out.append(State(q_out, dq_out))
+        out.append(State(q_out, dq_out) if agree[v] else None)
     return out
+
+
+def _agree(whole, halves, size):
+    """Whether a Gauss rule and its two half rules agree: to 1e-14 of the sum of the terms' sizes
+    (sum |w f|), ten times the rounding error of the sums themselves.  A bound relative to the
+    result instead fails on every integral that cancels, and halved the intervals to the depth
+    limit for nothing."""
+    return np.abs(whole - halves) <= 1e-14 * size + 1e-300
 
 
 def _qa_along(model, state, u, s):
@@ -174,7 +184,7 @@ def _qa_along(model, state, u, s):
     return q_a, dq_a
 
 
-def _piece(model, state, h, u):
+def _piece(model, state, h, u, evaluations=MAX_EVALUATIONS):
     if h <= 0:
         return state
     a, b = list(model.active), list(model.passive)
@@ -184,7 +194,7 @@ def _piece(model, state, h, u):
         q_b1 = state.q[b] + state.dq[b] * h + dp
         dq_b1 = state.dq[b] + dv
     else:
-        q_b1, dq_b1 = _integrate(model, state, h, u)
+        q_b1, dq_b1 = _integrate(model, state, h, u, evaluations)
     q, dq = state.q.copy(), state.dq.copy()
     q[a], dq[a], q[b], dq[b] = q_a1, dq_a1, q_b1, dq_b1
     return State(q, dq)
@@ -198,10 +208,10 @@ def _quadratures(model, state, h, u):
 def _adaptive(model, state, s0, s1, h, u, depth):
     """Composite Gauss-Legendre on [s0, s1], halved until one rule and two half rules agree."""
     mid = 0.5 * (s0 + s1)
-    whole = _gauss(model, state, s0, s1, h, u)
+    *whole, size = _gauss(model, state, s0, s1, h, u)
     left, right = _gauss(model, state, s0, mid, h, u), _gauss(model, state, mid, s1, h, u)
     halves = (left[0] + right[0], left[1] + right[1])
-    close = all(np.abs(x - y).max() <= 1e-15 * (1 + np.abs(y).max()) for x, y in zip(whole, halves))
+    close = all(_agree(x, y, z).all() for x, y, z in zip(whole, halves, size))
     if close or depth >= 10:
         return halves
     a, b = _adaptive(model, state, s0, mid, h, u, depth + 1), _adaptive(model, state, mid, s1, h, u, depth + 1)
@@ -219,10 +229,10 @@ def _gauss(model, state, s0, s1, h, u):
     acc = np.broadcast_to(f, (len(model.passive), len(s))) + np.einsum(
         "rmk,m->rk", np.broadcast_to(G, G.shape[:2] + (len(s),)), u
     )
-    return acc @ w, acc @ (w * (h - s))
+    return acc @ w, acc @ (w * (h - s)), (np.abs(acc) @ np.abs(w), np.abs(acc) @ np.abs(w * (h - s)))
 
 
-def _integrate(model, state, h, u):
+def _integrate(model, state, h, u, limit=MAX_EVALUATIONS):
     """q_b and q_b' after time h by integrating (9) along the known q_a(t)."""
     a, b = list(model.active), list(model.passive)
     r = len(b)
@@ -234,14 +244,14 @@ def _integrate(model, state, h, u):
         q[a], dq[a] = q_a[:, 0], dq_a[:, 0]
         q[b], dq[b] = y[:r], y[r:]
         evaluations[0] += 1
-        if evaluations[0] > MAX_EVALUATIONS:
-            raise IntegrationError(f"(9) is stiff along the plan: {MAX_EVALUATIONS:,} steps' worth at t = {t:.6g} s")
-        if not abs(model.det(q[:, None])[0]) > SINGULAR_STOP:
+        if evaluations[0] > limit:
+            raise IntegrationError(f"(9) is stiff along the plan: {limit:,} steps' worth at t = {t:.6g} s")
+        det, f, G = model.at(q, dq)
+        if not abs(det) > SINGULAR_STOP:
             raise IntegrationError(
                 f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
             )
-        f, G = model.reduced(q, dq)
-        return np.concatenate([y[r:], f.reshape(-1) + G.reshape(r, -1) @ u])
+        return np.concatenate([y[r:], f + G.reshape(r, -1) @ u])
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
     sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL)

@@ -170,7 +170,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
 
 
 #: Seconds of the shooting budget a search gets when a closed-form plan can be tried after it.
-BRIEF_SEARCH_S = 1.0
+BRIEF_SEARCH_S = 0.25
 
 
 def _briefly(attempt):
@@ -459,11 +459,8 @@ class _Undefined(Exception):
 
 def _many(model, state, variants):
     """End states of several cycles from one state: one batched evaluation where the form allows."""
-    if model.quadrature:
-        ends = propagate_many(model, state, variants)
-        if ends is not None:
-            return ends
-    return [propagate(model, state, pieces) for pieces in variants]
+    ends = propagate_many(model, state, variants) if model.quadrature else [None] * len(variants)
+    return [end if end is not None else propagate(model, state, pieces) for end, pieces in zip(ends, variants)]
 
 
 @contextmanager
@@ -540,12 +537,14 @@ DETOUR_POINTS, DETOUR_CLEARANCE = 121, 0.02
 def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     """Phase 1 through waypoints, when the straight move of q_a crosses the singular set of (5).
 
-    On a grid of the active coordinates' ranges (q_b held at its start: triangular and Caplygin
-    forms, whose f~, G~ do not depend on q_b), the points with normalized |det (5)| above
-    DETOUR_CLEARANCE are joined to their 8 neighbours; a path from the start's point to the goal's
-    is shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep clear.  When the
-    start and the goal are in different regions of the regular set, no motion of q_a under this
-    partition's feedback joins them: UnreachableGoalError says so.
+    On a grid of the active coordinates' ranges, widened to the start and the goal (q_b held at
+    its start: triangular and Caplygin forms, whose f~, G~ do not depend on q_b), the points with
+    normalized |det (5)| above DETOUR_CLEARANCE on the start's side, and the start's and the
+    goal's own points, are joined to their 8 neighbours; a path from the start's point to the
+    goal's is shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
+    DETOUR_CLEARANCE, or half the smaller margin of the start and the goal.  When they are on
+    opposite sides of the singular set, or in different regions of the regular set, no motion of
+    q_a under this partition's feedback joins them: `SeparatedRegions` says so.
     """
     a = list(model.active)
     crossing = (
@@ -554,7 +553,9 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     )
     if not model.quadrature or len(a) != 2 or not model.ranges:
         raise UnreachableGoalError(crossing)
-    axes = [np.linspace(*model.ranges[i], DETOUR_POINTS) for i in a]
+    goal_q = np.asarray(goal_q, dtype=float)
+    ends = [(start.q[i], goal_q[i]) for i in a]  # the grid covers them where they are outside the ranges
+    axes = [np.linspace(min(*model.ranges[i], *x), max(*model.ranges[i], *x), DETOUR_POINTS) for i, x in zip(a, ends)]
     grid = np.repeat(start.q.astype(float)[:, None], DETOUR_POINTS**2, axis=1)
     mesh = np.meshgrid(*axes, indexing="ij")
     for i, values in zip(a, mesh):
@@ -563,30 +564,31 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     side = np.sign(model.det(start.q.astype(float)[:, None])[0])
     ok = side * det > DETOUR_CLEARANCE  # clear, and on the start's side: neighbours never jump across
     cell = lambda q: tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(axes, q[a]))  # noqa: E731
-    goal_q = np.asarray(goal_q, dtype=float)
     first, last = cell(start.q), cell(goal_q)
     if side * model.det(goal_q[:, None])[0] < 0:
         raise SeparatedRegions(
             crossing + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
             "partition's feedback joins them"
         )
-    if not (ok[first] and ok[last]):
+    ends = min(side * model.det(np.stack([start.q.astype(float), goal_q], axis=1)))
+    if ends <= 2 * CLEARANCE:
         raise UnreachableGoalError(
-            crossing + f"; the start or the goal of q_a is within {DETOUR_CLEARANCE:g} of it, too close for a "
-            "way around"
+            crossing + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
         )
+    ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
+    keep = min(DETOUR_CLEARANCE, ends) / 2  # what the legs keep: less only where an end is nearer
     route = _grid_path(ok, first, last)
     if route is None:
         raise SeparatedRegions(
             crossing + "; the start and the goal of q_a lie in different regions of this partition's regular "
-            "set, so no motion under its feedback joins them (give another --passive, or let eectl choose)"
+            "set, so no motion under its feedback joins them"
         )
     points = [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [goal_q[a]]
     pieces, q, dq = [], start.q.astype(float).copy(), start.dq.astype(float).copy()  # q_b as at the start
     while points:
         for k in range(len(points) - 1, -1, -1):  # the farthest waypoint reachable in one clear leg
             leg = phase1_pieces(q[a], dq[a], points[k], phase1_gain)
-            if path_margin(model, State(q, dq), [Segment(t0, t1, u, 1) for t0, t1, u in leg]) > DETOUR_CLEARANCE / 2:
+            if path_margin(model, State(q, dq), [Segment(t0, t1, u, 1) for t0, t1, u in leg]) > keep:
                 break
         else:
             raise UnreachableGoalError(crossing + "; no detour around it keeps clear")
@@ -795,6 +797,11 @@ def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gai
     )
 
 
+#: Right-hand sides of (9) one crossing stretch may take (a stretch that needs more is thrown
+#: near its own singular set: the next one is tried).
+CROSSING_EVALUATIONS = 5_000
+
+
 def _crossings(models, key, start, goal_q, phase1_gain):
     """(segments, state at their end, smallest margin) of ways across the singular set of ``key``.
 
@@ -802,8 +809,10 @@ def _crossings(models, key, start, goal_q, phase1_gain):
     of ``key`` both ways, within the joint ranges), phase 1 of ``key`` goes to rest where the
     normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that), and
     phase 1 of another partition takes ``key``'s q_a to where it is CROSSING_DEPTHS on the far
-    side; kept when that partition's q_a path keeps off its own singular set and the end state,
-    its passive coordinate integrated by (9), is on the far side by DETOUR_CLEARANCE.
+    side, or to the ray's end (the goal, however near the singular set).  The stretches whose
+    partition keeps its q_a path off its own singular set are integrated, the largest margin
+    first, and kept when the end state (that partition's passive coordinate integrated by (9))
+    is on the far side, clear by DETOUR_CLEARANCE or by half the target's margin if less.
     """
     model = models[key]
     a = list(model.active)
@@ -812,7 +821,7 @@ def _crossings(models, key, start, goal_q, phase1_gain):
         lo, hi = model.ranges[i] if model.ranges else (-np.pi, np.pi)
         ray = np.zeros(model.n)
         ray[i] = (hi if sign > 0 else lo) - start.q[i]
-        rays.append((ray, [k for k, x in models.items() if i in x.active]))  # those that drive q_i
+        rays.append((ray, [k for k, x in models.items() if i in x.active and k != key]))  # those that drive q_i
     for ray, helpers in rays:
         path = start.q[:, None] + np.linspace(0.0, 1.0, 401) * ray[:, None]
         det = model.det(path)
@@ -837,24 +846,27 @@ def _crossings(models, key, start, goal_q, phase1_gain):
                 continue
             state = _at_rest(model, propagate(model, start, pieces), path[:, before[-1]])
         t = approach[-1].t1 if approach else 0.0
-        for depth, other in itertools.product(CROSSING_DEPTHS, helpers):
-            beyond = k + np.flatnonzero(-side * det[k:] >= depth)
-            if other == key or not beyond.size:
-                continue
-            _check_crossing_budget()
+        far = -side * det
+        ends = {int(k + np.argmax(far[k:] >= depth)) for depth in CROSSING_DEPTHS if (far[k:] >= depth).any()}
+        ends |= {len(far) - 1} if far[-1] > CLEARANCE else set()
+        stretches = []
+        for end, other in itertools.product(sorted(ends), [x for x in helpers if x != key]):
             helper = models[other]
             h = list(helper.active)
             target = state.q.copy()
-            target[a] = path[a, beyond[0]]  # key's q_a past the crossing; key's q_b where it is
+            target[a] = path[a, end]  # key's q_a past the crossing; key's q_b where it is
             pieces = phase1_pieces(state.q[h], state.dq[h], target[h], phase1_gain)
             helper_margin = path_margin(helper, state, [Segment(t0, t1, u, 1) for t0, t1, u in pieces])
-            if not pieces or helper_margin <= CLEARANCE:
-                continue
+            if pieces and helper_margin > CLEARANCE:
+                stretches.append((helper_margin, end, other, target, pieces))
+        for helper_margin, end, other, target, pieces in sorted(stretches, key=lambda x: -x[0]):
+            _check_crossing_budget()
             try:
-                crossed = _at_rest(helper, propagate(helper, state, pieces), target)
+                crossed = propagate(models[other], state, pieces, evaluations=CROSSING_EVALUATIONS)
             except IntegrationError:
                 continue
-            if -side * model.det(crossed.q[:, None])[0] > DETOUR_CLEARANCE:
+            crossed = _at_rest(models[other], crossed, target)
+            if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
                 stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
                 yield approach + stretch, crossed, min(margin, helper_margin)
 
