@@ -398,3 +398,31 @@ def test_triangular_prr_crosses_its_singular_set_with_a_general_partition():
     partitions = {tuple(s["passive"]) for s in doc["segments"]}
     assert doc["passive"] == ["q1"] and doc["form"] == "triangular"
     assert partitions - {("q1",)} <= {("q2",), ("q3",)} and len(partitions) > 1
+
+
+def test_a_plan_whose_full_model_run_drifts_is_replanned_from_the_full_models_state():
+    """PRR, q_b = q1, q3 from 3.068 to -2.942 across its singular set: the reduced model's phase 1
+    (a crossing stretch of a general form's (9) integrated) left q1' off by about 1e-10, and the
+    coasts of phase 2 made that a full-model miss of 1.1e-7.  Phase 2 planned again from the full
+    model's state after phase 1 ends within 1e-9."""
+    s = cached_steer(
+        ROOT / "robots" / "prr.toml",
+        start=(-0.073, -0.697, 3.068),
+        goal=(-0.562, 1.036, -2.942),
+        passive=("q1",),
+        use_cache=False,
+    )
+    assert s.final_error <= 1e-9
+
+
+def test_a_goal_that_is_not_an_equilibrium_is_refused_saying_so():
+    """A PPR with a vertical first slider: at rest with u = 0, q_b = q1 falls (q1'' = -g), so no
+    rest-to-rest plan can end there, and the refusal says why."""
+    with pytest.raises(UnreachableGoalError, match=r"not an equilibrium: .* \|q_b''\| = 9\.81"):
+        cached_steer(
+            ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml",
+            start=(0.0, 0.0, 0.2),
+            goal=(0.0, 0.0, 0.3),
+            passive=("q1",),
+            use_cache=False,
+        )

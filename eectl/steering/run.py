@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -19,6 +19,7 @@ from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagat
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
+    Plan,
     Segment,
     SeparatedRegions,
     crossing_plan,
@@ -32,6 +33,8 @@ from eectl.steering.replan import replanned_run
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
+#: Full-model miss above which phase 2 is planned again from the full model's state after phase 1.
+REFINE_TOL = 1e-10
 #: Smallest normalized |det (5)| accepted at the start and at the goal.
 SINGULAR_TOL = 1e-6
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
@@ -197,7 +200,7 @@ def run_steer(
         if not plans and switching:
             _switch({k: models[k] for k in special}, start, options, failures, plans)
     if not plans:
-        raise _no_plan(failures)
+        raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     switches = any(s.passive is not None for s in the_plan.segments)
@@ -216,6 +219,14 @@ def run_steer(
     verify_s = time.perf_counter() - t_verify
     goal = np.array(options.goal, float)
     error = _error(trajectory, goal)
+    if error > REFINE_TOL and the_plan.cycles and the_plan.phase1_time > 0:
+        progress("planning phase 2 again from the full model's state after phase 1")
+        refined = _refined(model, models, chosen, the_plan, cycle_time, options)
+        if refined is not None:
+            again = simulate(model, options.start, options.start_velocity, refined.segments, options.dt, models)
+            if _error(again, goal) < error:
+                the_plan, trajectory, error = refined, again, _error(again, goal)
+        verify_s = time.perf_counter() - t_verify
     if not error <= GOAL_TOL:
         raise ComputationError(
             f"the plan misses the goal on the full model by {error:.3g} (more than {GOAL_TOL:g}); "
@@ -274,6 +285,32 @@ def run_steer(
     return doc, _csv(robot, trajectory), timing
 
 
+def _refined(model, models, key, the_plan, cycle_time, options):
+    """The plan with phase 2 planned again from the full model's state at the end of phase 1, or
+    None if that fails.  The reduced model's small errors along phase 1 (a general form's (9)
+    integrated on a crossing, a long move) leave q_b' off by ~1e-10, which a long coast turns
+    into a miss of 1e-7; planned from the full model's state, the coast starts from the truth."""
+    T1 = the_plan.phase1_time
+    head = [s for s in the_plan.segments if s.t1 <= T1 + 1e-12]
+    mid = simulate(model, options.start, options.start_velocity, head, options.dt, models)
+    try:
+        tail = plan(
+            model, State(mid.final_q, mid.final_dq), options.goal, cycle_time, options.max_accel, options.phase1_gain
+        )
+    except (UnreachableGoalError, IntegrationError):
+        return None
+    tag = key if any(s.passive is not None for s in head) else None
+    return Plan(
+        tuple(head) + tuple(Segment(T1 + s.t0, T1 + s.t1, s.u, s.phase, s.passive or tag) for s in tail.segments),
+        tuple(replace(c, t0=T1 + c.t0) for c in tail.cycles),
+        T1 + tail.phase1_time,
+        T1 + tail.total_time,
+        tail.after_phase1,
+        tail.predicted,
+        min(the_plan.margin, tail.margin),
+    )
+
+
 def _error(trajectory, goal) -> float:
     """Norm of (q - q_d, q') at the end, the distance to the goal at rest."""
     return float(np.linalg.norm(np.concatenate([trajectory.final_q - goal, trajectory.final_dq])))
@@ -303,17 +340,35 @@ def _check_phase1_length(model, start, options):
         )
 
 
-def _no_plan(failures) -> ComputationError:
+def _no_plan(failures, note="") -> ComputationError:
     """The error when no partition gives a plan: the last one's type, each reason once with the
-    partitions it stops."""
-    names, last = failures[-1]
-    if len(failures) == 1:
-        return type(last)(f"q_b = ({', '.join(names)}): {last.template}")
+    partitions (or the ways across them, named by a string) it stops, then ``note``."""
+    _, last = failures[-1]
+
+    def name(x):
+        return x if isinstance(x, str) else f"q_b = ({', '.join(x)})"
+
     by_problem = {}
     for x, p in failures:
-        by_problem.setdefault(p.template, []).append(f"({', '.join(x)})")
-    return type(last)(
-        "no partition gives a plan: " + "; ".join(f"q_b = {' and '.join(xs)}: {p}" for p, xs in by_problem.items())
+        by_problem.setdefault(p.template, []).append(name(x))
+    text = "; ".join(f"{' and '.join(xs)}: {p}" for p, xs in by_problem.items())
+    return type(last)((text if len(failures) == 1 else "no partition gives a plan: " + text) + note)
+
+
+def _equilibrium_note(models, goal) -> str:
+    """What to add to a refusal when the goal is not an equilibrium of (9) under any of ``models``
+    (gravity): at rest there with u = 0, q_b'' = f~(q_d, 0) is not zero, so q_b cannot stay."""
+    goal = np.array(goal, float)
+    drift = {}
+    for names, model in models.items():
+        f, _ = model.reduced(goal, np.zeros_like(goal))
+        drift[names] = float(np.abs(f).max())
+    if not drift or min(drift.values()) <= 1e-9:
+        return ""
+    names, value = min(drift.items(), key=lambda x: x[1])
+    return (
+        f"; the goal is not an equilibrium: at rest there with u = 0, (9) gives |q_b''| = {value:.3g} "
+        f"(q_b = ({', '.join(names)}); f~(q_d, 0) != 0, gravity), so the robot cannot stay at it"
     )
 
 
@@ -427,7 +482,8 @@ def _cross(models, names, start, options, failures, plans) -> None:
             models, names, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
         )
     except (UnreachableGoalError, IntegrationError) as error:
-        failures.append((("crossing with another partition",), UnreachableGoalError(str(error))))
+        label = f"crossing the singular set of q_b = ({', '.join(names)}) with another partition"
+        failures.append((label, UnreachableGoalError(error.template if hasattr(error, "template") else str(error))))
     else:
         plans[names] = (whole, options.cycle_time)
 
@@ -440,10 +496,10 @@ def _switch(models, start, options, failures, plans, final=None) -> None:
             models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain, final=final
         )
     except UnreachableGoalError as error:
-        failures.append((("changing partition on the way",), error))
+        failures.append(("changing partition on the way", error))
     except IntegrationError as error:
         problem = UnreachableGoalError(f"the reduced model could not be integrated ({error})")
-        failures.append((("changing partition on the way",), problem))
+        failures.append(("changing partition on the way", problem))
     else:
         plans[last] = (whole, options.cycle_time)
 
