@@ -16,6 +16,14 @@ from eectl.errors import ComputationError
 from eectl.steering.model import NumericModel
 
 RTOL, ATOL = 1e-12, 1e-12
+#: The simulation stops, as failed, where the normalized |det (5)| of the segment's partition falls
+#: below this or changes sign: F of (7) has a pole there, and the integrator would creep for minutes.
+#: Plans keep 1e-3 (`plan.CLEARANCE`); the reduced model's integration stops at 1e-4.
+SINGULAR_STOP = 1e-5
+
+
+class _Singular(Exception):
+    """The state reached the singular set of (5) (args: the time)."""
 
 
 @dataclass(frozen=True)
@@ -54,12 +62,22 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
         u = np.asarray(seg.u, float)
         feedback = model if seg.passive is None else models[seg.passive]
 
-        def rhs(t, y, u=u, feedback=feedback):
+        side = np.sign(feedback.det_at(x[:n]))
+
+        def rhs(t, y, u=u, feedback=feedback, side=side):
+            if not side * feedback.det_at(y[:n]) > SINGULAR_STOP:  # on it, or across it
+                raise _Singular(t)
             _, qdd = feedback.feedback(y[:n], y[n:], u)
             return np.concatenate([y[n:], qdd])
 
         peak = max(peak, _force(feedback, x, u))
-        sol = solve_ivp(rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+        try:
+            sol = solve_ivp(rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+        except _Singular as stop:
+            raise ComputationError(
+                f"the simulation of the full model meets the singular set of (5) at t = {stop.args[0]:.6g} s "
+                f"(normalized |det| below {SINGULAR_STOP:g}), where the feedback (7) is undefined"
+            ) from None
         if not sol.success:
             raise ComputationError(f"the simulation of the full model failed at t = {sol.t[-1]:.6g} s: {sol.message}")
         last = index == len(segments) - 1

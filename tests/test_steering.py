@@ -426,3 +426,16 @@ def test_a_goal_that_is_not_an_equilibrium_is_refused_saying_so():
             passive=("q1",),
             use_cache=False,
         )
+
+
+def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
+    """PPR, q_b = q2's feedback driving q3 from 1.3 through pi/2 (cos q3 = 0): F of (7) has a pole
+    there.  The verification says so at once instead of creeping (DOP853 took up to 190 s to give
+    'Required step size is less than spacing between numbers')."""
+    from eectl.errors import ComputationError
+    from eectl.simulation import simulate
+    from eectl.steering.plan import Segment
+
+    model = _ppr_q2_model()
+    with pytest.raises(ComputationError, match=r"meets the singular set of \(5\) at t = 0\.2\d* s"):
+        simulate(model, (0.0, 0.0, 1.3), (0.0, 0.0, 1.0), [Segment(0.0, 2.0, (0.0, 0.0), 1)], 0.01)

@@ -75,12 +75,15 @@ class NumericModel:
         """Determinant of (5), normalized by its largest value over the joint ranges."""
         return self._det(*q)[0] / self.det_scale
 
+    def det_at(self, q):
+        """`det` at one configuration, without numpy's per-call overhead."""
+        return self._det.at(*q)[0] / self.det_scale
+
     def at(self, q, dq):
         """(normalized det (5), f~ (n-m,), G~ (n-m, m)) at one state, without numpy's per-call
         overhead (the integration of (9) calls it thousands of times)."""
-        det = self._det.at(*q)[0] / self.det_scale
         f, G = self._reduced.at(*q, *dq)
-        return det, f.reshape(self.n - self.m), G
+        return self.det_at(q), f.reshape(self.n - self.m), G
 
     def feedback(self, q, dq, u):
         """F of (7) and the full-model accelerations it produces, at one state.

@@ -85,9 +85,17 @@ class Plan:
 
 
 def plan(
-    model: NumericModel, start: State, goal_q, cycle_time: float, max_accel, phase1_gain, max_cycles: int = 12
+    model: NumericModel,
+    start: State,
+    goal_q,
+    cycle_time: float,
+    max_accel,
+    phase1_gain,
+    max_cycles: int = 12,
+    phase2=None,
 ) -> Plan:
-    """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2)."""
+    """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2); ``phase2``
+    (state after phase 1, q_b's goal, delta, U_max) -> amplitudes, if given, instead of `_cycles`."""
     a, b = list(model.active), list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
@@ -100,7 +108,11 @@ def plan(
     after1 = State(
         np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
     )
-    amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, np.asarray(max_accel, dtype=float), max_cycles)
+    U_max = np.asarray(max_accel, dtype=float)
+    if phase2 is None:
+        amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, U_max, max_cycles)
+    else:
+        amplitudes = phase2(after1, goal_q[b][0], cycle_time / 4, U_max)
     cycles, state, t = [], after1, T1
     for U in amplitudes:
         if isinstance(U, Coast):  # u = 0: q_a rests, q_b moves at constant velocity
@@ -292,6 +304,25 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
             if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
                 return ([] if first is None else [first] * j) + [Coast(float(tau)), last]
     return None
+
+
+def coast_again(model, state, p_goal, delta, U_max, last):
+    """From a coast's start (q_a at rest, q_b' = w): the coast's length and its stopping cycle
+    ``last`` solved again for this w (Brent on U2 within 2 % of U_max around ``last``), as
+    amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
+    b = model.passive[0]
+    w = state.dq[b]
+    rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
+    skew = last[2] if len(last) > 2 else 1.0
+    span = 0.02 * U_max[1]
+    bracket = max(-U_max[1], last[1] - span), min(U_max[1], last[1] + span)
+    stop = _last_cycle(model, rest, delta, (last[0], skew), *bracket, -w) if abs(w) > PLAN_TOL else None
+    if stop is not None:
+        dv, dp = _effect(model, rest, delta, stop)
+        tau = (p_goal - state.q[b] - w * cycle_duration(delta, stop) - dp) / w
+        if tau >= 0 and abs(w + dv) <= PLAN_TOL:
+            return [Coast(float(tau)), stop]
+    raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
 
 
 def _effect(model, rest, delta, U):

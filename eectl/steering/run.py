@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from eectl.steering.plan import (
     Plan,
     Segment,
     SeparatedRegions,
+    coast_again,
     crossing_plan,
     path_margin,
     plan,
@@ -33,8 +35,8 @@ from eectl.steering.replan import replanned_run
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6
-#: Full-model miss above which phase 2 is planned again from the full model's state after phase 1.
-REFINE_TOL = 1e-10
+#: Full-model miss above which the plan is planned again from the full model's state (`_refined`).
+REFINE_TOL = 1e-9
 #: Smallest normalized |det (5)| accepted at the start and at the goal.
 SINGULAR_TOL = 1e-6
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
@@ -219,14 +221,16 @@ def run_steer(
     verify_s = time.perf_counter() - t_verify
     goal = np.array(options.goal, float)
     error = _error(trajectory, goal)
-    if error > REFINE_TOL and the_plan.cycles and the_plan.phase1_time > 0:
-        progress("planning phase 2 again from the full model's state after phase 1")
-        refined = _refined(model, models, chosen, the_plan, cycle_time, options)
+    for T in _refinement_times(the_plan) if error > REFINE_TOL else ():
+        progress(f"planning again from the full model's state at t = {T:.6g} s")
+        refined = _refined(model, models, chosen, the_plan, T, cycle_time, options)
         if refined is not None:
             again = simulate(model, options.start, options.start_velocity, refined.segments, options.dt, models)
             if _error(again, goal) < error:
                 the_plan, trajectory, error = refined, again, _error(again, goal)
-        verify_s = time.perf_counter() - t_verify
+        if error <= REFINE_TOL:
+            break
+    verify_s = time.perf_counter() - t_verify
     if not error <= GOAL_TOL:
         raise ComputationError(
             f"the plan misses the goal on the full model by {error:.3g} (more than {GOAL_TOL:g}); "
@@ -285,27 +289,47 @@ def run_steer(
     return doc, _csv(robot, trajectory), timing
 
 
-def _refined(model, models, key, the_plan, cycle_time, options):
-    """The plan with phase 2 planned again from the full model's state at the end of phase 1, or
-    None if that fails.  The reduced model's small errors along phase 1 (a general form's (9)
-    integrated on a crossing, a long move) leave q_b' off by ~1e-10, which a long coast turns
-    into a miss of 1e-7; planned from the full model's state, the coast starts from the truth."""
+def _refinement_times(the_plan) -> list[float]:
+    """Where a plan may be planned again from the full model's state (`_refined`): the start of
+    the coast before the last cycle, then the end of phase 1."""
+    if not the_plan.cycles:
+        return []
     T1 = the_plan.phase1_time
-    head = [s for s in the_plan.segments if s.t1 <= T1 + 1e-12]
+    inside = lambda t: any(c.t0 <= t < c.t0 + c.duration for c in the_plan.cycles)  # noqa: E731
+    coasts = [s.t0 for s in the_plan.segments if s.phase == 2 and s.t0 > T1 and not any(s.u) and not inside(s.t0)]
+    last = the_plan.cycles[-1]  # a coast refined is followed by its stopping cycle alone
+    coasts = [T for T in coasts if not any(T < c.t0 < last.t0 for c in the_plan.cycles)]
+    return coasts[:1] + ([T1] if T1 > 0 else [])  # the coast first: it undoes phase 1's error too
+
+
+def _refined(model, models, key, the_plan, T, cycle_time, options):
+    """The plan from time T (the end of phase 1 or the start of a coast: q_a at rest at its goal)
+    planned again from the full model's q_b, q_b' there, or None if that fails.  The reduced
+    model's small errors (a crossing stretch's integration of (9), a long phase 1, a cycle) leave
+    q_b' off by ~1e-10, which a long coast turns into a miss of 1e-7; planned from the full
+    model's state, the coast starts from the truth."""
+    head = [s for s in the_plan.segments if s.t1 <= T + 1e-12]
     mid = simulate(model, options.start, options.start_velocity, head, options.dt, models)
+    a, goal = list(model.active), np.array(options.goal, float)
+    q, dq = mid.final_q.copy(), mid.final_dq.copy()
+    phase2 = None
+    if T > the_plan.phase1_time:  # the coast and its stopping cycle, solved again for the speed reached
+        q[a], dq[a] = goal[a], 0.0  # as planned (at the end of phase 1 a short phase 1 corrects them)
+        last = the_plan.cycles[-1]
+        U = last.U if last.skew == 1.0 else (*last.U, last.skew)
+        phase2 = partial(coast_again, model, last=U)
     try:
-        tail = plan(
-            model, State(mid.final_q, mid.final_dq), options.goal, cycle_time, options.max_accel, options.phase1_gain
-        )
+        tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
     except (UnreachableGoalError, IntegrationError):
         return None
     tag = key if any(s.passive is not None for s in head) else None
+    in_phase1 = T <= the_plan.phase1_time
     return Plan(
-        tuple(head) + tuple(Segment(T1 + s.t0, T1 + s.t1, s.u, s.phase, s.passive or tag) for s in tail.segments),
-        tuple(replace(c, t0=T1 + c.t0) for c in tail.cycles),
-        T1 + tail.phase1_time,
-        T1 + tail.total_time,
-        tail.after_phase1,
+        tuple(head) + tuple(Segment(T + s.t0, T + s.t1, s.u, s.phase, s.passive or tag) for s in tail.segments),
+        tuple(c for c in the_plan.cycles if c.t0 < T) + tuple(replace(c, t0=T + c.t0) for c in tail.cycles),
+        T + tail.phase1_time if in_phase1 else the_plan.phase1_time,
+        T + tail.total_time,
+        tail.after_phase1 if in_phase1 else the_plan.after_phase1,
         tail.predicted,
         min(the_plan.margin, tail.margin),
     )
