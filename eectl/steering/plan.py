@@ -505,6 +505,10 @@ def shooting_budget(seconds: float | None = None):
         _SHOOTING_DEADLINE.reset(token)
 
 
+#: The part of the shooting budget's refusal that `run` drops when the robot has no such partition.
+PASSIVE_HINT = "{passive} with a triangular or Caplygin partition, "
+
+
 def _check_shooting_budget():
     if time.monotonic() > _SHOOTING_DEADLINE.get():
         raise UnreachableGoalError(
@@ -512,7 +516,7 @@ def _check_shooting_budget():
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
             "and no cycle count and start tried reached the goal; "
-            "try {passive} with a triangular or Caplygin partition, a longer {cycle_time} or larger {max_accel}"
+            f"try {PASSIVE_HINT}a longer {{cycle_time}} or larger {{max_accel}}"
         )
 
 

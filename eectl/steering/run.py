@@ -20,6 +20,7 @@ from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagat
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
+    PASSIVE_HINT,
     Plan,
     Segment,
     SeparatedRegions,
@@ -202,7 +203,10 @@ def run_steer(
         if not plans and switching:
             _switch({k: models[k] for k in special}, start, options, failures, plans)
     if not plans:
-        raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
+        error = _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
+        if not special:  # no triangular or Caplygin partition to suggest
+            error = type(error)(error.template.replace(PASSIVE_HINT, ""))
+        raise error
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     switches = any(s.passive is not None for s in the_plan.segments)
