@@ -21,7 +21,7 @@ import itertools
 import time
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
@@ -605,13 +605,13 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
             crossing + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
             "partition's feedback joins them"
         )
-    ends = min(side * model.det(np.stack([start.q.astype(float), goal_q], axis=1)))
-    if ends <= 2 * CLEARANCE:
+    nearest = min(side * model.det(np.stack([start.q.astype(float), goal_q], axis=1)))
+    if nearest <= 2 * CLEARANCE:
         raise UnreachableGoalError(
             crossing + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
         )
     ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
-    keep = min(DETOUR_CLEARANCE, ends) / 2  # what the legs keep: less only where an end is nearer
+    keep = min(DETOUR_CLEARANCE, nearest) / 2  # what the legs keep: less only where an end is nearer
     route = _grid_path(ok, first, last)
     if route is None:
         raise SeparatedRegions(
@@ -818,7 +818,7 @@ def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gai
         t = approach[-1].t1
         return Plan(
             tuple(approach) + tuple(Segment(t + x.t0, t + x.t1, x.u, x.phase, x.passive or key) for x in tail.segments),
-            tuple(Cycle(t + c.t0, c.duration, c.U, c.velocity_change, c.position_change, c.skew) for c in tail.cycles),
+            tuple(replace(c, t0=t + c.t0) for c in tail.cycles),
             t + tail.phase1_time,
             t + tail.total_time,
             tail.after_phase1,
