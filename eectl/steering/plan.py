@@ -308,20 +308,22 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
 
 def coast_again(model, state, p_goal, delta, U_max, last):
     """From a coast's start (q_a at rest, q_b' = w): the coast's length and its stopping cycle
-    ``last`` solved again for this w (Brent on U2 within 2 % of U_max around ``last``), as
+    ``last`` solved again for this w (Brent on U2 within 0.1, 2 or 10 % of U_max on either side
+    of ``last``'s), as
     amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
     b = model.passive[0]
     w = state.dq[b]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
     skew = last[2] if len(last) > 2 else 1.0
-    span = 0.02 * U_max[1]
-    bracket = max(-U_max[1], last[1] - span), min(U_max[1], last[1] + span)
-    stop = _last_cycle(model, rest, delta, (last[0], skew), *bracket, -w) if abs(w) > PLAN_TOL else None
-    if stop is not None:
-        dv, dp = _effect(model, rest, delta, stop)
-        tau = (p_goal - state.q[b] - w * cycle_duration(delta, stop) - dp) / w
-        if tau >= 0 and abs(w + dv) <= PLAN_TOL:
-            return [Coast(float(tau)), stop]
+    sides = itertools.product((1e-3, 2e-2, 0.1), (-1.0, 1.0)) if abs(w) > PLAN_TOL else ()
+    for span, sign in sides:  # one side of the old root at a time: a pole can lie just across it
+        ends = sorted((last[1], float(np.clip(last[1] + sign * span * U_max[1], -U_max[1], U_max[1]))))
+        stop = _last_cycle(model, rest, delta, (last[0], skew), *ends, -w)
+        if stop is not None:
+            dv, dp = _effect(model, rest, delta, stop)
+            tau = (p_goal - state.q[b] - w * cycle_duration(delta, stop) - dp) / w
+            if tau >= 0 and abs(w + dv) <= PLAN_TOL:
+                return [Coast(float(tau)), stop]
     raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
 
 
