@@ -7,7 +7,7 @@ reduced model is not used.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -33,6 +33,7 @@ class Trajectory:
     t : (k,); q, dq : (k, n); u : (k, m); F : (k, m); final_q, final_dq : (n,).
     max_force : largest |F| at the samples and on both sides of every switch.
     min_det : smallest normalized |det (5)| at the samples.
+    ends : {t1: (q, dq)} at the end of every segment (`simulate`'s; empty for a plant's run).
     """
 
     t: np.ndarray
@@ -44,6 +45,7 @@ class Trajectory:
     final_dq: np.ndarray
     max_force: float
     min_det: float
+    ends: dict = field(default_factory=dict)
 
 
 def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> Trajectory:
@@ -56,7 +58,7 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
     # every dt, and always a last sample at the end (trajectory.csv ends at total_time, issue 13)
     times = np.arange(0.0, total, dt)
     times = np.append(times[times < total - 1e-9 * dt], total)
-    rows_t, rows_x, rows_u, rows_F, dets = [], [], [], [], []
+    rows_t, rows_x, rows_u, rows_F, dets, ends = [], [], [], [], [], {}
     peak = 0.0
     for index, seg in enumerate(segments):
         u = np.asarray(seg.u, float)
@@ -91,6 +93,7 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
             rows_F.append(feedback.forces(X[:, :n], X[:, n:], U))
             dets.append(np.abs(feedback.det(X[:, :n].T)))
         x = sol.y[:, -1]
+        ends[seg.t1] = (x[:n].copy(), x[n:].copy())
         peak = max(peak, _force(feedback, x, u))
     if not segments:
         rows_t, rows_x, rows_u = [np.array([0.0])], [x[None, :]], [np.zeros((1, model.m))]
@@ -101,7 +104,7 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
     arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
     for a in arrays:
         a.setflags(write=False)
-    return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)))
+    return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)), ends=ends)
 
 
 def execute(model: NumericModel, plant, q0, dq0, segments, dt: float, models=None, **measurement) -> Trajectory:

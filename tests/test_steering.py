@@ -430,8 +430,9 @@ def test_a_goal_that_is_not_an_equilibrium_is_refused_saying_so():
 
 def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
     """PPR, q_b = q2's feedback driving q3 from 1.3 through pi/2 (cos q3 = 0): F of (7) has a pole
-    there.  The verification says so at once instead of creeping (DOP853 took up to 190 s to give
-    'Required step size is less than spacing between numbers')."""
+    there.  With u = 0, q3 moves at its start speed of 1 rad/s and reaches pi/2 at t = pi/2 - 1.3
+    = 0.271 s, where the verification says so at once instead of creeping (DOP853 took up to 190 s
+    to give 'Required step size is less than spacing between numbers')."""
     from eectl.errors import ComputationError
     from eectl.simulation import simulate
     from eectl.steering.plan import Segment

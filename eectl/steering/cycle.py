@@ -173,7 +173,7 @@ def _agree(whole, halves, size):
     (sum |w f|), ten times the rounding error of the sums themselves.  A bound relative to the
     result instead fails on every integral that cancels, and halved the intervals to the depth
     limit for nothing."""
-    return np.abs(whole - halves) <= 1e-14 * size + 1e-300
+    return np.abs(whole - halves) <= 1e-14 * size
 
 
 def _qa_along(model, state, u, s):

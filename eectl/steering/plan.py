@@ -47,6 +47,8 @@ CLEARANCE = 1e-3
 #: gives up with the reason, instead of trying every cycle count and start for minutes.
 SHOOTING_BUDGET_S = 5.0
 _SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=float("inf"))
+#: Whether the shooting budget's refusal may suggest a triangular or Caplygin {passive}.
+_SUGGEST_PASSIVE: ContextVar[bool] = ContextVar("suggest_passive", default=True)
 
 
 @dataclass(frozen=True)
@@ -104,10 +106,7 @@ def plan(
         p1 = detour(model, start, goal_q, phase1_gain)
         segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     T1 = p1[-1][1] if p1 else 0.0
-    after1 = propagate(model, start, p1)
-    after1 = State(
-        np.where(np.isin(range(model.n), a), goal_q, after1.q), np.where(np.isin(range(model.n), a), 0.0, after1.dq)
-    )
+    after1 = _at_rest(model, propagate(model, start, p1), goal_q)
     U_max = np.asarray(max_accel, dtype=float)
     if phase2 is None:
         amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, U_max, max_cycles)
@@ -497,18 +496,17 @@ def _many(model, state, variants):
 
 
 @contextmanager
-def shooting_budget(seconds: float | None = None):
+def shooting_budget(seconds: float | None = None, suggest_passive: bool | None = None):
     """Within the block, the plans together spend at most ``seconds`` (default SHOOTING_BUDGET_S)
-    in least-squares shooting."""
+    in least-squares shooting; ``suggest_passive`` False: the robot has no triangular or Caplygin
+    partition for the refusal to suggest (None: as outside the block)."""
     token = _SHOOTING_DEADLINE.set(time.monotonic() + (SHOOTING_BUDGET_S if seconds is None else seconds))
+    suggest = _SUGGEST_PASSIVE.set(_SUGGEST_PASSIVE.get() if suggest_passive is None else suggest_passive)
     try:
         yield
     finally:
+        _SUGGEST_PASSIVE.reset(suggest)
         _SHOOTING_DEADLINE.reset(token)
-
-
-#: The part of the shooting budget's refusal that `run` drops when the robot has no such partition.
-PASSIVE_HINT = "{passive} with a triangular or Caplygin partition, "
 
 
 def _check_shooting_budget():
@@ -518,7 +516,8 @@ def _check_shooting_budget():
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
             "and no cycle count and start tried reached the goal; "
-            f"try {PASSIVE_HINT}a longer {{cycle_time}} or larger {{max_accel}}"
+            + ("try {passive} with a triangular or Caplygin partition, " if _SUGGEST_PASSIVE.get() else "try ")
+            + "a longer {cycle_time} or larger {max_accel}"
         )
 
 
@@ -692,24 +691,11 @@ def switching_plan(
         margins.append(path_margin(model, state, leg))
         if margins[-1] <= CLEARANCE:
             raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
-        end = propagate(model, state, pieces)
-        on = np.isin(range(model.n), a)
-        state = State(np.where(on, waypoint, end.q), np.where(on, 0.0, end.dq))
+        state = _at_rest(model, propagate(model, state, pieces), waypoint)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
         t += pieces[-1][1] if pieces else 0.0
     tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
-    segments += [Segment(t + x.t0, t + x.t1, x.u, x.phase, last) for x in tail.segments]
-    cycles = tuple(Cycle(t + c.t0, c.duration, c.U, c.velocity_change, c.position_change, c.skew) for c in tail.cycles)
-    whole = Plan(
-        tuple(segments),
-        cycles,
-        t + tail.phase1_time,
-        t + tail.total_time,
-        tail.after_phase1,
-        tail.predicted,
-        min([tail.margin, *margins]),
-    )
-    return whole, last
+    return then(segments, tail, t, last, min(margins, default=tail.margin)), last
 
 
 def _legs(models, q0, q1, final=None, samples=401):
@@ -817,16 +803,7 @@ def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gai
         except (UnreachableGoalError, IntegrationError) as error:
             problem = error
             continue
-        t = approach[-1].t1
-        return Plan(
-            tuple(approach) + tuple(Segment(t + x.t0, t + x.t1, x.u, x.phase, x.passive or key) for x in tail.segments),
-            tuple(replace(c, t0=t + c.t0) for c in tail.cycles),
-            t + tail.phase1_time,
-            t + tail.total_time,
-            tail.after_phase1,
-            tail.predicted,
-            min(margin, tail.margin),
-        )
+        return then(approach, tail, approach[-1].t1, key, margin)
     if problem is not None:
         raise UnreachableGoalError(f"after crossing the singular set of (5) with another partition: {problem}")
     raise UnreachableGoalError(
@@ -906,6 +883,20 @@ def _crossings(models, key, start, goal_q, phase1_gain):
             if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
                 stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
                 yield approach + stretch, crossed, min(margin, helper_margin)
+
+
+def then(head, tail: Plan, t: float, key, margin: float) -> Plan:
+    """The segments ``head`` (ending at time t), then the plan ``tail`` from t, its segments driven
+    by partition ``key`` where they name none; its margin at most ``margin``."""
+    return Plan(
+        tuple(head) + tuple(replace(s, t0=t + s.t0, t1=t + s.t1, passive=s.passive or key) for s in tail.segments),
+        tuple(replace(c, t0=t + c.t0) for c in tail.cycles),
+        t + tail.phase1_time,
+        t + tail.total_time,
+        tail.after_phase1,
+        tail.predicted,
+        min(margin, tail.margin),
+    )
 
 
 def _at_rest(model, state, target):

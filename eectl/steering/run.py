@@ -20,8 +20,6 @@ from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagat
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
-    PASSIVE_HINT,
-    Plan,
     Segment,
     SeparatedRegions,
     coast_again,
@@ -30,6 +28,7 @@ from eectl.steering.plan import (
     plan,
     shooting_budget,
     switching_plan,
+    then,
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
@@ -160,7 +159,8 @@ def run_steer(
     tried, plans, failures = [], {}, []
     special = [k for k, form in forms.items() if form != "general"]
     switching = options.passive is None and len(special) > 1  # change partition on the way, if need be
-    with shooting_budget():  # shared by the partitions: a general-form search cannot run for minutes
+    # shared by the partitions: a general-form search cannot run for minutes
+    with shooting_budget(suggest_passive=bool(special)):
         for names, form in candidates:
             if not plans and switching and form == "general":  # before the general form's long searches
                 _switch({k: models[k] for k in special}, start, options, failures, plans)
@@ -184,11 +184,10 @@ def run_steer(
                 # the start's q_a and the goal's are apart, for this partition's feedback: other
                 # partitions take q_a across its singular set, and the cycles are this partition's
                 progress(f"planning with q_b = ({', '.join(names)}), crossing its singular set with another partition")
-                others = {k: model_of(k) for k in forms}
                 if options.passive is not None and len(special) > 1:
-                    _switch({k: models[k] for k in special}, start, options, failures, plans, final=names)
+                    _switch({k: model_of(k) for k in special}, start, options, failures, plans, final=names)
                 if names not in plans:
-                    _cross(others, names, start, options, failures, plans)
+                    _cross({k: model_of(k) for k in forms}, names, start, options, failures, plans)
                 problem = None if names in plans else problem
             tried.append(
                 {
@@ -203,10 +202,7 @@ def run_steer(
         if not plans and switching:
             _switch({k: models[k] for k in special}, start, options, failures, plans)
     if not plans:
-        error = _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
-        if not special:  # no triangular or Caplygin partition to suggest
-            error = type(error)(error.template.replace(PASSIVE_HINT, ""))
-        raise error
+        raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     switches = any(s.passive is not None for s in the_plan.segments)
@@ -227,7 +223,7 @@ def run_steer(
     error = _error(trajectory, goal)
     for T in _refinement_times(the_plan) if error > REFINE_TOL else ():
         progress(f"planning again from the full model's state at t = {T:.6g} s")
-        refined = _refined(model, models, chosen, the_plan, T, cycle_time, options)
+        refined = _refined(model, chosen, the_plan, trajectory, T, cycle_time, options)
         if refined is not None:
             again = simulate(model, options.start, options.start_velocity, refined.segments, options.dt, models)
             if _error(again, goal) < error:
@@ -306,16 +302,16 @@ def _refinement_times(the_plan) -> list[float]:
     return coasts[:1] + ([T1] if T1 > 0 else [])  # the coast first: it undoes phase 1's error too
 
 
-def _refined(model, models, key, the_plan, T, cycle_time, options):
+def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
     """The plan from time T (the end of phase 1 or the start of a coast: q_a at rest at its goal)
-    planned again from the full model's q_b, q_b' there, or None if that fails.  The reduced
-    model's small errors (a crossing stretch's integration of (9), a long phase 1, a cycle) leave
-    q_b' off by ~1e-10, which a long coast turns into a miss of 1e-7; planned from the full
-    model's state, the coast starts from the truth."""
+    planned again from the full model's (q, q') there (``trajectory``, the plan's verification,
+    kept it at the end of every segment), or None if that fails.  The
+    reduced model's small errors (a crossing stretch's integration of (9), a long phase 1, a
+    cycle) leave q_b' off by ~1e-10, which a long coast turns into a miss of 1e-7; planned from
+    the full model's state, the coast starts from the truth."""
     head = [s for s in the_plan.segments if s.t1 <= T + 1e-12]
-    mid = simulate(model, options.start, options.start_velocity, head, options.dt, models)
     a, goal = list(model.active), np.array(options.goal, float)
-    q, dq = mid.final_q.copy(), mid.final_dq.copy()
+    q, dq = (x.copy() for x in trajectory.ends[head[-1].t1])
     phase2 = None
     if T > the_plan.phase1_time:  # the coast and its stopping cycle, solved again for the speed reached
         q[a], dq[a] = goal[a], 0.0  # as planned (at the end of phase 1 a short phase 1 corrects them)
@@ -326,16 +322,14 @@ def _refined(model, models, key, the_plan, T, cycle_time, options):
         tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
     except (UnreachableGoalError, IntegrationError):
         return None
-    tag = key if any(s.passive is not None for s in head) else None
-    in_phase1 = T <= the_plan.phase1_time
-    return Plan(
-        tuple(head) + tuple(Segment(T + s.t0, T + s.t1, s.u, s.phase, s.passive or tag) for s in tail.segments),
-        tuple(c for c in the_plan.cycles if c.t0 < T) + tuple(replace(c, t0=T + c.t0) for c in tail.cycles),
-        T + tail.phase1_time if in_phase1 else the_plan.phase1_time,
-        T + tail.total_time,
-        tail.after_phase1 if in_phase1 else the_plan.after_phase1,
-        tail.predicted,
-        min(the_plan.margin, tail.margin),
+    whole = then(head, tail, T, key if any(s.passive is not None for s in head) else None, the_plan.margin)
+    if T <= the_plan.phase1_time:
+        return whole
+    return replace(  # a coast of phase 2: phase 1 and the cycles before it stay as they were
+        whole,
+        cycles=tuple(c for c in the_plan.cycles if c.t0 < T) + whole.cycles,
+        phase1_time=the_plan.phase1_time,
+        after_phase1=the_plan.after_phase1,
     )
 
 
