@@ -19,7 +19,7 @@ from eectl.accessibility import reduced_qbdd
 from eectl.errors import OptionError
 from eectl.linearization import Linearization
 from eectl.numeric import GridFunction, lambdify
-from eectl.trigform import Quotient, is_zero, normalized
+from eectl.trigform import Fraction, Quotient, is_zero, normalized
 from eectl.verdicts import search_points
 
 #: Largest number of grid points evaluated at once (bounded memory).
@@ -40,6 +40,10 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     """
     if lin.dynamics.n - lin.dynamics.m != 1:
         raise ValueError("psi_jk of (27) is defined for one degree of redundancy")
+    in_ring = _psi_in_ring(lin, form)
+    if in_ring is not None:
+        m = lin.dynamics.m
+        return sympy.ImmutableMatrix(m, m, lambda j, k: in_ring[min(j, k), max(j, k)][0])
     q_a, (q_b,), dq = lin.q_a, lin.q_b, lin.dynamics.dq
     g = list(lin.G_tilde.row(0))
     f = lin.f_tilde[0]
@@ -62,6 +66,44 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     return sympy.ImmutableMatrix(psi)
 
 
+def _psi_in_ring(lin: Linearization, form: str) -> dict | None:
+    """psi~_jk of (27) formed in the Fourier ring from the quotients f~ and G~ (derivatives and
+    products there are exact and cheap): {(j, k): [component c as an expression]}, j <= k, each
+    over the lowest power of det (5); (28) and (29) for a triangular and a Caplygin model with
+    n - m = 1.  None when the entries are not quotients of one FLINT ring (the sympy paths then).
+    """
+    dyn = lin.dynamics
+    m, r = dyn.m, dyn.n - dyn.m
+    fractions = Fraction.over_one_denominator([*lin.f_entries, *(x for row in lin.G_entries for x in row)])
+    if fractions is None:
+        return None
+    f, G = fractions[:r], [fractions[r + c * m : r + (c + 1) * m] for c in range(r)]
+    one = f[0].constant(1)
+    g_hat = [[one if i == j else None for i in range(m)] + [G[l][j] for l in range(r)] for j in range(m)]
+    dq_ab = [dyn.dq[i] for i in list(lin.active) + list(lin.passive)]
+    out = {}
+    for j in range(m):
+        for k in range(j, m):
+            column = []
+            for c in range(r):
+                value = G[c][k].diff(lin.q_a[j]) + G[c][j].diff(lin.q_a[k])
+                if form == "triangular" and r == 1:  # (28)
+                    value -= f[c].diff(lin.dq_a[j]).diff(lin.dq_a[k])
+                elif form != "caplygin" or r > 1:  # the full (27)
+                    for l, q in enumerate(lin.q_b):
+                        value += G[c][k].diff(q) * G[l][j] + G[c][j].diff(q) * G[l][k]
+                    for a, va in enumerate(dq_ab):
+                        if g_hat[k][a] is None:
+                            continue
+                        first = f[c].diff(va)
+                        for b, vb in enumerate(dq_ab):
+                            if g_hat[j][b] is not None:
+                                value -= first.diff(vb) * g_hat[k][a] * g_hat[j][b]
+                column.append(value.quotient().expr)
+            out[j, k] = column
+    return out
+
+
 def psi_vectors(lin: Linearization) -> dict:
     """psi~_jk of (27) for any n - m = r: {(j, k): r x 1 matrix}, j <= k (0-based), by the full
     formula with the Jacobian products (dg~_k/dq_b) g~_j and the Hessian of each component of f~.
@@ -69,6 +111,9 @@ def psi_vectors(lin: Linearization) -> dict:
     At an equilibrium, [g_j, [f, g_k]] = (0_n; 0_m; psi~_jk), as in the proof of Prop. 3
     (tests/test_verdicts.py checks it against the Lie brackets).
     """
+    in_ring = _psi_in_ring(lin, "general")
+    if in_ring is not None:
+        return {jk: sympy.ImmutableMatrix(column) for jk, column in in_ring.items()}
     dyn = lin.dynamics
     q_a, q_b, G, f = lin.q_a, lin.q_b, lin.G_tilde, lin.f_tilde
     m, r = dyn.m, dyn.n - dyn.m

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 
 import numpy as np
@@ -120,16 +121,18 @@ class Compiled:
 class GridFunction:
     """A quotient N/D of expressions in some coordinates, evaluated on tensor grids.
 
-    A part that is a trigonometric polynomial with numeric coefficients,
-    sum_k c_k exp(i k.q), is evaluated as Re(E_1 C E_2^T ...) with
-    E_j[n, p] = exp(i k_p q_j[n]): a product of small matrices per grid, so its
-    cost grows with the number of grid points times the number of distinct
-    frequencies of one coordinate.  Any other part goes through ``lambdify``.
+    A part that is a trigonometric polynomial with numeric coefficients (angle
+    offsets as phases) times powers of the prismatic coordinates,
+    sum_p c_p prod_j q_j^e_pj exp(i k_pj q_j), is evaluated as Re(E_1 C E_2^T ...)
+    with E_j[n, p] = q_j[n]^e_p exp(i k_p q_j[n]): a product of small matrices per
+    grid, so its cost grows with the number of grid points times the number of
+    distinct (power, frequency) pairs of one coordinate.  Any other part goes
+    through ``lambdify``.
 
     Attributes
     ----------
     scale_num, scale_den : float
-        Bounds of |N| and |D| (the l1 norm of the Fourier coefficients, or the
+        Bounds of |N| and |D| (sum |c_p| prod max |q_j|^e_pj over the ranges, or the
         largest value on a coarse grid): a value below 1e-9 times the scale is zero.
     """
 
@@ -159,34 +162,49 @@ def _grid_part(expr, coords):
 
 
 class _FourierPart:
+    """sum_p c_p prod_d q_d^e_pd exp(i k_pd q_d) with numeric c_p: the trigonometric terms of the
+    angles (with measured offsets as phases) times powers of the prismatic coordinates."""
+
     def __init__(self, expr, coords):
         terms = {}
         for term in sympy.Add.make_args(sympy.expand(expr)):
             coeff, rest = term.as_independent(*coords, as_Add=False)
             if not coeff.is_number:
                 raise ValueError("symbolic coefficient")
-            if rest == 1:
-                k, c = (0,) * len(coords), complex(coeff)
-            elif isinstance(rest, (sympy.cos, sympy.sin)):
-                k = _frequencies(rest.args[0], coords)
-                # a cos(t) + b sin(t) = Re((a - i b) e^{i t})
-                c = complex(coeff) if isinstance(rest, sympy.cos) else -1j * complex(coeff)
-            else:
-                raise ValueError("not a Fourier term")
-            terms[k] = terms.get(k, 0) + c
-        self.freqs = [sorted({k[d] for k in terms}) for d in range(len(coords))]
+            powers, k, c = dict.fromkeys(coords, 0), None, complex(coeff)
+            for factor in sympy.Mul.make_args(rest):
+                base, e = factor.as_base_exp()
+                if base in powers and e.is_Integer and e > 0:
+                    powers[base] += int(e)
+                elif isinstance(factor, (sympy.cos, sympy.sin)) and k is None:
+                    k, phase = _frequencies(factor.args[0], coords)
+                    # a cos(t + p) + b sin(t + p) = Re((a - i b) e^{i p} e^{i t})
+                    c *= 1 if isinstance(factor, sympy.cos) else -1j
+                    c *= complex(sympy.exp(sympy.I * phase)) if phase else 1
+                elif factor != 1:
+                    raise ValueError("not a Fourier term")
+            key = tuple((powers[q], kd) for q, kd in zip(coords, k or (0,) * len(coords)))
+            terms[key] = terms.get(key, 0) + c
+        self.freqs = [sorted({key[d] for key in terms}) for d in range(len(coords))]  # (power, frequency)
         index = [{f: i for i, f in enumerate(fs)} for fs in self.freqs]
         self.C = np.zeros([len(fs) for fs in self.freqs] or [1], dtype=complex)
-        for k, c in terms.items():
-            self.C[tuple(index[d][k[d]] for d in range(len(coords)))] += c
+        for key, c in terms.items():
+            self.C[tuple(index[d][key[d]] for d in range(len(coords)))] += c
 
     def scale(self, coarse):
-        return float(np.abs(self.C).sum())
+        """sum_p |c_p| prod_d max |q_d|^e_pd over the ranges: a bound of the part's modulus."""
+        if not coarse:
+            return float(np.abs(self.C).sum())
+        bounds = [
+            np.array([max(abs(axis[0]), abs(axis[-1])) ** e for e, _ in fs]) for axis, fs in zip(coarse, self.freqs)
+        ]
+        weight = functools.reduce(np.multiply.outer, bounds)
+        return float((np.abs(self.C) * weight).sum())
 
     def __call__(self, axes):
         if not axes:
             return np.asarray(self.C.real.sum())
-        E = [np.exp(1j * np.outer(axis, fs)) for axis, fs in zip(axes, self.freqs)]  # (points, freqs)
+        E = [_basis(axis, fs) for axis, fs in zip(axes, self.freqs)]  # (points, freqs)
         out = self.C
         for Ed in E[:-1]:
             out = np.tensordot(out, Ed, axes=([0], [1]))  # leading frequency index -> points
@@ -200,16 +218,25 @@ class _FourierPart:
         return real.reshape(lead + (len(axes[-1]),))
 
 
+def _basis(axis, pairs):
+    """q^e exp(i k q) at the points of ``axis`` for each (e, k) of ``pairs``: (points, pairs)."""
+    powers = np.array([e for e, _ in pairs])
+    frequencies = np.array([k for _, k in pairs])
+    return axis[:, None] ** powers * np.exp(1j * np.outer(axis, frequencies))
+
+
 def _frequencies(angle, coords):
+    """(k, p) with angle = k.q + p, k integer and p a number (a measured axis offset)."""
     k = []
     for q in coords:
         c = angle.coeff(q)
         if not c.is_Integer:
             raise ValueError("non-integer frequency")
         k.append(int(c))
-    if sympy.expand(angle - sum(ki * q for ki, q in zip(k, coords))) != 0:
-        raise ValueError("angle with an offset or other symbols")
-    return tuple(k)
+    phase = sympy.expand(angle - sum(ki * q for ki, q in zip(k, coords)))
+    if not phase.is_number:
+        raise ValueError("angle with other symbols")
+    return tuple(k), phase
 
 
 class _LambdaPart:

@@ -19,6 +19,7 @@ import types
 
 import flint
 import sympy
+from flint.utils.flint_exceptions import DomainError
 from sympy.polys.domains import EX, QQ, QQ_I
 from sympy.polys.polyerrors import CoercionFailed
 from sympy.polys.rings import ring
@@ -379,6 +380,20 @@ class _FlintRing(_FourierRing):
             out = out + euler * _Laurent(self.j, zero)
         return out
 
+    def divide(self, p, d):
+        """p / d when d divides p in QQ(i)[z^-1, z, x], else None.  With d = a + b j (a, b free of
+        j), p / d = p (a - b j) / (a^2 + b^2), whose divisor is free of j: FLINT's exact division
+        decides it."""
+        jj = self.R.one.p.context().nvars() - 1
+        a, b = d.p.subs({jj: 0}), d.p.derivative(jj)
+        c, e = p.p.subs({jj: 0}), p.p.derivative(jj)
+        norm = a * a + b * b
+        try:
+            real, imaginary = (c * a + e * b) / norm, (e * a - c * b) / norm
+        except DomainError:
+            return None
+        return _Laurent.canonical(real + imaginary * self.j, tuple(x - y for x, y in zip(p.shift, d.shift)))
+
     def symbols_in(self, p) -> set:
         degrees = p.p.degrees()
         used = {s for i, s in enumerate(self.angles) if degrees[i] or p.shift[i]}
@@ -602,13 +617,97 @@ class Minors:
         def build():
             if len(num) <= SMALL_TERMS:
                 return fourier_quotient(self.sympy(*num_key), self.sympy(*den_key))
-            out = self.R.to_sympy(num * scale)
-            den_expr = self.sympy(*den_key) / content
-            out = out / den_expr if den_expr != 1 else out
-            _NORMAL_FORMS[out] = out
-            return out
+            return _from_ring(self.R, num * scale, self.sympy(*den_key) / content)
 
         return Quotient(self.R, num * scale, den * scale, build)
+
+
+def _from_ring(R, num, den_expr) -> sympy.Expr:
+    """num / den_expr, num a ring element: its sympy form straight from the ring (a normal form)."""
+    out = R.to_sympy(num)
+    out = out / den_expr if den_expr != 1 else out
+    _NORMAL_FORMS[out] = out
+    return out
+
+
+def ring_quotient(R, num, den) -> Quotient:
+    """num / den, ring elements, as a `Quotient` with the content of den's Fourier form divided out
+    and the sympy form `Minors.quotient` would give."""
+    den_expr = R.to_sympy(den)
+    content = den_expr.as_content_primitive()[0]
+    scale = R.number(1 / content)
+
+    def build():
+        if len(num) > SMALL_TERMS:
+            return _from_ring(R, num * scale, den_expr / content)
+        out = fourier_quotient(R.to_sympy(num), den_expr)
+        if not out.has(sympy.sin, sympy.cos):  # a rational function: cancel is its normal form
+            out = _NORMAL_FORMS[out] = sympy.cancel(out)
+        return out
+
+    return Quotient(R, num * scale, den * scale, build)
+
+
+class Fraction:
+    """num / den^k over one fixed den of a FLINT Fourier ring (det (5), which the entries of f~ and
+    G~ share), for sums, products and derivatives of those entries formed in the ring (psi of
+    (27)): `quotient` writes the result over the lowest power of den."""
+
+    __slots__ = ("R", "den", "num", "k")
+
+    def __init__(self, R, den, num, k):
+        self.R, self.den, self.num, self.k = R, den, num, k
+
+    @staticmethod
+    def over_one_denominator(quotients) -> list[Fraction] | None:
+        """The quotients as Fractions over their shared denominator; None unless they are
+        `Quotient`s of one FLINT ring with one denominator."""
+        if not quotients or not all(isinstance(x, Quotient) for x in quotients):
+            return None
+        R, den = quotients[0].R, quotients[0].den
+        if not isinstance(R, _FlintRing) or any(x.R is not R or not _equal(x.den, den) for x in quotients):
+            return None
+        return [Fraction(R, den, x.num, 1) for x in quotients]
+
+    def constant(self, c) -> Fraction:
+        return Fraction(self.R, self.den, self.R.R.one * c, 0)
+
+    def _over(self, k):
+        return self.num * self.den ** (k - self.k) if k > self.k else self.num
+
+    def __add__(self, other):
+        k = max(self.k, other.k)
+        return Fraction(self.R, self.den, self._over(k) + other._over(k), k)
+
+    def __neg__(self):
+        return Fraction(self.R, self.den, -self.num, self.k)
+
+    def __sub__(self, other):
+        return self + (-other)
+
+    def __mul__(self, other):
+        return Fraction(self.R, self.den, self.num * other.num, self.k + other.k)
+
+    def diff(self, symbol) -> Fraction:
+        """d/d symbol of num / den^k = (num' den - k num den') / den^(k + 1)."""
+        num_d, den_d = self.R.diff(self.num, symbol), self.R.diff(self.den, symbol)
+        if not den_d or not self.k:
+            return Fraction(self.R, self.den, num_d, self.k)
+        return Fraction(self.R, self.den, num_d * self.den - self.num * den_d * self.k, self.k + 1)
+
+    def quotient(self) -> Quotient:
+        """The value as a `Quotient` over the lowest power of den (exact division in the ring)."""
+        num, k = self.num, self.k if self.num else 0
+        while k:
+            reduced = self.R.divide(num, self.den)
+            if reduced is None:
+                break
+            num, k = reduced, k - 1
+        return ring_quotient(self.R, num, self.den**k if k else self.R.R.one)
+
+
+def _equal(a, b) -> bool:
+    return a.shift == b.shift and a.p == b.p
 
 
 class Quotient:

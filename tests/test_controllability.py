@@ -188,3 +188,59 @@ def test_the_sampled_generic_rank_sees_full_rank_and_drops():
     assert _generic_jacobian_rank(sympy.Matrix([s, sympy.cos(q3) * q1]), dyn) == 2
     assert _generic_jacobian_rank(sympy.Matrix([s, 2 * s + 0 * q3]), dyn) == 1
     assert _generic_jacobian_rank(sympy.Matrix([sympy.Integer(0), sympy.Integer(0)]), dyn) == 0
+
+
+@pytest.mark.parametrize("seed,plane", [(0, "horizontal"), (1, "vertical"), (2, "horizontal"), (3, "vertical")])
+def test_psi_formed_in_the_ring_is_the_sympy_derivation_and_the_numeric_solves(seed, plane, tmp_path, monkeypatch):
+    """psi of (27)-(29) formed from the ring quotients f~, G~ (measured chains, axis offsets, both
+    planes) equals the sympy derivative path exactly, and psi~ at rest from solves of (4) with
+    central differences (accessibility.psi_numeric, an independent numeric route)."""
+    from chains import random_chain
+
+    import eectl.controllability as controllability
+    from eectl.accessibility import psi_numeric
+    from eectl.dynamics import derive
+    from eectl.robot import load_robot
+
+    text, _ = random_chain(np.random.default_rng(seed), 3, plane)
+    (tmp_path / "chain.toml").write_text(text)
+    dyn = derive(load_robot(tmp_path / "chain.toml"))
+    q = np.random.default_rng(seed + 10).uniform(-1, 1, (dyn.n, 3))
+    for passive in passive_choices(dyn.n, dyn.m):
+        lin = linearize(dyn, passive)
+        if not lin.admissible:
+            continue
+        form = classify(lin).form
+        assert controllability._psi_in_ring(lin, form) is not None  # the ring path is the one taken
+        psi = psi_matrix(lin, form)
+        with monkeypatch.context() as patch:
+            patch.setattr(controllability, "_psi_in_ring", lambda *args: None)
+            by_sympy = psi_matrix(lin, form)
+        assert all(is_zero(sympy.together(a - b)) for a, b in zip(psi, by_sympy)), (passive, form)
+        values = sympy.lambdify(dyn.q, psi, "numpy")
+        numeric = psi_numeric(lin, q)[0]  # (pairs j <= k, points)
+        for p in range(q.shape[1]):
+            exact = np.array(values(*q[:, p]), dtype=float)
+            pairs = [exact[j, k] for j in range(dyn.m) for k in range(j, dyn.m)]
+            # central differences of step 1e-5: about 1e-10 relative to the entries' size
+            assert numeric[:, p] == pytest.approx(pairs, rel=1e-6, abs=1e-6 * max(1.0, np.abs(pairs).max()))
+
+
+def test_psi_is_written_over_the_lowest_power_of_the_determinant():
+    """Where the numerator of psi is divisible by det (5) the ring divides it out.  For
+    chain3_horizontal with q_b = q3, det (5) is c sin(beta), a constant of a measured axis
+    (beta = 0.699): the sympy path wrote every entry over det^2, that is over 1 - cos(2 beta);
+    psi_12 is over sin(beta) and psi_22 has no denominator but a number."""
+    from pathlib import Path
+
+    from eectl.dynamics import derive
+    from eectl.robot import load_robot
+
+    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_horizontal.toml")
+    lin = linearize(derive(robot), (2,))
+    beta = sympy.Rational(699, 1000)
+    assert lin.rank_det.as_independent(sympy.sin(beta))[1] == sympy.sin(beta)
+    psi = psi_matrix(lin, classify(lin).form)
+    assert sympy.fraction(psi[0, 0])[1] == 1 - sympy.cos(2 * beta)  # not divisible: stays over det^2
+    assert sympy.fraction(psi[0, 1])[1] == sympy.sin(beta)
+    assert sympy.fraction(psi[1, 1])[1].is_Integer

@@ -179,3 +179,19 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
         assert value == pytest.approx(solved[lin.f_entries.index(x)], rel=1e-8)
         assert not is_zero(x) and depends_on(x, dyn.dq)
         assert is_zero(x.at_zero(dyn.dq)) == is_zero(x.expr.xreplace({d: 0 for d in dyn.dq}))
+
+
+def test_exact_division_in_the_flint_ring():
+    """_FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
+    generator j), None otherwise; offsets as powers of the phase generator."""
+    from eectl.trigform import QQ_I, _FlintRing
+
+    x, y = sympy.symbols("x y", real=True)
+    d_expr = sympy.sin(x) + 2 * sympy.cos(y + sympy.Rational(3, 10)) + a
+    q_expr = sympy.cos(x - y) * a**2 - sympy.sin(2 * y + sympy.Rational(1, 10)) / 3
+    R = _FlintRing(sympy.Tuple(d_expr, q_expr), QQ_I, sympy.Rational(1, 10))
+    d, q = R.convert(d_expr), R.convert(q_expr)
+    quotient = R.divide(q * d, d)
+    assert quotient is not None and R.to_sympy(quotient) == R.to_sympy(q)
+    assert R.divide(q * d + R.convert(sympy.sin(x)), d) is None
+    assert R.divide(d, q) is None
