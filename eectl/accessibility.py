@@ -7,7 +7,8 @@ At an equilibrium x^e = (q^e, 0) the proof of Prop. 3 gives g_i = (0_n; g^_i),
 brackets), and f(x^e) = 0.  The rank of f, g_i and these brackets is therefore
 2m + 2 rank[psi~_jk, j <= k], which needs no symbolic Lie bracket: g~, the velocity
 Hessian of f~ and the derivatives of g~ come from solving (4) at each configuration
-(batched), the derivatives by central differences (step 1e-5, error about 1e-10).
+(batched), the derivatives from the derivative of (4) with the model's derivatives by central
+differences (step 1e-5, error about 1e-10; `psi_from_solves`).
 """
 
 from __future__ import annotations
@@ -40,71 +41,123 @@ class AccessibilityResult:
 
 @per_object(maxsize=32)
 def _model(dyn):
-    """q, dq -> B, h = c + e, J^T as arrays (n, n, P), (n, P), (n, m, P)."""
-    return full_model(dyn, transposed=True)
+    """(q, dq) -> B, h = c + e, J^T as arrays (n, n, P), (n, 1, P), (n, m, P), each evaluation
+    remembered: every partition of a robot evaluates the model at the same rest points, shifted
+    points and velocity directions (`psi_from_solves`), and only the solves differ."""
+    return _Remembered(full_model(dyn, transposed=True))
+
+
+class _Remembered:
+    """A compiled model with its last evaluations kept by the bytes of (q, dq), oldest out first
+    beyond BUDGET bytes of values (n = 6 on the accessibility grid: about 2 MB an evaluation)."""
+
+    BUDGET = 256 * 2**20
+
+    def __init__(self, compiled):
+        self.compiled, self.values, self.size = compiled, {}, 0
+
+    def __call__(self, q, dq):
+        key = (q.shape, q.tobytes(), dq.tobytes())
+        if key in self.values:
+            return self.values[key]
+        value = self.compiled(*q, *dq)
+        size = sum(x.nbytes for x in value)
+        while self.values and self.size + size > self.BUDGET:
+            self.size -= sum(x.nbytes for x in self.values.pop(next(iter(self.values))))
+        if size <= self.BUDGET:
+            self.values[key], self.size = value, self.size + size
+        return value
 
 
 def reduced_qbdd(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
     """q_b'' of (4) with q_a'' = u at the points (columns) of q, dq, u: shapes (n, P), (n, P), (m, P)."""
-    return solve_qbdd(lambda q, dq: _model(lin.dynamics)(*q, *dq), lin.active, lin.passive, q, dq, u)
+    return solve_qbdd(_model(lin.dynamics), lin.active, lin.passive, q, dq, u)
 
 
 def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4)."""
-    solve = lambda q, dq, u: reduced_qbdd(lin, q, dq, u)  # noqa: E731
-    return psi_from_solves(solve, lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
+    return psi_from_solves(_model(lin.dynamics), lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
 
 
 def solve_qbdd(model, active, passive, q, dq, u) -> np.ndarray:
     """q_b'' of (4) with q_a'' = u, from ``model(q, dq) -> (B, h, J^T)`` batched over the columns:
     (r, P), or (r, P, K) for K inputs u of shape (m, P, K) at once (one model evaluation)."""
     B, h, JT = model(q, dq)
-    a, b = list(active), list(passive)
-    M = np.concatenate([JT, -B[:, b]], axis=1)  # [J^T | -B_b] [F; q_b''] = B_a u + h
     several = u.ndim == 3
     u = u if several else u[..., None]
-    rhs = np.einsum("ijp,jpk->ipk", B[:, a], u) + h[:, 0][..., None]
-    M, rhs = np.moveaxis(M, -1, 0), np.moveaxis(rhs, 1, 0)  # (P, n, n), (P, n, K)
+    rhs = np.einsum("ijp,jpk->pik", B[:, list(active)], u) + np.moveaxis(h, -1, 0)
+    x = np.moveaxis(_solve(_matrix(B, JT, passive), rhs)[:, JT.shape[1] :], 0, 1)
+    return x if several else x[..., 0]
+
+
+def _matrix(B, JT, passive) -> np.ndarray:
+    """The matrix [J^T | -B_b] of (4) (and of (5)) at each point, (P, n, n): [J^T | -B_b] [F; q_b''] = B_a u + h."""
+    return np.moveaxis(np.concatenate([JT, -B[:, list(passive)]], axis=1), -1, 0)
+
+
+def _solve(M, rhs) -> np.ndarray:
+    """x = (F, q_b'') of M x = rhs, (P, n, K), every right-hand side of a point with one
+    factorization (NaN at an exactly singular point)."""
     with np.errstate(all="ignore"):
         try:
-            x = np.linalg.solve(M, rhs)
+            return np.linalg.solve(M, rhs)
         except np.linalg.LinAlgError:  # an exactly singular point: NaN there, the others solved
             exact = np.abs(np.linalg.det(M)) > 0
             x = np.full(rhs.shape, np.nan)
             x[exact] = np.linalg.solve(M[exact], rhs[exact])
-    x = np.moveaxis(x[:, JT.shape[1] :], 0, 1)  # (r, P, K)
-    return x if several else x[..., 0]
+            return x
 
 
-def psi_from_solves(solve, n: int, m: int, active, passive, q: np.ndarray) -> np.ndarray:
-    """psi~_jk(q) of (27) from ``solve(q, dq, u) -> q_b''`` of (4) (batched over the columns)."""
+def psi_from_solves(model, n: int, m: int, active, passive, q: np.ndarray) -> np.ndarray:
+    """psi~_jk(q) of (27) from solves of (4) with ``model(q, dq) -> (B, h, J^T)`` (batched over
+    the columns), two solves per point with one matrix M = [J^T | -B_b]:
+
+    - x = (F, q_b'') for u = 0 and u = e_1..e_m at rest (f~(q, 0) and G~), and for u = 0 at unit
+      velocity directions (the velocity Hessian of f~, which is quadratic in q');
+    - dx/dq_i = M^-1 (d rhs/dq_i - dM/dq_i x) for the rest columns, with dM/dq_i and d rhs/dq_i
+      by central differences of the model (step STEP, error about 1e-10).
+    """
     P = q.shape[1]
-    zero_u, zero_dq = np.zeros((m, P)), np.zeros((n, P))
-    order = list(active) + list(passive)
+    a, b = list(active), list(passive)
+    order = a + b
+    zero = np.zeros((n, P))
 
-    inputs = np.concatenate([np.zeros((m, P, 1)), np.eye(m)[:, None, :].repeat(P, 1)], axis=2)  # u = 0, e_1..e_m
+    def at_rest(qq):  # M and the right-hand sides of u = 0, e_1..e_m at rest: (P, n, n), (P, n, m + 1)
+        B, h, JT = model(qq, zero)
+        return _matrix(B, JT, passive), np.moveaxis(np.concatenate([h, h + B[:, a]], axis=1), -1, 0)
 
-    def g_tilde(qq):  # (r, m, P): the columns of G~, with f~(q, 0) removed (one solve, m + 1 right-hand sides)
-        x = solve(qq, zero_dq, inputs)
-        return np.moveaxis(x[..., 1:] - x[..., :1], 2, 1)
-
-    G = g_tilde(q)
-    dG = []  # dG[i]: dG~/dq_i, (r, m, P)
+    # velocity directions, in (a, b) order: e_s, then e_s + e_t (s < t)
+    directions = [[s] for s in order] + [[s, t] for i, s in enumerate(order) for t in order[i + 1 :]]
+    moving = []
+    for d in directions:
+        dq = zero.copy()
+        dq[d] = 1.0
+        moving.append(model(q, dq)[1])  # h(q, d), (n, 1, P)
+    M, rest = at_rest(q)
+    x = _solve(M, np.concatenate([rest, np.moveaxis(np.concatenate(moving, axis=1), -1, 0)], axis=2))
+    derivatives = []
     for i in range(n):
         step = np.zeros((n, 1))
         step[i] = STEP
-        dG.append((g_tilde(q + step) - g_tilde(q - step)) / (2 * STEP))
+        (M_plus, rest_plus), (M_minus, rest_minus) = at_rest(q + step), at_rest(q - step)
+        derivatives.append((rest_plus - rest_minus - (M_plus - M_minus) @ x[..., : m + 1]) / (2 * STEP))
+    dx = _solve(M, np.concatenate(derivatives, axis=2))  # (P, n, n (m + 1))
+    qbdd = np.moveaxis(x[:, m:], 0, 1)  # (r, P, K)
+    f0, G = qbdd[..., 0], np.moveaxis(qbdd[..., 1 : m + 1] - qbdd[..., :1], 2, 1)  # (r, P), (r, m, P)
+    moved = qbdd[..., m + 1 :] - f0[..., None]  # f~(q, d) - f~(q, 0), (r, P, directions)
+    dG = []  # dG[i]: dG~/dq_i, (r, m, P)
+    for i in range(n):
+        part = np.moveaxis(dx[:, m:, i * (m + 1) : (i + 1) * (m + 1)], 0, 1)  # (r, P, m + 1)
+        dG.append(np.moveaxis(part[..., 1:] - part[..., :1], 2, 1))
     # velocity Hessian of f~ (quadratic in q'), in (a, b) order: H[c, s, t] = d2 f~_c / dq'_s dq'_t / 2
-    f0 = solve(q, zero_dq, zero_u)
-    single = [solve(q, np.eye(n)[:, [s]].repeat(P, 1), zero_u) - f0 for s in order]
     H = np.empty((f0.shape[0], n, n, P))
+    pair = n
     for s in range(n):
-        H[:, s, s] = single[s]
+        H[:, s, s] = moved[..., s]
         for t in range(s + 1, n):
-            both = np.eye(n)[:, [order[s]]] + np.eye(n)[:, [order[t]]]
-            H[:, s, t] = H[:, t, s] = (solve(q, both.repeat(P, 1), zero_u) - f0 - single[s] - single[t]) / 2
+            H[:, s, t] = H[:, t, s] = (moved[..., pair] - moved[..., s] - moved[..., t]) / 2
+            pair += 1
     g_hat = np.concatenate([np.eye(m)[:, :, None].repeat(P, 2), G], axis=0)  # (n, m, P): columns g^_i
-    a, b = list(active), list(passive)
     out = []
     for j in range(m):
         for k in range(j, m):
@@ -148,7 +201,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     q = np.array([[(lo + hi) / 2] for lo, hi in ranges]).repeat(per_axis ** len(index), 1)
     for i, values in zip(index, np.meshgrid(*axes, indexing="ij")):
         q[i] = values.ravel()
-    B, _, JT = _model(dyn)(*q, *np.zeros_like(q))
+    B, _, JT = _model(dyn)(q, np.zeros_like(q))
     det = np.linalg.det(np.moveaxis(np.concatenate([JT, B[:, list(lin.passive)]], axis=1), -1, 0))  # +-det (5)
     scale = float(np.abs(det[np.isfinite(det)]).max(initial=0.0)) or 1.0
     regular = np.isfinite(det) & (np.abs(det) > 1e-9 * scale)

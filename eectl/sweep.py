@@ -195,7 +195,7 @@ def point(model: SweepModel, values) -> list[dict]:
             entry["form"] = _form(solve, model, passive, regular)
             entry.update(
                 _conditions(
-                    psi_from_solves(solve, model.n, model.m, active, passive, model.q[:, regular]), model.m, det.size
+                    psi_from_solves(evaluate, model.n, model.m, active, passive, model.q[:, regular]), model.m, det.size
                 )
             )
         out.append(entry)
