@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import sympy
 
-from eectl import __version__
+from eectl import __version__, forked
 from eectl.accessibility import accessibility_over_grid, accessibility_rank
 from eectl.controllability import (
     brockett,
@@ -60,22 +60,30 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
     choices = _choices(robot, options.passive)
     progress(f"deriving the dynamics of {robot.name}")
     dyn = derive(robot, symbolic=options.symbolic)
-    partitions = []
     every = f"the {len(choices)} choices of q_b"
-    progress(every, 0.0)
-    for number, passive in enumerate(choices, 1):
-        names = [robot.coordinates[i] for i in passive]
+    processes = forked.workers(len(choices))
+
+    def one(number):
+        names = [robot.coordinates[i] for i in choices[number - 1]]
         label = f"partition {number} of {len(choices)}: q_b = ({', '.join(names)})"
-        partitions.append(
-            _partition(
-                robot,
-                dyn,
-                passive,
-                options,
-                lambda step, done=None, label=label: progress(f"{label}: {step}", done),
-            )
-        )
-        progress(every, number / len(choices))
+
+        def step(message, done=None):  # a worker tells its steps, not their fractions
+            if processes == 1 or done is None:
+                progress(f"{label}: {message}", done if processes == 1 else None)
+
+        return _partition(robot, dyn, choices[number - 1], options, step)
+
+    numbers = range(1, len(choices) + 1)
+    if processes == 1:
+        progress(every, 0.0)
+        partitions = []
+        for number in numbers:
+            partitions.append(one(number))
+            progress(every, number / len(choices))
+    else:  # the first here, so that the workers inherit what the partitions share (minors, the model)
+        partitions = [one(1)]
+        progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
+        partitions += forked.forked_map(one, numbers[1:], processes)
     return {
         "eectl_version": __version__,
         "robot": robot.name,

@@ -488,7 +488,8 @@ class Progress:
             self._write(f"{message}: {how_far(done, elapsed)}")
 
     def _write(self, line: str) -> None:
-        print(f"eectl: {line}", file=sys.stderr, flush=True)
+        sys.stderr.write(f"eectl: {line}\n")  # one write: the lines of worker processes do not interleave
+        sys.stderr.flush()
 
     def _draw(self, message: str, done: float, elapsed: float) -> None:
         from rich.progress import BarColumn, TextColumn

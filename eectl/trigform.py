@@ -442,8 +442,12 @@ class _FlintRing(_FourierRing):
                     terms.append(self._term_text(value, mono, trig))
         return " + ".join(terms).replace("+ -", "- ") if terms else "0"
 
+    @functools.cached_property
+    def _names(self):
+        return [str(s) for s in self.poly_symbols]  # once: sympy's printer takes tens of microseconds a symbol
+
     def _term_text(self, value, mono, trig):
-        factors = [f"{s}**{e}" if e > 1 else str(s) for s, e in zip(self.poly_symbols, mono) if e]
+        factors = [f"{s}**{e}" if e > 1 else s for s, e in zip(self._names, mono) if e]
         factors += [trig] if trig else []
         number = str(value)
         if not factors:
@@ -1017,7 +1021,15 @@ MAX_FACTOR_DIGITS = 12
 
 
 def expression_size(expr) -> int:
-    """Nodes of the expression tree (a cheap measure of how large it is to show)."""
+    """Nodes of the expression tree (a cheap measure of how large it is to show; remembered for
+    expressions, as the printing asks it of one expression several times)."""
+    if isinstance(expr, sympy.Basic) and not isinstance(expr, sympy.MatrixBase):
+        return _size(expr)
+    return sum(1 for _ in sympy.preorder_traversal(expr))
+
+
+@functools.lru_cache(maxsize=4096)
+def _size(expr) -> int:
     return sum(1 for _ in sympy.preorder_traversal(expr))
 
 

@@ -76,3 +76,37 @@ def test_every_partition_says_how_its_decisions_were_made():
     # issue 12: the accessibility rank is computed for it all the same, and says how
     assert n2["decisions"]["accessibility"].startswith("sampled: numerical rank")
     assert n2["stlc"]["accessibility"]["state_dimension"] == 8
+
+
+def test_forked_partitions_give_the_document_of_one_process(monkeypatch):
+    """A robot of 4 or more partitions is analysed in forked workers (the first partition in this
+    process): the document is the one a single process writes, partition by partition, and the
+    steps of every partition are told."""
+    from eectl import forked
+
+    robot = load_robot(ROBOTS / "pprr.toml")
+    monkeypatch.setenv("EECTL_WORKERS", "2")
+    assert forked.workers(6) == 2 and forked.workers(3) == 1
+    steps = []
+    in_workers = analyze(robot, AnalysisOptions(grid=31), lambda message, done=None: steps.append(message))
+    monkeypatch.setenv("EECTL_WORKERS", "1")
+    assert forked.workers(6) == 1
+    assert in_workers["partitions"] == analyze(robot, AnalysisOptions(grid=31))["partitions"]
+    assert "the 6 choices of q_b: the other 5 in 2 processes" in steps
+    assert any(s.startswith("partition 1 of 6:") for s in steps)  # the first, in this process
+
+
+def test_an_error_in_a_worker_reaches_the_caller(monkeypatch):
+    """forked_map re-raises a worker's exception (an eectl error pickles with its fields)."""
+    from eectl.errors import OptionError
+    from eectl.forked import forked_map
+
+    def refuse(item):
+        if item == 3:
+            raise OptionError("grid", "refused in a worker")
+        return item * item
+
+    assert forked_map(lambda item: item * item, range(5), 2) == [0, 1, 4, 9, 16]
+    with pytest.raises(OptionError, match="refused in a worker") as caught:
+        forked_map(refuse, range(5), 2)
+    assert caught.value.option == "grid"
