@@ -7,6 +7,7 @@ cached and read back without sympy.
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -61,29 +62,30 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
     progress(f"deriving the dynamics of {robot.name}")
     dyn = derive(robot, symbolic=options.symbolic)
     every = f"the {len(choices)} choices of q_b"
-    processes = forked.workers(len(choices))
+    processes, in_workers = forked.workers(len(choices) - 1), False
 
     def one(number):
         names = [robot.coordinates[i] for i in choices[number - 1]]
         label = f"partition {number} of {len(choices)}: q_b = ({', '.join(names)})"
 
         def step(message, done=None):  # a worker tells its steps, not their fractions
-            if processes == 1 or done is None:
-                progress(f"{label}: {message}", done if processes == 1 else None)
+            if not in_workers or done is None:
+                progress(f"{label}: {message}", done)
 
         return _partition(robot, dyn, choices[number - 1], options, step)
 
-    numbers = range(1, len(choices) + 1)
-    if processes == 1:
-        progress(every, 0.0)
-        partitions = []
-        for number in numbers:
+    progress(every, 0.0)
+    started = time.perf_counter()
+    partitions = [one(1)]  # here: the workers inherit what the partitions share (minors, the model)
+    progress(every, 1 / len(choices))
+    if processes > 1 and time.perf_counter() - started > forked.WORTH_S:
+        in_workers = True
+        progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
+        partitions += forked.forked_map(one, range(2, len(choices) + 1), processes)
+    else:
+        for number in range(2, len(choices) + 1):
             partitions.append(one(number))
             progress(every, number / len(choices))
-    else:  # the first here, so that the workers inherit what the partitions share (minors, the model)
-        partitions = [one(1)]
-        progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
-        partitions += forked.forked_map(one, numbers[1:], processes)
     return {
         "eectl_version": __version__,
         "robot": robot.name,

@@ -10,25 +10,23 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 
-#: Fewer items than this run in the calling process (a fork and its results cost about 50 ms).
-AT_LEAST = 4
+#: Pieces that take less than this (s) each are not worth workers: a pool's fork, start and
+#: results cost about 0.1 s (the paper's robots analyse a partition in 0.1-0.4 s).
+WORTH_S = 0.5
 
 _FUNCTION = None  # the function of the running `forked_map`, inherited by its workers
 
 
 def workers(items: int) -> int:
     """Worker processes for ``items`` pieces: one per available core, at most one per item; 1 (no
-    worker) for fewer than AT_LEAST items, inside a daemonic process, or with EECTL_WORKERS=1."""
+    worker) inside a daemonic process, without ``fork``, while other threads run (a fork copies
+    the locks they hold), or with EECTL_WORKERS=1."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     cores = min(cores, int(os.environ.get("EECTL_WORKERS", cores)))
-    if (
-        items < AT_LEAST
-        or multiprocessing.current_process().daemon
-        or "fork" not in multiprocessing.get_all_start_methods()
-    ):
-        return 1
-    return max(1, min(cores, items))
+    forking = "fork" in multiprocessing.get_all_start_methods() and not multiprocessing.current_process().daemon
+    return max(1, min(cores, items)) if forking and threading.active_count() == 1 else 1
 
 
 def forked_map(function, items, processes: int, done=lambda count: None) -> list:

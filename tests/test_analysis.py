@@ -79,18 +79,20 @@ def test_every_partition_says_how_its_decisions_were_made():
 
 
 def test_forked_partitions_give_the_document_of_one_process(monkeypatch):
-    """A robot of 4 or more partitions is analysed in forked workers (the first partition in this
-    process): the document is the one a single process writes, partition by partition, and the
-    steps of every partition are told."""
+    """Once the first partition took more than forked.WORTH_S (here: any time), the others are
+    analysed in forked workers: the document is the one a single process writes, partition by
+    partition, and the steps of the first are told here."""
     from eectl import forked
 
     robot = load_robot(ROBOTS / "pprr.toml")
     monkeypatch.setenv("EECTL_WORKERS", "2")
-    assert forked.workers(6) == 2 and forked.workers(3) == 1
+    monkeypatch.setattr(forked, "WORTH_S", 0.0)
+    monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
+    assert forked.workers(5) == 2 and forked.workers(1) == 1
     steps = []
     in_workers = analyze(robot, AnalysisOptions(grid=31), lambda message, done=None: steps.append(message))
     monkeypatch.setenv("EECTL_WORKERS", "1")
-    assert forked.workers(6) == 1
+    assert forked.workers(5) == 1
     assert in_workers["partitions"] == analyze(robot, AnalysisOptions(grid=31))["partitions"]
     assert "the 6 choices of q_b: the other 5 in 2 processes" in steps
     assert any(s.startswith("partition 1 of 6:") for s in steps)  # the first, in this process
