@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import functools
+import importlib
 import inspect
 
 import numpy as np
 import sympy
 
-from eectl.trigform import normalized
+from eectl.trigform import flint_form, normalized
 
 
 def full_model(dyn, values=None, extra=(), transposed=False) -> Compiled:
@@ -74,14 +75,16 @@ class Compiled:
     def _source(self, module):
         if module not in self.sources:
             args, flat = self._pending
-            self.sources[module] = inspect.getsource(sympy.lambdify(args, flat, modules=module, cse=True))
+            # the module object, not its name: sympy would run ``from numpy import *`` (see _function)
+            generated = sympy.lambdify(args, flat, modules=importlib.import_module(module), cse=True)
+            self.sources[module] = inspect.getsource(generated)
         return self.sources[module]
 
     def _function(self, module):
-        if module not in self._functions:  # the namespace sympy's lambdify gives the same source
-            namespace = {}
-            exec(f"from {module} import *", namespace)  # noqa: S102 - eectl's own generated code
-            exec(self._source(module), namespace)  # noqa: S102
+        if module not in self._functions:  # the namespace of sympy's lambdify: the module's names
+            # (a copy of its dict: ``from numpy import *`` would import numpy's lazy submodules, 0.15 s)
+            namespace = dict(vars(importlib.import_module(module)))
+            exec(self._source(module), namespace)  # noqa: S102 - eectl's own generated code
             self._functions[module] = namespace["_lambdifygenerated"]
         return self._functions[module]
 
@@ -137,11 +140,19 @@ class GridFunction:
     """
 
     def __init__(self, expr, coords, ranges):
-        num, den = sympy.fraction(normalized(expr))
-        self.num, self.den = num, den
         self.coords = list(coords)
-        self._num = _grid_part(num, self.coords)
-        self._den = _grid_part(den, self.coords)
+        ring = flint_form(expr)
+        try:
+            if ring is None:
+                raise ValueError("not a quotient of the ring")
+            R, num, den = ring  # read from the ring: no expansion of the sympy form
+            self._num, self._den = _FourierPart.from_ring(R, num, self.coords), _FourierPart.from_ring(R, den, coords)
+            self.den = ("ring", id(R), den.shift, str(den.p))  # identifies the denominator (see _PsiGrid)
+        except ValueError:
+            num, den = sympy.fraction(normalized(expr))
+            self.den = den
+            self._num = _grid_part(num, self.coords)
+            self._den = _grid_part(den, self.coords)
         coarse = [np.linspace(lo, hi, 33) for lo, hi in ranges]
         self.scale_num = self._num.scale(coarse)
         self.scale_den = self._den.scale(coarse)
@@ -185,11 +196,43 @@ class _FourierPart:
                     raise ValueError("not a Fourier term")
             key = tuple((powers[q], kd) for q, kd in zip(coords, k or (0,) * len(coords)))
             terms[key] = terms.get(key, 0) + c
-        self.freqs = [sorted({key[d] for key in terms}) for d in range(len(coords))]  # (power, frequency)
+        self._fill(terms, len(coords))
+
+    def _fill(self, terms, dimensions):
+        """C and the (power, frequency) pairs of each coordinate from {key: coefficient}."""
+        self.freqs = [sorted({key[d] for key in terms}) for d in range(dimensions)]  # (power, frequency)
         index = [{f: i for i, f in enumerate(fs)} for fs in self.freqs]
         self.C = np.zeros([len(fs) for fs in self.freqs] or [1], dtype=complex)
         for key, c in terms.items():
-            self.C[tuple(index[d][key[d]] for d in range(len(coords)))] += c
+            self.C[tuple(index[d][key[d]] for d in range(dimensions))] += c
+
+    @classmethod
+    def from_ring(cls, R, element, coords) -> _FourierPart:
+        """The part of a FLINT ring element whose symbols are all in ``coords`` (ValueError if not):
+        each pair of frequencies +-k folded into one, C_k = A_k + conj(A_-k), as the sympy
+        form's cos and sin terms give it."""
+        angle_index = {q: i for i, q in enumerate(R.angles) if q in coords}
+        power_index = {q: i for i, q in enumerate(R.poly_symbols) if q in coords}
+        phase = R.angles.index(R.phase) if R.phase is not None else None
+        terms = {}
+        for k, e, c in R.exponentials(element):
+            if any(k[i] for i, a in enumerate(R.angles) if a not in angle_index and i != phase) or any(
+                e[i] for i, s in enumerate(R.poly_symbols) if s not in power_index
+            ):
+                raise ValueError("a symbol outside the grid's coordinates")
+            if phase is not None and k[phase]:
+                c *= complex(np.exp(1j * k[phase] * float(R.beta)))
+            freq = [k[angle_index[q]] if q in angle_index else 0 for q in coords]
+            powers = [e[power_index[q]] if q in power_index else 0 for q in coords]
+            first = next((f for f in freq if f), 0)
+            if first < 0:
+                freq, c = [-f for f in freq], c.conjugate()
+            key = tuple(zip(powers, freq))
+            terms[key] = terms.get(key, 0) + c
+        part = cls.__new__(cls)
+        terms = terms or {((0, 0),) * len(coords): 0}
+        part._fill(terms, len(coords))
+        return part
 
     def scale(self, coarse):
         """sum_p |c_p| prod_d max |q_d|^e_pd over the ranges: a bound of the part's modulus."""

@@ -394,6 +394,14 @@ class _FlintRing(_FourierRing):
             return None
         return _Laurent.canonical(real + imaginary * self.j, tuple(x - y for x, y in zip(p.shift, d.shift)))
 
+    def exponentials(self, p):
+        """p as sum_t c_t x^e_t exp(i k_t . (angles)), the phase generator's angle beta last:
+        (k_t, e_t, c_t) with c_t complex (for numeric evaluation)."""
+        na, shift = self.na, p.shift
+        for monom, c in p.p.terms():
+            k, e = tuple(int(m - s) for m, s in zip(monom[:na], shift)), tuple(int(x) for x in monom[na:-1])
+            yield k, e, float(c) * (1j if monom[-1] else 1)
+
     def symbols_in(self, p) -> set:
         degrees = p.p.degrees()
         used = {s for i, s in enumerate(self.angles) if degrees[i] or p.shift[i]}
@@ -831,6 +839,13 @@ def _remember(expr, R, num, den):
 
 #: sympy expression -> (its ring, numerator, denominator), for the quotients `Minors` built.
 _IN_RING: dict = {}
+
+
+def flint_form(expr):
+    """(ring, numerator, denominator) of an expression that a FLINT ring built (`Minors`, the
+    quotients of f~, G~ and psi), else None: its terms can then be read without sympy."""
+    known = _IN_RING.get(expr)
+    return known if known is not None and isinstance(known[0], _FlintRing) else None
 
 
 def _coefficient(domain, terms, scale):
