@@ -691,6 +691,10 @@ class _Math:
     def __init__(self, velocities):
         self._ts = typeset.Typesetter(velocities)
 
+    @property
+    def rounded(self) -> bool:
+        return self._ts.rounded
+
     def __getattr__(self, name):
         from markupsafe import Markup
 
@@ -767,6 +771,7 @@ def render_html(
         links=links(_robot_table(robot_bytes, robot_name), a["parameters"]),
         tolerance=typeset.TOLERANCE,
         fold=typeset.FOLD,
+        measured_digits=typeset.MEASURED_DIGITS,
         a=a,
         s=s,
         plan_error=plan_error,

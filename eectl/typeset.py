@@ -37,6 +37,10 @@ FOLD = 400
 #: took WeasyPrint minutes.
 UNTYPESET = 3000
 _MEASURED = re.compile(r"\d{13}")
+#: A rational of 13 digits or more (a measured number multiplied through a chain: 1243/1000 times
+#: 0521/1000 ...) is typeset to this many significant digits, and the report says so; the
+#: documents keep it exact.
+MEASURED_DIGITS = 4
 #: Rationals with a denominator below this stay fractions (1/2, 3/5, 4/3); larger denominators
 #: 2^a 5^b are shown as their exact decimal (83333/1000000 -> 0.083333).
 SMALL_DENOMINATOR = 10
@@ -82,6 +86,15 @@ def subscript(text: str) -> str:
     return str(text).translate(_SUBSCRIPT)
 
 
+def measured(p: int, q: int) -> bool:
+    """Whether p/q needs 13 digits or more: as its exact decimal when q = 2^a 5^b (significant
+    digits), else in its numerator or denominator (see MEASURED_DIGITS)."""
+    shown = decimal(p, q, smallest=1)
+    if shown is not None:
+        return len(shown.lstrip("-").replace(".", "").lstrip("0")) > 12
+    return max(abs(p), q) >= 10**12
+
+
 def decimal(p: int, q: int, smallest: int = SMALL_DENOMINATOR) -> str | None:
     """The exact decimal of p/q (reduced) when q = 2^a 5^b, q >= ``smallest``; else None.
 
@@ -122,6 +135,8 @@ def _printer_class():
             self.velocities = velocities
 
         def _print_Rational(self, expr):
+            if measured(expr.p, expr.q):  # 4 significant digits: the report says so (`Typesetter.rounded`)
+                return _latex_number(number(float(expr), MEASURED_DIGITS))
             shown = decimal(expr.p, expr.q)
             return shown if shown is not None else super()._print_Rational(expr)
 
@@ -323,13 +338,19 @@ class Typesetter:
     def __init__(self, velocities=()):
         self.velocities = frozenset(velocities)
         self.count = 0
+        self.rounded = False  # whether a measured number was typeset to MEASURED_DIGITS digits
 
     def _svg(self, composed: str) -> str:
         self.count += 1
         return composed.replace('id="@', f'id="m{self.count}-').replace('href="#@', f'href="#m{self.count}-')
 
     def latex(self, expression) -> str:
-        return to_latex(expression, self.velocities)
+        from sympy import Rational
+
+        expr = parse(expression) if isinstance(expression, str) else expression
+        if not self.rounded and _MEASURED.search(str(expression)):
+            self.rounded = any(measured(r.p, r.q) for r in expr.atoms(Rational))
+        return to_latex(expr, self.velocities)
 
     def math(self, latex: str) -> str:
         """One line of LaTeX as an inline SVG element."""
@@ -348,11 +369,8 @@ class Typesetter:
         from sympy import fraction
 
         text = str(expression)
-        characters = len(text)
-        if characters > UNTYPESET or (characters > FOLD and _MEASURED.search(text)):
-            size = f"{characters:,}".replace(",", " ")
-            name = self.math(lhs) + " — " if lhs else ""
-            return f'<p class="long">{name}an expression of {size} characters, not typeset: analysis.json holds it</p>'
+        if _untypeset(text):
+            return self._not_typeset(text, lhs)
         expr = parse(expression) if isinstance(expression, str) else expression
         latex = self.latex(expr)
         head = f"{lhs} = " if lhs else ""
@@ -438,8 +456,16 @@ class Typesetter:
         return self.expression(right, self.latex(left)) if right else self.expression(left)
 
     def product(self, coefficient: str, function: str, lhs: str) -> str:
-        """``lhs = coefficient · function``, as the factors of G̃ (17)."""
+        """``lhs = coefficient · function``, as the factors of G̃ (17) (only its size when the
+        function is not typeset, as in `expression`)."""
+        if _untypeset(str(function)):
+            return self._not_typeset(f"{coefficient}*{function}", lhs)
         return self.math(rf"{lhs} = {self.latex(coefficient)} \cdot {self.latex(function)}")
+
+    def _not_typeset(self, text: str, lhs: str | None) -> str:
+        size = f"{len(text):,}".replace(",", " ")
+        name = self.math(lhs) + " — " if lhs else ""
+        return f'<p class="long">{name}an expression of {size} characters, not typeset: analysis.json holds it</p>'
 
     def numbers(self, rows, lhs: str, digits: int = 4) -> str:
         """A matrix of floats in brackets, read together (`numbers`: noise shown as 0)."""
@@ -448,6 +474,11 @@ class Typesetter:
         latex = [[_latex_number(x) for x in flat[i : i + width]] for i in range(0, len(flat), width)]
         pieces, w, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], draw(f"{lhs} ="))
         return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = {_bmatrix(latex)}"))
+
+
+def _untypeset(text: str) -> bool:
+    """Longer than UNTYPESET characters, or than FOLD with measured numbers: named by its size."""
+    return len(text) > UNTYPESET or (len(text) > FOLD and bool(_MEASURED.search(text)))
 
 
 def _width(row: list[Drawing]) -> float:

@@ -165,3 +165,18 @@ def test_a_folded_expression_of_measured_numbers_is_not_drawn_but_one_of_short_n
     assert "not typeset" in Typesetter().expression(measured)
     drawn = Typesetter().expression(short)
     assert drawn.startswith('<details class="long">') and "not typeset" not in drawn
+
+
+def test_measured_numbers_are_typeset_to_four_digits_and_said_to_be():
+    """A rational of 13 digits or more (a measured chain's products) is typeset to
+    MEASURED_DIGITS significant digits, the typesetter remembers it for the report's note, and a
+    G~ factor too long to typeset is named by its size as an expression is."""
+    t = typeset.Typesetter()
+    assert not t.rounded
+    svg = t.expression("1091897807191129*sin(q2)/2000000000000 + q3/3")
+    assert "545.9" in svg and "1091897807191129" not in svg and t.rounded
+    exact = typeset.Typesetter()
+    assert "0.027777888889" in exact.expression("27777888889*sin(q3)/1000000000000")  # 11 digits: exact
+    assert not exact.rounded
+    long = " + ".join(f"1091897807191129*sin({k}*q2)/2000000000000" for k in range(1, 12))
+    assert "not typeset" in typeset.Typesetter().product("3/7", long, r"\tilde{g}_1")
