@@ -389,7 +389,11 @@ def _structure(lin, robot):
     coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
     det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
-    f0 = lin.f_tilde.xreplace({d: 0 for d in dyn.dq}).xreplace(dyn.parameters)
+    rest = {d: 0 for d in dyn.dq}
+    f0 = [
+        (x.at_zero(dyn.dq).expr if isinstance(x, Quotient) else x.xreplace(rest)).xreplace(dyn.parameters)
+        for x in lin.f_entries
+    ]
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 

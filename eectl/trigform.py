@@ -752,6 +752,8 @@ class Quotient:
     def at_zero(self, symbols) -> Quotient:
         """The quotient with ``symbols`` (polynomial variables, e.g. the velocities) set to 0."""
         num, den = self.R.at_zero(self.num, symbols), self.R.at_zero(self.den, symbols)
+        if isinstance(self.R, _FlintRing):  # its sympy form from the ring, as Minors.quotient's
+            return ring_quotient(self.R, num, den)
         return Quotient(self.R, num, den, lambda: normal_form(self.expr.xreplace({s: 0 for s in symbols})))
 
     def text(self) -> tuple[str, str]:
