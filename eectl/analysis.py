@@ -78,14 +78,17 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
     started = time.perf_counter()
     partitions = [one(1)]  # here: the workers inherit what the partitions share (minors, the model)
     progress(every, 1 / len(choices))
+    model = lambda: {name: _matrix(M) for name, M in (("B", dyn.B), ("c", dyn.c), ("e", dyn.e), ("J", dyn.J))}  # noqa: E731
     if processes > 1 and time.perf_counter() - started > forked.WORTH_S:
         in_workers = True
         progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
-        partitions += forked.forked_map(one, range(2, len(choices) + 1), processes)
+        rest, printed = forked.forked_map(one, range(2, len(choices) + 1), processes, meanwhile=model)
+        partitions += rest
     else:
         for number in range(2, len(choices) + 1):
             partitions.append(one(number))
             progress(every, number / len(choices))
+        printed = model()
     return {
         "eectl_version": __version__,
         "robot": robot.name,
@@ -100,10 +103,7 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
         "velocities": [str(d) for d in dyn.dq],
         "parameters": {name: str(value) for name, value in robot.parameters},
         "plane": robot.plane,
-        "B": _matrix(dyn.B),
-        "c": _matrix(dyn.c),
-        "e": _matrix(dyn.e),
-        "J": _matrix(dyn.J),
+        **printed,
         "partitions": partitions,
     }
 

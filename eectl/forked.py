@@ -29,18 +29,16 @@ def workers(items: int) -> int:
     return max(1, min(cores, items)) if forking and threading.active_count() == 1 else 1
 
 
-def forked_map(function, items, processes: int, done=lambda count: None) -> list:
-    """[function(item) for item in items], computed in ``processes`` forked workers, in order;
-    ``done(count)`` as each result arrives."""
+def forked_map(function, items, processes: int, meanwhile=lambda: None) -> tuple[list, object]:
+    """([function(item) for item in items], meanwhile()): the items computed in ``processes``
+    forked workers, in order, while this process computes ``meanwhile()``."""
     global _FUNCTION
     _FUNCTION = function
     try:
         with multiprocessing.get_context("fork").Pool(processes) as pool:
-            out = []
-            for result in pool.imap(_call, items):
-                out.append(result)
-                done(len(out))
-            return out
+            pending = pool.map_async(_call, items, chunksize=1)
+            other = meanwhile()
+            return pending.get(), other
     finally:
         _FUNCTION = None
 

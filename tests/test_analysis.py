@@ -108,7 +108,7 @@ def test_an_error_in_a_worker_reaches_the_caller(monkeypatch):
             raise OptionError("grid", "refused in a worker")
         return item * item
 
-    assert forked_map(lambda item: item * item, range(5), 2) == [0, 1, 4, 9, 16]
+    assert forked_map(lambda item: item * item, range(5), 2, meanwhile=lambda: "here") == ([0, 1, 4, 9, 16], "here")
     with pytest.raises(OptionError, match="refused in a worker") as caught:
         forked_map(refuse, range(5), 2)
     assert caught.value.option == "grid"
