@@ -78,7 +78,10 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
     started = time.perf_counter()
     partitions = [one(1)]  # here: the workers inherit what the partitions share (minors, the model)
     progress(every, 1 / len(choices))
-    model = lambda: {name: _matrix(M) for name, M in (("B", dyn.B), ("c", dyn.c), ("e", dyn.e), ("J", dyn.J))}  # noqa: E731
+
+    def model():  # B, c, e, J as the document prints them
+        return {name: _matrix(M) for name, M in (("B", dyn.B), ("c", dyn.c), ("e", dyn.e), ("J", dyn.J))}
+
     if processes > 1 and time.perf_counter() - started > forked.WORTH_S:
         in_workers = True
         progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
