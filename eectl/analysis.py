@@ -392,11 +392,10 @@ def _structure(lin, robot):
     coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
     det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
-    rest = {d: 0 for d in dyn.dq}
-    f0 = [
-        (x.at_zero(dyn.dq).expr if isinstance(x, Quotient) else x.xreplace(rest)).xreplace(dyn.parameters)
-        for x in lin.f_entries
-    ]
+    rest, coordinates = {d: 0 for d in dyn.dq}, {*dyn.q, *dyn.dq}
+    # from the ring without symbolic parameters (with them, the normal form cancels their common factors)
+    ring = lambda x: isinstance(x, Quotient) and x.free_symbols <= coordinates  # noqa: E731
+    f0 = [(x.at_zero(dyn.dq).expr if ring(x) else x.xreplace(rest)).xreplace(dyn.parameters) for x in lin.f_entries]
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 

@@ -74,7 +74,10 @@ def _psi_in_ring(lin: Linearization, form: str) -> dict | None:
     """
     dyn = lin.dynamics
     m, r = dyn.m, dyn.n - dyn.m
-    fractions = Fraction.over_one_denominator([*lin.f_entries, *(x for row in lin.G_entries for x in row)])
+    entries = [*lin.f_entries, *(x for row in lin.G_entries for x in row)]
+    if any(isinstance(x, Quotient) and x.free_symbols - {*dyn.q, *dyn.dq} for x in entries):
+        return None  # symbolic parameters: the sympy path cancels their common factors (the ring does not)
+    fractions = Fraction.over_one_denominator(entries)
     if fractions is None:
         return None
     f, G = fractions[:r], [fractions[r + c * m : r + (c + 1) * m] for c in range(r)]

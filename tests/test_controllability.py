@@ -244,3 +244,18 @@ def test_psi_is_written_over_the_lowest_power_of_the_determinant():
     assert sympy.fraction(psi[0, 0])[1] == 1 - sympy.cos(2 * beta)  # not divisible: stays over det^2
     assert sympy.fraction(psi[0, 1])[1] == sympy.sin(beta)
     assert sympy.fraction(psi[1, 1])[1].is_Integer
+
+
+def test_symbolic_parameters_keep_the_sympy_form_of_psi():
+    """With the parameters kept as symbols the ring does not cancel their common factors, so psi
+    takes the sympy path: psi_12 of the PPR with q_b = q2 stays over (a2 l - a4) cos^2 q3, as the
+    report's reproduction prints it (the ring's form was over (a2 l - a4)^2 cos^2 q3)."""
+    from pathlib import Path
+
+    from eectl.dynamics import derive
+    from eectl.robot import load_robot
+
+    robot = load_robot(Path(__file__).parents[1] / "robots" / "ppr_explicit.toml")
+    lin = linearize(derive(robot, symbolic=True), (1,))
+    psi12 = psi_matrix(lin, "caplygin")[0, 1]
+    assert str(psi12) == "(2*a1*l - 2*a4)/((a2*l - a4)*cos(2*q3) + (a2*l - a4))"
