@@ -392,10 +392,14 @@ def _structure(lin, robot):
     coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
     det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
-    rest, coordinates = {d: 0 for d in dyn.dq}, {*dyn.q, *dyn.dq}
-    # from the ring without symbolic parameters (with them, the normal form cancels their common factors)
-    ring = lambda x: isinstance(x, Quotient) and x.free_symbols <= coordinates  # noqa: E731
-    f0 = [(x.at_zero(dyn.dq).expr if ring(x) else x.xreplace(rest)).xreplace(dyn.parameters) for x in lin.f_entries]
+    coordinates = {*dyn.q, *dyn.dq}
+
+    def at_rest(x):  # from the ring without symbolic parameters (their common factors cancel in sympy's form)
+        if isinstance(x, Quotient) and x.free_symbols <= coordinates:
+            return x.at_zero(dyn.dq).expr
+        return (x.expr if isinstance(x, Quotient) else x).xreplace({d: 0 for d in dyn.dq})
+
+    f0 = [at_rest(x).xreplace(dyn.parameters) for x in lin.f_entries]
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 
