@@ -202,7 +202,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     for i, values in zip(index, np.meshgrid(*axes, indexing="ij")):
         q[i] = values.ravel()
     B, _, JT = _model(dyn)(q, np.zeros_like(q))
-    det = np.linalg.det(np.moveaxis(np.concatenate([JT, B[:, list(lin.passive)]], axis=1), -1, 0))  # +-det (5)
+    det = np.linalg.det(_matrix(B, JT, lin.passive))  # +-det (5)
     scale = float(np.abs(det[np.isfinite(det)]).max(initial=0.0)) or 1.0
     regular = np.isfinite(det) & (np.abs(det) > 1e-9 * scale)
     ranks = ranks_at_rest(lin, q[:, regular]) if regular.any() else np.array([], int)

@@ -392,14 +392,11 @@ def _structure(lin, robot):
     coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
     det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
-    coordinates = {*dyn.q, *dyn.dq}
-
-    def at_rest(x):  # from the ring without symbolic parameters (their common factors cancel in sympy's form)
-        if isinstance(x, Quotient) and x.free_symbols <= coordinates:
-            return x.at_zero(dyn.dq).expr
-        return (x.expr if isinstance(x, Quotient) else x).xreplace({d: 0 for d in dyn.dq})
-
-    f0 = [at_rest(x).xreplace(dyn.parameters) for x in lin.f_entries]
+    if lin.in_coordinates:  # f~(q, 0) from the ring
+        at_rest = [x.at_zero(dyn.dq).expr for x in lin.f_entries]
+    else:
+        at_rest = lin.f_tilde.xreplace({d: 0 for d in dyn.dq})
+    f0 = [x.xreplace(dyn.parameters) for x in at_rest]
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 
 

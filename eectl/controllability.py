@@ -70,15 +70,13 @@ def _psi_in_ring(lin: Linearization, form: str) -> dict | None:
     """psi~_jk of (27) formed in the Fourier ring from the quotients f~ and G~ (derivatives and
     products there are exact and cheap): {(j, k): [component c as an expression]}, j <= k, each
     over the lowest power of det (5); (28) and (29) for a triangular and a Caplygin model with
-    n - m = 1.  None when the entries are not quotients of one FLINT ring (the sympy paths then).
+    n - m = 1.  None when the entries are not quotients of one FLINT ring, or hold symbolic
+    parameters (`Linearization.in_coordinates`): the sympy paths then.
     """
     dyn = lin.dynamics
     m, r = dyn.m, dyn.n - dyn.m
-    entries = [*lin.f_entries, *(x for row in lin.G_entries for x in row)]
-    if any(isinstance(x, Quotient) and x.free_symbols - {*dyn.q, *dyn.dq} for x in entries):
-        return None  # symbolic parameters: the sympy path cancels their common factors (the ring does not)
-    fractions = Fraction.over_one_denominator(entries)
-    if fractions is None:
+    fractions = Fraction.over_one_denominator([*lin.f_entries, *(x for row in lin.G_entries for x in row)])
+    if fractions is None or not lin.in_coordinates:
         return None
     f, G = fractions[:r], [fractions[r + c * m : r + (c + 1) * m] for c in range(r)]
     one = f[0].constant(1)

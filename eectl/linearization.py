@@ -80,6 +80,15 @@ class Linearization:
         """Input matrix G~(q) of (9), (n - m, m)."""
         return sympy.ImmutableMatrix([[_expr(x) for x in row] for row in self.G_entries])
 
+    @functools.cached_property
+    def in_coordinates(self) -> bool:
+        """Whether f~ and G~ are ring quotients in the coordinates and velocities alone: then a
+        form built in the ring from them (psi, f~(q, 0)) prints as sympy's normal form would.
+        With symbolic parameters it does not: sympy cancels their common factors, the ring not."""
+        allowed = {*self.dynamics.q, *self.dynamics.dq}
+        entries = [*self.f_entries, *(x for row in self.G_entries for x in row)]
+        return all(isinstance(x, Quotient) and x.free_symbols <= allowed for x in entries)
+
     @property
     def q_a(self):
         return tuple(self.dynamics.q[i] for i in self.active)
@@ -184,7 +193,7 @@ def _cramer(dynamics, active, passive, u):
     n, m = dynamics.n, dynamics.m
     order = list(active) + list(passive)
     try:
-        minors = minors_of(dynamics)
+        minors = _minors_of(dynamics)
     except NotTrigonometricPolynomial:
         return _berkowitz_cramer(dynamics, active, passive, u)
     sign = permutation_sign(order)  # the rows of (5) in (a, b) order: det and numerators carry it
@@ -206,9 +215,8 @@ def _cramer(dynamics, active, passive, u):
 
 
 @per_object(maxsize=32)
-def minors_of(dynamics):
-    """The `Minors` of G = [J^T | B | c + e] for ``dynamics`` (built once per Dynamics object);
-    NotTrigonometricPolynomial outside the Fourier ring."""
+def _minors_of(dynamics):
+    """The `Minors` of G = [J^T | B | c + e] for ``dynamics`` (built once per Dynamics object)."""
     return Minors(sympy.Matrix.hstack(dynamics.J.T, dynamics.B, dynamics.c + dynamics.e), expand_last=True)
 
 

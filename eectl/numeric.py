@@ -141,16 +141,12 @@ class GridFunction:
 
     def __init__(self, expr, coords, ranges):
         self.coords = list(coords)
-        ring = flint_form(expr)
-        try:
-            if ring is None:
-                raise ValueError("not a quotient of the ring")
-            R, num, den = ring  # read from the ring: no expansion of the sympy form
-            self._num, self._den = _FourierPart.from_ring(R, num, self.coords), _FourierPart.from_ring(R, den, coords)
-            self.den = ("ring", id(R), den.shift, str(den.p))  # identifies the denominator (see _PsiGrid)
-        except ValueError:
+        parts = _ring_parts(flint_form(expr), self.coords)
+        if parts is not None:  # read from the ring: no expansion of the sympy form
+            self._num, self._den, self.den = parts
+        else:
             num, den = sympy.fraction(normalized(expr))
-            self.den = den
+            self.den = den  # identifies the denominator (see _PsiGrid)
             self._num = _grid_part(num, self.coords)
             self._den = _grid_part(den, self.coords)
         coarse = [np.linspace(lo, hi, 33) for lo, hi in ranges]
@@ -167,16 +163,42 @@ class GridFunction:
 
 def _grid_part(expr, coords):
     try:
-        return _FourierPart(expr, coords)
+        return _FourierPart.from_expr(expr, coords)
     except ValueError:
         return _LambdaPart(expr, coords)
+
+
+def _ring_parts(ring, coords):
+    """(numerator part, denominator part, a key of the denominator) of a FLINT quotient
+    (R, num, den) whose symbols are all in ``coords``, else None."""
+    if ring is None:
+        return None
+    R, num, den = ring
+    try:
+        return (
+            _FourierPart.from_ring(R, num, coords),
+            _FourierPart.from_ring(R, den, coords),
+            (id(R), den.shift, str(den.p)),
+        )
+    except ValueError:
+        return None
 
 
 class _FourierPart:
     """sum_p c_p prod_d q_d^e_pd exp(i k_pd q_d) with numeric c_p: the trigonometric terms of the
     angles (with measured offsets as phases) times powers of the prismatic coordinates."""
 
-    def __init__(self, expr, coords):
+    def __init__(self, terms, dimensions):
+        """From {((power, frequency) per coordinate): coefficient}."""
+        self.freqs = [sorted({key[d] for key in terms}) for d in range(dimensions)]  # (power, frequency)
+        index = [{f: i for i, f in enumerate(fs)} for fs in self.freqs]
+        self.C = np.zeros([len(fs) for fs in self.freqs] or [1], dtype=complex)
+        for key, c in terms.items():
+            self.C[tuple(index[d][key[d]] for d in range(dimensions))] += c
+
+    @classmethod
+    def from_expr(cls, expr, coords) -> _FourierPart:
+        """The part of a sympy expression (ValueError if it is not such a sum)."""
         terms = {}
         for term in sympy.Add.make_args(sympy.expand(expr)):
             coeff, rest = term.as_independent(*coords, as_Add=False)
@@ -196,15 +218,7 @@ class _FourierPart:
                     raise ValueError("not a Fourier term")
             key = tuple((powers[q], kd) for q, kd in zip(coords, k or (0,) * len(coords)))
             terms[key] = terms.get(key, 0) + c
-        self._fill(terms, len(coords))
-
-    def _fill(self, terms, dimensions):
-        """C and the (power, frequency) pairs of each coordinate from {key: coefficient}."""
-        self.freqs = [sorted({key[d] for key in terms}) for d in range(dimensions)]  # (power, frequency)
-        index = [{f: i for i, f in enumerate(fs)} for fs in self.freqs]
-        self.C = np.zeros([len(fs) for fs in self.freqs] or [1], dtype=complex)
-        for key, c in terms.items():
-            self.C[tuple(index[d][key[d]] for d in range(dimensions))] += c
+        return cls(terms, len(coords))
 
     @classmethod
     def from_ring(cls, R, element, coords) -> _FourierPart:
@@ -229,10 +243,7 @@ class _FourierPart:
                 freq, c = [-f for f in freq], c.conjugate()
             key = tuple(zip(powers, freq))
             terms[key] = terms.get(key, 0) + c
-        part = cls.__new__(cls)
-        terms = terms or {((0, 0),) * len(coords): 0}
-        part._fill(terms, len(coords))
-        return part
+        return cls(terms or {((0, 0),) * len(coords): 0}, len(coords))
 
     def scale(self, coarse):
         """sum_p |c_p| prod_d max |q_d|^e_pd over the ranges: a bound of the part's modulus."""

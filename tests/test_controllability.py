@@ -228,17 +228,19 @@ def test_psi_formed_in_the_ring_is_the_sympy_derivation_and_the_numeric_solves(s
 
 def test_psi_is_written_over_the_lowest_power_of_the_determinant():
     """Where the numerator of psi is divisible by det (5) the ring divides it out.  For
-    chain3_horizontal with q_b = q3, det (5) is c sin(beta), a constant of a measured axis
-    (beta = 0.699): the sympy path wrote every entry over det^2, that is over 1 - cos(2 beta);
-    psi_12 is over sin(beta) and psi_22 has no denominator but a number."""
+    chain3_horizontal with q_b = q3, det (5) is c sin(beta), beta the angle between its two
+    sliders' axes (a constant of the file): the sympy path wrote every entry over det^2, that is
+    over 1 - cos(2 beta); psi_12 is over sin(beta) and psi_22 has no denominator but a number."""
+    import tomllib
     from pathlib import Path
 
     from eectl.dynamics import derive
     from eectl.robot import load_robot
 
-    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_horizontal.toml")
-    lin = linearize(derive(robot), (2,))
-    beta = sympy.Rational(699, 1000)
+    path = Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_horizontal.toml"
+    first, second = (sympy.Rational(str(j["axis"])) for j in tomllib.loads(path.read_text())["joints"][:2])
+    lin = linearize(derive(load_robot(path)), (2,))
+    beta = second - first
     assert lin.rank_det.as_independent(sympy.sin(beta))[1] == sympy.sin(beta)
     psi = psi_matrix(lin, classify(lin).form)
     assert sympy.fraction(psi[0, 0])[1] == 1 - sympy.cos(2 * beta)  # not divisible: stays over det^2
