@@ -22,6 +22,7 @@ import numpy as np
 import sympy
 
 from eectl.dynamics import Dynamics
+from eectl.factoring import factor
 from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.trigform import (
@@ -256,7 +257,7 @@ def singular_set(lin: Linearization, ranges) -> dict:
         if found is not None:
             solutions[str(q)] = found
     if worth_factoring(det):
-        shown = sympy.factor(det)
+        shown = factor(det)
     else:  # its primitive part, with a positive leading term
         shown = det.as_content_primitive()[1]
         shown = -shown if shown.could_extract_minus_sign() else shown

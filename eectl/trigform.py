@@ -24,6 +24,8 @@ from sympy.polys.domains import EX, QQ, QQ_I
 from sympy.polys.polyerrors import CoercionFailed
 from sympy.polys.rings import ring
 
+from eectl.factoring import factor
+
 
 class NotTrigonometricPolynomial(Exception):
     """The expression is outside the class this normal form handles."""
@@ -857,7 +859,7 @@ def _coefficient(domain, terms, scale):
         total[mono] = total.get(mono, domain.zero) + scale(c)
     expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
     small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
-    return sympy.factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
+    return factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
 
 
 #: Coefficients of more terms than this are left expanded: factoring them is slow and, in an
@@ -1013,7 +1015,7 @@ def tidy(expr, base: sympy.Expr | None = None) -> sympy.Expr:
     expr = expr.expr if isinstance(expr, Quotient) else normalized(expr)
     small = worth_factoring(expr)
     if not expr.has(sympy.sin, sympy.cos):
-        return sympy.factor(expr) if small else expr
+        return factor(expr) if small else expr
     num, den = sympy.fraction(expr)
     if not den.free_symbols:
         return _pull_content(expr)
@@ -1023,7 +1025,7 @@ def tidy(expr, base: sympy.Expr | None = None) -> sympy.Expr:
         for k in (1, 2, 3):
             c = _multiple(den, base**k)
             if c is not None:
-                return _pull_content(sympy.factor(num / c)) / base**k
+                return _pull_content(factor(num / c)) / base**k
     return _pull_content(num) / den
 
 

@@ -25,6 +25,7 @@ from itertools import combinations
 import numpy as np
 import sympy
 
+from eectl.factoring import factor_list
 from eectl.linearization import roots_in_range
 from eectl.numeric import lambdify
 from eectl.trigform import NotTrigonometricPolynomial, fourier, is_zero, normal_form, worth_factoring
@@ -161,7 +162,7 @@ def _factors(expr):
     (one factor, itself, when it is too large to factor)."""
     if not worth_factoring(expr):
         return (expr,)
-    _, factors = sympy.factor_list(sympy.expand_trig(expr))
+    _, factors = factor_list(sympy.expand_trig(expr))
     return tuple(f for f, _ in factors)
 
 
