@@ -188,18 +188,20 @@ def exact_number(value: int | float) -> sympy.Expr:
     if not math.isfinite(value):
         raise ExpressionError(f"{value!r} is not a finite number")
     if value in _PI_MULTIPLES:
-        return _PI_MULTIPLES[value]
+        p, q = _PI_MULTIPLES[value]
+        return sympy.Rational(p, q) * sympy.pi
     return sympy.Rational(repr(value))
 
 
-def _pi_multiples() -> Mapping[float, sympy.Expr]:
-    """Doubles that stand for p*pi/q, |p| <= 24, 1 <= q <= 12, p != 0."""
+def _pi_multiples() -> Mapping[float, tuple[int, int]]:
+    """Doubles that stand for p*pi/q, |p| <= 24, 1 <= q <= 12, p != 0: (p, q) in lowest terms
+    (numbers, not sympy expressions: the table is built at import)."""
     table = {}
     with mpmath.workprec(120):
         for q in range(1, 13):
             for p in range(-24, 25):
                 if p:
-                    exact = sympy.Rational(p, q) * sympy.pi
+                    exact = (p // math.gcd(p, q), q // math.gcd(p, q))
                     table.setdefault(p * math.pi / q, exact)
                     table[float(mpmath.pi * p / q)] = exact  # the nearest double wins
     return types.MappingProxyType(table)
