@@ -19,11 +19,16 @@ It prints, per chain, the median (min-max) wall time of each and the median of t
 eectl / peer, next to the targets of issue 10 (eectl's whole analysis no slower than the peer's
 equations of motion alone; n = 3 <= 3 s, 4 <= 6 s, 5 <= 15 s, 6 <= 40 s).  A run that exceeds
 ``--timeout`` counts as that time and is marked ">".  Not a test: it is not collected by pytest.
+
+eectl's modules are byte-compiled first, as Python does on a first run: the peer's sympy is
+compiled in site-packages, while an editable install under PYTHONDONTWRITEBYTECODE=1 (as in CI)
+would compile eectl's modules from source in every timed run (about 0.2 s).
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
 import os
 import statistics
 import subprocess
@@ -102,6 +107,7 @@ def main() -> None:
     if args.peer:
         peer_equations_of_motion(args.peer)
         return
+    compileall.compile_dir(REPO / "eectl", quiet=1)
     chains = sorted(CHAINS.glob("*.toml"))
     if args.only:
         chains = [c for c in chains if c.stem in args.only]

@@ -1,3 +1,3 @@
-from eectl.cli import main
+from eectl.cli import run
 
-main()
+run()

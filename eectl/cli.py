@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import gc
 import math
 import os
 import shutil
@@ -74,6 +75,17 @@ class _Eectl(click.Group):
                 )
             _fail(f"internal error ({type(error).__name__}: {error}); EECTL_DEBUG=1 shows the traceback", 1)
         sys.exit(code or 0)
+
+
+def run() -> None:
+    """The ``eectl`` console script and ``python -m eectl``: `main`, without the interpreter's
+    last garbage collections at exit.  They walk every object the derivation made (sympy's and
+    FLINT's), 0.4 s of a 3-joint chain's 3.5 s; frozen (`gc.freeze`), the objects are freed by
+    their reference counts alone, and the outputs are written and flushed as before."""
+    try:
+        main()
+    finally:
+        gc.freeze()
 
 
 def _names(ctx, param, value):
