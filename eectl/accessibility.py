@@ -40,7 +40,7 @@ class AccessibilityResult:
 
 
 @per_object(maxsize=32)
-def _model(dyn):
+def model_of(dyn):
     """(q, dq) -> B, h = c + e, J^T as arrays (n, n, P), (n, 1, P), (n, m, P), each evaluation
     remembered: every partition of a robot evaluates the model at the same rest points, shifted
     points and velocity directions (`psi_from_solves`), and only the solves differ."""
@@ -55,6 +55,10 @@ class _Remembered:
 
     def __init__(self, compiled):
         self.compiled, self.values, self.size = compiled, {}, 0
+
+    def ready(self) -> None:
+        """Compile the model now (before a fork: the workers inherit it)."""
+        self.compiled.ready()
 
     def __call__(self, q, dq):
         key = (q.shape, q.tobytes(), dq.tobytes())
@@ -71,12 +75,12 @@ class _Remembered:
 
 def reduced_qbdd(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
     """q_b'' of (4) with q_a'' = u at the points (columns) of q, dq, u: shapes (n, P), (n, P), (m, P)."""
-    return solve_qbdd(_model(lin.dynamics), lin.active, lin.passive, q, dq, u)
+    return solve_qbdd(model_of(lin.dynamics), lin.active, lin.passive, q, dq, u)
 
 
 def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4)."""
-    return psi_from_solves(_model(lin.dynamics), lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
+    return psi_from_solves(model_of(lin.dynamics), lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
 
 
 def solve_qbdd(model, active, passive, q, dq, u) -> np.ndarray:
@@ -201,7 +205,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     q = np.array([[(lo + hi) / 2] for lo, hi in ranges]).repeat(per_axis ** len(index), 1)
     for i, values in zip(index, np.meshgrid(*axes, indexing="ij")):
         q[i] = values.ravel()
-    B, _, JT = _model(dyn)(q, np.zeros_like(q))
+    B, _, JT = model_of(dyn)(q, np.zeros_like(q))
     det = np.linalg.det(_matrix(B, JT, lin.passive))  # +-det (5)
     scale = float(np.abs(det[np.isfinite(det)]).max(initial=0.0)) or 1.0
     regular = np.isfinite(det) & (np.abs(det) > 1e-9 * scale)

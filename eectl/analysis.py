@@ -7,14 +7,14 @@ cached and read back without sympy.
 
 from __future__ import annotations
 
-import time
+import contextlib
 from dataclasses import asdict, dataclass
 
 import numpy as np
 import sympy
 
 from eectl import __version__, forked
-from eectl.accessibility import accessibility_over_grid, accessibility_rank
+from eectl.accessibility import accessibility_over_grid, accessibility_rank, model_of
 from eectl.controllability import (
     brockett,
     condition_label,
@@ -26,12 +26,20 @@ from eectl.controllability import (
     sweep_nonzero,
 )
 from eectl.dynamics import derive
-from eectl.forms import classify
-from eectl.linearization import linearize, passive_choices, singular_set
+from eectl.forms import classify, in_range_of_JT
+from eectl.linearization import linearize, minors_of, passive_choices, singular_set
 from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.robot import Robot
-from eectl.trigform import Quotient, decision_method, expression_size, short_numbers, tidy, worth_factoring
+from eectl.trigform import (
+    NotTrigonometricPolynomial,
+    Quotient,
+    decision_method,
+    expression_size,
+    short_numbers,
+    tidy,
+    worth_factoring,
+)
 from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
@@ -62,7 +70,7 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
     progress(f"deriving the dynamics of {robot.name}")
     dyn = derive(robot, symbolic=options.symbolic)
     every = f"the {len(choices)} choices of q_b"
-    processes, in_workers = forked.workers(len(choices) - 1), False
+    processes, in_workers = forked.workers(len(choices)), False
 
     def one(number):
         names = [robot.coordinates[i] for i in choices[number - 1]]
@@ -74,21 +82,19 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
 
         return _partition(robot, dyn, choices[number - 1], options, step)
 
-    progress(every, 0.0)
-    started = time.perf_counter()
-    partitions = [one(1)]  # here: the workers inherit what the partitions share (minors, the model)
-    progress(every, 1 / len(choices))
-
     def model():  # B, c, e, J as the document prints them
         return {name: _matrix(M) for name, M in (("B", dyn.B), ("c", dyn.c), ("e", dyn.e), ("J", dyn.J))}
 
-    if processes > 1 and time.perf_counter() - started > forked.WORTH_S:
+    numbers = range(1, len(choices) + 1)
+    if processes > 1:
+        _before_fork(dyn)
         in_workers = True
-        progress(f"{every}: the other {len(choices) - 1} in {processes} processes")
-        rest, printed = forked.forked_map(one, range(2, len(choices) + 1), processes, meanwhile=model)
-        partitions += rest
+        progress(f"{every} in {processes} processes")
+        partitions, printed = forked.forked_map(one, numbers, processes, meanwhile=model)
     else:
-        for number in range(2, len(choices) + 1):
+        progress(every, 0.0)
+        partitions = []
+        for number in numbers:
             partitions.append(one(number))
             progress(every, number / len(choices))
         printed = model()
@@ -109,6 +115,19 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
         **printed,
         "partitions": partitions,
     }
+
+
+def _before_fork(dyn) -> None:
+    """Build what every partition uses before the workers fork, so that they inherit it instead of
+    each building it again (0.4 s of a 3-joint chain's first partition): the minors of
+    G = [J^T | B | h] for Cramer's rule on (4), the range tests of c and e (Sect. 3), the zero
+    tests' method and the compiled model of the grid tests."""
+    with contextlib.suppress(NotTrigonometricPolynomial):
+        minors_of(dyn)
+    in_range_of_JT(dyn.J, dyn.c)
+    in_range_of_JT(dyn.J, dyn.e)
+    _ring_method(dyn)
+    model_of(dyn).ready()
 
 
 def _choices(robot, passive):

@@ -12,10 +12,6 @@ import multiprocessing
 import os
 import threading
 
-#: Pieces that take less than this (s) each are not worth workers: a pool's fork, start and
-#: results cost about 0.1 s (the paper's robots analyse a partition in 0.1-0.4 s).
-WORTH_S = 0.5
-
 _FUNCTION = None  # the function of the running `forked_map`, inherited by its workers
 
 

@@ -194,7 +194,7 @@ def _cramer(dynamics, active, passive, u):
     n, m = dynamics.n, dynamics.m
     order = list(active) + list(passive)
     try:
-        minors = _minors_of(dynamics)
+        minors = minors_of(dynamics)
     except NotTrigonometricPolynomial:
         return _berkowitz_cramer(dynamics, active, passive, u)
     sign = permutation_sign(order)  # the rows of (5) in (a, b) order: det and numerators carry it
@@ -216,7 +216,7 @@ def _cramer(dynamics, active, passive, u):
 
 
 @per_object(maxsize=32)
-def _minors_of(dynamics):
+def minors_of(dynamics):
     """The `Minors` of G = [J^T | B | c + e] for ``dynamics`` (built once per Dynamics object)."""
     return Minors(sympy.Matrix.hstack(dynamics.J.T, dynamics.B, dynamics.c + dynamics.e), expand_last=True)
 

@@ -88,6 +88,10 @@ class Compiled:
             self._functions[module] = namespace["_lambdifygenerated"]
         return self._functions[module]
 
+    def ready(self) -> None:
+        """Generate and compile the numpy function now (it is otherwise made on its first call)."""
+        self._function("numpy")
+
     def at(self, *values):
         """The same at one point of floats, as arrays of the shapes above: without numpy's
         per-call overhead (the right-hand sides of the simulations call it thousands of times)."""

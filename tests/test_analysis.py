@@ -1,5 +1,6 @@
 """The analysis document for robots beyond the paper's two (test robots in tests/data/robots/)."""
 
+import os
 from pathlib import Path
 
 import pytest
@@ -78,24 +79,28 @@ def test_every_partition_says_how_its_decisions_were_made():
     assert n2["stlc"]["accessibility"]["state_dimension"] == 8
 
 
-def test_forked_partitions_give_the_document_of_one_process(monkeypatch):
-    """Once the first partition took more than forked.WORTH_S (here: any time), the others are
-    analysed in forked workers: the document is the one a single process writes, partition by
-    partition, and the steps of the first are told here."""
+def test_forked_partitions_give_the_document_of_one_process(monkeypatch, capfd):
+    """With two cores, the partitions are analysed in forked workers: the document is the one a
+    single process writes, partition by partition, and the workers' steps are told here."""
     from eectl import forked
 
     robot = load_robot(ROBOTS / "pprr.toml")
     monkeypatch.setenv("EECTL_WORKERS", "2")
-    monkeypatch.setattr(forked, "WORTH_S", 0.0)
     monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
     assert forked.workers(5) == 2 and forked.workers(1) == 1
     steps = []
-    in_workers = analyze(robot, AnalysisOptions(grid=31), lambda message, done=None: steps.append(message))
+
+    def progress(message, done=None):  # stderr is shared with the workers, a list is not
+        steps.append(message)
+        os.write(2, f"{message}\n".encode())
+
+    in_workers = analyze(robot, AnalysisOptions(grid=31), progress)
     monkeypatch.setenv("EECTL_WORKERS", "1")
     assert forked.workers(5) == 1
     assert in_workers["partitions"] == analyze(robot, AnalysisOptions(grid=31))["partitions"]
-    assert "the 6 choices of q_b: the other 5 in 2 processes" in steps
-    assert any(s.startswith("partition 1 of 6:") for s in steps)  # the first, in this process
+    assert "the 6 choices of q_b in 2 processes" in steps
+    told = {line.split(":")[0] for line in capfd.readouterr().err.splitlines() if line.startswith("partition")}
+    assert told == {f"partition {i} of 6" for i in range(1, 7)}
 
 
 def test_an_error_in_a_worker_reaches_the_caller(monkeypatch):
