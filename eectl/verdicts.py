@@ -186,15 +186,13 @@ def _never_zero(f, coords) -> bool:
 
 def _proportional(f, g) -> bool:
     """f = c g for a nonzero constant c, as polynomials in their symbols and functions (the
-    sines and cosines of the factors): the same monomials, in one ratio."""
+    sines and cosines of the factors): f lc(g) = g lc(f)."""
     try:
         (pf, pg), _ = sympy.parallel_poly_from_expr([f, g])
     except sympy.PolynomialError:
         ratio = sympy.cancel(f / g)
         return ratio.is_number and ratio != 0
-    if pf.is_zero or pg.is_zero or pf.monoms() != pg.monoms():
-        return False
-    return pf * pg.LC() == pg * pf.LC()
+    return not (pf.is_zero or pg.is_zero) and pf * pg.LC() == pg * pf.LC()
 
 
 def _regular_roots(f, det, coords, ranges) -> bool:

@@ -80,6 +80,10 @@ def test_zero_set_drops_factors_that_never_vanish_or_are_singular():
     assert zero_set(5 + 2 * sympy.sin(q1 + q2), det, [q1, q2], RANGES) is None  # |2 sin| < 5
     assert zero_set(sympy.cos(q1) ** 2, det, [q1, q2], RANGES) is None  # inside the singular set
     assert zero_set(sympy.Integer(7), det, [q1, q2], RANGES) is None
+    # a multiple of a factor of det (5) is singular too; a factor sharing its monomials in another ratio is not
+    det = (2 * sympy.cos(q1) - sympy.sin(q2)) * sympy.sin(q1)
+    assert zero_set(-6 * sympy.cos(q1) + 3 * sympy.sin(q2), det, [q1, q2], RANGES) is None
+    assert zero_set(6 * sympy.cos(q1) + 3 * sympy.sin(q2), det, [q1, q2], RANGES) == "sin(q2) + 2*cos(q1) = 0"
 
 
 def test_zero_set_keeps_only_zeros_inside_the_ranges():
