@@ -32,11 +32,14 @@ from eectl.memo import per_object
 from eectl.numeric import lambdify
 from eectl.robot import Robot
 from eectl.trigform import (
+    SMALL_TERMS,
     NotTrigonometricPolynomial,
     Quotient,
     decision_method,
     expression_size,
+    flint_form,
     short_numbers,
+    simple_factors,
     tidy,
     worth_factoring,
 )
@@ -218,7 +221,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
             "G_tilde_factors": [[factor for _, _, factor in row] for row in G_forms],
         }
     )
-    input_change_method = None
+    input_change_method, psi_quotients = None, {}
     r = dyn.n - dyn.m
     if r > 1:
         entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
@@ -236,6 +239,9 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = "psi~ (27) and the generalized condition (26) over the grid"
         progress(sweep)
         vectors = psi_vectors(lin)
+        psi_quotients = {
+            f"{j + 1}{k + 1}" + (f",{c + 1}" if r > 1 else ""): v[c] for (j, k), v in vectors.items() for c in range(r)
+        }
         entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
         done = lambda fraction: progress(sweep, fraction)  # noqa: E731
         entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot), done)
@@ -243,6 +249,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = f"psi (27) and condition {condition_label(form.form)} over the grid"
         progress(sweep)
         psi = psi_matrix(lin, form.form)
+        psi_quotients = {f"{j + 1}{k + 1}": psi[j, k] for j in range(dyn.m) for k in range(j, dyn.m)}
         psi_shown = shown(psi)
         m = dyn.m
         entry["psi"] = {f"{j + 1},{k + 1}": _str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
@@ -254,6 +261,8 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         entry["stlc_input_change"], input_change_method = _stlc_input_change(
             robot, lin, psi, options.grid, structure, lambda f: progress(change, f)
         )
+    if large := _large_entries(lin, psi_quotients):
+        entry["large_entries"] = large
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
     entry["brockett"] = {"necessary_condition_holds": b.necessary_condition_holds, "verdict": b.verdict}
@@ -291,6 +300,30 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
             else {}
         ),
     }
+
+
+def _large_entries(lin, psi) -> list[dict]:
+    """The entries of f~, G~ and psi too large to read (more than SMALL_TERMS numerator terms),
+    each with the simple factors of its numerator (`trigform.simple_factors`): where it vanishes,
+    besides the zeros of what is left, whose size is given (issue 10, part 4)."""
+    entries = {f"f~_{i + 1}": x for i, x in enumerate(lin.f_entries)}
+    entries |= {f"G~_{i + 1}{j + 1}": x for i, row in enumerate(lin.G_entries) for j, x in enumerate(row)}
+    entries |= {f"psi_{jk}": x for jk, x in (psi or {}).items()}
+    out = []
+    for name, x in entries.items():
+        R, num = (x.R, x.num) if isinstance(x, Quotient) else (flint_form(x) or (None, None))[:2]
+        if R is None or len(num) <= SMALL_TERMS:
+            continue
+        found, left = simple_factors(R, num)
+        out.append(
+            {
+                "entry": name,
+                "terms": len(num),
+                "factors": [_str(f if k == 1 else f**k) for f, k in found],
+                "remaining_terms": left,
+            }
+        )
+    return out
 
 
 def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:

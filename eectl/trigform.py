@@ -852,6 +852,23 @@ def flint_form(expr):
     return known if known is not None and isinstance(known[0], _FlintRing) else None
 
 
+def simple_factors(R, num) -> tuple[list[tuple[sympy.Expr, int]], int]:
+    """The factors cos q_i and sin q_i (each angle) and s (each polynomial variable: prismatic
+    coordinates, velocities) of the ring element ``num`` of a FLINT ring, found by exact division
+    (`_FlintRing.divide`), with their multiplicities; and the number of terms of what is left.
+    Other factors are not looked for: what is left may factor further."""
+    angles = [q for q in R.angles if q is not R.phase]
+    candidates = [f(q) for q in angles for f in (sympy.cos, sympy.sin)] + list(R.poly_symbols)
+    found = []
+    for candidate in candidates:
+        divisor, k = R.convert(candidate), 0
+        while num and len(num) > 1 and (reduced := R.divide(num, divisor)) is not None:
+            num, k = reduced, k + 1
+        if k:
+            found.append((candidate, k))
+    return found, len(num)
+
+
 def _coefficient(domain, terms, scale):
     """sum of scale(c) * monomial, real, factored when it is a polynomial in several symbols."""
     total = {}

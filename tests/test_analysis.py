@@ -117,3 +117,25 @@ def test_an_error_in_a_worker_reaches_the_caller(monkeypatch):
     with pytest.raises(OptionError, match="refused in a worker") as caught:
         forked_map(refuse, range(5), 2)
     assert caught.value.option == "grid"
+
+
+def test_entries_too_large_to_read_are_listed_with_their_simple_factors():
+    """A measured 4-joint chain: each f~ or G~ entry of more than SMALL_TERMS numerator terms is in
+    large_entries with its size and the factors cos q_i, sin q_i or single variables it has; the
+    document keeps its schema."""
+    from eectl import schema
+    from eectl.dynamics import derive
+    from eectl.linearization import linearize
+    from eectl.trigform import SMALL_TERMS
+
+    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain4_horizontal.toml")
+    doc = analyze(robot, AnalysisOptions(grid=11, passive=("q1", "q2")))
+    schema.validate(doc, schema.AnalysisDocument())
+    (entry,) = doc["partitions"]
+    lin = linearize(derive(robot), (0, 1))
+    sizes = {f"f~_{i + 1}": len(x.num) for i, x in enumerate(lin.f_entries)}
+    sizes |= {f"G~_{i + 1}{j + 1}": len(x.num) for i, row in enumerate(lin.G_entries) for j, x in enumerate(row)}
+    large = {name: n for name, n in sizes.items() if n > SMALL_TERMS}
+    assert large and {e["entry"]: e["terms"] for e in entry["large_entries"]} == large
+    for e in entry["large_entries"]:  # no simple factor here: what is left is the whole numerator
+        assert (e["factors"], e["remaining_terms"]) == ([], e["terms"])

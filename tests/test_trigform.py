@@ -181,6 +181,18 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
         assert is_zero(x.at_zero(dyn.dq)) == is_zero(x.expr.xreplace({d: 0 for d in dyn.dq}))
 
 
+def test_simple_factors_are_found_by_exact_division():
+    """cos q, sin q and single variables dividing a numerator, with their multiplicities; the
+    cofactor's size is what is left (a measured offset keeps the ring's phase generator)."""
+    from eectl.trigform import _ring_of, simple_factors
+
+    q1, q3, x, dq = sympy.symbols("q1 q3 x dq", real=True)
+    rest = (2 + sympy.cos(q1)) * (x * sympy.sin(q3) + 1) * (sympy.sin(q1 + sympy.Rational(3, 10)) - sympy.cos(q1) / 3)
+    R, (p, cofactor) = _ring_of(sympy.expand(sympy.cos(q3) ** 2 * dq * sympy.sin(q1) * rest), sympy.expand(rest))
+    assert simple_factors(R, p) == ([(sympy.sin(q1), 1), (sympy.cos(q3), 2), (dq, 1)], len(cofactor))
+    assert simple_factors(R, cofactor) == ([], len(cofactor))
+
+
 def test_exact_division_in_the_flint_ring():
     """_FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
     generator j), None otherwise; offsets as powers of the phase generator."""
