@@ -175,16 +175,16 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
 
     from eectl.steering import plan
 
-    monkeypatch.setattr(plan, "SHOOTING_BUDGET_S", 1.0)
+    monkeypatch.setattr(plan, "SHOOTING_BUDGET", 20_000)
     robot = Path(__file__).resolve().parent / "data" / "robots" / "rrr_horizontal.toml"
     t0 = time.monotonic()
     result, out = run([robot, "--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4"], tmp_path)
     assert result.exit_code == 1
-    assert "no plan found within the 1 s of shooting allowed" in result.output
+    assert "no plan found within the 20,000 model evaluations of shooting allowed" in result.output
     assert "with a triangular or Caplygin partition" not in result.output  # it has none to suggest
     assert "--cycle-time" in result.output
     assert not out.exists() or not any(out.iterdir())
-    assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning
+    assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning (a hang guard)
 
 
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):

@@ -440,3 +440,32 @@ def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
     model = _ppr_q2_model()
     with pytest.raises(ComputationError, match=r"meets the singular set of \(5\) at t = 0\.2\d* s"):
         simulate(model, (0.0, 0.0, 1.3), (0.0, 0.0, 1.0), [Segment(0.0, 2.0, (0.0, 0.0), 1)], 0.01)
+
+
+def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monkeypatch):
+    """issue 13: the shooting and crossing budgets are `model.effort`, so a plan is found or
+    refused alike however busy the machine: the same work spends the same effort, and a clock
+    that jumps by a minute per read changes nothing."""
+    import time
+
+    from eectl.steering.model import AT, CALL, DET_AT, POINT, effort
+
+    m = _model(dynamics, "prr", (0,))
+    q, dq = np.full(3, 0.3), np.full(3, 0.1)
+    before = effort()
+    m.at(q, dq)
+    m.reduced(np.full((3, 40), 0.3), np.full((3, 40), 0.1))
+    assert effort() - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
+
+    start = State(np.array([0.0, 0.3, 0.6]), np.zeros(3))
+
+    def spent():
+        at = effort()
+        result = plan(m, start, [0.2, 0.3, 0.6], 8.0, [1.0, 1.0], [1.0, 1.0])
+        return effort() - at, result.total_time
+
+    quiet = spent()
+    clock = iter(range(0, 10**9, 60))
+    monkeypatch.setattr(time, "monotonic", lambda: float(next(clock)))
+    busy = spent()
+    assert busy[0] == pytest.approx(quiet[0], rel=1e-12) and busy[1] == quiet[1] and quiet[0] > 0

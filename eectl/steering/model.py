@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,6 +10,28 @@ import numpy as np
 from eectl.linearization import Linearization
 from eectl.numeric import full_model, lambdify
 from eectl.trigform import depends_on, is_zero
+
+
+class _Effort(threading.local):
+    evaluations = 0.0
+
+
+_EFFORT = _Effort()
+#: What an evaluation costs in `effort`: one point at a time (`at`, the integration of (9)) is
+#: the unit, det (5) alone a fifth of it; a call over P points at once 5 + P / 200 (measured:
+#: 33-70 us a point at a time, 0.2 ms + 0.15-0.5 us a point on arrays, robots of 3 joints).
+AT, DET_AT, CALL, POINT = 1.0, 0.2, 5.0, 1 / 200
+
+
+def effort() -> float:
+    """The evaluations of the models this thread has made so far, weighted by what they cost: a
+    clock for the planners' budgets (`plan.shooting_budget`) that counts work, not seconds, so
+    that a plan is found or refused alike on a busy and an idle machine."""
+    return _EFFORT.evaluations
+
+
+def _spend(cost: float) -> None:
+    _EFFORT.evaluations += cost
 
 
 @dataclass(frozen=True)
@@ -68,20 +91,24 @@ class NumericModel:
 
     def reduced(self, q, dq):
         """f~ (n-m, ...) and G~ (n-m, m, ...) of (9); q, dq may be arrays of shape (n, ...)."""
+        _spend(CALL + POINT * np.size(q[0]))
         f, G = self._reduced(*q, *dq)
         return f.reshape((self.n - self.m,) + f.shape[2:]), G
 
     def det(self, q):
         """Determinant of (5), normalized by its largest value over the joint ranges."""
+        _spend(CALL + POINT * np.size(q[0]))
         return self._det(*q)[0] / self.det_scale
 
     def det_at(self, q):
         """`det` at one configuration, without numpy's per-call overhead."""
+        _spend(DET_AT)
         return self._det.at(*q)[0] / self.det_scale
 
     def at(self, q, dq):
         """(normalized det (5), f~ (n-m,), G~ (n-m, m)) at one state, without numpy's per-call
         overhead (the integration of (9) calls it thousands of times)."""
+        _spend(AT)
         f, G = self._reduced.at(*q, *dq)
         return self.det_at(q), f.reshape(self.n - self.m), G
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import collections
 import itertools
-import time
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, replace
@@ -36,16 +35,18 @@ from eectl.steering.cycle import (
     propagate_many,
     qa_samples,
 )
-from eectl.steering.model import NumericModel
+from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
 #: Smallest normalized |det (5)| along phase 1 and along the cycles of a free-coast plan.
 CLEARANCE = 1e-3
-#: Seconds of least-squares shooting (the general form's cycles) one plan may spend before it
-#: gives up with the reason, instead of trying every cycle count and start for minutes.
-SHOOTING_BUDGET_S = 5.0
+#: Least-squares shooting (the general form's cycles) one plan may spend before it gives up with
+#: the reason, instead of trying every cycle count and start for minutes: model evaluations
+#: (`model.effort`; 7,000 a second on this 2-core machine at its slowest, about three times as many
+#: at its usual speed), so that the answer does not depend on the load.
+SHOOTING_BUDGET = 100_000
 _SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=float("inf"))
 #: Whether the shooting budget's refusal may suggest a triangular or Caplygin {passive}.
 _SUGGEST_PASSIVE: ContextVar[bool] = ContextVar("suggest_passive", default=True)
@@ -180,15 +181,16 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
     )
 
 
-#: Seconds of the shooting budget a search gets when a closed-form plan can be tried after it.
-BRIEF_SEARCH_S = 0.25
+#: Model evaluations of the shooting budget a search gets when a closed-form plan can be tried
+#: after it (a twentieth of the whole).
+BRIEF_SEARCH = 5_000
 
 
 def _briefly(attempt):
-    """``attempt`` with at most BRIEF_SEARCH_S of what is left of the shooting budget."""
+    """``attempt`` with at most BRIEF_SEARCH of what is left of the shooting budget."""
 
     def run():
-        with shooting_budget(min(BRIEF_SEARCH_S, _SHOOTING_DEADLINE.get() - time.monotonic())):
+        with shooting_budget(min(BRIEF_SEARCH, _SHOOTING_DEADLINE.get() - effort())):
             return attempt()
 
     return run
@@ -496,11 +498,11 @@ def _many(model, state, variants):
 
 
 @contextmanager
-def shooting_budget(seconds: float | None = None, suggest_passive: bool | None = None):
-    """Within the block, the plans together spend at most ``seconds`` (default SHOOTING_BUDGET_S)
-    in least-squares shooting; ``suggest_passive`` False: the robot has no triangular or Caplygin
-    partition for the refusal to suggest (None: as outside the block)."""
-    token = _SHOOTING_DEADLINE.set(time.monotonic() + (SHOOTING_BUDGET_S if seconds is None else seconds))
+def shooting_budget(evaluations: float | None = None, suggest_passive: bool | None = None):
+    """Within the block, the plans together spend at most ``evaluations`` of the models (default
+    SHOOTING_BUDGET, `model.effort`) in least-squares shooting; ``suggest_passive`` False: the
+    robot has no triangular or Caplygin partition for the refusal to suggest (None: as outside)."""
+    token = _SHOOTING_DEADLINE.set(effort() + (SHOOTING_BUDGET if evaluations is None else evaluations))
     suggest = _SUGGEST_PASSIVE.set(_SUGGEST_PASSIVE.get() if suggest_passive is None else suggest_passive)
     try:
         yield
@@ -510,9 +512,9 @@ def shooting_budget(seconds: float | None = None, suggest_passive: bool | None =
 
 
 def _check_shooting_budget():
-    if time.monotonic() > _SHOOTING_DEADLINE.get():
+    if effort() > _SHOOTING_DEADLINE.get():
         raise UnreachableGoalError(
-            f"no plan found within the {SHOOTING_BUDGET_S:g} s of shooting allowed: "
+            f"no plan found within the {SHOOTING_BUDGET:,} model evaluations of shooting allowed: "
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
             "and no cycle count and start tried reached the goal; "
@@ -748,15 +750,17 @@ def _legs(models, q0, q1, final=None, samples=401):
 
 # ---------------------------------------------------------------------------- crossing with another partition
 
-#: Seconds a search for a way across the singular set (`crossing_plan`) may take, its plans included.
-CROSSING_BUDGET_S = 3.0
+#: Model evaluations a search for a way across the singular set (`crossing_plan`) may take, its
+#: plans included (`model.effort`, as SHOOTING_BUDGET).
+CROSSING_BUDGET = 60_000
 _CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
 
 
 def _check_crossing_budget():
-    if time.monotonic() > _CROSSING_DEADLINE.get():
+    if effort() > _CROSSING_DEADLINE.get():
         raise UnreachableGoalError(
-            f"no way across the singular set of (5) found within the {CROSSING_BUDGET_S:g} s allowed for the search"
+            f"no way across the singular set of (5) found within the {CROSSING_BUDGET:,} model evaluations allowed "
+            "for the search"
         )
 
 
@@ -780,7 +784,7 @@ def crossing_plan(
     goal_q = np.asarray(goal_q, dtype=float)
     token = None
     if _CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
-        token = _CROSSING_DEADLINE.set(time.monotonic() + CROSSING_BUDGET_S)
+        token = _CROSSING_DEADLINE.set(effort() + CROSSING_BUDGET)
     try:
         return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
     finally:
