@@ -1,4 +1,4 @@
-"""Independent pieces of one computation in forked worker processes (the partitions of a large robot).
+"""Independent pieces of one computation in forked worker processes (the partitions of a robot).
 
 Each worker inherits the parent's derived model by ``fork``: nothing is pickled but the items and
 the results, so the symbolic objects (sympy expressions, FLINT ring elements) never cross a process
