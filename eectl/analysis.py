@@ -239,9 +239,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = "psi~ (27) and the generalized condition (26) over the grid"
         progress(sweep)
         vectors = psi_vectors(lin)
-        psi_quotients = {
-            f"{j + 1}{k + 1}" + (f",{c + 1}" if r > 1 else ""): v[c] for (j, k), v in vectors.items() for c in range(r)
-        }
+        psi_quotients = {f"{j + 1}{k + 1},{c + 1}": v[c] for (j, k), v in vectors.items() for c in range(r)}
         entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
         done = lambda fraction: progress(sweep, fraction)  # noqa: E731
         entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot), done)
@@ -308,12 +306,13 @@ def _large_entries(lin, psi) -> list[dict]:
     besides the zeros of what is left, whose size is given (issue 10, part 4)."""
     entries = {f"f~_{i + 1}": x for i, x in enumerate(lin.f_entries)}
     entries |= {f"G~_{i + 1}{j + 1}": x for i, row in enumerate(lin.G_entries) for j, x in enumerate(row)}
-    entries |= {f"psi_{jk}": x for jk, x in (psi or {}).items()}
+    entries |= {f"psi_{jk}": x for jk, x in psi.items()}
     out = []
     for name, x in entries.items():
-        R, num = (x.R, x.num) if isinstance(x, Quotient) else (flint_form(x) or (None, None))[:2]
-        if R is None or len(num) <= SMALL_TERMS:
+        ring = (x.R, x.num) if isinstance(x, Quotient) else flint_form(x)
+        if ring is None or len(ring[1]) <= SMALL_TERMS:
             continue
+        R, num = ring[:2]
         found, left = simple_factors(R, num)
         out.append(
             {

@@ -194,14 +194,14 @@ def exact_number(value: int | float) -> sympy.Expr:
 
 
 def _pi_multiples() -> Mapping[float, tuple[int, int]]:
-    """Doubles that stand for p*pi/q, |p| <= 24, 1 <= q <= 12, p != 0: (p, q) in lowest terms
-    (numbers, not sympy expressions: the table is built at import)."""
+    """Doubles that stand for p*pi/q, |p| <= 24, 1 <= q <= 12, p != 0: (p, q) (numbers, not
+    sympy expressions: the table is built at import)."""
     table = {}
     with mpmath.workprec(120):
         for q in range(1, 13):
             for p in range(-24, 25):
                 if p:
-                    exact = (p // math.gcd(p, q), q // math.gcd(p, q))
+                    exact = (p, q)  # sympy.Rational reduces it
                     table.setdefault(p * math.pi / q, exact)
                     table[float(mpmath.pi * p / q)] = exact  # the nearest double wins
     return types.MappingProxyType(table)

@@ -457,15 +457,22 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     m.reduced(np.full((3, 40), 0.3), np.full((3, 40), 0.1))
     assert effort() - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
 
-    start = State(np.array([0.0, 0.3, 0.6]), np.zeros(3))
+    # the all-general 3R (tests/data) shoots until its budget is spent: the same effort however
+    # the wall clock runs (a budget in seconds would stop at the first read of a jumping clock)
+    from eectl.steering.plan import shooting_budget
+
+    robot = load_robot(ROOT / "tests" / "data" / "robots" / "rrr_horizontal.toml")
+    lin = linearize(derive(robot), (2,))
+    general = NumericModel.build(lin, classify(lin).form, robot.ranges)
+    start = State(np.array([0.1, 0.9, -0.7]), np.zeros(3))
 
     def spent():
         at = effort()
-        result = plan(m, start, [0.2, 0.3, 0.6], 8.0, [1.0, 1.0], [1.0, 1.0])
-        return effort() - at, result.total_time
+        with shooting_budget(2_000), pytest.raises(UnreachableGoalError, match="2,000 model evaluations"):
+            plan(general, start, [0.3, 0.5, -0.4], 8.0, [1.0, 1.0], [1.0, 1.0])
+        return effort() - at
 
     quiet = spent()
     clock = iter(range(0, 10**9, 60))
     monkeypatch.setattr(time, "monotonic", lambda: float(next(clock)))
-    busy = spent()
-    assert busy[0] == pytest.approx(quiet[0], rel=1e-12) and busy[1] == quiet[1] and quiet[0] > 0
+    assert spent() == pytest.approx(quiet, rel=1e-12) and quiet > 2_000

@@ -17,9 +17,10 @@ class _Effort(threading.local):
 
 
 _EFFORT = _Effort()
-#: What an evaluation costs in `effort`: one point at a time (`at`, the integration of (9)) is
-#: the unit, det (5) alone a fifth of it; a call over P points at once 5 + P / 200 (measured:
-#: 33-70 us a point at a time, 0.2 ms + 0.15-0.5 us a point on arrays, robots of 3 joints).
+#: What an evaluation costs in `effort`: f~ and G~ at one point (`at`, the integration of (9))
+#: is the unit, det (5) at one point a fifth of it (`at` takes both); a call over P points at
+#: once 5 + P / 200 (measured: 33-70 us a point at a time, 0.2 ms + 0.15-0.5 us a point on
+#: arrays, robots of 3 joints).
 AT, DET_AT, CALL, POINT = 1.0, 0.2, 5.0, 1 / 200
 
 

@@ -47,7 +47,8 @@ CLEARANCE = 1e-3
 #: (`model.effort`; 7,000 a second on this 2-core machine at its slowest, about three times as many
 #: at its usual speed), so that the answer does not depend on the load.
 SHOOTING_BUDGET = 100_000
-_SHOOTING_DEADLINE: ContextVar[float] = ContextVar("shooting_deadline", default=float("inf"))
+#: (the effort at which the shooting stops, the evaluations it was allowed) of the running budget
+_SHOOTING_DEADLINE: ContextVar[tuple[float, float]] = ContextVar("shooting_deadline", default=(float("inf"), 0.0))
 #: Whether the shooting budget's refusal may suggest a triangular or Caplygin {passive}.
 _SUGGEST_PASSIVE: ContextVar[bool] = ContextVar("suggest_passive", default=True)
 
@@ -190,7 +191,7 @@ def _briefly(attempt):
     """``attempt`` with at most BRIEF_SEARCH of what is left of the shooting budget."""
 
     def run():
-        with shooting_budget(min(BRIEF_SEARCH, _SHOOTING_DEADLINE.get() - effort())):
+        with shooting_budget(min(BRIEF_SEARCH, _SHOOTING_DEADLINE.get()[0] - effort())):
             return attempt()
 
     return run
@@ -502,7 +503,8 @@ def shooting_budget(evaluations: float | None = None, suggest_passive: bool | No
     """Within the block, the plans together spend at most ``evaluations`` of the models (default
     SHOOTING_BUDGET, `model.effort`) in least-squares shooting; ``suggest_passive`` False: the
     robot has no triangular or Caplygin partition for the refusal to suggest (None: as outside)."""
-    token = _SHOOTING_DEADLINE.set(effort() + (SHOOTING_BUDGET if evaluations is None else evaluations))
+    allowed = SHOOTING_BUDGET if evaluations is None else evaluations
+    token = _SHOOTING_DEADLINE.set((effort() + allowed, allowed))
     suggest = _SUGGEST_PASSIVE.set(_SUGGEST_PASSIVE.get() if suggest_passive is None else suggest_passive)
     try:
         yield
@@ -512,9 +514,10 @@ def shooting_budget(evaluations: float | None = None, suggest_passive: bool | No
 
 
 def _check_shooting_budget():
-    if effort() > _SHOOTING_DEADLINE.get():
+    deadline, allowed = _SHOOTING_DEADLINE.get()
+    if effort() > deadline:
         raise UnreachableGoalError(
-            f"no plan found within the {SHOOTING_BUDGET:,} model evaluations of shooting allowed: "
+            f"no plan found within the {allowed:,.0f} model evaluations of shooting allowed: "
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
             "and no cycle count and start tried reached the goal; "
