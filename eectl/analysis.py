@@ -19,6 +19,7 @@ from eectl.controllability import (
     brockett,
     condition_label,
     psi_matrix,
+    psi_quotients,
     psi_vectors,
     search_psi,
     sweep_condition26,
@@ -204,7 +205,6 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
     form = classify(lin)
     # written over powers of the singular-set function, where that is their denominator
     base = lin.rank_det.as_independent(*dyn.q, as_Add=False)[1].as_content_primitive()[1]
-    shown = lambda M: M.applyfunc(lambda x: tidy(x, base=base))  # noqa: E731
     f_forms = [_reduced_entry(x, base, dyn.q) for x in lin.f_entries]
     G_forms = [[_reduced_entry(x, base, dyn.q) for x in row] for row in lin.G_entries]
     entry.update(
@@ -221,7 +221,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
             "G_tilde_factors": [[factor for _, _, factor in row] for row in G_forms],
         }
     )
-    input_change_method, psi_quotients = None, {}
+    input_change_method, psi_entries = None, {}
     r = dyn.n - dyn.m
     if r > 1:
         entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
@@ -239,7 +239,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = "psi~ (27) and the generalized condition (26) over the grid"
         progress(sweep)
         vectors = psi_vectors(lin)
-        psi_quotients = {f"{j + 1}{k + 1},{c + 1}": v[c] for (j, k), v in vectors.items() for c in range(r)}
+        psi_entries = {f"{j + 1}{k + 1},{c + 1}": v[c] for (j, k), v in vectors.items() for c in range(r)}
         entry["psi"] = {f"{j + 1},{k + 1}": _str(list(v)) for (j, k), v in vectors.items()}
         done = lambda fraction: progress(sweep, fraction)  # noqa: E731
         entry["stlc"] = _stlc_general(robot, lin, vectors, options.grid, _structure(lin, robot), done)
@@ -247,11 +247,12 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = f"psi (27) and condition {condition_label(form.form)} over the grid"
         progress(sweep)
         psi = psi_matrix(lin, form.form)
-        psi_quotients = {f"{j + 1}{k + 1}": psi[j, k] for j in range(dyn.m) for k in range(j, dyn.m)}
-        psi_shown = shown(psi)
-        m = dyn.m
-        entry["psi"] = {f"{j + 1},{k + 1}": _str(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
-        entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k]) for j in range(m) for k in range(j, m)}
+        upper = [(j, k) for j in range(dyn.m) for k in range(j, dyn.m)]
+        in_ring = psi_quotients(lin, form.form) or {}
+        psi_shown = {jk: _shown(in_ring[jk][0] if jk in in_ring else psi[jk], base) for jk in upper}
+        entry["psi"] = {f"{j + 1},{k + 1}": psi_shown[j, k][0] for j, k in upper}
+        entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k][1]) for j, k in upper}
+        psi_entries = {f"{j + 1}{k + 1}": psi[j, k] for j, k in upper}
         structure = _structure(lin, robot)
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure, lambda f: progress(sweep, f))
         change = "(26) after an input change u = T v, over the grid"
@@ -259,7 +260,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         entry["stlc_input_change"], input_change_method = _stlc_input_change(
             robot, lin, psi, options.grid, structure, lambda f: progress(change, f)
         )
-    if large := _large_entries(lin, psi_quotients):
+    if large := _large_entries(lin, psi_entries):
         entry["large_entries"] = large
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
@@ -326,16 +327,24 @@ def _large_entries(lin, psi) -> list[dict]:
 
 
 def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:
-    """An entry of f~ or G~ as (str form, what is typeset, its factors for (20)-(21)).  A large
-    ring quotient is written straight from the ring as content * (numerator)/(denominator) and is
-    not typeset (issue 10: f~ of a 5-joint chain has thousands of terms)."""
+    """An entry of f~ or G~ as (str form, what is typeset, its factors for (20)-(21))."""
+    text, shown = _shown(x, base)
+    if isinstance(x, Quotient) and x.large:
+        content, rest = x.text()
+        return text, shown, {"coefficient": content, "function": rest}
+    return text, shown, _factor(shown, q)
+
+
+def _shown(x, base) -> tuple[str, sympy.Expr]:
+    """An entry of f~, G~ or psi as (str form, what is typeset).  A large ring quotient is written
+    straight from the ring as content * (numerator)/(denominator) and is not typeset (issue 10:
+    f~ of a 5-joint chain has thousands of terms)."""
     if isinstance(x, Quotient) and x.large:
         content, rest = x.text()
         text = rest if content == "1" else f"{content}*{rest}"
-        placeholder = sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}")
-        return text, placeholder, {"coefficient": content, "function": rest}
+        return text, sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}")
     shown = tidy(x, base=base)
-    return _str(shown), shown, _factor(shown, q)
+    return _str(shown), shown
 
 
 @per_object(maxsize=8)
@@ -494,7 +503,7 @@ def _stlc_input_change(robot, lin, psi, n_points, structure, done) -> dict:
 def _det_psi(psi) -> str:
     """det Psi = psi_11 psi_22 - psi_12^2 in normal form; named by its parts where they are too
     large to multiply out for display (the grid evaluates them numerically either way)."""
-    if not all(worth_factoring(x) for x in psi):
+    if not all(worth_factoring(x) and len((flint_form(x) or (None, ()))[1]) <= SMALL_TERMS for x in psi):
         return "psi11*psi22 - psi12**2 (not multiplied out: the entries of psi are too large to show)"
     return str(tidy(psi[0, 0] * psi[1, 1] - psi[0, 1] ** 2))
 

@@ -18,6 +18,7 @@ import sympy
 from eectl.accessibility import reduced_qbdd
 from eectl.errors import OptionError
 from eectl.linearization import Linearization
+from eectl.memo import per_object
 from eectl.numeric import GridFunction, lambdify
 from eectl.trigform import Fraction, Quotient, is_zero, normalized
 from eectl.verdicts import search_points
@@ -40,10 +41,10 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     """
     if lin.dynamics.n - lin.dynamics.m != 1:
         raise ValueError("psi_jk of (27) is defined for one degree of redundancy")
-    in_ring = _psi_in_ring(lin, form)
+    in_ring = psi_quotients(lin, form)
     if in_ring is not None:
         m = lin.dynamics.m
-        return sympy.ImmutableMatrix(m, m, lambda j, k: in_ring[min(j, k), max(j, k)][0])
+        return sympy.ImmutableMatrix(m, m, lambda j, k: in_ring[min(j, k), max(j, k)][0].expr)
     q_a, (q_b,), dq = lin.q_a, lin.q_b, lin.dynamics.dq
     g = list(lin.G_tilde.row(0))
     f = lin.f_tilde[0]
@@ -66,9 +67,10 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     return sympy.ImmutableMatrix(psi)
 
 
-def _psi_in_ring(lin: Linearization, form: str) -> dict | None:
+@per_object(maxsize=16)
+def psi_quotients(lin: Linearization, form: str) -> dict | None:
     """psi~_jk of (27) formed in the Fourier ring from the quotients f~ and G~ (derivatives and
-    products there are exact and cheap): {(j, k): [component c as an expression]}, j <= k, each
+    products there are exact and cheap): {(j, k): [component c as a `Quotient`]}, j <= k, each
     over the lowest power of det (5); (28) and (29) for a triangular and a Caplygin model with
     n - m = 1.  None when the entries are not quotients of one FLINT ring, or hold symbolic
     parameters (`Linearization.in_coordinates`): the sympy paths then.
@@ -100,7 +102,7 @@ def _psi_in_ring(lin: Linearization, form: str) -> dict | None:
                         for b, vb in enumerate(dq_ab):
                             if g_hat[j][b] is not None:
                                 value -= first.diff(vb) * g_hat[k][a] * g_hat[j][b]
-                column.append(value.quotient().expr)
+                column.append(value.quotient())
             out[j, k] = column
     return out
 
@@ -112,9 +114,9 @@ def psi_vectors(lin: Linearization) -> dict:
     At an equilibrium, [g_j, [f, g_k]] = (0_n; 0_m; psi~_jk), as in the proof of Prop. 3
     (tests/test_verdicts.py checks it against the Lie brackets).
     """
-    in_ring = _psi_in_ring(lin, "general")
+    in_ring = psi_quotients(lin, "general")
     if in_ring is not None:
-        return {jk: sympy.ImmutableMatrix(column) for jk, column in in_ring.items()}
+        return {jk: sympy.ImmutableMatrix([x.expr for x in column]) for jk, column in in_ring.items()}
     dyn = lin.dynamics
     q_a, q_b, G, f = lin.q_a, lin.q_b, lin.G_tilde, lin.f_tilde
     m, r = dyn.m, dyn.n - dyn.m

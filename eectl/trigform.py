@@ -717,7 +717,20 @@ class Fraction:
             if reduced is None:
                 break
             num, k = reduced, k - 1
-        return ring_quotient(self.R, num, self.den**k if k else self.R.R.one)
+        if not k or len(num) <= SMALL_TERMS:
+            return ring_quotient(self.R, num, self.den**k if k else self.R.R.one)
+        return _power_quotient(self.R, num, self.den, k)
+
+
+def _power_quotient(R, num, base, k) -> Quotient:
+    """num / base^k for a large num (more than SMALL_TERMS terms), with base^k kept as a power in
+    its sympy form and its text: psi of a 3-joint chain is over det (5)^3, whose expanded Fourier
+    form (147 terms from 13) took longer to build than the rest of psi."""
+    base_expr = R.to_sympy(base)
+    content = base_expr.as_content_primitive()[0]
+    scale, unit = R.number(1 / content**k), R.number(1 / content)
+    den = (base_expr / content) ** k
+    return Quotient(R, num * scale, base**k * scale, lambda: _from_ring(R, num * scale, den), power=(base * unit, k))
 
 
 def _equal(a, b) -> bool:
@@ -729,8 +742,9 @@ class Quotient:
     made on them, the sympy form (``expr``) is built only when something asks for it, and a
     large one is written as text straight from the ring (`text`)."""
 
-    def __init__(self, R, num, den, build):
+    def __init__(self, R, num, den, build, power=None):
         self.R, self.num, self.den, self._build = R, num, den, build
+        self.power = power  # (base, k) with den = base^k, written so in `text`
 
     @functools.cached_property
     def expr(self) -> sympy.Expr:
@@ -745,7 +759,8 @@ class Quotient:
 
     @property
     def terms(self) -> int:
-        return len(self.num) + len(self.den)
+        """Terms as written: numerator and denominator (its base, when it is a power)."""
+        return len(self.num) + len(self.den if self.power is None else self.power[0])
 
     @functools.cached_property
     def free_symbols(self) -> set:
@@ -762,7 +777,10 @@ class Quotient:
         """(rational content c, rest) with num / den = c * rest, as text sympy reads back."""
         content, num = self.R.content(self.num)
         rest = f"({self.R.to_text(num)})"
-        if self.den != self.R.R.one:
+        if self.power is not None:
+            base, k = self.power
+            rest += f"/({self.R.to_text(base)})" + (f"**{k}" if k > 1 else "")
+        elif self.den != self.R.R.one:
             rest += f"/({self.R.to_text(self.den)})"
         return str(content), rest
 

@@ -211,10 +211,10 @@ def test_psi_formed_in_the_ring_is_the_sympy_derivation_and_the_numeric_solves(s
         if not lin.admissible:
             continue
         form = classify(lin).form
-        assert controllability._psi_in_ring(lin, form) is not None  # the ring path is the one taken
+        assert controllability.psi_quotients(lin, form) is not None  # the ring path is the one taken
         psi = psi_matrix(lin, form)
         with monkeypatch.context() as patch:
-            patch.setattr(controllability, "_psi_in_ring", lambda *args: None)
+            patch.setattr(controllability, "psi_quotients", lambda *args: None)
             by_sympy = psi_matrix(lin, form)
         assert all(is_zero(sympy.together(a - b)) for a, b in zip(psi, by_sympy)), (passive, form)
         values = sympy.lambdify(dyn.q, psi, "numpy")

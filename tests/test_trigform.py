@@ -181,6 +181,43 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
         assert is_zero(x.at_zero(dyn.dq)) == is_zero(x.expr.xreplace({d: 0 for d in dyn.dq}))
 
 
+def test_a_large_psi_is_written_over_a_power_of_det_5():
+    """psi of (27) for q_b = q1 of the measured vertical 3-joint chain is over det (5)^3: a large
+    entry keeps that power unexpanded (det has 13 terms, its cube 147) in its sympy form and its
+    text, and both have the value of the quotient in the ring."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from eectl.controllability import psi_quotients
+    from eectl.dynamics import derive
+    from eectl.forms import classify
+    from eectl.linearization import linearize
+    from eectl.robot import load_robot
+
+    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_vertical.toml")
+    dyn = derive(robot)
+    lin = linearize(dyn, (0,))
+    entries = psi_quotients(lin, classify(lin).form)
+    large = [column[0] for column in entries.values() if column[0].large]
+    assert len(large) == 3
+    names = {str(s): s for s in dyn.q}
+    rng = np.random.default_rng(3)
+    for x in large:
+        expanded = x.R.to_sympy(x.num) / x.R.to_sympy(x.den)  # the ring's quotient, den^3 multiplied out
+        base, k = x.power
+        assert k == 3 and not x.den - base**3 and (len(base), len(x.den)) == (13, 147)
+        assert x.expr.as_numer_denom()[1].is_Pow  # not expanded
+        content, rest = x.text()
+        assert rest.endswith(")**3")
+        text = sympy.sympify(content) * sympy.sympify(rest, locals=names)
+        for _ in range(3):
+            point = dict(zip(dyn.q, rng.uniform(-1, 1, dyn.n)))
+            exact = float(expanded.xreplace(point))
+            assert float(text.xreplace(point)) == pytest.approx(exact, rel=1e-9)
+            assert float(x.expr.xreplace(point)) == pytest.approx(exact, rel=1e-9)
+
+
 def test_simple_factors_are_found_by_exact_division():
     """cos q, sin q and single variables dividing a numerator, with their multiplicities; the
     cofactor's size is what is left (a measured offset keeps the ring's phase generator)."""
