@@ -19,7 +19,7 @@ import numpy as np
 
 from eectl.linearization import Linearization
 from eectl.memo import per_object
-from eectl.numeric import full_model
+from eectl.numeric import file_model
 from eectl.trigform import is_zero
 
 #: Points of the fixed grid (about this many in all, not --grid).
@@ -44,7 +44,7 @@ def model_of(dyn):
     """(q, dq) -> B, h = c + e, J^T as arrays (n, n, P), (n, 1, P), (n, m, P), each evaluation
     remembered: every partition of a robot evaluates the model at the same rest points, shifted
     points and velocity directions (`psi_from_solves`), and only the solves differ."""
-    return _Remembered(full_model(dyn, transposed=True))
+    return _Remembered(file_model(dyn))
 
 
 class _Remembered:

@@ -219,14 +219,14 @@ def _check_positive_definite(robot, dynamics, samples=5):
     """Refuse a robot whose B(q) is not positive definite (e.g. all masses zero)."""
     import numpy as np
 
-    from eectl.numeric import lambdify
+    from eectl.numeric import file_model
 
-    B = lambdify([dynamics.B.xreplace(dynamics.parameters)], dynamics.q)
     rng = np.random.default_rng(0)
     lo, hi = np.array(robot.ranges).T
-    for _ in range(samples):
-        qs = rng.uniform(lo, hi)
-        (Bq,) = B(*qs)
+    points = np.array([rng.uniform(lo, hi) for _ in range(samples)]).T  # (n, samples)
+    B = file_model(dynamics)(*points, *np.zeros_like(points))[0]  # (n, n, samples)
+    for i, qs in enumerate(points.T):
+        Bq = B[:, :, i]
         if np.linalg.eigvalsh(np.asarray(Bq, dtype=float)).min() <= 1e-12 * max(1.0, abs(Bq).max()):
             key = "joints" if robot.joints is not None else "explicit.inertia"
             raise RobotFileError(

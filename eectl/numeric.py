@@ -9,6 +9,7 @@ import inspect
 import numpy as np
 import sympy
 
+from eectl.memo import per_object
 from eectl.trigform import flint_form, normalized
 
 
@@ -19,6 +20,13 @@ def full_model(dyn, values=None, extra=(), transposed=False) -> Compiled:
     values = dyn.parameters if values is None else values
     J = dyn.J.T if transposed else dyn.J
     return lambdify([M.xreplace(values) for M in (dyn.B, dyn.c + dyn.e, J)], [*dyn.q, *dyn.dq, *extra])
+
+
+@per_object(maxsize=32)
+def file_model(dyn) -> Compiled:
+    """`full_model` of (q, q') with the file's parameter values and J^T, compiled once per model:
+    the check that B is positive definite (`dynamics.derive`) and the grid tests share it."""
+    return full_model(dyn, transposed=True)
 
 
 def lambdify(exprs, args) -> Compiled:
