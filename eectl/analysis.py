@@ -496,16 +496,19 @@ def _stlc_input_change(robot, lin, psi, n_points, structure, done) -> dict:
         ),
     }
     if psi.shape[0] == 2:
-        entry["det_psi"] = _det_psi(psi)
+        entry.update(_det_psi(psi))
     return entry, verdict.method
 
 
-def _det_psi(psi) -> str:
-    """det Psi = psi_11 psi_22 - psi_12^2 in normal form; named by its parts where they are too
-    large to multiply out for display (the grid evaluates them numerically either way)."""
+def _det_psi(psi) -> dict:
+    """det Psi = psi_11 psi_22 - psi_12^2 in normal form; written in the psi_jk, with a note, where
+    they are too large to multiply out for display (the grid evaluates them numerically either way)."""
     if not all(worth_factoring(x) and len((flint_form(x) or (None, ()))[1]) <= SMALL_TERMS for x in psi):
-        return "psi11*psi22 - psi12**2 (not multiplied out: the entries of psi are too large to show)"
-    return str(tidy(psi[0, 0] * psi[1, 1] - psi[0, 1] ** 2))
+        return {
+            "det_psi": "psi11*psi22 - psi12**2",
+            "det_psi_note": "not multiplied out: the entries of psi are too large to show",
+        }
+    return {"det_psi": str(tidy(psi[0, 0] * psi[1, 1] - psi[0, 1] ** 2))}
 
 
 def _sample_equilibria(robot, lin):

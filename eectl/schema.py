@@ -213,6 +213,7 @@ _INPUT_CHANGE = AnyOf(
         "psi_at_sample": AnyOf(Const(None), List(NUMBERS)),
         "explanation": TEXT,
         "det_psi?": TEXT,
+        "det_psi_note?": TEXT,
     },
     _UNAVAILABLE,
 )

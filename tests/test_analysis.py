@@ -4,6 +4,7 @@ import os
 from pathlib import Path
 
 import pytest
+import sympy
 
 from eectl.analysis import AnalysisOptions, analyze
 from eectl.errors import BadInputError
@@ -139,3 +140,23 @@ def test_entries_too_large_to_read_are_listed_with_their_simple_factors():
     assert large and {e["entry"]: e["terms"] for e in entry["large_entries"]} == large
     for e in entry["large_entries"]:  # no simple factor here: what is left is the whole numerator
         assert (e["factors"], e["remaining_terms"]) == ([], e["terms"])
+
+
+def test_det_psi_is_an_expression_the_report_typesets_even_when_not_multiplied_out():
+    """The vertical 3-joint chain's psi entries are too large to multiply out: det_psi is then
+    psi11*psi22 - psi12**2 (an expression; the report's typesetting of a sentence in its place
+    failed with a SyntaxError) and det_psi_note says why."""
+    from eectl import schema
+    from eectl.typeset import parse
+
+    robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_vertical.toml")
+    doc = analyze(robot, AnalysisOptions(grid=11, passive=("q1",)))
+    schema.validate(doc, schema.AnalysisDocument())
+    change = doc["partitions"][0]["stlc_input_change"]
+    psi11, psi12, psi22 = sympy.symbols("psi11 psi12 psi22")
+    assert parse(change["det_psi"]) == psi11 * psi22 - psi12**2
+    assert change["det_psi_note"] == "not multiplied out: the entries of psi are too large to show"
+    prr = load_robot(Path(__file__).parents[1] / "robots" / "prr.toml")
+    small = analyze(prr, AnalysisOptions(grid=11))["partitions"]
+    shown = [p["stlc_input_change"] for p in small if "det_psi" in p["stlc_input_change"]]
+    assert shown and all("det_psi_note" not in c and "psi11" not in c["det_psi"] for c in shown)
