@@ -30,7 +30,7 @@ from eectl.dynamics import derive
 from eectl.forms import classify, in_range_of_JT
 from eectl.linearization import linearize, minors_of, passive_choices, singular_set
 from eectl.memo import per_object
-from eectl.numeric import lambdify
+from eectl.numeric import lambdify, ring_on_grid
 from eectl.robot import Robot
 from eectl.trigform import (
     SMALL_TERMS,
@@ -260,7 +260,7 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         entry["stlc_input_change"], input_change_method = _stlc_input_change(
             robot, lin, psi, options.grid, structure, lambda f: progress(change, f)
         )
-    if large := _large_entries(lin, psi_entries):
+    if large := _large_entries(lin, psi_entries, robot.ranges):
         entry["large_entries"] = large
     progress("Brockett's condition, Prop. 4")
     b = brockett(lin, form.form, robot.plane)
@@ -301,10 +301,14 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
     }
 
 
-def _large_entries(lin, psi) -> list[dict]:
+#: Points of the grid on which the numerator of a large entry is sampled for its sign (per entry).
+SIGN_POINTS = 40_000
+
+
+def _large_entries(lin, psi, ranges) -> list[dict]:
     """The entries of f~, G~ and psi too large to read (more than SMALL_TERMS numerator terms),
-    each with the simple factors of its numerator (`trigform.simple_factors`): where it vanishes,
-    besides the zeros of what is left, whose size is given (issue 10, part 4)."""
+    each with the simple factors of its numerator (`trigform.simple_factors`) and its sign over a
+    grid of the ranges (`_numerator_sign`): where it vanishes (issue 10, part 4)."""
     entries = {f"f~_{i + 1}": x for i, x in enumerate(lin.f_entries)}
     entries |= {f"G~_{i + 1}{j + 1}": x for i, row in enumerate(lin.G_entries) for j, x in enumerate(row)}
     entries |= {f"psi_{jk}": x for jk, x in psi.items()}
@@ -315,15 +319,43 @@ def _large_entries(lin, psi) -> list[dict]:
             continue
         R, num = ring[:2]
         found, left = simple_factors(R, num)
+        sign, points = _numerator_sign(lin.dynamics, R, num, ranges)
         out.append(
             {
                 "entry": name,
                 "terms": len(num),
                 "factors": [_str(f if k == 1 else f**k) for f, k in found],
                 "remaining_terms": left,
+                "numerator_on_grid": sign,
+                "grid_points": points,
             }
         )
     return out
+
+
+def _numerator_sign(dyn, R, num, ranges) -> tuple[str, int]:
+    """The sign of a numerator of the FLINT ring R over a grid of about SIGN_POINTS points of the
+    ranges of the coordinates it depends on, and the points.  A change of sign between two grid
+    points shows a zero inside the ranges (the numerator is continuous); one sign everywhere shows
+    none at the grid points only.  A numerator with velocities (f~) is not sampled."""
+    used = R.symbols_in(num)
+    if used & set(dyn.dq):
+        return "not sampled: it depends on the velocities", 0
+    index = [i for i, q in enumerate(dyn.q) if q in used]
+    per_axis = max(3, int(SIGN_POINTS ** (1 / len(index))))
+    values, scale = ring_on_grid(R, num, [dyn.q[i] for i in index], [ranges[i] for i in index], per_axis)
+    tolerance = 1e-9 * scale
+    positive, negative = bool((values > tolerance).any()), bool((values < -tolerance).any())
+    if positive and negative:
+        sign = "changes sign: it vanishes inside the ranges"
+    elif positive or negative:
+        near = bool((abs(values) <= tolerance).any())
+        sign = f"{'positive' if positive else 'negative'} at every grid point" + (
+            " but some, where it is 0" if near else ""
+        )
+    else:
+        sign = "0 at every grid point"
+    return sign, values.size
 
 
 def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:

@@ -173,6 +173,15 @@ class GridFunction:
         return self._den(axes)
 
 
+def ring_on_grid(R, element, coords, ranges, per_axis: int) -> tuple[np.ndarray, float]:
+    """(values, scale): a FLINT ring element whose symbols are all in ``coords`` on the tensor grid
+    of ``per_axis`` points over each coordinate's range, and the bound of its modulus (see
+    GridFunction: a value below 1e-9 times it is zero)."""
+    part = _FourierPart.from_ring(R, element, list(coords))
+    axes = [np.linspace(lo, hi, per_axis) for lo, hi in ranges]
+    return part(axes), part.scale(axes)
+
+
 def _grid_part(expr, coords):
     try:
         return _FourierPart.from_expr(expr, coords)

@@ -241,7 +241,16 @@ _PARTITION = AnyOf(
         "G_tilde_factors": List(List({"coefficient": TEXT, "function": TEXT})),
         "psi": AnyOf(Const(None), Map(Str(r"[0-9]+,[0-9]+"), TEXT)),
         "psi_latex?": Map(Str(r"[0-9]+,[0-9]+"), TEXT),
-        "large_entries?": List({"entry": TEXT, "terms": INTEGER, "factors": List(TEXT), "remaining_terms": INTEGER}),
+        "large_entries?": List(
+            {
+                "entry": TEXT,
+                "terms": INTEGER,
+                "factors": List(TEXT),
+                "remaining_terms": INTEGER,
+                "numerator_on_grid": TEXT,
+                "grid_points": INTEGER,
+            }
+        ),
         "stlc": _STLC,
         "stlc_input_change": _INPUT_CHANGE,
         "brockett": {"necessary_condition_holds": BOOL, "verdict": TEXT},

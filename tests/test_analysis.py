@@ -140,6 +140,8 @@ def test_entries_too_large_to_read_are_listed_with_their_simple_factors():
     assert large and {e["entry"]: e["terms"] for e in entry["large_entries"]} == large
     for e in entry["large_entries"]:  # no simple factor here: what is left is the whole numerator
         assert (e["factors"], e["remaining_terms"]) == ([], e["terms"])
+        if e["entry"].startswith("f~"):  # f~ has the velocities
+            assert (e["numerator_on_grid"], e["grid_points"]) == ("not sampled: it depends on the velocities", 0)
 
 
 def test_det_psi_is_an_expression_the_report_typesets_even_when_not_multiplied_out():
@@ -160,3 +162,29 @@ def test_det_psi_is_an_expression_the_report_typesets_even_when_not_multiplied_o
     small = analyze(prr, AnalysisOptions(grid=11))["partitions"]
     shown = [p["stlc_input_change"] for p in small if "det_psi" in p["stlc_input_change"]]
     assert shown and all("det_psi_note" not in c and "psi11" not in c["det_psi"] for c in shown)
+
+
+def test_the_sign_of_a_large_numerator_over_the_grid_says_whether_it_vanishes_in_the_ranges():
+    """_numerator_sign: a change of sign between grid points shows a zero inside the ranges; one
+    sign says none at the grid points (touching zero is named); velocities are not sampled."""
+    from types import SimpleNamespace
+
+    from eectl.analysis import _numerator_sign
+    from eectl.trigform import _ring_of
+
+    q1, x, dq = sympy.symbols("q1 x dq", real=True)
+    dyn = SimpleNamespace(q=[q1, x], dq=[dq])
+    offset = sympy.Rational(3, 10)
+    cases = {  # q1 in [-1, 2] (cos q1 = 0 at pi/2), x in [0, 1]
+        sympy.cos(q1 + offset) * (1 + x): "changes sign: it vanishes inside the ranges",
+        -(2 + sympy.cos(q1 + offset)) * (1 + x**2): "negative at every grid point",
+        x**2 * (2 + sympy.cos(q1)): "positive at every grid point but some, where it is 0",  # x = 0 on the grid
+        (1 - sympy.cos(q1)) * (2 + x): "positive at every grid point",  # its zero q1 = 0 falls between grid points
+        sympy.sin(q1) * (x - 2): "changes sign: it vanishes inside the ranges",
+        dq * sympy.cos(q1): "not sampled: it depends on the velocities",
+    }
+    R, elements = _ring_of(*(sympy.expand(e) for e in cases))
+    for element, expected in zip(elements, cases.values()):
+        sign, points = _numerator_sign(dyn, R, element, [(-1.0, 2.0), (0.0, 1.0)])
+        assert sign == expected
+        assert points == (0 if "velocities" in expected else 200**2)
