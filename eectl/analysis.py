@@ -314,10 +314,10 @@ def _large_entries(lin, psi, ranges) -> list[dict]:
     entries |= {f"psi_{jk}": x for jk, x in psi.items()}
     out = []
     for name, x in entries.items():
-        ring = (x.R, x.num) if isinstance(x, Quotient) else flint_form(x)
-        if ring is None or len(ring[1]) <= SMALL_TERMS:
+        ring, num = _in_ring(x)
+        if num <= SMALL_TERMS:
             continue
-        R, num = ring[:2]
+        R, num = ring
         found, left = simple_factors(R, num)
         sign, points = _numerator_sign(lin.dynamics, R, num, ranges)
         out.append(
@@ -331,6 +331,13 @@ def _large_entries(lin, psi, ranges) -> list[dict]:
             }
         )
     return out
+
+
+def _in_ring(x) -> tuple[tuple | None, int]:
+    """((FLINT ring, numerator), its number of terms) of a `Quotient` or of an expression a FLINT
+    ring built; (None, 0) for any other."""
+    known = (x.R, x.num) if isinstance(x, Quotient) else flint_form(x)
+    return (None, 0) if known is None else (known[:2], len(known[1]))
 
 
 def _numerator_sign(dyn, R, num, ranges) -> tuple[str, int]:
@@ -360,23 +367,22 @@ def _numerator_sign(dyn, R, num, ranges) -> tuple[str, int]:
 
 def _reduced_entry(x, base, q) -> tuple[str, sympy.Expr, dict]:
     """An entry of f~ or G~ as (str form, what is typeset, its factors for (20)-(21))."""
-    text, shown = _shown(x, base)
-    if isinstance(x, Quotient) and x.large:
-        content, rest = x.text()
-        return text, shown, {"coefficient": content, "function": rest}
+    text, shown, parts = _shown(x, base)
+    if parts is not None:
+        return text, shown, {"coefficient": parts[0], "function": parts[1]}
     return text, shown, _factor(shown, q)
 
 
-def _shown(x, base) -> tuple[str, sympy.Expr]:
-    """An entry of f~, G~ or psi as (str form, what is typeset).  A large ring quotient is written
-    straight from the ring as content * (numerator)/(denominator) and is not typeset (issue 10:
-    f~ of a 5-joint chain has thousands of terms)."""
+def _shown(x, base) -> tuple[str, sympy.Expr, tuple[str, str] | None]:
+    """An entry of f~, G~ or psi as (str form, what is typeset, None).  A large ring quotient is
+    written straight from the ring as content * (numerator)/(denominator) and is not typeset
+    (issue 10: f~ of a 5-joint chain has thousands of terms); its (content, rest) come third."""
     if isinstance(x, Quotient) and x.large:
         content, rest = x.text()
         text = rest if content == "1" else f"{content}*{rest}"
-        return text, sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}")
+        return text, sympy.Symbol(rf"\text{{(an expression of {x.terms} terms: see its str form)}}"), (content, rest)
     shown = tidy(x, base=base)
-    return _str(shown), shown
+    return _str(shown), shown, None
 
 
 @per_object(maxsize=8)
@@ -535,7 +541,7 @@ def _stlc_input_change(robot, lin, psi, n_points, structure, done) -> dict:
 def _det_psi(psi) -> dict:
     """det Psi = psi_11 psi_22 - psi_12^2 in normal form; written in the psi_jk, with a note, where
     they are too large to multiply out for display (the grid evaluates them numerically either way)."""
-    if not all(worth_factoring(x) and len((flint_form(x) or (None, ()))[1]) <= SMALL_TERMS for x in psi):
+    if not all(worth_factoring(x) and _in_ring(x)[1] <= SMALL_TERMS for x in psi):
         return {
             "det_psi": "psi11*psi22 - psi12**2",
             "det_psi_note": "not multiplied out: the entries of psi are too large to show",
