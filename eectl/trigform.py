@@ -310,8 +310,9 @@ class _FourierRing:
                 continue
             angle = sympy.Add(*(ki * ai for ki, ai in zip(k, self.angles))).xreplace(values)
             # a_k e^{ik.q} + a_-k e^{-ik.q} = (a_k + a_-k) cos(k.q) + i (a_k - a_-k) sin(k.q)
-            out.append(_coefficient(domain, a + b, lambda c: c) * sympy.cos(angle))
-            out.append(_coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c) * sympy.sin(angle))
+            cos_part = _coefficient(domain, a + b, lambda c: c)
+            sin_part = _coefficient(domain, a + [(-c, m) for c, m in b], lambda c: i_unit * c)
+            out += [c * _trig(f, angle) for c, f in ((cos_part, sympy.cos), (sin_part, sympy.sin)) if c != 0]
         return sympy.Add(*out)
 
     def _terms(self, poly):
@@ -904,6 +905,17 @@ MAX_FACTOR_TERMS = 8
 
 def _appears_outside_trig(expr, s):
     return s in expr.xreplace({t: sympy.Integer(1) for t in expr.atoms(sympy.sin, sympy.cos)}).free_symbols
+
+
+def _trig(f, angle):
+    """f(angle) for f = cos or sin, as sympy evaluates it.  An angle k.q + r with r rational and no
+    sign to extract is one where sympy's evaluation (looking for multiples of pi, an imaginary
+    unit, a sign) returns nothing, so the function is built unevaluated: the same expression, at a
+    fraction of the cost (a measured chain's psi has dozens of such angles, 4 ms each)."""
+    constant = angle.as_coeff_Add()[0]
+    if constant.is_Rational and not angle.has(sympy.pi) and not angle.could_extract_minus_sign():
+        return f(angle, evaluate=False)
+    return f(angle)
 
 
 def _pairs(terms):

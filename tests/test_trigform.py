@@ -244,3 +244,23 @@ def test_exact_division_in_the_flint_ring():
     assert quotient is not None and R.to_sympy(quotient) == R.to_sympy(q)
     assert R.divide(q * d + R.convert(sympy.sin(x)), d) is None
     assert R.divide(d, q) is None
+
+
+def test_trig_of_a_plain_angle_is_sympys_own_expression():
+    """_trig builds cos and sin of k.q + r (r rational, no sign to extract) unevaluated: the same
+    expression (srepr and hash) as sympy's evaluation, on random angles; those with pi or an
+    extractable sign go through the evaluation (cos(pi/2 + q) = -sin(q), sin(-q) = -sin(q))."""
+    import random
+
+    from eectl.trigform import _trig
+
+    q = sympy.symbols("q1 q2 q3", real=True)
+    rng = random.Random(1)
+    for _ in range(500):
+        k = [rng.randint(-3, 3) for _ in q]
+        r = sympy.Rational(rng.randint(-3000, 3000), rng.choice([1, 7, 125, 1000])) * rng.randint(0, 1)
+        angle = sum(ki * qi for ki, qi in zip(k, q)) + r
+        for f in (sympy.cos, sympy.sin):
+            assert sympy.srepr(_trig(f, angle)) == sympy.srepr(f(angle)), angle
+    assert _trig(sympy.cos, sympy.pi / 2 + q[0]) == -sympy.sin(q[0])
+    assert _trig(sympy.sin, -q[0] + sympy.Rational(1, 3)) == -sympy.sin(q[0] - sympy.Rational(1, 3))
