@@ -476,3 +476,37 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     clock = iter(range(0, 10**9, 60))
     monkeypatch.setattr(time, "monotonic", lambda: float(next(clock)))
     assert spent() == pytest.approx(quiet, rel=1e-12) and quiet > 2_000
+
+
+def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
+    """PRR, q_b = q1 (triangular): the target is the end of a known cycle U = (0.4, -0.3);
+    _solve_shooting, whose Jacobian comes from one batched evaluation of three cycles, finds a
+    cycle that ends there (not necessarily that one: the equations have several roots), the same
+    as with scipy's own '2-point' Jacobian (the same steps: `_forward_steps`), with fewer
+    evaluations of the model."""
+    from scipy.optimize import least_squares
+
+    from eectl.steering import plan as P
+    from eectl.steering.model import effort
+
+    model = _prr_q1()
+    state = State(np.array([0.1, 0.3, 0.6]), np.array([0.05, 0.0, 0.0]))
+    delta, U_max, known = 2.0, np.array([1.0, 1.0]), (0.4, -0.3)
+    end = propagate(model, state, cycle_pieces(delta, known))
+    target = (end.q[0], end.dq[0])
+
+    def solved():
+        before = effort()
+        return P._solve_shooting(model, state, delta, U_max, target), effort() - before
+
+    batched, spent = solved()
+    reached = propagate(model, state, cycle_pieces(delta, batched))
+    assert abs(reached.q[0] - target[0]) <= P.PLAN_TOL and abs(reached.dq[0] - target[1]) <= P.PLAN_TOL
+    assert np.all(np.abs(batched) <= U_max)
+    monkeypatch.setattr(P, "least_squares", lambda fun, x0, jac, **kw: least_squares(fun, x0, jac="2-point", **kw))
+    by_scipy, spent_by_scipy = solved()
+    assert by_scipy == pytest.approx(batched, abs=1e-12)
+    assert spent < spent_by_scipy
+    steps = P._forward_steps([0.0, -0.5, 1.0], np.array([1.0, 1.0, 1.0]))
+    eps = np.sqrt(np.finfo(float).eps)
+    assert steps == pytest.approx([eps, -eps, -eps])  # + at 0, the sign of x, reversed at the bound

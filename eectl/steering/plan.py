@@ -527,16 +527,47 @@ def _check_shooting_budget():
 
 
 def _solve_shooting(model, state, delta, U_max, target):
-    """eta(U) = target by bounded least squares, from the first of several starts that converges."""
+    """eta(U) = target by bounded least squares, from the first of several starts that converges.
+
+    In a triangular or Caplygin form a residual comes with its forward-difference Jacobian (the
+    steps of scipy's '2-point' rule) from one batched evaluation of the three cycles
+    (`propagate_many`), instead of three evaluations one after the other."""
     b = model.passive[0]
 
-    def residual(U):
+    def residuals(Us):
         _check_shooting_budget()
-        try:
-            end = propagate(model, state, cycle_pieces(delta, U))
-        except IntegrationError:
-            return np.array([1e3, 1e3])  # the cycle runs into the singular set of (7)
-        return np.array([end.q[b] - target[0], end.dq[b] - target[1]])
+        variants = [cycle_pieces(delta, U) for U in Us]
+        ends = propagate_many(model, state, variants) if model.quadrature else [None] * len(Us)
+        out = []
+        for end, pieces in zip(ends, variants):
+            try:
+                end = end if end is not None else propagate(model, state, pieces)
+            except IntegrationError:
+                out.append(np.array([1e3, 1e3]))  # the cycle runs into the singular set of (7)
+                continue
+            out.append(np.array([end.q[b] - target[0], end.dq[b] - target[1]]))
+        return out
+
+    def residual(U):
+        return residuals([U])[0]
+
+    jacobians = {}
+
+    def with_jacobian(U):
+        """The residual at U, its Jacobian kept for `jacobian` (least_squares asks for it next)."""
+        steps = _forward_steps(U, U_max)
+        values = residuals([U] + [U + np.eye(len(U))[i] * h for i, h in enumerate(steps)])
+        jacobians[tuple(U)] = np.column_stack([(v - values[0]) / h for v, h in zip(values[1:], steps)])
+        return values[0]
+
+    def jacobian(U):
+        known = jacobians.pop(tuple(U), None)
+        if known is None:
+            with_jacobian(U)
+            known = jacobians.pop(tuple(U))
+        return known
+
+    fun, jac = (with_jacobian, jacobian) if model.quadrature else (residual, "2-point")
 
     for s1, s2 in [
         (0.3, 0.3),
@@ -549,10 +580,20 @@ def _solve_shooting(model, state, delta, U_max, target):
         (-0.7, -0.7),
     ]:
         x0 = np.array([s1, s2]) * U_max
-        fit = least_squares(residual, x0, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100)
+        jacobians.clear()
+        fit = least_squares(fun, x0, jac=jac, bounds=(-U_max, U_max), xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100)
         if np.abs(fit.fun).max() <= PLAN_TOL:
             return (float(fit.x[0]), float(fit.x[1]))
     return None
+
+
+def _forward_steps(x, upper):
+    """The steps of scipy's '2-point' rule at x in the box |x_i| <= upper_i: sqrt(eps) max(1, |x_i|)
+    with the sign of x_i (+ at 0), reversed where it would leave the box, made exact in floats."""
+    x = np.asarray(x, dtype=float)
+    h = np.sqrt(np.finfo(float).eps) * np.where(x >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(x))
+    h = np.where(np.abs(x + h) > upper, -h, h)
+    return (x + h) - x
 
 
 def path_margin(model, start, segments):
