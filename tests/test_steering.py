@@ -510,3 +510,25 @@ def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
     steps = P._forward_steps([0.0, -0.5, 1.0], np.array([1.0, 1.0, 1.0]))
     eps = np.sqrt(np.finfo(float).eps)
     assert steps == pytest.approx([eps, -eps, -eps])  # + at 0, the sign of x, reversed at the bound
+
+
+def test_clear_many_is_clear_one_cycle_at_a_time():
+    """_clear_many (the cycles' q_a paths in one evaluation of det (5)) says what `path_margin`
+    says of each cycle, rectangles and skewed cycles mixed, on the PRR with q_b = q1 near its
+    singular set (some cycles cross it, some keep clear)."""
+    from eectl.steering import plan as P
+    from eectl.steering.cycle import qa_samples, qa_samples_many
+
+    model = _prr_q1()
+    state = State(np.array([0.0, -1.7, -0.4]), np.array([0.0, 0.02, -0.01]))
+    Us = [(u1, u2) for u1 in (-1.0, 0.0, 0.5) for u2 in (-1.0, -0.25, 0.5, 1.0)] + [(0.5, -1.0, 0.5), (-1.0, 1.0, 0.5)]
+    one_at_a_time = [
+        P.path_margin(model, state, [P.Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(1.5, U)])
+        > P.CLEARANCE
+        for U in Us
+    ]
+    assert P._clear_many(model, state, 1.5, Us) == one_at_a_time
+    assert any(one_at_a_time) and not all(one_at_a_time)
+    pieces = [cycle_pieces(1.5, U) for U in Us[:4]]
+    batched = qa_samples_many(state.q[1:], state.dq[1:], pieces)
+    assert all(np.array_equal(batched[v], qa_samples(state.q[1:], state.dq[1:], p)) for v, p in enumerate(pieces))

@@ -91,14 +91,20 @@ def cycle_duration(delta: float, U) -> float:
 def qa_samples(q_a, dq_a, pieces, per_piece: int = 17) -> np.ndarray:
     """q_a along consecutive pieces (t0, t1, u) of constant u from (q_a, q_a'), each a known
     quadratic: the start, then ``per_piece`` points of every piece, its ends included; (k, m)."""
-    q_a, dq_a = np.asarray(q_a, dtype=float), np.asarray(dq_a, dtype=float)
-    samples, s = [q_a[None, :]], np.linspace(0.0, 1.0, per_piece)
-    for t0, t1, u in pieces:
-        u, h = np.asarray(u, dtype=float), t1 - t0
+    return qa_samples_many(q_a, dq_a, [pieces], per_piece)[0]
+
+
+def qa_samples_many(q_a, dq_a, variants, per_piece: int = 17) -> np.ndarray:
+    """`qa_samples` of several input histories with the same piece times, at once; (V, k, m)."""
+    q_a = np.tile(np.asarray(q_a, dtype=float), (len(variants), 1))
+    dq_a = np.tile(np.asarray(dq_a, dtype=float), (len(variants), 1))
+    samples, s = [q_a[:, None, :]], np.linspace(0.0, 1.0, per_piece)[None, :, None]
+    for p, (t0, t1, _) in enumerate(variants[0]):
+        u, h = np.array([pieces[p][2] for pieces in variants], dtype=float), t1 - t0
         t = s * h
-        samples.append((q_a[:, None] + dq_a[:, None] * t + 0.5 * u[:, None] * t**2).T)
+        samples.append(q_a[:, None, :] + dq_a[:, None, :] * t + 0.5 * u[:, None, :] * t**2)
         q_a, dq_a = q_a + dq_a * h + 0.5 * u * h * h, dq_a + u * h
-    return np.vstack(samples)
+    return np.concatenate(samples, axis=1)
 
 
 def propagate(model: NumericModel, state: State, pieces, evaluations: int = MAX_EVALUATIONS) -> State:

@@ -34,6 +34,7 @@ from eectl.steering.cycle import (
     propagate,
     propagate_many,
     qa_samples,
+    qa_samples_many,
 )
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces
@@ -255,7 +256,7 @@ def _effects(model, state, delta, U_max):
     table = []
     for skew in SKEWS:
         variants = [(u1, u2) if skew == 1.0 else (u1, u2, skew) for u1 in U1s for u2 in U2s]
-        variants = [U for U in variants if _clear(model, rest, delta, U)]
+        variants = [U for U, ok in zip(variants, _clear_many(model, rest, delta, variants)) if ok]
         ends = _many(model, rest, [cycle_pieces(delta, U) for U in variants]) if variants else []
         table += [(U, e.dq[b], e.q[b] - rest.q[b]) for U, e in zip(variants, ends) if np.isfinite(e.dq[b])]
     return rest, table
@@ -348,8 +349,32 @@ def _last_cycle(model, rest, delta, key, x0, x1, target):
 
 def _clear(model, state, delta, U):
     """Whether the cycle U from ``state`` keeps off the singular set of (5) (by CLEARANCE)."""
-    pieces = [Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(delta, U)]
-    return path_margin(model, state, pieces) > CLEARANCE
+    return _clear_many(model, state, delta, [U])[0]
+
+
+def _clear_many(model, state, delta, Us) -> list[bool]:
+    """`_clear` of several cycles from one state, their q_a paths evaluated in one call of det (5)."""
+    if not Us:
+        return []
+    a, by_times = list(model.active), {}
+    for i, U in enumerate(Us):  # cycles of one shape share their piece times
+        pieces = cycle_pieces(delta, U)
+        by_times.setdefault(tuple((t0, t1) for t0, t1, _ in pieces), []).append((i, pieces))
+    out = [False] * len(Us)
+    for group in by_times.values():
+        paths = qa_samples_many(state.q[a], state.dq[a], [pieces for _, pieces in group])  # (V, k, m)
+        q = np.repeat(state.q.astype(float)[:, None], paths.shape[0] * paths.shape[1], axis=1)
+        q[a] = paths.reshape(-1, len(a)).T
+        for (i, _), det in zip(group, model.det(q).reshape(paths.shape[:2])):
+            out[i] = _margin(det) > CLEARANCE
+    return out
+
+
+def _margin(det) -> float:
+    """Smallest |det| along a path; 0 where it changes sign between samples (it crosses the set)."""
+    if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
+        return 0.0
+    return float(np.abs(det).min())
 
 
 def _interpolated(model, state, p_goal, delta, U_max, k):
@@ -461,7 +486,7 @@ def _velocity_root(model, state, delta, U_max, v_target, U1):
 
     grid = np.linspace(-U_max[1], U_max[1], 9)
     values = np.array([s.dq[b] - v_target for s in _many(model, state, [cycle_pieces(delta, (U1, x)) for x in grid])])
-    clear = [_clear(model, state, delta, (U1, x)) for x in grid]  # a bracket across the singular set means nothing
+    clear = _clear_many(model, state, delta, [(U1, x) for x in grid])  # a bracket across the singular set means nothing
     roots = [float(x) for x, f, ok in zip(grid, values, clear) if ok and abs(f) <= PLAN_TOL]
     roots += [
         _root(excess, x0, x1)
@@ -603,10 +628,7 @@ def path_margin(model, start, segments):
     samples = qa_samples(start.q[a], start.dq[a], [(s.t0, s.t1, s.u) for s in segments])
     path = np.repeat(start.q.astype(float)[:, None], len(samples), axis=1)
     path[a] = samples.T
-    det = model.det(path)
-    if np.any(np.sign(det[1:]) * np.sign(det[:-1]) < 0):
-        return 0.0
-    return float(np.abs(det).min())
+    return _margin(model.det(path))
 
 
 # ---------------------------------------------------------------------------- phase 1 around the singular set
