@@ -302,17 +302,37 @@ def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None, bey
     Also ``animation`` (SVG markup of the whole motion, HTML only) when there is a plan with link
     geometry; it has no file.  ``beyond`` (`Beyond`) adds the figures of Sect. 5.
     """
-    from eectl import figures as fig
-
-    out = {}
+    out, drawn = {}, []
 
     def add(name, figure, caption):
-        out[name] = Plot(*fig.svg_and_pdf(figure, name), caption)
+        out[name] = None  # its place in the page's order; drawn below
+        drawn.append((name, figure, caption))
 
     _model_figures(analysis, steer, data, repro, add, out)
     if beyond:
         _beyond_figures(steer, beyond, add)
+    for (name, _, caption), files in zip(drawn, _svgs_and_pdfs([(name, figure) for name, figure, _ in drawn])):
+        out[name] = Plot(*files, caption)
     return out
+
+
+def _svgs_and_pdfs(figures) -> list:
+    """`figures.svg_and_pdf` of each (name, matplotlib figure): in forked workers where there are
+    cores to spare (drawing is most of a report's time after the PDF), else one after another, as
+    in the processes of `build_reports`, which have the cores already."""
+    import multiprocessing
+
+    from eectl import figures as fig
+    from eectl.forked import forked_map, workers
+
+    def draw(i):
+        name, figure = figures[i]
+        return fig.svg_and_pdf(figure, name)
+
+    processes = workers(len(figures)) if multiprocessing.parent_process() is None else 1
+    if processes > 1:
+        return forked_map(draw, range(len(figures)), processes)[0]
+    return [draw(i) for i in range(len(figures))]
 
 
 def _beyond_figures(steer, beyond, add) -> None:

@@ -295,3 +295,19 @@ def test_fig3_draws_the_loop_of_a_skewed_cycle(tmp_path, monkeypatch):
     assert np.allclose(loop[0], loop[-1], atol=1e-12) and np.ptp(loop[:, 0]) > 0 and np.ptp(loop[:, 1]) > 0
     svg = figures.svg(figures.rectangular_path(steer, {"q1": "m", "q2": "m", "q3": "rad"}), "fig3")
     assert "skewed 0.5" in _texts(svg)
+
+
+def test_figures_drawn_in_workers_are_the_ones_drawn_here(robots, monkeypatch):
+    """The report's figures are drawn in forked workers (`render._svgs_and_pdfs`) where there are
+    two cores: the same SVG and PDF bytes, in the same order, as drawn one after another here."""
+    from eectl import forked
+    from eectl.render import _svgs_and_pdfs
+
+    cases = _figures_of(robots["prr"])
+    drawn = [(name, draw()) for name, (draw, _) in cases.items()]
+    if forked.workers(len(drawn)) < 2:
+        pytest.skip("one core: there is nothing to compare the workers with")
+    in_workers = _svgs_and_pdfs(drawn)
+    monkeypatch.setenv("EECTL_WORKERS", "1")
+    here = _svgs_and_pdfs([(name, draw()) for name, (draw, _) in cases.items()])
+    assert len(drawn) > 2 and in_workers == here
