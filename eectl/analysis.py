@@ -247,12 +247,14 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
         sweep = f"psi (27) and condition {condition_label(form.form)} over the grid"
         progress(sweep)
         psi = psi_matrix(lin, form.form)
-        upper = [(j, k) for j in range(dyn.m) for k in range(j, dyn.m)]
         in_ring = psi_quotients(lin, form.form) or {}
-        psi_shown = {jk: _shown(in_ring[jk][0] if jk in in_ring else psi[jk], base) for jk in upper}
-        entry["psi"] = {f"{j + 1},{k + 1}": psi_shown[j, k][0] for j, k in upper}
-        entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(psi_shown[j, k][1]) for j, k in upper}
-        psi_entries = {f"{j + 1}{k + 1}": psi[j, k] for j, k in upper}
+        upper = {
+            (j, k): in_ring[j, k][0] if (j, k) in in_ring else psi[j, k] for j in range(dyn.m) for k in range(j, dyn.m)
+        }
+        shown = {jk: _shown(x, base) for jk, x in upper.items()}
+        entry["psi"] = {f"{j + 1},{k + 1}": text for (j, k), (text, _, _) in shown.items()}
+        entry["psi_latex"] = {f"{j + 1},{k + 1}": _latex(typeset) for (j, k), (_, typeset, _) in shown.items()}
+        psi_entries = {f"{j + 1}{k + 1}": x for (j, k), x in upper.items()}
         structure = _structure(lin, robot)
         entry["stlc"] = _stlc(robot, lin, psi, form.form, options.grid, structure, lambda f: progress(sweep, f))
         change = "(26) after an input change u = T v, over the grid"

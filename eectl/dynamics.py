@@ -225,9 +225,8 @@ def _check_positive_definite(robot, dynamics, samples=5):
     lo, hi = np.array(robot.ranges).T
     points = np.array([rng.uniform(lo, hi) for _ in range(samples)]).T  # (n, samples)
     B = file_model(dynamics)(*points, *np.zeros_like(points))[0]  # (n, n, samples)
-    for i, qs in enumerate(points.T):
-        Bq = B[:, :, i]
-        if np.linalg.eigvalsh(np.asarray(Bq, dtype=float)).min() <= 1e-12 * max(1.0, abs(Bq).max()):
+    for qs, Bq in zip(points.T, np.moveaxis(B, -1, 0)):
+        if np.linalg.eigvalsh(Bq).min() <= 1e-12 * max(1.0, abs(Bq).max()):
             key = "joints" if robot.joints is not None else "explicit.inertia"
             raise RobotFileError(
                 robot.path, key, f"the inertia matrix B(q) is not positive definite at q = {qs.round(3).tolist()}"

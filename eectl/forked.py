@@ -17,11 +17,12 @@ _FUNCTION = None  # the function of the running `forked_map`, inherited by its w
 
 def workers(items: int) -> int:
     """Worker processes for ``items`` pieces: one per available core, at most one per item; 1 (no
-    worker) inside a daemonic process, without ``fork``, while other threads run (a fork copies
-    the locks they hold), or with EECTL_WORKERS=1."""
+    worker) inside a process multiprocessing started (a pool's worker, daemonic or not, such as
+    those of `eectl report --all`: its siblings have the cores already), without ``fork``, while
+    other threads run (a fork copies the locks they hold), or with EECTL_WORKERS=1."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
     cores = min(cores, int(os.environ.get("EECTL_WORKERS", cores)))
-    forking = "fork" in multiprocessing.get_all_start_methods() and not multiprocessing.current_process().daemon
+    forking = "fork" in multiprocessing.get_all_start_methods() and multiprocessing.parent_process() is None
     return max(1, min(cores, items)) if forking and threading.active_count() == 1 else 1
 
 

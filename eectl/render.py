@@ -318,10 +318,8 @@ def figures(analysis: Analysis, steer: SteerResult | None, data, repro=None, bey
 
 def _svgs_and_pdfs(figures) -> list:
     """`figures.svg_and_pdf` of each (name, matplotlib figure): in forked workers where there are
-    cores to spare (drawing is most of a report's time after the PDF), else one after another, as
-    in the processes of `build_reports`, which have the cores already."""
-    import multiprocessing
-
+    cores to spare (`forked.workers`; drawing is most of a report's time after the PDF), else one
+    after another."""
     from eectl import figures as fig
     from eectl.forked import forked_map, workers
 
@@ -329,7 +327,7 @@ def _svgs_and_pdfs(figures) -> list:
         name, figure = figures[i]
         return fig.svg_and_pdf(figure, name)
 
-    processes = workers(len(figures)) if multiprocessing.parent_process() is None else 1
+    processes = workers(len(figures))
     if processes > 1:
         return forked_map(draw, range(len(figures)), processes)[0]
     return [draw(i) for i in range(len(figures))]

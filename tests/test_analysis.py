@@ -169,7 +169,7 @@ def test_the_sign_of_a_large_numerator_over_the_grid_says_whether_it_vanishes_in
     sign says none at the grid points (touching zero is named); velocities are not sampled."""
     from types import SimpleNamespace
 
-    from eectl.analysis import _numerator_sign
+    from eectl.analysis import SIGN_POINTS, _numerator_sign
     from eectl.trigform import _ring_of
 
     q1, x, dq = sympy.symbols("q1 x dq", real=True)
@@ -187,4 +187,24 @@ def test_the_sign_of_a_large_numerator_over_the_grid_says_whether_it_vanishes_in
     for element, expected in zip(elements, cases.values()):
         sign, points = _numerator_sign(dyn, R, element, [(-1.0, 2.0), (0.0, 1.0)])
         assert sign == expected
-        assert points == (0 if "velocities" in expected else 200**2)
+        assert points == (0 if "velocities" in expected else int(SIGN_POINTS**0.5) ** 2)  # 200 a coordinate
+
+
+def _workers_in_a_pool_worker(_):
+    from eectl import forked
+
+    return forked.workers(5)
+
+
+def test_no_forks_inside_a_process_pools_worker(monkeypatch):
+    """Inside a worker of a process pool (those of `eectl report --all` are not daemonic) there
+    are no forked workers: its siblings have the cores already."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from eectl import forked
+
+    monkeypatch.setenv("EECTL_WORKERS", "2")
+    monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
+    assert forked.workers(5) == 2  # here
+    with ProcessPoolExecutor(1) as pool:
+        assert list(pool.map(_workers_in_a_pool_worker, [0])) == [1]

@@ -305,8 +305,10 @@ def test_figures_drawn_in_workers_are_the_ones_drawn_here(robots, monkeypatch):
 
     cases = _figures_of(robots["prr"])
     drawn = [(name, draw()) for name, (draw, _) in cases.items()]
-    if forked.workers(len(drawn)) < 2:
-        pytest.skip("one core: there is nothing to compare the workers with")
+    monkeypatch.setenv("EECTL_WORKERS", "2")
+    monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
+    monkeypatch.setattr(forked.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)  # two cores
+    assert forked.workers(len(drawn)) == 2
     in_workers = _svgs_and_pdfs(drawn)
     monkeypatch.setenv("EECTL_WORKERS", "1")
     here = _svgs_and_pdfs([(name, draw()) for name, (draw, _) in cases.items()])
