@@ -8,6 +8,7 @@ pool, whose workers are then terminated.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import threading
@@ -28,15 +29,22 @@ def workers(items: int) -> int:
 
 def forked_map(function, items, processes: int, meanwhile=lambda: None) -> tuple[list, object]:
     """([function(item) for item in items], meanwhile()): the items computed in ``processes``
-    forked workers, in order, while this process computes ``meanwhile()``."""
+    forked workers, in order, while this process computes ``meanwhile()``.
+
+    The parent's objects are frozen (`gc.freeze`) while the workers run, as Python's manual advises
+    before a fork: a worker's garbage collections would otherwise walk all it inherited, writing to
+    each object and so copying every page of the derived model (a 3-joint chain's analysis: 1.83 s
+    to 1.68 s, median of 7 alternated runs)."""
     global _FUNCTION
     _FUNCTION = function
+    gc.freeze()  # the workers' collections leave the inherited objects alone: no copy-on-write
     try:
         with multiprocessing.get_context("fork").Pool(processes) as pool:
             pending = pool.map_async(_call, items, chunksize=1)
             other = meanwhile()
             return pending.get(), other
     finally:
+        gc.unfreeze()
         _FUNCTION = None
 
 
