@@ -100,6 +100,13 @@ class Compiled:
         """Generate and compile the numpy function now (it is otherwise made on its first call)."""
         self._function("numpy")
 
+    def flat_at(self, *values) -> list[float]:
+        """The values at one point of floats as one flat list (matrices row by row), without numpy."""
+        try:
+            return list(self._function("math")(*values))
+        except (ValueError, ZeroDivisionError, OverflowError):  # math raises where numpy gives inf/nan
+            return [float(x) for part in self(*values) for x in np.ravel(part)]
+
     def at(self, *values):
         """The same at one point of floats, as arrays of the shapes above: without numpy's
         per-call overhead (the right-hand sides of the simulations call it thousands of times)."""

@@ -227,6 +227,38 @@ def test_full_model_verification_is_independent_of_the_plan(dynamics):
         assert (error <= 1e-9) == ok
 
 
+@pytest.mark.parametrize("name,passive", [("ppr", (1,)), ("prr", (0,)), ("prr", (1,)), ("ppr_explicit", (0,))])
+def test_the_simulations_feedback_solves_the_full_model_3(dynamics, name, passive):
+    """F and q'' of `NumericModel.feedback` (plain floats) satisfy B q'' + h = J^T F with q_a'' = u,
+    and equal numpy's solution of (4) and of (3) for that F."""
+    model = _model(dynamics, name, passive)
+    a, b = list(model.active), list(model.passive)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        q, dq, u = rng.uniform(-1.5, 1.5, model.n), rng.uniform(-1, 1, model.n), rng.uniform(-1, 1, model.m)
+        F, qdd = model.feedback(q, dq, u)
+        B, h, J = model.full(q, dq)
+        scale = 1 + np.abs(h).max() + np.abs(J.T @ F).max()
+        assert np.abs(B @ qdd + h - J.T @ F).max() <= 1e-13 * scale
+        assert np.array_equal(qdd[a], u)
+        F_numpy = np.linalg.solve(np.hstack([J.T, -B[:, b]]), B[:, a] @ u + h)[: model.m]
+        assert np.allclose(F, F_numpy, rtol=1e-12, atol=1e-12)
+        assert np.allclose(qdd, np.linalg.solve(B, J.T @ F_numpy - h), rtol=1e-11, atol=1e-11)
+
+
+def test_plain_float_elimination_pivots_and_refuses_a_singular_matrix():
+    from eectl.steering.model import _solve
+
+    rng = np.random.default_rng(5)
+    for n in (2, 3, 5):
+        A, y = rng.normal(size=(n, n)), rng.normal(size=n)
+        A[0, 0] = 0.0  # needs a row exchange
+        x = _solve(np.column_stack([A, y]).tolist())
+        assert np.allclose(x, np.linalg.solve(A, y), rtol=1e-12, atol=1e-12)
+    with pytest.raises(np.linalg.LinAlgError):
+        _solve([[1.0, 2.0, 1.0], [2.0, 4.0, 0.0]])
+
+
 # ---------------------------------------------------------------------------- issue 13: free coasts, skewed cycles
 
 

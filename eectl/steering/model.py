@@ -116,15 +116,28 @@ class NumericModel:
     def feedback(self, q, dq, u):
         """F of (7) and the full-model accelerations it produces, at one state.
 
-        Solves (4) with q_a'' = u for (F, q_b''), then q'' = B^-1 (J^T F - h) on
-        the full model, independently of the reduced model.
+        (4) with q_a'' = u, from B, h and J of (3) alone (not the reduced model), reads
+        [J^T | -B_b] [F; q_b''] = B_a u + h; q'' = (u, q_b'') then satisfies (3) for that F.
+        Solved in plain floats (`_solve`): the simulations call it thousands of times, and numpy's
+        per-call overhead on 3 x 3 systems is most of their cost.
         """
-        B, h, J = self.full(q, dq)
-        a, b = list(self.active), list(self.passive)
-        M = np.hstack([J.T, -B[:, b]])
-        F_qbdd = np.linalg.solve(M, B[:, a] @ np.asarray(u, dtype=float) + h)
-        F = F_qbdd[: self.m]
-        return F, np.linalg.solve(B, J.T @ F - h)
+        n, m, a, b = self.n, self.m, self.active, self.passive
+        values = self._full.flat_at(*_floats(q), *_floats(dq))
+        B, h, J = values[: n * n], values[n * n : n * n + n], values[n * n + n :]
+        u = _floats(u)
+        rows = [
+            [J[k * n + i] for k in range(m)]
+            + [-B[i * n + j] for j in b]
+            + [h[i] + sum(B[i * n + j] * x for j, x in zip(a, u))]
+            for i in range(n)
+        ]
+        x = _solve(rows)
+        qdd = [0.0] * n
+        for j, value in zip(a, u):
+            qdd[j] = value
+        for j, value in zip(b, x[m:]):
+            qdd[j] = value
+        return np.array(x[:m]), np.array(qdd)
 
     def forces(self, q, dq, u):
         """F of (7) at k states at once: q, dq of shape (k, n), u of shape (k, m); (k, m)."""
@@ -139,3 +152,29 @@ class NumericModel:
         M = np.concatenate([np.swapaxes(J, 1, 2), -B[:, :, b]], axis=2)
         rhs = np.einsum("kij,kj->ki", B[:, :, a], u) + h
         return np.linalg.solve(M, rhs[..., None])[:, : self.m, 0]
+
+
+def _solve(rows: list[list[float]]) -> list[float]:
+    """x of A x = y for the augmented rows [A | y] (replaced in the list), by Gaussian elimination
+    with partial pivoting (LAPACK's algorithm) in plain floats; LinAlgError where A is singular."""
+    n = len(rows)
+    for k in range(n):
+        p = max(range(k, n), key=lambda i: abs(rows[i][k]))
+        if rows[p][k] == 0.0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        rows[k], rows[p] = rows[p], rows[k]
+        pivot, tail = rows[k][k], rows[k][k + 1 :]
+        for i in range(k + 1, n):
+            row = rows[i]
+            factor = row[k] / pivot
+            if factor:
+                rows[i] = row[: k + 1] + [x - factor * y for x, y in zip(row[k + 1 :], tail)]
+    x = [0.0] * n
+    for k in range(n - 1, -1, -1):
+        row = rows[k]
+        x[k] = (row[n] - sum(row[j] * x[j] for j in range(k + 1, n))) / row[k]
+    return x
+
+
+def _floats(x) -> list[float]:
+    return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
