@@ -308,14 +308,20 @@ def test_caplygin_move_that_needs_the_other_sign_uses_a_skewed_cycle_and_a_coast
 
 
 def test_triangular_rest_to_rest_move_with_a_coast():
-    """PRR, q_b = q1 (triangular: f~ = 0 at rest in q_a, so q1 coasts at constant speed between cycles)."""
+    """PRR, q_b = q1 (triangular: f~ = 0 at rest in q_a, so q1 coasts at constant speed between
+    cycles).  Phase 1 leaves q1' = 0.09 m/s; the same cycle twice turns it round (the shortest
+    maneuver estimated), q1 coasts, the last cycle stops it."""
     doc, _ = _verified(ROOT / "robots" / "prr.toml", start=(0.0, 0.3, 0.6), goal=(-0.7, 0.9, 1.2), passive=("q1",))
-    assert doc["form"] == "triangular" and len(doc["cycles"]) == 2
-    first, last = doc["cycles"]
+    assert doc["form"] == "triangular" and len(doc["cycles"]) == 3
+    *braking, last = doc["cycles"]
+    assert braking[0]["U"] == braking[1]["U"] and braking[0]["velocity_change"] * last["velocity_change"] < 0
     gap = [
-        s for s in doc["segments"] if s["t0"] >= first["t0"] + first["duration"] - 1e-9 and s["t1"] <= last["t0"] + 1e-9
+        s
+        for s in doc["segments"]
+        if s["t0"] >= braking[-1]["t0"] + braking[-1]["duration"] - 1e-9 and s["t1"] <= last["t0"] + 1e-9
     ]
     assert [s["u"] for s in gap] == [[0.0, 0.0]]
+    assert doc["total_time"] < 25.0  # measured 23.9 s; 26.3 s with the fastest single first cycle
 
 
 def test_a_phase_1_across_the_singular_set_is_refused_by_the_one_partition_with_the_reason():
@@ -394,17 +400,47 @@ def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_wi
 
 
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
-    """PRR, q_b = q1, a detour: after phase 1 q1 moves at 6.6 m/s away from the goal, and one cycle
-    changes q1' by at most 1.8 m/s. The same braking cycle is run until q1' turns round, then q1
+    """PRR, q_b = q1, a start with q1' = 50 m/s away from the goal: no cycle of the grid changes
+    q1' by more than 24 m/s there.  The same braking cycle is run until q1' turns round, then q1
     coasts back and one cycle stops it; verified on the full model."""
     s = cached_steer(
-        ROOT / "robots" / "prr.toml", start=(0.419, -1.913, -2.281), goal=(-0.357, 1.685, -0.075), use_cache=False
+        ROOT / "robots" / "prr.toml",
+        start=(0.0, 0.3, 0.6),
+        start_velocity=(50.0, 0.0, 0.0),
+        goal=(0.5, 0.3, 0.6),
+        passive=("q1",),
+        use_cache=False,
     )
-    assert s.final_error <= 1e-8  # measured 3.1e-9 (a 600 s maneuver); eectl's own bound is 1e-6
+    assert s.final_error <= 1e-9  # measured 3.3e-10; eectl's own bound is 1e-6
     braking = s.cycles[:-1]
-    assert len(braking) >= 3 and len({c.U for c in braking}) == 1  # one cycle, repeated
+    assert len(braking) >= 2 and len({c.U for c in braking}) == 1  # one cycle, repeated
+    assert all(abs(c.velocity_change) < 50.0 for c in s.cycles)
     changes = [c.velocity_change for c in s.cycles]
     assert changes[0] * changes[-1] < 0  # the last cycle undoes the speed the braking left
+    assert s.total_time < 60.0  # measured 42.4 s
+
+
+def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():
+    """`plan._phase1` where the way to the goal comes within COMFORT of the singular set (the
+    straight move crosses it; the detour at full gain passes within 0.02): the move it takes
+    leaves q_b' at most half of what that detour leaves."""
+    from eectl.steering import plan as P
+
+    model = _prr_q1()
+    start, goal = State(np.array([0.419, -1.913, -2.281]), np.zeros(3)), np.array([-0.357, 1.685, -0.075])
+    straight = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
+    assert P._pieces_margin(model, start, straight) <= P.CLEARANCE
+    full_gain = P.detour(model, start, goal, np.ones(2))
+    assert P._pieces_margin(model, start, full_gain) < P.COMFORT
+    chosen = P._phase1(model, start, goal, np.ones(2))
+    thrown = [abs(propagate(model, start, x).dq[0]) for x in (full_gain, chosen)]
+    assert thrown[1] <= 0.5 * thrown[0]
+    end = propagate(model, start, chosen)
+    assert np.allclose(end.q[1:], goal[1:], atol=1e-9) and np.allclose(end.dq[1:], 0.0, atol=1e-9)
+    assert all(abs(u) <= 1.0 for *_, us in chosen for u in us)
+    # the whole task: 43 s, verified (606 s, ten braking cycles, with the detour at full gain)
+    s = cached_steer(ROOT / "robots" / "prr.toml", start=tuple(start.q), goal=tuple(goal), use_cache=False)
+    assert s.final_error <= 1e-9 and s.total_time < 100.0
 
 
 def test_the_given_partition_is_kept_when_its_singular_set_lies_between_start_and_goal():

@@ -17,6 +17,7 @@ removed by several cycles, then the rest-to-rest move follows.
 from __future__ import annotations
 
 import collections
+import contextlib
 import itertools
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -101,13 +102,10 @@ def plan(
 ) -> Plan:
     """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2); ``phase2``
     (state after phase 1, q_b's goal, delta, U_max) -> amplitudes, if given, instead of `_cycles`."""
-    a, b = list(model.active), list(model.passive)
+    b = list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
-    p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], phase1_gain)
+    p1 = _phase1(model, start, goal_q, phase1_gain)
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
-    if segments and path_margin(model, start, segments) <= CLEARANCE:  # before integrating along it
-        p1 = detour(model, start, goal_q, phase1_gain)
-        segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     T1 = p1[-1][1] if p1 else 0.0
     after1 = _at_rest(model, propagate(model, start, p1), goal_q)
     U_max = np.asarray(max_accel, dtype=float)
@@ -141,6 +139,53 @@ def plan(
         ]
         state, t = end, t + duration
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
+
+
+#: Normalized |det (5)| below which phase 1 is also tried slower and around the singular set by
+#: COMFORT: near it G~ (of order 1 / det) throws q_b' far, and every unit of q_b' is braked by
+#: cycles that carry q_b away (a distance of order q_b'^2), to which it then coasts back (a PRR's
+#: phase 1 that passed at 0.011 left q_b' = 51 m/s, braked in a maneuver of 1966 s).
+COMFORT = 0.1
+#: Fractions of the phase 1 gains tried there: the q_b' a rest-to-rest move throws grows with the
+#: square root of its accelerations (the move's q_a' squared, times its duration).
+SLOWER = (1.0, 0.25, 1 / 16)
+
+
+def _phase1(model, start, goal_q, phase1_gain) -> list:
+    """Phase 1's pieces: the bang-bang move of q_a to the goal, or a `detour` around the singular
+    set of (5) where the move crosses it or comes within CLEARANCE.  Where the way comes within
+    COMFORT (triangular and Caplygin forms, where q_b' after phase 1 is a quadrature), the moves
+    and detours (keeping COMFORT) at the SLOWER gains are compared too: of those that leave the
+    smallest q_b' (within 20 %), the shortest."""
+    a, b = list(model.active), model.passive[0]
+    gain = np.asarray(phase1_gain, dtype=float)
+    p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gain)
+    if not p1:
+        return p1
+    if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it
+        p1 = detour(model, start, goal_q, gain)
+    if _pieces_margin(model, start, p1) >= COMFORT or not model.quadrature:
+        return p1
+    candidates = [p1]
+    for scale in SLOWER:
+        if scale != 1.0:
+            move = phase1_pieces(start.q[a], start.dq[a], goal_q[a], scale * gain)
+            if _pieces_margin(model, start, move) > CLEARANCE:
+                candidates.append(move)
+        with contextlib.suppress(UnreachableGoalError):
+            candidates.append(detour(model, start, goal_q, scale * gain, clearance=COMFORT))
+    thrown = []
+    for pieces in candidates:
+        try:
+            thrown.append(abs(propagate(model, start, pieces).dq[b]))
+        except IntegrationError:
+            thrown.append(np.inf)
+    least = min(thrown)
+    return min((x for x, v in zip(candidates, thrown) if v <= 1.2 * least + 1e-9), key=lambda x: x[-1][1])
+
+
+def _pieces_margin(model, start, pieces) -> float:
+    return path_margin(model, start, [Segment(t0, t1, tuple(u), 1) for t0, t1, u in pieces])
 
 
 def _cycles(model, state, p_goal, delta, U_max, max_cycles):
@@ -236,10 +281,13 @@ def _coast(model, state, p_goal, delta, U_max):
 
 #: The cycle shapes of the free-coast plan: the paper's rectangle, and the skewed cycle.
 SKEWS = (1.0, 0.5)
-#: Of the first cycles this many are tried, largest coast speed first; for each, the smallest
-#: STOPS_PER_SPEED cycles of the grid that bracket the stopping one.
+#: Of the first cycles (each run once or several times) twice this many are tried, the shortest
+#: estimated maneuver first; for each, the smallest STOPS_PER_SPEED cycles of the grid that
+#: bracket the stopping one.
 COAST_CANDIDATES = 24
 STOPS_PER_SPEED = 4
+#: Bisection steps toward the singular set of (5) along a grid line of `_effects` (1/64 of its step).
+EDGE_STEPS = 6
 
 
 def _effects(model, state, delta, U_max):
@@ -248,6 +296,10 @@ def _effects(model, state, delta, U_max):
 
     In the triangular and Caplygin forms a cycle's effect does not depend on (q_b, q_b'), apart
     from q_b' times its duration in q_b, so one table serves every cycle of the plan at this q_a.
+    The grid is U1 x U2 for both SKEWS; on each grid line where it meets the singular set, the
+    last clear point before it is added (by EDGE_STEPS bisections): near the set G~ is large, and
+    there narrow windows of U2 change q_b' in the sign the rest of the grid may lack.  Sorted by
+    (skew, U1, U2).
     """
     b = model.passive[0]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
@@ -255,11 +307,23 @@ def _effects(model, state, delta, U_max):
     U2s = np.linspace(-1.0, 1.0, 17) * U_max[1]
     table = []
     for skew in SKEWS:
-        variants = [(u1, u2) if skew == 1.0 else (u1, u2, skew) for u1 in U1s for u2 in U2s]
-        variants = [U for U, ok in zip(variants, _clear_many(model, rest, delta, variants)) if ok]
+        shape = (lambda u1, u2: (u1, u2)) if skew == 1.0 else (lambda u1, u2, skew=skew: (u1, u2, skew))
+        grid = [shape(u1, u2) for u1 in U1s for u2 in U2s]
+        ok = np.reshape(_clear_many(model, rest, delta, grid), (len(U1s), len(U2s)))
+        edges = [  # [U1, clear U2, U2 past the set]
+            [u1, U2s[j], U2s[j + 1]] if ok[i, j] else [u1, U2s[j + 1], U2s[j]]
+            for i, u1 in enumerate(U1s)
+            for j in range(len(U2s) - 1)
+            if ok[i, j] != ok[i, j + 1]
+        ]
+        for _ in range(EDGE_STEPS if edges else 0):
+            middles = [shape(u1, (x + y) / 2) for u1, x, y in edges]
+            for edge, clear in zip(edges, _clear_many(model, rest, delta, middles)):
+                edge[1 if clear else 2] = (edge[1] + edge[2]) / 2
+        variants = [U for U, clear in zip(grid, ok.ravel()) if clear] + [shape(u1, float(x)) for u1, x, _ in edges]
         ends = _many(model, rest, [cycle_pieces(delta, U) for U in variants]) if variants else []
         table += [(U, e.dq[b], e.q[b] - rest.q[b]) for U, e in zip(variants, ends) if np.isfinite(e.dq[b])]
-    return rest, table
+    return rest, sorted(table, key=lambda x: (-(x[0][2] if len(x[0]) > 2 else 1.0), x[0][0], x[0][1]))
 
 
 def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
@@ -277,11 +341,13 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
     rest, table = _effects(model, state, delta, U_max)
-    lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending as the grid is built
+    lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending (the table's order)
     for U, dv, _ in table:
         lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
-    brackets = sorted(  # neighbours on a grid line, small cycles first
-        ((key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])),
+    pairs = [(key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])]
+    middles = [(key[0], (x0 + x1) / 2) + (() if key[1] == 1.0 else (key[1],)) for key, x0, x1, _, _ in pairs]
+    brackets = sorted(  # neighbours on a grid line, not across the singular set, small cycles first
+        (pair for pair, clear in zip(pairs, _clear_many(model, rest, delta, middles)) if clear),
         key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
     )
     speeds = [(None, 1, v0, 0.0)]  # (first cycle, times run, q_b' then, q_b's move meanwhile); None: no cycle
@@ -292,11 +358,15 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
             if np.sign(v0 + j * dv) != np.sign(v0):  # turned round: one stopping cycle can take it
                 break
     ahead = lambda x: np.sign(x[2]) == np.sign(p_goal - p0 - x[3])  # noqa: E731
-    # one first cycle before several, the fastest speed first: a start at rest or at a small speed
-    # gets the plans it always got; a large speed away from the goal is braked by repeated cycles
-    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=lambda x: -abs(x[2]))
-    tried = [x for x in speeds if x[1] == 1][:COAST_CANDIDATES] + [x for x in speeds if x[1] > 1][:COAST_CANDIDATES]
-    for first, j, w, moved in tried:
+
+    def duration(x):  # the cycles before the coast and the coast, roughly (the last cycle aside)
+        first, j, w, moved = x
+        return (0.0 if first is None else j * cycle_duration(delta, first)) + (p_goal - p0 - moved) / w
+
+    # the shortest maneuvers first: a speed away from the goal is braked by the cycles that turn it
+    # round fastest, not by one that leaves a crawl back over the distance braking took
+    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=duration)
+    for first, j, w, moved in speeds[: 2 * COAST_CANDIDATES]:
         stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
         for key, x0, x1, _, _ in itertools.islice(stops, STOPS_PER_SPEED):
             last = _last_cycle(model, rest, delta, key, x0, x1, -w)
@@ -638,15 +708,15 @@ def path_margin(model, start, segments):
 DETOUR_POINTS, DETOUR_CLEARANCE = 121, 0.02
 
 
-def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
+def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: float = DETOUR_CLEARANCE) -> list:
     """Phase 1 through waypoints, when the straight move of q_a crosses the singular set of (5).
 
     On a grid of the active coordinates' ranges, widened to the start and the goal (q_b held at
     its start: triangular and Caplygin forms, whose f~, G~ do not depend on q_b), the points with
-    normalized |det (5)| above DETOUR_CLEARANCE on the start's side, and the start's and the
-    goal's own points, are joined to their 8 neighbours; a path from the start's point to the
-    goal's is shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
-    DETOUR_CLEARANCE, or half the smaller margin of the start and the goal.  When they are on
+    normalized |det (5)| above ``clearance`` on the start's side, and the start's and the goal's
+    own points, are joined to their 8 neighbours; a path from the start's point to the goal's is
+    shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
+    ``clearance``, or half the smaller margin of the start and the goal.  When they are on
     opposite sides of the singular set, or in different regions of the regular set, no motion of
     q_a under this partition's feedback joins them: `SeparatedRegions` says so.
     """
@@ -666,7 +736,7 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
         grid[i] = values.ravel()
     det = model.det(grid).reshape(DETOUR_POINTS, DETOUR_POINTS)
     side = np.sign(model.det(start.q.astype(float)[:, None])[0])
-    ok = side * det > DETOUR_CLEARANCE  # clear, and on the start's side: neighbours never jump across
+    ok = side * det > clearance  # clear, and on the start's side: neighbours never jump across
     cell = lambda q: tuple(int(np.argmin(np.abs(ax - x))) for ax, x in zip(axes, q[a]))  # noqa: E731
     first, last = cell(start.q), cell(goal_q)
     if side * model.det(goal_q[:, None])[0] < 0:
@@ -680,7 +750,7 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
             crossing + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
         )
     ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
-    keep = min(DETOUR_CLEARANCE, nearest) / 2  # what the legs keep: less only where an end is nearer
+    keep = min(clearance, nearest) / 2  # what the legs keep: less only where an end is nearer
     route = _grid_path(ok, first, last)
     if route is None:
         raise SeparatedRegions(

@@ -184,9 +184,18 @@ def run_steer(
                 # the start's q_a and the goal's are apart, for this partition's feedback: other
                 # partitions take q_a across its singular set, and the cycles are this partition's
                 progress(f"planning with q_b = ({', '.join(names)}), crossing its singular set with another partition")
-                if options.passive is not None and len(special) > 1:
-                    _switch({k: model_of(k) for k in special}, start, options, failures, plans, final=names)
-                if names not in plans:
+                given = options.passive is not None
+                if len(special) > 1 and (given or switching):  # first changing partition on the way: no (9) integrated
+                    _switch(
+                        {k: model_of(k) for k in special},
+                        start,
+                        options,
+                        failures,
+                        plans,
+                        final=names if given else None,
+                    )
+                    switching = False
+                if names not in plans and (given or not plans):
                     _cross({k: model_of(k) for k in forms}, names, start, options, failures, plans)
                 problem = None if names in plans else problem
             tried.append(
