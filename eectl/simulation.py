@@ -33,7 +33,8 @@ class Trajectory:
     t : (k,); q, dq : (k, n); u : (k, m); F : (k, m); final_q, final_dq : (n,).
     max_force : largest |F| at the samples and on both sides of every switch.
     min_det : smallest normalized |det (5)| at the samples.
-    ends : {t1: (q, dq)} at the end of every segment (`simulate`'s; empty for a plant's run).
+    ends : {t1: (q, dq, largest |F|, smallest normalized |det (5)| so far)} at the end of every
+    segment (`simulate`'s; empty for a plant's run).
     """
 
     t: np.ndarray
@@ -48,18 +49,33 @@ class Trajectory:
     ends: dict = field(default_factory=dict)
 
 
-def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> Trajectory:
+def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None, head=None) -> Trajectory:
     """Integrate (3) with F from (7) over the piecewise-constant segments, sampled every dt and at
     the end.  A segment whose ``passive`` is set is driven by the feedback of ``models[passive]``
-    (a plan that changes partition); the others by ``model``'s."""
+    (a plan that changes partition); the others by ``model``'s.
+
+    ``head`` = (trajectory, T): the segments that end by T are those ``trajectory`` (this
+    function's) ran from the same start, so its samples before T and its state at T are taken
+    instead of integrating them again (a plan planned again from T, `run._refined`)."""
     n = model.n
     x = np.concatenate([np.asarray(q0, float), np.asarray(dq0, float)])
     total = segments[-1].t1 if segments else 0.0
     # every dt, and always a last sample at the end (trajectory.csv ends at total_time, issue 13)
     times = np.arange(0.0, total, dt)
     times = np.append(times[times < total - 1e-9 * dt], total)
-    rows_t, rows_x, rows_u, rows_F, dets, ends = [], [], [], [], [], {}
-    peak = 0.0
+    rows_t, rows_x, rows_u, rows_F, ends = [], [], [], [], {}
+    peak, low = 0.0, np.inf
+    if head is not None:
+        known, T = head
+        done = [s for s in segments if s.t1 <= T + 1e-12]
+        if 0 < len(done) < len(segments):
+            q, dq, peak, low = known.ends[done[-1].t1]
+            x = np.concatenate([q, dq])
+            before = known.t < done[-1].t1
+            rows_t, rows_u, rows_F = [known.t[before]], [known.u[before]], [known.F[before]]
+            rows_x = [np.hstack([known.q[before], known.dq[before]])]
+            ends = {t1: value for t1, value in known.ends.items() if t1 <= done[-1].t1}
+            segments = segments[len(done) :]
     for index, seg in enumerate(segments):
         u = np.asarray(seg.u, float)
         feedback = model if seg.passive is None else models[seg.passive]
@@ -90,21 +106,22 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None) -> 
             rows_t.append(inside)
             rows_x.append(X)
             rows_u.append(U)
-            rows_F.append(feedback.forces(X[:, :n], X[:, n:], U))
-            dets.append(np.abs(feedback.det(X[:, :n].T)))
+            F = feedback.forces(X[:, :n], X[:, n:], U)
+            rows_F.append(F)
+            peak = max(peak, float(np.linalg.norm(F, axis=1).max()))
+            low = min(low, float(np.abs(feedback.det(X[:, :n].T)).min()))
         x = sol.y[:, -1]
-        ends[seg.t1] = (x[:n].copy(), x[n:].copy())
         peak = max(peak, _force(feedback, x, u))
-    if not segments:
+        ends[seg.t1] = (x[:n].copy(), x[n:].copy(), peak, low)
+    if not rows_t:
         rows_t, rows_x, rows_u = [np.array([0.0])], [x[None, :]], [np.zeros((1, model.m))]
-        rows_F, dets = [model.forces(x[None, :n], x[None, n:], rows_u[0])], [np.abs(np.atleast_1d(model.det(x[:n])))]
+        rows_F = [model.forces(x[None, :n], x[None, n:], rows_u[0])]
+        peak, low = float(np.linalg.norm(rows_F[0])), float(np.abs(model.det(x[:n])))
     t, X, U, F = np.concatenate(rows_t), np.concatenate(rows_x), np.concatenate(rows_u), np.concatenate(rows_F)
-    dets = np.concatenate(dets)
-    peak = max(peak, float(np.linalg.norm(F, axis=1).max()))
     arrays = [a.copy() for a in (t, X[:, :n], X[:, n:], U, F, x[:n], x[n:])]
     for a in arrays:
         a.setflags(write=False)
-    return Trajectory(*arrays, max_force=peak, min_det=float(np.min(dets)), ends=ends)
+    return Trajectory(*arrays, max_force=peak, min_det=low, ends=ends)
 
 
 def execute(model: NumericModel, plant, q0, dq0, segments, dt: float, models=None, **measurement) -> Trajectory:

@@ -246,6 +246,29 @@ def test_the_simulations_feedback_solves_the_full_model_3(dynamics, name, passiv
         assert np.allclose(qdd, np.linalg.solve(B, J.T @ F_numpy - h), rtol=1e-11, atol=1e-11)
 
 
+def test_a_run_given_its_head_equals_the_whole_run(dynamics):
+    """`simulate` with head = (an earlier run, T) integrates only the segments after T: a plan
+    whose cycles after T differ (as one planned again from T) gives the same trajectory, forces,
+    smallest det and end state as when it is integrated from the start."""
+    from eectl.simulation import simulate
+    from eectl.steering.plan import Segment
+
+    model = _model(dynamics, "ppr", (1,))
+    start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
+    first = plan(model, start, [0, 0, 0], 8.0, [1, 1], [1, 1])
+    T = first.segments[len(first.segments) // 2].t1
+    changed = tuple(
+        s if s.t1 <= T else Segment(s.t0, s.t1, tuple(0.9 * x for x in s.u), s.phase) for s in first.segments
+    )
+    known = simulate(model, start.q, start.dq, first.segments, 0.05)
+    spliced = simulate(model, start.q, start.dq, changed, 0.05, head=(known, T))
+    whole = simulate(model, start.q, start.dq, changed, 0.05)
+    for name in ("t", "q", "dq", "u", "F", "final_q", "final_dq"):
+        assert np.array_equal(getattr(spliced, name), getattr(whole, name)), name
+    assert (spliced.max_force, spliced.min_det) == (whole.max_force, whole.min_det)
+    assert not np.allclose(whole.final_q, known.final_q)  # the tails differ indeed
+
+
 def test_plain_float_elimination_pivots_and_refuses_a_singular_matrix():
     from eectl.steering.model import _solve
 
@@ -417,7 +440,7 @@ def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     assert all(abs(c.velocity_change) < 50.0 for c in s.cycles)
     changes = [c.velocity_change for c in s.cycles]
     assert changes[0] * changes[-1] < 0  # the last cycle undoes the speed the braking left
-    assert s.total_time < 60.0  # measured 42.4 s
+    assert s.total_time < 200.0  # measured 144 s
 
 
 def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():

@@ -286,8 +286,10 @@ SKEWS = (1.0, 0.5)
 #: bracket the stopping one.
 COAST_CANDIDATES = 24
 STOPS_PER_SPEED = 4
-#: Bisection steps toward the singular set of (5) along a grid line of `_effects` (1/64 of its step).
-EDGE_STEPS = 6
+#: Bisection steps toward the singular set of (5) along a grid line of `_effects` (1/64 of its
+#: step), to the last cycle that keeps EDGE_CLEARANCE off it (nearer, the quadratures of a cycle
+#: need ten halvings and more).
+EDGE_STEPS, EDGE_CLEARANCE = 6, 0.005
 
 
 def _effects(model, state, delta, U_max):
@@ -297,9 +299,9 @@ def _effects(model, state, delta, U_max):
     In the triangular and Caplygin forms a cycle's effect does not depend on (q_b, q_b'), apart
     from q_b' times its duration in q_b, so one table serves every cycle of the plan at this q_a.
     The grid is U1 x U2 for both SKEWS; on each grid line where it meets the singular set, the
-    last clear point before it is added (by EDGE_STEPS bisections): near the set G~ is large, and
-    there narrow windows of U2 change q_b' in the sign the rest of the grid may lack.  Sorted by
-    (skew, U1, U2).
+    last point before it clear by EDGE_CLEARANCE is added (EDGE_STEPS bisections): G~ is large
+    there, and narrow windows of U2 change q_b' in the sign the rest of the grid may lack.  Sorted
+    by (skew, U1, U2).
     """
     b = model.passive[0]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
@@ -309,18 +311,19 @@ def _effects(model, state, delta, U_max):
     for skew in SKEWS:
         shape = (lambda u1, u2: (u1, u2)) if skew == 1.0 else (lambda u1, u2, skew=skew: (u1, u2, skew))
         grid = [shape(u1, u2) for u1 in U1s for u2 in U2s]
-        ok = np.reshape(_clear_many(model, rest, delta, grid), (len(U1s), len(U2s)))
-        edges = [  # [U1, clear U2, U2 past the set]
-            [u1, U2s[j], U2s[j + 1]] if ok[i, j] else [u1, U2s[j + 1], U2s[j]]
+        ok = _clear_many(model, rest, delta, grid)
+        far = np.reshape(_clear_many(model, rest, delta, grid, EDGE_CLEARANCE), (len(U1s), len(U2s)))
+        edges = [  # [U1, U2 clear by EDGE_CLEARANCE, U2 not]
+            [u1, U2s[j], U2s[j + 1]] if far[i, j] else [u1, U2s[j + 1], U2s[j]]
             for i, u1 in enumerate(U1s)
             for j in range(len(U2s) - 1)
-            if ok[i, j] != ok[i, j + 1]
+            if far[i, j] != far[i, j + 1]
         ]
         for _ in range(EDGE_STEPS if edges else 0):
             middles = [shape(u1, (x + y) / 2) for u1, x, y in edges]
-            for edge, clear in zip(edges, _clear_many(model, rest, delta, middles)):
+            for edge, clear in zip(edges, _clear_many(model, rest, delta, middles, EDGE_CLEARANCE)):
                 edge[1 if clear else 2] = (edge[1] + edge[2]) / 2
-        variants = [U for U, clear in zip(grid, ok.ravel()) if clear] + [shape(u1, float(x)) for u1, x, _ in edges]
+        variants = [U for U, clear in zip(grid, ok) if clear] + [shape(u1, float(x)) for u1, x, _ in edges]
         ends = _many(model, rest, [cycle_pieces(delta, U) for U in variants]) if variants else []
         table += [(U, e.dq[b], e.q[b] - rest.q[b]) for U, e in zip(variants, ends) if np.isfinite(e.dq[b])]
     return rest, sorted(table, key=lambda x: (-(x[0][2] if len(x[0]) > 2 else 1.0), x[0][0], x[0][1]))
@@ -422,8 +425,9 @@ def _clear(model, state, delta, U):
     return _clear_many(model, state, delta, [U])[0]
 
 
-def _clear_many(model, state, delta, Us) -> list[bool]:
-    """`_clear` of several cycles from one state, their q_a paths evaluated in one call of det (5)."""
+def _clear_many(model, state, delta, Us, clearance=CLEARANCE) -> list[bool]:
+    """`_clear` of several cycles from one state (by ``clearance``), their q_a paths evaluated in
+    one call of det (5)."""
     if not Us:
         return []
     a, by_times = list(model.active), {}
@@ -436,7 +440,7 @@ def _clear_many(model, state, delta, Us) -> list[bool]:
         q = np.repeat(state.q.astype(float)[:, None], paths.shape[0] * paths.shape[1], axis=1)
         q[a] = paths.reshape(-1, len(a)).T
         for (i, _), det in zip(group, model.det(q).reshape(paths.shape[:2])):
-            out[i] = _margin(det) > CLEARANCE
+            out[i] = _margin(det) > clearance
     return out
 
 
@@ -587,9 +591,32 @@ class _Undefined(Exception):
     """f has no finite value at a point of the bracket."""
 
 
+#: Times `_many` halves every piece of the cycles whose batched quadratures did not converge.
+HALVINGS = 4
+
+
 def _many(model, state, variants):
-    """End states of several cycles from one state: one batched evaluation where the form allows."""
+    """End states of several cycles from one state: one batched evaluation where the form allows.
+    Where its Gauss rules disagree (a cycle near the singular set of (5)), every piece of those
+    cycles is halved and they are evaluated again together, up to HALVINGS times, before each is
+    integrated on its own (`propagate`, adaptive)."""
     ends = propagate_many(model, state, variants) if model.quadrature else [None] * len(variants)
+    todo = [i for i, end in enumerate(ends) if end is None] if model.quadrature else []
+    for level in range(1, HALVINGS + 1):
+        if not todo:
+            break
+        parts = 2**level
+        finer = [
+            [
+                (t0 + (t1 - t0) * k / parts, t0 + (t1 - t0) * (k + 1) / parts, u)
+                for t0, t1, u in variants[i]
+                for k in range(parts)
+            ]
+            for i in todo
+        ]
+        for i, end in zip(todo, propagate_many(model, state, finer)):
+            ends[i] = end
+        todo = [i for i in todo if ends[i] is None]
     return [end if end is not None else propagate(model, state, pieces) for end, pieces in zip(ends, variants)]
 
 

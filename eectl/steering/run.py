@@ -233,8 +233,10 @@ def run_steer(
     for T in _refinement_times(the_plan) if error > REFINE_TOL else ():
         progress(f"planning again from the full model's state at t = {T:.6g} s")
         refined = _refined(model, chosen, the_plan, trajectory, T, cycle_time, options)
-        if refined is not None:
-            again = simulate(model, options.start, options.start_velocity, refined.segments, options.dt, models)
+        if refined is not None:  # the same up to T: only the rest is integrated again
+            again = simulate(
+                model, options.start, options.start_velocity, refined.segments, options.dt, models, (trajectory, T)
+            )
             if _error(again, goal) < error:
                 the_plan, trajectory, error = refined, again, _error(again, goal)
         if error <= REFINE_TOL:
@@ -320,7 +322,7 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
     the full model's state, the coast starts from the truth."""
     head = [s for s in the_plan.segments if s.t1 <= T + 1e-12]
     a, goal = list(model.active), np.array(options.goal, float)
-    q, dq = (x.copy() for x in trajectory.ends[head[-1].t1])
+    q, dq = (x.copy() for x in trajectory.ends[head[-1].t1][:2])
     phase2 = None
     if T > the_plan.phase1_time:  # the coast and its stopping cycle, solved again for the speed reached
         q[a], dq[a] = goal[a], 0.0  # as planned (at the end of phase 1 a short phase 1 corrects them)
