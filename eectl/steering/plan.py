@@ -955,9 +955,12 @@ def crossing_plan(
             _CROSSING_DEADLINE.reset(token)
 
 
-def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings):
+def _crossing_plan(
+    models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings, outermost=True
+):
     model, problem = models[key], None
-    for approach, crossed, margin in _crossings(models, key, start, goal_q, phase1_gain):
+    # slower stretches only in the outermost search: the nested ones share its budget
+    for approach, crossed, margin in _crossings(models, key, start, goal_q, phase1_gain, slower=outermost):
         try:
             try:
                 tail = plan(model, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
@@ -965,7 +968,7 @@ def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gai
                 if crossings <= 1:
                     raise
                 tail = _crossing_plan(
-                    models, key, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings - 1
+                    models, key, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings - 1, False
                 )
         except (UnreachableGoalError, IntegrationError) as error:
             problem = error
@@ -983,7 +986,7 @@ def _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gai
 CROSSING_EVALUATIONS = 5_000
 
 
-def _crossings(models, key, start, goal_q, phase1_gain):
+def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
     """(segments, state at their end, smallest margin) of ways across the singular set of ``key``.
 
     Along a ray of q_a from the start (toward the goal first, then along each active coordinate
@@ -993,7 +996,9 @@ def _crossings(models, key, start, goal_q, phase1_gain):
     side, or to the ray's end (the goal, however near the singular set).  The stretches whose
     partition keeps its q_a path off its own singular set are integrated, the largest margin
     first, and kept when the end state (that partition's passive coordinate integrated by (9))
-    is on the far side, clear by DETOUR_CLEARANCE or by half the target's margin if less.
+    is on the far side, clear by DETOUR_CLEARANCE or by half the target's margin if less.  With
+    ``slower``, after every ray's at full gain, those of the rays where none got across are
+    integrated again at the SLOWER gains.
     """
     model = models[key]
     a = list(model.active)
@@ -1003,6 +1008,7 @@ def _crossings(models, key, start, goal_q, phase1_gain):
         ray = np.zeros(model.n)
         ray[i] = (hi if sign > 0 else lo) - start.q[i]
         rays.append((ray, [k for k, x in models.items() if i in x.active and k != key]))  # those that drive q_i
+    ways = []  # per ray: (approach, its end state, its end time, its margin, key's side, far, stretches)
     for ray, helpers in rays:
         path = start.q[:, None] + np.linspace(0.0, 1.0, 401) * ray[:, None]
         det = model.det(path)
@@ -1013,10 +1019,10 @@ def _crossings(models, key, start, goal_q, phase1_gain):
             side, k = -np.sign(det[clear[0]]), 0
         else:
             side = np.sign(det[0])
-            across = np.flatnonzero(side * det <= 0)
-            if not across.size:
+            beyond = np.flatnonzero(side * det <= 0)
+            if not beyond.size:
                 continue
-            k = across[0]
+            k = beyond[0]
         before = np.flatnonzero(side * det[:k] >= CROSSING_BACKOFF)
         approach, state, margin = [], start, 1.0
         if before.size and before[-1] > 0:
@@ -1040,16 +1046,28 @@ def _crossings(models, key, start, goal_q, phase1_gain):
             helper_margin = path_margin(helper, state, [Segment(t0, t1, u, 1) for t0, t1, u in pieces])
             if pieces and helper_margin > CLEARANCE:
                 stretches.append((helper_margin, end, other, target, pieces))
-        for helper_margin, end, other, target, pieces in sorted(stretches, key=lambda x: -x[0]):
-            _check_crossing_budget()
-            try:
-                crossed = propagate(models[other], state, pieces, evaluations=CROSSING_EVALUATIONS)
-            except IntegrationError:
+        ways.append((approach, state, t, margin, side, far, sorted(stretches, key=lambda x: -x[0])))
+    # every ray's stretches at full gain, then, on the rays where none got across, slower: the
+    # helper's passive coordinate drifts less on the way
+    crossed_along = set()
+    for scale in SLOWER if slower else (1.0,):
+        for index, (approach, state, t, margin, side, far, stretches) in enumerate(ways):
+            if scale != 1.0 and index in crossed_along:
                 continue
-            crossed = _at_rest(models[other], crossed, target)
-            if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
-                stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
-                yield approach + stretch, crossed, min(margin, helper_margin)
+            for helper_margin, end, other, target, pieces in stretches:
+                if scale != 1.0:
+                    h = list(models[other].active)
+                    pieces = phase1_pieces(state.q[h], state.dq[h], target[h], scale * np.asarray(phase1_gain))
+                _check_crossing_budget()
+                try:
+                    crossed = propagate(models[other], state, pieces, evaluations=CROSSING_EVALUATIONS)
+                except IntegrationError:
+                    continue
+                crossed = _at_rest(models[other], crossed, target)
+                if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
+                    crossed_along.add(index)
+                    stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
+                    yield approach + stretch, crossed, min(margin, helper_margin)
 
 
 def then(head, tail: Plan, t: float, key, margin: float) -> Plan:
