@@ -443,6 +443,28 @@ def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     assert s.total_time < 200.0  # measured 144 s
 
 
+def test_the_coast_speed_is_one_a_stopping_cycle_can_remove():
+    """PRR, q_b = q1: after phase 1 q1 is 11 m from the goal, moving away at 0.86 m/s; at the
+    goal's q_a cycles raise q1' by up to 47 m/s but lower it by at most 0.105 m/s.  The coast
+    plans are tried among the speeds a stopping cycle of the table can remove: turned round by two
+    cycles, q1 coasts back at 0.07 m/s and the last cycle stops it (before, every speed tried was
+    too fast to stop, and the task was refused)."""
+    s = cached_steer(
+        ROOT / "robots" / "prr.toml",
+        start=(-0.501, -0.833, 0.151),
+        start_velocity=(-0.0446, 0.0948, 0.0008),
+        goal=(0.226, 1.476, -2.168),
+        passive=("q1",),
+        use_cache=False,
+    )
+    assert s.final_error <= 1e-8  # measured 1.0e-9
+    *turning, last = s.cycles
+    after_phase1 = s.to_document()["after_phase1"]["qd"][0]
+    assert after_phase1 == pytest.approx(-0.86, abs=0.01)
+    speed = after_phase1 + sum(c.velocity_change for c in turning)
+    assert 0 < speed <= 0.105 and last.velocity_change == pytest.approx(-speed, abs=1e-9)
+
+
 def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():
     """`plan._phase1` where the way to the goal comes within COMFORT of the singular set (the
     straight move crosses it; the detour at full gain passes within 0.02): the move it takes

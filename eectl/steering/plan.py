@@ -366,9 +366,15 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
         first, j, w, moved = x
         return (0.0 if first is None else j * cycle_duration(delta, first)) + (p_goal - p0 - moved) / w
 
-    # the shortest maneuvers first: a speed away from the goal is braked by the cycles that turn it
-    # round fastest, not by one that leaves a crawl back over the distance braking took
-    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x)), key=duration)
+    ends = np.array([k[3:] for k in brackets]).reshape(-1, 2)  # the changes of q_b' at each bracket's ends
+
+    def stoppable(w):  # some pair of neighbours on a grid line brackets the stopping cycle's change -w
+        return bool(np.any((ends[:, 0] + w) * (ends[:, 1] + w) <= 0))
+
+    # the shortest maneuvers first, of the speeds a stopping cycle can remove: a speed away from the
+    # goal is braked by the cycles that turn it round fastest, not by one that leaves a crawl back
+    # over the distance braking took
+    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x) and stoppable(x[2])), key=duration)
     for first, j, w, moved in speeds[: 2 * COAST_CANDIDATES]:
         stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
         for key, x0, x1, _, _ in itertools.islice(stops, STOPS_PER_SPEED):
