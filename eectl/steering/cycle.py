@@ -239,25 +239,29 @@ def _gauss(model, state, s0, s1, h, u):
 
 
 def _integrate(model, state, h, u, limit=MAX_EVALUATIONS):
-    """q_b and q_b' after time h by integrating (9) along the known q_a(t)."""
+    """q_b and q_b' after time h by integrating (9) along the known q_a(t) (the right-hand side
+    in plain floats: DOP853 calls it thousands of times)."""
     a, b = list(model.active), list(model.passive)
     r = len(b)
+    q0, dq0, u_ = state.q.tolist(), state.dq.tolist(), [float(x) for x in u]
+    along = [(i, q0[i], dq0[i], x) for i, x in zip(a, u_)]  # q_a(t) = q0 + dq0 t + u t^2 / 2
     evaluations = [0]
 
     def rhs(t, y):
-        q_a, dq_a = _qa_along(model, state, u, np.array([t]))
-        q, dq = np.empty(model.n), np.empty(model.n)
-        q[a], dq[a] = q_a[:, 0], dq_a[:, 0]
-        q[b], dq[b] = y[:r], y[r:]
+        q, dq, y = list(q0), list(dq0), y.tolist()
+        for i, q_i, dq_i, u_i in along:
+            q[i], dq[i] = q_i + dq_i * t + 0.5 * u_i * t * t, dq_i + u_i * t
+        for k, i in enumerate(b):
+            q[i], dq[i] = y[k], y[r + k]
         evaluations[0] += 1
         if evaluations[0] > limit:
             raise IntegrationError(f"(9) is stiff along the plan: {limit:,} steps' worth at t = {t:.6g} s")
-        det, f, G = model.at(q, dq)
+        det, qdd_b = model.at(q, dq)
         if not abs(det) > SINGULAR_STOP:
             raise IntegrationError(
                 f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
             )
-        return np.concatenate([y[r:], f + G.reshape(r, -1) @ u])
+        return np.array(y[r:] + qdd_b(u_))
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
     sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL)

@@ -107,11 +107,17 @@ class NumericModel:
         return self._det.at(*q)[0] / self.det_scale
 
     def at(self, q, dq):
-        """(normalized det (5), f~ (n-m,), G~ (n-m, m)) at one state, without numpy's per-call
-        overhead (the integration of (9) calls it thousands of times)."""
+        """(normalized det (5), q_b'' = f~ + G~ u as a function of u) at one state of floats, in
+        plain floats (the integration of (9) calls it thousands of times)."""
         _spend(AT)
-        f, G = self._reduced.at(*q, *dq)
-        return self.det_at(q), f.reshape(self.n - self.m), G
+        r, m = self.n - self.m, self.m
+        values = self._reduced.flat_at(*q, *dq)
+        f, G = values[:r], values[r:]
+
+        def qdd_b(u) -> list[float]:
+            return [f[i] + sum(G[i * m + j] * u[j] for j in range(m)) for i in range(r)]
+
+        return self.det_at(q), qdd_b
 
     def feedback(self, q, dq, u):
         """F of (7) and the full-model accelerations it produces, at one state.

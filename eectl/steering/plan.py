@@ -601,11 +601,13 @@ class _Undefined(Exception):
 HALVINGS = 4
 
 
-def _many(model, state, variants):
+def _many(model, state, variants, alone=True):
     """End states of several cycles from one state: one batched evaluation where the form allows.
     Where its Gauss rules disagree (a cycle near the singular set of (5)), every piece of those
     cycles is halved and they are evaluated again together, up to HALVINGS times, before each is
-    integrated on its own (`propagate`, adaptive)."""
+    integrated on its own (`propagate`, adaptive; None for those, without ``alone``)."""
+    if not variants:
+        return []
     ends = propagate_many(model, state, variants) if model.quadrature else [None] * len(variants)
     todo = [i for i, end in enumerate(ends) if end is None] if model.quadrature else []
     for level in range(1, HALVINGS + 1):
@@ -623,6 +625,8 @@ def _many(model, state, variants):
         for i, end in zip(todo, propagate_many(model, state, finer)):
             ends[i] = end
         todo = [i for i in todo if ends[i] is None]
+    if not alone:
+        return ends
     return [end if end is not None else propagate(model, state, pieces) for end, pieces in zip(ends, variants)]
 
 
@@ -658,22 +662,26 @@ def _solve_shooting(model, state, delta, U_max, target):
     """eta(U) = target by bounded least squares, from the first of several starts that converges.
 
     In a triangular or Caplygin form a residual comes with its forward-difference Jacobian (the
-    steps of scipy's '2-point' rule) from one batched evaluation of the three cycles
-    (`propagate_many`), instead of three evaluations one after the other."""
+    steps of scipy's '2-point' rule) from one batched evaluation of the three cycles (`_many`),
+    instead of three evaluations one after the other; a cycle that comes within CLEARANCE of the
+    singular set of (5) (`_clear_many`) is not integrated, and counts as far off like one that
+    runs into it (its quadratures would take a thousand subintervals, for a cycle no plan keeps)."""
     b = model.passive[0]
 
     def residuals(Us):
         _check_shooting_budget()
         variants = [cycle_pieces(delta, U) for U in Us]
-        ends = propagate_many(model, state, variants) if model.quadrature else [None] * len(Us)
+        clear = _clear_many(model, state, delta, Us) if model.quadrature else [True] * len(Us)
+        ends = iter(_many(model, state, [x for x, ok in zip(variants, clear) if ok], alone=False))
         out = []
-        for end, pieces in zip(ends, variants):
-            try:
-                end = end if end is not None else propagate(model, state, pieces)
-            except IntegrationError:
-                out.append(np.array([1e3, 1e3]))  # the cycle runs into the singular set of (7)
-                continue
-            out.append(np.array([end.q[b] - target[0], end.dq[b] - target[1]]))
+        for pieces, ok in zip(variants, clear):
+            end = next(ends) if ok else None
+            if ok and end is None:
+                try:
+                    end = propagate(model, state, pieces)
+                except IntegrationError:  # the cycle runs into the singular set of (7)
+                    ok = False
+            out.append(np.array([end.q[b] - target[0], end.dq[b] - target[1]]) if ok else np.array([1e3, 1e3]))
         return out
 
     def residual(U):
