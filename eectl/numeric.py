@@ -110,11 +110,7 @@ class Compiled:
     def at(self, *values):
         """The same at one point of floats, as arrays of the shapes above: without numpy's
         per-call overhead (the right-hand sides of the simulations call it thousands of times)."""
-        try:
-            out = self._function("math")(*values)
-        except (ValueError, ZeroDivisionError, OverflowError):  # math raises where numpy gives inf/nan
-            return self(*values)
-        result, i = [], 0
+        out, result, i = self.flat_at(*values), [], 0
         for s in self.shapes:
             size = 1 if s is None else s[0] * s[1]
             part = np.array(out[i : i + size], dtype=float)

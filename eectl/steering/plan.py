@@ -167,13 +167,18 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
     if _pieces_margin(model, start, p1) >= COMFORT or not model.quadrature:
         return p1
     candidates = [p1]
+    try:
+        around = _waypoints(model, start, goal_q, COMFORT)
+    except UnreachableGoalError:
+        around = None
     for scale in SLOWER:
         if scale != 1.0:
             move = phase1_pieces(start.q[a], start.dq[a], goal_q[a], scale * gain)
             if _pieces_margin(model, start, move) > CLEARANCE:
                 candidates.append(move)
-        with contextlib.suppress(UnreachableGoalError):
-            candidates.append(detour(model, start, goal_q, scale * gain, clearance=COMFORT))
+        if around is not None:
+            with contextlib.suppress(UnreachableGoalError):
+                candidates.append(_through(model, start, *around, scale * gain))
     thrown = []
     for pieces in candidates:
         try:
@@ -368,16 +373,15 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
 
     ends = np.array([k[3:] for k in brackets]).reshape(-1, 2)  # the changes of q_b' at each bracket's ends
 
-    def stoppable(w):  # some pair of neighbours on a grid line brackets the stopping cycle's change -w
-        return bool(np.any((ends[:, 0] + w) * (ends[:, 1] + w) <= 0))
+    def stops(w):  # which pairs of neighbours on a grid line bracket the stopping cycle's change -w
+        return (ends[:, 0] + w) * (ends[:, 1] + w) <= 0
 
     # the shortest maneuvers first, of the speeds a stopping cycle can remove: a speed away from the
     # goal is braked by the cycles that turn it round fastest, not by one that leaves a crawl back
     # over the distance braking took
-    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x) and stoppable(x[2])), key=duration)
+    speeds = sorted((x for x in speeds if abs(x[2]) > 1e-9 and ahead(x) and stops(x[2]).any()), key=duration)
     for first, j, w, moved in speeds[: 2 * COAST_CANDIDATES]:
-        stops = (k for k in brackets if (k[3] + w) * (k[4] + w) <= 0)
-        for key, x0, x1, _, _ in itertools.islice(stops, STOPS_PER_SPEED):
+        for key, x0, x1, _, _ in itertools.islice(itertools.compress(brackets, stops(w)), STOPS_PER_SPEED):
             last = _last_cycle(model, rest, delta, key, x0, x1, -w)
             if last is None:
                 continue
@@ -761,13 +765,21 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: fl
     opposite sides of the singular set, or in different regions of the regular set, no motion of
     q_a under this partition's feedback joins them: `SeparatedRegions` says so.
     """
+    return _through(model, start, *_waypoints(model, start, goal_q, clearance), phase1_gain)
+
+
+_CROSSING = (
+    "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
+    f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
+)
+
+
+def _waypoints(model, start, goal_q, clearance) -> tuple[list, float]:
+    """`detour`'s waypoints of q_a (the goal's last) and the margin its legs keep; they do not
+    depend on the gains, so phase 1 at several gains (`_phase1`) searches the grid once."""
     a = list(model.active)
-    crossing = (
-        "phase 1, the bang-bang move of q_a from the start to the goal, crosses (or comes within "
-        f"{CLEARANCE:g} of) the singular set of (5) of this partition, where the feedback (7) is undefined"
-    )
     if not model.quadrature or len(a) != 2 or not model.ranges:
-        raise UnreachableGoalError(crossing)
+        raise UnreachableGoalError(_CROSSING)
     goal_q = np.asarray(goal_q, dtype=float)
     ends = [(start.q[i], goal_q[i]) for i in a]  # the grid covers them where they are outside the ranges
     axes = [np.linspace(min(*model.ranges[i], *x), max(*model.ranges[i], *x), DETOUR_POINTS) for i, x in zip(a, ends)]
@@ -782,23 +794,29 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: fl
     first, last = cell(start.q), cell(goal_q)
     if side * model.det(goal_q[:, None])[0] < 0:
         raise SeparatedRegions(
-            crossing + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
+            _CROSSING + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
             "partition's feedback joins them"
         )
     nearest = min(side * model.det(np.stack([start.q.astype(float), goal_q], axis=1)))
     if nearest <= 2 * CLEARANCE:
         raise UnreachableGoalError(
-            crossing + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
+            _CROSSING + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
         )
     ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
     keep = min(clearance, nearest) / 2  # what the legs keep: less only where an end is nearer
     route = _grid_path(ok, first, last)
     if route is None:
         raise SeparatedRegions(
-            crossing + "; the start and the goal of q_a lie in different regions of this partition's regular "
+            _CROSSING + "; the start and the goal of q_a lie in different regions of this partition's regular "
             "set, so no motion under its feedback joins them"
         )
-    points = [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [goal_q[a]]
+    return [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [goal_q[a]], keep
+
+
+def _through(model, start, points, keep, phase1_gain) -> list:
+    """Phase 1's pieces from ``start`` through the waypoints ``points``: rest-to-rest bang-bang
+    legs, each to the farthest waypoint it reaches keeping ``keep`` off the singular set."""
+    a = list(model.active)
     pieces, q, dq = [], start.q.astype(float).copy(), start.dq.astype(float).copy()  # q_b as at the start
     while points:
         for k in range(len(points) - 1, -1, -1):  # the farthest waypoint reachable in one clear leg
@@ -806,7 +824,7 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: fl
             if path_margin(model, State(q, dq), [Segment(t0, t1, u, 1) for t0, t1, u in leg]) > keep:
                 break
         else:
-            raise UnreachableGoalError(crossing + "; no detour around it keeps clear")
+            raise UnreachableGoalError(_CROSSING + "; no detour around it keeps clear")
         t = pieces[-1][1] if pieces else 0.0
         pieces += [(t + t0, t + t1, u) for t0, t1, u in leg]
         q[a], dq[a], points = points[k], 0.0, points[k + 1 :]  # each leg ends at rest
