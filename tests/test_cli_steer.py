@@ -10,6 +10,7 @@ from click.testing import CliRunner
 from eectl.cli import main
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
+ROOT_DATA = Path(__file__).resolve().parent / "data" / "robots"
 SPEC_FIELDS = {
     "robot",
     "coordinates",
@@ -170,12 +171,14 @@ def test_a_cached_plan_needs_neither_sympy_nor_numpy(tmp_path):
 
 def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatch):
     """issue 13: a 3R arm whose partitions are all in general form sat at 'planning' for 22 minutes;
-    the least-squares shooting now has a budget shared by the partitions, then exit 1 with why."""
+    the least-squares shooting now has a budget shared by the partitions, then exit 1 with why
+    (here without the cycle-coast-cycle search, which plans this task: the next test)."""
     import time
 
     from eectl.steering import plan
 
     monkeypatch.setattr(plan, "SHOOTING_BUDGET", 20_000)
+    monkeypatch.setattr(plan, "meet", lambda *args: None)
     robot = Path(__file__).resolve().parent / "data" / "robots" / "rrr_horizontal.toml"
     t0 = time.monotonic()
     result, out = run([robot, "--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4"], tmp_path)
@@ -185,6 +188,31 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     assert "--cycle-time" in result.output
     assert not out.exists() or not any(out.iterdir())
     assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning (a hang guard)
+
+
+@pytest.mark.parametrize(
+    "passive, start, goal",
+    [
+        (None, "0.1,0.9,-0.7", "0.3,0.5,-0.4"),  # the issue's all-general 3R, eectl choosing
+        ("q1", "0,0.7,-0.5", "0.6,0.7,-0.5"),  # q1 alone moves: no phase 1, a cycle, a coast, a cycle
+        ("q3", "0.345639,-0.440215,2.387741", "-2.230168,-1.030784,-1.11985"),  # after a long phase 1
+    ],
+)
+def test_the_all_general_3r_moves_from_rest_to_rest(tmp_path, passive, start, goal):
+    """issue 13: every partition of the 3R is in general form (q_b'' depends on q_b'), and from rest
+    nearly every cycle changes q_b' one way, so no single cycle goes from rest to rest; it was
+    refused.  A first cycle, a coast along the drift and a last cycle found where the coast's orbit
+    meets the set the last cycle stops from (`meeting.meet`) reach the goal, verified on (3)."""
+    extra = [] if passive is None else ["--passive", passive]
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal, *extra], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["form"] == "general" and doc["final_error"] <= 1e-9
+    assert doc["final_state"]["q"] == pytest.approx([float(x) for x in goal.split(",")], abs=1e-9)
+    assert doc["final_state"]["qd"] == pytest.approx([0, 0, 0], abs=1e-9)
+    assert 1 <= len(doc["cycles"]) <= 2
+    last = doc["cycles"][-1]
+    assert any(s["u"] == [0.0, 0.0] and s["t1"] <= last["t0"] + 1e-9 for s in doc["segments"] if s["phase"] == 2)
 
 
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):

@@ -588,9 +588,13 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     m.reduced(np.full((3, 40), 0.3), np.full((3, 40), 0.1))
     assert effort() - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
 
-    # the all-general 3R (tests/data) shoots until its budget is spent: the same effort however
-    # the wall clock runs (a budget in seconds would stop at the first read of a jumping clock)
+    # the all-general 3R (tests/data), its cycle-coast-cycle search left out, shoots until its
+    # budget is spent: the same effort however the wall clock runs (a budget in seconds would stop
+    # at the first read of a jumping clock)
+    from eectl.steering import plan as planning
     from eectl.steering.plan import shooting_budget
+
+    monkeypatch.setattr(planning, "meet", lambda *args: None)
 
     robot = load_robot(ROOT / "tests" / "data" / "robots" / "rrr_horizontal.toml")
     lin = linearize(derive(robot), (2,))
@@ -663,3 +667,57 @@ def test_clear_many_is_clear_one_cycle_at_a_time():
     pieces = [cycle_pieces(1.5, U) for U in Us[:4]]
     batched = qa_samples_many(state.q[1:], state.dq[1:], pieces)
     assert all(np.array_equal(batched[v], qa_samples(state.q[1:], state.dq[1:], p)) for v, p in enumerate(pieces))
+
+
+# ---------------------------------------------------------------------------- general form: cycle, coast, cycle
+
+
+def _rrr(passive):
+    robot = load_robot(ROOT / "tests" / "data" / "robots" / "rrr_horizontal.toml")
+    lin = linearize(derive(robot), passive)
+    return NumericModel.build(lin, classify(lin).form, robot.ranges)
+
+
+def test_the_searchs_batched_flow_follows_the_accurate_integration_both_ways():
+    """meeting.flow_many (fixed-step Runge-Kutta, every cycle at once) against propagate (DOP853,
+    one cycle at a time) on the 3R, q_b = q1 (general form): the ends agree to 1e-6, and the flow
+    run backward from those ends comes back to the start; a cycle across the singular set of (5)
+    gets margin 0."""
+    from eectl.steering.meeting import flow_many
+
+    m = _rrr((0,))
+    start = State(np.array([0.3, 0.7, -0.5]), np.array([0.15, 0.0, 0.0]))
+    shapes = [(0.25, 0.5), (-0.5, 0.25, 0.5), (0.0, -1.0)]
+    variants = [cycle_pieces(2.0, U) for U in shapes]
+    q, dq, margin = flow_many(m, start, variants)
+    for k, pieces in enumerate(variants):
+        end = propagate(m, start, pieces)
+        assert np.abs(q[:, k] - end.q).max() < 1e-6 and np.abs(dq[:, k] - end.dq).max() < 1e-6
+        assert margin[k] > 1e-3
+        back = flow_many(m, State(end.q, end.dq), [pieces], backward=True)
+        assert np.abs(back[0][:, 0] - start.q).max() < 1e-6 and np.abs(back[1][:, 0] - start.dq).max() < 1e-6
+    # with q_b = q3, det (5) is -sin(q2)/6: a cycle taking q2 from 0.3 down by 1 crosses q2 = 0
+    crossing = flow_many(_rrr((2,)), State(np.array([0.0, 0.3, 0.0]), np.zeros(3)), [cycle_pieces(2.0, (0.0, -1.0))])
+    assert crossing[2][0] == 0.0
+
+
+def test_the_general_forms_move_from_rest_to_rest_is_a_cycle_a_coast_and_a_cycle():
+    """meeting.meet on the 3R, q_b = q1, from rest: (A, tau, B) whose accurate integration ends at
+    the goal at rest within the plan's tolerance, both cycles clear of the singular set; q1'
+    changes one way under nearly every cycle from rest here, so B starts from the speed the coast
+    leaves (not from rest)."""
+    from eectl.steering.meeting import meet
+    from eectl.steering.plan import CLEARANCE, PLAN_TOL, _clear
+
+    m = _rrr((0,))
+    start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))
+    for goal in (0.6, -1.2):
+        first, tau, last = meet(m, start, goal, 2.0, (1.0, 1.0), PLAN_TOL, CLEARANCE)
+        assert first is not None and tau > 0 and all(abs(x) <= 1.0 for x in first[:2] + last[:2])
+        moving = propagate(m, start, cycle_pieces(2.0, first))
+        coasted = propagate(m, moving, [(0.0, tau, (0.0, 0.0))])
+        end = propagate(m, coasted, cycle_pieces(2.0, last))
+        assert abs(end.q[0] - goal) <= PLAN_TOL and abs(end.dq[0]) <= PLAN_TOL
+        assert np.allclose(end.q[1:], start.q[1:], atol=1e-12) and np.allclose(end.dq[1:], 0.0, atol=1e-12)
+        assert abs(coasted.dq[0]) > 1e-3  # the last cycle brakes a real speed
+        assert _clear(m, start, 2.0, first) and _clear(m, coasted, 2.0, last)

@@ -238,9 +238,30 @@ def _gauss(model, state, s0, s1, h, u):
     return acc @ w, acc @ (w * (h - s)), (np.abs(acc) @ np.abs(w), np.abs(acc) @ np.abs(w * (h - s)))
 
 
-def _integrate(model, state, h, u, limit=MAX_EVALUATIONS):
+def coasting(model: NumericModel, state: State, horizon: float):
+    """The state after a coast (u = 0) of any length in [0, horizon] from ``state`` (q_a at rest),
+    as a function of the length: (9) integrated once, DOP853's dense output between its steps."""
+    if model.quadrature or horizon <= 0:
+        return lambda tau: propagate(model, state, [(0.0, tau, (0.0, 0.0))])
+    b = list(model.passive)
+    path, reached = _integrate(model, state, horizon, np.zeros(model.m), dense=True)
+
+    def at(tau):
+        if tau > reached:
+            raise IntegrationError(f"the coast could not be integrated beyond {reached:.6g} s")
+        y = path(max(tau, 0.0))
+        q, dq = state.q.astype(float).copy(), state.dq.astype(float).copy()
+        q[b], dq[b] = y[: len(b)], y[len(b) :]
+        return State(q, dq)
+
+    return at
+
+
+def _integrate(model, state, h, u, limit=MAX_EVALUATIONS, dense=False):
     """q_b and q_b' after time h by integrating (9) along the known q_a(t) (the right-hand side
-    in plain floats: DOP853 calls it thousands of times)."""
+    in plain floats: DOP853 calls it thousands of times); with ``dense``, (q_b, q_b') as a
+    function of the time instead, and the time up to which it holds (short of h where the solver
+    failed: q_b' blew up)."""
     a, b = list(model.active), list(model.passive)
     r = len(b)
     q0, dq0, u_ = state.q.tolist(), state.dq.tolist(), [float(x) for x in u]
@@ -264,7 +285,9 @@ def _integrate(model, state, h, u, limit=MAX_EVALUATIONS):
         return np.array(y[r:] + qdd_b(u_))
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
-    sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL)
+    sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)
+    if dense and sol.t[-1] > 0 and np.all(np.isfinite(sol.y[:, -1])):
+        return sol.sol, sol.t[-1] if sol.success else sol.t[-2]
     if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
         raise IntegrationError(sol.message)
     return sol.y[:r, -1], sol.y[r:, -1]

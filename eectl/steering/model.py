@@ -50,6 +50,7 @@ class NumericModel:
     quadrature: bool  # f~ = f~(q_a, dq_a), G~ = G~(q_a) (triangular or Caplygin): q_b by quadratures
     caplygin: bool  # moreover f~ = 0
     G_depends_on_first_active: bool  # False: the velocity change of a cycle does not depend on U1
+    det_depends_on_passive: bool  # False: whether q_a's path meets the singular set does not depend on q_b
     _full: object
     _reduced: object
     _det: object
@@ -78,6 +79,7 @@ class NumericModel:
             quadrature=quadrature,
             caplygin=caplygin,
             G_depends_on_first_active=depends_on(G, [lin.q_a[0]]),
+            det_depends_on_passive=depends_on(det, lin.q_b),
             _full=full,
             _reduced=reduced,
             _det=det_f,

@@ -37,6 +37,7 @@ from eectl.steering.cycle import (
     qa_samples,
     qa_samples_many,
 )
+from eectl.steering.meeting import meet
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces
 
@@ -156,7 +157,9 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
     set of (5) where the move crosses it or comes within CLEARANCE.  Where the way comes within
     COMFORT (triangular and Caplygin forms, where q_b' after phase 1 is a quadrature), the moves
     and detours (keeping COMFORT) at the SLOWER gains are compared too: of those that leave the
-    smallest q_b' (within 20 %), the shortest."""
+    smallest q_b' (within 20 %), the shortest.  In the general form the moves at the SLOWER gains
+    are always compared: its drift makes every later cycle and coast dearer the faster q_b moves
+    (a 3R's move of q1 by 0.3 at full gain threw q3' to 7.4 rad/s)."""
     a, b = list(model.active), model.passive[0]
     gain = np.asarray(phase1_gain, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gain)
@@ -164,13 +167,13 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
         return p1
     if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it
         p1 = detour(model, start, goal_q, gain)
-    if _pieces_margin(model, start, p1) >= COMFORT or not model.quadrature:
+    near = _pieces_margin(model, start, p1) < COMFORT
+    if not near and model.quadrature:
         return p1
-    candidates = [p1]
-    try:
-        around = _waypoints(model, start, goal_q, COMFORT)
-    except UnreachableGoalError:
-        around = None
+    candidates, around = [p1], None
+    if near:
+        with contextlib.suppress(UnreachableGoalError):
+            around = _waypoints(model, start, goal_q, COMFORT)
     for scale in SLOWER:
         if scale != 1.0:
             move = phase1_pieces(start.q[a], start.dq[a], goal_q[a], scale * gain)
@@ -214,7 +217,8 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
             ]
         )
     else:
-        attempts = [single] + coast
+        meeting = lambda: _met(model, state, p_goal, delta, U_max)  # noqa: E731
+        attempts = [_briefly(single), meeting] + coast if not model.quadrature else [single] + coast
         attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
     spent = None
     for attempt in attempts:
@@ -390,6 +394,15 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
             if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
                 return ([] if first is None else [first] * j) + [Coast(float(tau)), last]
     return None
+
+
+def _met(model, state, p_goal, delta, U_max):
+    """The general form's cycle, coast and cycle (`meeting.meet`) as amplitudes, or None."""
+    found = meet(model, state, p_goal, delta, U_max, PLAN_TOL, CLEARANCE)
+    if found is None:
+        return None
+    first, tau, last = found
+    return ([] if first is None else [first]) + [Coast(tau), last]
 
 
 def coast_again(model, state, p_goal, delta, U_max, last):
@@ -757,7 +770,7 @@ def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: fl
     """Phase 1 through waypoints, when the straight move of q_a crosses the singular set of (5).
 
     On a grid of the active coordinates' ranges, widened to the start and the goal (q_b held at
-    its start: triangular and Caplygin forms, whose f~, G~ do not depend on q_b), the points with
+    its start: partitions whose det (5) does not depend on q_b), the points with
     normalized |det (5)| above ``clearance`` on the start's side, and the start's and the goal's
     own points, are joined to their 8 neighbours; a path from the start's point to the goal's is
     shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
@@ -778,7 +791,7 @@ def _waypoints(model, start, goal_q, clearance) -> tuple[list, float]:
     """`detour`'s waypoints of q_a (the goal's last) and the margin its legs keep; they do not
     depend on the gains, so phase 1 at several gains (`_phase1`) searches the grid once."""
     a = list(model.active)
-    if not model.quadrature or len(a) != 2 or not model.ranges:
+    if model.det_depends_on_passive or len(a) != 2 or not model.ranges:
         raise UnreachableGoalError(_CROSSING)
     goal_q = np.asarray(goal_q, dtype=float)
     ends = [(start.q[i], goal_q[i]) for i in a]  # the grid covers them where they are outside the ranges

@@ -17,6 +17,7 @@ from eectl.results import Analysis
 from eectl.robot import Robot
 from eectl.simulation import execute, simulate
 from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
+from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
@@ -556,7 +557,10 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
     """Fig. 4: the change of q_b' after one cycle against U2 (U1 of the first cycle), from its start.
 
     None where the cycle comes within SINGULAR_TOL (normalized |det (5)|) of the
-    singular set of the feedback: the reduced model is meaningless there.
+    singular set of the feedback (the reduced model is meaningless there) or where q_b' is not
+    finite (blown up by the drift).  In the general form
+    the cycles are integrated together with fixed steps (`meeting.flow`, 64 a second: a few
+    digits short of the plan's own integration, more than the figure shows), not one by one.
     """
     if not the_plan.cycles:
         return None
@@ -564,15 +568,15 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
     first = the_plan.cycles[0]
     state = the_plan.after_phase1
     U2 = np.linspace(-max_accel[1], max_accel[1], samples)
-    change = []
-    for x in U2:
-        pieces = cycle_pieces(cycle_time / 4, (first.U[0], x, first.skew))
-        segments = [Segment(t0, t1, u, 2) for t0, t1, u in pieces]
-        if path_margin(model, state, segments) <= 1e3 * SINGULAR_TOL:
-            change.append(None)
-            continue
-        end = propagate(model, state, pieces)
-        change.append(float(end.dq[b] - state.dq[b]))
+    variants = [cycle_pieces(cycle_time / 4, (first.U[0], x, first.skew)) for x in U2]
+    clear = [
+        path_margin(model, state, [Segment(t0, t1, u, 2) for t0, t1, u in p]) > 1e3 * SINGULAR_TOL for p in variants
+    ]
+    if model.quadrature:
+        ends = [propagate(model, state, p).dq[b] if ok else None for p, ok in zip(variants, clear)]
+    else:
+        ends = flow_many(model, state, variants, per_second=64)[1][b]
+    change = [float(end - state.dq[b]) if ok and np.isfinite(end) else None for end, ok in zip(ends, clear)]
     return {
         "U1": first.U[0],
         "U2": U2.tolist(),

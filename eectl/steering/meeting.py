@@ -1,0 +1,266 @@
+"""Phase 2 in the general form (8)-(9): a cycle, a coast, a cycle, met in the middle.
+
+With drift that depends on q_b', a coast (u = 0, q_a at rest) changes q_b' as well as q_b (the 3R
+with q_b = q1: q1'' = a(q_a) q1'^2), and what a cycle does depends on the q_b' it starts with.  A
+move from rest to rest then needs cycles of opposite effect where most cycles from rest change
+q_b' one way.  The plan here: a first cycle A (or none), a coast of free length tau, a last
+cycle B that ends at (q_b^d, 0).
+
+Forward from the state after phase 1, every A of a grid ends somewhere in the (q_b, q_b') plane
+and coasts along an orbit of that plane.  Backward from the goal, the cycles B of a grid line
+(U1 and skew fixed, U2 varying) start on a curve of that plane.  Where an orbit crosses a curve,
+the crossing gives (tau, U2), which least squares on the accurate integration of (9) then
+refines.  The search integrates all the cycles and coasts of a grid at once, by the classical
+Runge-Kutta rule with fixed steps (one numpy evaluation of f~ and G~ for every variant at each
+stage); only the refinement integrates one motion accurately (`cycle.propagate`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from eectl.steering.cycle import IntegrationError, State, coasting, cycle_duration, cycle_pieces, propagate
+from eectl.steering.model import NumericModel
+
+#: Runge-Kutta steps a second along the search's cycles (pieces of constant u: the steps meet
+#: their ends) and along its coasts (q_a at rest: q_b moves smoothly).
+CYCLE_STEPS, COAST_STEPS = 16, 4
+#: The coast's length the search looks at (s); its orbits are first crossed with the curves
+#: COARSE Runge-Kutta steps at a time.
+COAST_HORIZON, COARSE = 64.0, 4
+#: Amplitudes of the grid, as fractions of U_max: A's U1 and U2 and B's U1 (both signs and 0);
+#: B's U2 on BRAKE_POINTS points of [-U_max_2, U_max_2].
+LEVELS = (1.0, 0.5, 0.25, 0.125)
+BRAKE_POINTS = 33
+SKEWS = (1.0, 0.5)
+#: Orbits and curves end where |q_b'| exceeds SPEED_CAP times the largest a first cycle leaves:
+#: the drift has blown them up (q1'' = a q1'^2 does in finite time), or no last cycle could stop them.
+SPEED_CAP = 10.0
+#: Crossings refined, the shortest estimated maneuver first, before the search gives up; each is
+#: first found again SHARPEN times on SHARP_POINTS cycles between the two of its curve segment.
+REFINED, SHARPEN, SHARP_POINTS = 6, 2, 9
+#: Newton steps of a crossing's refinement.
+NEWTON_STEPS = 8
+
+
+def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, tol: float, clearance: float):
+    """(A or None, tau, B): from ``state`` (q_a at rest) to q_b = p_goal at rest, each cycle a
+    U = (U1, U2[, skew]) for `cycle_pieces` with |U_i| <= U_max_i, clear of the singular set of (5)
+    by ``clearance``; None when no crossing of the search refines to within ``tol``."""
+    b = model.passive[0]
+    U_max = np.asarray(U_max, dtype=float)
+    goal = State(np.where(np.arange(model.n) == b, p_goal, state.q.astype(float)), np.zeros(model.n))
+    with np.errstate(all="ignore"):
+        firsts, orbits = _orbits(model, state, delta, U_max, clearance)
+        speed = SPEED_CAP * np.nanmax(np.abs(orbits[:, 0, 1]), initial=abs(state.dq[b]))
+        orbits[np.abs(orbits[..., 1]) > speed] = np.nan  # blown up, or too fast for a last cycle
+        lines = [(U1 * U_max[0], skew) for skew in SKEWS for U1 in (0.0, *_signed(LEVELS))]
+        U2s = np.linspace(-1.0, 1.0, BRAKE_POINTS) * U_max[1]
+        curves = _curves(model, goal, delta, [[(U1, x, skew) for x in U2s] for U1, skew in lines], clearance, speed)
+        crossings = [(i, tau, j, U2s[l], U2s[l + 1]) for i, tau, j, l, _ in _crossings(orbits, curves)]
+        crossings.sort(key=lambda c: _duration(delta, firsts[c[0]]) + c[1] + _duration(delta, lines[c[2]]))
+        crossings = _sharpened(model, goal, delta, orbits, lines, crossings[:REFINED], clearance, speed)
+    starts = {}
+    for i, tau, j, U2 in crossings:
+        if i not in starts:
+            try:
+                starts[i] = state if firsts[i] is None else propagate(model, state, cycle_pieces(delta, firsts[i]))
+            except IntegrationError:
+                starts[i] = None
+        found = starts[i] and _refine(model, starts[i], goal, delta, U_max, lines[j], tau, U2, tol)
+        if found:
+            return firsts[i], found[0], found[1]
+    return None
+
+
+def _signed(levels):
+    return [s * x for x in levels for s in (1.0, -1.0)]
+
+
+def _duration(delta, U):
+    return 0.0 if U is None else cycle_duration(delta, (U[0], 0.0, U[-1]))
+
+
+def _cycle(U1, U2, skew):
+    """The amplitudes `cycle_pieces` takes: a rectangle's without its skew of 1."""
+    return (U1, U2) if skew == 1.0 else (U1, U2, skew)
+
+
+def _orbits(model, state, delta, U_max, clearance):
+    """(firsts, orbits): the first cycles (None: no cycle) and, for each, the (q_b, q_b') of its
+    coast every COAST_SAMPLE s from the cycle's end, (A, K, 2), NaN where it met the singular set
+    of (5) or stopped being finite."""
+    b = model.passive[0]
+    levels = [0.0, *_signed(LEVELS)]
+    grid = [(x * U_max[0], y * U_max[1]) for x in levels for y in levels if x or y]
+    firsts = [None] + [_cycle(*U, skew) for skew in SKEWS for U in grid]
+    q, dq, margin = flow_many(model, state, [[] if U is None else cycle_pieces(delta, U) for U in firsts])
+    ok = margin > clearance
+    samples = int(COAST_HORIZON * COAST_STEPS)
+    orbit = np.full((len(firsts), samples + 1, 2), np.nan)
+    orbit[ok, 0] = np.stack([q[b], dq[b]], axis=1)[ok]
+    for k in range(1, samples + 1):
+        q, dq, margin = _flow(model, q, dq, [(1 / COAST_STEPS, np.zeros((model.m, 1)))], COAST_STEPS)
+        ok &= margin > clearance
+        orbit[ok, k] = np.stack([q[b], dq[b]], axis=1)[ok]
+    return firsts, orbit
+
+
+def _curves(model, goal, delta, lines, clearance, speed):
+    """Where each cycle (U1, U2, skew) of each of ``lines`` must start to end at ``goal``, at rest:
+    (q_b, q_b') of shape (L, points, 2), integrated backward in time; NaN where the cycle is not
+    clear of the singular set of (5) or starts faster than ``speed``."""
+    b = model.passive[0]
+    flat = [cycle_pieces(delta, _cycle(*U)) for line in lines for U in line]
+    q, dq, margin = flow_many(model, goal, flat, backward=True)
+    ends = np.stack([q[b], dq[b]], axis=1)
+    ends[(margin <= clearance) | ~(np.abs(ends[:, 1]) <= speed)] = np.nan
+    return ends.reshape(len(lines), -1, 2)
+
+
+def _sharpened(model, goal, delta, orbits, lines, crossings, clearance, speed):
+    """[(first, tau, line, U2)]: the crossings (first, tau, line, U2 below, U2 above) found again
+    SHARPEN times on SHARP_POINTS cycles between their U2 below and above (a curve's samples can
+    lie far apart, where the cycles spin q_b); those whose orbit no longer crosses are dropped."""
+    for _ in range(SHARPEN):
+        subs = [np.linspace(lo, hi, SHARP_POINTS) for *_, lo, hi in crossings]
+        wanted = [[(lines[j][0], x, lines[j][1]) for x in sub] for (_, _, j, _, _), sub in zip(crossings, subs)]
+        curves = _curves(model, goal, delta, wanted, clearance, speed) if wanted else []
+        again = []
+        for (i, tau, j, _, _), sub, curve in zip(crossings, subs, curves):
+            hits = _hits(orbits[i][None], curve[None])
+            if hits:
+                _, k, _, l, t, u = min(hits, key=lambda h: abs((h[1] + h[4]) / COAST_STEPS - tau))
+                again.append((i, (k + t) / COAST_STEPS, j, sub[l], sub[l + 1], sub[l] + u * (sub[l + 1] - sub[l])))
+        crossings = [c[:5] for c in again]
+    return [(i, tau, j, U2) for i, tau, j, _, _, U2 in again] if crossings else []
+
+
+def _crossings(orbits, curves):
+    """[(first, tau, line, segment, u)]: where an orbit crosses a curve's segment, a fraction u
+    along it; tau is the coast's length there (s).  The orbits' samples (one per Runge-Kutta
+    step) are taken COARSE at a time first, then the crossing is found again on the steps of the
+    coarse segment that crossed."""
+    out = []
+    for first, k, line, l, t, u in _hits(orbits[:, ::COARSE], curves):
+        fine = _hits(orbits[first, COARSE * k : COARSE * (k + 1) + 1][None], curves[line, l : l + 2][None])
+        tau = (COARSE * k + (fine[0][1] + fine[0][4] if fine else COARSE * t)) / COAST_STEPS
+        out.append((first, tau, line, l, fine[0][5] if fine else u))
+    return out
+
+
+def _hits(paths, curves):
+    """[(path, segment, curve, segment, t, u)]: every crossing of a segment of ``paths`` (P, K, 2)
+    with one of ``curves`` (C, L, 2), at fractions t and u along them (NaN samples break them)."""
+    P0, P1 = paths[:, :-1].reshape(-1, 2), paths[:, 1:].reshape(-1, 2)
+    Q0, Q1 = curves[:, :-1].reshape(-1, 2), curves[:, 1:].reshape(-1, 2)
+    ip = np.flatnonzero(np.isfinite(P0).all(1) & np.isfinite(P1).all(1) & (np.abs(P1 - P0).sum(1) > 0))
+    iq = np.flatnonzero(np.isfinite(Q0).all(1) & np.isfinite(Q1).all(1))
+    out = []
+    r, s = P1[ip] - P0[ip], Q1[iq] - Q0[iq]
+    for chunk in range(0, len(ip) if len(iq) else 0, 2048):
+        sl = slice(chunk, chunk + 2048)
+        d = P0[ip[sl], None, :] - Q0[None, iq, :]
+        den = r[sl, None, 0] * s[None, :, 1] - r[sl, None, 1] * s[None, :, 0]
+        t = (s[None, :, 0] * d[..., 1] - s[None, :, 1] * d[..., 0]) / den
+        u = (r[sl, None, 0] * d[..., 1] - r[sl, None, 1] * d[..., 0]) / den
+        hit = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+        for x, y in zip(*np.nonzero(hit)):
+            path, k = divmod(int(ip[chunk + x]), paths.shape[1] - 1)
+            curve, l = divmod(int(iq[y]), curves.shape[1] - 1)
+            out.append((path, k, curve, l, float(t[x, y]), float(u[x, y])))
+    return out
+
+
+def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
+    """(tau, B) by Newton's method on the accurate integration, from the search's crossing: the
+    coast from ``start`` (integrated once, `coasting`) and the last cycle of ``line`` = (U1, skew).
+    Forward-difference Jacobians; each step is halved until it shrinks the residual, at most 4
+    times; None if it does not, or after NEWTON_STEPS."""
+    b = model.passive[0]
+    horizon = 1.5 * tau + 4 * delta  # room for Newton's steps
+    lo, hi = np.array([0.0, -U_max[1]]), np.array([horizon, U_max[1]])
+    h = 1e-7 * np.array([max(1.0, tau), U_max[1]])
+    try:
+        coast = coasting(model, start, horizon)
+
+        def residual(x):
+            end = propagate(model, coast(x[0]), cycle_pieces(delta, _cycle(line[0], x[1], line[1])))
+            return np.array([end.q[b] - goal.q[b], end.dq[b]])
+
+        x = np.clip([tau, U2], lo, hi)
+        r = residual(x)
+        for _ in range(NEWTON_STEPS):
+            if np.abs(r).max() <= tol:
+                return float(x[0]), _cycle(line[0], float(x[1]), line[1])
+            steps = np.where(x + h > hi, -h, h)
+            J = np.column_stack([(residual(x + np.eye(2)[i] * steps[i]) - r) / steps[i] for i in range(2)])
+            step = np.linalg.solve(J, -r)
+            for _ in range(5):
+                trial = np.clip(x + step, lo, hi)
+                rt = residual(trial)
+                if np.linalg.norm(rt) < np.linalg.norm(r):
+                    break
+                step = step / 2
+            else:
+                return None
+            x, r = trial, rt
+    except (IntegrationError, np.linalg.LinAlgError):
+        return None
+    return None
+
+
+def flow_many(model, state, variants, per_second=CYCLE_STEPS, backward=False):
+    """(q, q', margin) at the end of each input history of ``variants`` (lists of pieces (t0, t1, u);
+    [] for none) from ``state``, (n, V), (n, V), (V,): `_flow` over the variants that share their
+    piece times at once (from the end back to the start with ``backward``)."""
+    q = np.repeat(state.q.astype(float)[:, None], len(variants), axis=1)
+    dq = np.repeat(state.dq.astype(float)[:, None], len(variants), axis=1)
+    margin = np.full(len(variants), np.inf)
+    groups = {}
+    for i, pieces in enumerate(variants):
+        groups.setdefault(tuple((t0, t1) for t0, t1, _ in pieces), []).append(i)
+    for times, index in groups.items():
+        if times:
+            u = np.array([[u for _, _, u in variants[i]] for i in index], dtype=float).T  # (m, P, V)
+            pieces = [(t1 - t0, u[:, p]) for p, (t0, t1) in enumerate(times)]
+            q[:, index], dq[:, index], margin[index] = _flow(
+                model, q[:, index], dq[:, index], pieces, per_second, backward
+            )
+    return q, dq, margin
+
+
+def _flow(model, q, dq, pieces, per_second, backward=False):
+    """(q, q', margin) after ``pieces`` [(h, u of shape (m, V) or (m, 1))] from q, q' of shape
+    (n, V): (8)-(9) with q_a'' = u by the classical Runge-Kutta rule, ``per_second`` steps a
+    second (from the end back to the start with ``backward``).  margin (V,): the smallest
+    normalized |det (5)| at the steps, 0 where det changes sign or the state is not finite."""
+    a, b, r = list(model.active), list(model.passive), model.n - model.m
+    sign = np.sign(model.det(q))
+    margin = np.broadcast_to(np.abs(model.det(q)), q.shape[1:])
+
+    def accel(q, dq):
+        f, G = model.reduced(q, dq)
+        qdd = known.copy()
+        qdd[b] = f.reshape(r, -1) + (G * u[None]).sum(axis=1)
+        return qdd
+
+    for h, u in reversed(pieces) if backward else pieces:
+        known = np.zeros_like(q)
+        known[a] = u  # q_a'' = u; the rows of q_b'' are filled in by accel
+        steps = max(1, int(np.ceil(h * per_second - 1e-9)))
+        dt = (-h if backward else h) / steps
+        for _ in range(steps):
+            k1v, k1a = dq, accel(q, dq)
+            k2v = dq + 0.5 * dt * k1a
+            k2a = accel(q + 0.5 * dt * k1v, k2v)
+            k3v = dq + 0.5 * dt * k2a
+            k3a = accel(q + 0.5 * dt * k2v, k3v)
+            k4v = dq + dt * k3a
+            k4a = accel(q + dt * k3v, k4v)
+            q = q + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            dq = dq + dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            now = model.det(q)
+            margin = np.minimum(margin, np.where(np.sign(now) == sign, np.abs(now), 0.0))
+    finite = np.isfinite(q).all(axis=0) & np.isfinite(dq).all(axis=0)
+    return q, dq, np.where(finite, margin, 0.0)
