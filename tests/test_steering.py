@@ -721,3 +721,21 @@ def test_the_general_forms_move_from_rest_to_rest_is_a_cycle_a_coast_and_a_cycle
         assert np.allclose(end.q[1:], start.q[1:], atol=1e-12) and np.allclose(end.dq[1:], 0.0, atol=1e-12)
         assert abs(coasted.dq[0]) > 1e-3  # the last cycle brakes a real speed
         assert _clear(m, start, 2.0, first) and _clear(m, coasted, 2.0, last)
+
+
+def test_a_general_forms_coast_and_last_cycle_are_solved_again_from_a_perturbed_speed():
+    """The verification's refinement (`coast_again`) in the general form: from the coast's start
+    with q1' off by 1e-6 (what the full model's state can differ by), Newton's method from the old
+    coast length and last cycle (`meeting.again`) lands on the goal at rest again."""
+    from eectl.steering.meeting import meet
+    from eectl.steering.plan import CLEARANCE, PLAN_TOL, Coast, coast_again
+
+    m = _rrr((0,))
+    start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))
+    first, tau, last = meet(m, start, 0.6, 2.0, (1.0, 1.0), PLAN_TOL, CLEARANCE)
+    moving = propagate(m, start, cycle_pieces(2.0, first))
+    off = State(moving.q, moving.dq + np.array([1e-6, 0.0, 0.0]))
+    coast, stop = coast_again(m, off, 0.6, 2.0, np.ones(2), last, tau)
+    assert isinstance(coast, Coast) and abs(coast.duration - tau) < 1e-3 and coast.duration != tau
+    end = propagate(m, propagate(m, off, [(0.0, coast.duration, (0.0, 0.0))]), cycle_pieces(2.0, stop))
+    assert abs(end.q[0] - 0.6) <= PLAN_TOL and abs(end.dq[0]) <= PLAN_TOL

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eectl.steering.cycle import IntegrationError, State, coasting, cycle_duration, cycle_pieces, propagate
+from eectl.steering.cycle import IntegrationError, State, coasting, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 
 #: Runge-Kutta steps a second along the search's cycles (pieces of constant u: the steps meet
@@ -27,7 +27,7 @@ from eectl.steering.model import NumericModel
 CYCLE_STEPS, COAST_STEPS = 16, 4
 #: The coast's length the search looks at (s); its orbits are first crossed with the curves
 #: COARSE Runge-Kutta steps at a time.
-COAST_HORIZON, COARSE = 64.0, 4
+COAST_HORIZON, COARSE = 64.0, 8
 #: Amplitudes of the grid, as fractions of U_max: A's U1 and U2 and B's U1 (both signs and 0);
 #: B's U2 on BRAKE_POINTS points of [-U_max_2, U_max_2].
 LEVELS = (1.0, 0.5, 0.25, 0.125)
@@ -38,7 +38,7 @@ SKEWS = (1.0, 0.5)
 SPEED_CAP = 10.0
 #: Crossings refined, the shortest estimated maneuver first, before the search gives up; each is
 #: first found again SHARPEN times on SHARP_POINTS cycles between the two of its curve segment.
-REFINED, SHARPEN, SHARP_POINTS = 6, 2, 9
+REFINED, SHARPEN, SHARP_POINTS = 6, 1, 33
 #: Newton steps of a crossing's refinement.
 NEWTON_STEPS = 8
 
@@ -49,36 +49,52 @@ def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, 
     by ``clearance``; None when no crossing of the search refines to within ``tol``."""
     b = model.passive[0]
     U_max = np.asarray(U_max, dtype=float)
-    goal = State(np.where(np.arange(model.n) == b, p_goal, state.q.astype(float)), np.zeros(model.n))
+    goal = _at_goal(model, state, p_goal)
+    levels = [0.0, *_signed(LEVELS)]
+    firsts = [(x * U_max[0], y * U_max[1], skew) for skew in SKEWS for x in levels for y in levels if x or y]
+    lines = [(x * U_max[0], skew) for skew in SKEWS for x in levels]
+    U2s = np.linspace(-1.0, 1.0, BRAKE_POINTS) * U_max[1]
+    brakes = [(U1, x, skew) for U1, skew in lines for x in U2s]
     with np.errstate(all="ignore"):
-        firsts, orbits = _orbits(model, state, delta, U_max, clearance)
+        ends = _cycle_ends(model, [state] * len(firsts) + [goal] * len(brakes), firsts + brakes, len(firsts), delta)
+        ends[ends[:, 2] <= clearance] = np.nan
+        firsts = [None, *firsts]  # the coast from the state itself, then after each first cycle
+        orbits = _orbits(model, state, ends[: len(firsts) - 1], clearance)
         speed = SPEED_CAP * np.nanmax(np.abs(orbits[:, 0, 1]), initial=abs(state.dq[b]))
-        orbits[np.abs(orbits[..., 1]) > speed] = np.nan  # blown up, or too fast for a last cycle
-        lines = [(U1 * U_max[0], skew) for skew in SKEWS for U1 in (0.0, *_signed(LEVELS))]
-        U2s = np.linspace(-1.0, 1.0, BRAKE_POINTS) * U_max[1]
-        curves = _curves(model, goal, delta, [[(U1, x, skew) for x in U2s] for U1, skew in lines], clearance, speed)
+        orbits[~(np.abs(orbits[..., 1]) <= speed)] = np.nan  # blown up, or too fast for a last cycle
+        curves = ends[len(firsts) - 1 :, :2].reshape(len(lines), len(U2s), 2)
+        curves[~(np.abs(curves[..., 1]) <= speed)] = np.nan
         crossings = [(i, tau, j, U2s[l], U2s[l + 1]) for i, tau, j, l, _ in _crossings(orbits, curves)]
-        crossings.sort(key=lambda c: _duration(delta, firsts[c[0]]) + c[1] + _duration(delta, lines[c[2]]))
+        crossings.sort(key=lambda c: (c[0] > 0) + c[1] / (4 * delta))  # the shortest maneuvers first
         crossings = _sharpened(model, goal, delta, orbits, lines, crossings[:REFINED], clearance, speed)
     starts = {}
     for i, tau, j, U2 in crossings:
         if i not in starts:
             try:
-                starts[i] = state if firsts[i] is None else propagate(model, state, cycle_pieces(delta, firsts[i]))
+                starts[i] = state if i == 0 else propagate(model, state, cycle_pieces(delta, _cycle(*firsts[i])))
             except IntegrationError:
                 starts[i] = None
+        tau += (0.0 if i == 0 else _rest(delta, firsts[i])) + _rest(delta, lines[j])  # the cycles' padding
         found = starts[i] and _refine(model, starts[i], goal, delta, U_max, lines[j], tau, U2, tol)
         if found:
-            return firsts[i], found[0], found[1]
+            return (None if i == 0 else _cycle(*firsts[i])), found[0], found[1]
     return None
+
+
+def again(model, state, p_goal, delta, U_max, last, tau, tol):
+    """(tau, B): the coast from ``state`` and its last cycle, of the shape of ``last``, solved again
+    from the coast's old length ``tau`` and ``last`` (`_refine`); None if that fails."""
+    goal, line = _at_goal(model, state, p_goal), (last[0], last[2] if len(last) > 2 else 1.0)
+    return _refine(model, state, goal, delta, np.asarray(U_max, dtype=float), line, tau, last[1], tol)
+
+
+def _at_goal(model, state, p_goal):
+    """The goal at rest: q_a as in ``state``, q_b = p_goal."""
+    return State(np.where(np.arange(model.n) == model.passive[0], p_goal, state.q.astype(float)), np.zeros(model.n))
 
 
 def _signed(levels):
     return [s * x for x in levels for s in (1.0, -1.0)]
-
-
-def _duration(delta, U):
-    return 0.0 if U is None else cycle_duration(delta, (U[0], 0.0, U[-1]))
 
 
 def _cycle(U1, U2, skew):
@@ -86,36 +102,57 @@ def _cycle(U1, U2, skew):
     return (U1, U2) if skew == 1.0 else (U1, U2, skew)
 
 
-def _orbits(model, state, delta, U_max, clearance):
-    """(firsts, orbits): the first cycles (None: no cycle) and, for each, the (q_b, q_b') of its
-    coast every COAST_SAMPLE s from the cycle's end, (A, K, 2), NaN where it met the singular set
-    of (5) or stopped being finite."""
+def _rest(delta, U):
+    """How much shorter than a rectangle the cycle (..., skew) is: (1 - skew) delta."""
+    return (1.0 - U[-1]) * delta
+
+
+def _cycle_ends(model, starts, cycles, forward, delta):
+    """(V, 3): (q_b, q_b', margin) after each cycle (U1, U2, skew) from its start state, the first
+    ``forward`` of them forward in time, the others backward (from where they end to where they
+    start), all in one `_flow`.  Every cycle runs on the grid of pieces of delta / 2 (SKEWS are
+    multiples of 1/2); a skewed one, shorter, is padded with a rest of u = 0: after it forward,
+    before it backward (so that the padding is part of the coast between the cycles)."""
+    b, slots = model.passive[0], 8
+    u = np.zeros((len(cycles), slots, model.m))
+    for v, U in enumerate(cycles):
+        for t0, t1, ui in cycle_pieces(delta, _cycle(*U)):
+            k0, k1 = round(2 * t0 / delta), round(2 * t1 / delta)
+            if abs(k0 - 2 * t0 / delta) > 1e-9 or abs(k1 - 2 * t1 / delta) > 1e-9:
+                raise ValueError(f"cycle {U} is not on the grid of delta / 2")
+            u[v, k0:k1] = ui
+        if v >= forward:  # backward: the cycle's last piece first, the padding last
+            own = slots - round(2 * _rest(delta, U) / delta)
+            u[v, :own] = u[v, :own][::-1].copy()
+    q = np.stack([x.q.astype(float) for x in starts], axis=1)
+    dq = np.stack([x.dq.astype(float) for x in starts], axis=1)
+    direction = np.where(np.arange(len(cycles)) < forward, 1.0, -1.0)
+    pieces = [(delta / 2, u[:, k].T) for k in range(slots)]
+    q, dq, margin = _flow(model, q, dq, pieces, CYCLE_STEPS, direction)
+    return np.stack([q[b], dq[b], margin], axis=1)
+
+
+def _orbits(model, state, ends, clearance):
+    """The (q_b, q_b') of the coasts (u = 0) from ``state`` itself and from each of ``ends`` (q_b,
+    q_b' at the end of a first cycle, q_a back at rest), at every Runge-Kutta step of
+    COAST_STEPS a second up to COAST_HORIZON: (1 + E, K, 2), NaN from where it meets the singular
+    set of (5) or stops being finite."""
     b = model.passive[0]
-    levels = [0.0, *_signed(LEVELS)]
-    grid = [(x * U_max[0], y * U_max[1]) for x in levels for y in levels if x or y]
-    firsts = [None] + [_cycle(*U, skew) for skew in SKEWS for U in grid]
-    q, dq, margin = flow_many(model, state, [[] if U is None else cycle_pieces(delta, U) for U in firsts])
-    ok = margin > clearance
+    q = np.repeat(state.q.astype(float)[:, None], 1 + len(ends), axis=1)
+    dq = np.repeat(state.dq.astype(float)[:, None], 1 + len(ends), axis=1)
+    q[b, 1:], dq[b, 1:] = ends[:, 0], ends[:, 1]
+    ok = np.isfinite(q[b]) & np.isfinite(dq[b])
     samples = int(COAST_HORIZON * COAST_STEPS)
-    orbit = np.full((len(firsts), samples + 1, 2), np.nan)
+    watch = model.det_depends_on_passive  # else det (5) stays as it is while q_a rests
+    if not watch:
+        ok &= np.abs(model.det(q[:, :1]))[0] > clearance
+    orbit = np.full((q.shape[1], samples + 1, 2), np.nan)
     orbit[ok, 0] = np.stack([q[b], dq[b]], axis=1)[ok]
     for k in range(1, samples + 1):
-        q, dq, margin = _flow(model, q, dq, [(1 / COAST_STEPS, np.zeros((model.m, 1)))], COAST_STEPS)
+        q, dq, margin = _flow(model, q, dq, [(1 / COAST_STEPS, np.zeros((model.m, 1)))], COAST_STEPS, watch=watch)
         ok &= margin > clearance
         orbit[ok, k] = np.stack([q[b], dq[b]], axis=1)[ok]
-    return firsts, orbit
-
-
-def _curves(model, goal, delta, lines, clearance, speed):
-    """Where each cycle (U1, U2, skew) of each of ``lines`` must start to end at ``goal``, at rest:
-    (q_b, q_b') of shape (L, points, 2), integrated backward in time; NaN where the cycle is not
-    clear of the singular set of (5) or starts faster than ``speed``."""
-    b = model.passive[0]
-    flat = [cycle_pieces(delta, _cycle(*U)) for line in lines for U in line]
-    q, dq, margin = flow_many(model, goal, flat, backward=True)
-    ends = np.stack([q[b], dq[b]], axis=1)
-    ends[(margin <= clearance) | ~(np.abs(ends[:, 1]) <= speed)] = np.nan
-    return ends.reshape(len(lines), -1, 2)
+    return orbit
 
 
 def _sharpened(model, goal, delta, orbits, lines, crossings, clearance, speed):
@@ -124,10 +161,11 @@ def _sharpened(model, goal, delta, orbits, lines, crossings, clearance, speed):
     lie far apart, where the cycles spin q_b); those whose orbit no longer crosses are dropped."""
     for _ in range(SHARPEN):
         subs = [np.linspace(lo, hi, SHARP_POINTS) for *_, lo, hi in crossings]
-        wanted = [[(lines[j][0], x, lines[j][1]) for x in sub] for (_, _, j, _, _), sub in zip(crossings, subs)]
-        curves = _curves(model, goal, delta, wanted, clearance, speed) if wanted else []
+        cycles = [(lines[j][0], x, lines[j][1]) for (_, _, j, _, _), sub in zip(crossings, subs) for x in sub]
+        ends = _cycle_ends(model, [goal] * len(cycles), cycles, 0, delta) if cycles else np.zeros((0, 3))
+        ends[(ends[:, 2] <= clearance) | ~(np.abs(ends[:, 1]) <= speed)] = np.nan
         again = []
-        for (i, tau, j, _, _), sub, curve in zip(crossings, subs, curves):
+        for (i, tau, j, _, _), sub, curve in zip(crossings, subs, ends[:, :2].reshape(-1, SHARP_POINTS, 2)):
             hits = _hits(orbits[i][None], curve[None])
             if hits:
                 _, k, _, l, t, u = min(hits, key=lambda h: abs((h[1] + h[4]) / COAST_STEPS - tau))
@@ -224,20 +262,23 @@ def flow_many(model, state, variants, per_second=CYCLE_STEPS, backward=False):
         if times:
             u = np.array([[u for _, _, u in variants[i]] for i in index], dtype=float).T  # (m, P, V)
             pieces = [(t1 - t0, u[:, p]) for p, (t0, t1) in enumerate(times)]
+            if backward:
+                pieces = pieces[::-1]
             q[:, index], dq[:, index], margin[index] = _flow(
-                model, q[:, index], dq[:, index], pieces, per_second, backward
+                model, q[:, index], dq[:, index], pieces, per_second, -1.0 if backward else 1.0
             )
     return q, dq, margin
 
 
-def _flow(model, q, dq, pieces, per_second, backward=False):
+def _flow(model, q, dq, pieces, per_second, direction=1.0, watch=True):
     """(q, q', margin) after ``pieces`` [(h, u of shape (m, V) or (m, 1))] from q, q' of shape
     (n, V): (8)-(9) with q_a'' = u by the classical Runge-Kutta rule, ``per_second`` steps a
-    second (from the end back to the start with ``backward``).  margin (V,): the smallest
-    normalized |det (5)| at the steps, 0 where det changes sign or the state is not finite."""
+    second, forward in time, or backward where ``direction`` (a number, or one per column) is -1.
+    margin (V,): the smallest normalized |det (5)| at the steps, 0 where det changes sign or the
+    state is not finite; without ``watch``, det (5) is not evaluated (margin inf)."""
     a, b, r = list(model.active), list(model.passive), model.n - model.m
-    sign = np.sign(model.det(q))
-    margin = np.broadcast_to(np.abs(model.det(q)), q.shape[1:])
+    sign = np.sign(model.det(q)) if watch else None
+    margin = np.broadcast_to(np.abs(model.det(q)) if watch else np.inf, q.shape[1:])
 
     def accel(q, dq):
         f, G = model.reduced(q, dq)
@@ -245,11 +286,11 @@ def _flow(model, q, dq, pieces, per_second, backward=False):
         qdd[b] = f.reshape(r, -1) + (G * u[None]).sum(axis=1)
         return qdd
 
-    for h, u in reversed(pieces) if backward else pieces:
+    for h, u in pieces:
         known = np.zeros_like(q)
         known[a] = u  # q_a'' = u; the rows of q_b'' are filled in by accel
         steps = max(1, int(np.ceil(h * per_second - 1e-9)))
-        dt = (-h if backward else h) / steps
+        dt = direction * h / steps
         for _ in range(steps):
             k1v, k1a = dq, accel(q, dq)
             k2v = dq + 0.5 * dt * k1a
@@ -260,7 +301,8 @@ def _flow(model, q, dq, pieces, per_second, backward=False):
             k4a = accel(q + dt * k3v, k4v)
             q = q + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
             dq = dq + dt / 6 * (k1a + 2 * k2a + 2 * k3a + k4a)
-            now = model.det(q)
-            margin = np.minimum(margin, np.where(np.sign(now) == sign, np.abs(now), 0.0))
+            if watch:
+                now = model.det(q)
+                margin = np.minimum(margin, np.where(np.sign(now) == sign, np.abs(now), 0.0))
     finite = np.isfinite(q).all(axis=0) & np.isfinite(dq).all(axis=0)
     return q, dq, np.where(finite, margin, 0.0)

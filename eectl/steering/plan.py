@@ -37,7 +37,7 @@ from eectl.steering.cycle import (
     qa_samples,
     qa_samples_many,
 )
-from eectl.steering.meeting import meet
+from eectl.steering.meeting import again, meet
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces
 
@@ -405,11 +405,16 @@ def _met(model, state, p_goal, delta, U_max):
     return ([] if first is None else [first]) + [Coast(tau), last]
 
 
-def coast_again(model, state, p_goal, delta, U_max, last):
+def coast_again(model, state, p_goal, delta, U_max, last, tau):
     """From a coast's start (q_a at rest, q_b' = w): the coast's length and its stopping cycle
     ``last`` solved again for this w (Brent on U2 within 0.1, 2 or 10 % of U_max on either side
-    of ``last``'s), as
-    amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
+    of ``last``'s; in the general form, Newton's method from the coast's old length ``tau`` and
+    ``last``, `meeting.again`), as amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
+    if not model.quadrature:
+        found = again(model, state, p_goal, delta, U_max, last, tau, PLAN_TOL)
+        if found is None:
+            raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
+        return [Coast(found[0]), found[1]]
     b = model.passive[0]
     w = state.dq[b]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))

@@ -159,15 +159,19 @@ def run_steer(
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
     tried, plans, failures = [], {}, []
     special = [k for k, form in forms.items() if form != "general"]
-    switching = options.passive is None and len(special) > 1  # change partition on the way, if need be
+    # change partition on the way, if need be: among the triangular and Caplygin partitions, or
+    # among the general ones where the robot has no other (its last partition's cycles then
+    # need the general form's search, after every partition has been tried alone)
+    switchable = special or list(forms)
+    switching = options.passive is None and len(switchable) > 1
     # shared by the partitions: a general-form search cannot run for minutes
     with shooting_budget(suggest_passive=bool(special)):
         for names, form in candidates:
-            if not plans and switching and form == "general":  # before the general form's long searches
+            if not plans and switching and form == "general" and special:  # before the general form's searches
                 _switch({k: models[k] for k in special}, start, options, failures, plans)
                 switching = False
-            if plans and FORM_PREFERENCE[form] > min(FORM_PREFERENCE[forms[k]] for k in plans):
-                break  # a plan in a preferred form exists: less special forms are not tried
+            if plans and (form == "general" or FORM_PREFERENCE[form] > min(FORM_PREFERENCE[forms[k]] for k in plans)):
+                break  # a plan in a preferred form exists, or any plan before a general form's search
             progress(f"planning with q_b = ({', '.join(names)}), {form} form")
             model = models[names]
             _check_phase1_length(model, start, options)
@@ -210,7 +214,7 @@ def run_steer(
             if problem:
                 failures.append((names, problem))
         if not plans and switching:
-            _switch({k: models[k] for k in special}, start, options, failures, plans)
+            _switch({k: model_of(k) for k in switchable}, start, options, failures, plans)
     if not plans:
         raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
@@ -303,15 +307,19 @@ def run_steer(
 
 def _refinement_times(the_plan) -> list[float]:
     """Where a plan may be planned again from the full model's state (`_refined`): the start of
-    the coast before the last cycle, then the end of phase 1."""
+    the coast before the last cycle (which may be the end of phase 1), then the end of phase 1."""
     if not the_plan.cycles:
         return []
     T1 = the_plan.phase1_time
     inside = lambda t: any(c.t0 <= t < c.t0 + c.duration for c in the_plan.cycles)  # noqa: E731
-    coasts = [s.t0 for s in the_plan.segments if s.phase == 2 and s.t0 > T1 and not any(s.u) and not inside(s.t0)]
+    coasts = [
+        s.t0
+        for s in the_plan.segments
+        if s.phase == 2 and s.t0 >= T1 and s.t0 > 0 and not any(s.u) and not inside(s.t0)
+    ]
     last = the_plan.cycles[-1]  # a coast refined is followed by its stopping cycle alone
     coasts = [T for T in coasts if not any(T < c.t0 < last.t0 for c in the_plan.cycles)]
-    return coasts[:1] + ([T1] if T1 > 0 else [])  # the coast first: it undoes phase 1's error too
+    return coasts[:1] + ([T1] if 0 < T1 not in coasts[:1] else [])  # the coast first: it undoes phase 1's error too
 
 
 def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
@@ -325,11 +333,14 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
     a, goal = list(model.active), np.array(options.goal, float)
     q, dq = (x.copy() for x in trajectory.ends[head[-1].t1][:2])
     phase2 = None
-    if T > the_plan.phase1_time:  # the coast and its stopping cycle, solved again for the speed reached
+    if T > the_plan.phase1_time:
         q[a], dq[a] = goal[a], 0.0  # as planned (at the end of phase 1 a short phase 1 corrects them)
+    coasting = [s for s in the_plan.segments if s.t0 >= T - 1e-12][0]
+    if not any(coasting.u) and not any(T - 1e-12 <= c.t0 < the_plan.cycles[-1].t0 for c in the_plan.cycles):
+        # the coast and its stopping cycle, solved again for the speed reached
         last = the_plan.cycles[-1]
         U = last.U if last.skew == 1.0 else (*last.U, last.skew)
-        phase2 = partial(coast_again, model, last=U)
+        phase2 = partial(coast_again, model, last=U, tau=coasting.t1 - coasting.t0)
     try:
         tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
     except (UnreachableGoalError, IntegrationError):
