@@ -19,6 +19,8 @@ verification), the maneuver time and the full-model terminal error of the reache
 the reasons of the refusals, grouped.
 
 Usage: python benchmarks/bench_coverage.py [--tasks N] [--seed S] [--deadline SECONDS] [--robot NAME]
+[--file PATH]: ``--file tests/data/robots/rrr_horizontal.toml`` adds the all-general 3R of issue 13
+(no [steer].passive: eectl chooses in every task).
 """
 
 from __future__ import annotations
@@ -142,11 +144,15 @@ def main():
     parser.add_argument("--seed", type=int, default=20261216)
     parser.add_argument("--deadline", type=float, default=30.0, help="seconds per task (default 30)")
     parser.add_argument("--robot", action="append", help="only this robot file name (repeatable)")
+    parser.add_argument(
+        "--file", action="append", type=Path, default=[], help="also this robot file, from anywhere (repeatable)"
+    )
     args = parser.parse_args()
     os.environ.setdefault("EECTL_CACHE_DIR", str(Path("/tmp") / "eectl-bench-coverage-cache"))
     paths = sorted((ROOT / "robots").glob("*.toml"))
-    if args.robot:
-        paths = [p for p in paths if p.stem in args.robot]
+    if args.robot or args.file:
+        paths = [p for p in paths if p.stem in (args.robot or ())]
+    paths += [p.resolve() for p in args.file]
     total = collections.Counter()
     folder = Path(tempfile.mkdtemp(prefix="eectl-bench-coverage-"))
     for path in paths:
@@ -156,6 +162,8 @@ def main():
             continue
         for label, mode in itertools.product(("rest", "moving"), ("file's passive", "eectl chooses")):
             part = [r for r in rows if r["set"] == label and r["mode"] == mode]
+            if not part:  # a file without [steer].passive: eectl chooses in every task
+                continue
             counts = collections.Counter(r["kind"] for r in part)
             off = [r for r in part if r["off"]]
             reached_off = sum(r["kind"] == "reached" for r in off)

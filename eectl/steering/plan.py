@@ -876,8 +876,10 @@ def _grid_path(ok, first, last):
 # ---------------------------------------------------------------------------- changing partition on the way
 
 #: Smallest normalized |det (5)| a partition must keep along its stretch of the way: well above
-#: CLEARANCE, so that the passive coordinate of a stretch is not thrown far by a nearly singular feedback.
-LEG_CLEARANCE = 0.2
+#: CLEARANCE, so that the passive coordinate of a stretch is not thrown far by a nearly singular
+#: feedback; the smaller ones only where the stretches cannot cover the way keeping the first (a
+#: 3R's three singular sets come within 0.2 of one another on many a straight way).
+LEG_CLEARANCES = (0.2, 0.1, 0.05)
 
 
 def switching_plan(
@@ -887,7 +889,7 @@ def switching_plan(
     singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
 
     Along the segment from the start to the goal configuration, stretches are given to the
-    partitions whose |det (5)| stays above LEG_CLEARANCE, each as long as it can go; on each
+    partitions whose |det (5)| stays above LEG_CLEARANCES, each as long as it can go; on each
     stretch but the last, the phase 1 of its partition takes its active coordinates to the
     stretch's end, at rest (its passive coordinate moves as the reduced model says); the last
     partition then plans as `plan` does from there.  With ``final`` (a key of ``models``: the
@@ -896,7 +898,15 @@ def switching_plan(
     cover the way.
     """
     goal_q = np.asarray(goal_q, dtype=float)
-    legs, last = _legs(models, start.q, goal_q, final)
+    for clearance in LEG_CLEARANCES:
+        with contextlib.suppress(UnreachableGoalError):
+            legs, last = _legs(models, start.q, goal_q, final, clearance)
+            break
+    else:
+        raise UnreachableGoalError(
+            f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
+            "to the goal configuration"
+        )
     segments, state, t, margins = [], start, 0.0, []
     for key, waypoint in legs:
         model = models[key]
@@ -913,14 +923,14 @@ def switching_plan(
     return then(segments, tail, t, last, min(margins, default=tail.margin)), last
 
 
-def _legs(models, q0, q1, final=None, samples=401):
-    """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1;
-    the last is ``final`` when it is given."""
+def _legs(models, q0, q1, final, clearance, samples=401):
+    """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1,
+    each keeping ``clearance``; the last is ``final`` when it is given."""
     s = np.linspace(0.0, 1.0, samples)
     path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
     # the last stretch ends in phase 1 of `plan`, which keeps its own clearance
     ok = {
-        key: np.abs(model.det(path)) > (DETOUR_CLEARANCE if key == final else LEG_CLEARANCE)
+        key: np.abs(model.det(path)) > (DETOUR_CLEARANCE if key == final else clearance)
         for key, model in models.items()
     }
 
@@ -955,10 +965,7 @@ def _legs(models, q0, q1, final=None, samples=401):
         c = handover[following][1]
         legs.append((key, path[:, c]))
         i, current = c, key
-    raise UnreachableGoalError(
-        f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCE:g} along the way from the start to "
-        "the goal configuration"
-    )
+    raise UnreachableGoalError(f"no sequence of partitions keeps |det (5)| above {clearance:g}")
 
 
 # ---------------------------------------------------------------------------- crossing with another partition
