@@ -255,7 +255,9 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     for name in ("from t (s)", "duration (s)", *(f"U{i} ({q})" for i, q in enumerate(s.active, 1)), f"change of {b}"):
         table.add_column(name, justify="right")
     table.add_column(f"change of d{b}", justify="right")
-    bounds = (f"|u{i}| <= {g:g}" for i, g in enumerate(s.options["phase1_gain"], 1))
+    moves = [x["u"] for x in (s.document or {}).get("segments", ()) if x["phase"] == 1]  # slower than the gain, maybe
+    gains = [max(abs(u[i]) for u in moves) for i in range(len(s.active))] if moves else s.options["phase1_gain"]
+    bounds = (f"|u{i}| <= {g:.6g}" for i, g in enumerate(gains, 1))
     blank = [""] * (len(s.active) + 2)
     table.add_row("phase 1, bang-bang", "0", f"{s.phase1_time:.6g}", *bounds, "", "")
     for i, c in enumerate(s.cycles, 1):

@@ -1,6 +1,7 @@
 """`eectl steer` from the command line: the issue's four commands, outputs, refusals."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -183,7 +184,7 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     t0 = time.monotonic()
     result, out = run([robot, "--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4"], tmp_path)
     assert result.exit_code == 1
-    assert "no plan found within the 20,000 model evaluations of shooting allowed" in result.output
+    assert re.search(r"no plan found within the [\d,]+ model evaluations of shooting allowed", result.output)
     assert "with a triangular or Caplygin partition" not in result.output  # it has none to suggest
     assert "--cycle-time" in result.output
     assert not out.exists() or not any(out.iterdir())
@@ -213,6 +214,19 @@ def test_the_all_general_3r_moves_from_rest_to_rest(tmp_path, passive, start, go
     assert 1 <= len(doc["cycles"]) <= 2
     last = doc["cycles"][-1]
     assert any(s["u"] == [0.0, 0.0] and s["t1"] <= last["t0"] + 1e-9 for s in doc["segments"] if s["phase"] == 2)
+
+
+def test_the_general_forms_search_shortens_its_cycles_where_the_given_ones_find_no_plan(tmp_path):
+    """issue 13 ("cycles of adaptive ... duration"): after phase 1 the 3R's free link q3 spins at
+    1.1 rad/s, and where the last cycles of 8 s must start folds within 0.06 of U2; no crossing
+    refines.  Cycles of half the time (`plan.SHORTER`) plan it, verified on (3)."""
+    start, goal = "2.251538,1.420356,-2.353902", "0.45284,2.533962,0.500311"
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9 and doc["options"]["cycle_time"] == 8.0
+    assert doc["cycles"] and all(c["duration"] in (4.0, 3.5) for c in doc["cycles"])
+    assert doc["velocity_change_curve"]["U2_star"] == doc["cycles"][0]["U"][1]
 
 
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):

@@ -39,8 +39,9 @@ SPEED_CAP = 10.0
 #: Crossings refined, the shortest estimated maneuver first, before the search gives up; each is
 #: first found again SHARPEN times on SHARP_POINTS cycles between the two of its curve segment.
 REFINED, SHARPEN, SHARP_POINTS = 6, 1, 33
-#: Newton steps of a crossing's refinement.
-NEWTON_STEPS = 8
+#: Newton steps of a crossing's refinement, and the integrations of its cycle it may take (one
+#: from an 8 s cycle where q_b spins takes 75 ms).
+NEWTON_STEPS, REFINE_EVALUATIONS = 8, 12
 
 
 def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, tol: float, clearance: float):
@@ -213,8 +214,10 @@ def _hits(paths, curves):
 def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
     """(tau, B) by Newton's method on the accurate integration, from the search's crossing: the
     coast from ``start`` (integrated once, `coasting`) and the last cycle of ``line`` = (U1, skew).
-    Forward-difference Jacobians; each step is halved until it shrinks the residual, at most 4
-    times; None if it does not, or after NEWTON_STEPS."""
+    The Jacobian by forward differences, then Broyden's updates (one integration a step; the
+    differences again where an updated one leads astray); each step is halved until it shrinks
+    the residual, at most 4 times.  None if it does not, if from the third step on a step does not
+    halve it, or after NEWTON_STEPS or REFINE_EVALUATIONS."""
     b = model.passive[0]
     horizon = 1.5 * tau + 4 * delta  # room for Newton's steps
     lo, hi = np.array([0.0, -U_max[1]]), np.array([horizon, U_max[1]])
@@ -222,17 +225,24 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
     try:
         coast = coasting(model, start, horizon)
 
+        calls = iter(range(REFINE_EVALUATIONS))
+
         def residual(x):
+            if next(calls, None) is None:
+                raise IntegrationError("the refinement's integrations are spent")
             end = propagate(model, coast(x[0]), cycle_pieces(delta, _cycle(line[0], x[1], line[1])))
             return np.array([end.q[b] - goal.q[b], end.dq[b]])
 
+        def jacobian(x, r):
+            steps = np.where(x + h > hi, -h, h)
+            return np.column_stack([(residual(x + np.eye(2)[i] * steps[i]) - r) / steps[i] for i in range(2)])
+
         x = np.clip([tau, U2], lo, hi)
         r = residual(x)
-        for _ in range(NEWTON_STEPS):
+        J, fresh = jacobian(x, r), True
+        for k in range(NEWTON_STEPS):
             if np.abs(r).max() <= tol:
                 return float(x[0]), _cycle(line[0], float(x[1]), line[1])
-            steps = np.where(x + h > hi, -h, h)
-            J = np.column_stack([(residual(x + np.eye(2)[i] * steps[i]) - r) / steps[i] for i in range(2)])
             step = np.linalg.solve(J, -r)
             for _ in range(5):
                 trial = np.clip(x + step, lo, hi)
@@ -241,7 +251,14 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
                     break
                 step = step / 2
             else:
-                return None
+                if fresh:
+                    return None
+                J, fresh = jacobian(x, r), True  # Broyden's update led astray: differences again
+                continue
+            if k >= 2 and np.linalg.norm(rt) > 0.5 * np.linalg.norm(r):
+                return None  # not converging the way Newton's method does near a root
+            dx = trial - x
+            J, fresh = J + np.outer(rt - r - J @ dx, dx) / (dx @ dx), False  # Broyden's update
             x, r = trial, rt
     except (IntegrationError, np.linalg.LinAlgError):
         return None

@@ -79,6 +79,11 @@ class Cycle:
     position_change: float
     skew: float = 1.0  # 1: the paper's rectangle; below 1, a skewed cycle (`cycle_pieces`)
 
+    @property
+    def delta(self) -> float:
+        """delta of `cycle_pieces`: a quarter of a rectangle's duration."""
+        return self.duration / (3.0 + self.skew)
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -123,8 +128,9 @@ def plan(
             segments.append(Segment(t, t + U.duration, (0.0, 0.0), 2))
             t += U.duration
             continue
-        end = propagate(model, state, cycle_pieces(cycle_time / 4, U))
-        duration = cycle_duration(cycle_time / 4, U)
+        delta, U = (U.delta, U.U) if isinstance(U, Short) else (cycle_time / 4, U)
+        end = propagate(model, state, cycle_pieces(delta, U))
+        duration = cycle_duration(delta, U)
         cycles.append(
             Cycle(
                 t,
@@ -135,9 +141,7 @@ def plan(
                 float(U[2]) if len(U) > 2 else 1.0,
             )
         )
-        segments += [
-            Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(cycle_time / 4, U)
-        ]
+        segments += [Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(delta, U)]
         state, t = end, t + duration
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
 
@@ -216,10 +220,18 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
                 for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
             ]
         )
-    else:
-        meeting = lambda: _met(model, state, p_goal, delta, U_max)  # noqa: E731
-        attempts = [_briefly(single), meeting] + coast if not model.quadrature else [single] + coast
+    elif model.quadrature:
+        attempts = [single] + coast
         attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
+    else:  # the cycle-coast-cycle search, then least-squares shooting briefly (on the benchmarks'
+        # tasks, it planned none that the search did not)
+        ks = range(1, max_cycles + 1)
+        attempts = [
+            lambda: _met(model, state, p_goal, delta, U_max),
+            _briefly(
+                lambda: next(filter(None, (_interpolated(model, state, p_goal, delta, U_max, k) for k in ks)), None)
+            ),
+        ]
     spent = None
     for attempt in attempts:
         try:
@@ -246,6 +258,7 @@ def _briefly(attempt):
     """``attempt`` with at most BRIEF_SEARCH of what is left of the shooting budget."""
 
     def run():
+        _check_shooting_budget()  # the whole budget spent already: its refusal, not a brief one's
         with shooting_budget(min(BRIEF_SEARCH, _SHOOTING_DEADLINE.get()[0] - effort())):
             return attempt()
 
@@ -257,6 +270,15 @@ class Coast:
     """An interval of phase 2 with u = 0, between cycles."""
 
     duration: float
+
+
+@dataclass(frozen=True)
+class Short:
+    """A cycle of amplitudes U shorter than the plan's: its own delta (the general form's search
+    tries halves of the cycle time where the whole one finds no plan)."""
+
+    U: tuple
+    delta: float
 
 
 def _coast(model, state, p_goal, delta, U_max):
@@ -396,13 +418,22 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     return None
 
 
+#: The cycle times (fractions of the given one) of the general form's cycle-coast-cycle search: a
+#: shorter cycle changes q_b less but depends on it less steeply (a 3R whose free link spins at
+#: 1 rad/s: the last cycles' start a curve that folds on itself within 0.06 of U2 at 8 s).
+SHORTER = (1.0, 0.5, 0.25)
+
+
 def _met(model, state, p_goal, delta, U_max):
-    """The general form's cycle, coast and cycle (`meeting.meet`) as amplitudes, or None."""
-    found = meet(model, state, p_goal, delta, U_max, PLAN_TOL, CLEARANCE)
-    if found is None:
-        return None
-    first, tau, last = found
-    return ([] if first is None else [first]) + [Coast(tau), last]
+    """The general form's cycle, coast and cycle (`meeting.meet`) as amplitudes, with the given
+    delta or the first of the SHORTER ones that plans; None if none does."""
+    for fraction in SHORTER:
+        found = meet(model, state, p_goal, fraction * delta, U_max, PLAN_TOL, CLEARANCE)
+        if found is not None:
+            first, tau, last = found
+            cycles = [U if fraction == 1.0 else Short(U, fraction * delta) for U in (first, last) if U is not None]
+            return cycles[:-1] + [Coast(tau), cycles[-1]]
+    return None
 
 
 def coast_again(model, state, p_goal, delta, U_max, last, tau):
@@ -411,10 +442,12 @@ def coast_again(model, state, p_goal, delta, U_max, last, tau):
     of ``last``'s; in the general form, Newton's method from the coast's old length ``tau`` and
     ``last``, `meeting.again`), as amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
     if not model.quadrature:
-        found = again(model, state, p_goal, delta, U_max, last, tau, PLAN_TOL)
+        short = last.delta if isinstance(last, Short) else None
+        U = last.U if short else last
+        found = again(model, state, p_goal, short or delta, U_max, U, tau, PLAN_TOL)
         if found is None:
             raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
-        return [Coast(found[0]), found[1]]
+        return [Coast(found[0]), Short(found[1], short) if short else found[1]]
     b = model.passive[0]
     w = state.dq[b]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))

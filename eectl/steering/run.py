@@ -23,6 +23,7 @@ from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
     Segment,
     SeparatedRegions,
+    Short,
     coast_again,
     crossing_plan,
     path_margin,
@@ -340,6 +341,7 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
         # the coast and its stopping cycle, solved again for the speed reached
         last = the_plan.cycles[-1]
         U = last.U if last.skew == 1.0 else (*last.U, last.skew)
+        U = U if abs(last.delta - cycle_time / 4) <= 1e-12 * cycle_time else Short(U, last.delta)
         phase2 = partial(coast_again, model, last=U, tau=coasting.t1 - coasting.t0)
     try:
         tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
@@ -502,7 +504,7 @@ def _document(switches, robot, options, model, passive, form, tried, the_plan, c
         "final_error": error,
         "max_force": trajectory.max_force,
         "min_normalized_det": trajectory.min_det,
-        "velocity_change_curve": _velocity_curve(model, the_plan, cycle_time, options.max_accel),
+        "velocity_change_curve": _velocity_curve(model, the_plan, options.max_accel),
     }
 
 
@@ -564,7 +566,7 @@ def _cycle_entry(model, names, c):
     return entry if c.skew == 1.0 else {**entry, "skew": c.skew}
 
 
-def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
+def _velocity_curve(model, the_plan, max_accel, samples=101):
     """Fig. 4: the change of q_b' after one cycle against U2 (U1 of the first cycle), from its start.
 
     None where the cycle comes within SINGULAR_TOL (normalized |det (5)|) of the
@@ -579,7 +581,7 @@ def _velocity_curve(model, the_plan, cycle_time, max_accel, samples=101):
     first = the_plan.cycles[0]
     state = the_plan.after_phase1
     U2 = np.linspace(-max_accel[1], max_accel[1], samples)
-    variants = [cycle_pieces(cycle_time / 4, (first.U[0], x, first.skew)) for x in U2]
+    variants = [cycle_pieces(first.delta, (first.U[0], x, first.skew)) for x in U2]
     clear = [
         path_margin(model, state, [Segment(t0, t1, u, 2) for t0, t1, u in p]) > 1e3 * SINGULAR_TOL for p in variants
     ]
