@@ -9,10 +9,11 @@ cycle B that ends at (q_b^d, 0).
 Forward from the state after phase 1, every A of a grid ends somewhere in the (q_b, q_b') plane
 and coasts along an orbit of that plane.  Backward from the goal, the cycles B of a grid line
 (U1 and skew fixed, U2 varying) start on a curve of that plane.  Where an orbit crosses a curve,
-the crossing gives (tau, U2), which least squares on the accurate integration of (9) then
+the crossing gives (tau, U2), which Newton's method on the accurate integration of (9) then
 refines.  The search integrates all the cycles and coasts of a grid at once, by the classical
 Runge-Kutta rule with fixed steps (one numpy evaluation of f~ and G~ for every variant at each
-stage); only the refinement integrates one motion accurately (`cycle.propagate`).
+stage); only the refinement integrates one motion accurately (`cycle.propagate`).  Where no
+crossing refines, `plan` tries shorter cycles (`plan.SHORTER`).
 """
 
 from __future__ import annotations
@@ -224,7 +225,6 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
     h = 1e-7 * np.array([max(1.0, tau), U_max[1]])
     try:
         coast = coasting(model, start, horizon)
-
         calls = iter(range(REFINE_EVALUATIONS))
 
         def residual(x):
