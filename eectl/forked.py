@@ -29,7 +29,10 @@ def workers(items: int) -> int:
 
 def forked_map(function, items, processes: int, meanwhile=lambda: None) -> tuple[list, object]:
     """([function(item) for item in items], meanwhile()): the items computed in ``processes``
-    forked workers, in order, while this process computes ``meanwhile()``.
+    forked workers, in order, while this process computes ``meanwhile()``.  Where the last item
+    would run alone (one more than a multiple of ``processes``), this process computes the first
+    one itself before ``meanwhile()``: its caches are warm, and no core idles at the end (a 3-joint
+    chain's three partitions on 2 cores: 1.61 s to 1.52 s, median of 9 alternated runs).
 
     The parent's objects are frozen (`gc.freeze`) while the workers run, as Python's manual advises
     before a fork: a worker's garbage collections would otherwise walk all it inherited, writing to
@@ -37,12 +40,15 @@ def forked_map(function, items, processes: int, meanwhile=lambda: None) -> tuple
     to 1.68 s, median of 7 alternated runs)."""
     global _FUNCTION
     _FUNCTION = function
+    items = list(items)
+    here = items[:1] if len(items) > 1 and len(items) % processes == 1 else []
     gc.freeze()  # the workers' collections leave the inherited objects alone: no copy-on-write
     try:
         with multiprocessing.get_context("fork").Pool(processes) as pool:
-            pending = pool.map_async(_call, items, chunksize=1)
+            pending = pool.map_async(_call, items[len(here) :], chunksize=1)
+            mine = [function(item) for item in here]
             other = meanwhile()
-            return pending.get(), other
+            return mine + pending.get(), other
     finally:
         gc.unfreeze()
         _FUNCTION = None
