@@ -320,7 +320,8 @@ def _refinement_times(the_plan) -> list[float]:
     ]
     last = the_plan.cycles[-1]  # a coast refined is followed by its stopping cycle alone
     coasts = [T for T in coasts if not any(T < c.t0 < last.t0 for c in the_plan.cycles)]
-    return coasts[:1] + ([T1] if 0 < T1 not in coasts[:1] else [])  # the coast first: it undoes phase 1's error too
+    again = [T1] if T1 > 0 and T1 not in coasts[:1] else []
+    return coasts[:1] + again  # the coast first: it undoes phase 1's error too
 
 
 def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
@@ -571,9 +572,9 @@ def _velocity_curve(model, the_plan, max_accel, samples=101):
 
     None where the cycle comes within SINGULAR_TOL (normalized |det (5)|) of the
     singular set of the feedback (the reduced model is meaningless there) or where q_b' is not
-    finite (blown up by the drift).  In the general form
-    the cycles are integrated together with fixed steps (`meeting.flow`, 64 a second: a few
-    digits short of the plan's own integration, more than the figure shows), not one by one.
+    finite (blown up by the drift).  In the general form the cycles are integrated together with
+    fixed steps (`meeting.flow_many`, 64 a second: a few digits short of the plan's own
+    integration, more than the figure shows), not one by one.
     """
     if not the_plan.cycles:
         return None
