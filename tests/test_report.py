@@ -344,3 +344,22 @@ def test_without_pango_the_html_is_written_and_the_pdf_skipped_in_one_line(built
     assert warning.startswith("eectl: warning: report.pdf skipped: WeasyPrint cannot load")
     assert "libpango-1.0-0 libpangoft2-1.0-0" in warning and "install pango" in warning
     assert all(line.startswith("eectl: ") for line in result.stderr.splitlines()), result.stderr
+
+
+def test_the_plan_table_states_the_bounds_and_cycle_times_the_plan_used():
+    """The report's plan table reads phase 1's bounds and the cycles' T2 = 4 delta from the plan,
+    not from the options: the planner may take a slower phase 1 (the general form; near the
+    singular set) and, in the general form, shorter cycles than --cycle-time."""
+    env = _environment()
+    doc = {
+        "options": {"phase1_gain": [1.0, 1.0], "cycle_time_used": 8.0},
+        "segments": [
+            {"t0": 0.0, "t1": 4.0, "u": [0.0625, -0.0625], "phase": 1},
+            {"t0": 4.0, "t1": 8.0, "u": [-0.0625, 0.03], "phase": 1},
+            {"t0": 8.0, "t1": 8.5, "u": [1.0, 0.0], "phase": 2},
+        ],
+    }
+    assert env.filters["phase1_bounds"](doc) == [0.0625, 0.0625]
+    assert env.filters["phase1_bounds"]({**doc, "segments": doc["segments"][2:]}) == [1.0, 1.0]
+    cycles = [{"duration": 4.0}, {"duration": 3.5, "skew": 0.5}, {"duration": 8.0}]
+    assert env.filters["periods"](cycles) == [4.0, 8.0]
