@@ -944,7 +944,10 @@ def switching_plan(
     for key, waypoint in legs:
         model = models[key]
         a = list(model.active)
-        pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
+        if model.quadrature:
+            pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
+        else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
+            pieces = _phase1(model, state, waypoint, phase1_gain)
         leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
         margins.append(path_margin(model, state, leg))
         if margins[-1] <= CLEARANCE:
