@@ -232,8 +232,11 @@ class _PsiGrid:
         coord_ranges = tuple(tuple(ranges[lin.dynamics.q.index(c)]) for c in self.coords)
         self.det = _grid_function(det, tuple(self.coords), coord_ranges)
         self.funcs = {jk: _grid_function(e, tuple(self.coords), coord_ranges) for jk, e in entries.items()}
-        # the psi_jk often share their denominator: each distinct one is evaluated once
-        self._denominators = list({f.den: f for f in [self.det, *self.funcs.values()]}.values())
+        # the psi_jk often share their denominator: each distinct one is evaluated once; an entry
+        # that is identically zero has none (its expression, 0, is every partition's: its ring
+        # form may be another partition's, over that one's det (5))
+        nonzero = [f for jk, f in self.funcs.items() if not self.identically_zero[jk]]
+        self._denominators = list({f.den: f for f in [self.det, *nonzero]}.values())
         self.total = int(np.prod([len(a) for a in self.axes])) if self.axes else 1
         self.m = m
 
@@ -247,9 +250,10 @@ class _PsiGrid:
             # in a denominator of psi is small: det^3 at 1e-3 of its scale is regular
             bad = ~np.isfinite(dn) | (np.abs(dn) <= 1e-9 * self.det.scale_num)
             dens = {}
-            for f in self._denominators:
+            for f in self._denominators:  # powers of det (5) times factors that cancel: a zero
+                # off det's is removable, not singular
                 dens[f.den] = d = f.denominator(chunk)
-                bad |= ~np.isfinite(d) | (d == 0)
+                bad |= ~np.isfinite(d)
             zero, vals = {}, {} if values else None
             for jk, f in self.funcs.items():
                 if self.identically_zero[jk]:
@@ -261,7 +265,7 @@ class _PsiGrid:
                     zero[jk] = np.abs(n) <= 1e-9 * f.scale_num
                 if values:
                     with np.errstate(all="ignore"):
-                        vals[jk] = np.broadcast_to(n / dens[f.den], bad.shape)
+                        vals[jk] = np.broadcast_to(n if self.identically_zero[jk] else n / dens[f.den], bad.shape)
             yield chunk, bad, zero, vals
             evaluated += math.prod(len(axis) for axis in chunk)
             done(evaluated / self.total)
@@ -281,7 +285,8 @@ class _PsiGrid:
 @functools.lru_cache(maxsize=64)
 def _grid_function(expr, coords, ranges) -> GridFunction:
     """One GridFunction per expression, coordinates and ranges (the sweeps, the maps and the
-    verdict search of one partition evaluate the same psi)."""
+    verdict search of one partition evaluate the same psi; an expression two partitions share
+    keeps the ring form of the first, equal as a function, its denominator perhaps not)."""
     return GridFunction(expr, list(coords), [list(r) for r in ranges])
 
 

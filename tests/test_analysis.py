@@ -208,3 +208,22 @@ def test_no_forks_inside_a_process_pools_worker(monkeypatch):
     assert forked.workers(5) == 2  # here
     with ProcessPoolExecutor(1) as pool:
         assert list(pool.map(_workers_in_a_pool_worker, [0])) == [1]
+
+
+def test_a_partitions_singular_set_on_the_grid_is_its_own_whatever_was_analysed_before(monkeypatch):
+    """The PPR's q_b = q2 has det (5) = 3 cos q3: on a grid of 21 points in [-pi, pi] it is singular
+    at q3 = +-pi/2 alone (2 points), analysed alone, after q_b = q1 (det 5 sin q3) in one process, or
+    in a forked worker.  Analysed after q1 in one process it took sin q3 = 0 from q1's psi entry 0,
+    an expression both share (and psi's denominators' other zeros, which are removable), and
+    counted 3 of 21 (a URDF test, a fresh process against one that had analysed before, caught it)."""
+    from eectl import forked
+
+    robot = load_robot(Path(__file__).resolve().parent.parent / "robots" / "ppr.toml")
+    monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
+    documents = []
+    for workers, passive in (("1", None), ("2", None), ("1", ("q2",))):
+        monkeypatch.setenv("EECTL_WORKERS", workers)
+        doc = analyze(robot, AnalysisOptions(grid=21, passive=passive))
+        (q2,) = [p for p in doc["partitions"] if p["passive"] == ["q2"]]
+        documents.append((q2["stlc"]["fraction_singular"], q2["stlc"]["fraction_holds"]))
+    assert documents == [(2 / 21, 19 / 21)] * 3
