@@ -28,7 +28,7 @@ from eectl.errors import BadInputError, EectlError, OptionError
 from eectl.files import read_robot_bytes
 from eectl.maps import GRID, cached_figure_data
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.results import Analysis, SteerResult
+from eectl.results import Analysis, SteerResult, phase1_bounds
 
 #: The folder of the jinja2 template and its stylesheet.
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
@@ -750,18 +750,9 @@ def _environment():
     env.globals["FORM_NAMES"] = FORM_NAMES
     env.filters["mark"] = lambda ok: "✓" if ok else "✗"
     env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
-    env.filters["phase1_bounds"] = _phase1_bounds
+    env.filters["phase1_bounds"] = phase1_bounds
     env.filters["periods"] = lambda cycles: sorted({4 * c["duration"] / (3 + c.get("skew", 1.0)) for c in cycles})
     return env
-
-
-def _phase1_bounds(doc) -> list[float]:
-    """The bounds on |u_i| phase 1 of a steer.json document used: its gains, or less where the
-    planner chose a slower move (near the singular set; the general form)."""
-    moves = [x["u"] for x in doc["segments"] if x["phase"] == 1]
-    if not moves:
-        return list(doc["options"]["phase1_gain"])
-    return [max(abs(u[i]) for u in moves) for i in range(len(moves[0]))]
 
 
 def render_html(

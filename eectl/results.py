@@ -291,6 +291,15 @@ class Analysis:
         )
 
 
+def phase1_bounds(doc) -> list[float]:
+    """The bounds on |u_i| phase 1 of a steer.json document used: its gains, or less where the
+    planner chose a slower move (near the singular set; the general form)."""
+    moves = [x["u"] for x in doc["segments"] if x["phase"] == 1]
+    if not moves:
+        return list(doc["options"]["phase1_gain"])
+    return [max(abs(u[i]) for u in moves) for i in range(len(moves[0]))]
+
+
 @dataclass(frozen=True)
 class Cycle:
     """One rectangular cycle of phase 2 (Sect. 5): amplitudes U, and its effect on q_b and q_b'."""

@@ -16,7 +16,15 @@ from rich import box
 from rich.console import Console
 from rich.table import Column, Table
 
-from eectl.results import Accessibility, Analysis, ControllabilityTest, PartitionResult, RankCondition, SteerResult
+from eectl.results import (
+    Accessibility,
+    Analysis,
+    ControllabilityTest,
+    PartitionResult,
+    RankCondition,
+    SteerResult,
+    phase1_bounds,
+)
 
 #: Columns of the output off a terminal: the analysis table (7 columns, det (5) up to DET_SHOWN
 #: characters) fits without breaking a verdict, and 120 columns (the width of this project's code)
@@ -255,8 +263,7 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     for name in ("from t (s)", "duration (s)", *(f"U{i} ({q})" for i, q in enumerate(s.active, 1)), f"change of {b}"):
         table.add_column(name, justify="right")
     table.add_column(f"change of d{b}", justify="right")
-    moves = [x["u"] for x in (s.document or {}).get("segments", ()) if x["phase"] == 1]  # slower than the gain, maybe
-    gains = [max(abs(u[i]) for u in moves) for i in range(len(s.active))] if moves else s.options["phase1_gain"]
+    gains = phase1_bounds(s.document) if s.document else s.options["phase1_gain"]  # slower than the gains, maybe
     bounds = (f"|u{i}| <= {g:.6g}" for i, g in enumerate(gains, 1))
     blank = [""] * (len(s.active) + 2)
     table.add_row("phase 1, bang-bang", "0", f"{s.phase1_time:.6g}", *bounds, "", "")

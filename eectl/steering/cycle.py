@@ -54,6 +54,15 @@ class State:
     dq: np.ndarray
 
 
+#: The cycle shapes the planners try: the paper's rectangle, and the skewed cycle (`cycle_pieces`).
+SKEWS = (1.0, 0.5)
+
+
+def amplitudes(U1: float, U2: float, skew: float = 1.0) -> tuple:
+    """The U that `cycle_pieces` takes: (U1, U2) for a rectangle, (U1, U2, skew) for a skewed cycle."""
+    return (U1, U2) if skew == 1.0 else (U1, U2, skew)
+
+
 def cycle_pieces(delta: float, U) -> list[tuple[float, float, tuple[float, float]]]:
     """(t0, t1, u) of one cycle with amplitudes U = (U1, U2), from t = 0.
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from eectl.steering.cycle import IntegrationError, State, coasting, cycle_pieces, propagate
+from eectl.steering.cycle import SKEWS, IntegrationError, State, amplitudes, coasting, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 
 #: Runge-Kutta steps a second along the search's cycles (pieces of constant u: the steps meet
@@ -33,7 +33,6 @@ COAST_HORIZON, COARSE = 64.0, 8
 #: B's U2 on BRAKE_POINTS points of [-U_max_2, U_max_2].
 LEVELS = (1.0, 0.5, 0.25, 0.125)
 BRAKE_POINTS = 33
-SKEWS = (1.0, 0.5)
 #: Orbits and curves end where |q_b'| exceeds SPEED_CAP times the largest a first cycle leaves:
 #: the drift has blown them up (q1'' = a q1'^2 does in finite time), or no last cycle could stop them.
 SPEED_CAP = 10.0
@@ -73,13 +72,13 @@ def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, 
     for i, tau, j, U2 in crossings:
         if i not in starts:
             try:
-                starts[i] = state if i == 0 else propagate(model, state, cycle_pieces(delta, _cycle(*firsts[i])))
+                starts[i] = state if i == 0 else propagate(model, state, cycle_pieces(delta, amplitudes(*firsts[i])))
             except IntegrationError:
                 starts[i] = None
         tau += (0.0 if i == 0 else _rest(delta, firsts[i])) + _rest(delta, lines[j])  # the cycles' padding
         found = starts[i] and _refine(model, starts[i], goal, delta, U_max, lines[j], tau, U2, tol)
         if found:
-            return (None if i == 0 else _cycle(*firsts[i])), found[0], found[1]
+            return (None if i == 0 else amplitudes(*firsts[i])), found[0], found[1]
     return None
 
 
@@ -99,11 +98,6 @@ def _signed(levels):
     return [s * x for x in levels for s in (1.0, -1.0)]
 
 
-def _cycle(U1, U2, skew):
-    """The amplitudes `cycle_pieces` takes: a rectangle's without its skew of 1."""
-    return (U1, U2) if skew == 1.0 else (U1, U2, skew)
-
-
 def _rest(delta, U):
     """How much shorter than a rectangle the cycle (..., skew) is: (1 - skew) delta."""
     return (1.0 - U[-1]) * delta
@@ -118,7 +112,7 @@ def _cycle_ends(model, starts, cycles, forward, delta):
     b, slots = model.passive[0], 8
     u = np.zeros((len(cycles), slots, model.m))
     for v, U in enumerate(cycles):
-        for t0, t1, ui in cycle_pieces(delta, _cycle(*U)):
+        for t0, t1, ui in cycle_pieces(delta, amplitudes(*U)):
             k0, k1 = round(2 * t0 / delta), round(2 * t1 / delta)
             if abs(k0 - 2 * t0 / delta) > 1e-9 or abs(k1 - 2 * t1 / delta) > 1e-9:
                 raise ValueError(f"cycle {U} is not on the grid of delta / 2")
@@ -229,8 +223,8 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
 
         def residual(x):
             if next(calls, None) is None:
-                raise IntegrationError("the refinement's integrations are spent")
-            end = propagate(model, coast(x[0]), cycle_pieces(delta, _cycle(line[0], x[1], line[1])))
+                raise _Spent
+            end = propagate(model, coast(x[0]), cycle_pieces(delta, amplitudes(line[0], x[1], line[1])))
             return np.array([end.q[b] - goal.q[b], end.dq[b]])
 
         def jacobian(x, r):
@@ -242,7 +236,7 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
         J, fresh = jacobian(x, r), True
         for k in range(NEWTON_STEPS):
             if np.abs(r).max() <= tol:
-                return float(x[0]), _cycle(line[0], float(x[1]), line[1])
+                return float(x[0]), amplitudes(line[0], float(x[1]), line[1])
             step = np.linalg.solve(J, -r)
             for _ in range(5):
                 trial = np.clip(x + step, lo, hi)
@@ -260,9 +254,13 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
             dx = trial - x
             J, fresh = J + np.outer(rt - r - J @ dx, dx) / (dx @ dx), False  # Broyden's update
             x, r = trial, rt
-    except (IntegrationError, np.linalg.LinAlgError):
+    except (IntegrationError, np.linalg.LinAlgError, _Spent):
         return None
     return None
+
+
+class _Spent(Exception):
+    """A refinement took its REFINE_EVALUATIONS integrations."""
 
 
 def flow_many(model, state, variants, per_second=CYCLE_STEPS, backward=False):

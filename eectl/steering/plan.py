@@ -28,8 +28,10 @@ from scipy.optimize import brentq, least_squares
 
 from eectl.errors import UnreachableGoalError
 from eectl.steering.cycle import (
+    SKEWS,
     IntegrationError,
     State,
+    amplitudes,
     cycle_duration,
     cycle_pieces,
     propagate,
@@ -310,8 +312,6 @@ def _coast(model, state, p_goal, delta, U_max):
     return None
 
 
-#: The cycle shapes of the free-coast plan: the paper's rectangle, and the skewed cycle.
-SKEWS = (1.0, 0.5)
 #: Of the first cycles (each run once or several times) twice this many are tried, the shortest
 #: estimated maneuver first; for each, the smallest STOPS_PER_SPEED cycles of the grid that
 #: bracket the stopping one.
@@ -340,8 +340,7 @@ def _effects(model, state, delta, U_max):
     U2s = np.linspace(-1.0, 1.0, 17) * U_max[1]
     table = []
     for skew in SKEWS:
-        shape = (lambda u1, u2: (u1, u2)) if skew == 1.0 else (lambda u1, u2, skew=skew: (u1, u2, skew))
-        grid = [shape(u1, u2) for u1 in U1s for u2 in U2s]
+        grid = [amplitudes(u1, u2, skew) for u1 in U1s for u2 in U2s]
         ok = _clear_many(model, rest, delta, grid)
         far = np.reshape(_clear_many(model, rest, delta, grid, EDGE_CLEARANCE), (len(U1s), len(U2s)))
         edges = [  # [U1, U2 clear by EDGE_CLEARANCE, U2 not]
@@ -351,10 +350,10 @@ def _effects(model, state, delta, U_max):
             if far[i, j] != far[i, j + 1]
         ]
         for _ in range(EDGE_STEPS if edges else 0):
-            middles = [shape(u1, (x + y) / 2) for u1, x, y in edges]
+            middles = [amplitudes(u1, (x + y) / 2, skew) for u1, x, y in edges]
             for edge, clear in zip(edges, _clear_many(model, rest, delta, middles, EDGE_CLEARANCE)):
                 edge[1 if clear else 2] = (edge[1] + edge[2]) / 2
-        variants = [U for U, clear in zip(grid, ok) if clear] + [shape(u1, float(x)) for u1, x, _ in edges]
+        variants = [U for U, clear in zip(grid, ok) if clear] + [amplitudes(u1, float(x), skew) for u1, x, _ in edges]
         ends = _many(model, rest, [cycle_pieces(delta, U) for U in variants]) if variants else []
         table += [(U, e.dq[b], e.q[b] - rest.q[b]) for U, e in zip(variants, ends) if np.isfinite(e.dq[b])]
     return rest, sorted(table, key=lambda x: (-(x[0][2] if len(x[0]) > 2 else 1.0), x[0][0], x[0][1]))
@@ -379,7 +378,7 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     for U, dv, _ in table:
         lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
     pairs = [(key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])]
-    middles = [(key[0], (x0 + x1) / 2) + (() if key[1] == 1.0 else (key[1],)) for key, x0, x1, _, _ in pairs]
+    middles = [amplitudes(key[0], (x0 + x1) / 2, key[1]) for key, x0, x1, _, _ in pairs]
     brackets = sorted(  # neighbours on a grid line, not across the singular set, small cycles first
         (pair for pair, clear in zip(pairs, _clear_many(model, rest, delta, middles)) if clear),
         key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
@@ -473,8 +472,7 @@ def _effect(model, rest, delta, U):
 def _last_cycle(model, rest, delta, key, x0, x1, target):
     """The cycle on the grid line ``key`` = (U1, skew) between U2 = x0 and x1 whose change of q_b'
     is ``target``, clear of the singular set; None if Brent's method finds none."""
-    U1, skew = key
-    shape = (lambda x: (U1, x)) if skew == 1.0 else (lambda x: (U1, x, skew))
+    shape = lambda x: amplitudes(key[0], x, key[1])  # noqa: E731
     x = _root(lambda x: _effect(model, rest, delta, shape(x))[0] - target, x0, x1)
     if x is None or not _clear(model, rest, delta, shape(float(x))):
         return None
@@ -804,19 +802,19 @@ def path_margin(model, start, segments):
 DETOUR_POINTS, DETOUR_CLEARANCE = 121, 0.02
 
 
-def detour(model: NumericModel, start: State, goal_q, phase1_gain, clearance: float = DETOUR_CLEARANCE) -> list:
+def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
     """Phase 1 through waypoints, when the straight move of q_a crosses the singular set of (5).
 
     On a grid of the active coordinates' ranges, widened to the start and the goal (q_b held at
     its start: partitions whose det (5) does not depend on q_b), the points with
-    normalized |det (5)| above ``clearance`` on the start's side, and the start's and the goal's
-    own points, are joined to their 8 neighbours; a path from the start's point to the goal's is
-    shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
-    ``clearance``, or half the smaller margin of the start and the goal.  When they are on
+    normalized |det (5)| above DETOUR_CLEARANCE on the start's side, and the start's and the
+    goal's own points, are joined to their 8 neighbours; a path from the start's point to the
+    goal's is shortened to the fewest waypoints whose bang-bang legs (rest to rest) keep half of
+    DETOUR_CLEARANCE, or half the smaller margin of the start and the goal.  When they are on
     opposite sides of the singular set, or in different regions of the regular set, no motion of
     q_a under this partition's feedback joins them: `SeparatedRegions` says so.
     """
-    return _through(model, start, *_waypoints(model, start, goal_q, clearance), phase1_gain)
+    return _through(model, start, *_waypoints(model, start, goal_q, DETOUR_CLEARANCE), phase1_gain)
 
 
 _CROSSING = (

@@ -16,7 +16,7 @@ from eectl.linearization import linearize
 from eectl.results import Analysis
 from eectl.robot import Robot
 from eectl.simulation import execute, simulate
-from eectl.steering.cycle import IntegrationError, State, cycle_pieces, propagate
+from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
@@ -341,7 +341,7 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
     if not any(coasting.u) and not any(T - 1e-12 <= c.t0 < the_plan.cycles[-1].t0 for c in the_plan.cycles):
         # the coast and its stopping cycle, solved again for the speed reached
         last = the_plan.cycles[-1]
-        U = last.U if last.skew == 1.0 else (*last.U, last.skew)
+        U = amplitudes(*last.U, last.skew)
         U = U if abs(last.delta - cycle_time / 4) <= 1e-12 * cycle_time else Short(U, last.delta)
         phase2 = partial(coast_again, model, last=U, tau=coasting.t1 - coasting.t0)
     try:
@@ -553,7 +553,7 @@ def _switch(models, start, options, failures, plans, final=None) -> None:
 
 
 def _cycle_entry(model, names, c):
-    delta = c.duration / (3 + c.skew)  # 4 delta for a rectangle
+    delta = c.delta
     a1, a2 = (names[i] for i in model.active)
     d1, d2 = c.U[0] * delta**2 / 4, c.U[1] * delta**2 / 4  # side lengths: U (delta/2)^2
     entry = {
