@@ -78,14 +78,23 @@ class _Eectl(click.Group):
 
 
 def run() -> None:
-    """The ``eectl`` console script and ``python -m eectl``: `main`, without the interpreter's
-    last garbage collections at exit.  They walk every object the derivation made (sympy's and
-    FLINT's), 0.4 s of a 3-joint chain's 3.5 s; frozen (`gc.freeze`), the objects are freed by
-    their reference counts alone, and the outputs are written and flushed as before."""
+    """The ``eectl`` console script and ``python -m eectl``: `main` with fewer garbage collections.
+
+    The derivation allocates millions of short-lived sympy and FLINT objects, which reference
+    counting frees; the collector's default young-generation threshold (700 allocations) makes it
+    walk them over and over (a 3-joint chain's analysis: 1.58 to 1.50 s, median of 7 alternated
+    runs). At exit the objects are frozen (`gc.freeze`): the interpreter's last collections would
+    walk every object the derivation made, 0.4 s of a 3-joint chain's 3.5 s; the outputs are
+    written and flushed before."""
+    gc.set_threshold(GC_YOUNG_THRESHOLD, 20, 100)
     try:
         main()
     finally:
         gc.freeze()
+
+
+#: Allocations between collections of the youngest generation (Python's default: 700).
+GC_YOUNG_THRESHOLD = 50_000
 
 
 def _names(ctx, param, value):

@@ -453,6 +453,46 @@ class _FlintRing(_FourierRing):
                     terms.append(self._term_text(value, mono, trig))
         return " + ".join(terms).replace("+ -", "- ") if terms else "0"
 
+    def to_sympy(self, p):
+        """`_FourierRing.to_sympy`'s expression, its real cos and sin coefficients read from the
+        terms as `to_text` reads them, each monomial and each cos(k.q), sin(k.q) built once per
+        ring (a 3-joint chain's partitions: a seventh of their time went to the conversions)."""
+        na, shift = self.na, p.shift
+        parts: dict[tuple, tuple[dict, dict]] = {}  # k -> ({x powers: cos coefficient}, {..: sin})
+        for monom, c in p.p.terms():
+            k = tuple(monom[i] - shift[i] for i in range(na))
+            first = next((x for x in k if x), 0)
+            if first < 0:
+                k = tuple(-x for x in k)
+            cos, sin = parts.setdefault(k, ({}, {}))
+            mono = monom[na:-1]
+            if not monom[-1]:
+                cos[mono] = cos.get(mono, 0) + c
+            elif first:
+                sin[mono] = sin.get(mono, 0) + (c if first < 0 else -c)
+        out = []
+        for k in sorted(parts, key=lambda k: tuple(abs(x) for x in k) + k):
+            for table, f in zip(parts[k], (sympy.cos, sympy.sin)):
+                coefficient = self._coefficient(table)
+                if coefficient != 0:
+                    out.append(coefficient * self._trig(f, k) if any(k) else coefficient)
+        return sympy.Add(*out)
+
+    def _coefficient(self, table):
+        """sum of rational * monomial, factored as `_coefficient` does."""
+        expr = sympy.Add(*(sympy.Rational(int(c.p), int(c.q)) * self._monomial(m) for m, c in table.items() if c))
+        small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
+        return factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
+
+    @functools.lru_cache(maxsize=4096)  # noqa: B019 -- the ring lives as long as its quotients
+    def _monomial(self, powers):
+        return sympy.Mul(*(s**e for s, e in zip(self.poly_symbols, powers)))
+
+    @functools.lru_cache(maxsize=4096)  # noqa: B019 -- the ring lives as long as its quotients
+    def _trig(self, f, k):
+        values = {self.phase: self.beta} if self.phase is not None else {}
+        return _trig(f, sympy.Add(*(ki * ai for ki, ai in zip(k, self.angles))).xreplace(values))
+
     @functools.cached_property
     def _names(self):
         return [str(s) for s in self.poly_symbols]  # once: sympy's printer takes tens of microseconds a symbol
@@ -478,15 +518,6 @@ class _FlintRing(_FourierRing):
         if self.phase is not None and k[-1]:
             parts.append(str(k[-1] * self.beta))
         return " + ".join(parts).replace("+ -", "- ")
-
-    def _terms(self, poly):
-        """(monomial as (z powers, w powers, x powers), coefficient in QQ(i))."""
-        na = self.na
-        for monom, c in poly.p.terms():
-            k = [monom[i] - poly.shift[i] for i in range(na)]
-            part = QQ(int(c.p), int(c.q))
-            coefficient = QQ_I(QQ.zero, part) if monom[-1] else QQ_I(part, QQ.zero)
-            yield tuple(max(x, 0) for x in k) + tuple(max(-x, 0) for x in k) + monom[na:-1], coefficient
 
 
 class _Laurent:

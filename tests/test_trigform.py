@@ -116,14 +116,15 @@ def _random_fourier(rng, q, offsets):
         angle = sum(ki * qi for ki, qi in zip(k, q)) + offsets[int(rng.integers(len(offsets)))]
         trig = sympy.cos(angle) if rng.random() < 0.5 else sympy.sin(angle)
         coefficient = sympy.Rational(int(rng.integers(-9, 10)), int(rng.integers(1, 7)))
-        terms.append(coefficient * a ** int(rng.integers(0, 3)) * trig)
+        terms.append(coefficient * a ** int(rng.integers(0, 3)) * y ** int(rng.integers(0, 2)) * trig)
     return sympy.Add(*terms)
 
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
     """_FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
-    implementations of one canonical form: products, their Fourier forms and the text agree."""
+    implementations of one canonical form: products, their Fourier forms (coefficients that are
+    polynomials in two symbols a, y, factored when small) and the text agree."""
     import numpy as np
 
     from eectl.trigform import QQ_I, _FlintRing, _FourierRing
@@ -139,7 +140,7 @@ def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
     form = flint_ring.to_sympy(p)
     assert form == sympy_ring.to_sympy(s)
     assert len(p) == len(s)
-    text = sympy.sympify(flint_ring.to_text(p), locals={str(v): v for v in (*q, a)})
+    text = sympy.sympify(flint_ring.to_text(p), locals={str(v): v for v in (*q, a, y)})
     assert sympy.expand(text - form) == 0
     assert is_zero(form - product)
     for symbol in q:  # d/dq in the ring, z -> i z, against sympy's derivative
