@@ -229,6 +229,23 @@ def test_the_general_forms_search_shortens_its_cycles_where_the_given_ones_find_
     assert doc["velocity_change_curve"]["U2_star"] == doc["cycles"][0]["U"][1]
 
 
+def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(tmp_path):
+    """issue 13: on the all-general 3R every partition's phase 1 crosses its singular set here
+    (q2 goes from -0.15 to 0.69 across sin q2 = 0; q_b = q1's det changes sign on the way).  The
+    stretches laid out once along the straight way missed, as each stretch's passive link moves
+    off it; laid out again from where each one ends (`plan._switching`), they lead to a plan,
+    verified on (3).  It was refused before."""
+    start, goal = "1.306235,-0.149988,-0.283532", "-1.409801,0.690165,-1.780880"
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9
+    assert doc["final_state"]["q"] == pytest.approx([float(x) for x in goal.split(",")], abs=1e-9)
+    legs = [s["passive"] for s in doc["segments"] if "passive" in s]
+    assert len({tuple(p) for p in legs}) >= 2  # the way is shared by partitions
+    assert all(c["problem"] for c in doc["partition_choice"]["candidates"])  # no partition alone plans it
+
+
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     """issue 13: with q2 passive (Caplygin, f~ = 0) the PPR coasts in q2 at constant velocity when
     u = 0, so a 6 m move is two velocity-changing cycles and a coast of the right length; before,

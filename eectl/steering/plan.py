@@ -920,26 +920,35 @@ def switching_plan(
     singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
 
     Along the segment from the start to the goal configuration, stretches are given to the
-    partitions whose |det (5)| stays above LEG_CLEARANCES, each as long as it can go; on each
-    stretch but the last, the phase 1 of its partition takes its active coordinates to the
-    stretch's end, at rest (its passive coordinate moves as the reduced model says); the last
-    partition then plans as `plan` does from there.  With ``final`` (a key of ``models``: the
-    partition the user gave), the last stretch and the cycles are that partition's.  Returns
-    (plan, passive indices of the last partition); UnreachableGoalError when the stretches do not
-    cover the way.
+    partitions whose |det (5)| stays above LEG_CLEARANCES, each as long as it can go (`_legs`);
+    on each stretch but the last, the phase 1 of its partition takes its active coordinates to
+    the stretch's end, at rest; the partition of the last stretch then plans as `plan` does.
+    The passive coordinate of a stretch moves as the reduced model says, off the segment: where
+    the stretches laid out once do not lead to a plan, they are laid out again from where each
+    one ends (up to MAX_LEGS of them; a 3R whose three partitions are general needs it).  With
+    ``final`` (a key of ``models``: the partition the user gave), the last stretch and the
+    cycles are that partition's.  Returns (plan, passive indices of the last partition);
+    UnreachableGoalError when the stretches do not cover the way.
     """
     goal_q = np.asarray(goal_q, dtype=float)
-    for clearance in LEG_CLEARANCES:
-        with contextlib.suppress(UnreachableGoalError):
-            legs, last = _legs(models, start.q, goal_q, final, clearance)
-            break
-    else:
-        raise UnreachableGoalError(
-            f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
-            "to the goal configuration"
-        )
+    try:
+        return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, False)
+    except UnreachableGoalError as error:
+        first = error
+    try:
+        return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, True)
+    except UnreachableGoalError:
+        raise first from None
+
+
+def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, again):
+    """`switching_plan`'s stretches laid out once from the start, or ``again`` from the end of each."""
+    legs, last = _covering(models, start.q, goal_q, final)
     segments, state, t, margins = [], start, 0.0, []
-    for key, waypoint in legs:
+    for _ in range(MAX_LEGS + 1):
+        if not legs:
+            break
+        key, waypoint = legs.pop(0)
         model = models[key]
         a = list(model.active)
         if model.quadrature:
@@ -953,8 +962,27 @@ def switching_plan(
         state = _at_rest(model, propagate(model, state, pieces), waypoint)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
         t += pieces[-1][1] if pieces else 0.0
+        if again:
+            legs, last = _covering(models, state.q, goal_q, final)
+    else:
+        raise UnreachableGoalError(f"no partition goes on to the goal after {MAX_LEGS} changes of partition on the way")
     tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
     return then(segments, tail, t, last, min(margins, default=tail.margin)), last
+
+
+#: Changes of partition on the way `switching_plan` makes at most.
+MAX_LEGS = 6
+
+
+def _covering(models, q0, q1, final):
+    """`_legs` at the first of LEG_CLEARANCES that covers the way from q0 to q1."""
+    for clearance in LEG_CLEARANCES:
+        with contextlib.suppress(UnreachableGoalError):
+            return _legs(models, q0, q1, final, clearance)
+    raise UnreachableGoalError(
+        f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
+        "to the goal configuration"
+    )
 
 
 def _legs(models, q0, q1, final, clearance, samples=401):
