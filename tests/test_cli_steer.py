@@ -229,13 +229,21 @@ def test_the_general_forms_search_shortens_its_cycles_where_the_given_ones_find_
     assert doc["velocity_change_curve"]["U2_star"] == doc["cycles"][0]["U"][1]
 
 
-def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(tmp_path):
+@pytest.mark.parametrize(
+    "start, goal",
+    [
+        ("1.306235,-0.149988,-0.283532", "-1.409801,0.690165,-1.780880"),  # laid out again
+        ("-3.099241,0.147082,-1.105742", "1.607201,-1.241328,-0.803363"),  # and q_b = q2 left out
+    ],
+)
+def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(tmp_path, start, goal):
     """issue 13: on the all-general 3R every partition's phase 1 crosses its singular set here
-    (q2 goes from -0.15 to 0.69 across sin q2 = 0; q_b = q1's det changes sign on the way).  The
-    stretches laid out once along the straight way missed, as each stretch's passive link moves
-    off it; laid out again from where each one ends (`plan._switching`), they lead to a plan,
-    verified on (3).  It was refused before."""
-    start, goal = "1.306235,-0.149988,-0.283532", "-1.409801,0.690165,-1.780880"
+    (q2 goes across sin q2 = 0; q_b = q1's det changes sign on the way).  The stretches laid out
+    once along the straight way missed, as each stretch's passive link moves off it; laid out
+    again from where each one ends (`plan._switching`), leaving out a partition that cannot go on
+    from there (in the second task q_b = q2's own plan meets its singular set after the first
+    stretch, and q_b = q3 goes on instead), they lead to a plan, verified on (3).  Both were
+    refused before."""
     result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "steer.json").read_text())

@@ -933,41 +933,53 @@ def switching_plan(
     goal_q = np.asarray(goal_q, dtype=float)
     try:
         return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, False)
-    except UnreachableGoalError as error:
+    except (UnreachableGoalError, IntegrationError) as error:
         first = error
     try:
         return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, True)
-    except UnreachableGoalError:
+    except (UnreachableGoalError, IntegrationError):
         raise first from None
 
 
 def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, again):
-    """`switching_plan`'s stretches laid out once from the start, or ``again`` from the end of each."""
+    """`switching_plan`'s stretches laid out once from the start, or ``again`` from the end of each;
+    then a partition that cannot go on from there (its passive link meets its singular set, or its
+    plan finds nothing) is left out of the next layout from the same state."""
     legs, last = _covering(models, start.q, goal_q, final)
-    segments, state, t, margins = [], start, 0.0, []
-    for _ in range(MAX_LEGS + 1):
-        if not legs:
-            break
-        key, waypoint = legs.pop(0)
-        model = models[key]
-        a = list(model.active)
-        if model.quadrature:
-            pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
-        else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
-            pieces = _phase1(model, state, waypoint, phase1_gain)
-        leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
-        margins.append(path_margin(model, state, leg))
-        if margins[-1] <= CLEARANCE:
-            raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
-        state = _at_rest(model, propagate(model, state, pieces), waypoint)
+    segments, state, t, margins, barred = [], start, 0.0, [], set()
+    for _ in range(len(legs) + MAX_LEGS + len(models)):  # the stretches laid out, then the new ones and those barred
+        key = legs[0][0] if legs else last
+        try:
+            if not legs:
+                tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+                return then(segments, tail, t, last, min(margins, default=tail.margin)), last
+            leg, end, margin = _stretch(models[key], key, state, legs[0][1], phase1_gain)
+        except (UnreachableGoalError, IntegrationError):
+            if not again or key == final:
+                raise
+            barred.add(key)
+            legs, last = _covering({k: m for k, m in models.items() if k not in barred}, state.q, goal_q, final)
+            continue
+        margins.append(margin)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
-        t += pieces[-1][1] if pieces else 0.0
-        if again:
-            legs, last = _covering(models, state.q, goal_q, final)
-    else:
-        raise UnreachableGoalError(f"no partition goes on to the goal after {MAX_LEGS} changes of partition on the way")
-    tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
-    return then(segments, tail, t, last, min(margins, default=tail.margin)), last
+        state, t, barred = end, t + (leg[-1].t1 if leg else 0.0), set()
+        legs, last = _covering(models, state.q, goal_q, final) if again else (legs[1:], last)
+    raise UnreachableGoalError(f"no partition goes on to the goal after {MAX_LEGS} changes of partition on the way")
+
+
+def _stretch(model, key, state, waypoint, phase1_gain):
+    """(segments from 0, state at rest at their end, margin) of the phase 1 of ``model`` that takes
+    its active coordinates to those of ``waypoint``."""
+    a = list(model.active)
+    if model.quadrature:
+        pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
+    else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
+        pieces = _phase1(model, state, waypoint, phase1_gain)
+    leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
+    margin = path_margin(model, state, leg)
+    if margin <= CLEARANCE:
+        raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
+    return leg, _at_rest(model, propagate(model, state, pieces), waypoint), margin
 
 
 #: Changes of partition on the way `switching_plan` makes at most.
