@@ -47,7 +47,8 @@ NEWTON_STEPS, REFINE_EVALUATIONS = 8, 12
 def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, tol: float, clearance: float):
     """(A or None, tau, B): from ``state`` (q_a at rest) to q_b = p_goal at rest, each cycle a
     U = (U1, U2[, skew]) for `cycle_pieces` with |U_i| <= U_max_i, clear of the singular set of (5)
-    by ``clearance``; None when no crossing of the search refines to within ``tol``."""
+    by ``clearance``; None when no crossing of the search refines to within ``tol``, `NoCrossing`
+    when the search finds none."""
     b = model.passive[0]
     U_max = np.asarray(U_max, dtype=float)
     goal = _at_goal(model, state, p_goal)
@@ -66,6 +67,8 @@ def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, 
         curves = ends[len(firsts) - 1 :, :2].reshape(len(lines), len(U2s), 2)
         curves[~(np.abs(curves[..., 1]) <= speed)] = np.nan
         crossings = [(i, tau, j, U2s[l], U2s[l + 1]) for i, tau, j, l, _ in _crossings(orbits, curves)]
+        if not crossings:
+            raise NoCrossing
         crossings.sort(key=lambda c: (c[0] > 0) + c[1] / (4 * delta))  # the shortest maneuvers first
         crossings = _sharpened(model, goal, delta, orbits, lines, crossings[:REFINED], clearance, speed)
     starts = {}
@@ -80,6 +83,11 @@ def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, 
         if found:
             return (None if i == 0 else amplitudes(*firsts[i])), found[0], found[1]
     return None
+
+
+class NoCrossing(Exception):
+    """No orbit of the search crosses a curve: no cycle, coast and cycle of this length meets the
+    goal's stopping set."""
 
 
 def again(model, state, p_goal, delta, U_max, last, tau, tol):

@@ -39,7 +39,7 @@ from eectl.steering.cycle import (
     qa_samples,
     qa_samples_many,
 )
-from eectl.steering.meeting import again, meet
+from eectl.steering.meeting import NoCrossing, again, meet
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces
 
@@ -425,9 +425,15 @@ SHORTER = (1.0, 0.5, 0.25)
 
 def _met(model, state, p_goal, delta, U_max):
     """The general form's cycle, coast and cycle (`meeting.meet`) as amplitudes, with the given
-    delta or the first of the SHORTER ones that plans; None if none does."""
+    delta or the first of the SHORTER ones that plans; None if none does.  The shorter ones only
+    where the given one's search found crossings that did not refine: after a search that found
+    none, no shorter cycle's planned (the 3R's 40 tasks of bench_coverage: none of 23 such
+    searches, 0.45 s each)."""
     for fraction in SHORTER:
-        found = meet(model, state, p_goal, fraction * delta, U_max, PLAN_TOL, CLEARANCE)
+        try:
+            found = meet(model, state, p_goal, fraction * delta, U_max, PLAN_TOL, CLEARANCE)
+        except NoCrossing:
+            return None
         if found is not None:
             first, tau, last = found
             cycles = [U if fraction == 1.0 else Short(U, fraction * delta) for U in (first, last) if U is not None]

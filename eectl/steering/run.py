@@ -573,8 +573,8 @@ def _velocity_curve(model, the_plan, max_accel, samples=101):
     None where the cycle comes within SINGULAR_TOL (normalized |det (5)|) of the
     singular set of the feedback (the reduced model is meaningless there) or where q_b' is not
     finite (blown up by the drift).  In the general form the cycles are integrated together with
-    fixed steps (`meeting.flow_many`, 64 a second: a few digits short of the plan's own
-    integration, more than the figure shows), not one by one.
+    fixed steps (`meeting.flow_many`, as the planner's search: about 1e-6 off the plan's own
+    integration, far more than the figure shows), not one by one.
     """
     if not the_plan.cycles:
         return None
@@ -589,7 +589,7 @@ def _velocity_curve(model, the_plan, max_accel, samples=101):
     if model.quadrature:
         ends = [propagate(model, state, p).dq[b] if ok else None for p, ok in zip(variants, clear)]
     else:
-        ends = flow_many(model, state, variants, per_second=64)[1][b]
+        ends = flow_many(model, state, variants)[1][b]
     change = [float(end - state.dq[b]) if ok and np.isfinite(end) else None for end, ok in zip(ends, clear)]
     return {
         "U1": first.U[0],
