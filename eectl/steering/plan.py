@@ -1051,8 +1051,10 @@ def _legs(models, q0, q1, final, clearance, samples=401):
 # ---------------------------------------------------------------------------- crossing with another partition
 
 #: Model evaluations a search for a way across the singular set (`crossing_plan`) may take, its
-#: plans included (`model.effort`, as SHOOTING_BUDGET).
-CROSSING_BUDGET = 60_000
+#: plans included (`model.effort`, as SHOOTING_BUDGET).  The 19 crossings of bench_coverage's
+#: 160 tasks on robots/ took 7,700-31,000; a search that fails takes all of it (60,000 before:
+#: 2.5-4 s), before the other partitions are tried.
+CROSSING_BUDGET = 40_000
 _CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
 
 
