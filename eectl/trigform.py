@@ -427,26 +427,11 @@ class _FlintRing(_FourierRing):
     def to_text(self, p) -> str:
         """The Fourier form of p as text that sympy reads back: sums of rational * monomial *
         cos(k.q) or sin(k.q), written term by term without building the expression (a 5-joint
-        chain's f~ entry: milliseconds instead of seconds).
-
-        With P = sum_k A_k z^k real, A_-k is conj(A_k), so the pair +-k gives
-        2 Re A_k cos(k.q) - 2 Im A_k sin(k.q): the real parts (no j) of both go to cos, the
-        imaginary parts (j) to sin, with the sign of the representative k (first entry > 0).
-        """
-        na, shift = self.na, p.shift
-        cos, sin = {}, {}  # (k, x powers) -> rational
-        for monom, c in p.p.terms():
-            k = tuple(monom[i] - shift[i] for i in range(na))
-            first = next((x for x in k if x), 0)
-            if first < 0:
-                k = tuple(-x for x in k)
-            key = (k, monom[na:-1])
-            if not monom[-1]:
-                cos[key] = cos.get(key, 0) + c
-            elif first:
-                sin[key] = sin.get(key, 0) + (c if first < 0 else -c)
+        chain's f~ entry: milliseconds instead of seconds), from `_real_parts`."""
+        parts = self._real_parts(p)
         terms = []
-        for table, name in ((cos, "cos"), (sin, "sin")):
+        for which, name in ((0, "cos"), (1, "sin")):
+            table = {(k, mono): c for k, tables in parts.items() for mono, c in tables[which].items()}
             for (k, mono), value in sorted(table.items()):
                 if value:
                     trig = f"{name}({self._angle_text(k)})" if any(k) else None
@@ -454,11 +439,25 @@ class _FlintRing(_FourierRing):
         return " + ".join(terms).replace("+ -", "- ") if terms else "0"
 
     def to_sympy(self, p):
-        """`_FourierRing.to_sympy`'s expression, its real cos and sin coefficients read from the
-        terms as `to_text` reads them, each monomial and each cos(k.q), sin(k.q) built once per
-        ring (a 3-joint chain's partitions: a seventh of their time went to the conversions)."""
+        """`_FourierRing.to_sympy`'s expression from `_real_parts`, each monomial and each
+        cos(k.q), sin(k.q) built once per ring (a 3-joint chain's partitions: a seventh of their
+        time went to the conversions)."""
+        parts = self._real_parts(p)
+        out = []
+        for k in sorted(parts, key=lambda k: tuple(abs(x) for x in k) + k):
+            for table, f in zip(parts[k], (sympy.cos, sympy.sin)):
+                coefficient = self._coefficient(table)
+                if coefficient != 0:
+                    out.append(coefficient * self._trig(f, k) if any(k) else coefficient)
+        return sympy.Add(*out)
+
+    def _real_parts(self, p) -> dict[tuple, tuple[dict, dict]]:
+        """k -> ({x powers: cos coefficient}, {x powers: sin coefficient}), rationals, k with its
+        first nonzero entry positive.  With P = sum_k A_k z^k real, A_-k is conj(A_k), so the pair
+        +-k gives 2 Re A_k cos(k.q) - 2 Im A_k sin(k.q): the real parts (no j) of both go to cos,
+        the imaginary parts (j) to sin, with the sign of the representative k."""
         na, shift = self.na, p.shift
-        parts: dict[tuple, tuple[dict, dict]] = {}  # k -> ({x powers: cos coefficient}, {..: sin})
+        parts: dict[tuple, tuple[dict, dict]] = {}
         for monom, c in p.p.terms():
             k = tuple(monom[i] - shift[i] for i in range(na))
             first = next((x for x in k if x), 0)
@@ -470,19 +469,12 @@ class _FlintRing(_FourierRing):
                 cos[mono] = cos.get(mono, 0) + c
             elif first:
                 sin[mono] = sin.get(mono, 0) + (c if first < 0 else -c)
-        out = []
-        for k in sorted(parts, key=lambda k: tuple(abs(x) for x in k) + k):
-            for table, f in zip(parts[k], (sympy.cos, sympy.sin)):
-                coefficient = self._coefficient(table)
-                if coefficient != 0:
-                    out.append(coefficient * self._trig(f, k) if any(k) else coefficient)
-        return sympy.Add(*out)
+        return parts
 
     def _coefficient(self, table):
         """sum of rational * monomial, factored as `_coefficient` does."""
-        expr = sympy.Add(*(sympy.Rational(int(c.p), int(c.q)) * self._monomial(m) for m, c in table.items() if c))
-        small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
-        return factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
+        terms = (sympy.Rational(int(c.p), int(c.q)) * self._monomial(m) for m, c in table.items() if c)
+        return _factored(sympy.Add(*terms))
 
     @functools.lru_cache(maxsize=4096)  # noqa: B019 -- the ring lives as long as its quotients
     def _monomial(self, powers):
@@ -924,7 +916,11 @@ def _coefficient(domain, terms, scale):
     total = {}
     for c, mono in terms:
         total[mono] = total.get(mono, domain.zero) + scale(c)
-    expr = sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c))
+    return _factored(sympy.Add(*(_real(domain, c) * mono for mono, c in total.items() if c)))
+
+
+def _factored(expr):
+    """A coefficient factored when it is a small polynomial in several symbols with short numbers."""
     small = expr.is_Add and len(expr.args) <= MAX_FACTOR_TERMS
     return factor(expr) if small and len(expr.free_symbols) > 1 and short_numbers(expr) else expr
 
