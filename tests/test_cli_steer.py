@@ -230,21 +230,24 @@ def test_the_general_forms_search_shortens_its_cycles_where_the_given_ones_find_
 
 
 @pytest.mark.parametrize(
-    "start, goal",
+    "start, velocity, goal",
     [
-        ("1.306235,-0.149988,-0.283532", "-1.409801,0.690165,-1.780880"),  # laid out again
-        ("-3.099241,0.147082,-1.105742", "1.607201,-1.241328,-0.803363"),  # and q_b = q2 left out
+        ("1.306235,-0.149988,-0.283532", "0,0,0", "-1.409801,0.690165,-1.780880"),  # laid out again
+        ("-3.099241,0.147082,-1.105742", "0,0,0", "1.607201,-1.241328,-0.803363"),  # and q_b = q2 left out
+        ("1.306235,-0.149988,-0.283532", "0.094342,0.08601,0.013908", "-1.409801,0.690165,-1.780880"),  # widest
     ],
 )
-def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(tmp_path, start, goal):
+def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(tmp_path, start, velocity, goal):
     """issue 13: on the all-general 3R every partition's phase 1 crosses its singular set here
     (q2 goes across sin q2 = 0; q_b = q1's det changes sign on the way).  The stretches laid out
     once along the straight way missed, as each stretch's passive link moves off it; laid out
     again from where each one ends (`plan._switching`), leaving out a partition that cannot go on
     from there (in the second task q_b = q2's own plan meets its singular set after the first
-    stretch, and q_b = q3 goes on instead), they lead to a plan, verified on (3).  Both were
-    refused before."""
-    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    stretch, and q_b = q3 goes on instead), they lead to a plan, verified on (3).  In the third,
+    from a moving start, the stretches handed over midway throw q3 by a full turn; handed over
+    where both partitions are clearest, they do not.  All three were refused before."""
+    given = ["--start", start, "--start-velocity", velocity, "--goal", goal]
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", *given], tmp_path)
     assert result.exit_code == 0, result.output
     doc = json.loads((out / "steer.json").read_text())
     assert doc["final_error"] <= 1e-9

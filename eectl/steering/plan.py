@@ -931,27 +931,31 @@ def switching_plan(
     the stretch's end, at rest; the partition of the last stretch then plans as `plan` does.
     The passive coordinate of a stretch moves as the reduced model says, off the segment: where
     the stretches laid out once do not lead to a plan, they are laid out again from where each
-    one ends (up to MAX_LEGS of them; a 3R whose three partitions are general needs it).  With
+    one ends (up to MAX_LEGS of them; a 3R whose three partitions are general needs it), handing
+    over midway in the overlaps, then, if that fails too, where both partitions are clearest (on
+    the 3R's 40 tasks of bench_coverage each way reaches two tasks the other does not).  With
     ``final`` (a key of ``models``: the partition the user gave), the last stretch and the
     cycles are that partition's.  Returns (plan, passive indices of the last partition);
     UnreachableGoalError when the stretches do not cover the way.
     """
     goal_q = np.asarray(goal_q, dtype=float)
-    try:
-        return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, False)
-    except (UnreachableGoalError, IntegrationError) as error:
-        first = error
-    try:
-        return _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, True)
-    except (UnreachableGoalError, IntegrationError):
-        raise first from None
+    first = None
+    for relaid, widest in ((False, False), (True, False), (True, True)):
+        try:
+            return _switching(
+                models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest
+            )
+        except (UnreachableGoalError, IntegrationError) as error:
+            first = first or error
+    raise first
 
 
-def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, again):
-    """`switching_plan`'s stretches laid out once from the start, or ``again`` from the end of each;
+def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest):
+    """`switching_plan`'s stretches laid out once from the start, or again (``relaid``) from the end of each;
     then a partition that cannot go on from there (its passive link meets its singular set, or its
-    plan finds nothing) is left out of the next layout from the same state."""
-    legs, last = _covering(models, start.q, goal_q, final)
+    plan finds nothing) is left out of the next layout from the same state.  ``widest``: handing
+    over where both partitions are clearest, not midway (`_legs`)."""
+    legs, last = _covering(models, start.q, goal_q, final, widest)
     segments, state, t, margins, barred = [], start, 0.0, [], set()
     for _ in range(len(legs) + MAX_LEGS + len(models)):  # the stretches laid out, then the new ones and those barred
         key = legs[0][0] if legs else last
@@ -961,15 +965,16 @@ def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cy
                 return then(segments, tail, t, last, min(margins, default=tail.margin)), last
             leg, end, margin = _stretch(models[key], key, state, legs[0][1], phase1_gain)
         except (UnreachableGoalError, IntegrationError):
-            if not again or key == final:
+            if not relaid or key == final:
                 raise
             barred.add(key)
-            legs, last = _covering({k: m for k, m in models.items() if k not in barred}, state.q, goal_q, final)
+            others = {k: m for k, m in models.items() if k not in barred}
+            legs, last = _covering(others, state.q, goal_q, final, widest)
             continue
         margins.append(margin)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
         state, t, barred = end, t + (leg[-1].t1 if leg else 0.0), set()
-        legs, last = _covering(models, state.q, goal_q, final) if again else (legs[1:], last)
+        legs, last = _covering(models, state.q, goal_q, final, widest) if relaid else (legs[1:], last)
     raise UnreachableGoalError(f"no partition goes on to the goal after {MAX_LEGS} changes of partition on the way")
 
 
@@ -992,27 +997,27 @@ def _stretch(model, key, state, waypoint, phase1_gain):
 MAX_LEGS = 6
 
 
-def _covering(models, q0, q1, final):
+def _covering(models, q0, q1, final, widest=False):
     """`_legs` at the first of LEG_CLEARANCES that covers the way from q0 to q1."""
     for clearance in LEG_CLEARANCES:
         with contextlib.suppress(UnreachableGoalError):
-            return _legs(models, q0, q1, final, clearance)
+            return _legs(models, q0, q1, final, clearance, widest=widest)
     raise UnreachableGoalError(
         f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
         "to the goal configuration"
     )
 
 
-def _legs(models, q0, q1, final, clearance, samples=401):
+def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
     """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1,
-    each keeping ``clearance``; the last is ``final`` when it is given."""
+    each keeping ``clearance``; the last is ``final`` when it is given.  A stretch hands over
+    midway in the overlap of the two partitions' runs, or, ``widest``, where the smaller of their
+    two |det (5)| is largest (a general form's passive link is thrown less there)."""
     s = np.linspace(0.0, 1.0, samples)
     path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
+    dets = {key: np.abs(model.det(path)) for key, model in models.items()}
     # the last stretch ends in phase 1 of `plan`, which keeps its own clearance
-    ok = {
-        key: np.abs(model.det(path)) > (DETOUR_CLEARANCE if key == final else clearance)
-        for key, model in models.items()
-    }
+    ok = {key: dets[key] > (DETOUR_CLEARANCE if key == final else clearance) for key in models}
 
     def reach(key, i):  # the last sample of the regular run of ``key`` from i
         run = ok[key][i:]
@@ -1038,7 +1043,10 @@ def _legs(models, q0, q1, final, clearance, samples=401):
             if other == final:  # the given partition takes over wherever it can go on to the goal
                 starts = [c for c in run if reach(other, c) == samples - 1] or starts
             if starts:
-                handover[other] = (reach(other, starts[0]), (starts[0] + ends[key]) // 2)
+                c = (starts[0] + ends[key]) // 2
+                if widest:
+                    c = starts[0] + int(np.argmax(np.minimum(dets[key], dets[other])[starts[0] : ends[key] + 1]))
+                handover[other] = (reach(other, starts[0]), c)
         if not handover:
             break
         following = max(handover, key=lambda k: (handover[k][0], k == final))
