@@ -95,7 +95,7 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
     t = columns["t"]
     corners_t, frame_t = [], []
     for cycle in steer.cycles[:1]:  # Fig. 7 follows the first cycle, as in the paper
-        delta = cycle.duration / 4
+        delta = cycle.delta
         corners_t = [cycle.t0 + i * delta for i in range(5)]
         frame_t = [cycle.t0 + i * delta / FRAMES_PER_SIDE for i in range(4 * FRAMES_PER_SIDE + 1)]
     index = lambda times: [int(np.argmin(np.abs(t - x))) for x in times]  # noqa: E731

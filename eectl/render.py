@@ -28,7 +28,7 @@ from eectl.errors import BadInputError, EectlError, OptionError
 from eectl.files import read_robot_bytes
 from eectl.maps import GRID, cached_figure_data
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.results import Analysis, SteerResult, phase1_bounds
+from eectl.results import Analysis, SteerResult, cycle_delta, phase1_bounds
 
 #: The folder of the jinja2 template and its stylesheet.
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
@@ -751,7 +751,7 @@ def _environment():
     env.filters["mark"] = lambda ok: "✓" if ok else "✗"
     env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
     env.filters["phase1_bounds"] = phase1_bounds
-    env.filters["periods"] = lambda cycles: sorted({4 * c["duration"] / (3 + c.get("skew", 1.0)) for c in cycles})
+    env.filters["periods"] = lambda cycles: sorted({4 * cycle_delta(c["duration"], c.get("skew", 1.0)) for c in cycles})
     return env
 
 

@@ -532,7 +532,7 @@ def _partition_row(ref, field, value, source):
 def sect61_values(steer: SteerResult) -> dict:
     """U2*, U1*, the largest |change of q_b'| of Fig. 4 and qbar_b (change of q_b along BC and DA)."""
     cycle = steer.cycles[0]
-    delta = cycle.duration / 4
+    delta = cycle.delta
     columns = steer.trajectory()
     t, qb = columns["t"], columns[steer.passive[0]]
     at = lambda time: float(qb[int(np.argmin(np.abs(t - time)))])  # noqa: E731

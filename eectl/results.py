@@ -300,6 +300,12 @@ def phase1_bounds(doc) -> list[float]:
     return [max(abs(u[i]) for u in moves) for i in range(len(moves[0]))]
 
 
+def cycle_delta(duration: float, skew: float = 1.0) -> float:
+    """delta of a cycle of phase 2 lasting ``duration``: a rectangle lasts 4 delta, a skewed cycle
+    (3 + skew) delta (`steering.cycle.cycle_duration`)."""
+    return duration / (3.0 + skew)
+
+
 @dataclass(frozen=True)
 class Cycle:
     """One rectangular cycle of phase 2 (Sect. 5): amplitudes U, and its effect on q_b and q_b'."""
@@ -311,6 +317,10 @@ class Cycle:
     velocity_change: float
     sides: MappingProxyType  # active coordinate -> side length U (delta/2)^2 of the rectangle (Fig. 3)
     skew: float = 1.0  # below 1: q_a2 starts skew * delta after q_a1, cutting two corners (a skewed cycle)
+
+    @property
+    def delta(self) -> float:
+        return cycle_delta(self.duration, self.skew)
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from eectl.errors import UnreachableGoalError
+from eectl.results import cycle_delta
 from eectl.steering.cycle import (
     SKEWS,
     IntegrationError,
@@ -84,7 +85,7 @@ class Cycle:
     @property
     def delta(self) -> float:
         """delta of `cycle_pieces`: a quarter of a rectangle's duration."""
-        return self.duration / (3.0 + self.skew)
+        return cycle_delta(self.duration, self.skew)
 
 
 @dataclass(frozen=True)
