@@ -406,6 +406,23 @@ def test_phase_1_goes_around_the_singular_set_inside_its_region():
     assert end == pytest.approx(np.zeros(2), abs=1e-12)
 
 
+def test_the_detours_grid_route_is_a_shortest_one_through_clear_cells():
+    """A 5 x 7 grid with a wall in column 3 open only at row 4: the route from (0, 0) to (0, 6)
+    steps to neighbours (diagonals too) through clear cells, through the gap in 8 steps (4 rows
+    down to it and 4 back up, one row a step: no shorter route exists); with the gap closed, None."""
+    from eectl.steering.plan import _grid_path
+
+    ok = np.ones((5, 7), dtype=bool)
+    ok[:4, 3] = False
+    route = _grid_path(ok, (0, 0), (0, 6))
+    assert route[0] == (0, 0) and route[-1] == (0, 6) and len(route) - 1 == 8
+    assert (4, 3) in route and all(ok[x] for x in route)
+    assert all(max(abs(i - k), abs(j - l)) == 1 for (i, j), (k, l) in zip(route, route[1:]))
+    ok[4, 3] = False
+    assert _grid_path(ok, (0, 0), (0, 6)) is None
+    assert _grid_path(ok, (2, 1), (2, 1)) == [(2, 1)]
+
+
 def test_a_task_around_the_singular_set_is_planned_and_verified():
     s = cached_steer(ROOT / "robots" / "prr.toml", start=PRR_AROUND[0], goal=PRR_AROUND[1], use_cache=False)
     assert s.passive == ("q1",) and s.final_error <= 1e-9

@@ -16,7 +16,6 @@ removed by several cycles, then the rest-to-rest move follows.
 
 from __future__ import annotations
 
-import collections
 import contextlib
 import itertools
 from contextlib import contextmanager
@@ -25,6 +24,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import breadth_first_order
 
 from eectl.errors import UnreachableGoalError
 from eectl.results import cycle_delta
@@ -892,23 +893,28 @@ class SeparatedRegions(UnreachableGoalError):
 
 
 def _grid_path(ok, first, last):
-    """Cells from ``first`` to ``last`` through ``ok`` cells (8 neighbours; breadth first), or None."""
-    came = {first: None}
-    queue = collections.deque([first])
-    while queue:
-        here = queue.popleft()
-        if here == last:
-            route = [here]
-            while came[route[-1]] is not None:
-                route.append(came[route[-1]])
-            return route[::-1]
-        i, j = here
-        for di, dj in itertools.product((-1, 0, 1), repeat=2):
-            there = (i + di, j + dj)
-            if 0 <= there[0] < ok.shape[0] and 0 <= there[1] < ok.shape[1] and ok[there] and there not in came:
-                came[there] = here
-                queue.append(there)
-    return None
+    """Cells from ``first`` to ``last`` through ``ok`` cells (8 neighbours; breadth first, the
+    neighbours in index order), or None."""
+    rows, cols = ok.shape
+    index = np.arange(ok.size).reshape(ok.shape)
+    edges = []
+    for di, dj in itertools.product((-1, 0, 1), repeat=2):
+        if di or dj:  # the cells with a neighbour at (di, dj), and those neighbours
+            here = (slice(max(0, -di), rows - max(0, di)), slice(max(0, -dj), cols - max(0, dj)))
+            there = (slice(max(0, di), rows - max(0, -di)), slice(max(0, dj), cols - max(0, -dj)))
+            both = ok[here] & ok[there]
+            edges.append((index[here][both], index[there][both]))
+    tail, head = (np.concatenate(x) for x in zip(*edges))
+    graph = coo_matrix((np.ones(tail.size), (tail, head)), shape=(ok.size, ok.size)).tocsr()
+    graph.sort_indices()
+    start, goal = np.ravel_multi_index(first, ok.shape), np.ravel_multi_index(last, ok.shape)
+    _, came = breadth_first_order(graph, start, directed=True, return_predecessors=True)
+    if goal != start and came[goal] < 0:
+        return None
+    route = [goal]
+    while route[-1] != start:
+        route.append(came[route[-1]])
+    return [tuple(int(x) for x in np.unravel_index(k, ok.shape)) for k in route[::-1]]
 
 
 # ---------------------------------------------------------------------------- changing partition on the way
