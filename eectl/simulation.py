@@ -15,7 +15,10 @@ from scipy.integrate import solve_ivp
 from eectl.errors import ComputationError
 from eectl.steering.model import NumericModel
 
-RTOL, ATOL = 1e-12, 1e-12
+#: DOP853's tolerances.  At 1e-12 the integration's own error reached 2e-9 at the end of a PRR
+#: maneuver of 38 s whose plan misses by 2.5e-10 (the same at 1e-13 and 5e-14): more than the
+#: 1e-9 that the verification is there to certify, and it made eectl plan such tasks again.
+RTOL, ATOL = 1e-13, 1e-13
 #: The simulation stops, as failed, where the normalized |det (5)| of the segment's partition falls
 #: below this or changes sign: F of (7) has a pole there, and the integrator would creep for minutes.
 #: Plans keep 1e-3 (`plan.CLEARANCE`); the reduced model's integration stops at 1e-4.
