@@ -601,7 +601,7 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     m = _model(dynamics, "prr", (0,))
     q, dq = np.full(3, 0.3), np.full(3, 0.1)
     before = effort()
-    m.at(q, dq)
+    m.at(q, dq, (0.5, -0.5))
     m.reduced(np.full((3, 40), 0.3), np.full((3, 40), 0.1))
     assert effort() - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
 

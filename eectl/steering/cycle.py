@@ -286,12 +286,12 @@ def _integrate(model, state, h, u, limit=MAX_EVALUATIONS, dense=False):
         evaluations[0] += 1
         if evaluations[0] > limit:
             raise IntegrationError(f"(9) is stiff along the plan: {limit:,} steps' worth at t = {t:.6g} s")
-        det, qdd_b = model.at(q, dq)
+        det, qdd_b = model.at(q, dq, u_)
         if not abs(det) > SINGULAR_STOP:
             raise IntegrationError(
                 f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
             )
-        return np.array(y[r:] + qdd_b(u_))
+        return np.array(y[r:] + qdd_b)
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
     sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)

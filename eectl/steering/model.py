@@ -106,20 +106,16 @@ class NumericModel:
     def det_at(self, q):
         """`det` at one configuration, without numpy's per-call overhead."""
         _spend(DET_AT)
-        return self._det.at(*q)[0] / self.det_scale
+        return self._det.flat_at(*q)[0] / self.det_scale
 
-    def at(self, q, dq):
-        """(normalized det (5), q_b'' = f~ + G~ u as a function of u) at one state of floats, in
-        plain floats (the integration of (9) calls it thousands of times)."""
-        _spend(AT)
+    def at(self, q, dq, u):
+        """(normalized det (5), [q_b'' = f~ + G~ u]) at one state and input of floats, in plain
+        floats (the integration of (9) calls it thousands of times)."""
+        _spend(AT + DET_AT)
         r, m = self.n - self.m, self.m
         values = self._reduced.flat_at(*q, *dq)
-        f, G = values[:r], values[r:]
-
-        def qdd_b(u) -> list[float]:
-            return [f[i] + sum(G[i * m + j] * u[j] for j in range(m)) for i in range(r)]
-
-        return self.det_at(q), qdd_b
+        qdd_b = [values[i] + sum(values[r + i * m + j] * u[j] for j in range(m)) for i in range(r)]
+        return self._det.flat_at(*q)[0] / self.det_scale, qdd_b
 
     def feedback(self, q, dq, u):
         """F of (7) and the full-model accelerations it produces, at one state.
