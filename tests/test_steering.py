@@ -439,6 +439,35 @@ def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_wi
         plan(_ppr_q2_model(), start, (0, 0.2, 2.5), 8.0, (1.0, 1.0), (1.0, 1.0))
 
 
+def test_a_plan_missing_on_the_full_model_is_mended_keeping_its_first_cycles(monkeypatch):
+    """PRR, q_b = q1, a moving start (bench_coverage's task 16 of the moving set): the plan's
+    first cycle, a coast and a stopping cycle miss by about 3e-8 on the full model (a phase 1 of
+    29 s leaves q_b' a little off).  Solving the coast and its stopping cycle again from the coast's
+    start does not mend it; from the end of phase 1, keeping the first cycle and solving the coast
+    and its stopping cycle again does, without the whole search again."""
+    from eectl.steering import run
+
+    calls, refined = [], run._refined
+
+    def spy(*args):
+        out = refined(*args)
+        calls.append((args[-1], out is not None))
+        return out
+
+    monkeypatch.setattr(run, "_refined", spy)
+    s = cached_steer(
+        ROOT / "robots" / "prr.toml",
+        start=(0.759937, 0.908186, -2.556313),
+        start_velocity=(-0.068992, 0.084034, 0.038922),
+        goal=(-0.684123, -2.397656, 2.995583),
+        passive=("q1",),
+        use_cache=False,
+    )
+    assert calls == [(False, True), (True, True)]  # the coast's, then phase 1's keeping the cycles
+    assert s.final_error <= 1e-9  # measured 5.7e-12 (2.8e-8 before, 3.3e-8 after the coast's)
+    assert len(s.cycles) == 2
+
+
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     """PRR, q_b = q1, a start with q1' = 50 m/s away from the goal: no cycle of the grid changes
     q1' by more than 24 m/s there.  The same braking cycle is run until q1' turns round, then q1

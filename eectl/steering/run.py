@@ -236,9 +236,9 @@ def run_steer(
     verify_s = time.perf_counter() - t_verify
     goal = np.array(options.goal, float)
     error = _error(trajectory, goal)
-    for T in _refinement_times(the_plan) if error > REFINE_TOL else ():
+    for T, keep in _refinement_times(the_plan) if error > REFINE_TOL else ():
         progress(f"planning again from the full model's state at t = {T:.6g} s")
-        refined = _refined(model, chosen, the_plan, trajectory, T, cycle_time, options)
+        refined = _refined(model, chosen, the_plan, trajectory, T, cycle_time, options, keep)
         if refined is not None:  # the same up to T: only the rest is integrated again
             again = simulate(
                 model, options.start, options.start_velocity, refined.segments, options.dt, models, (trajectory, T)
@@ -306,31 +306,39 @@ def run_steer(
     return doc, _csv(robot, trajectory), timing
 
 
-def _refinement_times(the_plan) -> list[float]:
-    """Where a plan may be planned again from the full model's state (`_refined`): the start of
-    the coast before the last cycle (which may be the end of phase 1), then the end of phase 1."""
+def _refinement_times(the_plan) -> list[tuple[float, bool]]:
+    """Where a plan may be planned again from the full model's state (`_refined`), and whether
+    its cycles before its last coast are kept: the start of the coast before the last cycle
+    (which may be the end of phase 1), then the end of phase 1 keeping them, then not."""
     if not the_plan.cycles:
         return []
     T1 = the_plan.phase1_time
-    inside = lambda t: any(c.t0 <= t < c.t0 + c.duration for c in the_plan.cycles)  # noqa: E731
-    coasts = [
-        s.t0
-        for s in the_plan.segments
-        if s.phase == 2 and s.t0 >= T1 and s.t0 > 0 and not any(s.u) and not inside(s.t0)
-    ]
+    coasts = [T for T, _ in _coasts(the_plan) if T > 0]
     last = the_plan.cycles[-1]  # a coast refined is followed by its stopping cycle alone
     coasts = [T for T in coasts if not any(T < c.t0 < last.t0 for c in the_plan.cycles)]
-    again = [T1] if T1 > 0 and T1 not in coasts[:1] else []
-    return coasts[:1] + again  # the coast first: it undoes phase 1's error too
+    again = [(T1, True), (T1, False)] if T1 > 0 and T1 not in coasts[:1] else []
+    return [(T, False) for T in coasts[:1]] + again  # the coast first: it undoes phase 1's error too
 
 
-def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
+def _coasts(the_plan) -> list[tuple[float, float]]:
+    """(start, length) of the intervals of phase 2 with u = 0 between cycles."""
+    inside = lambda t: any(c.t0 <= t < c.t0 + c.duration for c in the_plan.cycles)  # noqa: E731
+    return [
+        (s.t0, s.t1 - s.t0)
+        for s in the_plan.segments
+        if s.phase == 2 and s.t0 >= the_plan.phase1_time and not any(s.u) and not inside(s.t0)
+    ]
+
+
+def _refined(model, key, the_plan, trajectory, T, cycle_time, options, keep=False):
     """The plan from time T (the end of phase 1 or the start of a coast: q_a at rest at its goal)
     planned again from the full model's (q, q') there (``trajectory``, the plan's verification,
     kept it at the end of every segment), or None if that fails.  The
     reduced model's small errors (a crossing stretch's integration of (9), a long phase 1, a
     cycle) leave q_b' off by ~1e-10, which a long coast turns into a miss of 1e-7; planned from
-    the full model's state, the coast starts from the truth."""
+    the full model's state, the coast starts from the truth.  From the end of phase 1 with
+    ``keep``, the cycles before the last coast are kept and only the coast and its stopping cycle
+    solved again (`coast_again`; a general form's whole search took 3 s on a 3R)."""
     head = [s for s in the_plan.segments if s.t1 <= T + 1e-12]
     a, goal = list(model.active), np.array(options.goal, float)
     q, dq = (x.copy() for x in trajectory.ends[head[-1].t1][:2])
@@ -338,12 +346,16 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
     if T > the_plan.phase1_time:
         q[a], dq[a] = goal[a], 0.0  # as planned (at the end of phase 1 a short phase 1 corrects them)
     coasting = [s for s in the_plan.segments if s.t0 >= T - 1e-12][0]
+    last = _as_planned(the_plan.cycles[-1], cycle_time)
     if not any(coasting.u) and not any(T - 1e-12 <= c.t0 < the_plan.cycles[-1].t0 for c in the_plan.cycles):
         # the coast and its stopping cycle, solved again for the speed reached
-        last = the_plan.cycles[-1]
-        U = amplitudes(*last.U, last.skew)
-        U = U if abs(last.delta - cycle_time / 4) <= 1e-12 * cycle_time else Short(U, last.delta)
-        phase2 = partial(coast_again, model, last=U, tau=coasting.t1 - coasting.t0)
+        phase2 = partial(coast_again, model, last=last, tau=coasting.t1 - coasting.t0)
+    elif keep:
+        coasts = _coasts(the_plan)
+        if len(coasts) != 1 or abs(sum(coasts[0]) - the_plan.cycles[-1].t0) > 1e-9:
+            return None  # not cycles, a coast and its stopping cycle
+        kept = [_as_planned(c, cycle_time) for c in the_plan.cycles[:-1]]
+        phase2 = partial(_kept_then_coast_again, model, kept=kept, last=last, tau=coasts[0][1])
     try:
         tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
     except (UnreachableGoalError, IntegrationError):
@@ -357,6 +369,20 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options):
         phase1_time=the_plan.phase1_time,
         after_phase1=the_plan.after_phase1,
     )
+
+
+def _as_planned(cycle, cycle_time):
+    """A cycle's amplitudes as `plan` takes them: `Short` where its delta is not the cycle time's."""
+    U = amplitudes(*cycle.U, cycle.skew)
+    return U if abs(cycle.delta - cycle_time / 4) <= 1e-12 * cycle_time else Short(U, cycle.delta)
+
+
+def _kept_then_coast_again(model, state, p_goal, delta, U_max, kept, last, tau):
+    """Phase 2's amplitudes: the cycles ``kept`` as they were, then the coast and its stopping
+    cycle ``last`` solved again from where they end (`coast_again`)."""
+    for U in kept:
+        state = propagate(model, state, cycle_pieces(*((U.delta, U.U) if isinstance(U, Short) else (delta, U))))
+    return list(kept) + coast_again(model, state, p_goal, delta, U_max, last, tau)
 
 
 def _error(trajectory, goal) -> float:
