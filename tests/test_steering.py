@@ -439,6 +439,25 @@ def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_wi
         plan(_ppr_q2_model(), start, (0, 0.2, 2.5), 8.0, (1.0, 1.0), (1.0, 1.0))
 
 
+def test_a_refinement_that_converges_at_its_last_newton_step_is_kept(monkeypatch):
+    """`meeting._refine` on the PPR (q_b = q2, Caplygin: a cycle changes q_b' alike at any q_b'):
+    from q2' = w, a coast of tau* = 3 s and the cycle (0.5, 0.4) of delta 2 that stops it end at
+    q2 = p, by construction.  From 1e-6 off, one Newton step lands within 1e-9; with the steps
+    capped at one, that step's result is returned (it was dropped: the loop tested the residual
+    before each step only)."""
+    from eectl.steering import meeting
+
+    model, delta, U1, U2, tau = _ppr_q2_model(), 2.0, 0.5, 0.4, 3.0
+    q0 = np.array([0.1, 0.2, 0.3])
+    rest = propagate(model, State(q0, np.zeros(3)), cycle_pieces(delta, (U1, U2)))
+    w, dp = -rest.dq[1], rest.q[1] - q0[1]
+    start, goal = State(q0, np.array([0.0, w, 0.0])), State(q0 + [0.0, w * (tau + 4 * delta) + dp, 0.0], np.zeros(3))
+    monkeypatch.setattr(meeting, "NEWTON_STEPS", 1)
+    found = meeting._refine(model, start, goal, delta, np.ones(2), (U1, 1.0), tau + 1e-6, U2 + 1e-6, 1e-9)
+    assert found is not None
+    assert found[0] == pytest.approx(tau, abs=1e-8) and found[1] == pytest.approx((U1, U2), abs=1e-8)
+
+
 def test_a_plan_missing_on_the_full_model_is_mended_keeping_its_first_cycles(monkeypatch):
     """PRR, q_b = q1, a moving start (bench_coverage's task 16 of the moving set): the plan's
     first cycle, a coast and a stopping cycle miss by about 3e-8 on the full model (a phase 1 of

@@ -42,6 +42,11 @@ REFINED, SHARPEN, SHARP_POINTS = 6, 1, 33
 #: Newton steps of a crossing's refinement, and the integrations of its cycle it may take (one
 #: from an 8 s cycle where q_b spins takes 75 ms).
 NEWTON_STEPS, REFINE_EVALUATIONS = 8, 12
+#: A crossing whose residual (q_b's miss, and q_b' at the end) on the accurate integration is
+#: above FAR is not refined: the search's rough steps were far off there (q_b spins).  On the
+#: 3R's 40 tasks of bench_coverage, none of the 40 refinements from above 1 converged; all 42
+#: that converged started below 0.55.
+FAR = 1.0
 
 
 def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, tol: float, clearance: float):
@@ -241,10 +246,14 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
 
         x = np.clip([tau, U2], lo, hi)
         r = residual(x)
+        if np.linalg.norm(r) > FAR:
+            return None
         J, fresh = jacobian(x, r), True
-        for k in range(NEWTON_STEPS):
-            if np.abs(r).max() <= tol:
+        for k in range(NEWTON_STEPS + 1):
+            if np.abs(r).max() <= tol:  # also after the last step
                 return float(x[0]), amplitudes(line[0], float(x[1]), line[1])
+            if k == NEWTON_STEPS:
+                return None
             step = np.linalg.solve(J, -r)
             for _ in range(5):
                 trial = np.clip(x + step, lo, hi)
@@ -264,7 +273,6 @@ def _refine(model, start, goal, delta, U_max, line, tau, U2, tol):
             x, r = trial, rt
     except (IntegrationError, np.linalg.LinAlgError, _Spent):
         return None
-    return None
 
 
 class _Spent(Exception):
