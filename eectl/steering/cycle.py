@@ -220,31 +220,41 @@ def _quadratures(model, state, h, u):
     return _adaptive(model, state, 0.0, h, h, u, 0)
 
 
-def _adaptive(model, state, s0, s1, h, u, depth):
-    """Composite Gauss-Legendre on [s0, s1], halved until one rule and two half rules agree."""
+def _adaptive(model, state, s0, s1, h, u, depth, whole=None):
+    """Composite Gauss-Legendre on [s0, s1], halved until one rule and two half rules agree
+    (``whole``: the rule on [s0, s1], known from the level above as one of its halves)."""
     mid = 0.5 * (s0 + s1)
-    *whole, size = _gauss(model, state, s0, s1, h, u)
-    left, right = _gauss(model, state, s0, mid, h, u), _gauss(model, state, mid, s1, h, u)
+    if whole is None:
+        (whole,) = _gauss(model, state, [(s0, s1)], h, u)
+    left, right = _gauss(model, state, [(s0, mid), (mid, s1)], h, u)  # both halves in one evaluation
     halves = (left[0] + right[0], left[1] + right[1])
-    close = all(_agree(x, y, z).all() for x, y, z in zip(whole, halves, size))
+    close = all(_agree(x, y, z).all() for x, y, z in zip(whole[:2], halves, whole[2]))
     if close or depth >= 10:
         return halves
-    a, b = _adaptive(model, state, s0, mid, h, u, depth + 1), _adaptive(model, state, mid, s1, h, u, depth + 1)
+    a = _adaptive(model, state, s0, mid, h, u, depth + 1, left)
+    b = _adaptive(model, state, mid, s1, h, u, depth + 1, right)
     return a[0] + b[0], a[1] + b[1]
 
 
-def _gauss(model, state, s0, s1, h, u):
-    """Gauss-Legendre rule on [s0, s1] for the two integrands of the Caplygin quadratures."""
-    s = 0.5 * (s1 - s0) * _NODES + 0.5 * (s1 + s0)
-    w = 0.5 * (s1 - s0) * _WEIGHTS
-    q_a, dq_a = _qa_along(model, state, u, s)
-    q, dq = np.zeros((model.n, len(s))), np.zeros((model.n, len(s)))
+def _gauss(model, state, intervals, h, u):
+    """Gauss-Legendre rules on the ``intervals`` [(s0, s1)] for the two integrands of the
+    Caplygin quadratures, f~ and G~ evaluated at all their nodes at once: per interval
+    (int G u ds, int (h - s) G u ds, (their sums of |terms|))."""
+    lo, hi = np.array(intervals, dtype=float).T
+    s = 0.5 * (hi - lo)[:, None] * _NODES + 0.5 * (hi + lo)[:, None]  # (k, nodes)
+    w = 0.5 * (hi - lo)[:, None] * _WEIGHTS
+    q_a, dq_a = _qa_along(model, state, u, s.ravel())
+    q, dq = np.zeros((model.n, s.size)), np.zeros((model.n, s.size))
     q[list(model.active)], dq[list(model.active)] = q_a, dq_a  # f~, G~ do not depend on q_b, dq_b
     f, G = model.reduced(q, dq)
-    acc = np.broadcast_to(f, (len(model.passive), len(s))) + np.einsum(
-        "rmk,m->rk", np.broadcast_to(G, G.shape[:2] + (len(s),)), u
+    acc = np.broadcast_to(f, (len(model.passive), s.size)) + np.einsum(
+        "rmk,m->rk", np.broadcast_to(G, G.shape[:2] + (s.size,)), u
     )
-    return acc @ w, acc @ (w * (h - s)), (np.abs(acc) @ np.abs(w), np.abs(acc) @ np.abs(w * (h - s)))
+    acc = acc.reshape(len(model.passive), *s.shape)
+    out = []
+    for a, wi, wp in zip(np.moveaxis(acc, 1, 0), w, w * (h - s)):
+        out.append((a @ wi, a @ wp, (np.abs(a) @ np.abs(wi), np.abs(a) @ np.abs(wp))))
+    return out
 
 
 def coasting(model: NumericModel, state: State, horizon: float):
