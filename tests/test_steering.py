@@ -487,6 +487,28 @@ def test_a_plan_missing_on_the_full_model_is_mended_keeping_its_first_cycles(mon
     assert len(s.cycles) == 2
 
 
+def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
+    """PRR, q_b = q1 given, a moving start whose goal (q3 = -3.10) lies across q1's singular set
+    and within 0.02 of it (bench_coverage's task 14 of the moving set): no crossing leads to a
+    plan, and the refusal says the search's budget ran out.  The plans tried after each crossing
+    count against it too: the whole refusal spent 100,000 model evaluations (7.9 s) when only the
+    crossing stretches were checked, about 43,000 (3.3 s) now."""
+    from eectl.steering.model import effort
+    from eectl.steering.plan import CROSSING_BUDGET
+
+    before = effort()
+    with pytest.raises(UnreachableGoalError, match="no way across the singular set of .5. found within the 40,000"):
+        cached_steer(
+            ROOT / "robots" / "prr.toml",
+            start=(-0.445042, -1.816672, 2.130059),
+            start_velocity=(-0.086086, 0.063676, -0.073051),
+            goal=(0.745566, -0.088532, -3.102536),
+            passive=("q1",),
+            use_cache=False,
+        )
+    assert effort() - before <= CROSSING_BUDGET + 10_000  # one plan's attempt past it at most
+
+
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
     """PRR, q_b = q1, a start with q1' = 50 m/s away from the goal: no cycle of the grid changes
     q1' by more than 24 m/s there.  The same braking cycle is run until q1' turns round, then q1

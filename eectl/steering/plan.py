@@ -238,6 +238,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
         ]
     spent = None
     for attempt in attempts:
+        _check_crossing_budget()  # a crossing's plan after it shares its search's budget
         try:
             amplitudes = attempt()
         except UnreachableGoalError as error:  # a search out of its budget: the closed forms may still plan
