@@ -320,6 +320,7 @@ class Cycle:
 
     @property
     def delta(self) -> float:
+        """delta of the cycle's pieces (`cycle_delta`)."""
         return cycle_delta(self.duration, self.skew)
 
 

@@ -506,7 +506,9 @@ def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
             passive=("q1",),
             use_cache=False,
         )
-    assert effort() - before <= CROSSING_BUDGET + 10_000  # one plan's attempt past it at most
+    # measured 43,300: the budget, the attempt running when it ran out, and the other partition's
+    # plans; 10,000 is that overshoot's bound here (100,120 when the plans were not counted)
+    assert effort() - before <= CROSSING_BUDGET + 10_000
 
 
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():

@@ -132,7 +132,7 @@ def plan(
             segments.append(Segment(t, t + U.duration, (0.0, 0.0), 2))
             t += U.duration
             continue
-        delta, U = (U.delta, U.U) if isinstance(U, Short) else (cycle_time / 4, U)
+        delta, U = timed(U, cycle_time / 4)
         end = propagate(model, state, cycle_pieces(delta, U))
         duration = cycle_duration(delta, U)
         cycles.append(
@@ -284,6 +284,11 @@ class Short:
 
     U: tuple
     delta: float
+
+
+def timed(U, delta: float) -> tuple:
+    """(delta, U) of an entry of phase 2's amplitudes: a `Short` cycle's own delta, else ``delta``."""
+    return (U.delta, U.U) if isinstance(U, Short) else (delta, U)
 
 
 def _coast(model, state, p_goal, delta, U_max):
@@ -450,12 +455,11 @@ def coast_again(model, state, p_goal, delta, U_max, last, tau):
     of ``last``'s; in the general form, Newton's method from the coast's old length ``tau`` and
     ``last``, `meeting.again`), as amplitudes [Coast, cycle]; UnreachableGoalError if that fails."""
     if not model.quadrature:
-        short = last.delta if isinstance(last, Short) else None
-        U = last.U if short else last
-        found = again(model, state, p_goal, short or delta, U_max, U, tau, PLAN_TOL)
+        own, U = timed(last, delta)
+        found = again(model, state, p_goal, own, U_max, U, tau, PLAN_TOL)
         if found is None:
             raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
-        return [Coast(found[0]), Short(found[1], short) if short else found[1]]
+        return [Coast(found[0]), Short(found[1], own) if isinstance(last, Short) else found[1]]
     b = model.passive[0]
     w = state.dq[b]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))

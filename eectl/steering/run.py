@@ -31,6 +31,7 @@ from eectl.steering.plan import (
     shooting_budget,
     switching_plan,
     then,
+    timed,
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
@@ -381,7 +382,7 @@ def _kept_then_coast_again(model, state, p_goal, delta, U_max, kept, last, tau):
     """Phase 2's amplitudes: the cycles ``kept`` as they were, then the coast and its stopping
     cycle ``last`` solved again from where they end (`coast_again`)."""
     for U in kept:
-        state = propagate(model, state, cycle_pieces(*((U.delta, U.U) if isinstance(U, Short) else (delta, U))))
+        state = propagate(model, state, cycle_pieces(*timed(U, delta)))
     return list(kept) + coast_again(model, state, p_goal, delta, U_max, last, tau)
 
 
