@@ -257,6 +257,30 @@ def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(t
     assert all(c["problem"] for c in doc["partition_choice"]["candidates"])  # no partition alone plans it
 
 
+@pytest.mark.parametrize(
+    "start, goal",
+    [("0.5,1.2,-2.6", "-0.3,-0.6,1.2"), ("1,2,-1", "0,-1,0.5")],
+)
+def test_a_change_of_partition_goes_around_the_stretched_arm(tmp_path, start, goal):
+    """issue 13: the straight way of the 3R's (q2, q3) from the start to the goal passes within
+    0.011 (0.003) of the stretched arm, (q2, q3) = (0, 0), where J loses rank and every partition's
+    det (5) vanishes, so no sequence of partitions covered it (refused, as 2 of the 40 tasks of
+    bench_coverage were).  A way around that point (`plan._around`), each side shared by the
+    partitions, leads to a plan, verified on (3); and no numpy warning reaches stderr (the
+    figure's Fig. 4 curve blew up one of its variants there)."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    assert result.exit_code == 0, result.output
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)]
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9
+    assert doc["final_state"]["q"] == pytest.approx([float(x) for x in goal.split(",")], abs=1e-9)
+    assert len({tuple(s["passive"]) for s in doc["segments"] if "passive" in s}) >= 2
+
+
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     """issue 13: with q2 passive (Caplygin, f~ = 0) the PPR coasts in q2 at constant velocity when
     u = 0, so a 6 m move is two velocity-changing cycles and a coast of the right length; before,

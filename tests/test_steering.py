@@ -767,6 +767,32 @@ def _rrr(passive):
     return NumericModel.build(lin, classify(lin).form, robot.ranges)
 
 
+def test_a_way_around_the_points_where_every_partitions_det_vanishes():
+    """plan._around on the 3R: the straight way from (q2, q3) = (1.2, -2.6) to (-0.6, 1.2) passes
+    within 0.011 of (0, 0), where J loses rank, and no sequence of partitions covers it at any of
+    LEG_CLEARANCES.  The polygon around keeps twice the clearance on every side (as sampled there;
+    1.9 times sampled ten times finer),
+    ends at the start and the goal (q1 moved in proportion), and is covered (`_legs_along`)."""
+    from eectl.steering import plan as P
+
+    models = {(i,): _rrr((i,)) for i in range(3)}
+    q0, q1 = np.array([0.5, 1.2, -2.6]), np.array([-0.3, -0.6, 1.2])
+    for clearance in P.LEG_CLEARANCES:
+        with pytest.raises(UnreachableGoalError):
+            P._legs_along(models, [q0, q1], None, clearance, False)
+    clearance = P.LEG_CLEARANCES[0]
+    corners = P._around(models, q0, q1, clearance)
+    assert len(corners) >= 3
+    assert np.array_equal(corners[0], q0) and np.array_equal(corners[-1], q1)
+    for a, b in zip(corners, corners[1:]):
+        for samples, keeps in ((101, 2 * clearance), (1001, 1.9 * clearance)):  # as _around samples, and finer
+            side = a[:, None] + np.linspace(0.0, 1.0, samples) * (b - a)[:, None]
+            assert np.max([np.abs(m.det(side)) for m in models.values()], axis=0).min() > keeps
+        assert np.all(np.diff(side[0]) <= 0)  # q1 goes from 0.5 to -0.3 in proportion
+    legs, last = P._legs_along(models, corners, None, clearance, False)
+    assert legs and last in models
+
+
 def test_the_searchs_batched_flow_follows_the_accurate_integration_both_ways():
     """meeting.flow_many (fixed-step Runge-Kutta, every cycle at once) against propagate (DOP853,
     one cycle at a time) on the 3R, q_b = q1 (general form): the ends agree to 1e-6, and the flow

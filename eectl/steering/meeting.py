@@ -282,7 +282,8 @@ class _Spent(Exception):
 def flow_many(model, state, variants, per_second=CYCLE_STEPS, backward=False):
     """(q, q', margin) at the end of each input history of ``variants`` (lists of pieces (t0, t1, u);
     [] for none) from ``state``, (n, V), (n, V), (V,): `_flow` over the variants that share their
-    piece times at once (from the end back to the start with ``backward``)."""
+    piece times at once (from the end back to the start with ``backward``).  A variant the drift
+    blows up ends with non-finite values (and margin 0), silently: its caller drops it."""
     q = np.repeat(state.q.astype(float)[:, None], len(variants), axis=1)
     dq = np.repeat(state.dq.astype(float)[:, None], len(variants), axis=1)
     margin = np.full(len(variants), np.inf)
@@ -295,9 +296,10 @@ def flow_many(model, state, variants, per_second=CYCLE_STEPS, backward=False):
             pieces = [(t1 - t0, u[:, p]) for p, (t0, t1) in enumerate(times)]
             if backward:
                 pieces = pieces[::-1]
-            q[:, index], dq[:, index], margin[index] = _flow(
-                model, q[:, index], dq[:, index], pieces, per_second, -1.0 if backward else 1.0
-            )
+            with np.errstate(all="ignore"):
+                q[:, index], dq[:, index], margin[index] = _flow(
+                    model, q[:, index], dq[:, index], pieces, per_second, -1.0 if backward else 1.0
+                )
     return q, dq, margin
 
 

@@ -56,6 +56,7 @@ class NumericModel:
     _det: object
     det_scale: float
     ranges: tuple = ()  # (lo, hi) of every coordinate, the robot file's joint ranges
+    det_coordinates: tuple[int, ...] = ()  # the coordinates det (5) depends on
 
     @classmethod
     def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
@@ -85,6 +86,7 @@ class NumericModel:
             _det=det_f,
             det_scale=scale,
             ranges=tuple((float(lo), float(hi)) for lo, hi in ranges),
+            det_coordinates=tuple(i for i, x in enumerate(dyn.q) if depends_on(det, [x])),
         )
 
     def full(self, q, dq):

@@ -937,8 +937,10 @@ def switching_plan(
     """A plan that changes partition on the way, where no one partition's phase 1 keeps off its
     singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
 
-    Along the segment from the start to the goal configuration, stretches are given to the
-    partitions whose |det (5)| stays above LEG_CLEARANCES, each as long as it can go (`_legs`);
+    Along the segment from the start to the goal configuration (or, where every partition's
+    det (5) is small somewhere on it, a polygon around those points, `_around`), stretches are
+    given to the partitions whose |det (5)| stays above LEG_CLEARANCES, each as long as it can go
+    (`_legs`);
     on each stretch but the last, the phase 1 of its partition takes its active coordinates to
     the stretch's end, at rest; the partition of the last stretch then plans as `plan` does.
     The passive coordinate of a stretch moves as the reduced model says, off the segment: where
@@ -1010,14 +1012,72 @@ MAX_LEGS = 6
 
 
 def _covering(models, q0, q1, final, widest=False):
-    """`_legs` at the first of LEG_CLEARANCES that covers the way from q0 to q1."""
-    for clearance in LEG_CLEARANCES:
-        with contextlib.suppress(UnreachableGoalError):
-            return _legs(models, q0, q1, final, clearance, widest=widest)
+    """`_legs` at the first of LEG_CLEARANCES that covers the way from q0 to q1: the straight
+    way, else a way around the points where every partition's det (5) is small (`_around`)."""
+    for way in (lambda c: [q0, q1], lambda c: _around(models, q0, q1, c)):
+        for clearance in LEG_CLEARANCES:
+            with contextlib.suppress(UnreachableGoalError):
+                return _legs_along(models, way(clearance), final, clearance, widest)
     raise UnreachableGoalError(
         f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
-        "to the goal configuration"
+        "to the goal configuration, straight or around"
     )
+
+
+def _legs_along(models, corners, final, clearance, widest):
+    """`_legs` along the polygon through ``corners``: each side's last partition goes on to the
+    corner at its end (a stretch is a straight move of its active coordinates: it cuts no corner)."""
+    legs = []
+    for k in range(len(corners) - 1):
+        last_side = k == len(corners) - 2
+        side, last = _legs(models, corners[k], corners[k + 1], final if last_side else None, clearance, widest=widest)
+        legs += side if last_side else [*side, (last, corners[k + 1])]
+    return legs, last
+
+
+def _around(models, q0, q1, clearance) -> list:
+    """The corners of a way from q0 to q1 on which some partition keeps |det (5)| above twice
+    ``clearance`` (so that the partitions' runs overlap where one hands over to the next), where
+    the straight way does not: the way of `_grid_path` on a grid of the two coordinates the dets
+    depend on (q0's values elsewhere, the others' moved in proportion), shortened to the fewest
+    straight sides that keep it.  The straight way of a 3R passes near its stretched
+    configuration, where J loses rank and no partition's (5) holds."""
+    coords = sorted({i for model in models.values() for i in model.det_coordinates})
+    if len(coords) != 2 or not all(model.ranges for model in models.values()):
+        raise UnreachableGoalError("no way around: the dets (5) do not depend on two coordinates")
+    ranges = next(iter(models.values())).ranges
+    axes = [np.linspace(min(*ranges[i], q0[i], q1[i]), max(*ranges[i], q0[i], q1[i]), DETOUR_POINTS) for i in coords]
+
+    def clear(points):  # (2, N) values of coords -> whether some partition keeps the clearance
+        q = np.repeat(np.asarray(q0, dtype=float)[:, None], points.shape[1], axis=1)
+        q[coords] = points
+        return np.max([np.abs(model.det(q)) for model in models.values()], axis=0) > 2 * clearance
+
+    ok = clear(np.stack([x.ravel() for x in np.meshgrid(*axes, indexing="ij")])).reshape(DETOUR_POINTS, DETOUR_POINTS)
+    cell = lambda q: tuple(int(np.argmin(np.abs(ax - q[i]))) for ax, i in zip(axes, coords))  # noqa: E731
+    first, last = cell(q0), cell(q1)
+    ok[first] = ok[last] = True
+    route = _grid_path(ok, first, last)
+    if route is None:
+        raise UnreachableGoalError("no way around the singular sets")
+    points = [np.asarray(q0, dtype=float)[coords]]
+    points += [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [np.asarray(q1, dtype=float)[coords]]
+    corners, k = [0], 0
+    while k < len(points) - 1:  # the farthest point the side from the last corner reaches clear
+        s = np.linspace(0.0, 1.0, 101)
+        k = next(
+            j
+            for j in range(len(points) - 1, k, -1)
+            if j == k + 1 or clear(points[k][:, None] + s * (points[j] - points[k])[:, None]).all()
+        )
+        corners.append(k)
+    out = []
+    for k in corners:
+        f = k / (len(points) - 1)
+        q = (1.0 - f) * np.asarray(q0, dtype=float) + f * np.asarray(q1, dtype=float)
+        q[coords] = points[k]
+        out.append(q)
+    return out
 
 
 def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
