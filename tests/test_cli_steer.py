@@ -281,6 +281,25 @@ def test_a_change_of_partition_goes_around_the_stretched_arm(tmp_path, start, go
     assert len({tuple(s["passive"]) for s in doc["segments"] if "passive" in s}) >= 2
 
 
+def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_configuration(tmp_path):
+    """issue 13: at the goal's (q2, q3) = (0.15, 2.34) every cycle changes q1' one way; phase 1 from
+    the start leaves q1 moving away from its goal, and the task was refused ("no plan reaches
+    ... in up to 12 cycles").  The cycles run at another (q2, q3), then q_a moves to the goal:
+    verified on the full model, the CSV ending at the goal."""
+    result, out = run(
+        [ROBOTS / "prr.toml", "--start", "0,2.9,1", "--goal", "0.3,0.15,2.34", "--passive", "q1"], tmp_path
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9
+    assert doc["final_state"]["q"] == pytest.approx([0.3, 0.15, 2.34], abs=1e-9)
+    assert doc["after_phase1"]["q"][1:] != pytest.approx([0.15, 2.34], abs=0.1)
+    last = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[-1]
+    assert last[0] == pytest.approx(doc["total_time"], abs=1e-9) and last[1:4] == pytest.approx(
+        [0.3, 0.15, 2.34], abs=1e-9
+    )
+
+
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     """issue 13: with q2 passive (Caplygin, f~ = 0) the PPR coasts in q2 at constant velocity when
     u = 0, so a 6 m move is two velocity-changing cycles and a coast of the right length; before,

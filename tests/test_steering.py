@@ -384,6 +384,32 @@ def _prr_q1():
     return NumericModel.build(linearize(derive(robot), (0,)), "triangular", robot.ranges)
 
 
+@pytest.mark.parametrize("start", [(0.0, 2.9, 1.0), (0.0, 0.5, 1.2)])
+def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_q1_one_way(start):
+    """issue 13: PRR, q_b = q1 (triangular).  At the goal's q_a = (0.15, 2.34) every cycle of the
+    grid changes q1' by a non-negative amount, so no cycles there bring q1 to rest at its goal from
+    the state phase 1 leaves (the plan at the goal's q_a, `plan._here`, fails: it was refused).
+    Phase 2 at another q_a* (`elsewhere_plan`), then the bang-bang move to the goal, which changes
+    q1' by the same V whatever q1 is: the reduced model ends at the goal within 1e-9."""
+    from eectl.steering import plan as P
+
+    model = _prr_q1()
+    goal = np.array([0.3, 0.15, 2.34])
+    _, table = P._effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
+    assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1
+    start = State(np.array(start), np.zeros(3))
+    with pytest.raises(UnreachableGoalError):
+        P._here(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0), 12, None)
+    found = P.plan(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0))
+    assert np.hypot(found.predicted.q[0] - goal[0], found.predicted.dq[0]) <= 1e-9
+    assert found.predicted.q[1:] == pytest.approx(goal[1:], abs=1e-12) and not found.predicted.dq[1:].any()
+    assert np.abs(found.after_phase1.q[1:] - goal[1:]).max() > 0.1  # the cycles run at q_a*
+    end_of_cycles = found.cycles[-1].t0 + found.cycles[-1].duration
+    assert [s.phase for s in found.segments if s.t0 >= end_of_cycles - 1e-9] and all(
+        any(s.u) for s in found.segments if s.t0 >= end_of_cycles - 1e-9
+    )  # then q_a moves to the goal
+
+
 def test_phase_1_goes_around_the_singular_set_inside_its_region():
     """PRR, q_b = q1: the straight bang-bang move of (q2, q3) crosses 4 sin q3 + sin(2 q2 + q3) = 0,
     but start and goal lie in one region of the regular set: the detour's legs keep clear and end

@@ -111,7 +111,38 @@ def plan(
     phase2=None,
 ) -> Plan:
     """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2); ``phase2``
-    (state after phase 1, q_b's goal, delta, U_max) -> amplitudes, if given, instead of `_cycles`."""
+    (state after phase 1, q_b's goal, delta, U_max) -> amplitudes, if given, instead of `_cycles`.
+    In the triangular and Caplygin forms, where the cycles at the goal's q_a find no plan, phase
+    2 at another configuration (`elsewhere_plan`)."""
+    given = (model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+    if phase2 is not None or not model.quadrature:
+        return _here(*given, phase2)
+
+    def stage(which):
+        return lambda state, p_goal, delta, U_max: _cycles(model, state, p_goal, delta, U_max, max_cycles, which)
+
+    try:
+        return _here(*given, stage("closed"))
+    except SeparatedRegions:
+        raise
+    except UnreachableGoalError as error:
+        here = error
+    try:
+        return elsewhere_plan(*given)
+    except BudgetSpent:
+        raise
+    except (UnreachableGoalError, IntegrationError) as error:
+        elsewhere = getattr(error, "template", str(error))
+    if not _sequential(model):  # the shooting at the goal's q_a last: dear, and seldom plans what they do not
+        try:
+            return _here(*given, stage("shooting"))
+        except UnreachableGoalError as error:
+            here = error
+    raise UnreachableGoalError(f"{here.template}; {elsewhere}")
+
+
+def _here(model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, phase2) -> Plan:
+    """`plan` with phase 2 at the goal's q_a."""
     b = list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
     p1 = _phase1(model, start, goal_q, phase1_gain)
@@ -204,8 +235,10 @@ def _pieces_margin(model, start, pieces) -> float:
     return path_margin(model, start, [Segment(t0, t1, tuple(u), 1) for t0, t1, u in pieces])
 
 
-def _cycles(model, state, p_goal, delta, U_max, max_cycles):
-    """Amplitudes of the cycles taking (q_b, q_b') to (p_goal, 0), or UnreachableGoalError."""
+def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
+    """Amplitudes of the cycles taking (q_b, q_b') to (p_goal, 0), or UnreachableGoalError.
+    ``which``: "closed" leaves out a triangular form's least-squares shooting of several cycles,
+    "shooting" is that alone."""
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
@@ -225,8 +258,9 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles):
             ]
         )
     elif model.quadrature:
-        attempts = [single] + coast
-        attempts += [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
+        closed = [single] + coast
+        shooting = [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
+        attempts = {"all": closed + shooting, "closed": closed, "shooting": shooting}[which]
     else:  # the cycle-coast-cycle search, then least-squares shooting briefly (on the benchmarks'
         # tasks, it planned none that the search did not)
         ks = range(1, max_cycles + 1)
@@ -367,7 +401,7 @@ def _effects(model, state, delta, U_max):
     return rest, sorted(table, key=lambda x: (-(x[0][2] if len(x[0]) > 2 else 1.0), x[0][0], x[0][1]))
 
 
-def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
+def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12, effects=None):
     """Triangular and Caplygin forms, q_a at rest: a cycle (or none) takes q_b' to a speed w toward
     the goal, q_b coasts at w for a free time tau (u = 0: f~(q_a, 0) = 0), a cycle removes w.
     When one cycle cannot turn a speed away from the goal round, the same cycle is run several
@@ -377,20 +411,12 @@ def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12):
     last cycle's velocity equation is solved (Brent, between neighbours of the grid).  Rectangles
     and skewed cycles are both tried: where a rectangle changes q_b' one way only, the skewed
     cycle gives the other sign.  None when no pair of the grid, clear of the singular set of (5),
-    does it.
+    does it.  ``effects``: `_effects` at this q_a, if computed already.
     """
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
-    rest, table = _effects(model, state, delta, U_max)
-    lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending (the table's order)
-    for U, dv, _ in table:
-        lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
-    pairs = [(key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])]
-    middles = [amplitudes(key[0], (x0 + x1) / 2, key[1]) for key, x0, x1, _, _ in pairs]
-    brackets = sorted(  # neighbours on a grid line, not across the singular set, small cycles first
-        (pair for pair, clear in zip(pairs, _clear_many(model, rest, delta, middles)) if clear),
-        key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
-    )
+    rest, table = effects or _effects(model, state, delta, U_max)
+    brackets = _brackets(model, rest, delta, table)
     speeds = [(None, 1, v0, 0.0)]  # (first cycle, times run, q_b' then, q_b's move meanwhile); None: no cycle
     for first, dv, dp in table:
         T = cycle_duration(delta, first)
@@ -474,6 +500,20 @@ def coast_again(model, state, p_goal, delta, U_max, last, tau):
             if tau >= 0 and abs(w + dv) <= PLAN_TOL:
                 return [Coast(float(tau)), stop]
     raise UnreachableGoalError("the coast's stopping cycle could not be solved again")
+
+
+def _brackets(model, rest, delta, table) -> list:
+    """[((U1, skew), U2 below, U2 above, change of q_b' at each)]: neighbours on a grid line of
+    `_effects`' ``table``, not across the singular set of (5), the smallest cycles first."""
+    lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending (the table's order)
+    for U, dv, _ in table:
+        lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
+    pairs = [(key, x0, x1, f0, f1) for key, pts in lines.items() for (x0, f0), (x1, f1) in zip(pts, pts[1:])]
+    middles = [amplitudes(key[0], (x0 + x1) / 2, key[1]) for key, x0, x1, _, _ in pairs]
+    return sorted(
+        (pair for pair, clear in zip(pairs, _clear_many(model, rest, delta, middles)) if clear),
+        key=lambda k: abs(k[0][0]) + min(abs(k[1]), abs(k[2])),
+    )
 
 
 def _effect(model, rest, delta, U):
@@ -696,6 +736,11 @@ def _many(model, state, variants, alone=True):
     return [end if end is not None else propagate(model, state, pieces) for end, pieces in zip(ends, variants)]
 
 
+class BudgetSpent(UnreachableGoalError):
+    """A search stopped at its budget of model evaluations (the shooting's, or a crossing's, which
+    stops `elsewhere_plan` too)."""
+
+
 @contextmanager
 def shooting_budget(evaluations: float | None = None, suggest_passive: bool | None = None):
     """Within the block, the plans together spend at most ``evaluations`` of the models (default
@@ -714,7 +759,7 @@ def shooting_budget(evaluations: float | None = None, suggest_passive: bool | No
 def _check_shooting_budget():
     deadline, allowed = _SHOOTING_DEADLINE.get()
     if effort() > deadline:
-        raise UnreachableGoalError(
+        raise BudgetSpent(
             f"no plan found within the {allowed:,.0f} model evaluations of shooting allowed: "
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
@@ -1140,7 +1185,7 @@ _CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=
 
 def _check_crossing_budget():
     if effort() > _CROSSING_DEADLINE.get():
-        raise UnreachableGoalError(
+        raise BudgetSpent(
             f"no way across the singular set of (5) found within the {CROSSING_BUDGET:,} model evaluations allowed "
             "for the search"
         )
@@ -1307,3 +1352,90 @@ def _at_rest(model, state, target):
     """``state`` with the active coordinates exactly at ``target``'s values and at rest (the end of phase 1)."""
     on = np.isin(range(model.n), model.active)
     return State(np.where(on, target, state.q), np.where(on, 0.0, state.dq))
+
+
+# ---------------------------------------------------------------------------- phase 2 elsewhere
+
+#: Points per active coordinate of the grid of configurations `elsewhere_plan` tries for q_a*, and
+#: how many of them, the nearest to the goal's q_a first; the largest miss of q_b's goal (q_b and
+#: q_b') its plan may predict (the cycles at q_a* and the move from there are solved apart).
+ELSEWHERE_POINTS, ELSEWHERE_TRIES, ELSEWHERE_TOL = 9, 8, 1e-9
+
+
+def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12) -> Plan:
+    """Triangular and Caplygin forms: phase 2 at another configuration q_a*, where the cycles at
+    the goal's q_a cannot plan the move.  There every cycle may change q_b' one way: on a PRR's
+    rectangle q1' changes by the integrals of k(q_a) q2'^2 over its q2 sides (f~ and G~ u1 both
+    give such terms), of one sign where k is.
+
+    Phase 1 takes q_a to q_a*; the cycles there take q_b to rest at p'; a launch cycle gives
+    q_b' = -V; the bang-bang move of q_a from q_a* to the goal, which in these forms changes q_b'
+    by V and q_b by P + q_b' T whatever q_b is (found once, from rest), ends at the goal at rest:
+    p' = q_b^d - (the launch's move) + V T - P.  The q_a* are the points of a grid of the active
+    ranges clear of the singular set of (5) by COMFORT, the nearest to the goal first, whose move to
+    the goal keeps COMFORT too (near the singular set G~ throws q_b' far)."""
+    a, b = list(model.active), model.passive[0]
+    goal_q = np.asarray(goal_q, dtype=float)
+    if np.abs(model.reduced(goal_q, np.zeros(model.n))[0]).max() > ELSEWHERE_TOL:
+        raise UnreachableGoalError("the goal is not an equilibrium of (9)")  # run_steer says why
+    problem = UnreachableGoalError("no configuration of q_a on the grid keeps clear of the singular set of (5)")
+    for qa in _places(model, goal_q):
+        _check_crossing_budget()  # a crossing's plan after it shares its search's budget
+        here = goal_q.copy()
+        here[a] = qa
+        rest = State(here, np.zeros(model.n))
+        move = phase1_pieces(qa, np.zeros(len(a)), goal_q[a], phase1_gain)
+        if not move or _pieces_margin(model, rest, move) <= COMFORT:  # none: the goal's own q_a
+            continue
+        try:
+            moved = propagate(model, rest, move)
+            V, P, T = moved.dq[b], moved.q[b] - here[b], move[-1][1]
+
+            def phase2(state, _, delta, U_max, V=V, P=P, T=T):  # after phase 1 (not before: it may fail)
+                effects = _effects(model, state, delta, U_max)
+                launch = _launch(model, *effects, delta, -V)
+                p = goal_q[b] - _effect(model, effects[0], delta, launch)[1] + V * T - P
+                found = _coast_plan(model, state, p, delta, U_max, max_cycles - 1, effects)
+                if found is None and not (abs(state.q[b] - p) <= PLAN_TOL and abs(state.dq[b]) <= PLAN_TOL):
+                    raise UnreachableGoalError("no cycles at q_a* bring q_b to rest")
+                return [*(found or []), launch]
+
+            head = _here(model, start, here, cycle_time, max_accel, phase1_gain, max_cycles, phase2)
+            end = propagate(model, head.predicted, move)
+        except (UnreachableGoalError, IntegrationError) as error:
+            problem = error
+            continue
+        if not np.hypot(end.q[b] - goal_q[b], end.dq[b]) <= ELSEWHERE_TOL:
+            problem = UnreachableGoalError(f"the plan through q_a* = {np.round(qa, 6).tolist()} misses q_b's goal")
+            continue
+        t = head.total_time
+        last = tuple(Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in move)
+        segments = head.segments + last
+        margin = path_margin(model, start, segments)
+        return replace(head, segments=segments, total_time=t + T, predicted=end, margin=margin)
+    raise UnreachableGoalError(
+        f"nor with phase 2 at another configuration of q_a: {getattr(problem, 'template', problem)}"
+    )
+
+
+def _places(model, goal_q) -> list:
+    """`elsewhere_plan`'s q_a*: the grid points clear by COMFORT, the nearest to the goal's q_a first."""
+    a = list(model.active)
+    axes = [np.linspace(*model.ranges[i], ELSEWHERE_POINTS) for i in a]
+    points = np.stack([x.ravel() for x in np.meshgrid(*axes, indexing="ij")])
+    q = np.repeat(goal_q[:, None], points.shape[1], axis=1)
+    q[a] = points
+    clear = np.abs(model.det(q)) > COMFORT
+    order = np.argsort(np.linalg.norm(points - goal_q[a][:, None], axis=0), kind="stable")
+    return [points[:, k] for k in order if clear[k]][:ELSEWHERE_TRIES]
+
+
+def _launch(model, rest, table, delta, target):
+    """A cycle from ``rest`` that changes q_b' by ``target`` (`_last_cycle` on the brackets of
+    `_effects`' ``table``, the smallest cycles first); UnreachableGoalError if none does."""
+    for key, x0, x1, f0, f1 in _brackets(model, rest, delta, table):
+        if (f0 - target) * (f1 - target) <= 0:
+            cycle = _last_cycle(model, rest, delta, key, x0, x1, target)
+            if cycle is not None:
+                return cycle
+    raise UnreachableGoalError(f"no cycle at q_a* changes q_b' by {target:.3g}")
