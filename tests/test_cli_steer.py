@@ -300,6 +300,23 @@ def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_co
     )
 
 
+def test_a_crossings_approach_goes_slower_where_full_gain_throws_q_b_far(tmp_path):
+    """issue 13 (terminal error <= 1e-9): the PPR (explicit) with q_b = q2 from q3 = -0.20 to 1.58
+    crosses cos q3 = 0.  Its approach to the singular set at full gain threw q2' to 37 m/s (G~ ~
+    sec q3); the helper then braked q2 for 89 s, and the 134 s maneuver ended 5.6e-9 off the goal
+    on the full model.  The approach at the gains that throw q2' least ends within 1e-9 (55 s)."""
+    given = [
+        "--start=-2.9025,2.3639,-0.2028",
+        "--start-velocity=-0.095,-0.0256,-0.0939",
+        "--goal=0.2993,-1.1174,1.5791",
+    ]
+    result, out = run([ROBOTS / "ppr_explicit.toml", *given, "--passive", "q2"], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9 and doc["total_time"] < 60
+    assert any(s.get("passive") == ["q1"] for s in doc["segments"])  # the crossing's helper
+
+
 def test_a_long_move_coasts_instead_of_running_out_of_cycles(tmp_path):
     """issue 13: with q2 passive (Caplygin, f~ = 0) the PPR coasts in q2 at constant velocity when
     u = 0, so a 6 m move is two velocity-changing cycles and a coast of the right length; before,

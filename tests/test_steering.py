@@ -628,22 +628,33 @@ def test_triangular_prr_crosses_its_singular_set_with_a_general_partition():
     assert partitions - {("q1",)} <= {("q2",), ("q3",)} and len(partitions) > 1
 
 
-def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path):
-    """PRR, eectl choosing, a moving start in q3 > 0 and a goal in q3 < 0: at full gain every
-    stretch of another partition leaves (q2, q3) short of the far side of q_b = q1's singular set
+def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, monkeypatch):
+    """PRR, eectl choosing, a moving start in q3 > 0 and a goal in q3 < 0, across q_b = q1's singular
+    set.  The approach to it at 1/16 of the gains throws q1' least (`plan._gentlest`), and a
+    stretch of another partition at full gain gets across.  With the approach at full gain (forced
+    here: eectl's choice before), every stretch at full gain leaves (q2, q3) short of the far side
     (the helper's passive coordinate drifts on the way: q2 from -0.86 to -1.46), so the stretches
-    are integrated again at a quarter of the gains, and one of those gets across."""
+    are integrated again at a quarter of the gains, and one of those gets across.  Both verified."""
+    from eectl.steering import plan as P
+
     text = (ROOT / "robots" / "prr.toml").read_text().replace('passive = ["q1"]\n', "")
     (tmp_path / "prr.toml").write_text(text)
-    doc, _ = _verified(
-        tmp_path / "prr.toml",
-        start=(-0.25, -0.828, 1.364),
-        start_velocity=(-0.055, 0.066, -0.045),
-        goal=(-0.679, -0.931, -2.423),
-    )
-    helpers = [s for s in doc["segments"] if s["passive"] != ["q1"]]
-    assert doc["passive"] == ["q1"] and helpers
-    assert max(abs(x) for s in helpers for x in s["u"]) <= 0.25  # the slower stretch (gains x 1/4)
+    task = {
+        "start": (-0.25, -0.828, 1.364),
+        "start_velocity": (-0.055, 0.066, -0.045),
+        "goal": (-0.679, -0.931, -2.423),
+    }
+
+    def crossing():
+        doc, _ = _verified(tmp_path / "prr.toml", **task)
+        first = next(i for i, s in enumerate(doc["segments"]) if s["passive"] != ["q1"])
+        helper = [s for s in doc["segments"][first:] if s["passive"] != ["q1"]]
+        assert doc["passive"] == ["q1"] and first > 0
+        return max(abs(x) for s in doc["segments"][:first] for x in s["u"]), max(abs(x) for s in helper for x in s["u"])
+
+    assert crossing() == (1 / 16, 1.0)
+    monkeypatch.setattr(P, "APPROACH_GAINS", (1.0,))
+    assert crossing() == (1.0, 0.25)
 
 
 def test_a_plan_whose_full_model_run_drifts_is_replanned_from_the_full_models_state():

@@ -199,7 +199,7 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
     smallest q_b' (within 20 %), the shortest.  In the general form the moves at the SLOWER gains
     are always compared: its drift makes every later cycle and coast dearer the faster q_b moves
     (a 3R's move of q1 by 0.3 at full gain threw q3' to 7.4 rad/s)."""
-    a, b = list(model.active), model.passive[0]
+    a = list(model.active)
     gain = np.asarray(phase1_gain, dtype=float)
     p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gain)
     if not p1:
@@ -221,14 +221,23 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
         if around is not None:
             with contextlib.suppress(UnreachableGoalError):
                 candidates.append(_through(model, start, *around, scale * gain))
-    thrown = []
+    return _gentlest(model, start, candidates)[0]
+
+
+def _gentlest(model, start, candidates) -> tuple:
+    """(pieces, end state or None) of the moves ``candidates`` that leave the smallest |q_b'| (within
+    20 %), the shortest of them; a move whose integration fails throws q_b' infinitely far."""
+    b = model.passive[0]
+    ends = []
     for pieces in candidates:
         try:
-            thrown.append(abs(propagate(model, start, pieces).dq[b]))
+            ends.append(propagate(model, start, pieces))
         except IntegrationError:
-            thrown.append(np.inf)
+            ends.append(None)
+    thrown = [np.inf if end is None else abs(end.dq[b]) for end in ends]
     least = min(thrown)
-    return min((x for x, v in zip(candidates, thrown) if v <= 1.2 * least + 1e-9), key=lambda x: x[-1][1])
+    gentle = [(x, end) for x, end, v in zip(candidates, ends, thrown) if v <= 1.2 * least + 1e-9]
+    return min(gentle, key=lambda x: x[0][-1][1])
 
 
 def _pieces_margin(model, start, pieces) -> float:
@@ -1194,6 +1203,8 @@ def _check_crossing_budget():
 #: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
 #: partition on the far side, tried in turn), and how far before it the stretch starts.
 CROSSING_DEPTHS, CROSSING_BACKOFF = (0.05, 0.1, 0.2), 0.05
+#: Fractions of the phase 1 gains the approach to CROSSING_BACKOFF is tried at (`_gentlest`).
+APPROACH_GAINS = SLOWER
 
 
 def crossing_plan(
@@ -1255,7 +1266,9 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
 
     Along a ray of q_a from the start (toward the goal first, then along each active coordinate
     of ``key`` both ways, within the joint ranges), phase 1 of ``key`` goes to rest where the
-    normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that), and
+    normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that; of
+    the APPROACH_GAINS, the one that throws q_b' least, `_gentlest`: near (5)'s zeros G~ is large,
+    and a PPR's approach at full gain threw q2 to 37 m/s, braked by the helper in 89 s), and
     phase 1 of another partition takes ``key``'s q_a to where it is CROSSING_DEPTHS on the far
     side, or to the ray's end (the goal, however near the singular set).  The stretches whose
     partition keeps its q_a path off its own singular set are integrated, the largest margin
@@ -1289,13 +1302,16 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
             k = beyond[0]
         before = np.flatnonzero(side * det[:k] >= CROSSING_BACKOFF)
         approach, state, margin = [], start, 1.0
-        if before.size and before[-1] > 0:
-            pieces = phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], phase1_gain)
+        if before.size and before[-1] > 0:  # the gentlest approach of the SLOWER ones: it ends near (5)'s zeros
+            gain = np.asarray(phase1_gain, dtype=float)
+            moves = [phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], x * gain) for x in APPROACH_GAINS]
+            moves = [x for x in moves if _pieces_margin(model, start, x) > CLEARANCE]
+            pieces, end = _gentlest(model, start, moves) if moves else (None, None)
+            if end is None:
+                continue
             approach = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
             margin = path_margin(model, start, approach)
-            if margin <= CLEARANCE:
-                continue
-            state = _at_rest(model, propagate(model, start, pieces), path[:, before[-1]])
+            state = _at_rest(model, end, path[:, before[-1]])
         t = approach[-1].t1 if approach else 0.0
         far = -side * det
         ends = {int(k + np.argmax(far[k:] >= depth)) for depth in CROSSING_DEPTHS if (far[k:] >= depth).any()}
