@@ -1080,7 +1080,8 @@ def _covering(models, q0, q1, final, widest=False):
 
 def _legs_along(models, corners, final, clearance, widest):
     """`_legs` along the polygon through ``corners``: each side's last partition goes on to the
-    corner at its end (a stretch is a straight move of its active coordinates: it cuts no corner)."""
+    corner at its end (a stretch moves its active coordinates to one waypoint: it would cut a
+    corner between)."""
     legs = []
     for k in range(len(corners) - 1):
         last_side = k == len(corners) - 2
@@ -1302,7 +1303,7 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
             k = beyond[0]
         before = np.flatnonzero(side * det[:k] >= CROSSING_BACKOFF)
         approach, state, margin = [], start, 1.0
-        if before.size and before[-1] > 0:  # the gentlest approach of the SLOWER ones: it ends near (5)'s zeros
+        if before.size and before[-1] > 0:  # the gentlest approach: it ends near the zeros of det (5)
             gain = np.asarray(phase1_gain, dtype=float)
             moves = [phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], x * gain) for x in APPROACH_GAINS]
             moves = [x for x in moves if _pieces_margin(model, start, x) > CLEARANCE]
