@@ -405,9 +405,8 @@ def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_
     assert found.predicted.q[1:] == pytest.approx(goal[1:], abs=1e-12) and not found.predicted.dq[1:].any()
     assert np.abs(found.after_phase1.q[1:] - goal[1:]).max() > 0.1  # the cycles run at q_a*
     end_of_cycles = found.cycles[-1].t0 + found.cycles[-1].duration
-    assert [s.phase for s in found.segments if s.t0 >= end_of_cycles - 1e-9] and all(
-        any(s.u) for s in found.segments if s.t0 >= end_of_cycles - 1e-9
-    )  # then q_a moves to the goal
+    move = [s for s in found.segments if s.t0 >= end_of_cycles - 1e-9]
+    assert move and all(s.phase == 2 and any(s.u) for s in move)  # then q_a moves to the goal
 
 
 def test_phase_1_goes_around_the_singular_set_inside_its_region():
@@ -808,8 +807,8 @@ def test_a_way_around_the_points_where_every_partitions_det_vanishes():
     """plan._around on the 3R: the straight way from (q2, q3) = (1.2, -2.6) to (-0.6, 1.2) passes
     within 0.011 of (0, 0), where J loses rank, and no sequence of partitions covers it at any of
     LEG_CLEARANCES.  The polygon around keeps twice the clearance on every side (as sampled there;
-    1.9 times sampled ten times finer),
-    ends at the start and the goal (q1 moved in proportion), and is covered (`_legs_along`)."""
+    1.9 times, sampled ten times finer), ends at the start and the goal (q1 moved in proportion),
+    and is covered (`_legs_along`)."""
     from eectl.steering import plan as P
 
     models = {(i,): _rrr((i,)) for i in range(3)}
