@@ -656,6 +656,30 @@ def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, mo
     assert crossing() == (1.0, 0.25)
 
 
+def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path):
+    """issue 13 (nothing hangs): the PPR (explicit), eectl choosing, from a moving start (bench_coverage,
+    seed 11, moving task 19: the figures as drawn; rounded, q_b = q1 plans).  With
+    q_b = q1 neither the single cycle nor the coast plans it, and `_stop_then_move`'s plans (j
+    braking cycles, then k-cycle moves from rest, each a bracketed search) ran for 73 s, 3.3
+    million model evaluations, and planned nothing (q_b = q2 then planned it).  They now share
+    STOP_SEARCH, and phase 2 elsewhere plans q_b = q1: the whole task takes 79,000 (measured)."""
+    from eectl.steering.model import effort
+
+    text = (ROOT / "robots" / "ppr_explicit.toml").read_text()
+    (tmp_path / "ppr_explicit.toml").write_text(
+        "".join(x for x in text.splitlines(True) if not x.startswith("passive ="))
+    )
+    before = effort()
+    doc, _ = _verified(
+        tmp_path / "ppr_explicit.toml",
+        start=(-2.9612622679579848, -2.168245027166531, 1.8803337976615904),
+        start_velocity=(0.05110468066741114, -0.040243106610215754, 0.028973305242528558),
+        goal=(1.7832583549176508, 0.8605852539812284, 2.524581720734809),
+    )
+    assert effort() - before < 200_000
+    assert doc["partition_choice"]["candidates"][0]["passive"] == ["q1"]
+
+
 def test_a_plan_whose_full_model_run_drifts_is_replanned_from_the_full_models_state():
     """PRR, q_b = q1, q3 from 3.068 to -2.942 across its singular set: the reduced model's phase 1
     (a crossing stretch of a general form's (9) integrated) left q1' off by about 1e-10, and the

@@ -258,14 +258,8 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
         single = _briefly(single)
     one = [single] if abs(v0) > PLAN_TOL else []
     if _sequential(model):
-        attempts = (
-            one
-            + coast
-            + [
-                lambda j=j: _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles)
-                for j in range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
-            ]
-        )
+        js = range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
+        attempts = one + coast + [lambda: _stops(model, state, p_goal, delta, U_max, js, max_cycles)]
     elif model.quadrature:
         closed = [single] + coast
         shooting = [lambda k=k: _interpolated(model, state, p_goal, delta, U_max, k) for k in range(2, max_cycles + 1)]
@@ -587,12 +581,30 @@ def _interpolated(model, state, p_goal, delta, U_max, k):
     return out
 
 
+#: Model evaluations `_stop_then_move`'s plans get together, after the coast's: a PPR task spent
+#: 3.3 million (73 s) in them and planned nothing (bench_coverage, seed 11).
+STOP_SEARCH = 30_000
+
+
+def _stops(model, state, p_goal, delta, U_max, js, max_cycles):
+    """The first of `_stop_then_move`'s plans for j in ``js`` within STOP_SEARCH model evaluations
+    (of what is left of the shooting budget), or None."""
+    with shooting_budget(min(STOP_SEARCH, _SHOOTING_DEADLINE.get()[0] - effort())):
+        try:
+            return next(
+                filter(None, (_stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles) for j in js)), None
+            )
+        except BudgetSpent:
+            return None
+
+
 def _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles):
     """j cycles (U1 = 0) that share the velocity change -q_b', then a rest-to-rest move."""
     b = model.passive[0]
     v0 = state.dq[b]
     out = []
     for i in range(1, j + 1):
+        _check_shooting_budget()  # `_stops`' budget
         U2 = _velocity_root(model, state, delta, U_max, v0 * (1 - i / j), U1=0.0)
         if U2 is None:
             return None
@@ -619,6 +631,7 @@ def _rest_to_rest(model, state, p_goal, delta, U_max, k):
     b = model.passive[0]
 
     def run(U2):
+        _check_shooting_budget()  # `_stops`' budget
         first = (0.0, U2)
         s = propagate(model, state, cycle_pieces(delta, first))
         for _ in range(k - 2):
