@@ -516,13 +516,16 @@ def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
     """PRR, q_b = q1 given, a moving start whose goal (q3 = -3.10) lies across q1's singular set
     and within 0.02 of it (bench_coverage's task 14 of the moving set): no crossing leads to a
     plan, and the refusal says the search's budget ran out.  The plans tried after each crossing
-    count against it too: the whole refusal spent 100,000 model evaluations (7.9 s) when only the
-    crossing stretches were checked, about 43,000 (3.3 s) now."""
+    count against it too: the whole refusal spent 100,000 model evaluations (7.9 s) with the budget
+    at 40,000 when only the crossing stretches were checked, 43,000 when they all were; at
+    100,000 (session 16), 100,200."""
     from eectl.steering.model import effort
     from eectl.steering.plan import CROSSING_BUDGET
 
     before = effort()
-    with pytest.raises(UnreachableGoalError, match="no way across the singular set of .5. found within the 40,000"):
+    with pytest.raises(
+        UnreachableGoalError, match=f"no way across the singular set of .5. found within the {CROSSING_BUDGET:,}"
+    ):
         cached_steer(
             ROOT / "robots" / "prr.toml",
             start=(-0.445042, -1.816672, 2.130059),
@@ -531,8 +534,9 @@ def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
             passive=("q1",),
             use_cache=False,
         )
-    # measured 43,300: the budget, the attempt running when it ran out, and the other partition's
-    # plans; 10,000 is that overshoot's bound here (100,120 when the plans were not counted)
+    # measured 100,200 (43,300 at 40,000): the budget, the attempt running when it ran out, and the
+    # other partition's plans; 10,000 is that overshoot's bound here (60,000 over it when the plans
+    # were not counted)
     assert effort() - before <= CROSSING_BUDGET + 10_000
 
 

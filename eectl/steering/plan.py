@@ -1199,10 +1199,10 @@ def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
 # ---------------------------------------------------------------------------- crossing with another partition
 
 #: Model evaluations a search for a way across the singular set (`crossing_plan`) may take, its
-#: plans included (`model.effort`, as SHOOTING_BUDGET).  The 19 crossings of bench_coverage's
-#: 160 tasks on robots/ took 7,700-31,000; a search that fails takes all of it (60,000 before:
-#: 2.5-4 s), before the other partitions are tried.
-CROSSING_BUDGET = 40_000
+#: plans included (`model.effort`, as SHOOTING_BUDGET).  Crossings of bench_coverage's tasks on
+#: robots/ took 7,700-31,000 at the default seed, 86,000 and 96,000 at seed 3 (40,000 refused
+#: them); a search that fails takes all of it (about 3 s), before the other partitions are tried.
+CROSSING_BUDGET = 100_000
 _CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
 
 
@@ -1408,7 +1408,10 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
     goal_q = np.asarray(goal_q, dtype=float)
     if np.abs(model.reduced(goal_q, np.zeros(model.n))[0]).max() > ELSEWHERE_TOL:
         raise UnreachableGoalError("the goal is not an equilibrium of (9)")  # run_steer says why
-    problem = UnreachableGoalError("no configuration of q_a on the grid keeps clear of the singular set of (5)")
+    problem = UnreachableGoalError(
+        f"from no configuration of q_a on the grid does the move to the goal keep {COMFORT:g} off the singular set "
+        "of (5)"
+    )
     for qa in _places(model, goal_q):
         _check_crossing_budget()  # a crossing's plan after it shares its search's budget
         here = goal_q.copy()
