@@ -684,6 +684,22 @@ def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path):
     assert doc["partition_choice"]["candidates"][0]["passive"] == ["q1"]
 
 
+def test_a_start_near_the_given_partitions_singular_set_leaves_it_with_another_partition():
+    """issue 13: PRR, q_b = q1 given, a start at normalized |det (5)| = 0.001 (above the 1e-6 of a
+    start on the singular set, below the 0.002 a way around needs) and a clear goal: it was refused
+    as "too close for a way around" (bench_coverage seed 11).  Another partition's feedback takes
+    q_a off (`plan.NearStart`, crossed as separated regions are), and q_b = q1's plan goes on,
+    verified on (3)."""
+    from scipy.optimize import brentq
+
+    model = _prr_q1()
+    q = lambda q3: np.array([0.6, 0.3, q3])  # noqa: E731
+    q3 = brentq(lambda x: model.det(q(x)[:, None])[0] - 0.001, 2.6, 3.1)  # just off 4 sin q3 + sin(2 q2 + q3) = 0
+    assert abs(model.det(q(q3)[:, None])[0]) == pytest.approx(0.001)
+    doc, _ = _verified(ROOT / "robots" / "prr.toml", start=tuple(q(q3)), goal=(-0.6, 0.34, -0.1), passive=("q1",))
+    assert doc["passive"] == ["q1"] and doc["segments"][0]["passive"] != ["q1"]
+
+
 def test_a_plan_whose_full_model_run_drifts_is_replanned_from_the_full_models_state():
     """PRR, q_b = q1, q3 from 3.068 to -2.942 across its singular set: the reduced model's phase 1
     (a crossing stretch of a general form's (9) integrated) left q1' off by about 1e-10, and the

@@ -926,9 +926,10 @@ def _waypoints(model, start, goal_q, clearance) -> tuple[list, float]:
             _CROSSING + "; the start and the goal of q_a lie on opposite sides of it, so no motion under this "
             "partition's feedback joins them"
         )
-    nearest = min(side * model.det(np.stack([start.q.astype(float), goal_q], axis=1)))
-    if nearest <= 2 * CLEARANCE:
-        raise UnreachableGoalError(
+    ends = side * model.det(np.stack([start.q.astype(float), goal_q], axis=1))
+    nearest = min(ends)
+    if nearest <= 2 * CLEARANCE:  # the start alone that near: another partition may take it off
+        raise (NearStart if ends[1] > 2 * CLEARANCE else UnreachableGoalError)(
             _CROSSING + f"; the start or the goal of q_a is within {2 * CLEARANCE:g} of it, too close for a way around"
         )
     ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
@@ -962,6 +963,11 @@ def _through(model, start, points, keep, phase1_gain) -> list:
 
 class SeparatedRegions(UnreachableGoalError):
     """The start's q_a and the goal's lie in different regions of the partition's regular set."""
+
+
+class NearStart(SeparatedRegions):
+    """The start's q_a is too near the partition's singular set for a way around (the goal is not):
+    as for separated regions, another partition's feedback may take it off (`crossing_plan`)."""
 
 
 def _grid_path(ok, first, last):
