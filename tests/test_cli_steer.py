@@ -293,7 +293,7 @@ def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_co
     doc = json.loads((out / "steer.json").read_text())
     assert doc["final_error"] <= 1e-9
     assert doc["final_state"]["q"] == pytest.approx([0.3, 0.15, 2.34], abs=1e-9)
-    assert doc["after_phase1"]["q"][1:] != pytest.approx([0.15, 2.34], abs=0.1)
+    assert doc["after_phase1"]["q"][1:] != pytest.approx([0.15, 2.34], abs=0.1)  # a grid point 0.79 apart
     last = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[-1]
     assert last[0] == pytest.approx(doc["total_time"], abs=1e-9) and last[1:4] == pytest.approx(
         [0.3, 0.15, 2.34], abs=1e-9

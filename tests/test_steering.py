@@ -396,14 +396,15 @@ def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_
     model = _prr_q1()
     goal = np.array([0.3, 0.15, 2.34])
     _, table = P._effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
-    assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1
+    assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1  # measured 66
     start = State(np.array(start), np.zeros(3))
     with pytest.raises(UnreachableGoalError):
         P._here(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0), 12, None)
     found = P.plan(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0))
     assert np.hypot(found.predicted.q[0] - goal[0], found.predicted.dq[0]) <= 1e-9
     assert found.predicted.q[1:] == pytest.approx(goal[1:], abs=1e-12) and not found.predicted.dq[1:].any()
-    assert np.abs(found.after_phase1.q[1:] - goal[1:]).max() > 0.1  # the cycles run at q_a*
+    # the cycles run at q_a*, a point of the 9 x 9 grid of the ranges (spacing 0.79), not the goal's
+    assert np.abs(found.after_phase1.q[1:] - goal[1:]).max() > 0.1
     end_of_cycles = found.cycles[-1].t0 + found.cycles[-1].duration
     move = [s for s in found.segments if s.t0 >= end_of_cycles - 1e-9]
     assert move and all(s.phase == 2 and any(s.u) for s in move)  # then q_a moves to the goal

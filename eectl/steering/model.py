@@ -50,13 +50,12 @@ class NumericModel:
     quadrature: bool  # f~ = f~(q_a, dq_a), G~ = G~(q_a) (triangular or Caplygin): q_b by quadratures
     caplygin: bool  # moreover f~ = 0
     G_depends_on_first_active: bool  # False: the velocity change of a cycle does not depend on U1
-    det_depends_on_passive: bool  # False: whether q_a's path meets the singular set does not depend on q_b
+    det_coordinates: tuple[int, ...]  # the coordinates det (5) depends on
     _full: object
     _reduced: object
     _det: object
     det_scale: float
     ranges: tuple = ()  # (lo, hi) of every coordinate, the robot file's joint ranges
-    det_coordinates: tuple[int, ...] = ()  # the coordinates det (5) depends on
 
     @classmethod
     def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
@@ -80,14 +79,18 @@ class NumericModel:
             quadrature=quadrature,
             caplygin=caplygin,
             G_depends_on_first_active=depends_on(G, [lin.q_a[0]]),
-            det_depends_on_passive=depends_on(det, lin.q_b),
+            det_coordinates=tuple(i for i, x in enumerate(dyn.q) if depends_on(det, [x])),
             _full=full,
             _reduced=reduced,
             _det=det_f,
             det_scale=scale,
             ranges=tuple((float(lo), float(hi)) for lo, hi in ranges),
-            det_coordinates=tuple(i for i, x in enumerate(dyn.q) if depends_on(det, [x])),
         )
+
+    @property
+    def det_depends_on_passive(self) -> bool:
+        """False: whether q_a's path meets the singular set does not depend on q_b."""
+        return any(i in self.det_coordinates for i in self.passive)
 
     def full(self, q, dq):
         """B (n, n), h = c + e (n,), J (m, n) at one state."""

@@ -301,7 +301,7 @@ def _briefly(attempt):
 
     def run():
         _check_shooting_budget()  # the whole budget spent already: its refusal, not a brief one's
-        with shooting_budget(min(BRIEF_SEARCH, _SHOOTING_DEADLINE.get()[0] - effort())):
+        with _capped(BRIEF_SEARCH):
             return attempt()
 
     return run
@@ -589,7 +589,7 @@ STOP_SEARCH = 30_000
 def _stops(model, state, p_goal, delta, U_max, js, max_cycles):
     """The first of `_stop_then_move`'s plans for j in ``js`` within STOP_SEARCH model evaluations
     (of what is left of the shooting budget), or None."""
-    with shooting_budget(min(STOP_SEARCH, _SHOOTING_DEADLINE.get()[0] - effort())):
+    with _capped(STOP_SEARCH):
         try:
             return next(
                 filter(None, (_stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles) for j in js)), None
@@ -776,6 +776,11 @@ def shooting_budget(evaluations: float | None = None, suggest_passive: bool | No
     finally:
         _SUGGEST_PASSIVE.reset(suggest)
         _SHOOTING_DEADLINE.reset(token)
+
+
+def _capped(evaluations):
+    """`shooting_budget` of at most ``evaluations``, within what is left of the one in force."""
+    return shooting_budget(min(evaluations, _SHOOTING_DEADLINE.get()[0] - effort()))
 
 
 def _check_shooting_budget():
@@ -1136,9 +1141,8 @@ def _around(models, q0, q1, clearance) -> list:
         raise UnreachableGoalError("no way around the singular sets")
     points = [np.asarray(q0, dtype=float)[coords]]
     points += [np.array([axes[0][i], axes[1][j]]) for i, j in route[1:-1]] + [np.asarray(q1, dtype=float)[coords]]
-    corners, k = [0], 0
+    corners, k, s = [0], 0, np.linspace(0.0, 1.0, 101)
     while k < len(points) - 1:  # the farthest point the side from the last corner reaches clear
-        s = np.linspace(0.0, 1.0, 101)
         k = next(
             j
             for j in range(len(points) - 1, k, -1)
