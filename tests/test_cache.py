@@ -12,7 +12,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -348,32 +347,54 @@ def test_atomic_write_gives_ordinary_permissions(tmp_path):
     assert mode == (tmp_path / "plain.json").stat().st_mode & 0o777 == 0o644
 
 
-def test_killed_run_leaves_no_partial_files(tmp_path):
-    cache_dir = tmp_path / "cache"
-    out = tmp_path / "out"
-    env = {**os.environ, "EECTL_CACHE_DIR": str(cache_dir)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "eectl", "analyze", str(PRR), "--no-cache", "--out", str(out)],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        env=env,
-        cwd=tmp_path,
-    )
-    try:
-        # Let it get into the computation (past the imports), then kill it ~0.5 s later.
-        first = proc.stderr.readline()
-        assert b"deriving" in first or proc.poll() is not None
-        time.sleep(0.5)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait(timeout=60)
-        proc.stderr.close()
-    assert proc.returncode == -signal.SIGKILL
-    target = out / "analysis.json"
-    if target.exists():
-        assert json.loads(target.read_bytes())["robot"] == "PRR"
-    for entry in entries(cache_dir) if cache_dir.exists() else []:
-        json.loads(entry.read_bytes())
+#: Run eectl in a process that kills itself (SIGKILL) just before its K-th call of
+#: os.fsync or os.replace: the points where a write is staged or put in place.
+KILLED_RUN = """
+import os, signal, sys
+calls, kill_at = [0], int(os.environ["KILL_AT"])
+def killing(real):
+    def call(*args):
+        calls[0] += 1
+        if calls[0] == kill_at:
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(*args)
+    return call
+os.fsync, os.replace = killing(os.fsync), killing(os.replace)
+sys.argv[0] = "eectl"
+from eectl.cli import run
+run()
+"""
+
+
+def test_a_run_killed_at_any_write_leaves_no_partial_files(tmp_path):
+    """Killed at each point of its writes in turn (not at a time, which races a fast run),
+    analyze leaves its output absent or complete and its cache readable, and a rerun on
+    that cache writes the same output as a clean run."""
+    script = tmp_path / "killed_run.py"
+    script.write_text(KILLED_RUN)
+    clean = tmp_path / "clean"
+    assert invoke(["analyze", PRR, "--no-cache", "--out", clean]).exit_code == 0
+    expected = (clean / "analysis.json").read_bytes()
+    points = 0
+    for kill_at in range(1, 20):
+        cache_dir, out = tmp_path / f"cache{kill_at}", tmp_path / f"out{kill_at}"
+        env = {**os.environ, "EECTL_CACHE_DIR": str(cache_dir), "KILL_AT": str(kill_at)}
+        argv = [sys.executable, str(script), "analyze", str(PRR), "--out", str(out)]
+        proc = subprocess.run(argv, capture_output=True, env=env, cwd=tmp_path, timeout=120)
+        if proc.returncode == 0:
+            break
+        assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
+        points += 1
+        target = out / "analysis.json"
+        assert not target.exists() or target.read_bytes() == expected
+        for entry in entries(cache_dir) if cache_dir.exists() else []:
+            json.loads(entry.read_bytes())
+        env["KILL_AT"] = "0"
+        rerun = subprocess.run(argv, capture_output=True, env=env, cwd=tmp_path, timeout=120)
+        assert rerun.returncode == 0, rerun.stderr.decode()
+        assert target.read_bytes() == expected
+    # A cache entry and analysis.json, each staged (fsync) then put in place (replace).
+    assert points == 4
 
 
 # --- planted entries (issue 9): nothing read back runs, chooses a path or is used unchecked -------
