@@ -1,6 +1,7 @@
 """Steering, Sect. 5-6: phase 1 in closed form, cycles, plans, full-model verification."""
 
 import math
+import re
 import tomllib
 from pathlib import Path
 
@@ -935,3 +936,24 @@ def test_a_general_forms_coast_and_last_cycle_are_solved_again_from_a_perturbed_
     assert isinstance(coast, Coast) and abs(coast.duration - tau) < 1e-3 and coast.duration != tau
     end = propagate(m, propagate(m, off, [(0.0, coast.duration, (0.0, 0.0))]), cycle_pieces(2.0, stop))
     assert abs(end.q[0] - 0.6) <= PLAN_TOL and abs(end.dq[0]) <= PLAN_TOL
+
+
+def test_a_drift_that_blows_up_is_named_with_how_far_the_singular_set_is():
+    """The 3R with q_b = q1: (9)'s drift grows with q1'^2, so along a straight rest-to-rest move of
+    (q2, q3) from (0.12, 1.67) to (-2.19, 2.72), clear of the singular set (normalized |det (5)| >=
+    0.25), q1' grows without bound in finite time.  The reason names that and the |det (5)| where
+    the solver stopped (not DOP853's 'Required step size is less than spacing between numbers')."""
+    from eectl.steering.cycle import BLOW_UP, IntegrationError
+    from eectl.steering.plan import Segment, path_margin
+
+    m = _rrr((0,))
+    start, goal = np.array([-0.9085, 0.12, 1.6666]), np.array([2.5709, -2.1924, 2.7233])
+    d = np.abs(goal[1:] - start[1:])
+    pieces = phase1_pieces(start[1:], np.zeros(2), goal[1:], d / d.max())  # both arrive at once: straight
+    assert path_margin(m, State(start, np.zeros(3)), [Segment(t0, t1, u, 1) for t0, t1, u in pieces]) > 0.25
+    with pytest.raises(IntegrationError) as info:
+        propagate(m, State(start, np.zeros(3)), pieces)
+    message = str(info.value)
+    assert message.startswith("q_b' grows without bound (q_b' = -")
+    speed, near = (float(x) for x in re.search(r"q_b' = (\S+) after .* is (\S+)\)$", message).groups())
+    assert -speed > BLOW_UP and near > 0.25

@@ -40,6 +40,9 @@ RTOL, ATOL = 1e-12, 1e-13
 #: SINGULAR_STOP (f~ and G~ have poles there: the integrator would creep for minutes) or after
 #: MAX_EVALUATIONS right-hand sides (a stiff stretch; DOP853 takes 12 per step).
 SINGULAR_STOP, MAX_EVALUATIONS = 1e-4, 200_000
+#: |q_b'| (rad/s or m/s) past which a failed integration is said to blow up: the benchmarks' plans
+#: keep it below 100, and the solver stops a blow-up at 1e6 and more.
+BLOW_UP = 1e3
 
 
 class IntegrationError(ArithmeticError):
@@ -287,12 +290,16 @@ def _integrate(model, state, h, u, limit=MAX_EVALUATIONS, dense=False):
     along = [(i, q0[i], dq0[i], x) for i, x in zip(a, u_)]  # q_a(t) = q0 + dq0 t + u t^2 / 2
     evaluations = [0]
 
-    def rhs(t, y):
+    def point(t, y):  # (q, dq) at time t, with (q_b, q_b') = y
         q, dq, y = list(q0), list(dq0), y.tolist()
         for i, q_i, dq_i, u_i in along:
             q[i], dq[i] = q_i + dq_i * t + 0.5 * u_i * t * t, dq_i + u_i * t
         for k, i in enumerate(b):
             q[i], dq[i] = y[k], y[r + k]
+        return q, dq
+
+    def rhs(t, y):
+        q, dq = point(t, y)
         evaluations[0] += 1
         if evaluations[0] > limit:
             raise IntegrationError(f"(9) is stiff along the plan: {limit:,} steps' worth at t = {t:.6g} s")
@@ -301,12 +308,26 @@ def _integrate(model, state, h, u, limit=MAX_EVALUATIONS, dense=False):
             raise IntegrationError(
                 f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
             )
-        return np.array(y[r:] + qdd_b)
+        return np.array([dq[i] for i in b] + qdd_b)
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
     sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)
     if dense and sol.t[-1] > 0 and np.all(np.isfinite(sol.y[:, -1])):
         return sol.sol, sol.t[-1] if sol.success else sol.t[-2]
     if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-        raise IntegrationError(sol.message)
+        raise IntegrationError(_failure(model, sol, point))
     return sol.y[:r, -1], sol.y[r:, -1]
+
+
+def _failure(model, sol, point) -> str:
+    """Why DOP853 stopped: where |q_b'| had passed BLOW_UP on its last step, that it grows
+    without bound there, and how near the singular set of (5); else the solver's own message."""
+    r = len(model.passive)
+    t, velocity = sol.t[-1], sol.y[r:, -1]
+    if not np.all(np.abs(velocity) > BLOW_UP):
+        return sol.message
+    near = abs(model.det_at(point(t, sol.y[:, -1])[0]))
+    return (
+        f"q_b' grows without bound (q_b' = {', '.join(f'{v:.3g}' for v in velocity)} after {t:.6g} s of a piece, "
+        f"where the normalized |det (5)| is {near:.3g})"
+    )
