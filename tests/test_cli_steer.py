@@ -281,6 +281,25 @@ def test_a_change_of_partition_goes_around_the_stretched_arm(tmp_path, start, go
     assert len({tuple(s["passive"]) for s in doc["segments"] if "passive" in s}) >= 2
 
 
+def test_a_partition_whose_passive_link_blows_up_takes_only_the_first_stretch(tmp_path):
+    """issue 13: on the 3R, q_b = q1's drift grows with q1'^2 and blows up in finite time on the
+    way from the start to the goal, though its det (5) stays clear of zero there; q_b = q2's
+    first stretch meets its singular set; and q_b = q3 alone does not cover the way (its det
+    changes sign a twentieth of the way out).  The stretches of q_b = q1, kept as short as the
+    way allows (`plan._brief_legs`), take the elbow across q_b = q3's singular set, and q_b = q3
+    plans the rest, verified on (3).  Refused before (bench_coverage, seed 7, rest 18)."""
+    start, goal = "-0.9085,0.12,1.6666", "2.5709,-2.1924,2.7233"
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9 and doc["passive"] == ["q3"]
+    assert doc["final_state"]["q"] == pytest.approx([float(x) for x in goal.split(",")], abs=1e-9)
+    first = [s for s in doc["segments"] if s.get("passive") == ["q1"]]
+    assert first and all(s["t1"] <= first[-1]["t1"] for s in doc["segments"] if s.get("passive") == ["q1"])
+    q1_problem = next(c["problem"] for c in doc["partition_choice"]["candidates"] if c["passive"] == ["q1"])
+    assert "q_b' grows without bound" in q1_problem
+
+
 def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_configuration(tmp_path):
     """issue 13: at the goal's (q2, q3) = (0.15, 2.34) every cycle changes q1' one way; phase 1 from
     the start leaves q1 moving away from its goal, and the task was refused ("no plan reaches

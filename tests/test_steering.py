@@ -433,6 +433,37 @@ def test_phase_1_goes_around_the_singular_set_inside_its_region():
     assert end == pytest.approx(np.zeros(2), abs=1e-12)
 
 
+def test_straight_gains_move_q_a_on_the_segment_and_the_slowest_at_its_bound():
+    from eectl.steering.cycle import qa_samples
+    from eectl.steering.phase1 import straight_gains
+
+    q0, q1, bounds = np.array([0.9, -0.2, 0.0]), np.array([-1.1, 0.3, 0.0]), np.array([1.0, 0.5, 2.0])
+    gains = straight_gains(q0, q1, bounds)
+    assert gains == pytest.approx([1.0, 0.25, 2.0])  # q1 is the slowest; q3 does not move
+    pieces = phase1_pieces(q0, np.zeros(3), q1, gains)
+    path = qa_samples(q0, np.zeros(3), pieces)
+    along = (path - q0) @ (q1 - q0) / ((q1 - q0) @ (q1 - q0))  # the fraction of the way
+    assert path == pytest.approx(q0 + along[:, None] * (q1 - q0), abs=1e-12)
+    assert pieces[-1][1] == pytest.approx(2 * math.sqrt(2.0 / 1.0))  # rest to rest in 2 sqrt(d / gamma)
+
+
+def test_phase_1_takes_the_segment_where_the_time_optimal_move_crosses_the_singular_set():
+    """PRR, q_b = q1: moving (q2, q3) from (0.93, -2.16) to (3.0, -2.92) under equal bounds, q3
+    arrives first and q2 goes on alone, across 4 sin q3 + sin(2 q2 + q3) = 0; on the segment both
+    arrive at once and stay clear (|det| >= 0.15), so phase 1 takes it, not a detour."""
+    from eectl.steering import plan as P
+
+    model = _prr_q1()
+    start, goal = State(np.array([0.02, 0.93, -2.16]), np.zeros(3)), np.array([0.02, 3.0, -2.92])
+    bent = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
+    assert P._pieces_margin(model, start, bent) <= P.CLEARANCE
+    pieces = P._phase1(model, start, goal, np.ones(2))
+    assert P._pieces_margin(model, start, pieces) > 0.15
+    assert pieces == phase1_pieces(
+        start.q[1:], start.dq[1:], goal[1:], P.straight_gains(start.q[1:], goal[1:], np.ones(2))
+    )
+
+
 def test_the_detours_grid_route_is_a_shortest_one_through_clear_cells():
     """A 5 x 7 grid with a wall in column 3 open only at row 4: the route from (0, 0) to (0, 6)
     steps to neighbours (diagonals too) through clear cells, through the gap in 8 steps (4 rows

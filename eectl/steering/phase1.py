@@ -62,3 +62,11 @@ def _value_at(pieces, t):
             return u
         start += duration
     return 0.0
+
+
+def straight_gains(q_a0, q_ad, gammas) -> list[float]:
+    """Bounds under which, from rest, every coordinate of q_a arrives at once: q_a then moves on
+    the segment to q_a^d (each gamma_i in proportion to its distance, the slowest at its bound)."""
+    distances = [abs(xd - x) for x, xd in zip(q_a0, q_ad)]
+    rate = min((g / d for g, d in zip(gammas, distances) if d > 0), default=None)
+    return list(gammas) if rate is None else [d * rate if d > 0 else g for g, d in zip(gammas, distances)]

@@ -43,7 +43,7 @@ from eectl.steering.cycle import (
 )
 from eectl.steering.meeting import NoCrossing, again, meet
 from eectl.steering.model import NumericModel, effort
-from eectl.steering.phase1 import phase1_pieces
+from eectl.steering.phase1 import phase1_pieces, straight_gains
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
@@ -192,20 +192,27 @@ SLOWER = (1.0, 0.25, 1 / 16)
 
 
 def _phase1(model, start, goal_q, phase1_gain) -> list:
-    """Phase 1's pieces: the bang-bang move of q_a to the goal, or a `detour` around the singular
-    set of (5) where the move crosses it or comes within CLEARANCE.  Where the way comes within
+    """Phase 1's pieces: the bang-bang move of q_a to the goal; where it crosses the singular set
+    of (5) or comes within CLEARANCE, the move on the segment (`straight_gains`: the coordinates
+    arrive at once), else a `detour` around the singular set.  Where the way comes within
     COMFORT (triangular and Caplygin forms, where q_b' after phase 1 is a quadrature), the moves
     and detours (keeping COMFORT) at the SLOWER gains are compared too: of those that leave the
     smallest q_b' (within 20 %), the shortest.  In the general form the moves at the SLOWER gains
-    are always compared: its drift makes every later cycle and coast dearer the faster q_b moves
-    (a 3R's move of q1 by 0.3 at full gain threw q3' to 7.4 rad/s)."""
+    are always compared, and the moves on the segment: its drift makes every later cycle and coast
+    dearer the faster q_b moves (a 3R's move of q1 by 0.3 at full gain threw q3' to 7.4 rad/s),
+    and q_b' can blow up in finite time off the segment and not on it (from rest, slower gains
+    only retime one path)."""
     a = list(model.active)
     gain = np.asarray(phase1_gain, dtype=float)
-    p1 = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gain)
+    straight = np.asarray(straight_gains(start.q[a], goal_q[a], gain))
+    move = lambda gains: phase1_pieces(start.q[a], start.dq[a], goal_q[a], gains)  # noqa: E731
+    p1, used = move(gain), gain
     if not p1:
         return p1
-    if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it
-        p1 = detour(model, start, goal_q, gain)
+    if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it: the segment, else around
+        p1, used = move(straight), straight
+        if _pieces_margin(model, start, p1) <= CLEARANCE:
+            p1, used = detour(model, start, goal_q, gain), None
     near = _pieces_margin(model, start, p1) < COMFORT
     if not near and model.quadrature:
         return p1
@@ -214,10 +221,12 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
         with contextlib.suppress(UnreachableGoalError):
             around = _waypoints(model, start, goal_q, COMFORT)
     for scale in SLOWER:
-        if scale != 1.0:
-            move = phase1_pieces(start.q[a], start.dq[a], goal_q[a], scale * gain)
-            if _pieces_margin(model, start, move) > CLEARANCE:
-                candidates.append(move)
+        for gains in [scale * gain] + ([] if model.quadrature else [scale * straight]):
+            if used is not None and np.array_equal(gains, used):
+                continue
+            pieces = move(gains)
+            if _pieces_margin(model, start, pieces) > CLEARANCE:
+                candidates.append(pieces)
         if around is not None:
             with contextlib.suppress(UnreachableGoalError):
                 candidates.append(_through(model, start, *around, scale * gain))
@@ -1061,7 +1070,10 @@ def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cy
                 raise
             barred.add(key)
             others = {k: m for k, m in models.items() if k not in barred}
-            legs, last = _covering(others, state.q, goal_q, final, widest)
+            try:
+                legs, last = _covering(others, state.q, goal_q, final, widest)
+            except UnreachableGoalError:  # the others alone do not cover the way: the barred as briefly as can be
+                legs, last = _covering(models, state.q, goal_q, final, widest, brief=frozenset(barred))
             continue
         margins.append(margin)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
@@ -1076,6 +1088,10 @@ def _stretch(model, key, state, waypoint, phase1_gain):
     a = list(model.active)
     if model.quadrature:
         pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
+        if _pieces_margin(model, state, pieces) <= CLEARANCE:  # the segment its covering checked
+            pieces = phase1_pieces(
+                state.q[a], state.dq[a], waypoint[a], straight_gains(state.q[a], waypoint[a], phase1_gain)
+            )
     else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
         pieces = _phase1(model, state, waypoint, phase1_gain)
     leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
@@ -1089,27 +1105,32 @@ def _stretch(model, key, state, waypoint, phase1_gain):
 MAX_LEGS = 6
 
 
-def _covering(models, q0, q1, final, widest=False):
-    """`_legs` at the first of LEG_CLEARANCES that covers the way from q0 to q1: the straight
-    way, else a way around the points where every partition's det (5) is small (`_around`)."""
+def _covering(models, q0, q1, final, widest=False, brief=frozenset()):
+    """`_legs` (`_brief_legs` where some partitions are ``brief``) at the first of LEG_CLEARANCES
+    that covers the way from q0 to q1: the straight way, else a way around the points where every
+    partition's det (5) is small (`_around`)."""
     for way in (lambda c: [q0, q1], lambda c: _around(models, q0, q1, c)):
         for clearance in LEG_CLEARANCES:
             with contextlib.suppress(UnreachableGoalError):
-                return _legs_along(models, way(clearance), final, clearance, widest)
+                return _legs_along(models, way(clearance), final, clearance, widest, brief)
     raise UnreachableGoalError(
         f"no sequence of partitions keeps |det (5)| above {LEG_CLEARANCES[-1]:g} along the way from the start "
         "to the goal configuration, straight or around"
     )
 
 
-def _legs_along(models, corners, final, clearance, widest):
+def _legs_along(models, corners, final, clearance, widest, brief=frozenset()):
     """`_legs` along the polygon through ``corners``: each side's last partition goes on to the
     corner at its end (a stretch moves its active coordinates to one waypoint: it would cut a
     corner between)."""
     legs = []
     for k in range(len(corners) - 1):
         last_side = k == len(corners) - 2
-        side, last = _legs(models, corners[k], corners[k + 1], final if last_side else None, clearance, widest=widest)
+        ends = final if last_side else None
+        if brief:
+            side, last = _brief_legs(models, corners[k], corners[k + 1], ends, clearance, brief)
+        else:
+            side, last = _legs(models, corners[k], corners[k + 1], ends, clearance, widest=widest)
         legs += side if last_side else [*side, (last, corners[k + 1])]
     return legs, last
 
@@ -1204,6 +1225,48 @@ def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
         legs.append((key, path[:, c]))
         i, current = c, key
     raise UnreachableGoalError(f"no sequence of partitions keeps |det (5)| above {clearance:g}")
+
+
+#: What a sample of the way under a ``brief`` partition costs `_brief_legs`, in changes of
+#: partition: twenty samples (a twentieth of the way) are worth one change.
+BRIEF_COST = 0.05
+
+
+def _brief_legs(models, q0, q1, final, clearance, brief, samples=401):
+    """`_legs` where the partitions ``brief`` (whose plan or stretch failed from q0: a general
+    form's passive link blew up) go as short a part of the way as they can and do not end it:
+    the covering of fewest changes of partition, each change counting one and each sample of a
+    brief partition BRIEF_COST, by dynamic programming over the samples.  A partition takes over
+    where it keeps twice ``clearance`` (its passive link moved on the brief stretch before), and
+    the brief stretch hands over at the first such sample (a 3R's base link, thrown without bound
+    on the way to the goal, takes the elbow a tenth of the way across the singular set of q_b = q3's
+    feedback, which then plans)."""
+    keys = list(models)
+    s = np.linspace(0.0, 1.0, samples)
+    path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
+    dets = np.array([np.abs(models[key].det(path)) for key in keys])
+    ok = dets > np.array([[DETOUR_CLEARANCE if key == final else clearance] for key in keys])
+    enter = dets > 2 * clearance
+    step = np.array([BRIEF_COST if key in brief else 0.0 for key in keys])
+    cost = np.where(ok[:, 0], 0.0, np.inf)
+    came = np.full((samples, len(keys)), -1)  # the partition before a change at the sample, else -1
+    for i in range(samples):
+        if i:
+            cost = np.where(ok[:, i], cost + step, np.inf)
+        best = int(np.argmin(cost))
+        switched = np.where(enter[:, i] & (cost > cost[best] + 1.0), cost[best] + 1.0, cost)
+        came[i] = np.where(switched < cost, best, -1)
+        cost = switched
+    ends = [k for k, key in enumerate(keys) if key not in brief and (final is None or key == final)]
+    k = min(ends, key=lambda j: cost[j], default=None)
+    if k is None or not np.isfinite(cost[k]):
+        raise UnreachableGoalError(f"no sequence of partitions keeps |det (5)| above {clearance:g}")
+    legs, last = [], keys[k]
+    for i in range(samples - 1, -1, -1):  # back from the goal: each change is the end of the stretch before
+        if came[i, k] >= 0:
+            k = int(came[i, k])
+            legs.append((keys[k], path[:, i]))
+    return legs[::-1], last
 
 
 # ---------------------------------------------------------------------------- crossing with another partition
