@@ -194,7 +194,8 @@ SLOWER = (1.0, 0.25, 1 / 16)
 def _phase1(model, start, goal_q, phase1_gain) -> list:
     """Phase 1's pieces: the bang-bang move of q_a to the goal; where it crosses the singular set
     of (5) or comes within CLEARANCE, the move on the segment (`straight_gains`: the coordinates
-    arrive at once), else a `detour` around the singular set.  Where the way comes within
+    arrive at once) if it keeps what a detour's legs keep, else a `detour` around the singular
+    set.  Where the way comes within
     COMFORT (triangular and Caplygin forms, where q_b' after phase 1 is a quadrature), the moves
     and detours (keeping COMFORT) at the SLOWER gains are compared too: of those that leave the
     smallest q_b' (within 20 %), the shortest.  In the general form the moves at the SLOWER gains
@@ -211,7 +212,7 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
         return p1
     if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it: the segment, else around
         p1, used = move(straight), straight
-        if _pieces_margin(model, start, p1) <= CLEARANCE:
+        if _pieces_margin(model, start, p1) <= DETOUR_CLEARANCE / 2:  # what a detour's legs keep
             p1, used = detour(model, start, goal_q, gain), None
     near = _pieces_margin(model, start, p1) < COMFORT
     if not near and model.quadrature:
@@ -1238,9 +1239,9 @@ def _brief_legs(models, q0, q1, final, clearance, brief, samples=401):
     the covering of fewest changes of partition, each change counting one and each sample of a
     brief partition BRIEF_COST, by dynamic programming over the samples.  A partition takes over
     where it keeps twice ``clearance`` (its passive link moved on the brief stretch before), and
-    the brief stretch hands over at the first such sample (a 3R's base link, thrown without bound
-    on the way to the goal, takes the elbow a tenth of the way across the singular set of q_b = q3's
-    feedback, which then plans)."""
+    the brief stretch hands over at the first such sample (with q_b = q1 the 3R's base link is
+    thrown without bound on the way to the goal; it takes the elbow a quarter of the way, across
+    the singular set of q_b = q3's feedback, which then plans)."""
     keys = list(models)
     s = np.linspace(0.0, 1.0, samples)
     path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
