@@ -191,6 +191,21 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     assert time.monotonic() - t0 < 120  # the analysis, then about 1 s of planning (a hang guard)
 
 
+def test_a_brief_search_out_of_its_evaluations_says_it_was_brief(tmp_path, monkeypatch):
+    """The general form's least-squares shooting runs briefly (plan.BRIEF_SEARCH) after the
+    cycle, coast and cycle search.  When it, not the whole budget, runs out, the refusal says so,
+    not 'within the 5,000 model evaluations of shooting allowed' (as if that were the budget)."""
+    from eectl.steering import plan
+
+    monkeypatch.setattr(plan, "meet", lambda *args: None)
+    given = ["--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4", "--passive", "q1"]
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", *given], tmp_path)
+    assert result.exit_code == 1
+    assert f"nor a brief least-squares shooting ({plan.BRIEF_SEARCH:,} model evaluations)" in result.output
+    assert "of shooting allowed" not in result.output and "--cycle-time" in result.output
+    assert not out.exists() or not any(out.iterdir())
+
+
 @pytest.mark.parametrize(
     "passive, start, goal",
     [

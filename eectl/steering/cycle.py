@@ -40,8 +40,9 @@ RTOL, ATOL = 1e-12, 1e-13
 #: SINGULAR_STOP (f~ and G~ have poles there: the integrator would creep for minutes) or after
 #: MAX_EVALUATIONS right-hand sides (a stiff stretch; DOP853 takes 12 per step).
 SINGULAR_STOP, MAX_EVALUATIONS = 1e-4, 200_000
-#: |q_b'| (rad/s or m/s) past which a failed integration is said to blow up: the benchmarks' plans
-#: keep it below 100, and the solver stops a blow-up at 1e6 and more.
+#: |q_b'| (rad/s or m/s) past which a failed integration is said to blow up: far above the q_b' a
+#: plan lives with (a PRR's phase 1 near its singular set threw 51 m/s), far below where DOP853
+#: stops a blow-up (1e13 on a 3R's phase 1).
 BLOW_UP = 1e3
 
 

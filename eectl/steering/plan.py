@@ -311,8 +311,16 @@ def _briefly(attempt):
 
     def run():
         _check_shooting_budget()  # the whole budget spent already: its refusal, not a brief one's
-        with _capped(BRIEF_SEARCH):
-            return attempt()
+        try:
+            with _capped(BRIEF_SEARCH):
+                return attempt()
+        except BudgetSpent:  # the brief search's, unless a whole budget is spent too
+            _check_crossing_budget()
+            _check_shooting_budget()
+            raise BudgetSpent(
+                "no plan found: neither the searches of cycles and coasts nor a brief least-squares shooting "
+                f"({BRIEF_SEARCH:,} model evaluations) reached the goal; {_suggestion()}"
+            ) from None
 
     return run
 
@@ -800,10 +808,14 @@ def _check_shooting_budget():
             f"no plan found within the {allowed:,.0f} model evaluations of shooting allowed: "
             "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
             "form (8)-(9), and the last resort of the others), "
-            "and no cycle count and start tried reached the goal; "
-            + ("try {passive} with a triangular or Caplygin partition, " if _SUGGEST_PASSIVE.get() else "try ")
-            + "a longer {cycle_time} or larger {max_accel}"
+            f"and no cycle count and start tried reached the goal; {_suggestion()}"
         )
+
+
+def _suggestion() -> str:
+    return (
+        "try {passive} with a triangular or Caplygin partition, " if _SUGGEST_PASSIVE.get() else "try "
+    ) + "a longer {cycle_time} or larger {max_accel}"
 
 
 def _solve_shooting(model, state, delta, U_max, target):
