@@ -334,6 +334,26 @@ def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_co
     )
 
 
+def test_a_prr_task_no_triangular_plan_reaches_changes_partition_among_all_three(tmp_path):
+    """issue 13 (bench_coverage, seed 7, PRR moving 7, eectl choosing): the goal lies 0.009 from
+    the singular set of q_b = q1's feedback, on the far side of it from the start, and the crossing
+    with another partition finds nothing within its budget; q_b = q2's and q3's (general) phase 1
+    cross their own singular sets.  Changing partition on the way among all three, the last one
+    general, plans it (it was refused), verified on (3)."""
+    robot = tmp_path / "prr.toml"  # without [steer].passive: eectl chooses
+    lines = (ROBOTS / "prr.toml").read_text().splitlines(keepends=True)
+    robot.write_text("".join(x for x in lines if not x.startswith("passive =")))
+    given = ["--start", "-0.6984,-0.375,-1.6364", "--start-velocity", "-0.057,0.0344,-0.0399"]
+    result, out = run([robot, *given, "--goal", "-0.195,-2.534,2.9395"], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    assert doc["final_error"] <= 1e-9 and doc["form"] == "general"
+    assert doc["final_state"]["q"] == pytest.approx([-0.195, -2.534, 2.9395], abs=1e-9)
+    legs = {tuple(s["passive"]) for s in doc["segments"] if "passive" in s}
+    assert ("q1",) in legs and len(legs) >= 2
+    assert all(c["problem"] for c in doc["partition_choice"]["candidates"])  # no partition alone plans it
+
+
 def test_a_crossings_approach_goes_slower_where_full_gain_throws_q_b_far(tmp_path):
     """issue 13 (terminal error <= 1e-9): the PPR (explicit) with q_b = q2 from q3 = -0.20 to 1.58
     crosses cos q3 = 0.  Its approach to the singular set at full gain threw q2' to 37 m/s (G~ ~

@@ -217,6 +217,8 @@ def run_steer(
                 failures.append((names, problem))
         if not plans and switching:
             _switch({k: model_of(k) for k in switchable}, start, options, failures, plans)
+        if not plans and options.passive is None and len(forms) > len(switchable):  # last, with the general ones too
+            _switch({k: model_of(k) for k in forms}, start, options, failures, plans, label="with every partition")
     if not plans:
         raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
@@ -563,18 +565,18 @@ def _cross(models, names, start, options, failures, plans) -> None:
         plans[names] = (whole, options.cycle_time)
 
 
-def _switch(models, start, options, failures, plans, final=None) -> None:
+def _switch(models, start, options, failures, plans, final=None, label="") -> None:
     """Try `switching_plan` over ``models`` (ending in ``final`` if given): its plan goes into
-    ``plans`` under its last partition, or its reason into ``failures``."""
+    ``plans`` under its last partition, or its reason into ``failures`` (under ``label`` too)."""
+    label = " ".join(["changing partition on the way", label]).strip()
     try:
         whole, last = switching_plan(
             models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain, final=final
         )
     except UnreachableGoalError as error:
-        failures.append(("changing partition on the way", error))
+        failures.append((label, error))
     except IntegrationError as error:
-        problem = UnreachableGoalError(f"the reduced model could not be integrated ({error})")
-        failures.append(("changing partition on the way", problem))
+        failures.append((label, UnreachableGoalError(f"the reduced model could not be integrated ({error})")))
     else:
         plans[last] = (whole, options.cycle_time)
 
