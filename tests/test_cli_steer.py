@@ -256,7 +256,7 @@ def test_a_change_of_partition_is_laid_out_again_where_the_passive_link_drifts(t
     """issue 13: on the all-general 3R every partition's phase 1 crosses its singular set here
     (q2 goes across sin q2 = 0; q_b = q1's det changes sign on the way).  The stretches laid out
     once along the straight way missed, as each stretch's passive link moves off it; laid out
-    again from where each one ends (`plan._switching`), leaving out a partition that cannot go on
+    again from where each one ends (`switching._switching`), leaving out a partition that cannot go on
     from there (in the second task q_b = q2's own plan meets its singular set after the first
     stretch, and q_b = q3 goes on instead), they lead to a plan, verified on (3).  In the third,
     from a moving start, the stretches handed over midway throw q3 by a full turn; handed over
@@ -280,7 +280,7 @@ def test_a_change_of_partition_goes_around_the_stretched_arm(tmp_path, start, go
     """issue 13: the straight way of the 3R's (q2, q3) from the start to the goal passes within
     0.011 (0.003) of the stretched arm, (q2, q3) = (0, 0), where J loses rank and every partition's
     det (5) vanishes, so no sequence of partitions covered it (refused, as 2 of the 40 tasks of
-    bench_coverage were).  A way around that point (`plan._around`), each side shared by the
+    bench_coverage were).  A way around that point (`switching._around`), each side shared by the
     partitions, leads to a plan, verified on (3); and no numpy warning reaches stderr (the
     figure's Fig. 4 curve blew up one of its variants there)."""
     import warnings
@@ -301,7 +301,7 @@ def test_a_partition_whose_passive_link_blows_up_takes_only_the_first_stretch(tm
     way from the start to the goal, though its det (5) stays clear of zero there; q_b = q2's
     first stretch meets its singular set; and q_b = q3 alone does not cover the way (its det
     changes sign a twentieth of the way out).  The stretches of q_b = q1, kept as short as the
-    way allows (`plan._brief_legs`), take the elbow across q_b = q3's singular set, and q_b = q3
+    way allows (`switching._brief_legs`), take the elbow across q_b = q3's singular set, and q_b = q3
     plans the rest, verified on (3).  Refused before (bench_coverage, seed 7, rest 18)."""
     start, goal = "-0.9085,0.12,1.6666", "2.5709,-2.1924,2.7233"
     result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)

@@ -671,7 +671,7 @@ def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, mo
     here: eectl's choice before), every stretch at full gain leaves (q2, q3) short of the far side
     (the helper's passive coordinate drifts on the way: q2 from -0.86 to -1.46), so the stretches
     are integrated again at a quarter of the gains, and one of those gets across.  Both verified."""
-    from eectl.steering import plan as P
+    from eectl.steering import crossing as C
 
     text = (ROOT / "robots" / "prr.toml").read_text().replace('passive = ["q1"]\n', "")
     (tmp_path / "prr.toml").write_text(text)
@@ -689,7 +689,7 @@ def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, mo
         return max(abs(x) for s in doc["segments"][:first] for x in s["u"]), max(abs(x) for s in helper for x in s["u"])
 
     assert crossing() == (1 / 16, 1.0)
-    monkeypatch.setattr(P, "APPROACH_GAINS", (1.0,))
+    monkeypatch.setattr(C, "APPROACH_GAINS", (1.0,))
     assert crossing() == (1.0, 0.25)
 
 
@@ -881,12 +881,12 @@ def _rrr(passive):
 
 
 def test_a_way_around_the_points_where_every_partitions_det_vanishes():
-    """plan._around on the 3R: the straight way from (q2, q3) = (1.2, -2.6) to (-0.6, 1.2) passes
+    """switching._around on the 3R: the straight way from (q2, q3) = (1.2, -2.6) to (-0.6, 1.2) passes
     within 0.011 of (0, 0), where J loses rank, and no sequence of partitions covers it at any of
     LEG_CLEARANCES.  The polygon around keeps twice the clearance on every side (as sampled there;
     1.9 times, sampled ten times finer), ends at the start and the goal (q1 moved in proportion),
     and is covered (`_legs_along`)."""
-    from eectl.steering import plan as P
+    from eectl.steering import switching as P
 
     models = {(i,): _rrr((i,)) for i in range(3)}
     q0, q1 = np.array([0.5, 1.2, -2.6]), np.array([-0.3, -0.6, 1.2])

@@ -16,6 +16,7 @@ from eectl.linearization import linearize
 from eectl.results import Analysis
 from eectl.robot import Robot
 from eectl.simulation import execute, simulate
+from eectl.steering.crossing import crossing_plan
 from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
@@ -25,16 +26,15 @@ from eectl.steering.plan import (
     SeparatedRegions,
     Short,
     coast_again,
-    crossing_plan,
     path_margin,
     plan,
     shooting_budget,
-    switching_plan,
     then,
     timed,
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
+from eectl.steering.switching import switching_plan
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6

@@ -1,0 +1,180 @@
+"""Crossing the singular set of a triangular or Caplygin partition with another partition's
+feedback, where that set separates the start's q_a from the goal's: no motion under the
+partition's own feedback joins them (`plan.SeparatedRegions`)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from eectl.errors import UnreachableGoalError
+from eectl.steering.cycle import IntegrationError, State, propagate
+from eectl.steering.model import effort
+from eectl.steering.phase1 import phase1_pieces
+from eectl.steering.plan import (
+    _CROSSING_DEADLINE,
+    CLEARANCE,
+    CROSSING_BUDGET,
+    DETOUR_CLEARANCE,
+    SLOWER,
+    Plan,
+    Segment,
+    SeparatedRegions,
+    _at_rest,
+    _check_crossing_budget,
+    _gentlest,
+    _pieces_margin,
+    path_margin,
+    plan,
+    then,
+)
+
+#: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
+#: partition on the far side, tried in turn), and how far before it the stretch starts.
+CROSSING_DEPTHS, CROSSING_BACKOFF = (0.05, 0.1, 0.2), 0.05
+#: Fractions of the phase 1 gains the approach to CROSSING_BACKOFF is tried at (`_gentlest`).
+APPROACH_GAINS = SLOWER
+
+
+def crossing_plan(
+    models: dict, key, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12, crossings=3
+) -> Plan:
+    """A plan for the triangular or Caplygin partition ``key`` whose singular set of (5) separates
+    the start's q_a from the goal's (`SeparatedRegions`): no motion under its feedback joins them,
+    but the robot can cross where another partition's feedback is defined.
+
+    Phase 1 of ``key`` takes q_a to rest just before the singular set (`_crossings`), a stretch of
+    another partition of ``models`` (any form: its phase 1, the reduced model (9) integrated)
+    takes ``key``'s q_a past it, and `plan` of ``key`` goes on from there, crossing again (up to
+    ``crossings`` times) if need be.
+    """
+    goal_q = np.asarray(goal_q, dtype=float)
+    token = None
+    if _CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
+        token = _CROSSING_DEADLINE.set(effort() + CROSSING_BUDGET)
+    try:
+        return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
+    finally:
+        if token is not None:
+            _CROSSING_DEADLINE.reset(token)
+
+
+def _crossing_plan(
+    models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings, outermost=True
+):
+    model, problem = models[key], None
+    # slower stretches only in the outermost search: the nested ones share its budget
+    for approach, crossed, margin in _crossings(models, key, start, goal_q, phase1_gain, slower=outermost):
+        try:
+            try:
+                tail = plan(model, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+            except SeparatedRegions:
+                if crossings <= 1:
+                    raise
+                tail = _crossing_plan(
+                    models, key, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings - 1, False
+                )
+        except (UnreachableGoalError, IntegrationError) as error:
+            problem = error
+            continue
+        return then(approach, tail, approach[-1].t1, key, margin)
+    if problem is not None:
+        raise UnreachableGoalError(f"after crossing the singular set of (5) with another partition: {problem}")
+    raise UnreachableGoalError(
+        "no other partition's phase 1 takes q_a across the singular set of (5) clear of its own singular set"
+    )
+
+
+#: Right-hand sides of (9) one crossing stretch may take (a stretch that needs more is thrown
+#: near its own singular set: the next one is tried).
+CROSSING_EVALUATIONS = 5_000
+
+
+def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
+    """(segments, state at their end, smallest margin) of ways across the singular set of ``key``.
+
+    Along a ray of q_a from the start (toward the goal first, then along each active coordinate
+    of ``key`` both ways, within the joint ranges), phase 1 of ``key`` goes to rest where the
+    normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that; of
+    the APPROACH_GAINS, the one that throws q_b' least, `_gentlest`: near (5)'s zeros G~ is large,
+    and a PPR's approach at full gain threw q2 to 37 m/s, braked by the helper in 89 s), and
+    phase 1 of another partition takes ``key``'s q_a to where it is CROSSING_DEPTHS on the far
+    side, or to the ray's end (the goal, however near the singular set).  The stretches whose
+    partition keeps its q_a path off its own singular set are integrated, the largest margin
+    first, and kept when the end state (that partition's passive coordinate integrated by (9))
+    is on the far side, clear by DETOUR_CLEARANCE or by half the target's margin if less.  With
+    ``slower``, after every ray's at full gain, those of the rays where none got across are
+    integrated again at the SLOWER gains.
+    """
+    model = models[key]
+    a = list(model.active)
+    rays = [(goal_q - start.q, list(models))]  # (direction to the far end, the partitions that may cross along it)
+    for i, sign in itertools.product(a, (1.0, -1.0)):
+        lo, hi = model.ranges[i] if model.ranges else (-np.pi, np.pi)
+        ray = np.zeros(model.n)
+        ray[i] = (hi if sign > 0 else lo) - start.q[i]
+        rays.append((ray, [k for k, x in models.items() if i in x.active and k != key]))  # those that drive q_i
+    ways = []  # per ray: (approach, its end state, its end time, its margin, key's side, far, stretches)
+    for ray, helpers in rays:
+        path = start.q[:, None] + np.linspace(0.0, 1.0, 401) * ray[:, None]
+        det = model.det(path)
+        clear = np.flatnonzero(np.abs(det) >= CROSSING_BACKOFF)
+        if not clear.size:
+            continue
+        if clear[0] > 0:  # a start on (or near) the singular set: the other partition takes q_a off it
+            side, k = -np.sign(det[clear[0]]), 0
+        else:
+            side = np.sign(det[0])
+            beyond = np.flatnonzero(side * det <= 0)
+            if not beyond.size:
+                continue
+            k = beyond[0]
+        before = np.flatnonzero(side * det[:k] >= CROSSING_BACKOFF)
+        approach, state, margin = [], start, 1.0
+        if before.size and before[-1] > 0:  # the gentlest approach: it ends near the zeros of det (5)
+            gain = np.asarray(phase1_gain, dtype=float)
+            moves = [phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], x * gain) for x in APPROACH_GAINS]
+            moves = [x for x in moves if _pieces_margin(model, start, x) > CLEARANCE]
+            pieces, end = _gentlest(model, start, moves) if moves else (None, None)
+            if end is None:
+                continue
+            approach = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
+            margin = path_margin(model, start, approach)
+            state = _at_rest(model, end, path[:, before[-1]])
+        t = approach[-1].t1 if approach else 0.0
+        far = -side * det
+        ends = {int(k + np.argmax(far[k:] >= depth)) for depth in CROSSING_DEPTHS if (far[k:] >= depth).any()}
+        ends |= {len(far) - 1} if far[-1] > CLEARANCE else set()
+        stretches = []
+        for end, other in itertools.product(sorted(ends), [x for x in helpers if x != key]):
+            helper = models[other]
+            h = list(helper.active)
+            target = state.q.copy()
+            target[a] = path[a, end]  # key's q_a past the crossing; key's q_b where it is
+            pieces = phase1_pieces(state.q[h], state.dq[h], target[h], phase1_gain)
+            helper_margin = path_margin(helper, state, [Segment(t0, t1, u, 1) for t0, t1, u in pieces])
+            if pieces and helper_margin > CLEARANCE:
+                stretches.append((helper_margin, end, other, target, pieces))
+        ways.append((approach, state, t, margin, side, far, sorted(stretches, key=lambda x: -x[0])))
+    # every ray's stretches at full gain, then, on the rays where none got across, slower: the
+    # helper's passive coordinate drifts less on the way
+    crossed_along = set()
+    for scale in SLOWER if slower else (1.0,):
+        for index, (approach, state, t, margin, side, far, stretches) in enumerate(ways):
+            if scale != 1.0 and index in crossed_along:
+                continue
+            for helper_margin, end, other, target, pieces in stretches:
+                if scale != 1.0:
+                    h = list(models[other].active)
+                    pieces = phase1_pieces(state.q[h], state.dq[h], target[h], scale * np.asarray(phase1_gain))
+                _check_crossing_budget()
+                try:
+                    crossed = propagate(models[other], state, pieces, evaluations=CROSSING_EVALUATIONS)
+                except IntegrationError:
+                    continue
+                crossed = _at_rest(models[other], crossed, target)
+                if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
+                    crossed_along.add(index)
+                    stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
+                    yield approach + stretch, crossed, min(margin, helper_margin)
