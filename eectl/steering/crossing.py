@@ -5,6 +5,7 @@ partition's own feedback joins them (`plan.SeparatedRegions`)."""
 from __future__ import annotations
 
 import itertools
+from typing import NamedTuple
 
 import numpy as np
 
@@ -91,6 +92,28 @@ def _crossing_plan(
 CROSSING_EVALUATIONS = 5_000
 
 
+class _Stretch(NamedTuple):
+    """Another partition's phase 1 that takes ``key``'s q_a across, from the end of an approach."""
+
+    margin: float  # its partition's smallest normalized |det (5)| along its q_a path
+    end: int  # the sample of the ray it ends at
+    partition: tuple  # its passive coordinates
+    target: np.ndarray  # the configuration it takes the active coordinates to
+    pieces: list  # its phase 1 at full gain
+
+
+class _Way(NamedTuple):
+    """The approach along one ray of `_crossings` and the stretches that may cross from its end."""
+
+    approach: list  # segments of key's phase 1 to rest before the singular set
+    state: State  # at the approach's end
+    t: float  # the approach's duration
+    margin: float  # its smallest normalized |det (5)|
+    side: float  # the sign of key's det (5) before the singular set
+    far: np.ndarray  # key's |det (5)| on the far side, along the ray's samples
+    stretches: list  # `_Stretch`, the largest margin first
+
+
 def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
     """(segments, state at their end, smallest margin) of ways across the singular set of ``key``.
 
@@ -115,7 +138,7 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
         ray = np.zeros(model.n)
         ray[i] = (hi if sign > 0 else lo) - start.q[i]
         rays.append((ray, [k for k, x in models.items() if i in x.active and k != key]))  # those that drive q_i
-    ways = []  # per ray: (approach, its end state, its end time, its margin, key's side, far, stretches)
+    ways = []
     for ray, helpers in rays:
         path = start.q[:, None] + np.linspace(0.0, 1.0, 401) * ray[:, None]
         det = model.det(path)
@@ -155,26 +178,32 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
             pieces = phase1_pieces(state.q[h], state.dq[h], target[h], phase1_gain)
             helper_margin = path_margin(helper, state, [Segment(t0, t1, u, 1) for t0, t1, u in pieces])
             if pieces and helper_margin > CLEARANCE:
-                stretches.append((helper_margin, end, other, target, pieces))
-        ways.append((approach, state, t, margin, side, far, sorted(stretches, key=lambda x: -x[0])))
+                stretches.append(_Stretch(helper_margin, end, other, target, pieces))
+        ways.append(_Way(approach, state, t, margin, side, far, sorted(stretches, key=lambda x: -x.margin)))
     # every ray's stretches at full gain, then, on the rays where none got across, slower: the
     # helper's passive coordinate drifts less on the way
     crossed_along = set()
     for scale in SLOWER if slower else (1.0,):
-        for index, (approach, state, t, margin, side, far, stretches) in enumerate(ways):
+        for index, way in enumerate(ways):
             if scale != 1.0 and index in crossed_along:
                 continue
-            for helper_margin, end, other, target, pieces in stretches:
+            state = way.state
+            for x in way.stretches:
+                pieces = x.pieces
                 if scale != 1.0:
-                    h = list(models[other].active)
-                    pieces = phase1_pieces(state.q[h], state.dq[h], target[h], scale * np.asarray(phase1_gain))
+                    h = list(models[x.partition].active)
+                    pieces = phase1_pieces(state.q[h], state.dq[h], x.target[h], scale * np.asarray(phase1_gain))
                 _check_crossing_budget()
                 try:
-                    crossed = propagate(models[other], state, pieces, evaluations=CROSSING_EVALUATIONS)
+                    crossed = propagate(models[x.partition], state, pieces, evaluations=CROSSING_EVALUATIONS)
                 except IntegrationError:
                     continue
-                crossed = _at_rest(models[other], crossed, target)
-                if -side * model.det(crossed.q[:, None])[0] > max(CLEARANCE, min(DETOUR_CLEARANCE, far[end] / 2)):
+                crossed = _at_rest(models[x.partition], crossed, x.target)
+                far_enough = max(CLEARANCE, min(DETOUR_CLEARANCE, way.far[x.end] / 2))
+                if -way.side * model.det(crossed.q[:, None])[0] > far_enough:
                     crossed_along.add(index)
-                    stretch = [Segment(t + t0, t + t1, tuple(float(x) for x in u), 1, other) for t0, t1, u in pieces]
-                    yield approach + stretch, crossed, min(margin, helper_margin)
+                    t = way.t
+                    stretch = [
+                        Segment(t + t0, t + t1, tuple(float(v) for v in u), 1, x.partition) for t0, t1, u in pieces
+                    ]
+                    yield way.approach + stretch, crossed, min(way.margin, x.margin)
