@@ -315,6 +315,27 @@ def test_a_partition_whose_passive_link_blows_up_takes_only_the_first_stretch(tm
     assert "q_b' grows without bound" in q1_problem
 
 
+@pytest.mark.parametrize(
+    "start, goal",
+    [("-1.7978,2.2534,-2.3452", "-1.277,-0.0449,2.1957"), ("-3.1085,2.0183,1.8665", "-0.2015,-1.2376,-1.3922")],
+)
+def test_a_passive_link_thrown_by_turns_is_unwound_by_the_last_partitions_cycles(tmp_path, start, goal):
+    """issue 13 (bench_coverage, seed 3 rest 13 and seed 7 rest 1): the 3R's first stretch, with q_b =
+    q3, throws q3 by a turn (from -2.35 to -8.48 in the first task).  Laid out to the goal's value,
+    the way back crossed every singular set on it, and the later stretches made no progress:
+    refused.  Laid out to the goal's equivalent nearest q3 (`switching._unwound`), with q_b = q3's
+    partition last, its cycles and coasts take q3 the whole turns on to the goal's own value,
+    verified on (3)."""
+    result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "steer.json").read_text())
+    target = [float(x) for x in goal.split(",")]
+    assert doc["final_error"] <= 1e-9 and doc["passive"] == ["q3"]
+    assert doc["final_state"]["q"] == pytest.approx(target, abs=1e-9)
+    q3 = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)[:, 3]
+    assert np.abs(q3 - target[2]).max() > np.pi  # a turn or more away on the way
+
+
 def test_a_prr_goal_whose_cycles_change_q1_one_way_is_reached_through_another_configuration(tmp_path):
     """issue 13: at the goal's (q2, q3) = (0.15, 2.34) every cycle changes q1' one way; phase 1 from
     the start leaves q1 moving away from its goal, and the task was refused ("no plan reaches

@@ -56,9 +56,10 @@ class NumericModel:
     _det: object
     det_scale: float
     ranges: tuple = ()  # (lo, hi) of every coordinate, the robot file's joint ranges
+    turns: tuple[int, ...] = ()  # the revolute coordinates: a turn of 2 pi leaves the robot as it was
 
     @classmethod
-    def build(cls, lin: Linearization, form: str, ranges) -> NumericModel:
+    def build(cls, lin: Linearization, form: str, ranges, turns=()) -> NumericModel:
         dyn = lin.dynamics
         params = dyn.parameters
         f, G = lin.f_tilde.xreplace(params), lin.G_tilde.xreplace(params)
@@ -85,6 +86,7 @@ class NumericModel:
             _det=det_f,
             det_scale=scale,
             ranges=tuple((float(lo), float(hi)) for lo, hi in ranges),
+            turns=tuple(turns),
         )
 
     @property

@@ -146,11 +146,12 @@ def run_steer(
     candidates = _candidates(robot, analysis, options)
     forms = {p.passive: p.form for p in analysis.admissible}
     models = {}
+    turns = [i for i, joint in enumerate(robot.joints or ()) if joint.type == "revolute"]
 
     def model_of(names):  # built on first use: a task planned in the given partition builds one
         if names not in models:
             passive = robot.passive_indices(names)
-            models[names] = NumericModel.build(linearize(dyn, passive), forms[names], robot.ranges)
+            models[names] = NumericModel.build(linearize(dyn, passive), forms[names], robot.ranges, turns)
         return models[names]
 
     for names, _ in candidates:

@@ -56,22 +56,33 @@ def switching_plan(
     """
     goal_q = np.asarray(goal_q, dtype=float)
     first = None
-    for relaid, widest in ((False, False), (True, False), (True, True)):
+    for relaid, widest, unwound in (
+        (False, False, False),
+        (True, False, False),
+        (True, True, False),
+        (True, False, True),
+    ):
         try:
             return _switching(
-                models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest
+                models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest, unwound
             )
         except (UnreachableGoalError, IntegrationError) as error:
             first = first or error
     raise first
 
 
-def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest):
+def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest, unwound):
     """`switching_plan`'s stretches laid out once from the start, or again (``relaid``) from the end of each;
     then a partition that cannot go on from there (its passive link meets its singular set, or its
     plan finds nothing) is left out of the next layout from the same state.  ``widest``: handing
-    over where both partitions are clearest, not midway (`_legs`)."""
-    legs, last = _covering(models, start.q, goal_q, final, widest)
+    over where both partitions are clearest, not midway (`_legs`); ``unwound``: each layout
+    `_unwound`."""
+
+    def lay(candidates, q, brief=frozenset()):
+        toward, end = _unwound(candidates, q, goal_q, final) if unwound else (goal_q, final)
+        return _covering(candidates, q, toward, end, widest, brief)
+
+    legs, last = lay(models, start.q)
     segments, state, t, margins, barred = [], start, 0.0, [], set()
     for _ in range(len(legs) + MAX_LEGS + len(models)):  # the stretches laid out, then the new ones and those barred
         key = legs[0][0] if legs else last
@@ -86,15 +97,33 @@ def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cy
             barred.add(key)
             others = {k: m for k, m in models.items() if k not in barred}
             try:
-                legs, last = _covering(others, state.q, goal_q, final, widest)
+                legs, last = lay(others, state.q)
             except UnreachableGoalError:  # the others alone do not cover the way: the barred as briefly as can be
-                legs, last = _covering(models, state.q, goal_q, final, widest, brief=frozenset(barred))
+                legs, last = lay(models, state.q, brief=frozenset(barred))
             continue
         margins.append(margin)
         segments += [Segment(t + x.t0, t + x.t1, x.u, 1, key) for x in leg]
         state, t, barred = end, t + (leg[-1].t1 if leg else 0.0), set()
-        legs, last = _covering(models, state.q, goal_q, final, widest) if relaid else (legs[1:], last)
+        legs, last = lay(models, state.q) if relaid else (legs[1:], last)
     raise UnreachableGoalError(f"no partition goes on to the goal after {MAX_LEGS} changes of partition on the way")
+
+
+def _unwound(models, q, goal_q, final):
+    """(the goal of the way, the partition that ends it) from q: where a revolute coordinate that is
+    a partition's passive one (and not in its det (5)) lies a turn or more from its goal, the way
+    goes to the goal's equivalent nearest q in it, and that partition ends the plan, its phase 2
+    taking the coordinate the whole turns on.  A general form's stretch can throw its passive link
+    by turns (a 3R's q3 by -6.1 rad), and the way back to the goal's value then crossed every
+    singular set on the way; q_b = q3's cycles and coasts unwind two turns in 16 s."""
+    for key, model in models.items():
+        (c,) = model.passive
+        if c in model.turns and c not in model.det_coordinates and final in (None, key):
+            k = round((q[c] - goal_q[c]) / (2 * np.pi))
+            if k:
+                toward = np.array(goal_q, dtype=float)
+                toward[c] += 2 * np.pi * k
+                return toward, key
+    return goal_q, final
 
 
 def _stretch(model, key, state, waypoint, phase1_gain):
