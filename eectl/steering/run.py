@@ -569,7 +569,7 @@ def _cross(models, names, start, options, failures, plans) -> None:
 def _switch(models, start, options, failures, plans, final=None, label="") -> None:
     """Try `switching_plan` over ``models`` (ending in ``final`` if given): its plan goes into
     ``plans`` under its last partition, or its reason into ``failures`` (under ``label`` too)."""
-    label = " ".join(["changing partition on the way", label]).strip()
+    label = f"changing partition on the way {label}".strip()
     try:
         whole, last = switching_plan(
             models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain, final=final

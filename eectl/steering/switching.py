@@ -49,7 +49,8 @@ def switching_plan(
     the stretches laid out once do not lead to a plan, they are laid out again from where each
     one ends (up to MAX_LEGS of them; a 3R whose three partitions are general needs it), handing
     over midway in the overlaps, then, if that fails too, where both partitions are clearest (on
-    the 3R's 40 tasks of bench_coverage each way reaches two tasks the other does not).  With
+    the 3R's 40 tasks of bench_coverage each way reaches two tasks the other does not), and last
+    with the way `_unwound` where a passive link was thrown by turns.  With
     ``final`` (a key of ``models``: the partition the user gave), the last stretch and the
     cycles are that partition's.  Returns (plan, passive indices of the last partition);
     UnreachableGoalError when the stretches do not cover the way.
