@@ -447,6 +447,23 @@ def test_straight_gains_move_q_a_on_the_segment_and_the_slowest_at_its_bound():
     assert pieces[-1][1] == pytest.approx(2 * math.sqrt(2.0 / 1.0))  # rest to rest in 2 sqrt(d / gamma)
 
 
+def test_switching_times_apart_by_rounding_alone_make_no_sliver_of_a_piece():
+    """On a move where both coordinates arrive at once their switching times differ by rounding
+    (here they switch at 0.9232551110067033 and ...034 s and arrive at 1.8465102220134066 and
+    ...069 s): one accelerating and one braking piece, not slivers of 1e-16 s between, which a
+    refinement took for the coast after phase 1 (a 3R task then ended 3.8e-9 off the goal
+    instead of 1.2e-10)."""
+    from eectl.steering.phase1 import bang_bang, straight_gains
+
+    q0, q1 = np.array([2.1444, -2.7985]), np.array([1.3779, -1.9461])
+    gains = straight_gains(q0, q1, [1.0, 1.0])
+    arrivals = {sum(d for d, _ in bang_bang(x - xd, 0.0, g)) for x, xd, g in zip(q0, q1, gains)}
+    assert len(arrivals) == 2 and np.ptp(list(arrivals)) < 1e-14  # apart, by rounding
+    pieces = phase1_pieces(q0, np.zeros(2), q1, gains)
+    assert len(pieces) == 2 and pieces[-1][1] == max(arrivals)
+    assert [p[0] for p in pieces[1:]] == [p[1] for p in pieces[:-1]]  # contiguous
+
+
 def test_phase_1_takes_the_segment_where_the_time_optimal_move_crosses_the_singular_set():
     """PRR, q_b = q1: moving (q2, q3) from (0.93, -2.16) to (3.0, -2.92) under equal bounds, q3
     arrives first and q2 goes on alone, across 4 sin q3 + sin(2 q2 + q3) = 0; on the segment both

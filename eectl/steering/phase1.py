@@ -36,6 +36,12 @@ def bang_bang(e: float, v: float, gamma: float) -> list[tuple[float, float]]:
     return [(t1, -s * gamma), (t2, s * gamma)]
 
 
+#: Switching times of two coordinates closer than this (relative) are one: on a move where all
+#: arrive at once (`straight_gains`) rounding leaves them 4e-15 s apart, and the sliver of a piece
+#: between them was taken for the coast after phase 1 when the plan was refined.
+SAME_TIME = 1e-13
+
+
 def phase1_pieces(q_a0, dq_a0, q_ad, gammas) -> list[tuple[float, float, tuple[float, ...]]]:
     """The phase-1 input history as pieces (t0, t1, u), all coordinates moving at once."""
     per_coordinate = [bang_bang(x - xd, v, g) for x, v, xd, g in zip(q_a0, dq_a0, q_ad, gammas)]
@@ -45,11 +51,14 @@ def phase1_pieces(q_a0, dq_a0, q_ad, gammas) -> list[tuple[float, float, tuple[f
         for duration, _ in pieces:
             t += duration
             times.add(t)
-    times = sorted(times)
+    merged = [0.0]
+    for t in sorted(times)[1:]:  # times apart by rounding alone are one (the later)
+        if t - merged[-1] > SAME_TIME * max(1.0, t):
+            merged.append(t)
+        else:
+            merged[-1] = t
     out = []
-    for t0, t1 in zip(times, times[1:]):
-        if t1 - t0 <= 1e-15:
-            continue
+    for t0, t1 in zip(merged, merged[1:]):
         mid = (t0 + t1) / 2
         out.append((t0, t1, tuple(_value_at(pieces, mid) for pieces in per_coordinate)))
     return out
