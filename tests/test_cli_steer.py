@@ -309,8 +309,9 @@ def test_a_partition_whose_passive_link_blows_up_takes_only_the_first_stretch(tm
     doc = json.loads((out / "steer.json").read_text())
     assert doc["final_error"] <= 1e-9 and doc["passive"] == ["q3"]
     assert doc["final_state"]["q"] == pytest.approx([float(x) for x in goal.split(",")], abs=1e-9)
-    first = [s for s in doc["segments"] if s.get("passive") == ["q1"]]
-    assert first and all(s["t1"] <= first[-1]["t1"] for s in doc["segments"] if s.get("passive") == ["q1"])
+    partitions = [s["passive"] for s in doc["segments"]]
+    handover = partitions.index(["q3"])  # q_b = q1's stretches first, then q_b = q3's to the end
+    assert handover > 0 and set(map(tuple, partitions[:handover])) == {("q1",)} and ["q1"] not in partitions[handover:]
     q1_problem = next(c["problem"] for c in doc["partition_choice"]["candidates"] if c["passive"] == ["q1"])
     assert "q_b' grows without bound" in q1_problem
 

@@ -462,6 +462,8 @@ def test_switching_times_apart_by_rounding_alone_make_no_sliver_of_a_piece():
     pieces = phase1_pieces(q0, np.zeros(2), q1, gains)
     assert len(pieces) == 2 and pieces[-1][1] == max(arrivals)
     assert [p[0] for p in pieces[1:]] == [p[1] for p in pieces[:-1]]  # contiguous
+    # a time within SAME_TIME of the start (a coordinate at its goal at 2e-14 m/s: braked in 2e-14 s) is the start
+    assert phase1_pieces([0.0, 0.0], [2e-14, 0.0], [0.0, 1.0], [1.0, 1.0])[0][0] == 0.0
 
 
 def test_phase_1_takes_the_segment_where_the_time_optimal_move_crosses_the_singular_set():
@@ -718,6 +720,7 @@ def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path):
     million model evaluations, and planned nothing (q_b = q2 then planned it).  They now share
     STOP_SEARCH, and phase 2 elsewhere plans q_b = q1: the whole task takes 79,000 (measured)."""
     from eectl.steering.model import effort
+    from eectl.steering.plan import CROSSING_BUDGET, SHOOTING_BUDGET
 
     text = (ROOT / "robots" / "ppr_explicit.toml").read_text()
     (tmp_path / "ppr_explicit.toml").write_text(
@@ -730,7 +733,7 @@ def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path):
         start_velocity=(0.05110468066741114, -0.040243106610215754, 0.028973305242528558),
         goal=(1.7832583549176508, 0.8605852539812284, 2.524581720734809),
     )
-    assert effort() - before < 200_000
+    assert effort() - before < SHOOTING_BUDGET + CROSSING_BUDGET  # the two budgets, not 3.3 million
     assert doc["partition_choice"]["candidates"][0]["passive"] == ["q1"]
 
 
@@ -992,12 +995,12 @@ def test_a_drift_that_blows_up_is_named_with_how_far_the_singular_set_is():
     0.25), q1' grows without bound in finite time.  The reason names that and the |det (5)| where
     the solver stopped (not DOP853's 'Required step size is less than spacing between numbers')."""
     from eectl.steering.cycle import BLOW_UP, IntegrationError
+    from eectl.steering.phase1 import straight_gains
     from eectl.steering.plan import Segment, path_margin
 
     m = _rrr((0,))
     start, goal = np.array([-0.9085, 0.12, 1.6666]), np.array([2.5709, -2.1924, 2.7233])
-    d = np.abs(goal[1:] - start[1:])
-    pieces = phase1_pieces(start[1:], np.zeros(2), goal[1:], d / d.max())  # both arrive at once: straight
+    pieces = phase1_pieces(start[1:], np.zeros(2), goal[1:], straight_gains(start[1:], goal[1:], [1.0, 1.0]))
     assert path_margin(m, State(start, np.zeros(3)), [Segment(t0, t1, u, 1) for t0, t1, u in pieces]) > 0.25
     with pytest.raises(IntegrationError) as info:
         propagate(m, State(start, np.zeros(3)), pieces)

@@ -55,7 +55,7 @@ def phase1_pieces(q_a0, dq_a0, q_ad, gammas) -> list[tuple[float, float, tuple[f
     for t in sorted(times)[1:]:  # times apart by rounding alone are one (the later)
         if t - merged[-1] > SAME_TIME * max(1.0, t):
             merged.append(t)
-        else:
+        elif len(merged) > 1:  # the start stays at 0
             merged[-1] = t
     out = []
     for t0, t1 in zip(merged, merged[1:]):

@@ -211,14 +211,13 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
     gain = np.asarray(phase1_gain, dtype=float)
     straight = np.asarray(straight_gains(start.q[a], goal_q[a], gain))
     move = lambda gains: phase1_pieces(start.q[a], start.dq[a], goal_q[a], gains)  # noqa: E731
-    p1, used = move(gain), gain
+    p1, used, margin = _move(model, start, goal_q, gain)
     if not p1:
         return p1
-    if _pieces_margin(model, start, p1) <= CLEARANCE:  # before integrating along it: the segment, else around
-        p1, used = move(straight), straight
-        if _pieces_margin(model, start, p1) <= DETOUR_CLEARANCE / 2:  # what a detour's legs keep
-            p1, used = detour(model, start, goal_q, gain), None
-    near = _pieces_margin(model, start, p1) < COMFORT
+    if used is not gain and margin <= DETOUR_CLEARANCE / 2:  # the segment keeps less than a detour's legs
+        p1, used = detour(model, start, goal_q, gain), None
+        margin = _pieces_margin(model, start, p1)
+    near = margin < COMFORT
     if not near and model.quadrature:
         return p1
     candidates, around = [p1], None
@@ -236,6 +235,20 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
             with contextlib.suppress(UnreachableGoalError):
                 candidates.append(_through(model, start, *around, scale * gain))
     return _gentlest(model, start, candidates)[0]
+
+
+def _move(model, start, goal_q, gain) -> tuple:
+    """(pieces, their gains, their margin) of the bang-bang move of q_a to the goal: the time-optimal
+    one, or where it crosses the singular set of (5) or comes within CLEARANCE (checked before
+    integrating along it), the one on the segment (`straight_gains`: the coordinates arrive at
+    once)."""
+    a = list(model.active)
+    for gains in (gain, np.asarray(straight_gains(start.q[a], goal_q[a], gain))):
+        pieces = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gains)
+        margin = _pieces_margin(model, start, pieces)
+        if margin > CLEARANCE:
+            break
+    return pieces, gains, margin
 
 
 def _gentlest(model, start, candidates) -> tuple:

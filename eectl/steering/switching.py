@@ -11,7 +11,6 @@ import numpy as np
 
 from eectl.errors import UnreachableGoalError
 from eectl.steering.cycle import IntegrationError, State, propagate
-from eectl.steering.phase1 import phase1_pieces, straight_gains
 from eectl.steering.plan import (
     CLEARANCE,
     DETOUR_CLEARANCE,
@@ -19,8 +18,8 @@ from eectl.steering.plan import (
     Segment,
     _at_rest,
     _grid_path,
+    _move,
     _phase1,
-    _pieces_margin,
     path_margin,
     plan,
     then,
@@ -118,7 +117,7 @@ def _unwound(models, q, goal_q, final):
     singular set on the way; q_b = q3's cycles and coasts unwind two turns in 16 s."""
     for key, model in models.items():
         (c,) = model.passive
-        if c in model.turns and c not in model.det_coordinates and final in (None, key):
+        if c in model.turns and not model.det_depends_on_passive and final in (None, key):
             k = round((q[c] - goal_q[c]) / (2 * np.pi))
             if k:
                 toward = np.array(goal_q, dtype=float)
@@ -130,13 +129,8 @@ def _unwound(models, q, goal_q, final):
 def _stretch(model, key, state, waypoint, phase1_gain):
     """(segments from 0, state at rest at their end, margin) of the phase 1 of ``model`` that takes
     its active coordinates to those of ``waypoint``."""
-    a = list(model.active)
-    if model.quadrature:
-        pieces = phase1_pieces(state.q[a], state.dq[a], waypoint[a], phase1_gain)
-        if _pieces_margin(model, state, pieces) <= CLEARANCE:  # the segment its covering checked
-            pieces = phase1_pieces(
-                state.q[a], state.dq[a], waypoint[a], straight_gains(state.q[a], waypoint[a], phase1_gain)
-            )
+    if model.quadrature:  # the time-optimal move, else the one on the segment its covering checked
+        pieces = _move(model, state, waypoint, np.asarray(phase1_gain, dtype=float))[0]
     else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
         pieces = _phase1(model, state, waypoint, phase1_gain)
     leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
@@ -224,16 +218,21 @@ def _around(models, q0, q1, clearance) -> list:
     return out
 
 
+def _sampled(models, q0, q1, final, clearance, samples):
+    """(the way's samples (n, samples), {partition: |det (5)| there}, {partition: whether it keeps
+    ``clearance`` there}) on the segment q0 -> q1; ``final``'s last stretch ends in phase 1 of
+    `plan`, which keeps its own clearance (DETOUR_CLEARANCE)."""
+    path = (q0[:, None] + np.linspace(0.0, 1.0, samples) * (q1 - q0)[:, None]).astype(float)
+    dets = {key: np.abs(model.det(path)) for key, model in models.items()}
+    return path, dets, {key: dets[key] > (DETOUR_CLEARANCE if key == final else clearance) for key in models}
+
+
 def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
     """([(partition, waypoint q)] of the stretches before the last, last partition) along q0 -> q1,
     each keeping ``clearance``; the last is ``final`` when it is given.  A stretch hands over
     midway in the overlap of the two partitions' runs, or, ``widest``, where the smaller of their
     two |det (5)| is largest (a general form's passive link is thrown less there)."""
-    s = np.linspace(0.0, 1.0, samples)
-    path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
-    dets = {key: np.abs(model.det(path)) for key, model in models.items()}
-    # the last stretch ends in phase 1 of `plan`, which keeps its own clearance
-    ok = {key: dets[key] > (DETOUR_CLEARANCE if key == final else clearance) for key in models}
+    path, dets, ok = _sampled(models, q0, q1, final, clearance, samples)
 
     def reach(key, i):  # the last sample of the regular run of ``key`` from i
         run = ok[key][i:]
@@ -287,10 +286,8 @@ def _brief_legs(models, q0, q1, final, clearance, brief, samples=401):
     thrown without bound on the way to the goal; it takes the elbow a quarter of the way, across
     the singular set of q_b = q3's feedback, which then plans)."""
     keys = list(models)
-    s = np.linspace(0.0, 1.0, samples)
-    path = (q0[:, None] + s * (q1 - q0)[:, None]).astype(float)
-    dets = np.array([np.abs(models[key].det(path)) for key in keys])
-    ok = dets > np.array([[DETOUR_CLEARANCE if key == final else clearance] for key in keys])
+    path, dets, ok = _sampled(models, q0, q1, final, clearance, samples)
+    dets, ok = (np.array([x[key] for key in keys]) for x in (dets, ok))
     enter = dets > 2 * clearance
     step = np.array([BRIEF_COST if key in brief else 0.0 for key in keys])
     cost = np.where(ok[:, 0], 0.0, np.inf)
