@@ -38,8 +38,16 @@ def _summary(summary, result) -> str:
     return summary(result)
 
 
+def _one_line(message) -> str:
+    """A message as one inert line: its breaks joined, its control characters escaped
+    (a message may quote a file's key or a path)."""
+    from eectl.text import printable
+
+    return printable(" ".join(str(message).split()))
+
+
 def _fail(message: str, code: int):
-    click.echo("eectl: error: " + " ".join(str(message).split()), err=True)
+    click.echo("eectl: error: " + _one_line(message), err=True)
     sys.exit(code)
 
 
@@ -373,7 +381,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
                 if not every:
                     with _named_as_report_options():
                         raise result
-                click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
+                click.echo(f"eectl: error: {_one_line(result.render(flag))}", err=True)
                 worst = max(worst, result.exit_code)
                 continue
             folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out

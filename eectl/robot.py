@@ -320,8 +320,12 @@ class _File:
         return table[name]
 
     def string(self, value, key: str) -> str:
+        """A string of one line without control characters: every string of a file reaches a terminal."""
         if not isinstance(value, str):
             raise self.error(key, f"expected a string, got {_kind(value)}")
+        hidden = _CONTROL.search(value)
+        if hidden:
+            raise self.error(key, f"a control character (U+{ord(hidden.group()):04X}): use one line of text")
         return value
 
     def choice(self, value, key: str, allowed: tuple[str, ...]) -> str:
@@ -439,6 +443,11 @@ def _kind(value) -> str:
     if isinstance(value, dict):
         return "a table"
     return "a date/time"
+
+
+#: What a string of a robot file may not hold: C0 and C1 controls, DEL (line breaks, escape sequences
+#: that retitle or recolour a terminal) and the bidirectional overrides (text shown in another order).
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 
 
 def _shorten(text: str, limit: int = 40) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 import sys
 import time
 
@@ -40,6 +41,16 @@ MAX_SHOWN = 1000
 DET_SHOWN = 36
 #: Where the values of a detail grid start (its labels, up to 18 characters, and the padding).
 VALUE_COLUMN = 24
+
+
+#: Characters that would act on a terminal instead of showing: C0 and C1 controls, DEL, the
+#: bidirectional overrides (as `eectl.robot` refuses in a robot file's strings).
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def printable(text: str) -> str:
+    """``text`` with every control character written as its escape (``\\x1b``): one inert line."""
+    return _CONTROL.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
 
 
 def _percent(x: float) -> str:
@@ -116,7 +127,7 @@ def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False)
     model = _details()
     for name, rows in (("B", a.B), ("c", [[x] for x in a.c]), ("e", [[x] for x in a.e]), ("J", a.J)):
         model.add_row(f"{name} =", _matrix(rows, room))
-    head = f"{a.robot}: {a.title}  (n = {a.n}, m = {a.m}, {a.plane} plane)"
+    head = f"{printable(a.robot)}: {printable(a.title)}  (n = {a.n}, m = {a.m}, {a.plane} plane)"
     details = [part for p in a.partitions for part in _partition_details(a, p, room)]
     return _render(head, model, "", _partition_table(a, width), *details, width=width, color=color)
 
@@ -254,7 +265,7 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     """The stdout of `eectl steer`: the task, a table of phase 1 and the cycles, the verification."""
     fmt = lambda v: "(" + ", ".join(f"{x:.6g}" for x in v) + ")"  # noqa: E731
     b = s.passive[0]
-    head = f"{s.robot}: from q = {fmt(s.start_q)}, q' = {fmt(s.start_qd)} to q = {fmt(s.goal_q)} at rest"
+    head = f"{printable(s.robot)}: from q = {fmt(s.start_q)}, q' = {fmt(s.start_qd)} to q = {fmt(s.goal_q)} at rest"
     partition = _details()
     partition.add_row("partition", f"q_b = ({', '.join(s.passive)}), form {FORM_NAMES[s.form]}: {s.choice_reason}")
 

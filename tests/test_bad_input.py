@@ -6,6 +6,7 @@ file and a line there.
 """
 
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -21,6 +22,8 @@ from eectl.robot import load_robot
 CORPUS = Path(__file__).parent / "data" / "bad"
 EXPECTED = tomllib.loads((CORPUS / "expected.toml").read_text())
 CASES = sorted(EXPECTED)
+#: What must never reach a terminal from a file (C0, DEL, C1, bidirectional overrides).
+CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 
 
 def test_every_file_has_an_expectation():
@@ -46,6 +49,7 @@ def _refused(name, tmp_path, code, stderr):
     """Exit status 2, one short message naming the file and the key, no traceback, nothing written."""
     assert code == 2, stderr
     assert "Traceback" not in stderr
+    assert not CONTROL.search(stderr.replace("\n", "")), "a control character reached the terminal"
     assert 1 <= len(stderr.strip().splitlines()) <= 3
     assert name in stderr and EXPECTED[name]["key"] in stderr
     assert not any(path.is_file() for path in tmp_path.rglob("*"))

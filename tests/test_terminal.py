@@ -299,3 +299,28 @@ def test_a_worker_process_gets_plain_lines():
     progress("a step")
     copy = pickle.loads(pickle.dumps(progress))
     assert copy.live is False and copy.step == "a step"
+
+
+#: What must never reach a terminal from a file (C0, DEL, C1, bidirectional overrides).
+CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def test_a_cached_title_is_shown_inert(analyses):
+    """A title that reached a document (a planted cache entry) is printed with its escapes written out:
+    neither an escape sequence (OSC retitles the window, CSI recolours) nor a line of its own."""
+    hostile = "PPR\x1b]0;owned\x07\x1b[31m\neectl: error: a line of its own\u202e"
+    doc = {**analyses["ppr"].to_document(), "title": hostile}
+    for color in (False, True):
+        text = analysis_summary(type(analyses["ppr"]).from_document(doc), color=color)
+        head = text.splitlines()[0]
+        assert not CONTROL.search(ANSI.sub("", text).replace("\n", "")), "a control character was printed"
+        assert "\\x1b]0;owned\\x07\\x1b[31m\\neectl: error: a line of its own\\u202e" in flat(head)
+        assert not any(line.startswith("eectl: error") for line in text.splitlines())
+
+
+def test_an_error_quoting_a_path_is_one_inert_line(tmp_path):
+    """A message quotes what the user or a file gave (here a path holding an escape sequence)."""
+    result = invoke(["analyze", tmp_path / "a\x1b]0;owned\x07\nb.toml", "--out", tmp_path / "out"])
+    assert result.exit_code == 2
+    assert result.stderr.count("\n") == 1 and not CONTROL.search(result.stderr.rstrip("\n"))
+    assert "a\\x1b]0;owned\\x07 b.toml" in result.stderr
