@@ -1,5 +1,6 @@
 """A wheel (`pip install .`, not -e) holds the templates and reports from outside the checkout (issue 11, part 3)."""
 
+import site
 import subprocess
 import sys
 import zipfile
@@ -35,13 +36,35 @@ def test_the_wheel_holds_the_templates(wheel):
     )
 
 
-def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path):
-    """The wheel in a fresh venv (its dependencies seen from this interpreter's site-packages, so that no
-    network is needed): `eectl report robots/ppr.toml` run from a folder outside the checkout, with the
-    robot file copied there, writes the whole report, and the eectl it runs is the wheel's."""
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+def _venv_seeing_these_packages(venv: Path) -> Path:
+    """A fresh venv whose dependencies are this interpreter's site-packages, so that no network is needed.
+
+    ``--system-site-packages`` would not do: run from a venv (the README's commands run in one), it
+    gives the base interpreter's packages, which lack eectl's dependencies.  A ``.pth`` file adds this
+    interpreter's folders after the venv's own, with their ``.pth`` files: the wheel's eectl, in the
+    venv's folder, comes first (an editable eectl of this interpreter is found only after it)."""
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
+    purelib = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    ).stdout.strip()
+    folders = [*site.getsitepackages(), *([site.getusersitepackages()] if site.ENABLE_USER_SITE else [])]
+    (Path(purelib) / "_dependencies.pth").write_text(
+        "import site; " + "; ".join(f"site.addsitedir({folder!r})" for folder in folders) + "\n"
+    )
+    return python
+
+
+def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path):
+    """The wheel in a fresh venv (`_venv_seeing_these_packages`): `eectl report robots/ppr.toml` run from a
+    folder outside the checkout, with the robot file copied there, writes the whole report, and the eectl
+    it runs is the wheel's."""
+    venv = tmp_path / "venv"
+    python = _venv_seeing_these_packages(venv)
     subprocess.run(
         [str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
         check=True,
