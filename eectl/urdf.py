@@ -1,9 +1,21 @@
 """URDF in and out: a planar serial chain read from URDF, and a robot file's chain written as URDF.
 
-:func:`urdf_table` turns the bytes of a URDF file (parsed by yourdfpy, the
-``urdf`` extra) into the table a robot file parses to, which
-:func:`eectl.robot.load_robot` then validates as it validates TOML.
-:func:`write_urdf` writes a chain (``[[joints]]``) as URDF.
+:func:`urdf_table` turns the bytes of a URDF file into the table a robot file
+parses to, which :func:`eectl.robot.load_robot` then validates as it validates
+TOML.  :func:`write_urdf` writes a chain (``[[joints]]``) as URDF.
+
+Reading: the file is parsed once, by expat, and the table is built from that
+tree (no second parser that could read the file otherwise).  A DTD or entity
+declaration is refused as the parser meets it, in any encoding; elements nested
+deeper than `MAX_DEPTH` are refused; more moving joints than
+`eectl.budget.MAX_JOINTS` are refused before the chain is built.  Every number
+read is a decimal in ASCII digits (XML Schema's ``double`` without INF and NaN,
+as URDF readers parse it), with URDF's count (three for ``xyz`` and ``rpy``).
+What URDF leaves out takes URDF's default (no ``<origin>``: the identity; no
+``<axis>``: 1 0 0); what it requires (``<mass value>``, the six attributes of
+``<inertia>``) is required; an element URDF gives once (``<origin>``,
+``<inertial>``, ...) is refused twice, since readers differ on which one counts.
+Elements eectl does not read (geometry, materials, extensions) are not looked at.
 
 Conventions (the README's "URDF" section says the same):
 
@@ -23,7 +35,8 @@ Conventions (the README's "URDF" section says the same):
   prismatic joint, on the line of the previous link's x axis, which it keeps).
 - ``izz`` of the inertia tensor turned by the inertial origin (the moment about
   the normal through the centre of mass) is ``link.inertia``; the inertial origin
-  must have z = 0.  A ``<limit>`` with both ``lower`` and ``upper`` gives ``range``.
+  must have z = 0.  A ``<limit>`` with both ``lower`` and ``upper`` gives ``range``
+  (one of them alone is refused: URDF readers take the other as 0 or as no limit).
 - URDF has no gravity: an optional element ``<eectl plane="vertical" gravity="9.81"/>``
   under ``<robot>`` (eectl's extension, ignored by other readers) gives ``plane``,
   ``gravity``, ``title`` and ``source``; without it the plane is horizontal.
@@ -36,21 +49,31 @@ plane, a moving link without mass, geometry the format cannot express.
 
 from __future__ import annotations
 
-import io
 import math
+import re
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
+from xml.parsers import expat
 
 import numpy
 import sympy
 
+from eectl.budget import MAX_JOINTS
 from eectl.errors import RobotFileError
 
 #: Largest |z|, |sin| of a tilt, or distance off a line (m) read as zero: URDF numbers are decimal text.
 TOLERANCE = 1e-12
+#: Deepest nesting of elements read: URDF's own nest five deep, extensions (``<gazebo>``) a few more.
+MAX_DEPTH = 100
+#: A number as URDF readers accept it: XML Schema's ``double`` in ASCII digits, without INF and NaN.
+_NUMBER = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
+#: XML's white space, which alone separates the numbers of a list (not Python's wider ``str.split``).
+_SPACE = " \t\r\n"
+_SHOWN = 40  # characters of a value from the file quoted in a message
 _EXTENSION = "eectl"
 _EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source")
 _MOVING = ("revolute", "continuous", "prismatic")
+_INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 #: Names of the links that ``write_urdf`` adds (and of its fixed joint "end-effector-joint", no coordinate name).
 BASE_LINK, TIP = "base", "end-effector"
 
@@ -81,6 +104,35 @@ class _Body:
     izz: float
 
 
+@dataclass(frozen=True, eq=False)
+class _Inertial:
+    """A link's ``<inertial>``: mass, origin (4x4) and inertia tensor (3x3) in that origin's frame."""
+
+    mass: float
+    origin: numpy.ndarray
+    inertia: numpy.ndarray
+
+
+@dataclass(frozen=True)
+class _Link:
+    name: str
+    inertial: _Inertial | None
+
+
+@dataclass(frozen=True, eq=False)
+class _Joint:
+    """A ``<joint>`` as read: ``origin`` a 4x4 transform, ``limit`` (lower, upper) or None."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: numpy.ndarray
+    axis: tuple[float, float, float]
+    limit: tuple[float, float] | None
+    mimic: bool
+
+
 @dataclass(frozen=True)
 class _Reader:
     """The URDF file being read: every refusal names the file and the element."""
@@ -90,11 +142,39 @@ class _Reader:
     def error(self, element: str, problem: str) -> RobotFileError:
         return RobotFileError(self.path, element, problem)
 
-    def planar(self, matrix, element: str) -> _Planar:
+    def child(self, parent: ElementTree.Element, tag: str, where: str) -> ElementTree.Element | None:
+        """The ``<tag>`` child of ``parent`` (``where``), None without one; two are refused."""
+        found = parent.findall(tag)
+        if len(found) > 1:
+            raise self.error(f"{where} {tag}", f"{len(found)} <{tag}> elements: URDF gives at most one")
+        return found[0] if found else None
+
+    def values(self, element: ElementTree.Element, name: str, where: str, count: int, default=None) -> tuple:
+        """The ``count`` numbers of attribute ``name`` of ``element`` (``where``); ``default`` if it is
+        absent, refused then if ``default`` is None (URDF requires it)."""
+        text = element.get(name)
+        if text is None:
+            if default is None:
+                raise self.error(where, f"missing attribute '{name}'")
+            return default
+        stripped = text.strip(_SPACE)
+        tokens = re.split(f"[{_SPACE}]+", stripped) if stripped else []
+        if len(tokens) != count:
+            raise self.error(f"{where} {name}", f"{_shown(text)} has {len(tokens)} numbers, URDF gives {count}")
+        numbers = []
+        for token in tokens:
+            if not _NUMBER.fullmatch(token):
+                raise self.error(
+                    f"{where} {name}",
+                    f"{_shown(token)} is not a decimal number (ASCII digits, with a sign, a point, an exponent)",
+                )
+            numbers.append(float(token))
+            if not math.isfinite(numbers[-1]):
+                raise self.error(f"{where} {name}", f"{_shown(token)} is beyond the range of a double")
+        return tuple(numbers)
+
+    def planar(self, matrix: numpy.ndarray, element: str) -> _Planar:
         """A 4x4 transform that must keep the plane z = 0: no z offset, a turn about z only."""
-        matrix = numpy.asarray(matrix, dtype=float)
-        if not numpy.isfinite(matrix).all():
-            raise self.error(element, "not a finite number")
         if abs(matrix[2, 3]) > TOLERANCE:
             raise self.error(element, f"z = {matrix[2, 3]:g}: the chain must lie in the plane z = 0")
         tilt = max(numpy.abs(matrix[:2, 2]).max(), numpy.abs(matrix[2, :2]).max())
@@ -113,47 +193,146 @@ def urdf_table(raw: bytes, path: str) -> dict:
     path : str
         The file's name, for messages.
     """
-    try:
-        import yourdfpy
-    except ImportError:
-        raise RobotFileError(path, "", "reading URDF needs the urdf extra: pip install 'eectl[urdf]'") from None
     reader = _Reader(path)
     root = _parse_xml(reader, raw)
-    try:
-        robot = yourdfpy.URDF.load(io.BytesIO(raw), build_scene_graph=False, load_meshes=False).robot
-    except (KeyError, AttributeError, ValueError, TypeError, IndexError) as exc:
-        raise reader.error("", f"not a URDF that yourdfpy can read ({type(exc).__name__}: {exc})") from None
-    chain = _chain(reader, robot)
-    table = {"name": robot.name, **_extension(reader, root)}
-    table.update(_joints(reader, robot, chain))
+    if root.tag != "robot":
+        raise reader.error(f"<{_shown(root.tag)[1:-1]}>", "the root element of a URDF must be <robot>")
+    name = root.get("name")
+    if name is None:
+        raise reader.error("robot", "missing attribute 'name'")
+    moving = sum(joint.get("type") in _MOVING for joint in root.findall("joint"))
+    if moving > MAX_JOINTS:  # before anything is built from a file of thousands of links
+        raise reader.error(
+            "robot", f"{moving} moving joints (revolute, continuous, prismatic): eectl analyses at most {MAX_JOINTS}"
+        )
+    links = [_read_link(reader, element) for element in root.findall("link")]
+    chain = _chain(reader, links, [_read_joint(reader, element) for element in root.findall("joint")])
+    table = {"name": name, **_extension(reader, root)}
+    table.update(_joints(reader, links, chain))
     return table
 
 
 def _parse_xml(reader: _Reader, raw: bytes) -> ElementTree.Element:
-    """The XML root, checked well-formed (yourdfpy would recover from broken XML) and free of DTDs."""
-    if b"<!DOCTYPE" in raw or b"<!ENTITY" in raw:
-        raise reader.error("", "a DTD or entity declaration: eectl reads URDF without them")
+    """The element tree of ``raw``, parsed by expat, which reads the encoding the file declares.
+
+    A DTD is refused where the parser meets its start, before any of its
+    declarations is read; entity declarations and references to external
+    entities, which only a DTD brings, are refused as well should one get there.
+    """
+    builder, parser, depth = ElementTree.TreeBuilder(), expat.ParserCreate(), 0
+
+    def start(tag, attributes):
+        nonlocal depth
+        depth += 1
+        if depth > MAX_DEPTH:
+            raise reader.error("", f"elements nested deeper than {MAX_DEPTH} levels (line {parser.CurrentLineNumber})")
+        builder.start(tag, attributes)
+
+    def end(tag):
+        nonlocal depth
+        depth -= 1
+        builder.end(tag)
+
+    def declaration(*_):
+        raise reader.error(
+            "", f"a DTD or entity declaration (line {parser.CurrentLineNumber}): eectl reads URDF without them"
+        )
+
+    parser.StartElementHandler, parser.EndElementHandler = start, end
+    parser.StartDoctypeDeclHandler = parser.EntityDeclHandler = declaration
+    parser.UnparsedEntityDeclHandler = parser.ExternalEntityRefHandler = declaration
     try:
-        root = ElementTree.fromstring(raw)
-    except ElementTree.ParseError as exc:
+        parser.Parse(raw, True)
+    except RobotFileError:
+        raise
+    except expat.ExpatError as exc:
         raise reader.error("", f"not well-formed XML ({exc})") from None
-    if root.tag != "robot":
-        raise reader.error(f"<{root.tag}>", "the root element of a URDF must be <robot>")
-    if "name" not in root.attrib:
-        raise reader.error("robot", "missing attribute 'name'")
-    for tag in ("link", "joint"):
-        for element in root.findall(tag):
-            if not element.get("name"):
-                raise reader.error(tag, "an element without a 'name' attribute")
-    for joint in root.findall("joint"):  # what yourdfpy would stumble over without saying where
-        where = f"joint '{joint.get('name')}'"
-        if joint.get("type") is None:
-            raise reader.error(where, "missing attribute 'type'")
-        for role in ("parent", "child"):
-            element = joint.find(role)
-            if element is None or element.get("link") is None:
-                raise reader.error(f"{where} {role}", f'missing <{role} link="..."/>')
-    return root
+    except (LookupError, ValueError) as exc:  # from the Python codec of an encoding that expat does not know
+        raise reader.error("", f"an encoding eectl cannot read ({_shown(str(exc))})") from None
+    return builder.close()
+
+
+def _read_link(reader: _Reader, element: ElementTree.Element) -> _Link:
+    name = element.get("name")
+    if not name:
+        raise reader.error("link", "an element without a 'name' attribute")
+    where = f"link {_shown(name)}"
+    inertial = reader.child(element, "inertial", where)
+    return _Link(name, None if inertial is None else _read_inertial(reader, inertial, f"{where} inertial"))
+
+
+def _read_inertial(reader: _Reader, element: ElementTree.Element, where: str) -> _Inertial:
+    """An ``<inertial>``: URDF requires its ``<mass value>`` and all six attributes of ``<inertia>``."""
+    mass = reader.child(element, "mass", where)
+    if mass is None:
+        raise reader.error(where, 'no <mass value="..."/>')
+    inertia = reader.child(element, "inertia", where)
+    if inertia is None:
+        raise reader.error(where, "no <inertia>")
+    ixx, ixy, ixz, iyy, iyz, izz = (reader.values(inertia, name, f"{where} inertia", 1)[0] for name in _INERTIA)
+    tensor = numpy.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return _Inertial(reader.values(mass, "value", f"{where} mass", 1)[0], _read_origin(reader, element, where), tensor)
+
+
+def _read_joint(reader: _Reader, element: ElementTree.Element) -> _Joint:
+    name = element.get("name")
+    if not name:
+        raise reader.error("joint", "an element without a 'name' attribute")
+    where = f"joint {_shown(name)}"
+    if element.get("type") is None:
+        raise reader.error(where, "missing attribute 'type'")
+    links = []
+    for role in ("parent", "child"):
+        end = reader.child(element, role, where)
+        if end is None or end.get("link") is None:
+            raise reader.error(f"{where} {role}", f'missing <{role} link="..."/>')
+        links.append(end.get("link"))
+    axis = reader.child(element, "axis", where)
+    return _Joint(
+        name=name,
+        type=element.get("type"),
+        parent=links[0],
+        child=links[1],
+        origin=_read_origin(reader, element, where),
+        axis=(1.0, 0.0, 0.0) if axis is None else reader.values(axis, "xyz", f"{where} axis", 3),
+        limit=_read_limit(reader, reader.child(element, "limit", where), f"{where} limit"),
+        mimic=reader.child(element, "mimic", where) is not None,
+    )
+
+
+def _read_origin(reader: _Reader, parent: ElementTree.Element, where: str) -> numpy.ndarray:
+    """The 4x4 transform of the ``<origin>`` of ``parent``: roll about x, pitch about y, yaw about z
+    (fixed axes), then ``xyz``; each defaults to 0 0 0, and no ``<origin>`` is the identity."""
+    element = reader.child(parent, "origin", where)
+    if element is None:
+        return numpy.eye(4)
+    x, y, z = reader.values(element, "xyz", f"{where} origin", 3, (0.0, 0.0, 0.0))
+    roll, pitch, yaw = reader.values(element, "rpy", f"{where} origin", 3, (0.0, 0.0, 0.0))
+    (cr, cp, cy), (sr, sp, sy) = numpy.cos([roll, pitch, yaw]), numpy.sin([roll, pitch, yaw])
+    return numpy.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr, x],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr, y],
+            [-sp, cp * sr, cp * cr, z],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def _read_limit(reader: _Reader, element: ElementTree.Element | None, where: str) -> tuple[float, float] | None:
+    """(lower, upper) of a ``<limit>`` that gives both, else None; its ``effort`` and ``velocity`` checked."""
+    if element is None:
+        return None
+    for name in ("effort", "velocity"):
+        reader.values(element, name, where, 1, ())
+    given = [name for name in ("lower", "upper") if name in element.attrib]
+    if len(given) == 1:
+        raise reader.error(
+            where, f"'{given[0]}' without the other: give both, or neither (URDF readers take it as 0 or as no limit)"
+        )
+    if not given:
+        return None
+    return reader.values(element, "lower", where, 1)[0], reader.values(element, "upper", where, 1)[0]
 
 
 def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
@@ -167,80 +346,75 @@ def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
     for name in attributes:
         if name not in _EXTENSION_ATTRIBUTES:
             raise reader.error(
-                f"{_EXTENSION} attribute '{name}'", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})"
+                f"{_EXTENSION} attribute {_shown(name)}", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})"
             )
     if "gravity" in attributes:
-        try:
-            attributes["gravity"] = float(attributes["gravity"])
-        except ValueError:
-            raise reader.error(
-                f"{_EXTENSION} attribute 'gravity'", f"{attributes['gravity']!r} is not a number"
-            ) from None
+        (attributes["gravity"],) = reader.values(elements[0], "gravity", _EXTENSION, 1)
     return attributes
 
 
-def _chain(reader: _Reader, robot) -> list:
+def _chain(reader: _Reader, links: list[_Link], joints: list[_Joint]) -> list[_Joint]:
     """The joints from the root link to the leaf, checked to form one serial chain."""
-    links = {}
-    for link in robot.links:
-        if link.name in links:
-            raise reader.error(f"link '{link.name}'", "defined twice")
-        links[link.name] = link
-    children, parent_joint, names = {}, {}, set()
-    for joint in robot.joints:
-        where = f"joint '{joint.name}'"
-        if joint.name in names:
+    names = {}
+    for link in links:
+        if link.name in names:
+            raise reader.error(f"link {_shown(link.name)}", "defined twice")
+        names[link.name] = link
+    children, parent_joint, joint_names = {}, {}, set()
+    for joint in joints:
+        where = f"joint {_shown(joint.name)}"
+        if joint.name in joint_names:
             raise reader.error(where, "defined twice")
-        names.add(joint.name)
+        joint_names.add(joint.name)
         for role, link in (("parent", joint.parent), ("child", joint.child)):
-            if link not in links:
-                raise reader.error(f"{where} {role}", f"no link named {link!r}")
+            if link not in names:
+                raise reader.error(f"{where} {role}", f"no link named {_shown(link)}")
         if joint.child in parent_joint:
             raise reader.error(
                 where,
-                f"link '{joint.child}' is already the child of joint '{parent_joint[joint.child].name}' "
+                f"link {_shown(joint.child)} is already the child of joint {_shown(parent_joint[joint.child].name)} "
                 "(in a serial chain a link has one parent)",
             )
         parent_joint[joint.child] = joint
         children.setdefault(joint.parent, []).append(joint)
-    roots = [name for name in links if name not in parent_joint]
+    roots = [name for name in names if name not in parent_joint]
     if len(roots) != 1:
         problem = (
             "no root link (the joints form a loop)"
             if not roots
-            else f"{len(roots)} root links ({', '.join(roots)}): a serial chain has one"
+            else f"{len(roots)} root links ({_listed(roots)}): a serial chain has one"
         )
         raise reader.error("robot", problem)
     chain, link = [], roots[0]
     while link in children:
         if len(children[link]) > 1:
-            branches = ", ".join(f"'{j.name}'" for j in children[link])
+            branches = _listed([j.name for j in children[link]])
             raise reader.error(
-                f"link '{link}'", f"the tree branches here (joints {branches}): eectl reads serial chains"
+                f"link {_shown(link)}", f"the tree branches here (joints {branches}): eectl reads serial chains"
             )
         chain.append(children[link][0])
         link = children[link][0].child
-    if len(chain) != len(robot.joints):
+    if len(chain) != len(joints):
         on_chain = {j.name for j in chain}
-        stray = next(j for j in robot.joints if j.name not in on_chain)
-        raise reader.error(f"joint '{stray.name}'", f"not on the chain from the root link '{roots[0]}'")
+        stray = next(j for j in joints if j.name not in on_chain)
+        raise reader.error(f"joint {_shown(stray.name)}", f"not on the chain from the root link {_shown(roots[0])}")
     return chain
 
 
-def _joints(reader: _Reader, robot, chain: list) -> dict:
+def _joints(reader: _Reader, links: list[_Link], chain: list[_Joint]) -> dict:
     """``base`` and ``joints`` of the table (see the module docstring for the mapping)."""
-    links = {link.name: link for link in robot.links}
+    links = {link.name: link for link in links}
     placement, moving = _Planar(), []  # placement: the current link's frame in the last moving link's frame
     bodies = [[]]  # per moving link (after the first entry, the links fixed to the world): (link, placement)
     for joint in chain:
-        where = f"joint '{joint.name}'"
+        where = f"joint {_shown(joint.name)}"
         if joint.type not in (*_MOVING, "fixed"):
             raise reader.error(
                 f"{where} type",
-                f"{joint.type!r} joints are not accepted "
+                f"{_shown(joint.type)} joints are not accepted "
                 "(a planar serial chain has revolute, continuous, prismatic and fixed joints)",
             )
-        if joint.mimic is not None:
+        if joint.mimic:
             raise reader.error(f"{where} mimic", "mimic joints are not accepted: every joint is a coordinate")
         origin = reader.planar(joint.origin, f"{where} origin")
         if joint.type == "fixed":
@@ -257,9 +431,9 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
     base = moving[0][1]
     tables, turn = [], 0.0  # turn: angle of the robot-file link frame against the URDF link frame (0: the world)
     for i, ((joint, origin), body) in enumerate(zip(moving, masses)):
-        where = f"joint '{joint.name}'"
+        where = f"joint {_shown(joint.name)}"
         after = moving[i + 1][1] if i + 1 < len(moving) else tip
-        next_where = f"joint '{moving[i + 1][0].name}' origin" if i + 1 < len(moving) else "the end effector"
+        next_where = f"joint {_shown(moving[i + 1][0].name)} origin" if i + 1 < len(moving) else "the end effector"
         if joint.type == "prismatic":
             direction = _in_plane_axis(reader, joint, where)
             axis = origin.angle + direction - turn
@@ -270,21 +444,20 @@ def _joints(reader: _Reader, robot, chain: list) -> dict:
             axis = origin.angle + new_turn - turn
             turn = new_turn
         length = _on_line(reader, (after.x, after.y), turn, next_where, joint)
-        com = _on_line(reader, body.com, turn, f"link '{joint.child}' inertial origin", joint)
+        com = _on_line(reader, body.com, turn, f"link {_shown(joint.child)} inertial origin", joint)
         table = {
             "name": joint.name,
             "type": "prismatic" if joint.type == "prismatic" else "revolute",
             "axis": math.remainder(axis, math.tau),
             "link": {"mass": body.mass, "length": length, "com": com, "inertia": body.izz},
         }
-        limit = joint.limit
-        if joint.type != "continuous" and limit is not None and limit.lower is not None and limit.upper is not None:
-            table["range"] = [limit.lower, limit.upper]
+        if joint.type != "continuous" and joint.limit is not None:
+            table["range"] = list(joint.limit)
         tables.append(table)
     return {"base": [base.x, base.y], "joints": tables}
 
 
-def _check_normal_axis(reader: _Reader, joint, where: str) -> None:
+def _check_normal_axis(reader: _Reader, joint: _Joint, where: str) -> None:
     axis = _unit_axis(reader, joint, where)
     if abs(axis[0]) > TOLERANCE or abs(axis[1]) > TOLERANCE:
         raise reader.error(
@@ -298,7 +471,7 @@ def _check_normal_axis(reader: _Reader, joint, where: str) -> None:
         )
 
 
-def _in_plane_axis(reader: _Reader, joint, where: str) -> float:
+def _in_plane_axis(reader: _Reader, joint: _Joint, where: str) -> float:
     """The sliding direction of a prismatic joint, as an angle in its joint frame."""
     axis = _unit_axis(reader, joint, where)
     if abs(axis[2]) > TOLERANCE:
@@ -308,12 +481,11 @@ def _in_plane_axis(reader: _Reader, joint, where: str) -> float:
     return math.atan2(axis[1], axis[0])
 
 
-def _unit_axis(reader: _Reader, joint, where: str):
-    axis = numpy.asarray(joint.axis, dtype=float)
-    norm = float(numpy.linalg.norm(axis)) if axis.shape == (3,) else math.nan
+def _unit_axis(reader: _Reader, joint: _Joint, where: str):
+    norm = math.hypot(*joint.axis)
     if not math.isfinite(norm) or norm == 0:
         raise reader.error(f"{where} axis", f"{_vector(joint.axis)} is not a direction (three numbers, not all 0)")
-    return axis / norm
+    return numpy.asarray(joint.axis) / norm
 
 
 def _link_turn(after: tuple[float, float], com: tuple[float, float]) -> float:
@@ -329,15 +501,15 @@ def _link_turn(after: tuple[float, float], com: tuple[float, float]) -> float:
     return math.atan2(point[1], point[0])
 
 
-def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: str, joint) -> float:
+def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: str, joint: _Joint) -> float:
     """The distance of ``point`` (URDF link frame) along the robot-file link's x axis; refused off it."""
     c, s = math.cos(turn), math.sin(turn)
     along, across = c * point[0] + s * point[1], -s * point[0] + c * point[1]
     if abs(across) > TOLERANCE * max(1.0, abs(along)):
         line = (
-            f"the x axis of link '{joint.child}' (a prismatic joint keeps the previous link's orientation)"
+            f"the x axis of link {_shown(joint.child)} (a prismatic joint keeps the previous link's orientation)"
             if joint.type == "prismatic"
-            else f"the line of link '{joint.child}' from joint '{joint.name}' to the next joint"
+            else f"the line of link {_shown(joint.child)} from joint {_shown(joint.name)} to the next joint"
         )
         raise reader.error(
             element,
@@ -352,28 +524,22 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
     pieces = []
     for link, placement in parts:
         inertial = link.inertial
-        if inertial is None or not inertial.mass:
+        if inertial is None or inertial.mass == 0:
             continue
-        where = f"link '{link.name}' inertial"
+        where = f"link {_shown(link.name)} inertial"
         if inertial.mass < 0:
             raise reader.error(f"{where} mass", f"negative mass ({inertial.mass:g})")
-        if inertial.inertia is None:
-            raise reader.error(where, "no <inertia>")
-        frame = numpy.eye(4) if inertial.origin is None else numpy.asarray(inertial.origin, dtype=float)
-        if not (
-            numpy.isfinite(frame).all() and numpy.isfinite(inertial.inertia).all() and math.isfinite(inertial.mass)
-        ):
-            raise reader.error(where, "not a finite number")
+        frame = inertial.origin
         if abs(frame[2, 3]) > TOLERANCE:
             raise reader.error(f"{where} origin", f"z = {frame[2, 3]:g}: the chain must lie in the plane z = 0")
-        turned = frame[:3, :3] @ numpy.asarray(inertial.inertia, dtype=float) @ frame[:3, :3].T
+        turned = frame[:3, :3] @ inertial.inertia @ frame[:3, :3].T
         com = placement.apply(float(frame[0, 3]), float(frame[1, 3]))
-        pieces.append(_Body(float(inertial.mass), com, float(turned[2, 2])))
+        pieces.append(_Body(inertial.mass, com, float(turned[2, 2])))
     if not pieces:
         raise reader.error(
-            f"link '{parts[0][0].name}'",
+            f"link {_shown(parts[0][0].name)}",
             f"no <inertial> with a positive <mass>: eectl needs the mass "
-            f"of every link that moves (joint '{joint_name}')",
+            f"of every link that moves (joint {_shown(joint_name)})",
         )
     if len(pieces) == 1:
         return pieces[0]
@@ -385,6 +551,16 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
 
 def _vector(values) -> str:
     return "(" + ", ".join(f"{float(v):g}" for v in values) + ")"
+
+
+def _shown(text: str) -> str:
+    """A name or value from the file, quoted for a one-line message: escaped, cut after a few words."""
+    return repr(text if len(text) <= _SHOWN else text[:_SHOWN] + "...")
+
+
+def _listed(names: list[str], most: int = 5) -> str:
+    more = f" and {len(names) - most} more" if len(names) > most else ""
+    return ", ".join(_shown(name) for name in names[:most]) + more
 
 
 # ------------------------------------------------------------------------------------------ writing

@@ -30,8 +30,6 @@ from eectl.numeric import lambdify
 from eectl.robot import load_robot
 from eectl.urdf import TIP, write_urdf
 
-pytest.importorskip("yourdfpy", reason="reading URDF is the urdf extra: pip install -e '.[urdf]'")
-
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"
 CHAINS = [ROOT / "robots" / name for name in ("ppr.toml", "ppr_sect61_variant.toml", "prr.toml")] + [
@@ -335,11 +333,16 @@ def test_a_missing_urdf_file_is_refused(in_tmp):
     refused(result, "absent.urdf", "cannot read the file")
 
 
-def test_without_yourdfpy_a_urdf_needs_the_extra(in_tmp, monkeypatch):
-    monkeypatch.setitem(sys.modules, "yourdfpy", None)
+def test_a_urdf_is_read_by_one_parser_of_the_standard_library(in_tmp):
+    """The file is parsed once (expat) and built from that tree: no second reader of the file is loaded."""
     (in_tmp / "arm.urdf").write_text(ARM)
-    line = refused(CliRunner().invoke(main, ["analyze", "arm.urdf"]), "arm.urdf", "")
-    assert line.endswith("reading URDF needs the urdf extra: pip install 'eectl[urdf]'")
+    code = (
+        "import sys; from eectl.robot import load_robot; robot = load_robot('arm.urdf'); "
+        "print(robot.coordinates, sorted(m for m in ('yourdfpy', 'lxml', 'urdf_parser_py') if m in sys.modules))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert done.stdout.strip() == "('j1', 'j2', 'j3') []", done.stderr
 
 
 def test_export_urdf_refuses_an_explicit_model(in_tmp):
