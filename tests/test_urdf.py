@@ -18,17 +18,20 @@ import math
 import os
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from eectl.budget import MAX_JOINTS
 from eectl.cli import main
 from eectl.dynamics import derive
+from eectl.errors import RobotFileError
 from eectl.numeric import lambdify
 from eectl.robot import load_robot
-from eectl.urdf import TIP, write_urdf
+from eectl.urdf import MAX_DEPTH, TIP, write_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"
@@ -326,6 +329,136 @@ def test_the_template_of_the_refusals_is_accepted(in_tmp):
     robot = load_robot(in_tmp / "arm.urdf")
     assert robot.coordinates == ("j1", "j2", "j3")
     assert [(float(j.link.length), float(j.link.com)) for j in robot.joints] == [(0, 0), (1, 0.5), (1, 0.5)]
+
+
+# --- the bad-URDF corpus (issue 33): tests/data/bad_urdf, each file ARM wrong in one way ---------------
+
+BAD = ROOT / "tests" / "data" / "bad_urdf"
+BAD_EXPECTED = tomllib.loads((BAD / "expected.toml").read_text())
+
+
+def test_every_bad_urdf_has_an_expectation():
+    assert {p.name for p in BAD.iterdir()} - {"expected.toml"} == set(BAD_EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(BAD_EXPECTED))
+def test_load_robot_refuses_each_bad_urdf(name):
+    with pytest.raises(RobotFileError) as info:
+        load_robot(BAD / name)
+    expected, message = BAD_EXPECTED[name], str(info.value)
+    assert info.value.key == expected["key"], message
+    assert name in message and expected["word"] in message and len(message.splitlines()) == 1
+
+
+@pytest.mark.parametrize("name", sorted(BAD_EXPECTED))
+def test_analyze_refuses_each_bad_urdf(name, in_tmp, monkeypatch):
+    monkeypatch.setenv("EECTL_CACHE_DIR", str(in_tmp / "cache"))
+    result = CliRunner().invoke(main, ["analyze", str(BAD / name), "--out", "out"])
+    refused(result, BAD / name, f"{BAD_EXPECTED[name]['key']}: ")
+    assert not any(path.is_file() for path in in_tmp.rglob("*"))
+
+
+@pytest.mark.parametrize(
+    "name", ["nesting_past_256_hides_joint_4.urdf", "utf16_dtd_internal_entity.urdf", "mass_with_underscore.urdf"]
+)
+def test_analyze_refuses_a_bad_urdf_as_a_process(name, in_tmp):
+    """What the runner cannot show: a parser's own output on stderr (lxml's recovery logged two lines)."""
+    env = {**os.environ, "EECTL_CACHE_DIR": str(in_tmp / "cache")}
+    done = subprocess.run(
+        [sys.executable, "-m", "eectl", "analyze", str(BAD / name), "--out", "out"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert done.returncode == 2 and done.stdout == "", (done.stdout, done.stderr)
+    key, word = BAD_EXPECTED[name]["key"], BAD_EXPECTED[name]["word"]
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"eectl: error: {BAD / name}: {key}") and word in lines[0], lines
+    assert list(in_tmp.iterdir()) == []
+
+
+# --- what URDF allows is read as URDF means it (issue 33, item 3) ---------------------------------------
+
+
+def _arm_table(robot):
+    """What a robot read from ARM is made of: base, and per joint type, axis, range and link."""
+    return [float(x) for x in robot.base], [
+        (j.type, float(j.axis), j.range, *(float(getattr(j.link, k)) for k in ("mass", "length", "com", "inertia")))
+        for j in robot.joints
+    ]
+
+
+URDF_DEFAULTS = {  # case: (text replaced, replacement): each is ARM as URDF's defaults read it
+    "a fixed joint without <origin> (the identity)": (
+        '<link name="base"/>',
+        '<link name="world"/><joint name="mount" type="fixed"><parent link="world"/><child link="base"/></joint>'
+        '<link name="base"/>',
+    ),
+    "an <origin> without rpy (0 0 0)": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0"/>'),
+    "an <origin> without xyz (0 0 0)": (
+        '<parent link="l1"/><child link="l2"/><origin xyz="0 0 0" rpy="0 0 0"/>',
+        '<parent link="l1"/><child link="l2"/><origin rpy="0 0 0"/>',
+    ),
+    "a prismatic joint without <axis> (1 0 0)": (J1, '<origin xyz="0 0 0" rpy="0 0 0"/>'),
+    "numbers in every form of a decimal": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/>',
+        '<origin xyz=" +1.E0\t-.0\n0. " rpy="0e5  0.0E-3 -0"/>',
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(URDF_DEFAULTS))
+def test_urdf_defaults_and_decimal_forms_read_as_the_arm(case, in_tmp):
+    old, new = URDF_DEFAULTS[case]
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "variant.urdf").write_text(ARM.replace(old, new, 1))
+    assert _arm_table(load_robot(in_tmp / "variant.urdf")) == _arm_table(load_robot(in_tmp / "arm.urdf"))
+
+
+def test_urdf_numbers_are_read_to_the_value_their_decimals_say(in_tmp):
+    text = ARM.replace('<mass value="1"/>', '<mass value="2.5e-1"/>', 1).replace('izz="0.1"', 'izz=".0625"', 1)
+    (in_tmp / "arm.urdf").write_text(text.replace('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="12.5E-1 0 0"/>'))
+    robot = load_robot(in_tmp / "arm.urdf")
+    assert [float(j.link.mass) for j in robot.joints] == [0.25, 1.0, 1.0]
+    assert [float(j.link.inertia) for j in robot.joints] == [0.0, 0.0625, 0.1]
+    assert [float(j.link.length) for j in robot.joints] == [0.0, 1.25, 1.0]
+
+
+# --- nesting and size: the whole file or nothing (issue 33, items 1 and 3) ------------------------------
+
+J4 = (
+    '<joint name="j4" type="revolute"><parent link="tool"/><child link="l4"/><axis xyz="0 0 1"/></joint>'
+    '<link name="l4"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>'
+    '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>'
+)
+
+
+def four_joints_behind(depth: int) -> str:
+    """ARM with a fourth joint after an extension element that takes the document ``depth`` levels deep."""
+    nested = "<gazebo>" * (depth - 2) + "</gazebo>" * (depth - 2)  # inside <robot> and <link>
+    return ARM.replace('<link name="tool"/>', f'<link name="tool">{nested}</link>{J4}')
+
+
+def test_a_urdf_nested_to_the_limit_is_read_whole_and_one_level_more_is_refused(in_tmp):
+    (in_tmp / "arm.urdf").write_text(four_joints_behind(MAX_DEPTH))
+    assert load_robot(in_tmp / "arm.urdf").coordinates == ("j1", "j2", "j3", "j4")
+    (in_tmp / "arm.urdf").write_text(four_joints_behind(MAX_DEPTH + 1))
+    with pytest.raises(RobotFileError, match=f"nested deeper than {MAX_DEPTH} levels"):
+        load_robot(in_tmp / "arm.urdf")
+
+
+def test_a_urdf_of_5000_links_is_refused_by_the_joint_limit_before_it_is_built(in_tmp):
+    links = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/></joint>'
+        f'<link name="l{i + 1}"/>'
+        for i in range(4999)
+    )
+    (in_tmp / "long.urdf").write_text(f'<robot name="long"><link name="l0"/>{links}</robot>')
+    result = CliRunner().invoke(main, ["analyze", "long.urdf", "--out", "out"])
+    line = refused(result, "long.urdf", "robot: ")
+    assert line.endswith(f"4999 moving joints (revolute, continuous, prismatic): eectl analyses at most {MAX_JOINTS}")
+    assert list(in_tmp.iterdir()) == [in_tmp / "long.urdf"]
 
 
 def test_a_missing_urdf_file_is_refused(in_tmp):
