@@ -379,11 +379,12 @@ def _chain(reader: _Reader, links: list[_Link], joints: list[_Joint]) -> list[_J
         children.setdefault(joint.parent, []).append(joint)
     roots = [name for name in names if name not in parent_joint]
     if len(roots) != 1:
-        problem = (
-            "no root link (the joints form a loop)"
-            if not roots
-            else f"{len(roots)} root links ({_listed(roots)}): a serial chain has one"
-        )
+        if not names:
+            problem = "no <link> elements"
+        elif not roots:
+            problem = "no root link (the joints form a loop)"
+        else:
+            problem = f"{len(roots)} root links ({_listed(roots)}): a serial chain has one"
         raise reader.error("robot", problem)
     chain, link = [], roots[0]
     while link in children:
