@@ -196,7 +196,7 @@ def urdf_table(raw: bytes, path: str) -> dict:
     reader = _Reader(path)
     root = _parse_xml(reader, raw)
     if root.tag != "robot":
-        raise reader.error(f"<{_shown(root.tag)[1:-1]}>", "the root element of a URDF must be <robot>")
+        raise reader.error(f"<{_cut(root.tag)}>", "the root element of a URDF must be <robot>")
     name = root.get("name")
     if name is None:
         raise reader.error("robot", "missing attribute 'name'")
@@ -323,8 +323,9 @@ def _read_limit(reader: _Reader, element: ElementTree.Element | None, where: str
     """(lower, upper) of a ``<limit>`` that gives both, else None; its ``effort`` and ``velocity`` checked."""
     if element is None:
         return None
-    for name in ("effort", "velocity"):
-        reader.values(element, name, where, 1, ())
+    for name in ("effort", "velocity"):  # not used, but numbers as URDF requires
+        if name in element.attrib:
+            reader.values(element, name, where, 1)
     given = [name for name in ("lower", "upper") if name in element.attrib]
     if len(given) == 1:
         raise reader.error(
@@ -554,9 +555,13 @@ def _vector(values) -> str:
     return "(" + ", ".join(f"{float(v):g}" for v in values) + ")"
 
 
+def _cut(text: str) -> str:
+    return text if len(text) <= _SHOWN else text[:_SHOWN] + "..."
+
+
 def _shown(text: str) -> str:
     """A name or value from the file, quoted for a one-line message: escaped, cut after a few words."""
-    return repr(text if len(text) <= _SHOWN else text[:_SHOWN] + "...")
+    return repr(_cut(text))
 
 
 def _listed(names: list[str], most: int = 5) -> str:
