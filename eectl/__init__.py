@@ -214,6 +214,8 @@ def report(
         A robot file.
     out : str or os.PathLike, optional
         A folder to write the files into (together, atomically); default: nothing is written.
+        A folder or a file in it that cannot be written is refused (``OptionError`` on ``out``)
+        before anything is computed.
     cache : bool, default True
         Read and fill the cache shared with the command line.
     plant, replan, robustness, trials, sweep, sweep_exact : optional
@@ -232,7 +234,7 @@ def report(
     from pathlib import Path
 
     from eectl.errors import OptionError
-    from eectl.render import Studies, build_report
+    from eectl.render import REPORT_FILES, Studies, build_report, write_report
     from eectl.sweep import parse
 
     try:
@@ -240,11 +242,11 @@ def report(
     except OptionError as error:  # named as this function's keyword
         raise OptionError("sweep", error.problem) from None
     studies = Studies(None if plant is None else Path(plant), bool(replan), robustness, trials, swept, sweep_exact)
+    if out is not None:
+        REPORT_FILES.check(out)
     result = build_report(path, use_cache=cache, studies=studies)
     if out is not None:
-        from eectl.files import write_set
-
-        write_set(out, result.files)
+        write_report(out, result)
     return result
 
 

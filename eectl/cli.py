@@ -21,7 +21,7 @@ import click
 
 from eectl import __version__
 from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, option_values_ok
-from eectl.errors import BadInputError, EectlError, OptionError, flag
+from eectl.errors import EectlError, OptionError, flag
 
 
 def _progress():
@@ -195,17 +195,18 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
       eectl analyze robots/ppr.toml
       eectl analyze robots/prr.toml --passive q1 --grid 401 --out /tmp/prr
     """
-    from eectl.files import dumps_json
+    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_analysis
     from eectl.text import analysis_summary
 
-    _check_writable(out or Path("reports"))
+    outputs = Outputs(ANALYZE_FILES)
+    folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_analysis(
             robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
         )
     text = dumps_json(result.to_document())
-    _write(out or Path("reports") / result.robot.lower(), {"analysis.json": text})
+    outputs.write(folder, {"analysis.json": text})
     click.echo(text.rstrip("\n") if as_json else _summary(analysis_summary, result))
 
 
@@ -269,18 +270,19 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
       eectl steer robots/ppr.toml
       eectl steer robots/ppr.toml --start 0.3,-0.2,0.4 --goal 0,0,0 --out /tmp/ppr
     """
-    from eectl.files import dumps_json
+    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_steer
     from eectl.text import steer_summary
 
-    _check_writable(out or Path("reports"))
+    outputs = Outputs(STEER_FILES + (REPLAN_FILES if given["replan"] else ()))
+    folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
     replan = (result.execution or {}).get("replan")
-    _write(
-        out or Path("reports") / result.robot.lower(),
+    outputs.write(
+        folder,
         {
             "trajectory.csv": result.trajectory_csv,
             **(_figure("replan", result) if replan else {}),
@@ -356,19 +358,21 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
       eectl report --all robots/
       eectl report robots/ppr.toml --plant my_ppr.toml --replan --robustness 0.05 --trials 20
     """
-    from eectl.render import Studies, build_reports, robot_files
+    from eectl.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
 
     if every and (plant or params):
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
     studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
     files = robot_files(robot, every)
-    _check_writable(out or Path("reports"))
+    folders = _report_folders(robot, files, every, out)
+    for folder in folders.values():
+        REPORT_FILES.check(folder)
     worst, warned = 0, False
     with _progress() as progress:
         reports = build_reports(
             files, use_cache=not no_cache, progress=progress, time_limit=time_limit, studies=studies
         )
-        for _, result in reports:
+        for path, result in reports:
             if isinstance(result, EectlError):
                 if not every:
                     with _named_as_report_options():
@@ -376,10 +380,9 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
                 click.echo(f"eectl: error: {' '.join(result.render(flag).split())}", err=True)
                 worst = max(worst, result.exit_code)
                 continue
-            folder = (out or Path("reports")) / result.robot.lower() if every or out is None else out
-            _write(folder, result.files)
-            if result.pdf_skipped:  # the HTML is written (exit 0); a PDF of an earlier run would not match it
-                (folder / "report.pdf").unlink(missing_ok=True)
+            folder = folders.get(path) or (out or Path("reports")) / result.robot.lower()
+            write_report(folder, result)
+            if result.pdf_skipped:  # the HTML is written (exit 0)
                 if not warned:
                     click.echo(f"eectl: warning: {result.pdf_skipped}", err=True)
                 warned = True
@@ -428,11 +431,12 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100 --replan
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
-    from eectl.files import dumps_json
+    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_robustness
     from eectl.text import robustness_summary
 
-    _check_writable(out or Path("reports"))
+    outputs = Outputs(ROBUSTNESS_FILES)
+    folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         doc = cached_robustness(
             robot_file,
@@ -448,7 +452,7 @@ def robustness(
             progress=progress,
         )
     text = dumps_json(doc)
-    _write(out or Path("reports") / doc["robot"].lower(), {"robustness.json": text, **_figure("robustness", doc)})
+    outputs.write(folder, {"robustness.json": text, **_figure("robustness", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(robustness_summary, doc))
 
 
@@ -484,11 +488,12 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
     Example:
       eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
     """
-    from eectl.files import dumps_json
+    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_sweep
     from eectl.text import sweep_summary
 
-    _check_writable(out or Path("reports"))
+    outputs = Outputs(SWEEP_FILES)
+    folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         doc = cached_sweep(
             robot_file,
@@ -500,7 +505,7 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
             progress=progress,
         )
     text = dumps_json(doc)
-    _write(out or Path("reports") / doc["robot"].lower(), {"sweep.json": text, **_figure("sweep", doc)})
+    outputs.write(folder, {"sweep.json": text, **_figure("sweep", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(sweep_summary, doc))
 
 
@@ -519,18 +524,20 @@ def export_urdf(robot_file, out):
     Example:
       eectl export-urdf robots/prr.toml --out -
     """
+    from eectl.files import Outputs
     from eectl.robot import load_robot
     from eectl.urdf import write_urdf
 
     robot = load_robot(robot_file)
-    text = write_urdf(robot)
     if str(out) == "-":
-        click.echo(text, nl=False)
+        click.echo(write_urdf(robot), nl=False)
         return
     target = out or Path(f"{robot.name.lower()}.urdf")
     if target.is_dir():
         target = target / f"{robot.name.lower()}.urdf"
-    _write(target.parent, {target.name: text})
+    outputs = Outputs((target.name,))
+    outputs.check(target.parent)
+    outputs.write(target.parent, {target.name: write_urdf(robot)})
     click.echo(str(target))
 
 
@@ -548,22 +555,53 @@ def _figure(name: str, result) -> dict:
     return {f"{name}.svg": svg.encode(), f"{name}.pdf": pdf}
 
 
-def _check_writable(folder: Path) -> None:
-    """Refuse, before any computation, an output folder that cannot be created or written (exit 2)."""
-    existing = Path(folder)
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if existing.exists() and not existing.is_dir():
-        raise BadInputError(f"--out: {existing} is not a folder")
-    if not os.access(existing if str(existing) else ".", os.W_OK | os.X_OK):
-        raise BadInputError(f"--out: cannot write in {existing}")
+#: The files each command writes into its folder: checked before any computation, and the only
+#: ones it may write (`eectl.files.Outputs`); `eectl report`'s are `eectl.render.REPORT_FILES`.
+ANALYZE_FILES = ("analysis.json",)
+STEER_FILES = ("trajectory.csv", "steer.json")
+REPLAN_FILES = ("replan.svg", "replan.pdf")  # steer --replan's figure
+ROBUSTNESS_FILES = ("robustness.json", "robustness.svg", "robustness.pdf")
+SWEEP_FILES = ("sweep.json", "sweep.svg", "sweep.pdf")
 
 
-def _write(folder: Path, files: dict) -> None:
-    """Write the files of one result together (staged, then renamed); an unwritable folder is bad input."""
-    from eectl.files import write_set
+def _checked_folder(out, robot_file: Path, outputs) -> Path:
+    """The output folder, --out or reports/<name lowercased>/, refused (exit 2) before any
+    computation unless every file of ``outputs`` can be written there."""
+    folder = out if out is not None else Path("reports") / _robot_name(robot_file).lower()
+    outputs.check(folder)
+    return folder
 
-    try:
-        write_set(folder, {name: data if isinstance(data, bytes) else data.encode() for name, data in files.items()})
-    except OSError as error:
-        raise BadInputError(f"--out: cannot write in {folder} ({error.strerror})") from None
+
+def _report_folders(robot: Path, files: list, every: bool, out) -> dict:
+    """The folder of each robot file's report (robot file -> folder); with --all, the files whose
+    name cannot be read are left out (their own error comes with their report)."""
+    if not every:
+        return {robot: out if out is not None else Path("reports") / _robot_name(robot).lower()}
+    from eectl.render import declared_name
+
+    names = {file: declared_name(file) for file in files}
+    return {file: (out or Path("reports")) / name.lower() for file, name in names.items() if _is_name(name)}
+
+
+def _is_name(name) -> bool:
+    """A robot's name as robot-format.md allows it: a folder name."""
+    import re
+
+    return isinstance(name, str) and re.fullmatch(r"[A-Za-z0-9_-]+", name) is not None
+
+
+def _robot_name(robot_file: Path) -> str:
+    """The ``name`` of a robot file, read as TOML without sympy where it can be (a cached result
+    needs only the file's bytes); else the file is loaded, which refuses a bad one (exit 2)."""
+    import tomllib
+
+    from eectl.files import read_robot_bytes
+
+    if not str(robot_file).lower().endswith(".urdf"):
+        with contextlib.suppress(UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+            name = tomllib.loads(read_robot_bytes(robot_file).decode("utf-8")).get("name")
+            if _is_name(name):
+                return name
+    from eectl.robot import load_robot
+
+    return load_robot(robot_file).name

@@ -37,6 +37,7 @@ OPTIONS = (
     "sweep",
     "sweep_exact",
     "exact",
+    "out",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

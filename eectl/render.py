@@ -25,7 +25,7 @@ import numpy as np
 
 from eectl import __version__, typeset
 from eectl.errors import BadInputError, EectlError, OptionError
-from eectl.files import read_robot_bytes
+from eectl.files import Outputs, read_robot_bytes
 from eectl.maps import GRID, cached_figure_data
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.results import Analysis, SteerResult, cycle_delta, phase1_bounds
@@ -135,6 +135,33 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
         progress("rendering the PDF")
         files["report.pdf"] = render_pdf(html)
     return Report(analysis.robot, files, plan_error, skipped, _missed(steer))
+
+
+#: The figures of a report with a fixed name (`figures`), beside ``map26_<q_b>`` and ``detpsi_<q_b>``.
+FIGURE_NAMES = ("sketch", "phase1", "whole", "fig3", "fig4", "fig5", "fig6", "fig7", "replan", "robustness", "sweep")
+
+#: Every file a report may write into its folder (`write_report`), checked before any computation.
+REPORT_FILES = Outputs(
+    (
+        "analysis.json",
+        "steer.json",
+        "trajectory.csv",
+        "robustness.json",
+        "sweep.json",
+        *(f"{name}.{kind}" for name in FIGURE_NAMES for kind in ("svg", "pdf")),
+        "figures.md",
+        "report.html",
+        "report.pdf",
+    ),
+    patterns=tuple(f"{name}_*.{kind}" for name in ("map26", "detpsi") for kind in ("svg", "pdf")),
+)
+
+
+def write_report(folder, report: Report) -> None:
+    """Write the files of ``report`` into ``folder`` as one set (`eectl.files.Outputs.write`).
+    Without its PDF (`pdf_skipped`), the set removes the report.pdf of an earlier run, which
+    would not match the page."""
+    REPORT_FILES.write(folder, report.files, remove=("report.pdf",) if report.pdf_skipped else ())
 
 
 def _replan(steer: SteerResult | None) -> dict | None:
@@ -259,7 +286,7 @@ def robot_files(path, every: bool) -> list[Path]:
         raise OptionError("all", f"no *.toml robot files in {path}")
     seen = {}
     for file in found:
-        name = _declared_name(file)
+        name = declared_name(file)
         if name is None:
             continue  # a bad file: its own error comes with its report
         if name.lower() in seen:
@@ -272,7 +299,7 @@ def robot_files(path, every: bool) -> list[Path]:
     return found
 
 
-def _declared_name(file: Path) -> str | None:
+def declared_name(file: Path) -> str | None:
     """The ``name`` of a robot file, or None if the file cannot say (its load will)."""
     from eectl.robot import read_toml
 

@@ -95,3 +95,86 @@ def test_stale_temporaries_are_removed_and_fresh_ones_kept(tmp_path):
     assert other.exists()  # not one of ours
     write_set(tmp_path, {"notes.txt": b"n"})
     assert not other.exists()
+
+
+def _failing_replace(monkeypatch, name: str):
+    """``os.replace`` fails (disk error) when it would put ``name`` into place."""
+    real_replace = os.replace
+
+    def replace(src, dst):
+        if os.path.basename(dst) == name and not os.path.basename(src).endswith(files.KEPT):
+            raise OSError(5, "Input/output error")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+
+
+def _listing(folder) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_a_rename_that_fails_midway_puts_the_set_back(tmp_path, monkeypatch):
+    """issue 33, item 8: the first file was new and the second old (a half set)."""
+    (tmp_path / "trajectory.csv").write_bytes(b"old")
+    (tmp_path / "steer.json").write_bytes(b"old")
+    _failing_replace(monkeypatch, "steer.json")
+    with pytest.raises(OSError):
+        write_set(tmp_path, {"trajectory.csv": b"new", "replan.svg": b"new", "steer.json": b"new"})
+    assert _listing(tmp_path) == {"steer.json": b"old", "trajectory.csv": b"old"}  # replan.svg: not there before
+
+
+def test_a_target_that_turned_into_a_folder_stops_the_set_before_any_rename(tmp_path, monkeypatch):
+    """Checked again after staging: another program may have made it since the command's check."""
+    (tmp_path / "trajectory.csv").write_bytes(b"old")
+    real_fsync = os.fsync
+
+    def fsync(fd):  # while staging, steer.json becomes a folder
+        (tmp_path / "steer.json").mkdir(exist_ok=True)
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    with pytest.raises(OSError, match="steer.json is a folder"):
+        write_set(tmp_path, {"trajectory.csv": b"new", "steer.json": b"new"})
+    assert (tmp_path / "trajectory.csv").read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["steer.json", "trajectory.csv"]
+
+
+def test_a_removal_is_part_of_the_set(tmp_path, monkeypatch):
+    """report.pdf of an earlier run goes with a report without its PDF, or stays if the set fails."""
+    (tmp_path / "report.pdf").write_bytes(b"%PDF old")
+    (tmp_path / "report.html").write_bytes(b"old")
+    with monkeypatch.context() as patch:
+        _failing_replace(patch, "report.html")
+        with pytest.raises(OSError):
+            write_set(tmp_path, {"report.html": b"new"}, remove=("report.pdf",))
+    assert _listing(tmp_path) == {"report.html": b"old", "report.pdf": b"%PDF old"}
+    write_set(tmp_path, {"report.html": b"new"}, remove=("report.pdf",))
+    assert _listing(tmp_path) == {"report.html": b"new"}
+
+
+def test_without_hard_links_the_old_files_are_moved_aside_and_put_back(tmp_path, monkeypatch):
+    def no_links(src, dst):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "link", no_links)
+    (tmp_path / "a.json").write_bytes(b"old")
+    (tmp_path / "b.json").write_bytes(b"old")
+    with monkeypatch.context() as patch:
+        _failing_replace(patch, "b.json")
+        with pytest.raises(OSError):
+            write_set(tmp_path, {"a.json": b"new", "b.json": b"new"})
+    assert _listing(tmp_path) == {"a.json": b"old", "b.json": b"old"}
+    write_set(tmp_path, {"a.json": b"new", "b.json": b"new"})
+    assert _listing(tmp_path) == {"a.json": b"new", "b.json": b"new"}
+
+
+def test_an_old_files_second_name_is_not_taken_for_a_stale_temporary(tmp_path):
+    """It has the old file's mtime (a hard link); a run cleaning up meanwhile must leave it."""
+    old_file = tmp_path / "analysis.json"
+    old_file.write_bytes(b"old")
+    old = time.time() - files.STALE_TEMPORARY_S - 60
+    os.utime(old_file, (old, old))
+    kept = tmp_path / f".analysis.json.0123abcd{files.KEPT}"
+    os.link(old_file, kept)
+    remove_stale_temporaries(tmp_path, names=["analysis.json"])
+    assert kept.exists()
