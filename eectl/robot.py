@@ -624,6 +624,21 @@ def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableM
     return sympy.ImmutableMatrix(n, n, lambda i, j: entries[min(i, j)][max(i, j)])
 
 
+def inertia_configurations(B, coordinates, ranges) -> numpy.ndarray:
+    """The configurations (rows) where an explicit B(q) is checked: a grid of the ranges over the
+    coordinates B depends on (the middle of each range among them) and pseudo-random ones."""
+    used = [i for i, c in enumerate(coordinates) if coordinate_symbol(c) in B.free_symbols]
+    lo, hi = numpy.array(ranges, dtype=float).T
+    points_per = max(2, min(_GRID_POINTS, int(_GRID_MAX ** (1 / max(1, len(used))))) | 1)
+    axes = [
+        numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
+        for i in range(len(coordinates))
+    ]
+    grid = numpy.stack(numpy.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(coordinates))
+    random = numpy.random.default_rng(_SEED).uniform(lo, hi, size=(_SAMPLES, len(coordinates)))
+    return numpy.concatenate([grid, random])
+
+
 def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     """Refuse B(q) that is singular, or not positive definite, at the checked configurations.
 
@@ -635,34 +650,34 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     from eectl.numeric import lambdify
 
     B = sympy.ImmutableMatrix(inertia.xreplace(file.values))
-    used = [i for i, c in enumerate(coordinates) if coordinate_symbol(c) in B.free_symbols]
-    lo, hi = numpy.array(ranges, dtype=float).T
-    points_per = max(2, min(_GRID_POINTS, int(_GRID_MAX ** (1 / max(1, len(used))))) | 1)
-    axes = [
-        numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
-        for i in range(len(coordinates))
-    ]
-    grid = numpy.stack(numpy.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(coordinates))
-    random = numpy.random.default_rng(_SEED).uniform(lo, hi, size=(_SAMPLES, len(coordinates)))
-    q = numpy.concatenate([grid, random])
+    q = inertia_configurations(B, coordinates, ranges)
     try:
         matrices = numpy.moveaxis(lambdify([B], [coordinate_symbol(c) for c in coordinates])(*q.T)[0], -1, 0)
     except (TypeError, ValueError, ZeroDivisionError, OverflowError):
         raise file.error("explicit.inertia", "not a real matrix at the checked configurations") from None
+    problem = inertia_problem(matrices, q)
+    if problem:
+        raise file.error("explicit.inertia", problem)
+
+
+def inertia_problem(matrices, q) -> str | None:
+    """Why the inertias ``matrices`` (one per row of ``q``, the `inertia_configurations`) are not
+    those of a robot: not finite, singular or not positive definite somewhere; None if they are."""
     checked = f"(checked at {len(q)} configurations: a grid of the ranges and {_SAMPLES} random points)"
     finite = numpy.isfinite(matrices).all(axis=(1, 2))
     if not finite.all():
-        raise file.error("explicit.inertia", f"not finite at {_where(q[~finite][0])} {checked}")
+        return f"not finite at {_where(q[~finite][0])} {checked}"
     eigenvalues = numpy.linalg.eigvalsh(matrices)
     scale = numpy.abs(eigenvalues).max(axis=1)
     singular = (scale == 0) | (numpy.abs(eigenvalues).min(axis=1) <= _SINGULAR_TOLERANCE * scale)
     negative = ~singular & (eigenvalues.min(axis=1) < 0)
     if singular.all():
-        raise file.error("explicit.inertia", f"singular inertia: det B(q) = 0 at every checked configuration {checked}")
+        return f"singular inertia: det B(q) = 0 at every checked configuration {checked}"
     if negative.any():
-        raise file.error("explicit.inertia", f"not positive definite at {_where(q[negative][0])} {checked}")
+        return f"not positive definite at {_where(q[negative][0])} {checked}"
     if singular.any():
-        raise file.error("explicit.inertia", f"not positive definite: singular at {_where(q[singular][0])} {checked}")
+        return f"not positive definite: singular at {_where(q[singular][0])} {checked}"
+    return None
 
 
 def _where(q) -> str:

@@ -37,19 +37,45 @@ ZERO, SINGULAR = 1e-6, 1e-9
 STATES, DEPENDS = 8, 1e-8
 
 
+#: Configurations evaluated at once when an explicit model's points are checked.
+CHUNK = 2**16
+#: The most values of one parameter.
+MAX_VALUES = 10_000
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?"  # a [parameters] entry or JOINT.FIELD
+_NUMBER = r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"  # ASCII digits, as a TOML float
+
+
 def parse(text: str) -> tuple[str, float, float, int]:
     """``NAME=LO:HI:N`` -> (name, lo, hi, N): N values from LO to HI (N = 1: LO alone)."""
-    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
+    m = re.fullmatch(rf"\s*({_NAME})\s*=\s*([^:]+):([^:]+):([0-9]+)\s*", text)
     if not m:
-        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text!r}")
-    try:
-        lo, hi = float(m[2]), float(m[3])
-    except ValueError:
-        raise OptionError("param", f"{text!r}: LO and HI must be numbers") from None
-    count = int(m[4])
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and 1 <= count <= 10_000):
-        raise OptionError("param", f"{text!r}: need finite LO <= HI and 1 <= N <= 10000")
-    return m[1], lo, hi, count
+        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text[:80]!r}")
+    if not all(re.fullmatch(_NUMBER, x.strip()) for x in (m[2], m[3])):
+        raise OptionError("param", f"{text[:80]!r}: LO and HI must be numbers")
+    count = int(m[4]) if len(m[4].lstrip("0")) <= 6 else MAX_VALUES + 1  # refused below, whatever its digits
+    parsed = m[1], float(m[2]), float(m[3]), count
+    _check_range(parsed, text)
+    return parsed
+
+
+def _check_range(param, text=None) -> None:
+    """Refuse a (name, lo, hi, N) that is not a name, finite LO <= HI and 1 <= N <= `MAX_VALUES`."""
+    shown = (repr(text) if text is not None else repr(tuple(param)))[:80]
+    if not (isinstance(param, tuple | list) and len(param) == 4):
+        raise OptionError("param", f"expected (NAME, LO, HI, N), got {shown}")
+    name, lo, hi, count = param
+    if not (isinstance(name, str) and re.fullmatch(_NAME, name)):
+        raise OptionError("param", f"{shown}: NAME must be a [parameters] entry or JOINT.FIELD")
+    numbers = all(isinstance(x, int | float) and not isinstance(x, bool) for x in (lo, hi))
+    if not (numbers and math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise OptionError("param", f"{shown}: need finite LO <= HI and 1 <= N <= {MAX_VALUES}")
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_VALUES:
+        raise OptionError("param", f"{shown}: need finite LO <= HI and 1 <= N <= {MAX_VALUES}")
+
+
+def _spec(param) -> str:
+    name, lo, hi, count = param
+    return f"{name}={lo:g}:{hi:g}:{count}"
 
 
 @dataclass(frozen=True)
@@ -151,10 +177,7 @@ def sweep_model(robot, names) -> SweepModel:
     from eectl.numeric import full_model
     from eectl.robot import swept_parameters
 
-    known = dict(robot.parameters)
-    for name in names:
-        if name not in known:
-            raise OptionError("param", f"{robot.path}: '{name}' is not in [parameters] ({', '.join(known) or 'none'})")
+    _check_names(robot, names)
     dyn = derive(robot, symbolic=True)
     swept = [sympy.Symbol(name, real=True) for name in names]
     values = swept_parameters(robot, names)  # d2 = "l2/2" follows a swept l2
@@ -258,12 +281,134 @@ def _conditions(psi, m, total) -> dict:
 
 
 def check(params, option="param") -> None:
-    """Refuse a parameter swept twice or a grid of more than `MAX_POINTS` points."""
+    """Refuse a parameter that is not (NAME, LO, HI, N) as `parse` reads it, one swept twice or a
+    grid of more than `MAX_POINTS` points (named as ``option``)."""
+    try:
+        for param in params:
+            _check_range(param)
+    except OptionError as error:
+        raise OptionError(option, error.problem) from None
     names = [p[0] for p in params]
     if len(set(names)) != len(names):
         raise OptionError(option, "a parameter is swept twice")
     if (points := math.prod(p[3] for p in params)) > MAX_POINTS:
         raise OptionError(option, f"{points} parameter points (at most {MAX_POINTS})")
+
+
+def _check_names(robot, names) -> None:
+    known = dict(robot.parameters)
+    for name in names:
+        if name not in known:
+            raise OptionError("param", f"{robot.path}: '{name}' is not in [parameters] ({', '.join(known) or 'none'})")
+
+
+def check_points(robot, names, params) -> None:
+    """Refuse, before any computation, parameters ``params`` whose grid leaves the robots eectl
+    accepts: at every point, each value `eectl.robot.load_robot` checks in a file (a link's mass,
+    inertia, length and COM, a joint's axis, gravity, the base, a [parameters] entry that follows
+    the swept ones, an explicit B(q) positive definite with a finite task and potential) is
+    evaluated with the point's values and checked as the file's is.  ``robot`` and ``names``:
+    `with_link_parameters`.  The message names the parameters, the value and its bound."""
+    from eectl.robot import swept_parameters
+
+    _check_names(robot, names)
+    swept = [sympy.Symbol(name, real=True) for name in names]
+    values = swept_parameters(robot, names)
+    grid = np.array(list(itertools.product(*(np.linspace(lo, hi, k) for _, lo, hi, k in params))), float)
+    checks = [(key, expr, expr.xreplace(values), bounds) for key, expr, bounds in _checked_values(robot, values)]
+    checks = [c for c in checks if c[2].free_symbols & set(swept)]
+    if checks:
+        found = _compiled([c[2] for c in checks], swept)(*grid.T)
+        for (key, expr, swept_expr, bounds), value in zip(checks, found):
+            _check_bounds(key, expr, swept_expr, np.broadcast_to(value, grid.shape[:1]), bounds, names, params, grid)
+    if robot.explicit is not None:
+        _check_explicit(robot, values, swept, names, params, grid)
+
+
+def _checked_values(robot, values):
+    """(key, expression, (lo, hi, what)) of every value of a file that `load_robot` bounds."""
+    from eectl.robot import MAX_MAGNITUDE, MAX_MASS, MIN_MASS
+
+    size = (-MAX_MAGNITUDE, MAX_MAGNITUDE, f"at most {MAX_MAGNITUDE:g} in size")
+    for name, expr in values.items():
+        yield f"parameters.{name}", expr, (-math.inf, math.inf, "a finite real number")
+    yield "gravity", robot.gravity, (math.ulp(0.0), 1e3, "positive and at most 1000")
+    for i, x in enumerate(robot.base, 1):
+        yield f"base[{i}]", x, size
+    for i, joint in enumerate(robot.joints or (), 1):
+        link = f"joints[{i}].link"
+        yield f"joints[{i}].axis", joint.axis, size
+        yield f"{link}.mass", joint.link.mass, (MIN_MASS, MAX_MASS, f"positive, in [{MIN_MASS:g}, {MAX_MASS:g}] kg")
+        yield f"{link}.inertia", joint.link.inertia, (0, MAX_MAGNITUDE, f"non-negative, at most {MAX_MAGNITUDE:g}")
+        yield f"{link}.length", joint.link.length, size
+        yield f"{link}.com", joint.link.com, size
+
+
+def _compiled(exprs, symbols):
+    """``exprs`` as a numpy function of ``symbols``, quiet where a value is not finite (NaN, inf:
+    refused by the caller)."""
+    from eectl.numeric import lambdify
+
+    compiled = lambdify(list(exprs), list(symbols))
+
+    def evaluate(*columns):
+        with np.errstate(all="ignore"):
+            return compiled(*columns)
+
+    return evaluate
+
+
+def _check_bounds(key, expr, swept_expr, value, bounds, names, params, grid) -> None:
+    """Refuse the first point where ``value`` (of ``key``: ``expr`` of the file, ``swept_expr`` in
+    the swept parameters) is not finite or outside ``bounds``."""
+    lo, hi, what = bounds
+    bad = ~np.isfinite(value) | (value < lo) | (value > hi)
+    if not bad.any():
+        return
+    i = int(np.argmax(bad))
+    used = [j for j, name in enumerate(names) if sympy.Symbol(name, real=True) in swept_expr.free_symbols]
+    given = [p[0] for p in params]
+    if len(used) == 1 and swept_expr == sympy.Symbol(names[used[0]], real=True):  # the swept value itself
+        j, low = used[0], not value[i] > hi
+        label = given[j] if "." in given[j] else f"{key} ({given[j]})"
+        end = f"the range goes {'down' if low else 'up'} to {params[j][1 if low else 2]:g}"
+    else:
+        label = f"{key} = {str(expr)[:60]}" + (f" = {str(swept_expr)[:60]}" if swept_expr != expr else "")
+        at = ", ".join(f"{given[j]} = {grid[i, j]:g}" for j in range(len(given)))
+        end = f"it is {value[i]:.3g} at {at}"
+    raise OptionError("param", f"{', '.join(_spec(params[j]) for j in used)}: {label} must be {what}; {end}")
+
+
+def _check_explicit(robot, values, swept, names, params, grid) -> None:
+    """An explicit model's B(q) positive definite, its task and potential finite, at every point,
+    on the configurations `load_robot` checks a file's on."""
+    from eectl.robot import coordinate_symbol, inertia_configurations, inertia_problem
+
+    model = robot.explicit
+    B = sympy.ImmutableMatrix(model.inertia.xreplace(values))
+    rest = sympy.Matrix([*model.task, model.potential]).xreplace(values)
+    if not (B.free_symbols | rest.free_symbols) & set(swept):
+        return
+    q = inertia_configurations(B, model.coordinates, model.ranges)
+    evaluate = _compiled([B, rest], [coordinate_symbol(c) for c in model.coordinates] + swept)
+    step = max(1, CHUNK // len(q))
+    for start in range(0, len(grid), step):
+        points = grid[start : start + step]
+        # every configuration at every point of this chunk: the point's values repeated for them
+        columns = [*np.tile(q.T, len(points)), *np.repeat(points, len(q), axis=0).T]
+        matrices, others = evaluate(*columns)
+        matrices = np.moveaxis(np.broadcast_to(matrices, (*B.shape, len(points) * len(q))), -1, 0)
+        others = np.broadcast_to(others, (*rest.shape, len(points) * len(q)))
+        if inertia_problem(matrices, np.tile(q, (len(points), 1))) is None and np.isfinite(others).all():
+            continue  # every point of the chunk passes; else find the first that does not
+        for i, point in enumerate(points):
+            at = slice(i * len(q), (i + 1) * len(q))
+            key, problem = "explicit.inertia", inertia_problem(matrices[at], q)
+            if problem is None and not np.isfinite(others[..., at]).all():
+                key, problem = "explicit.task or explicit.potential", "not finite at a checked configuration"
+            if problem:
+                shown = ", ".join(f"{p[0]} = {x:g}" for p, x in zip(params, point))
+                raise OptionError("param", f"{', '.join(_spec(p) for p in params)}: at {shown}, {key}: {problem}")
 
 
 def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
@@ -273,7 +418,9 @@ def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lamb
 
     check(params)
     given = [p[0] for p in params]
-    robot, names = with_link_parameters(load_robot(path), given)
+    from_file = load_robot(path)
+    robot, names = with_link_parameters(from_file, given)
+    check_points(robot, names, params)
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
     progress(f"deriving the dynamics of {robot.name} with {', '.join(given)} as symbols")
     model = sweep_model(robot, names)
@@ -287,7 +434,7 @@ def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lamb
                 entry["exact"] = {k: v for k, v in exact_entry.items() if k != "passive"}
     return {
         "robot": robot.name,
-        "content_hash": robot.content_hash,
+        "content_hash": from_file.content_hash,
         "parameters": [{"name": n, "values": a.tolist()} for n, a in zip(given, axes)],
         "exact": bool(exact),
         "configuration_grid": {

@@ -1,12 +1,14 @@
 """`eectl sweep`: forms and STLC tests over [parameters] values (issue 15, part 5)."""
 
 import json
+import re
 from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
 
 import eectl
+import eectl.errors
 from eectl import sweep as S
 from eectl.cli import main
 from eectl.robot import load_robot
@@ -146,3 +148,118 @@ def test_a_link_value_that_does_not_exist_is_refused(tmp_path):
     )
     assert result.exit_code == 2 and "'q9.mass' is not JOINT.FIELD" in result.output
     assert not (tmp_path / "out").exists()
+
+
+# --- every point a robot file eectl accepts (issue 33) --------------------------------------------
+
+
+def _refused(tmp_path, robot, *params):
+    """The sweep's message, which must come before any computation: nothing derived, nothing written."""
+    args = ["sweep", str(robot), *(x for p in params for x in ("--param", p)), "--out", str(tmp_path / "out")]
+    result = CliRunner().invoke(main, [*args, "--scheduler", "inprocess"])
+    assert result.exit_code == 2 and "Traceback" not in result.output, result.output
+    assert "deriving" not in result.stderr and not (tmp_path / "out").exists()
+    assert not list((tmp_path / "cache").rglob("sweep-*.json")) if (tmp_path / "cache").exists() else True
+    [line] = result.stderr.strip().splitlines()[-1:]
+    return line
+
+
+@pytest.mark.parametrize(
+    "param, message",
+    [  # bounds as robots/prr.toml's values are checked by eectl.robot (masses in [1e-6, 1e6] kg, ...)
+        ("q3.mass=-1:1:3", "q3.mass=-1:1:3: q3.mass must be positive, in [1e-06, 1e+06] kg; the range goes down to -1"),
+        ("q3.mass=0:1:2", "the range goes down to 0"),
+        ("q3.mass=1:2e6:2", "q3.mass must be positive, in [1e-06, 1e+06] kg; the range goes up to 2e+06"),
+        ("I3=-1:1:3", "joints[3].link.inertia (I3) must be non-negative, at most 1e+06; the range goes down to -1"),
+        (
+            "I3=1:1e300:2",
+            "joints[3].link.inertia (I3) must be non-negative, at most 1e+06; the range goes up to 1e+300",
+        ),
+        ("q2.inertia=-0.5:1:4", "q2.inertia must be non-negative"),
+        ("l2=1:1e7:2", "joints[2].link.length (l2) must be at most 1e+06 in size"),
+        ("q3.com=-2e6:0:2", "q3.com must be at most 1e+06 in size; the range goes down to -2e+06"),
+    ],
+)
+def test_a_range_that_leaves_the_valid_robots_is_refused_naming_the_bound(tmp_path, param, message):
+    assert message in _refused(tmp_path, ROBOTS / "prr.toml", param)
+
+
+def _variant(tmp_path, old, new):
+    text = (ROBOTS / "prr.toml").read_text()
+    assert old in text
+    path = tmp_path / "variant.toml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_a_parameter_is_checked_through_the_expressions_it_enters(tmp_path):
+    """inertia = "m3*l3**2/12": m3 and l3 are each fine alone, together out of the bounds."""
+    robot = _variant(tmp_path, 'inertia = "I3"', 'inertia = "m3*l3**2/12"')
+    line = _refused(tmp_path, robot, "m3=1:2:2", "l3=1:3000:2")  # 2 * 3000**2 / 12 = 1.5e6 > 1e6
+    assert "m3=1:2:2, l3=1:3000:2: joints[3].link.inertia = l3**2*m3/12 must be non-negative, at most 1e+06" in line
+    assert "it is 1.5e+06 at m3 = 2, l3 = 3000" in line
+    line = _refused(tmp_path, robot, "m3=-1:1:3", "l3=1:2:2")  # the mass is checked before the inertia
+    assert (
+        "m3=-1:1:3: joints[3].link.mass (m3) must be positive, in [1e-06, 1e+06] kg; the range goes down to -1" in line
+    )
+    # inside the bounds everywhere: computed
+    result = CliRunner().invoke(
+        main, ["sweep", str(robot), "--param", "m3=1:2:2", "--param", "l3=1:2:2", "--scheduler", "inprocess"]
+    )
+    assert result.exit_code == 0, result.output
+
+
+def test_a_parameter_that_another_follows_is_checked_through_it(tmp_path):
+    """d2 = "l2/2" follows l2; a parameter k = sqrt(I2) must stay real, as in a file."""
+    robot = _variant(tmp_path, 'd2 = "l2/2"', 'd2 = "l2*1e6"')  # 1e6 at the file's l2 = 1: accepted
+    assert "joints[2].link.com = d2" in _refused(tmp_path, robot, "l2=0:2:3")
+    robot = _variant(tmp_path, "I3 = 1.0", 'I3 = 1.0\nk = "sqrt(I2)"')
+    assert "parameters.k = sqrt(I2) must be a finite real number; it is nan at I2 = -1" in _refused(
+        tmp_path, robot, "I2=-1:1:3"
+    )
+
+
+def test_an_explicit_model_stays_positive_definite_at_every_point(tmp_path):
+    """robots/ppr_explicit.toml: B = [[a1, 0, -a4 s3], [0, a2, a4 c3], [-a4 s3, a4 c3, a3]] has
+    det = a4^2 (a2 s3^2 + a1 c3^2) less than a1 a2 a3, so it is positive definite for every q3 iff
+    a4^2 < a3 min(a1, a2) = 2 a3 (a1 = 3, a2 = 2): with a4 = 1, a3 > 1/2; with a3 = 4/3, a4 < 1.63."""
+    explicit = ROBOTS / "ppr_explicit.toml"
+    line = _refused(tmp_path, explicit, "a3=0.25:1:4")
+    assert "a3=0.25:1:4: at a3 = 0.25, explicit.inertia: not positive definite at q = (" in line
+    assert "at a4 = 2," in _refused(tmp_path, explicit, "a4=1:2:2")
+    S.check_points(load_robot(explicit), ("a3", "a4"), [("a3", 0.6, 1, 3), ("a4", 0, 1, 3)])  # inside
+
+
+@pytest.mark.parametrize(
+    "param, named",
+    [
+        ("I2=1_0:2:2", "LO and HI must be numbers"),  # float() reads "1_0" as 10
+        ("I2=\uff11:2:2", "LO and HI must be numbers"),  # a fullwidth 1
+        ("I2=nan:1:2", "LO and HI must be numbers"),
+        pytest.param("I2=1:2:" + "9" * 5000, "1 <= N <= 10000", id="N of 5000 digits"),  # int(): 4300 at most
+        ("I2=1:2:10001", "1 <= N <= 10000"),
+        ("I2=1:2:0", "1 <= N <= 10000"),
+    ],
+)
+def test_bad_numbers_in_a_param_are_refused(param, named):
+    with pytest.raises(eectl.errors.OptionError, match=named) as error:
+        S.parse(param)
+    assert len(str(error.value)) < 200
+
+
+@pytest.mark.parametrize(
+    "params, named",
+    [
+        ([("I2", float("nan"), 1, 2)], "finite LO <= HI"),
+        ([("I2", 0, float("inf"), 2)], "finite LO <= HI"),
+        ([("I2", 0, 1, 2.5)], "1 <= N"),
+        ([("I2", 0, 1, True)], "1 <= N"),
+        ([("I2", "0", 1, 2)], "finite LO <= HI"),
+        ([("I2; rm", 0, 1, 2)], "NAME must be"),
+        ([("I2", 0, 1)], "expected (NAME, LO, HI, N)"),
+    ],
+)
+def test_bad_parameter_tuples_are_refused_before_anything(params, named):
+    """The Python API's tuples get the checks of the command line's text."""
+    with pytest.raises(eectl.errors.OptionError, match=re.escape(named)):
+        S.check(params)
