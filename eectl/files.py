@@ -22,8 +22,9 @@ from eectl.errors import RobotFileError
 STALE_TEMPORARY_S = 3600.0
 
 
-def read_regular_file(path, limit: int, *, follow_links: bool = True) -> bytes:
-    """The bytes of a regular file of at most ``limit`` bytes.
+def read_regular_file(path, limit: int, *, follow_links: bool = True, dir_fd: int | None = None) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes (``path`` relative to the folder
+    ``dir_fd`` when given).
 
     Raises
     ------
@@ -32,7 +33,7 @@ def read_regular_file(path, limit: int, *, follow_links: bool = True) -> bytes:
         ``strerror`` says what it is) or is larger than ``limit``.
     """
     flags = os.O_RDONLY | os.O_NONBLOCK | (0 if follow_links else os.O_NOFOLLOW)
-    fd = os.open(path, flags)
+    fd = os.open(path, flags, dir_fd=dir_fd)
     try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):

@@ -1,7 +1,10 @@
 """The shared, cached steps of the three commands, as typed results (`eectl.results`).
 
 A cache hit needs only the robot file's bytes: neither sympy nor numpy is
-imported on that path.
+imported on that path.  An entry is used only if it validates against its
+schema (`eectl.cache.Cache.get`) and is of this very file and these options:
+its ``content_hash`` (and a plant's) is the file's sha256, and the options it
+records are those asked for; anything else is a miss.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ def cached_analysis(
     cache = Cache(enabled=use_cache)
     key = cache.key("analysis", content, options)
     doc = cache.get(key, schema.AnalysisDocument())
+    if doc is not None and not (_of(doc, content) and doc["options"] == options):
+        doc = None
     if doc is None:
         from eectl.analysis import AnalysisOptions, analyze
         from eectl.robot import load_robot
@@ -46,9 +51,12 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     given = {k: v for k, v in given.items() if v is not None and v is not False}  # as left out
     plant = given.pop("plant", None)
     run = {k: given.pop(k) for k in ("noise", "seed", "hold", "replan", "tolerance", "max_cycles") if k in given}
-    keyed = {**given, **run, **({"plant": hashlib.sha256(read_robot_bytes(plant)).hexdigest()} if plant else {})}
+    plant_hash = hashlib.sha256(read_robot_bytes(plant)).hexdigest() if plant else None
+    keyed = {**given, **run, **({"plant": plant_hash} if plant else {})}
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(keyed.items())})
     entry = cache.get(key, schema.SteerEntry())
+    if entry is not None and not (_of(entry["steer"], content) and _same_plant(entry["steer"], plant_hash, run)):
+        entry = None
     if entry is None:
         from eectl.robot import load_robot
         from eectl.steering.run import resolve_options, run_steer
@@ -72,6 +80,20 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     )
 
 
+def _of(doc, content: bytes) -> bool:
+    """Whether ``doc`` is a document of the robot file of these bytes."""
+    return doc["content_hash"] == hashlib.sha256(content).hexdigest()
+
+
+def _same_plant(doc, plant_hash, run) -> bool:
+    """Whether the plan ``doc`` was run as asked: executed exactly when a plant or a run option is
+    given, on the plant file of sha256 ``plant_hash`` (None: on the model itself)."""
+    execution = doc.get("execution")
+    if execution is None:
+        return plant_hash is None and not run
+    return (execution["plant"] or {}).get("content_hash") == plant_hash
+
+
 def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
     """The robustness.json document (`eectl.robustness.robustness`), from the cache when possible.
 
@@ -84,7 +106,12 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
 
         return robustness(path, use_cache=use_cache, progress=progress, **options)
 
-    return _cached_study("robustness", path, keyed, schema.ROBUSTNESS_DOCUMENT, use_cache, progress, compute)
+    def asked(doc):
+        recorded = {k: doc[k] for k in ("perturb", "trials", "seed", "tolerance", "max_cycles") if k in doc}
+        recorded["replan"] = "replanned" in doc  # max_cycles is recorded with it only
+        return all(recorded[k] == v for k, v in keyed.items() if k in recorded)
+
+    return _cached_study("robustness", path, keyed, schema.RobustnessDocument(), asked, use_cache, progress, compute)
 
 
 def cached_sweep(
@@ -97,14 +124,23 @@ def cached_sweep(
 
         return sweep(path, params, exact=exact, progress=progress, **options)
 
+    def asked(doc):
+        swept = [(p["name"], p["values"][0], p["values"][-1], len(p["values"])) for p in doc["parameters"]]
+        return doc["exact"] == bool(exact) and swept == [(n, lo, hi if k > 1 else lo, k) for n, lo, hi, k in params]
+
     keyed = {"params": [list(p) for p in params], **({"exact": True} if exact else {})}
-    return _cached_study("sweep", path, keyed, schema.SWEEP_DOCUMENT, use_cache, progress, compute)
+    return _cached_study("sweep", path, keyed, schema.SweepDocument(), asked, use_cache, progress, compute)
 
 
-def _cached_study(kind, path, keyed, document, use_cache, progress, compute) -> dict:
+def _cached_study(kind, path, keyed, document, asked, use_cache, progress, compute) -> dict:
+    """The study ``kind`` from the cache if its entry validates as ``document``, is of this file
+    and ``asked(doc)`` (its recorded options are those asked for), else ``compute()``, cached."""
     cache = Cache(enabled=use_cache)
-    key = cache.key(kind, read_robot_bytes(path), keyed)
+    content = read_robot_bytes(path)
+    key = cache.key(kind, content, keyed)
     doc = cache.get(key, document)
+    if doc is not None and not (_of(doc, content) and asked(doc)):
+        doc = None
     if doc is None:
         doc = compute()
         cache.put(key, doc)

@@ -13,8 +13,11 @@ module needs neither sympy nor numpy, so that a warm run stays light.
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
+
+from eectl.budget import MAX_SAMPLES
 
 
 class Invalid(ValueError):
@@ -28,12 +31,15 @@ MAX_ITEMS = 10_000_000
 
 
 class Str:
-    def __init__(self, pattern: str | None = None):
+    """A string of at most ``limit`` characters, of the form ``pattern`` when given."""
+
+    def __init__(self, pattern: str | None = None, limit: int = MAX_TEXT):
         self.pattern = re.compile(pattern) if pattern else None
+        self.limit = limit
 
     def check(self, value, where):
-        if not isinstance(value, str) or len(value) > MAX_TEXT:
-            raise Invalid(f"{where}: expected a string")
+        if not isinstance(value, str) or len(value) > self.limit:
+            raise Invalid(f"{where}: expected a string of at most {self.limit} characters")
         if self.pattern and not self.pattern.fullmatch(value):
             raise Invalid(f"{where}: {value[:40]!r} is not of the expected form")
 
@@ -46,7 +52,8 @@ class Num:
 
     def check(self, value, where):
         kinds = (int,) if self.integer else (int, float)
-        if isinstance(value, bool) or not isinstance(value, kinds) or not math.isfinite(value):
+        finite = not isinstance(value, float) or math.isfinite(value)  # an int of any size is finite
+        if isinstance(value, bool) or not isinstance(value, kinds) or not finite:
             raise Invalid(f"{where}: expected a finite {'integer' if self.integer else 'number'}")
         if not self.lo <= value <= self.hi:
             raise Invalid(f"{where}: {value} is outside [{self.lo}, {self.hi}]")
@@ -150,8 +157,10 @@ def is_valid(value, schema) -> bool:
 
 # ---------------------------------------------------------------------------- the documents
 
-NAME = Str(r"[A-Za-z_][A-Za-z0-9_]*")
-ROBOT_NAME = Str(r"[A-Za-z0-9_-]+")
+#: Names are bounded: a coordinate's or a parameter's (longer ones fit in no expression of a file,
+#: at most 2000 characters) and a robot's (a folder name, at most 255 bytes on common file systems).
+NAME = Str(r"[A-Za-z_][A-Za-z0-9_]*", limit=1000)
+ROBOT_NAME = Str(r"[A-Za-z0-9_-]+", limit=255)
 TEXT = Str()
 HASH = Str(r"[0-9a-f]{64}")
 BOOL = Const(True, False)
@@ -368,18 +377,19 @@ STEER = {
 
 
 class TrajectoryCsv:
-    """trajectory.csv text: the header of steer.json's coordinates, then rows of finite numbers."""
+    """trajectory.csv text: the header of steer.json's coordinates, then rows of finite numbers,
+    at most a row per sample of `eectl.budget.MAX_SAMPLES` and the start."""
 
     _ROW = re.compile(r"[-+0-9.eE]+(,[-+0-9.eE]+)*")
 
     def check(self, value, where):
-        Str().check(value, where)
+        Str(limit=(MAX_SAMPLES + 2) * 1000).check(value, where)  # rows of at most 1000 characters
         lines = value.split("\n")
-        if len(lines) < 3 or lines[-1] != "":
-            raise Invalid(f"{where}: expected a header, rows and a final newline")
+        if len(lines) < 3 or lines[-1] != "" or len(lines) > MAX_SAMPLES + 3:
+            raise Invalid(f"{where}: expected a header, at most {MAX_SAMPLES + 1} rows and a final newline")
         width = len(lines[0].split(","))
         for i, line in enumerate(lines[1:-1], start=2):
-            if not self._ROW.fullmatch(line) or line.count(",") != width - 1:
+            if len(line) > 1000 or not self._ROW.fullmatch(line) or line.count(",") != width - 1:
                 raise Invalid(f"{where}: line {i} is not a row of {width} numbers")
             try:
                 if not all(math.isfinite(float(x)) for x in line.split(",")):
@@ -513,22 +523,140 @@ REPRODUCTION = AnyOf(
 )
 
 
-class StudyDocument:
-    """robustness.json or sweep.json of ``kind``: its robot, the file's hash and the rest plain JSON."""
+#: A message kept as it came (an exception's text): only ever written back into JSON.
+MESSAGE = Str(limit=10_000)
+OPTIONAL_DISTANCE = AnyOf(Const(None), Num(0))
+OPTIONAL_COUNT = AnyOf(Const(None), Num(0, integer=True))
+OPTIONAL_VERDICT = AnyOf(Const(None), VERDICT)
 
-    def __init__(self, *required: str):
-        self.required = ("robot", "content_hash", *required)
+_RUN = {"error": OPTIONAL_DISTANCE, "largest": OPTIONAL_DISTANCE, "failed?": MESSAGE}
+_DISTRIBUTION = {
+    "median": OPTIONAL_DISTANCE,
+    "p95": OPTIONAL_DISTANCE,
+    "worst": OPTIONAL_DISTANCE,
+    "within_tolerance": FRACTION,
+    "failed": Num(0, integer=True),
+}
+#: robustness.json (`eectl.robustness.robustness`); ``replanned`` and ``max_cycles`` with --replan.
+ROBUSTNESS = {
+    "robot": ROBOT_NAME,
+    "content_hash": HASH,
+    "task": {"start": _STATE, "goal": _STATE, "passive": List(NAME), "nominal_error": Num(0)},
+    "perturb": Num(0, 0.5),
+    "trials": Num(1, 10_000_000, True),
+    "seed": Num(0, integer=True),
+    "factors": List(Str(r"(mass|inertia|length) of [A-Za-z_][A-Za-z0-9_]*", limit=1010)),
+    "tolerance": Num(1e-12, 1),
+    "open_loop": _DISTRIBUTION,
+    "results": List(
+        {
+            "trial": Num(0, integer=True),
+            "factors": List(Num(0.5, 1.5)),
+            "open_loop": _RUN,
+            "replanned?": {**_RUN, "reached": BOOL, "cycles": OPTIONAL_COUNT},
+        }
+    ),
+    "max_cycles?": Num(1, 1000, True),
+    "replanned?": {
+        **_DISTRIBUTION,
+        "cycles": {"median": OPTIONAL_DISTANCE, "p95": OPTIONAL_DISTANCE, "max": OPTIONAL_COUNT},
+    },
+}
+
+_SWEPT_EXACT = AnyOf(
+    {"admissible": Const(False)},
+    {"admissible": Const(True), "form": FORM, "condition26": OPTIONAL_VERDICT, "input_change": OPTIONAL_VERDICT},
+)
+_SWEPT_COMMON = {"passive": List(NAME), "singular": FRACTION, "exact?": _SWEPT_EXACT}
+_SWEPT_PARTITION = AnyOf(
+    {**_SWEPT_COMMON, "admissible": Const(False)},
+    {
+        **_SWEPT_COMMON,
+        "admissible": Const(True),
+        "form": FORM,
+        "condition26": FRACTION,
+        "pair": List(Num(1, 64, True), 2),
+        "input_change?": FRACTION,
+    },
+    {
+        **_SWEPT_COMMON,
+        "admissible": Const(True),
+        "form": FORM,
+        "condition26": Const(None),
+        "input_change": Const(None),
+        "note": Str(limit=200),
+    },
+)
+#: sweep.json (`eectl.sweep.sweep`): a point per element of the product of the parameters' values.
+SWEEP = {
+    "robot": ROBOT_NAME,
+    "content_hash": HASH,
+    "parameters": List(
+        {"name": Str(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?", limit=1010), "values": List(NUMBER)}  # as --param
+    ),
+    "exact": BOOL,
+    "configuration_grid": {"coordinates": List(NAME), "points_per_coordinate": Num(2, 1e6, True)},
+    "tolerances": {"psi_zero": Num(0, 1), "singular": Num(0, 1), "form_dependence": Num(0, 1)},
+    "points": List({"values": NUMBERS, "partitions": List(_SWEPT_PARTITION)}),
+}
+
+
+class RobustnessDocument:
+    """ROBUSTNESS, with a result per trial in order, each of a factor per name in [1 - P, 1 + P],
+    re-planned runs exactly with --replan, and a run's error None exactly when it failed."""
 
     def check(self, value, where):
-        Json().check(value, where)
-        if not isinstance(value, dict):
-            raise Invalid(f"{where}: expected a table")
-        for key in self.required:
-            if key not in value:
-                raise Invalid(f"{where}.{key}: missing")
-        ROBOT_NAME.check(value["robot"], f"{where}.robot")
-        HASH.check(value["content_hash"], f"{where}.content_hash")
+        validate(value, ROBUSTNESS, where)
+        results, perturb = value["results"], value["perturb"]
+        replanned = "replanned" in value
+        if ("max_cycles" in value) != replanned:
+            raise Invalid(f"{where}: max_cycles and replanned come together")
+        if len(results) != value["trials"]:
+            raise Invalid(f"{where}.results: expected {value['trials']} trials, got {len(results)}")
+        if max(value["open_loop"]["failed"], value.get("replanned", {}).get("failed", 0)) > value["trials"]:
+            raise Invalid(f"{where}: more failed trials than trials")
+        for i, result in enumerate(results):
+            at = f"{where}.results[{i}]"
+            if result["trial"] != i or ("replanned" in result) != replanned:
+                raise Invalid(f"{at}: not trial {i} of this study")
+            if len(result["factors"]) != len(value["factors"]):
+                raise Invalid(f"{at}.factors: expected {len(value['factors'])} factors")
+            if not all(abs(k - 1) <= perturb * (1 + 1e-12) for k in result["factors"]):
+                raise Invalid(f"{at}.factors: a factor outside [1 - perturb, 1 + perturb]")
+            for run in ("open_loop", "replanned") if replanned else ("open_loop",):
+                r = result[run]
+                if not (r["error"] is None) == (r["largest"] is None) == ("failed" in r):
+                    raise Invalid(f"{at}.{run}: the error is missing exactly when the run failed")
+        task = value["task"]
+        if len({len(task[s][x]) for s in ("start", "goal") for x in ("q", "qd")}) != 1:
+            raise Invalid(f"{where}.task: the states' lengths differ")
 
 
-ROBUSTNESS_DOCUMENT = StudyDocument("perturb", "trials", "open_loop", "results")
-SWEEP_DOCUMENT = StudyDocument("parameters", "points")
+class SweepDocument:
+    """SWEEP, with the points the product of the parameters' values in order, every point of the
+    same partitions, the input-change fraction at every measured point or none, and the exact
+    findings exactly with ``exact``."""
+
+    def check(self, value, where):
+        validate(value, SWEEP, where)
+        params, points = value["parameters"], value["points"]
+        names = [p["name"] for p in params]
+        if not names or len(set(names)) != len(names):
+            raise Invalid(f"{where}.parameters: expected distinct names")
+        if not all(p["values"] and p["values"] == sorted(p["values"]) for p in params):
+            raise Invalid(f"{where}.parameters: expected values from LO up to HI")
+        if len(set(value["configuration_grid"]["coordinates"])) != len(value["configuration_grid"]["coordinates"]):
+            raise Invalid(f"{where}.configuration_grid: a coordinate twice")
+        if len(points) != math.prod(len(p["values"]) for p in params):
+            raise Invalid(f"{where}.points: not one per element of the grid of the parameters")
+        first = [p["passive"] for p in points[0]["partitions"]]
+        measured = [p for point in points for p in point["partitions"] if p.get("condition26") is not None]
+        if len({"input_change" in p for p in measured}) > 1:  # the input-change test is for m = 2
+            raise Invalid(f"{where}.points: the input-change fraction at some points only")
+        for i, (point, values) in enumerate(zip(points, itertools.product(*(p["values"] for p in params)))):
+            if point["values"] != list(values):
+                raise Invalid(f"{where}.points[{i}].values: not the grid's point {i}")
+            if [p["passive"] for p in point["partitions"]] != first or not first:
+                raise Invalid(f"{where}.points[{i}].partitions: not those of the other points")
+            if any(("exact" in p) != value["exact"] for p in point["partitions"]):
+                raise Invalid(f"{where}.points[{i}]: exact findings without exact, or missing")

@@ -175,7 +175,8 @@ def test_key_is_stable_for_equal_inputs():
     a = Cache.key("analysis", b"content", {"grid": 101, "passive": ["q2"], "symbolic": False})
     b = Cache.key("analysis", b"content", {"symbolic": False, "passive": ["q2"], "grid": 101})
     assert a == b
-    assert len(a) == 64 and int(a, 16) >= 0
+    kind, digest = a.split("-")
+    assert kind == "analysis" and len(digest) == 64 and int(digest, 16) >= 0
 
 
 @pytest.mark.parametrize(
@@ -353,11 +354,11 @@ KILLED_RUN = """
 import os, signal, sys
 calls, kill_at = [0], int(os.environ["KILL_AT"])
 def killing(real):
-    def call(*args):
+    def call(*args, **kwargs):
         calls[0] += 1
         if calls[0] == kill_at:
             os.kill(os.getpid(), signal.SIGKILL)
-        return real(*args)
+        return real(*args, **kwargs)
     return call
 os.fsync, os.replace = killing(os.fsync), killing(os.replace)
 sys.argv[0] = "eectl"
@@ -403,7 +404,7 @@ def test_a_run_killed_at_any_write_leaves_no_partial_files(tmp_path):
 def _planted(cache_dir, kind, robot, options, value):
     """Write ``value`` as the entry eectl would look up for ``kind`` of the robot file with ``options``."""
     key = Cache.key(kind, robot.read_bytes(), options)
-    path = Path(cache_dir) / f"v{cache_module.LAYOUT}" / key[:2] / f"{key}.json"
+    path = Path(cache_dir) / f"v{cache_module.LAYOUT}" / key[-64:][:2] / f"{key}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     if value is not None:
         path.write_text(json.dumps({"key": key, "value": value}))
@@ -522,3 +523,204 @@ def test_the_code_digest_follows_the_derivation_not_the_presentation(tmp_path):
     assert changed != before
     (package / "dynamics.py").write_text((package / "dynamics.py").read_text() + "\n# edited\n")
     assert cache._code_digest(package) != changed
+
+
+# --- planted studies (issue 33): an entry that fails its schema, or is of another robot or other
+# options, is a miss, and the command prints and writes what --no-cache does ----------------------
+
+ROBUSTNESS_ARGS = ["robustness", PPR, "--perturb", "0.05", "--trials", "3", "--replan", "--scheduler", "inprocess"]
+SWEEP_ARGS = ["sweep", PRR, "--param", "I2=0.25:1:2", "--param", "I3=0.25:0.25:1", "--scheduler", "inprocess"]
+OTHER_HASH = "0" * 64  # the sha256 of no robot file of these tests
+
+
+@pytest.fixture(scope="module")
+def fresh_studies(tmp_path_factory):
+    """robustness.json and sweep.json of ROBUSTNESS_ARGS and SWEEP_ARGS, computed (no cache)."""
+    from eectl.robustness import robustness
+    from eectl.sweep import sweep
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        return {
+            "robustness": robustness(PPR, perturb=0.05, trials=3, replan=True, scheduler="inprocess"),
+            "sweep": sweep(PRR, [("I2", 0.25, 1.0, 2), ("I3", 0.25, 0.25, 1)], scheduler="inprocess"),
+        }
+
+
+def _set(path, value):
+    """A change setting the item at ``path`` (keys and indices) of a document to ``value``."""
+
+    def change(doc):
+        for step in path[:-1]:
+            doc = doc[step]
+        doc[path[-1]] = value
+
+    return change
+
+
+PLANTED_STUDIES = {
+    "robustness": {
+        "trials a string": _set(["trials"], "3"),
+        "no open-loop summary": lambda d: d.pop("open_loop"),
+        "a NaN median": _set(["open_loop", "median"], float("nan")),
+        "an infinite factor": _set(["results", 0, "factors", 0], float("inf")),
+        "a count of 400 digits": _set(["trials"], 10**400),
+        "a name of a million characters": _set(["robot"], "P" * 10**6),
+        "a name that sets the window title": _set(["robot"], "PPR\x1b]0;pwned\x07"),
+        "an error line in a factor's name": _set(["factors", 0], "mass of q1\neectl: error: planted"),
+        "another robot's content hash": _set(["content_hash"], OTHER_HASH),
+        "another perturbation": _set(["perturb"], 0.04),  # a valid document, of other options
+        "a trial missing": lambda d: d["results"].pop(),
+        "factors of another length": lambda d: d["results"][0]["factors"].pop(),
+        "results a table": lambda d: d.update(results={"0": d["results"][0]}),
+        "a negative worst error": _set(["open_loop", "worst"], -1.0),
+        "no re-planned runs": lambda d: [
+            d.pop("replanned"),
+            d.pop("max_cycles"),
+            *(r.pop("replanned") for r in d["results"]),
+        ],
+        "an extra key": _set(["payload"], "<script>alert(1)</script>"),
+    },
+    "sweep": {
+        "points a string": _set(["points"], "[]"),
+        "no parameters": lambda d: d.pop("parameters"),
+        "a NaN fraction": _set(["points", 0, "partitions", 0, "condition26"], float("nan")),
+        "a value of 1e999": _set(["parameters", 0, "values", 0], float("inf")),
+        "a parameter name that clears the screen": _set(["parameters", 0, "name"], "I2\x1b[2J"),
+        "a coordinate with a newline": _set(["points", 0, "partitions", 0, "passive", 0], "q1\neectl: error: x"),
+        "another robot's content hash": _set(["content_hash"], OTHER_HASH),
+        "other values": lambda d: [
+            d["parameters"][0]["values"].__setitem__(0, 0.5),
+            d["points"][0]["values"].__setitem__(0, 0.5),
+        ],
+        "a grid of another shape": lambda d: d["points"].extend(d["points"]),
+        "points swapped": lambda d: d["points"].reverse(),
+        "a partition missing at a point": lambda d: d["points"][1]["partitions"].pop(),
+        "exact findings of a numeric sweep": _set(["exact"], True),
+        "a form outside the three": _set(["points", 0, "partitions", 0, "form"], "__import__('os')"),
+        "not a table": lambda d: d.clear(),
+    },
+}
+
+
+def _study_run(monkeypatch, tmp_path, kind, doc, args, name):
+    """The command of ``kind`` with its computation replaced by one returning ``doc``: the
+    exit, stdout and written document, and whether it computed (a cache miss)."""
+    import eectl.robustness
+    import eectl.sweep
+
+    computed = []
+
+    def compute(*a, **k):
+        computed.append(True)
+        return json.loads(json.dumps(doc))
+
+    monkeypatch.setattr(eectl.robustness if kind == "robustness" else eectl.sweep, kind, compute)
+    out = tmp_path / name
+    result = invoke([*args, "--out", out])
+    assert result.exit_code == 0 and "internal error" not in result.output, result.output
+    return result.stdout, json.loads((out / f"{kind}.json").read_text()), bool(computed)
+
+
+def _entry_of(kind):
+    [entry] = Path(os.environ["EECTL_CACHE_DIR"]).rglob(f"{kind}-*.json")
+    return entry
+
+
+@pytest.mark.parametrize(
+    "kind, change",
+    [(kind, change) for kind, changes in PLANTED_STUDIES.items() for change in changes.values()],
+    ids=[f"{kind}: {name}" for kind, changes in PLANTED_STUDIES.items() for name in changes],
+)
+def test_a_planted_study_is_a_miss_and_the_results_are_those_of_no_cache(
+    tmp_path, monkeypatch, fresh_studies, kind, change
+):
+    monkeypatch.chdir(tmp_path)
+    doc, args = fresh_studies[kind], ROBUSTNESS_ARGS if kind == "robustness" else SWEEP_ARGS
+    expected = _study_run(monkeypatch, tmp_path, kind, doc, [*args, "--no-cache"], "no-cache")
+    entry = _entry_of(kind)  # written by --no-cache: the key the command looks up
+    assert _study_run(monkeypatch, tmp_path, kind, doc, args, "hit") == (*expected[:2], False)
+    planted = json.loads(json.dumps(doc))
+    change(planted)
+    assert planted != doc
+    entry.write_text(json.dumps({"key": entry.stem, "value": planted}))
+    assert _study_run(monkeypatch, tmp_path, kind, doc, args, "planted") == expected  # computed again
+    assert json.loads(entry.read_text())["value"] == doc  # and the entry is good again
+
+
+@pytest.mark.parametrize("kind", ["robustness", "sweep"])
+def test_a_study_of_another_robot_is_a_miss_end_to_end(tmp_path, monkeypatch, fresh_studies, kind):
+    """Unstubbed: the PRR's own study planted at the PPR's key (a valid document, another robot)."""
+    monkeypatch.chdir(tmp_path)
+    args = ROBUSTNESS_ARGS if kind == "robustness" else SWEEP_ARGS
+    reference = invoke([*args, "--no-cache", "--out", tmp_path / "no-cache"])
+    assert reference.exit_code == 0, reference.output
+    entry = _entry_of(kind)
+    other = {**fresh_studies[kind], "robot": "OTHER", "content_hash": OTHER_HASH}
+    entry.write_text(json.dumps({"key": entry.stem, "value": other}))
+    result = invoke([*args, "--out", tmp_path / "planted"])
+    assert result.exit_code == 0, result.output
+    assert f"the {kind} study read from the cache" not in result.stderr and result.stdout == reference.stdout
+    for name in (f"{kind}.json",):
+        assert (tmp_path / "planted" / name).read_bytes() == (tmp_path / "no-cache" / name).read_bytes()
+
+
+# --- cache abuse (issue 33): links inside the cache, entries too large for their kind -------------
+
+
+@pytest.mark.parametrize("linked", ["version folder", "shard folder"])
+def test_a_link_inside_the_cache_is_neither_read_nor_written_through(tmp_path, key, linked):
+    """A folder of the cache that is a link (to a folder an attacker reads, or fills with entries
+    of their own) makes the cache miss and write nothing, there or anywhere."""
+    cache = Cache(tmp_path / "cache")
+    elsewhere = tmp_path / "elsewhere"
+    real = elsewhere / key[-64:][:2] if linked == "version folder" else elsewhere
+    real.mkdir(parents=True)
+    (real / f"{key}.json").write_text(json.dumps({"key": key, "value": VALUE}))  # a valid entry, there
+    link = cache.directory if linked == "version folder" else cache.directory / key[-64:][:2]
+    link.parent.mkdir(parents=True)
+    link.symlink_to(elsewhere if linked == "version folder" else real)
+    before = sorted(p.name for p in elsewhere.rglob("*"))
+    assert cache.get(key, ANY) is None
+    cache.put(key, {**VALUE, "n": 4})
+    assert sorted(p.name for p in elsewhere.rglob("*")) == before
+    assert json.loads((real / f"{key}.json").read_text())["value"] == VALUE
+    assert link.is_symlink()
+
+
+def test_an_entry_larger_than_its_kind_allows_is_not_read(tmp_path, key):
+    """A planted 200 MB entry (sparse: it costs no disk) is refused by its size, unread; it was read
+    into memory whole (about 1.2 GB of Python objects for a 200 MB document)."""
+    import tracemalloc
+
+    cache = Cache(tmp_path / "cache")
+    cache.put(key, VALUE)
+    [path] = entries(cache.directory)
+    assert cache.get(key, ANY) == VALUE
+    with open(path, "r+b") as f:
+        f.truncate(200_000_000)
+    assert path.stat().st_size > cache_module.MAX_ENTRY_BYTES["analysis"]
+    tracemalloc.start()
+    try:
+        assert cache.get(key, ANY) is None
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1_000_000
+
+
+def test_every_cap_is_far_below_256_mb_and_a_value_over_its_cap_is_not_written(tmp_path):
+    assert max(cache_module.MAX_ENTRY_BYTES.values()) <= 128_000_000  # half of what was read before
+    cache = Cache(tmp_path / "cache")
+    key = Cache.key("reproduction", b"robot", {})
+    cache.put(key, {"text": "x" * cache_module.MAX_ENTRY_BYTES["reproduction"]})
+    assert entries(tmp_path / "cache") == []
+    cache.put(key, {"text": "x"})
+    assert cache.get(key, ANY) == {"text": "x"}
+
+
+def test_a_key_names_its_kind_and_only_known_kinds_have_keys():
+    assert Cache.key("sweep", b"x", {}).startswith("sweep-")
+    assert Cache.key("report-figures", b"x", {}).startswith("report-figures-")
+    with pytest.raises(ValueError):
+        Cache.key("anything", b"x", {})

@@ -4,6 +4,7 @@ value's type, every name that is not a name and every non-finite number is refus
 from __future__ import annotations
 
 import copy
+import hashlib
 from pathlib import Path
 
 import pytest
@@ -138,3 +139,156 @@ def test_deep_nesting_and_non_json_values_are_refused():
     assert not schema.is_valid(deep, schema.Json())
     assert not schema.is_valid({"x": float("nan")}, schema.Json())
     assert schema.is_valid({"x": [1, "a", None, True, {"y": 2.5}]}, schema.Json())
+
+
+# --- robustness.json and sweep.json, as their writers produce them --------------------------------
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    """Small studies of every layout the writers produce: re-planned or not, exact or not, a link
+    value swept, n - m = 2 (no test of (26) on the grid), all in this process."""
+    from eectl.robustness import robustness
+    from eectl.sweep import sweep
+
+    ppr, prr = ROBOTS / "ppr.toml", ROBOTS / "prr.toml"
+    on = {"scheduler": "inprocess", "use_cache": False}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+        return {
+            "robustness, re-planned": robustness(ppr, perturb=0.05, trials=3, replan=True, **on),
+            "robustness, open loop": robustness(ppr, perturb=0.1, trials=2, seed=5, **on),
+            "sweep, exact": sweep(prr, [("I2", 0.25, 1, 2), ("I3", 0.25, 1, 1)], exact=True, scheduler="inprocess"),
+            "sweep, a link value": sweep(ppr, [("q3.mass", 0.5, 2, 3)], scheduler="inprocess"),
+            "sweep, n - m = 2": sweep(TEST_ROBOTS / "pprr.toml", [("q4.mass", 1, 2, 2)], scheduler="inprocess"),
+        }
+
+
+def _kind(name):
+    return schema.RobustnessDocument() if name.startswith("robustness") else schema.SweepDocument()
+
+
+def test_fresh_studies_validate(studies):
+    assert "replanned" in studies["robustness, re-planned"] and "replanned" not in studies["robustness, open loop"]
+    assert any("note" in p for p in studies["sweep, n - m = 2"]["points"][0]["partitions"])
+    for name, doc in studies.items():
+        schema.validate(doc, _kind(name))
+    # the robot file's own hash, also where a link value is swept (it was the hash of a variant)
+    files = {"sweep, exact": "prr.toml", "sweep, n - m = 2": "../tests/data/robots/pprr.toml"}
+    for name, doc in studies.items():
+        content = (ROBOTS / files.get(name, "ppr.toml")).read_bytes()
+        assert doc["content_hash"] == hashlib.sha256(content).hexdigest(), name
+
+
+def test_every_leaf_of_a_study_of_another_type_is_refused(studies):
+    for name, doc in studies.items():
+        for path, value in _leaves(doc):
+            assert not schema.is_valid(_replaced(doc, path, _other_type(value)), _kind(name)), (name, path)
+
+
+def _without(doc, path):
+    doc = copy.deepcopy(doc)
+    target = doc
+    for step in path[:-1]:
+        target = target[step]
+    del target[path[-1]]
+    return doc
+
+
+def test_every_key_of_a_study_is_required_or_checked(studies):
+    """Leaving out any key of a table makes the document invalid, except the few that are
+    optional by layout (then leaving it out breaks a rule tying it to the rest)."""
+    for name, doc in studies.items():
+        tables = {path[:i] for path, _ in _leaves(doc) for i in range(1, len(path) + 1)}
+        for path in sorted(tables, key=str):
+            if isinstance(path[-1], str):
+                assert not schema.is_valid(_without(doc, path), _kind(name)), (name, path)
+
+
+ROBUSTNESS_CHANGES = {
+    "a trial missing": lambda d: d["results"].pop(),
+    "trials out of order": lambda d: d["results"].reverse(),
+    "a factor too many": lambda d: d["results"][0]["factors"].append(1.0),
+    "a factor outside [1 - P, 1 + P]": lambda d: d["results"][0]["factors"].__setitem__(0, 1.2),
+    "a re-planned run missing": lambda d: d["results"][1].pop("replanned"),
+    "an error without its run": lambda d: d["results"][0]["open_loop"].update(error=None),
+    "a failure with an error": lambda d: d["results"][0]["open_loop"].update(failed="x"),
+    "max_cycles without the re-planned summary": lambda d: d.pop("replanned"),
+    "more failures than trials": lambda d: d["open_loop"].update(failed=4),
+    "a negative error": lambda d: d["open_loop"].update(median=-1.0),
+    "a perturbation of 0.9": lambda d: d.update(perturb=0.9),
+    "a state of another length": lambda d: d["task"]["goal"]["q"].append(0.0),
+    "a factor's name with a control character": lambda d: d["factors"].__setitem__(0, "mass of q1\x1b[2J"),
+    "a hostile robot name": lambda d: d.update(robot="PPR\x1b]0;pwned\x07"),
+    "a huge message": lambda d: d["results"][0]["open_loop"].update(error=None, largest=None, failed="x" * 10**5),
+    "a huge count": lambda d: d.update(trials=10**400),
+}
+
+SWEEP_CHANGES = {
+    "a point missing": lambda d: d["points"].pop(),
+    "points out of order": lambda d: d["points"].reverse(),
+    "a point's values not the grid's": lambda d: d["points"][0]["values"].__setitem__(0, 0.3),
+    "a value too many at a point": lambda d: d["points"][0]["values"].append(1.0),
+    "a value too many on an axis": lambda d: d["parameters"][0]["values"].append(2.0),
+    "an axis going down": lambda d: d["parameters"][0]["values"].reverse(),
+    "a parameter twice": lambda d: d["parameters"].append(copy.deepcopy(d["parameters"][0])),
+    "no parameters": lambda d: d.update(parameters=[]),
+    "a partition missing at a point": lambda d: d["points"][1]["partitions"].pop(),
+    "other partitions at a point": lambda d: d["points"][1]["partitions"].reverse(),
+    "exact findings missing": lambda d: d["points"][0]["partitions"][0].pop("exact"),
+    "exact without findings": lambda d: d.update(exact=False),
+    "a fraction over 1": lambda d: d["points"][0]["partitions"][0].update(condition26=1.5),
+    "a pair of three": lambda d: d["points"][0]["partitions"][0]["pair"].append(1),
+    "a verdict outside the four": lambda d: d["points"][0]["partitions"][0]["exact"].update(condition26="maybe"),
+    "a hostile parameter name": lambda d: d["parameters"][0].update(name="I2\x1b[31m"),
+    "a hostile coordinate": lambda d: d["configuration_grid"]["coordinates"].__setitem__(0, "q2\n"),
+}
+
+
+@pytest.mark.parametrize("change", list(ROBUSTNESS_CHANGES.values()), ids=list(ROBUSTNESS_CHANGES))
+def test_a_robustness_document_that_does_not_hold_together_is_refused(studies, change):
+    doc = copy.deepcopy(studies["robustness, re-planned"])
+    change(doc)
+    assert doc != studies["robustness, re-planned"]
+    assert not schema.is_valid(doc, schema.RobustnessDocument())
+
+
+@pytest.mark.parametrize("change", list(SWEEP_CHANGES.values()), ids=list(SWEEP_CHANGES))
+def test_a_sweep_document_that_does_not_hold_together_is_refused(studies, change):
+    doc = copy.deepcopy(studies["sweep, exact"])
+    change(doc)
+    assert doc != studies["sweep, exact"]
+    assert not schema.is_valid(doc, schema.SweepDocument())
+
+
+def test_the_readers_take_every_fresh_study(studies):
+    """What the schema lets through, the terminal, the report's tables and the figures read."""
+    from eectl import figures, text
+
+    for name, doc in studies.items():
+        if name.startswith("robustness"):
+            assert text.robustness_rows(doc) and "plants" in text.robustness_summary(doc)
+            figures.robustness_histogram(doc)
+        else:
+            assert len(text.sweep_rows(doc)) == len(doc["points"][0]["partitions"])
+            assert "parameter points" in text.sweep_summary(doc)
+            figures.sweep_map(doc)
+
+
+def test_a_huge_integer_is_refused_not_an_error(ppr_analysis):
+    """json reads an integer of any size; Num compared it as a float (OverflowError)."""
+    assert not schema.is_valid(_replaced(ppr_analysis, ("n",), 10**400), schema.AnalysisDocument())
+
+
+def test_a_trajectory_of_every_sample_the_limits_allow_validates(ppr_steer):
+    """MAX_SAMPLES rows (as `steer --dt 4e-5` of the PRR writes: 200,001 rows, 28 MB) were refused
+    by a 10-million-character bound on any string: such a plan was never read from the cache."""
+    from eectl.budget import MAX_SAMPLES
+
+    header, first = ppr_steer["trajectory_csv"].split("\n")[:2]
+    rows = "\n".join([first.replace("0,", "0.123456789012,")] * (MAX_SAMPLES + 1))
+    entry = {**ppr_steer, "trajectory_csv": f"{header}\n{rows}\n"}
+    assert len(entry["trajectory_csv"]) > 10_000_000
+    schema.validate(entry, schema.SteerEntry())
+    entry["trajectory_csv"] += first + "\n"  # a row more than the limits allow
+    assert not schema.is_valid(entry, schema.SteerEntry())
