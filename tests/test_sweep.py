@@ -203,9 +203,8 @@ def test_a_parameter_is_checked_through_the_expressions_it_enters(tmp_path):
         "m3=-1:1:3: joints[3].link.mass (m3) must be positive, in [1e-06, 1e+06] kg; the range goes down to -1" in line
     )
     # inside the bounds everywhere: computed
-    result = CliRunner().invoke(
-        main, ["sweep", str(robot), "--param", "m3=1:2:2", "--param", "l3=1:2:2", "--scheduler", "inprocess"]
-    )
+    args = ["sweep", str(robot), "--param", "m3=1:2:2", "--param", "l3=1:2:2", "--out", str(tmp_path / "in")]
+    result = CliRunner().invoke(main, [*args, "--scheduler", "inprocess"])
     assert result.exit_code == 0, result.output
 
 
