@@ -194,6 +194,9 @@ def robustness(
         replan=replan,
         **{k: v for k, v in (("tolerance", tolerance), ("max_cycles", max_cycles)) if v is not None},
     )
+    from eectl import cluster
+
+    cluster.check(scheduler)  # one that cannot be used is refused before anything is planned
     robot = load_robot(path)
     progress("the plants' dynamics, with a factor per link mass, inertia and length")
     fam = family(robot)  # an explicit model is refused before anything is planned
@@ -234,8 +237,6 @@ def robustness(
         settings.tolerance,
         settings.max_cycles,
     )
-    from eectl import cluster
-
     results = cluster.run(
         trial, task, range(trials), scheduler=scheduler, workers=workers, label="trials", progress=progress
     )

@@ -275,6 +275,7 @@ def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lamb
     given = [p[0] for p in params]
     robot, names = with_link_parameters(load_robot(path), given)
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
+    cluster.check(scheduler)  # one that cannot be used is refused before anything is derived
     progress(f"deriving the dynamics of {robot.name} with {', '.join(given)} as symbols")
     model = sweep_model(robot, names)
     points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]
