@@ -255,6 +255,6 @@ def _restart_offload_thread() -> None:
     from distributed import utils
 
     executor = getattr(utils, "_offload_executor", None)
-    if isinstance(executor, ThreadPoolExecutor) and executor._threads:
+    if isinstance(executor, ThreadPoolExecutor):
         executor.shutdown(wait=True)
         utils._offload_executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="Dask-Offload")

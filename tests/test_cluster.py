@@ -198,6 +198,9 @@ def state():
         "config": copy.deepcopy(dask.config.config),
         "loggers": {lg.name: (lg.level, lg.propagate, lg.disabled, list(lg.handlers)) for lg in loggers},
         "warnings": list(warnings.filters),
+        "signals": {
+            number: signal.getsignal(number) for number in signal.valid_signals() - {signal.SIGKILL, signal.SIGSTOP}
+        },
         "children": multiprocessing.active_children(),
     }
 
