@@ -15,6 +15,10 @@ Examples
 'cos(q3) = 0'
 """
 
+import contextlib
+import os
+from collections.abc import Iterable
+
 __version__ = "0.1.0"
 
 __all__ = ["load_robot", "analyze", "steer", "report"]
@@ -46,7 +50,8 @@ def load_robot(path):
     """
     from eectl.robot import load_robot as load
 
-    return load(path)
+    with _as_found():
+        return load(_robot_file(path))
 
 
 def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cache: bool = True):
@@ -84,14 +89,14 @@ def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cach
     >>> p.form, p.stlc.verdict, p.stlc_input_change.verdict
     ('triangular', 'inconclusive', 'holds on part')
     """
-    from eectl.errors import OptionError
+    from eectl import options
     from eectl.pipeline import cached_analysis
 
-    if not isinstance(grid, int) or isinstance(grid, bool) or not 2 <= grid <= 100_000:
-        raise OptionError("grid", f"{grid!r} is not an integer from 2 to 100000")
-    return cached_analysis(
-        path, grid=grid, passive=_names("passive", passive), symbolic=bool(symbolic), use_cache=cache
-    )
+    path, grid = _robot_file(path), options.bounded("grid", grid)
+    passive = None if passive is None else options.names("passive", passive)
+    symbolic, cache = options.switch("symbolic", symbolic), options.switch("cache", cache)
+    with _as_found():
+        return cached_analysis(path, grid=grid, passive=passive, symbolic=symbolic, use_cache=cache)
 
 
 def steer(
@@ -168,30 +173,25 @@ def steer(
     >>> s.final_error < 1e-9
     True
     """
+    from eectl import options
     from eectl.pipeline import cached_steer
 
-    given = {
-        "goal": goal,
-        "start": start,
-        "start_velocity": start_velocity,
-        "max_accel": max_accel,
-        "phase1_gain": phase1_gain,
-    }
-    given = {name: _numbers(name, value) for name, value in given.items()}
+    vectors = {"goal": goal, "start": start, "start_velocity": start_velocity}
+    vectors.update(max_accel=max_accel, phase1_gain=phase1_gain)
+    given = {name: None if value is None else options.reals(name, value) for name, value in vectors.items()}
+    given.update({name: options.switch(name, value) for name, value in [("fastest", fastest), ("hold", hold)]})
     given.update(
-        cycle_time=_number("cycle_time", cycle_time),
-        dt=_number("dt", dt),
-        passive=_names("passive", passive),
-        fastest=bool(fastest),
-        plant=plant,
-        noise=noise,
-        seed=seed,
-        hold=bool(hold),
-        replan=bool(replan),
-        tolerance=tolerance,
-        max_cycles=max_cycles,
+        cycle_time=None if cycle_time is None else options.bounded("cycle_time", cycle_time),
+        dt=None if dt is None else options.bounded("dt", dt),
+        passive=None if passive is None else options.names("passive", passive),
+        plant=None if plant is None else options.path("plant", plant),
+        **options.execution(
+            {"noise": noise, "seed": seed, "replan": replan, "tolerance": tolerance, "max_cycles": max_cycles}
+        ),
     )
-    return cached_steer(path, use_cache=cache, **given)
+    path, cache = _robot_file(path), options.switch("cache", cache)
+    with _as_found():
+        return cached_steer(path, use_cache=cache, **given)
 
 
 def report(
@@ -231,51 +231,57 @@ def report(
         no plan, or None) and ``pdf_skipped`` (why report.pdf is missing: WeasyPrint cannot load
         pango; or None).
     """
-    from pathlib import Path
-
+    from eectl import options
     from eectl.errors import OptionError
     from eectl.render import REPORT_FILES, Studies, build_report, write_report
-    from eectl.sweep import parse
+    from eectl.sweep import check, parse
 
-    try:
-        swept = tuple(parse(x) if isinstance(x, str) else tuple(x) for x in sweep)
-    except OptionError as error:  # named as this function's keyword
+    path, cache = _robot_file(path), options.switch("cache", cache)
+    out = None if out is None else options.path("out", out)
+    plant = None if plant is None else options.path("plant", plant)
+    perturb = None if robustness is None else options.bounded("perturb", robustness, "robustness")
+    try:  # named as this function's keyword
+        if isinstance(sweep, str) or not isinstance(sweep, Iterable):
+            raise OptionError("param", f"expected NAME=LO:HI:N strings or (name, lo, hi, N) tuples, got {sweep!r}")
+        swept = check(tuple(parse(x) if isinstance(x, str) else x for x in sweep))
+    except OptionError as error:
         raise OptionError("sweep", error.problem) from None
-    studies = Studies(None if plant is None else Path(plant), bool(replan), robustness, trials, swept, sweep_exact)
+    switches = [options.switch(name, x) for name, x in [("replan", replan), ("sweep_exact", sweep_exact)]]
+    studies = Studies(plant, switches[0], perturb, options.bounded("trials", trials), swept, switches[1])
+    if plant is not None:  # read and checked before anything is computed
+        from eectl.robot import load_robot
+        from eectl.steering.plant import load_plant
+
+        load_plant(plant, load_robot(path))
     if out is not None:
         REPORT_FILES.check(out)
-    result = build_report(path, use_cache=cache, studies=studies)
-    if out is not None:
-        write_report(out, result)
+    with _as_found():
+        result = build_report(path, use_cache=cache, studies=studies)
+        if out is not None:
+            write_report(out, result)
     return result
 
 
-def _names(option, value):
-    if value is None:
-        return None
-    names = tuple(x.strip() for x in value.split(",")) if isinstance(value, str) else tuple(value)
-    if not names or not all(isinstance(x, str) and x for x in names):
-        from eectl.errors import OptionError
+def _robot_file(path):
+    """``path`` as a robot file's name, else bad input naming it (nothing is opened)."""
+    from eectl import options
+    from eectl.errors import OptionError, RobotFileError
 
-        raise OptionError(option, f"expected coordinate names, got {value!r}")
-    return names
-
-
-def _number(option, value):
-    return None if value is None else _numbers(option, [value])[0]
-
-
-def _numbers(option, values):
-    """A sequence of finite numbers within the size the CLI accepts (`eectl.budget.MAX_OPTION_VALUE`)."""
-    from eectl.budget import OPTION_VALUE_PROBLEM, option_values_ok
-    from eectl.errors import OptionError
-
-    if values is None:
-        return None
     try:
-        numbers = tuple(float(x) for x in values)
-    except (TypeError, ValueError):
-        raise OptionError(option, f"expected numbers, got {values!r}") from None
-    if not option_values_ok(numbers):
-        raise OptionError(option, OPTION_VALUE_PROBLEM)
-    return numbers
+        return options.path("path", path)
+    except OptionError as error:
+        raise RobotFileError(options.shown(path), "", error.problem) from None
+
+
+@contextlib.contextmanager
+def _as_found():
+    """Run the body and leave ``os.environ`` as it was (the PDF engine and Dask's workers set variables)."""
+    before = dict(os.environ)
+    try:
+        yield
+    finally:
+        for name in set(os.environ) - set(before):
+            del os.environ[name]
+        for name, value in before.items():
+            if os.environ.get(name) != value:
+                os.environ[name] = value

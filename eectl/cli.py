@@ -10,7 +10,6 @@ from __future__ import annotations
 import contextlib
 import functools
 import gc
-import math
 import os
 import shutil
 import sys
@@ -19,8 +18,8 @@ from pathlib import Path
 
 import click
 
-from eectl import __version__
-from eectl.budget import DEFAULT_TIME_LIMIT, OPTION_VALUE_PROBLEM, deadline, option_values_ok
+from eectl import __version__, options
+from eectl.budget import DEFAULT_TIME_LIMIT, deadline
 from eectl.errors import EectlError, OptionError, flag
 
 
@@ -105,32 +104,35 @@ def run() -> None:
 GC_YOUNG_THRESHOLD = 50_000
 
 
+class _Checked(click.ParamType):
+    """A value checked by a function of `eectl.options`, the one the Python API checks it with;
+    refused as click refuses a value (one line, exit 2), before the command runs."""
+
+    def __init__(self, name, check):
+        self.name, self._check = name, check
+
+    def convert(self, value, param, ctx):
+        try:
+            return self._check(param.name if param else self.name, value)
+        except OptionError as error:
+            self.fail(error.problem, param, ctx)
+
+
+def _bounded(kind, name="number"):
+    """An option of `eectl.options.INTEGERS` or `REALS` (their ranges)."""
+    return _Checked(name, lambda option, value: options.bounded(kind, value))
+
+
+_ADDRESS = _Checked("address", options.address)
+
+
 def _names(ctx, param, value):
-    if value is None:
-        return None
-    names = tuple(v.strip() for v in value.split(",") if v.strip())
-    if not names:
-        raise click.BadParameter("expected comma-separated coordinate names")
-    return names
+    return None if value is None else _checked(options.names, param, value)
 
 
 def _numbers(ctx, param, value):
     """Comma-separated finite numbers of at most 1e6 in size."""
-    if value is None:
-        return None
-    try:
-        numbers = tuple(float(v) for v in value.split(","))
-    except ValueError:
-        raise click.BadParameter("expected comma-separated numbers, e.g. 0,0.5,0") from None
-    if not option_values_ok(numbers):
-        raise click.BadParameter(OPTION_VALUE_PROBLEM)
-    return numbers
-
-
-def _positive(ctx, param, value):
-    if value is not None and not (math.isfinite(value) and value > 0):
-        raise click.BadParameter(f"must be a positive finite number, got {value:g}")
-    return value
+    return None if value is None else _checked(options.reals_text, param, value)
 
 
 def _folder(ctx, param, value):
@@ -138,7 +140,27 @@ def _folder(ctx, param, value):
         return None
     if not value.strip():
         raise click.BadParameter("an empty folder name (use --out . for the current folder)")
-    return Path(value)
+    return _checked(options.path, param, value)
+
+
+def _file(ctx, param, value):
+    """A file's name that the system can take (``-``: stdout for export-urdf)."""
+    return value if value is None or str(value) == "-" else _checked(options.path, param, value)
+
+
+def _checked(check, param, value):
+    try:
+        return check(param.name, value)
+    except OptionError as error:
+        raise click.BadParameter(error.problem) from None
+
+
+def _refuse_unused(ctx, option, needs):
+    """Refuse ``option`` typed without ``needs`` (a setting that would be ignored)."""
+    from click.core import ParameterSource
+
+    if ctx.get_parameter_source(option) is ParameterSource.COMMANDLINE and ctx.params[needs] is None:
+        raise OptionError(option, f"applies with {{{needs}}}: give it too, or leave {{{option}}} out")
 
 
 def common_options(command):
@@ -148,11 +170,10 @@ def common_options(command):
         click.option("--no-cache", is_flag=True, help="Recompute everything (and refresh the cache)."),
         click.option(
             "--time-limit",
-            type=float,
+            type=_bounded("time_limit"),
             default=DEFAULT_TIME_LIMIT,
             show_default=True,
-            callback=_positive,
-            help="Seconds a robot's computation may take before it is stopped (exit 1).",
+            help="Seconds a robot's computation may take before it is stopped (exit 1; at most 1e6).",
         ),
     ]
     return functools.reduce(lambda c, option: option(c), reversed(options), command)
@@ -182,7 +203,7 @@ def main():
 )
 @click.option(
     "--grid",
-    type=click.IntRange(2, 100_000),
+    type=_bounded("grid", "integer"),
     default=101,
     show_default=True,
     help="Grid points per coordinate for the controllability test.",
@@ -239,7 +260,7 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     help="Passive coordinates q_b (default [steer].passive, else chosen).",
 )
 @click.option(
-    "--cycle-time", type=float, callback=_positive, help="Duration T2 = 4 delta of one rectangular cycle (default 8 s)."
+    "--cycle-time", type=_bounded("cycle_time"), help="Duration T2 = 4 delta of one rectangular cycle (default 8 s)."
 )
 @click.option(
     "--max-accel", callback=_numbers, metavar="U", help="Bounds on the cycle amplitudes |U_i| (default 1 each)."
@@ -250,19 +271,28 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     metavar="GAMMA",
     help="Bounds gamma_i on |u_i| in phase 1 (default --max-accel).",
 )
-@click.option("--dt", type=float, callback=_positive, help="Sampling step of trajectory.csv (default 0.01 s).")
+@click.option("--dt", type=_bounded("dt"), help="Sampling step of trajectory.csv (default 0.01 s).")
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
 @click.option(
     "--plant",
     type=click.Path(dir_okay=False, path_type=Path),
+    callback=_file,
     help="Run the verified plan on this robot file (same coordinates, other parameters).",
 )
-@click.option("--noise", type=float, help="Std. deviation of the noise on each measured q_i, q_i' (implies --hold).")
-@click.option("--seed", type=click.IntRange(0), help="Seed of the measurement noise (default 0).")
+@click.option(
+    "--noise", type=_bounded("noise"), help="Std. deviation of the noise on each measured q_i, q_i' (implies --hold)."
+)
+@click.option("--seed", type=_bounded("seed", "integer"), help="Seed of the measurement noise (default 0).")
 @click.option("--hold", is_flag=True, help="Sampled controller: F computed every --dt and held.")
 @click.option("--replan", is_flag=True, help="Measure after phase 1 and each cycle, and plan the rest from there.")
-@click.option("--tolerance", type=float, help="Re-planning stops within this of q_d and rest (default 1e-4).")
-@click.option("--max-cycles", type=int, help="Re-planning stops after this many cycles (default 20; exit 1).")
+@click.option(
+    "--tolerance", type=_bounded("tolerance"), help="Re-planning stops within this of q_d and rest (default 1e-4)."
+)
+@click.option(
+    "--max-cycles",
+    type=_bounded("max_cycles", "integer"),
+    help="Re-planning stops after this many cycles (default 20; exit 1).",
+)
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print steer.json, with the timing, instead of the table.")
 def steer(robot_file, out, no_cache, time_limit, as_json, **given):
@@ -335,13 +365,20 @@ def _sweep_params(ctx, param, values):
 @click.option(
     "--plant",
     type=click.Path(dir_okay=False, path_type=Path),
+    callback=_file,
     help="Sect. 5: run the plan on this robot file (same coordinates), as steer --plant.",
 )
 @click.option("--replan", is_flag=True, help="Sect. 5: re-plan on the plant after phase 1 and each cycle.")
 @click.option(
-    "--robustness", "perturb", type=float, metavar="P", help="Sect. 5: Monte Carlo over parameter errors of P."
+    "--robustness",
+    "perturb",
+    type=_bounded("perturb"),
+    metavar="P",
+    help="Sect. 5: Monte Carlo over parameter errors of P.",
 )
-@click.option("--trials", type=int, default=20, show_default=True, help="Plants drawn for --robustness.")
+@click.option(
+    "--trials", type=_bounded("trials", "integer"), default=20, show_default=True, help="Plants drawn for --robustness."
+)
 @click.option(
     "--sweep",
     "params",
@@ -372,6 +409,11 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
     studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
     files = robot_files(robot, every)
+    if plant is not None:  # the plant file, read and checked with the robot's before anything is computed
+        from eectl.robot import load_robot
+        from eectl.steering.plant import load_plant
+
+        load_plant(plant, load_robot(robot))
     folders = _report_folders(robot, files, every, out)
     for folder in folders.values():
         REPORT_FILES.check(folder)
@@ -404,15 +446,36 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
 @main.command(short_help="Monte Carlo: the plan on plants with parameter errors.")
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
-    "--perturb", type=float, required=True, metavar="P", help="Each link mass, inertia, length times U[1-P, 1+P]."
+    "--perturb",
+    type=_bounded("perturb"),
+    required=True,
+    metavar="P",
+    help="Each link mass, inertia, length times U[1-P, 1+P].",
 )
-@click.option("--trials", type=int, default=100, show_default=True, help="Number of plants drawn.")
+@click.option(
+    "--trials", type=_bounded("trials", "integer"), default=100, show_default=True, help="Number of plants drawn."
+)
 @click.option("--replan", is_flag=True, help="Also run each plant with re-planning after every cycle.")
-@click.option("--seed", type=click.IntRange(0), default=0, show_default=True, help="Seed of the plants' factors.")
-@click.option("--tolerance", type=float, help="Within this of q_d and rest counts as reached (default 1e-4).")
-@click.option("--max-cycles", type=int, help="Re-planning stops after this many cycles (default 20).")
-@click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the trials on (default: local workers).")
-@click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Local worker processes.")
+@click.option(
+    "--seed", type=_bounded("seed", "integer"), default=0, show_default=True, help="Seed of the plants' factors."
+)
+@click.option(
+    "--tolerance", type=_bounded("tolerance"), help="Within this of q_d and rest counts as reached (default 1e-4)."
+)
+@click.option(
+    "--max-cycles",
+    type=_bounded("max_cycles", "integer"),
+    help="Re-planning stops after this many cycles (default 20).",
+)
+@click.option(
+    "--scheduler",
+    type=_ADDRESS,
+    metavar="ADDRESS",
+    help="A Dask scheduler to run the trials on (default: local workers).",
+)
+@click.option(
+    "--workers", type=_bounded("workers", "integer"), default=2, show_default=True, help="Local worker processes."
+)
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print robustness.json instead of the table.")
 def robustness(
@@ -483,8 +546,15 @@ def _params(ctx, param, values):
     help="A [parameters] entry or a link value JOINT.FIELD (q3.mass), N values from LO to HI (repeat: a grid).",
 )
 @click.option("--exact", is_flag=True, help="Also analyse every point as analyze does: exact forms and verdicts.")
-@click.option("--scheduler", metavar="ADDRESS", help="A Dask scheduler to run the points on (default: local workers).")
-@click.option("--workers", type=click.IntRange(1, 256), default=2, show_default=True, help="Local worker processes.")
+@click.option(
+    "--scheduler",
+    type=_ADDRESS,
+    metavar="ADDRESS",
+    help="A Dask scheduler to run the points on (default: local workers).",
+)
+@click.option(
+    "--workers", type=_bounded("workers", "integer"), default=2, show_default=True, help="Local worker processes."
+)
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print sweep.json instead of the table.")
 def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_limit, as_json):
@@ -522,6 +592,7 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
 @click.option(
     "--out",
     type=click.Path(path_type=Path),
+    callback=_file,
     metavar="FILE",
     help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
 )

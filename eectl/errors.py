@@ -37,7 +37,12 @@ OPTIONS = (
     "sweep",
     "sweep_exact",
     "exact",
+    "workers",
+    "symbolic",
+    "fastest",
+    "hold",
     "out",
+    "cache",
 )
 _PLACEHOLDER = re.compile(r"\{(" + "|".join(OPTIONS) + r")\}")
 

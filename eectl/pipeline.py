@@ -11,6 +11,9 @@ import hashlib
 from eectl import schema
 from eectl.cache import Cache
 from eectl.files import read_robot_bytes
+from eectl.options import RUN_OPTIONS
+from eectl.options import execution as execution_options
+from eectl.options import robustness as checked_robustness
 from eectl.results import Analysis, SteerResult
 
 
@@ -45,7 +48,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     cache = Cache(enabled=use_cache)
     given = {k: v for k, v in given.items() if v is not None and v is not False}  # as left out
     plant = given.pop("plant", None)
-    run = {k: given.pop(k) for k in ("noise", "seed", "hold", "replan", "tolerance", "max_cycles") if k in given}
+    run = execution_options({k: given.pop(k) for k in RUN_OPTIONS if k in given})
     keyed = {**given, **run, **({"plant": hashlib.sha256(read_robot_bytes(plant)).hexdigest()} if plant else {})}
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(keyed.items())})
     entry = cache.get(key, schema.SteerEntry())
@@ -55,12 +58,12 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
 
         robot = load_robot(path)
         options = resolve_options(robot, **given)
-        analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
         execution = None
-        if plant is not None or run:
-            from eectl.steering.plant import Execution
+        if plant is not None or run:  # the plant file read and checked before anything is computed
+            from eectl.steering.plant import Execution, load_plant
 
-            execution = Execution(load_robot(plant) if plant is not None else None, **run)
+            execution = Execution(None if plant is None else load_plant(plant, robot), **run)
+        analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
         doc, csv, timing = run_steer(robot, analysis, options, progress, execution)
         entry = {"steer": doc, "trajectory_csv": csv, "timing": timing}
         cache.put(key, entry)
@@ -76,7 +79,8 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
     """The robustness.json document (`eectl.robustness.robustness`), from the cache when possible.
 
     The key leaves out ``scheduler`` and ``workers``: the results do not depend on them.  Bad
-    options are never in the cache: they are refused by the computation."""
+    options are refused before the key is made (`eectl.options.robustness`)."""
+    options = checked_robustness(**options)
     keyed = {k: v for k, v in sorted(options.items()) if k not in ("scheduler", "workers") and v is not None}
 
     def compute():

@@ -11,15 +11,17 @@ depend on the number of workers nor on the order in which they finish.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy
 
-from eectl.errors import BadInputError, OptionError
+from eectl import options as checks
+from eectl.errors import BadInputError, OptionError, RobotFileError
 
 #: Largest relative parameter error accepted (factors in [1 - p, 1 + p]; 1 - p stays > 0.5).
-MAX_PERTURB = 0.5
+MAX_PERTURB = checks.REALS["perturb"][1]
 
 
 @dataclass(frozen=True)
@@ -134,10 +136,8 @@ def trial(task: Task, i: int) -> dict:
 
 def check(perturb, trials, option="perturb") -> None:
     """Refuse P outside [0, `MAX_PERTURB`) (named as ``option``) and N not an integer in [1, 10^7]."""
-    if not (isinstance(perturb, int | float) and 0 <= perturb < MAX_PERTURB):
-        raise OptionError(option, f"must lie in [0, {MAX_PERTURB:g}), got {perturb!r}")
-    if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= 10_000_000:
-        raise OptionError("trials", f"must be an integer in [1, 10^7], got {trials!r}")
+    checks.bounded("perturb", perturb, option)
+    checks.bounded("trials", trials)
 
 
 def summary(results, key, tolerance) -> dict:
@@ -186,18 +186,31 @@ def robustness(
     from eectl.steering import plan as plans
     from eectl.steering.model import NumericModel
     from eectl.steering.plant import Execution
-    from eectl.steering.run import SteerOptions
+    from eectl.steering.run import SteerOptions, resolve_options
 
-    check(perturb, trials)
+    given = checks.robustness(
+        perturb=perturb,
+        trials=trials,
+        replan=replan,
+        seed=seed,
+        tolerance=tolerance,
+        max_cycles=max_cycles,
+        scheduler=scheduler,
+        workers=workers,
+    )
+    perturb, trials, replan, seed = given["perturb"], given["trials"], given["replan"], given["seed"]
     settings = Execution(
         None,
         replan=replan,
         **{k: v for k, v in (("tolerance", tolerance), ("max_cycles", max_cycles)) if v is not None},
     )
     robot = load_robot(path)
+    with _the_files_task(robot):
+        resolve_options(robot)  # the [steer] task checked before anything is computed
     progress("the plants' dynamics, with a factor per link mass, inertia and length")
     fam = family(robot)  # an explicit model is refused before anything is planned
-    nominal = cached_steer(path, use_cache=use_cache, progress=progress)
+    with _the_files_task(robot):
+        nominal = cached_steer(path, use_cache=use_cache, progress=progress)
     dyn = derive(robot)
     forms = {p.passive: p.form for p in nominal_partitions(path, use_cache, progress)}
     doc = nominal.to_document()
@@ -260,6 +273,17 @@ def robustness(
         out["max_cycles"] = settings.max_cycles
         out["replanned"] = summary(results, "replanned", settings.tolerance)
     return out
+
+
+@contextlib.contextmanager
+def _the_files_task(robot):
+    """An `OptionError` of planning the file's [steer] task, as an error of the file: this command
+    has none of the options of `eectl steer`."""
+    try:
+        yield
+    except OptionError as error:
+        problem = BadInputError(error.problem).render(lambda name: f"[steer].{name}")
+        raise RobotFileError(robot.path, f"steer.{error.option}", problem) from None
 
 
 def nominal_partitions(path, use_cache, progress):

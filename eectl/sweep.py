@@ -18,12 +18,14 @@ import hashlib
 import itertools
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import sympy
 
 from eectl.errors import OptionError
+from eectl.options import address, bounded, integer, real, shown, switch
 
 #: Configuration grid points per coordinate the model depends on.
 POINTS = 41
@@ -37,18 +39,23 @@ ZERO, SINGULAR = 1e-6, 1e-9
 STATES, DEPENDS = 8, 1e-8
 
 
+#: A swept name: a [parameters] entry or a link value JOINT.FIELD.
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?")
+
+
 def parse(text: str) -> tuple[str, float, float, int]:
     """``NAME=LO:HI:N`` -> (name, lo, hi, N): N values from LO to HI (N = 1: LO alone)."""
-    m = re.fullmatch(r"\s*([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
+    m = re.fullmatch(rf"\s*({_NAME.pattern})\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
     if not m:
-        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text!r}")
+        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {shown(text)}")
     try:
         lo, hi = float(m[2]), float(m[3])
     except ValueError:
-        raise OptionError("param", f"{text!r}: LO and HI must be numbers") from None
-    count = int(m[4])
+        raise OptionError("param", f"{shown(text)}: LO and HI must be numbers") from None
+    digits = m[4].lstrip("0") or "0"
+    count = int(digits) if len(digits) <= 6 else MAX_POINTS + 1  # past Python's int() of 4300 digits too
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi and 1 <= count <= 10_000):
-        raise OptionError("param", f"{text!r}: need finite LO <= HI and 1 <= N <= 10000")
+        raise OptionError("param", f"{shown(text)}: need finite LO <= HI and 1 <= N <= 10000")
     return m[1], lo, hi, count
 
 
@@ -257,13 +264,34 @@ def _conditions(psi, m, total) -> dict:
     return out
 
 
-def check(params, option="param") -> None:
-    """Refuse a parameter swept twice or a grid of more than `MAX_POINTS` points."""
+def check(params, option="param") -> tuple[tuple[str, float, float, int], ...]:
+    """``params`` as (name, lo, hi, N) of `parse`, each checked as `parse` checks its text (finite
+    LO <= HI, 1 <= N <= 10000); refuse a parameter swept twice or more than `MAX_POINTS` points."""
+    if isinstance(params, str | bytes) or not isinstance(params, Iterable):
+        raise OptionError(option, f"expected (name, lo, hi, N) tuples, got {shown(params)}")
+    params = tuple(_checked(p, option) for p in params)
     names = [p[0] for p in params]
     if len(set(names)) != len(names):
         raise OptionError(option, "a parameter is swept twice")
     if (points := math.prod(p[3] for p in params)) > MAX_POINTS:
         raise OptionError(option, f"{points} parameter points (at most {MAX_POINTS})")
+    return params
+
+
+def _checked(param, option) -> tuple[str, float, float, int]:
+    if isinstance(param, str | bytes) or not isinstance(param, Iterable) or len(param := tuple(param)) != 4:
+        raise OptionError(option, f"expected (name, lo, hi, N), got {shown(param)}")
+    name, lo, hi, count = param
+    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+        raise OptionError(option, f"{shown(param)}: the name must be a [parameters] entry or JOINT.FIELD")
+    try:
+        lo, hi = (real(option, x, -math.inf, math.inf) for x in (lo, hi))
+        count = integer(option, count, 1, 10_000)
+    except OptionError:  # NaN, not a number or a count out of range: said as parse says it
+        lo = hi = math.nan
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise OptionError(option, f"{shown(param)}: need finite LO <= HI and 1 <= N <= 10000")
+    return name, lo, hi, count
 
 
 def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
@@ -271,14 +299,19 @@ def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lamb
     from eectl import cluster
     from eectl.robot import load_robot, swept_parameters
 
-    check(params)
+    params = check(params)
+    exact = switch("exact", exact)
+    on = {
+        "scheduler": None if scheduler is None else address("scheduler", scheduler),
+        "workers": bounded("workers", workers),
+        "progress": progress,
+    }
     given = [p[0] for p in params]
     robot, names = with_link_parameters(load_robot(path), given)
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
     progress(f"deriving the dynamics of {robot.name} with {', '.join(given)} as symbols")
     model = sweep_model(robot, names)
     points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]
-    on = {"scheduler": scheduler, "workers": workers, "progress": progress}
     results = cluster.run(point, model, points, label="parameter points", **on)
     if exact:
         task = ExactTask(robot, names, swept_parameters(robot, names))

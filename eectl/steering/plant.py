@@ -15,6 +15,7 @@ import numpy as np
 from eectl.dynamics import derive
 from eectl.errors import OptionError
 from eectl.numeric import full_model
+from eectl.options import bounded
 from eectl.robot import Robot
 from eectl.steering.replan import MAX_CYCLES, TOLERANCE
 
@@ -39,14 +40,8 @@ class Execution:
     max_cycles: int = MAX_CYCLES
 
     def __post_init__(self):
-        if not (isinstance(self.noise, int | float) and 0 <= self.noise <= 1e3):
-            raise OptionError("noise", f"must be a number in [0, 1000] (SI units), got {self.noise!r}")
-        if not _integer(self.seed, 0, 2**63):
-            raise OptionError("seed", f"must be an integer in [0, 2^63), got {self.seed!r}")
-        if not (isinstance(self.tolerance, int | float) and 1e-12 <= self.tolerance <= 1):
-            raise OptionError("tolerance", f"must be a number in [1e-12, 1], got {self.tolerance!r}")
-        if not _integer(self.max_cycles, 1, 1001):
-            raise OptionError("max_cycles", f"must be an integer in [1, 1000], got {self.max_cycles!r}")
+        for name in ("noise", "seed", "tolerance", "max_cycles"):  # as `eectl.options.execution` checks them
+            object.__setattr__(self, name, bounded(name, getattr(self, name)))
 
     @property
     def sampled(self) -> bool:
@@ -80,12 +75,7 @@ class Plant:
     def of(cls, robot: Robot, model: Robot) -> Plant:
         """The plant ``robot`` for the model ``model``: same coordinates and force components, else
         bad input naming --plant."""
-        if _shape(robot) != _shape(model):
-            raise OptionError(
-                "plant",
-                f"{robot.path}: {_describe(robot)} differs from the model's {_describe(model)}; a plant is the "
-                "same robot with other parameters",
-            )
+        check_plant(robot, model)
         return cls(full_model(derive(robot)))
 
     def accelerations(self, q, dq, F) -> np.ndarray:
@@ -94,8 +84,25 @@ class Plant:
         return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
 
 
-def _integer(value, lo, hi) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and lo <= value < hi
+def load_plant(path, model: Robot) -> Robot:
+    """The plant file ``path``, read and validated as a robot file, and checked against ``model``
+    (`check_plant`): what is done before anything is computed."""
+    from eectl.robot import load_robot
+
+    plant = load_robot(path)
+    check_plant(plant, model)
+    return plant
+
+
+def check_plant(robot: Robot, model: Robot) -> None:
+    """Refuse (naming plant) a plant whose coordinates, force components or joint types are not
+    the model's: checked before anything is computed."""
+    if _shape(robot) != _shape(model):
+        raise OptionError(
+            "plant",
+            f"{robot.path}: {_describe(robot)} differs from the model's {_describe(model)}; a plant is the "
+            "same robot with other parameters",
+        )
 
 
 def _shape(robot: Robot):

@@ -13,6 +13,7 @@ from eectl.budget import MAX_SAMPLES
 from eectl.dynamics import derive
 from eectl.errors import ComputationError, OptionError, SingularConfigurationError, UnreachableGoalError
 from eectl.linearization import linearize
+from eectl.options import bounded
 from eectl.results import Analysis
 from eectl.robot import Robot
 from eectl.simulation import execute, simulate
@@ -44,15 +45,13 @@ REFINE_TOL = 1e-9
 SINGULAR_TOL = 1e-6
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
 #: Accepted (smallest, largest) size of each option (SI units): positions and velocities, the
-#: bounds on u, the cycle time and the sampling step.
+#: bounds on u; the cycle time and the sampling step as `eectl.options.REALS` has them.
 LIMITS = {
     "start": (0, 1e3),
     "start_velocity": (0, 1e3),
     "goal": (0, 1e3),
     "max_accel": (1e-6, 1e3),
     "phase1_gain": (1e-6, 1e3),
-    "cycle_time": (1e-3, 1e3),
-    "dt": (1e-5, 1e2),
 }
 
 
@@ -109,10 +108,8 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     for name in ("max_accel", "phase1_gain"):
         if min(getattr(options, name)) < LIMITS[name][0]:
             raise OptionError(name, f"values must be at least {LIMITS[name][0]:g}")
-    for name in ("cycle_time", "dt"):
-        lo, hi = LIMITS[name]
-        if not lo <= getattr(options, name) <= hi:
-            raise OptionError(name, f"must lie in [{lo:g}, {hi:g}] s")
+    for name in ("cycle_time", "dt"):  # the file's cycle time too
+        bounded(name, getattr(options, name))
     if options.cycle_time / options.dt > MAX_SAMPLES:
         raise OptionError(
             "dt",
