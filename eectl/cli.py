@@ -155,12 +155,12 @@ def _checked(check, param, value):
         raise click.BadParameter(error.problem) from None
 
 
-def _refuse_unused(ctx, option, needs):
-    """Refuse ``option`` typed without ``needs`` (a setting that would be ignored)."""
+def _refuse_if_typed(option, problem):
+    """Refuse ``option`` when it was typed (not its default): it would be ignored, as ``problem`` says."""
     from click.core import ParameterSource
 
-    if ctx.get_parameter_source(option) is ParameterSource.COMMANDLINE and ctx.params[needs] is None:
-        raise OptionError(option, f"applies with {{{needs}}}: give it too, or leave {{{option}}} out")
+    if click.get_current_context().get_parameter_source(option) is ParameterSource.COMMANDLINE:
+        raise OptionError(option, problem)
 
 
 def common_options(command):
@@ -275,7 +275,7 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
 @click.option("--fastest", is_flag=True, help="Use the shortest cycle time for which the task is feasible.")
 @click.option(
     "--plant",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=click.Path(dir_okay=False),
     callback=_file,
     help="Run the verified plan on this robot file (same coordinates, other parameters).",
 )
@@ -364,7 +364,7 @@ def _sweep_params(ctx, param, values):
 @click.option("--all", "every", is_flag=True, help="ROBOT is a folder: report every *.toml in it.")
 @click.option(
     "--plant",
-    type=click.Path(dir_okay=False, path_type=Path),
+    type=click.Path(dir_okay=False),
     callback=_file,
     help="Sect. 5: run the plan on this robot file (same coordinates), as steer --plant.",
 )
@@ -405,6 +405,8 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
     """
     from eectl.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
 
+    if perturb is None:
+        _refuse_if_typed("trials", "counts the plants of {robustness}: give {robustness} too")
     if every and (plant or params):
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
     studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
@@ -506,6 +508,8 @@ def robustness(
     from eectl.pipeline import cached_robustness
     from eectl.text import robustness_summary
 
+    if scheduler is not None:
+        _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
     outputs = Outputs(ROBUSTNESS_FILES)
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
@@ -570,6 +574,8 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
     from eectl.pipeline import cached_sweep
     from eectl.text import sweep_summary
 
+    if scheduler is not None:
+        _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
     outputs = Outputs(SWEEP_FILES)
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
@@ -591,7 +597,6 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--out",
-    type=click.Path(path_type=Path),
     callback=_file,
     metavar="FILE",
     help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",

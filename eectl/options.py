@@ -19,8 +19,8 @@ from eectl.errors import OptionError
 
 #: A number as the command line takes it: ASCII digits, no underscores (Python's float would
 #: read "1_0" as 10 and a fullwidth "１" as 1).
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
-_INTEGER = re.compile(r"[+-]?\d+")
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|infinity|nan)", re.IGNORECASE | re.ASCII)
+_INTEGER = re.compile(r"[+-]?\d+", re.ASCII)
 #: Longest name of one folder or file in a path, and longest path, in bytes (Linux's NAME_MAX
 #: and PATH_MAX; macOS has the same NAME_MAX and a shorter PATH_MAX, which the system refuses).
 NAME_MAX, PATH_MAX = 255, 4096
@@ -52,8 +52,12 @@ REALS = {
 
 def shown(value, width=40) -> str:
     """``repr(value)``, cut to about ``width`` characters (a value of 5,000 digits stays one short line)."""
+    if isinstance(value, int) and value.bit_length() > 10_000:  # repr() refuses past 4300 digits
+        return f"an integer of {value.bit_length() * math.log10(2):.0f} digits"
     text = repr(value)
-    return text if len(text) <= width else f"{text[: width // 2]}... ({len(text)} characters)"
+    if len(text) <= width:
+        return text
+    return f"{text[: width // 2]}... ({len(value) if isinstance(value, str) else len(text)} characters)"
 
 
 def bounded(kind, value, option=None):

@@ -1,6 +1,7 @@
 """The Python API: the doctests of the public modules and the README's session "From Python" run here."""
 
 import doctest
+import os
 import re
 from pathlib import Path
 
@@ -22,8 +23,11 @@ def test_the_doctests_of_the_public_modules(module, monkeypatch):
 
 
 def test_the_readme_session_from_python(monkeypatch, tmp_path):
-    """The README's "From Python" section is a doctest session: every line of it is run and checked."""
+    """The README's "From Python" section is a doctest session: every line of it is run and checked,
+    and it leaves the environment as it found it (the PDF engine of its report needs SOURCE_DATE_EPOCH)."""
     monkeypatch.chdir(ROOT)
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    before = dict(os.environ)
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     section = re.search(r"^## From Python\n(.*?)(?=^## )", readme, re.S | re.M).group(1)
     session = "\n".join(re.findall(r"```pycon\n(.*?)```", section, re.S))
@@ -33,6 +37,7 @@ def test_the_readme_session_from_python(monkeypatch, tmp_path):
     runner.run(test)
     assert runner.failures == 0
     assert (tmp_path / "report" / "report.html").is_file()
+    assert dict(os.environ) == before
 
 
 def test_options_are_named_as_python_spells_them():

@@ -160,7 +160,8 @@ def test_bad_study_options_are_refused(tmp_path, args, named):
     result = CliRunner().invoke(main, ["report", str(PPR), *args, "--out", str(out)])
     assert result.exit_code == 2, result.output
     lines = [line for line in result.output.splitlines() if line.startswith("eectl: error")]
-    assert len(lines) == 1 and lines[0].startswith(f"eectl: error: {named}:"), result.output
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith((f"eectl: error: {named}:", f"eectl: error: Invalid value for '{named}':")), lines[0]
     assert "Traceback" not in result.output and not out.exists()
 
 
