@@ -190,3 +190,151 @@ def test_steer_with_random_option_values(tmp_path_factory, options):
         args.append("--time-limit=30")
     result = run_eectl(["steer", ROOT / "robots" / "ppr.toml", *args, "--out", "out"], folder)
     assert_clean_ending(result, folder / "out")
+
+
+# ------------------------------------------------- how a plan is run, robustness and sweep (issue 33)
+
+integers = st.one_of(
+    st.integers(-(10**20), 10**20).map(str),
+    st.sampled_from(["0", "1", "2", "-1", "1.5", "1e3", "9" * 5000, "２", "1_0", ""]),
+)
+PLANTS = [
+    str(ROOT / "robots" / "plants" / "ppr_measured.toml"),
+    str(ROOT / "robots" / "prr.toml"),
+    str(ROOT / "robots" / "ppr_explicit.toml"),
+    str(ROOT / "tests" / "data" / "bad" / "zero_mass.toml"),
+    "missing.toml",
+    "x" * 300,
+    "",
+]
+PLAN_OPTIONS = {
+    "--plant": st.sampled_from(PLANTS),
+    "--noise": numbers,
+    "--seed": integers,
+    "--tolerance": numbers,
+    "--max-cycles": integers,
+    "--replan": st.none(),
+    "--hold": st.none(),
+}
+
+
+def chosen(table, max_size=3):
+    """A few options of ``table`` with values drawn from theirs (None: a flag)."""
+    return st.dictionaries(st.sampled_from(sorted(table)), st.just(None), min_size=1, max_size=max_size).flatmap(
+        lambda names: st.fixed_dictionaries({k: table[k] for k in names})
+    )
+
+
+def as_args(options) -> list[str]:
+    return [name if value is None else f"{name}={value}" for name, value in options.items()]
+
+
+def assert_nothing_written(result, folder: Path):
+    """A refusal writes neither an output nor a cache entry."""
+    if result.returncode == 2:
+        assert not any(p.is_file() for p in (folder / "cache").rglob("*")), result.stderr[-500:]
+
+
+@FUZZ
+@given(options=chosen(PLAN_OPTIONS))
+def test_steer_with_random_values_of_how_the_plan_is_run(tmp_path_factory, options):
+    folder = tmp_path_factory.mktemp("fuzz")
+    result = run_eectl(
+        ["steer", ROOT / "robots" / "ppr.toml", *as_args(options), "--time-limit=30", "--out=out"], folder
+    )
+    assert_clean_ending(result, folder / "out")
+    assert_nothing_written(result, folder)
+
+
+ROBUSTNESS_OPTIONS = {
+    "--perturb": numbers,
+    "--trials": st.sampled_from(["0", "1", "2", "-1", "1.5", "1e1", "9" * 5000, ""]),
+    "--seed": integers,
+    "--tolerance": numbers,
+    "--max-cycles": integers,
+    "--replan": st.none(),
+    "--workers": st.sampled_from(["0", "1", "257", "-1", "nan"]),
+    "--scheduler": st.sampled_from(["foo://x", "tcp://", "tcp://h:99999", "h:0", "a b", "", "inproc://"]),
+}
+
+
+@FUZZ
+@given(options=chosen(ROBUSTNESS_OPTIONS, max_size=2))
+def test_robustness_with_random_option_values(tmp_path_factory, options):
+    folder = tmp_path_factory.mktemp("fuzz")
+    options = {"--perturb": "0.05", "--trials": "2", **options}  # a valid run stays short
+    result = run_eectl(
+        ["robustness", ROOT / "robots" / "ppr.toml", *as_args(options), "--time-limit=60", "--out=out"], folder
+    )
+    assert_clean_ending(result, folder / "out")
+    assert_nothing_written(result, folder)
+
+
+ranges = st.tuples(
+    st.sampled_from(["I2", "I3", "q3.mass", "q9.mass", "q3.colour", "l", "", "2x"]),
+    numbers,
+    numbers,
+    st.sampled_from(["0", "1", "2", "3", "10001", "9" * 5000, "-1", "1.5"]),
+).map(lambda p: f"{p[0]}={p[1]}:{p[2]}:{p[3]}")
+
+
+@settings(FUZZ, max_examples=15)
+@given(params=st.lists(ranges, min_size=1, max_size=2), workers=st.sampled_from([None, "0", "1", "300"]))
+def test_sweep_with_random_ranges(tmp_path_factory, params, workers):
+    folder = tmp_path_factory.mktemp("fuzz")
+    args = [f"--param={p}" for p in params] + ([f"--workers={workers}"] if workers else ["--scheduler=inprocess"])
+    result = run_eectl(["sweep", ROOT / "robots" / "prr.toml", *args, "--time-limit=60", "--out=out"], folder)
+    assert_clean_ending(result, folder / "out")
+    assert_nothing_written(result, folder)
+
+
+# ---------------------------------------------------------------------------- the Python API
+
+hostile = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-1000, 1000),  # a valid --grid of 10^5 points would be a long analysis
+    st.just(10**5000),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=6),
+    st.just("a\0b"),
+    st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=4),
+    st.lists(st.lists(st.integers(), max_size=2), max_size=3),
+    st.just(object()),
+)
+API_KEYWORDS = {
+    "analyze": ["grid", "passive", "symbolic", "cache"],
+    "steer": ["goal", "start", "start_velocity", "passive", "cycle_time", "max_accel", "phase1_gain", "dt"]
+    + ["fastest", "plant", "noise", "seed", "hold", "replan", "tolerance", "max_cycles", "cache"],
+    "report": ["out", "cache", "plant", "replan", "robustness", "trials", "sweep", "sweep_exact"],
+}
+
+
+@FUZZ
+@given(
+    call=st.sampled_from(sorted(API_KEYWORDS)).flatmap(
+        lambda name: st.tuples(st.just(name), st.dictionaries(st.sampled_from(API_KEYWORDS[name]), hostile, max_size=2))
+    )
+)
+def test_the_api_with_random_keyword_values(tmp_path_factory, call):
+    """A call returns or raises eectl's own error (bad input: a ValueError), never another type,
+    and leaves os.environ as it found it. A report's arguments are checked, its work is not run
+    (`build_report` stands in; a whole report is the README session's, tests/test_api.py)."""
+    import time
+    from unittest import mock
+
+    import eectl
+    from eectl.errors import BadInputError, ComputationError, EectlError
+
+    name, keywords = call
+    folder = tmp_path_factory.mktemp("fuzz")
+    keywords = {k: str(folder / "x") if k == "out" and isinstance(v, str) and v else v for k, v in keywords.items()}
+    before, started = dict(os.environ), time.monotonic()
+    try:
+        with mock.patch("eectl.render.build_report", side_effect=ComputationError("checked, not run")):
+            getattr(eectl, name)(ROOT / "robots" / "ppr.toml", **keywords)
+    except EectlError as error:
+        assert not isinstance(error, BadInputError) or isinstance(error, ValueError)
+        assert "\n" not in str(error) and "{" not in str(error)
+    assert dict(os.environ) == before
+    assert time.monotonic() - started < WALL_LIMIT
