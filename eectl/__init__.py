@@ -242,7 +242,9 @@ def report(
     perturb = None if robustness is None else options.bounded("perturb", robustness, "robustness")
     try:  # named as this function's keyword
         if isinstance(sweep, str) or not isinstance(sweep, Iterable):
-            raise OptionError("param", f"expected NAME=LO:HI:N strings or (name, lo, hi, N) tuples, got {sweep!r}")
+            raise OptionError(
+                "param", f"expected NAME=LO:HI:N strings or (name, lo, hi, N) tuples, got {options.shown(sweep)}"
+            )
         swept = check(tuple(parse(x) if isinstance(x, str) else x for x in sweep))
     except OptionError as error:
         raise OptionError("sweep", error.problem) from None

@@ -140,12 +140,12 @@ def _folder(ctx, param, value):
         return None
     if not value.strip():
         raise click.BadParameter("an empty folder name (use --out . for the current folder)")
-    return _checked(options.path, param, value)
+    return Path(value)  # whether the system takes the name: `eectl.files.unwritable`
 
 
 def _file(ctx, param, value):
-    """A file's name that the system can take (``-``: stdout for export-urdf)."""
-    return value if value is None or str(value) == "-" else _checked(options.path, param, value)
+    """A file's name that the system can take."""
+    return None if value is None else _checked(options.path, param, value)
 
 
 def _checked(check, param, value):
@@ -597,7 +597,7 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--out",
-    callback=_file,
+    type=click.Path(path_type=Path),
     metavar="FILE",
     help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
 )

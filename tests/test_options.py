@@ -65,7 +65,7 @@ def test_a_bad_option_is_refused_before_anything_is_computed(case, tmp_path, mon
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("eectl: error: "), result.stderr
     assert case["option"] in lines[0] and case["word"] in lines[0], lines[0]
-    assert "Traceback" not in result.stderr and len(lines[0]) < 400
+    assert "Traceback" not in result.stderr and len(lines[0]) < 1000  # a value of 5,000 digits is cut
     if "absent" in case:
         assert case["absent"] not in lines[0]
     assert written(tmp_path) == []  # neither the output nor the cache (conftest: tmp_path/cache)
