@@ -18,12 +18,14 @@ import hashlib
 import itertools
 import math
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import sympy
 
 from eectl.errors import OptionError
+from eectl.options import address, bounded, integer, real, shown, switch
 
 #: Configuration grid points per coordinate the model depends on.
 POINTS = 41
@@ -39,38 +41,24 @@ STATES, DEPENDS = 8, 1e-8
 
 #: Configurations evaluated at once when an explicit model's points are checked.
 CHUNK = 2**16
-#: The most values of one parameter.
-MAX_VALUES = 10_000
-_NAME = r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?"  # a [parameters] entry or JOINT.FIELD
-_NUMBER = r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"  # ASCII digits, as a TOML float
+#: The most values of one parameter, and the most parameters (the map is a curve or a plane).
+MAX_VALUES, MAX_PARAMETERS = 10_000, 2
+#: A swept name: a [parameters] entry or a link value JOINT.FIELD.
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_]+)?")
+#: LO and HI: ASCII digits, as a TOML float (Python's float() reads "1_0" as 10, and fullwidth digits).
+_NUMBER = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
 
 
 def parse(text: str) -> tuple[str, float, float, int]:
     """``NAME=LO:HI:N`` -> (name, lo, hi, N): N values from LO to HI (N = 1: LO alone)."""
-    m = re.fullmatch(rf"\s*({_NAME})\s*=\s*([^:]+):([^:]+):([0-9]+)\s*", text)
+    m = re.fullmatch(rf"\s*({_NAME.pattern})\s*=\s*([^:]+):([^:]+):([0-9]+)\s*", text)
     if not m:
-        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {text[:80]!r}")
-    if not all(re.fullmatch(_NUMBER, x.strip()) for x in (m[2], m[3])):
-        raise OptionError("param", f"{text[:80]!r}: LO and HI must be numbers")
-    count = int(m[4]) if len(m[4].lstrip("0")) <= 6 else MAX_VALUES + 1  # refused below, whatever its digits
-    parsed = m[1], float(m[2]), float(m[3]), count
-    _check_range(parsed, text)
-    return parsed
-
-
-def _check_range(param, text=None) -> None:
-    """Refuse a (name, lo, hi, N) that is not a name, finite LO <= HI and 1 <= N <= `MAX_VALUES`."""
-    shown = (repr(text) if text is not None else repr(tuple(param)))[:80]
-    if not (isinstance(param, tuple | list) and len(param) == 4):
-        raise OptionError("param", f"expected (NAME, LO, HI, N), got {shown}")
-    name, lo, hi, count = param
-    if not (isinstance(name, str) and re.fullmatch(_NAME, name)):
-        raise OptionError("param", f"{shown}: NAME must be a [parameters] entry or JOINT.FIELD")
-    numbers = all(isinstance(x, int | float) and not isinstance(x, bool) for x in (lo, hi))
-    if not (numbers and math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-        raise OptionError("param", f"{shown}: need finite LO <= HI and 1 <= N <= {MAX_VALUES}")
-    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_VALUES:
-        raise OptionError("param", f"{shown}: need finite LO <= HI and 1 <= N <= {MAX_VALUES}")
+        raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {shown(text)}")
+    if not all(_NUMBER.fullmatch(x.strip()) for x in (m[2], m[3])):
+        raise OptionError("param", f"{shown(text)}: LO and HI must be numbers")
+    digits = m[4].lstrip("0") or "0"
+    count = int(digits) if len(digits) <= 6 else MAX_VALUES + 1  # past Python's int() of 4300 digits too
+    return _checked((m[1], float(m[2]), float(m[3]), count), "param", text)
 
 
 def _spec(param) -> str:
@@ -280,19 +268,40 @@ def _conditions(psi, m, total) -> dict:
     return out
 
 
-def check(params, option="param") -> None:
-    """Refuse a parameter that is not (NAME, LO, HI, N) as `parse` reads it, one swept twice or a
-    grid of more than `MAX_POINTS` points (named as ``option``)."""
-    try:
-        for param in params:
-            _check_range(param)
-    except OptionError as error:
-        raise OptionError(option, error.problem) from None
+def check(params, option="param") -> tuple[tuple[str, float, float, int], ...]:
+    """``params`` as (name, lo, hi, N) of `parse`, each checked as `parse` checks its text (finite
+    LO <= HI, 1 <= N <= `MAX_VALUES`); refuse a parameter swept twice, more than `MAX_PARAMETERS`
+    parameters or more than `MAX_POINTS` points."""
+    if isinstance(params, str | bytes) or not isinstance(params, Iterable):
+        raise OptionError(option, f"expected (name, lo, hi, N) tuples, got {shown(params)}")
+    params = tuple(_checked(p, option) for p in params)
+    if len(params) > MAX_PARAMETERS:
+        raise OptionError(option, f"{len(params)} parameters: at most {MAX_PARAMETERS} (sweep.svg maps one or two)")
     names = [p[0] for p in params]
     if len(set(names)) != len(names):
         raise OptionError(option, "a parameter is swept twice")
     if (points := math.prod(p[3] for p in params)) > MAX_POINTS:
         raise OptionError(option, f"{points} parameter points (at most {MAX_POINTS})")
+    return params
+
+
+def _checked(param, option, text=None) -> tuple[str, float, float, int]:
+    """(name, lo, hi, N) checked: a swept name, finite LO <= HI, 1 <= N <= `MAX_VALUES` (``text``:
+    what the user typed, for the message)."""
+    if isinstance(param, str | bytes) or not isinstance(param, Iterable) or len(param := tuple(param)) != 4:
+        raise OptionError(option, f"expected (name, lo, hi, N), got {shown(param)}")
+    given = shown(param if text is None else text)
+    name, lo, hi, count = param
+    if not (isinstance(name, str) and _NAME.fullmatch(name)):
+        raise OptionError(option, f"{given}: the name must be a [parameters] entry or JOINT.FIELD")
+    try:
+        lo, hi = (real(option, x, -math.inf, math.inf) for x in (lo, hi))
+        count = integer(option, count, 1, MAX_VALUES)
+    except OptionError:  # NaN, not a number or a count out of range: said as parse says it
+        lo = hi = math.nan
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise OptionError(option, f"{given}: need finite LO <= HI and 1 <= N <= {MAX_VALUES}")
+    return name, lo, hi, count
 
 
 def _check_names(robot, names) -> None:
@@ -416,17 +425,22 @@ def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lamb
     from eectl import cluster
     from eectl.robot import load_robot, swept_parameters
 
-    check(params)
+    params = check(params)
+    exact = switch("exact", exact)
+    on = {
+        "scheduler": None if scheduler is None else address("scheduler", scheduler),
+        "workers": bounded("workers", workers),
+        "progress": progress,
+    }
     given = [p[0] for p in params]
     from_file = load_robot(path)
     robot, names = with_link_parameters(from_file, given)
     check_points(robot, names, params)
     axes = [np.linspace(lo, hi, count) for _, lo, hi, count in params]
-    cluster.check(scheduler)  # one that cannot be used is refused before anything is derived
+    cluster.check(on["scheduler"])  # one that cannot be used is refused before anything is derived
     progress(f"deriving the dynamics of {robot.name} with {', '.join(given)} as symbols")
     model = sweep_model(robot, names)
     points = [tuple(float(x) for x in p) for p in itertools.product(*axes)]
-    on = {"scheduler": scheduler, "workers": workers, "progress": progress}
     results = cluster.run(point, model, points, label="parameter points", **on)
     if exact:
         task = ExactTask(robot, names, swept_parameters(robot, names))

@@ -253,12 +253,24 @@ def test_bad_numbers_in_a_param_are_refused(param, named):
         ([("I2", 0, float("inf"), 2)], "finite LO <= HI"),
         ([("I2", 0, 1, 2.5)], "1 <= N"),
         ([("I2", 0, 1, True)], "1 <= N"),
-        ([("I2", "0", 1, 2)], "finite LO <= HI"),
-        ([("I2; rm", 0, 1, 2)], "NAME must be"),
-        ([("I2", 0, 1)], "expected (NAME, LO, HI, N)"),
+        ([("I2", "zero", 1, 2)], "finite LO <= HI"),
+        ([("I2; rm", 0, 1, 2)], "the name must be"),
+        ([("I2", 0, 1)], "expected (name, lo, hi, N)"),
     ],
 )
 def test_bad_parameter_tuples_are_refused_before_anything(params, named):
     """The Python API's tuples get the checks of the command line's text."""
     with pytest.raises(eectl.errors.OptionError, match=re.escape(named)):
         S.check(params)
+
+
+def test_three_parameters_are_refused_before_anything_is_derived(tmp_path, monkeypatch):
+    """sweep.svg maps one parameter (curves) or two (a plane): a third crashed the figure after the whole
+    sweep had been computed (cannot reshape); it is refused up front, nothing written."""
+    monkeypatch.setattr(S, "sweep_model", lambda *a, **k: pytest.fail("derived"))
+    args = ["sweep", str(ROBOTS / "prr.toml"), "--out", str(tmp_path / "out")]
+    args += ["--param", "I2=0.5:1:2", "--param", "I3=0.5:1:2", "--param", "m3=0.5:1:2"]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert "--param: 3 parameters: at most 2" in result.stderr
+    assert not (tmp_path / "out").exists()
