@@ -55,7 +55,7 @@ def parse(text: str) -> tuple[str, float, float, int]:
     if not m:
         raise OptionError("param", f"expected NAME=LO:HI:N (e.g. I2=0.05:2:40), got {shown(text)}")
     if not all(_NUMBER.fullmatch(x.strip()) for x in (m[2], m[3])):
-        raise OptionError("param", f"{shown(text)}: LO and HI must be numbers")
+        raise OptionError("param", f"{shown(text)}: LO and HI must be finite numbers")
     digits = m[4].lstrip("0") or "0"
     count = int(digits) if len(digits) <= 6 else MAX_VALUES + 1  # past Python's int() of 4300 digits too
     return _checked((m[1], float(m[2]), float(m[3]), count), "param", text)

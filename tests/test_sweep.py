@@ -232,9 +232,9 @@ def test_an_explicit_model_stays_positive_definite_at_every_point(tmp_path):
 @pytest.mark.parametrize(
     "param, named",
     [
-        ("I2=1_0:2:2", "LO and HI must be numbers"),  # float() reads "1_0" as 10
-        ("I2=\uff11:2:2", "LO and HI must be numbers"),  # a fullwidth 1
-        ("I2=nan:1:2", "LO and HI must be numbers"),
+        ("I2=1_0:2:2", "LO and HI must be finite numbers"),  # float() reads "1_0" as 10
+        ("I2=\uff11:2:2", "LO and HI must be finite numbers"),  # a fullwidth 1
+        ("I2=nan:1:2", "LO and HI must be finite numbers"),
         pytest.param("I2=1:2:" + "9" * 5000, "1 <= N <= 10000", id="N of 5000 digits"),  # int(): 4300 at most
         ("I2=1:2:10001", "1 <= N <= 10000"),
         ("I2=1:2:0", "1 <= N <= 10000"),
