@@ -1,4 +1,4 @@
-"""The Python API: the doctests of the public modules and the README's session "From Python" run here."""
+"""The Python API: the doctests of the public modules and the manual's session (docs/python-api.md) run here."""
 
 import doctest
 import os
@@ -22,16 +22,17 @@ def test_the_doctests_of_the_public_modules(module, monkeypatch):
     assert tried >= 3 and failed == 0
 
 
-def test_the_readme_session_from_python(monkeypatch, tmp_path):
-    """The README's "From Python" section is a doctest session: every line of it is run and checked,
+def test_the_manual_session_from_python(monkeypatch, tmp_path):
+    """The manual's page "From Python" holds a doctest session: every line of it is run and checked,
     and it leaves the environment as it found it (the PDF engine of its report needs SOURCE_DATE_EPOCH)."""
     monkeypatch.chdir(ROOT)
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
     before = dict(os.environ)
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = re.search(r"^## From Python\n(.*?)(?=^## )", readme, re.S | re.M).group(1)
-    session = "\n".join(re.findall(r"```pycon\n(.*?)```", section, re.S))
-    test = doctest.DocTestParser().get_doctest(session, {"OUT": str(tmp_path / "report")}, "README", "README.md", 0)
+    page = (ROOT / "docs" / "python-api.md").read_text(encoding="utf-8")
+    session = "\n".join(re.findall(r"```pycon\n(.*?)```", page, re.S))
+    test = doctest.DocTestParser().get_doctest(
+        session, {"OUT": str(tmp_path / "report")}, "python-api", "python-api.md", 0
+    )
     assert len(test.examples) >= 8
     runner = doctest.DocTestRunner(optionflags=FLAGS)
     runner.run(test)
