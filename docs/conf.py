@@ -33,10 +33,22 @@ html_title = f"eectl {release}"
 html_static_path = []
 
 
-def _literal_bars(app, what, name, obj, options, lines):
-    """Docstrings write norms as |u_i|, which reStructuredText would read as substitutions."""
-    lines[:] = [re.sub(r"(?<!\\)\|", r"\\|", line) for line in lines]
+def _literal(line: str) -> str:
+    """Norms written |u_i| and globs *.toml, as help texts and docstrings write them, kept literal
+    (reStructuredText reads them as substitutions and emphasis); line blocks ("| ") and directives stay."""
+    block = re.match(r"\s*\| ", line)
+    head, rest = (line[: block.end()], line[block.end() :]) if block else ("", line)
+    if rest.lstrip().startswith((".. ", ":")):
+        return line
+    return head + re.sub(r"(?<!\\)([|*])", r"\\\1", rest)
+
+
+def _literal_lines(app, *args):
+    lines = args[-1]
+    lines[:] = [_literal(line) for line in lines]
 
 
 def setup(app):
-    app.connect("autodoc-process-docstring", _literal_bars, priority=600)
+    app.connect("autodoc-process-docstring", _literal_lines, priority=600)
+    for part in ("description", "options", "arguments", "epilog"):
+        app.connect(f"sphinx-click-process-{part}", _literal_lines)

@@ -38,7 +38,7 @@ def test_the_commands_are_the_documented_ones():
 def test_each_command_has_its_generated_reference(name):
     # sphinx-click renders the command's help and every option from the click object itself
     function = main.commands[name].callback.__name__
-    assert f"```{{click}} eectl.cli:{function}\n:prog: eectl {name}\n```" in _page(name)
+    assert f"```{{eval-rst}}\n.. click:: eectl.cli:{function}\n   :prog: eectl {name}\n```" in _page(name)
     assert getattr(__import__("eectl.cli", fromlist=[function]), function).name == name
 
 
