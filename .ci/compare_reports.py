@@ -54,9 +54,9 @@ def differences(old, new, where="$"):
 
 
 def _typed(path: Path) -> dict:
-    """The regenerated document, read through eectl's typed result layer (`eectl.results`), the one
+    """The regenerated document, read through eectl's typed result layer (`eectl.store.results`), the one
     place that knows the layout: a document it cannot read fails here, before any number is compared."""
-    from eectl.results import Analysis, SteerResult
+    from eectl.store.results import Analysis, SteerResult
 
     doc = json.loads(path.read_text())
     if path.name == "analysis.json":

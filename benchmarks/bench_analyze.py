@@ -117,10 +117,10 @@ def bench_warm_and_floor(runs: int, scratch: Path) -> tuple[list[Sample], list[S
 def bench_grid(runs: int, n_points: int) -> tuple[list[float], int, float]:
     """Points per second of sweep_condition26 over an n_points x n_points (q2, q3) grid."""
     sys.path.insert(0, str(REPO))  # the working tree's eectl, even if not installed
-    from eectl.controllability import grid_axes, psi_matrix, sweep_condition26
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.controllability import grid_axes, psi_matrix, sweep_condition26
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     start = time.perf_counter()
     robot = load_robot(ROBOT)

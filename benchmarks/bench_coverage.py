@@ -74,12 +74,12 @@ def without_passive(path: Path, folder: Path) -> Path:
 
 
 def run(path, n, seed, deadline_s, folder):
-    from eectl.budget import deadline
-    from eectl.dynamics import derive
+    from eectl.analysis.linearization import linearize
     from eectl.errors import BadInputError, ComputationError, DeadlineExceeded
-    from eectl.linearization import linearize
+    from eectl.limits import deadline
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
     from eectl.pipeline import cached_analysis
-    from eectl.robot import load_robot
     from eectl.steering.model import NumericModel
     from eectl.steering.run import resolve_options, run_steer
 

@@ -3,7 +3,7 @@
 
     python benchmarks/bench_robustness.py [--trials N] [--perturb 0.05,0.10] [--workers 1,2]
 
-For each P it runs ``eectl.robustness.robustness`` on robots/ppr.toml with N seeded plants, open
+For each P it runs ``eectl.studies.robustness.robustness`` on robots/ppr.toml with N seeded plants, open
 loop and re-planned (tolerance 1e-4), and prints the fraction of trials within the tolerance, the
 median / 95th percentile / worst final error of each, the cycles the re-planning needed, and the
 trials per second of the Dask run (the local cluster's start included, the plan from the cache).
@@ -17,7 +17,7 @@ import argparse
 import time
 from pathlib import Path
 
-from eectl.robustness import robustness
+from eectl.studies.robustness import robustness
 
 ROBOT = Path(__file__).resolve().parents[1] / "robots" / "ppr.toml"
 

@@ -24,7 +24,7 @@ q_b = q2 passive, horizon 8 s, |u_i| <= 1.  It is solved two ways:
    CasADi by ``sympy.lambdify`` with CasADi's sin, cos, tan; nothing is typed
    in by hand.  The figure timed is the wall clock of ``solver(...)`` (building
    the NLP is not counted).  Its piecewise-constant u is then run through
-   eectl's full model (3) with F from (7) (``eectl.simulation.simulate``, the
+   eectl's full model (3) with F from (7) (``eectl.steering.simulation.simulate``, the
    same check eectl's own plans get), which gives its terminal error and peak
    force.
 
@@ -73,9 +73,9 @@ def need_casadi():
 def load_task():
     """Robot, task options, the linearization with q2 passive and eectl's NumericModel of it."""
     sys.path.insert(0, str(REPO))  # the working tree's eectl, even if not installed
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
     from eectl.steering.model import NumericModel
     from eectl.steering.run import resolve_options
 
@@ -259,8 +259,8 @@ def main(argv=None) -> int:
             ratios.append(solve_s / plan_s)
 
     # eectl's plan, as steer.json reports it
-    from eectl.simulation import simulate
     from eectl.steering.plan import Segment
+    from eectl.steering.simulation import simulate
 
     e_segments = [Segment(s["t0"], s["t1"], tuple(s["u"]), s["phase"]) for s in doc["segments"]]
     e_error, e_force, e_energy = doc["final_error"], doc["max_force"], energy(e_segments)

@@ -1,7 +1,7 @@
 """eectl: redundant robots under end-effector commands (De Luca, Mattone, Oriolo).
 
 The command line's three steps as functions, for scripts and notebooks.  Each returns an
-immutable result of `eectl.results` and shares the cache with ``eectl analyze|steer|report``.
+immutable result of `eectl.store.results` and shares the cache with ``eectl analyze|steer|report``.
 
 Examples
 --------
@@ -19,7 +19,7 @@ import contextlib
 import os
 from collections.abc import Iterable
 
-__version__ = "0.1.0"
+from eectl.version import __version__ as __version__  # re-exported: eectl.__version__
 
 __all__ = ["load_robot", "analyze", "steer", "report"]
 
@@ -34,7 +34,7 @@ def load_robot(path):
 
     Returns
     -------
-    eectl.robot.Robot
+    eectl.model.robot.Robot
         Its coordinates, links or explicit model, parameters and ``[steer]`` defaults.
 
     Raises
@@ -48,7 +48,7 @@ def load_robot(path):
     >>> r.coordinates, r.n, r.m
     (('q1', 'q2', 'q3'), 3, 2)
     """
-    from eectl.robot import load_robot as load
+    from eectl.model.robot import load_robot as load
 
     with _as_found():
         return load(_robot_file(path))
@@ -73,7 +73,7 @@ def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cach
 
     Returns
     -------
-    eectl.results.Analysis
+    eectl.store.results.Analysis
 
     Raises
     ------
@@ -155,7 +155,7 @@ def steer(
 
     Returns
     -------
-    eectl.results.SteerResult
+    eectl.store.results.SteerResult
         The plan, its verification, and the trajectory (``.trajectory()`` as arrays).
 
     Raises
@@ -225,7 +225,7 @@ def report(
 
     Returns
     -------
-    eectl.render.Report
+    eectl.reporting.render.Report
         ``files`` (name -> bytes: report.html, report.pdf, analysis.json, steer.json,
         trajectory.csv, each figure as SVG and PDF, figures.md), ``plan_error`` (why there is
         no plan, or None) and ``pdf_skipped`` (why report.pdf is missing: WeasyPrint cannot load
@@ -233,8 +233,8 @@ def report(
     """
     from eectl import options
     from eectl.errors import OptionError
-    from eectl.render import REPORT_FILES, Studies, build_report, write_report
-    from eectl.sweep import check, parse
+    from eectl.reporting.render import REPORT_FILES, Studies, build_report, write_report
+    from eectl.studies.sweep import check, parse
 
     path, cache = _robot_file(path), options.switch("cache", cache)
     out = None if out is None else options.path("out", out)
@@ -251,7 +251,7 @@ def report(
     switches = [options.switch(name, x) for name, x in [("replan", replan), ("sweep_exact", sweep_exact)]]
     studies = Studies(plant, switches[0], perturb, options.bounded("trials", trials), swept, switches[1])
     if plant is not None:  # read and checked before anything is computed
-        from eectl.robot import load_robot
+        from eectl.model.robot import load_robot
         from eectl.steering.plant import load_plant
 
         load_plant(plant, load_robot(path))

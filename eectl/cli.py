@@ -18,20 +18,21 @@ from pathlib import Path
 
 import click
 
-from eectl import __version__, options
-from eectl.budget import DEFAULT_TIME_LIMIT, deadline
+from eectl import options
 from eectl.errors import EectlError, OptionError, flag
+from eectl.limits import DEFAULT_TIME_LIMIT, deadline
+from eectl.version import __version__
 
 
 def _progress():
-    """Progress on stderr (`eectl.text.Progress`): a bar on a terminal, plain lines elsewhere."""
-    from eectl.text import Progress
+    """Progress on stderr (`eectl.reporting.terminal.Progress`): a bar on a terminal, plain lines elsewhere."""
+    from eectl.reporting.terminal import Progress
 
     return Progress(live=sys.stderr.isatty())
 
 
 def _summary(summary, result) -> str:
-    """A table of `eectl.text` for stdout: the terminal's width and styles there, else plain text."""
+    """A table of `eectl.reporting.terminal` for stdout: the terminal's width and styles there, else plain text."""
     if sys.stdout.isatty():
         return summary(result, width=shutil.get_terminal_size().columns, color=True)
     return summary(result)
@@ -40,7 +41,7 @@ def _summary(summary, result) -> str:
 def _one_line(message) -> str:
     """A message as one inert line: its breaks joined, its control characters escaped
     (a message may quote a file's key or a path)."""
-    from eectl.text import printable
+    from eectl.reporting.terminal import printable
 
     return printable(" ".join(str(message).split()))
 
@@ -140,7 +141,7 @@ def _folder(ctx, param, value):
         return None
     if not value.strip():
         raise click.BadParameter("an empty folder name (use --out . for the current folder)")
-    return Path(value)  # whether the system takes the name: `eectl.files.unwritable`
+    return Path(value)  # whether the system takes the name: `eectl.store.files.unwritable`
 
 
 def _file(ctx, param, value):
@@ -224,9 +225,9 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
       eectl analyze robots/ppr.toml
       eectl analyze robots/prr.toml --passive q1 --grid 401 --out /tmp/prr
     """
-    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_analysis
-    from eectl.text import analysis_summary
+    from eectl.reporting.terminal import analysis_summary
+    from eectl.store.files import Outputs, dumps_json
 
     outputs = Outputs(ANALYZE_FILES)
     folder = _checked_folder(out, robot_file, outputs)
@@ -308,9 +309,9 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
       eectl steer robots/ppr.toml
       eectl steer robots/ppr.toml --start 0.3,-0.2,0.4 --goal 0,0,0 --out /tmp/ppr
     """
-    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_steer
-    from eectl.text import steer_summary
+    from eectl.reporting.terminal import steer_summary
+    from eectl.store.files import Outputs, dumps_json
 
     outputs = Outputs(STEER_FILES + (REPLAN_FILES if given["replan"] else ()))
     folder = _checked_folder(out, robot_file, outputs)
@@ -403,7 +404,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
       eectl report --all robots/
       eectl report robots/ppr.toml --plant my_ppr.toml --replan --robustness 0.05 --trials 20
     """
-    from eectl.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
+    from eectl.reporting.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
 
     if perturb is None:
         _refuse_if_typed("trials", "counts the plants of {robustness}: give {robustness} too")
@@ -412,7 +413,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
     studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
     files = robot_files(robot, every)
     if plant is not None:  # the plant file, read and checked with the robot's before anything is computed
-        from eectl.robot import load_robot
+        from eectl.model.robot import load_robot
         from eectl.steering.plant import load_plant
 
         load_plant(plant, load_robot(robot))
@@ -504,9 +505,9 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100 --replan
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
-    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_robustness
-    from eectl.text import robustness_summary
+    from eectl.reporting.terminal import robustness_summary
+    from eectl.store.files import Outputs, dumps_json
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
@@ -532,7 +533,7 @@ def robustness(
 
 
 def _params(ctx, param, values):
-    from eectl.sweep import parse
+    from eectl.studies.sweep import parse
 
     if not values:
         raise click.BadParameter("give at least one NAME=LO:HI:N")
@@ -570,9 +571,9 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
     Example:
       eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
     """
-    from eectl.files import Outputs, dumps_json
     from eectl.pipeline import cached_sweep
-    from eectl.text import sweep_summary
+    from eectl.reporting.terminal import sweep_summary
+    from eectl.store.files import Outputs, dumps_json
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
@@ -608,9 +609,9 @@ def export_urdf(robot_file, out):
     Example:
       eectl export-urdf robots/prr.toml --out -
     """
-    from eectl.files import Outputs
-    from eectl.robot import load_robot
-    from eectl.urdf import write_urdf
+    from eectl.model.robot import load_robot
+    from eectl.model.urdf import write_urdf
+    from eectl.store.files import Outputs
 
     robot = load_robot(robot_file)
     if str(out) == "-":
@@ -627,7 +628,7 @@ def export_urdf(robot_file, out):
 
 def _figure(name: str, result) -> dict:
     """``<name>.svg`` and ``<name>.pdf`` of a result of steer --replan, robustness or sweep."""
-    from eectl import figures
+    from eectl.reporting import figures
 
     if name == "replan":
         run = result.execution
@@ -640,7 +641,7 @@ def _figure(name: str, result) -> dict:
 
 
 #: The files each command writes into its folder: checked before any computation, and the only
-#: ones it may write (`eectl.files.Outputs`); `eectl report`'s are `eectl.render.REPORT_FILES`.
+#: ones it may write (`eectl.store.files.Outputs`); `eectl report`'s are `eectl.reporting.render.REPORT_FILES`.
 ANALYZE_FILES = ("analysis.json",)
 STEER_FILES = ("trajectory.csv", "steer.json")
 REPLAN_FILES = ("replan.svg", "replan.pdf")  # steer --replan's figure
@@ -661,7 +662,7 @@ def _report_folders(robot: Path, files: list, every: bool, out) -> dict:
     name cannot be read are left out (their own error comes with their report)."""
     if not every:
         return {robot: out if out is not None else Path("reports") / _robot_name(robot).lower()}
-    from eectl.render import declared_name
+    from eectl.reporting.render import declared_name
 
     names = {file: declared_name(file) for file in files}
     return {file: (out or Path("reports")) / name.lower() for file, name in names.items() if _is_name(name)}
@@ -679,13 +680,13 @@ def _robot_name(robot_file: Path) -> str:
     needs only the file's bytes); else the file is loaded, which refuses a bad one (exit 2)."""
     import tomllib
 
-    from eectl.files import read_robot_bytes
+    from eectl.store.files import read_robot_bytes
 
     if not str(robot_file).lower().endswith(".urdf"):
         with contextlib.suppress(UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
             name = tomllib.loads(read_robot_bytes(robot_file).decode("utf-8")).get("name")
             if _is_name(name):
                 return name
-    from eectl.robot import load_robot
+    from eectl.model.robot import load_robot
 
     return load_robot(robot_file).name

@@ -96,10 +96,10 @@ def _spelt(n: int) -> str:
 
 
 def reals(option, values, given=None) -> tuple[float, ...]:
-    """A non-empty sequence of finite numbers of at most `eectl.budget.MAX_OPTION_VALUE` in size
+    """A non-empty sequence of finite numbers of at most `eectl.limits.MAX_OPTION_VALUE` in size
     (``given``: the text they were read from, for the message); the lengths and ranges of each
     option are the robot's."""
-    from eectl.budget import MAX_OPTION_VALUE, OPTION_VALUE_PROBLEM
+    from eectl.limits import MAX_OPTION_VALUE, OPTION_VALUE_PROBLEM
 
     given = values if given is None else given
     if isinstance(values, str | bytes) or not _iterable(values) or not (items := tuple(values)):
@@ -213,7 +213,7 @@ def execution(given: dict) -> dict:
 
 
 def robustness(*, perturb, trials, replan=False, seed=0, tolerance=None, max_cycles=None, scheduler=None, workers=2):
-    """The options of `eectl.robustness.robustness`, each checked and normalized (so that they key
+    """The options of `eectl.studies.robustness.robustness`, each checked and normalized (so that they key
     the cache as the command line's do); ``max_cycles`` needs ``replan``."""
     replan = switch("replan", replan)
     if max_cycles is not None and not replan:

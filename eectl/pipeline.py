@@ -1,8 +1,8 @@
-"""The shared, cached steps of the three commands, as typed results (`eectl.results`).
+"""The shared, cached steps of the three commands, as typed results (`eectl.store.results`).
 
 A cache hit needs only the robot file's bytes: neither sympy nor numpy is
 imported on that path.  An entry is used only if it validates against its
-schema (`eectl.cache.Cache.get`) and is of this very file and these options:
+schema (`eectl.store.cache.Cache.get`) and is of this very file and these options:
 its ``content_hash`` (and a plant's) is the file's sha256, and the options it
 records are those asked for; anything else is a miss.
 """
@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import hashlib
 
-from eectl import schema
-from eectl.cache import Cache
-from eectl.files import read_robot_bytes
 from eectl.options import RUN_OPTIONS
 from eectl.options import execution as execution_options
 from eectl.options import robustness as checked_robustness
-from eectl.results import Analysis, SteerResult
+from eectl.store import schema
+from eectl.store.cache import Cache
+from eectl.store.files import read_robot_bytes
+from eectl.store.results import Analysis, SteerResult
 
 
 def cached_analysis(
@@ -32,8 +32,8 @@ def cached_analysis(
     if doc is not None and not (_of(doc, content) and doc["options"] == options):
         doc = None
     if doc is None:
-        from eectl.analysis import AnalysisOptions, analyze
-        from eectl.robot import load_robot
+        from eectl.analysis.analyze import AnalysisOptions, analyze
+        from eectl.model.robot import load_robot
 
         robot = load_robot(path)
         doc = analyze(robot, AnalysisOptions(grid, passive, symbolic), progress)
@@ -61,7 +61,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     if entry is not None and not (_of(entry["steer"], content) and _same_plant(entry["steer"], plant_hash, run)):
         entry = None
     if entry is None:
-        from eectl.robot import load_robot
+        from eectl.model.robot import load_robot
         from eectl.steering.run import resolve_options, run_steer
 
         robot = load_robot(path)
@@ -98,7 +98,7 @@ def _same_plant(doc, plant_hash, run) -> bool:
 
 
 def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
-    """The robustness.json document (`eectl.robustness.robustness`), from the cache when possible.
+    """The robustness.json document (`eectl.studies.robustness.robustness`), from the cache when possible.
 
     The key leaves out ``scheduler`` and ``workers``: the results do not depend on them.  Bad
     options are refused before the key is made (`eectl.options.robustness`)."""
@@ -106,7 +106,7 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
     keyed = {k: v for k, v in sorted(options.items()) if k not in ("scheduler", "workers") and v is not None}
 
     def compute():
-        from eectl.robustness import robustness
+        from eectl.studies.robustness import robustness
 
         return robustness(path, use_cache=use_cache, progress=progress, **options)
 
@@ -121,10 +121,10 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
 def cached_sweep(
     path, params, *, exact=False, use_cache=True, progress=lambda message, done=None: None, **options
 ) -> dict:
-    """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.sweep.sweep`), cached alike."""
+    """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.studies.sweep.sweep`), cached alike."""
 
     def compute():
-        from eectl.sweep import sweep
+        from eectl.studies.sweep import sweep
 
         return sweep(path, params, exact=exact, progress=progress, **options)
 

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from eectl.dynamics import derive
-from eectl.robot import load_robot
+from eectl.model.dynamics import derive
+from eectl.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = sorted((ROOT / "robots").glob("*.toml"))

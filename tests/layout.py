@@ -5,7 +5,7 @@ import itertools
 import matplotlib
 from matplotlib.text import Text
 
-from eectl import figures
+from eectl.reporting import figures
 
 
 def drawn_texts(fig):

@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 import sympy
 
-from eectl.analysis import AnalysisOptions, analyze
+from eectl.analysis.analyze import AnalysisOptions, analyze
 from eectl.errors import BadInputError
-from eectl.robot import load_robot
+from eectl.model.robot import load_robot
 
 ROBOTS = Path(__file__).parent / "data" / "robots"
 
@@ -83,7 +83,7 @@ def test_every_partition_says_how_its_decisions_were_made():
 def test_forked_partitions_give_the_document_of_one_process(monkeypatch, capfd):
     """With two cores, the partitions are analysed in forked workers: the document is the one a
     single process writes, partition by partition, and the workers' steps are told here."""
-    from eectl import forked
+    from eectl.analysis import forked
 
     robot = load_robot(ROBOTS / "pprr.toml")
     monkeypatch.setenv("EECTL_WORKERS", "2")
@@ -106,8 +106,8 @@ def test_forked_partitions_give_the_document_of_one_process(monkeypatch, capfd):
 
 def test_an_error_in_a_worker_reaches_the_caller(monkeypatch):
     """forked_map re-raises a worker's exception (an eectl error pickles with its fields)."""
+    from eectl.analysis.forked import forked_map
     from eectl.errors import OptionError
-    from eectl.forked import forked_map
 
     def refuse(item):
         if item == 3:
@@ -124,10 +124,10 @@ def test_entries_too_large_to_read_are_listed_with_their_simple_factors():
     """A measured 4-joint chain: each f~ or G~ entry of more than SMALL_TERMS numerator terms is in
     large_entries with its size and the factors cos q_i, sin q_i or single variables it has; the
     document keeps its schema."""
-    from eectl import schema
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.trigform import SMALL_TERMS
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.trigform import SMALL_TERMS
+    from eectl.store import schema
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain4_horizontal.toml")
     doc = analyze(robot, AnalysisOptions(grid=11, passive=("q1", "q2")))
@@ -148,8 +148,8 @@ def test_det_psi_is_an_expression_the_report_typesets_even_when_not_multiplied_o
     """The vertical 3-joint chain's psi entries are too large to multiply out: det_psi is then
     psi11*psi22 - psi12**2 (an expression; the report's typesetting of a sentence in its place
     failed with a SyntaxError) and det_psi_note says why."""
-    from eectl import schema
-    from eectl.typeset import parse
+    from eectl.reporting.typeset import parse
+    from eectl.store import schema
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_vertical.toml")
     doc = analyze(robot, AnalysisOptions(grid=11, passive=("q1",)))
@@ -169,8 +169,8 @@ def test_the_sign_of_a_large_numerator_over_the_grid_says_whether_it_vanishes_in
     sign says none at the grid points (touching zero is named); velocities are not sampled."""
     from types import SimpleNamespace
 
-    from eectl.analysis import SIGN_POINTS, _numerator_sign
-    from eectl.trigform import _ring_of
+    from eectl.analysis.analyze import SIGN_POINTS, _numerator_sign
+    from eectl.model.trigform import _ring_of
 
     q1, x, dq = sympy.symbols("q1 x dq", real=True)
     dyn = SimpleNamespace(q=[q1, x], dq=[dq])
@@ -191,7 +191,7 @@ def test_the_sign_of_a_large_numerator_over_the_grid_says_whether_it_vanishes_in
 
 
 def _workers_in_a_pool_worker(_):
-    from eectl import forked
+    from eectl.analysis import forked
 
     return forked.workers(5)
 
@@ -201,7 +201,7 @@ def test_no_forks_inside_a_process_pools_worker(monkeypatch):
     are no forked workers: its siblings have the cores already."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from eectl import forked
+    from eectl.analysis import forked
 
     monkeypatch.setenv("EECTL_WORKERS", "2")
     monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own
@@ -216,7 +216,7 @@ def test_a_partitions_singular_set_on_the_grid_is_its_own_whatever_was_analysed_
     in a forked worker.  Analysed after q1 in one process it took sin q3 = 0 from q1's psi entry 0,
     an expression both share (and psi's denominators' other zeros, which are removable), and
     counted 3 of 21 (a URDF test, a fresh process against one that had analysed before, caught it)."""
-    from eectl import forked
+    from eectl.analysis import forked
 
     robot = load_robot(Path(__file__).resolve().parent.parent / "robots" / "ppr.toml")
     monkeypatch.setattr(forked.threading, "active_count", lambda: 1)  # pytest-xdist runs a thread of its own

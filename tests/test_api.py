@@ -8,14 +8,14 @@ from pathlib import Path
 import pytest
 
 import eectl
-import eectl.results
+import eectl.store.results
 from eectl.errors import OptionError, UnreachableGoalError
 
 ROOT = Path(__file__).resolve().parents[1]
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
-@pytest.mark.parametrize("module", [eectl, eectl.results], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [eectl, eectl.store.results], ids=lambda m: m.__name__)
 def test_the_doctests_of_the_public_modules(module, monkeypatch):
     monkeypatch.chdir(ROOT)  # the examples name robots/ as a user in a checkout would
     failed, tried = doctest.testmod(module, optionflags=FLAGS, extraglobs={"eectl": eectl})

@@ -17,7 +17,7 @@ from click.testing import CliRunner
 
 from eectl.cli import main
 from eectl.errors import RobotFileError
-from eectl.robot import load_robot
+from eectl.model.robot import load_robot
 
 CORPUS = Path(__file__).parent / "data" / "bad"
 EXPECTED = tomllib.loads((CORPUS / "expected.toml").read_text())

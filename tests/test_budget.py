@@ -1,4 +1,4 @@
-"""The deadline of `--time-limit` (`eectl.budget.deadline`): never inside an import, nor inside a
+"""The deadline of `--time-limit` (`eectl.limits.deadline`): never inside an import, nor inside a
 block of clean-up, and reported as the deadline whatever the code it interrupted makes of it."""
 
 import sys
@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from eectl import budget
+from eectl import limits as budget
 from eectl.errors import DeadlineExceeded
 
 

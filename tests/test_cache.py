@@ -18,11 +18,11 @@ from types import SimpleNamespace
 import pytest
 from click.testing import CliRunner
 
-from eectl import cache as cache_module
-from eectl.cache import Cache
 from eectl.cli import main
-from eectl.files import atomic_write_bytes, atomic_write_json
-from eectl.schema import Json
+from eectl.store import cache as cache_module
+from eectl.store.cache import Cache
+from eectl.store.files import atomic_write_bytes, atomic_write_json
+from eectl.store.schema import Json
 
 ANY = Json()  # the schema of the plain values of these tests
 
@@ -456,7 +456,7 @@ def test_a_cached_equation_is_never_evaluated(tmp_path, monkeypatch):
     """The report reads the singular-set equation back from analysis.json: by the robot-file grammar,
     which has no way to run code (it once went to sympy.sympify)."""
     from eectl.errors import ExpressionError
-    from eectl.reproduction import _equation
+    from eectl.reporting.reproduction import _equation
 
     monkeypatch.chdir(tmp_path)
     planted = SimpleNamespace(singular_set="__import__('os').system('touch pwned') = 0")
@@ -509,20 +509,22 @@ def test_the_code_digest_follows_the_derivation_not_the_presentation(tmp_path):
     """Editing a module that only presents results keeps the cache; editing a derivation does not."""
     import shutil
 
-    from eectl import cache
+    from eectl.store import cache
 
     package = tmp_path / "eectl"
-    shutil.copytree(Path(cache.__file__).parent, package, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(Path(cache.__file__).parent.parent, package, ignore=shutil.ignore_patterns("__pycache__"))
     before = cache._code_digest(package)
     assert before == cache.CODE_DIGEST
-    for name in sorted(cache.PRESENTATION & {p.name for p in package.glob("*.py")}):
+    for name in sorted(cache.PRESENTATION):  # each one a module of the package, by its path in it
         (package / name).write_text((package / name).read_text() + "\n# edited\n")
     assert cache._code_digest(package) == before
-    (package / "steering" / "text.py").write_text("# a module of the same name elsewhere counts\n")
+    (package / "steering" / "terminal.py").write_text("# a module of the same name elsewhere counts\n")
     changed = cache._code_digest(package)
     assert changed != before
-    (package / "dynamics.py").write_text((package / "dynamics.py").read_text() + "\n# edited\n")
-    assert cache._code_digest(package) != changed
+    for name in ("reporting/maps.py", "model/dynamics.py"):  # the report's cached figure data; a derivation
+        (package / name).write_text((package / name).read_text() + "\n# edited\n")
+        assert cache._code_digest(package) != changed
+        changed = cache._code_digest(package)
 
 
 # --- planted studies (issue 33): an entry that fails its schema, or is of another robot or other
@@ -536,8 +538,8 @@ OTHER_HASH = "0" * 64  # the sha256 of no robot file of these tests
 @pytest.fixture(scope="module")
 def fresh_studies(tmp_path_factory):
     """robustness.json and sweep.json of ROBUSTNESS_ARGS and SWEEP_ARGS, computed (no cache)."""
-    from eectl.robustness import robustness
-    from eectl.sweep import sweep
+    from eectl.studies.robustness import robustness
+    from eectl.studies.sweep import sweep
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
@@ -606,8 +608,8 @@ PLANTED_STUDIES = {
 def _study_run(monkeypatch, tmp_path, kind, doc, args, name):
     """The command of ``kind`` with its computation replaced by one returning ``doc``: the
     exit, stdout and written document, and whether it computed (a cache miss)."""
-    import eectl.robustness
-    import eectl.sweep
+    import eectl.studies.robustness
+    import eectl.studies.sweep
 
     computed = []
 
@@ -615,7 +617,7 @@ def _study_run(monkeypatch, tmp_path, kind, doc, args, name):
         computed.append(True)
         return json.loads(json.dumps(doc))
 
-    monkeypatch.setattr(eectl.robustness if kind == "robustness" else eectl.sweep, kind, compute)
+    monkeypatch.setattr(eectl.studies.robustness if kind == "robustness" else eectl.studies.sweep, kind, compute)
     out = tmp_path / name
     result = invoke([*args, "--out", out])
     assert result.exit_code == 0 and "internal error" not in result.output, result.output

@@ -429,9 +429,9 @@ def test_a_prr_task_across_its_triangular_singular_set_is_planned_through_anothe
 def test_the_integration_of_9_stops_at_the_singular_set():
     """The reduced model (9) of the PRR, q_b = q2, run from the start above toward the goal: an
     IntegrationError naming the singular set, not a creep along the pole."""
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
     from eectl.steering.cycle import IntegrationError, State, propagate
     from eectl.steering.model import NumericModel
     from eectl.steering.phase1 import phase1_pieces

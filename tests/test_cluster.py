@@ -1,4 +1,4 @@
-"""Work on Dask (`eectl.cluster`): schedulers that are not Dask's refused, saying what answered;
+"""Work on Dask (`eectl.studies.cluster`): schedulers that are not Dask's refused, saying what answered;
 the deadline stops the workers; a run leaves the process as it found it and Dask silent.
 
 Every server here is started by the test on 127.0.0.1."""
@@ -19,13 +19,14 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from eectl import budget, cluster
+from eectl import limits as budget
 from eectl.cli import main
 from eectl.errors import DeadlineExceeded, OptionError
-from eectl.text import Progress
+from eectl.reporting.terminal import Progress
+from eectl.studies import cluster
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
-#: The timeouts of `eectl.cluster`, shortened so that a silent server costs 1.5 s, not 5.
+#: The timeouts of `eectl.studies.cluster`, shortened so that a silent server costs 1.5 s, not 5.
 CONNECT, HTTP = 1.5, 0.5
 
 

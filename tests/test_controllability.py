@@ -4,18 +4,18 @@ import numpy as np
 import pytest
 import sympy
 
-from eectl.accessibility import accessibility_rank
-from eectl.controllability import (
+from eectl.analysis.accessibility import accessibility_rank
+from eectl.analysis.controllability import (
     lie_bracket,
     psi_general,
     psi_matrix,
     state_space,
     sweep_condition26,
 )
-from eectl.forms import classify
-from eectl.linearization import linearize, passive_choices
-from eectl.trigform import is_zero
-from eectl.verdicts import condition26, input_change
+from eectl.analysis.forms import classify
+from eectl.analysis.linearization import linearize, passive_choices
+from eectl.analysis.verdicts import condition26, input_change
+from eectl.model.trigform import is_zero
 
 CASES = [("ppr", p) for p in [(0,), (1,), (2,)]] + [("prr", p) for p in [(0,), (1,), (2,)]]
 
@@ -93,8 +93,8 @@ def test_accessibility_rank_is_full_at_sample_equilibria(dynamics, name):
 
 from pathlib import Path  # noqa: E402
 
-from eectl.controllability import input_change_matrix, search_psi, sweep_input_change  # noqa: E402
-from eectl.robot import load_robot  # noqa: E402
+from eectl.analysis.controllability import input_change_matrix, search_psi, sweep_input_change  # noqa: E402
+from eectl.model.robot import load_robot  # noqa: E402
 
 TEST_ROBOTS = Path(__file__).parent / "data" / "robots"
 
@@ -149,7 +149,7 @@ def test_ppr_input_change_agrees_with_29(dynamics, passive):
 
 def test_definite_psi_is_inconclusive():
     robot = load_robot(TEST_ROBOTS / "definite_psi.toml")
-    from eectl.dynamics import derive
+    from eectl.model.dynamics import derive
 
     lin = linearize(derive(robot), (2,))
     psi = psi_matrix(lin, classify(lin).form)
@@ -180,7 +180,7 @@ def test_the_sampled_generic_rank_sees_full_rank_and_drops():
     rows are independent, the drop where they are proportional everywhere."""
     from types import SimpleNamespace
 
-    from eectl.controllability import _generic_jacobian_rank
+    from eectl.analysis.controllability import _generic_jacobian_rank
 
     q1, q2, q3 = sympy.symbols("q1 q2 q3", real=True)
     dyn = SimpleNamespace(q=(q1, q2, q3), n=3, parameters={})
@@ -197,10 +197,10 @@ def test_psi_formed_in_the_ring_is_the_sympy_derivation_and_the_numeric_solves(s
     central differences (accessibility.psi_numeric, an independent numeric route)."""
     from chains import random_chain
 
-    import eectl.controllability as controllability
-    from eectl.accessibility import psi_numeric
-    from eectl.dynamics import derive
-    from eectl.robot import load_robot
+    import eectl.analysis.controllability as controllability
+    from eectl.analysis.accessibility import psi_numeric
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     text, _ = random_chain(np.random.default_rng(seed), 3, plane)
     (tmp_path / "chain.toml").write_text(text)
@@ -234,8 +234,8 @@ def test_psi_is_written_over_the_lowest_power_of_the_determinant():
     import tomllib
     from pathlib import Path
 
-    from eectl.dynamics import derive
-    from eectl.robot import load_robot
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     path = Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_horizontal.toml"
     first, second = (sympy.Rational(str(j["axis"])) for j in tomllib.loads(path.read_text())["joints"][:2])
@@ -254,8 +254,8 @@ def test_symbolic_parameters_keep_the_sympy_form_of_psi():
     report's reproduction prints it (the ring's form was over (a2 l - a4)^2 cos^2 q3)."""
     from pathlib import Path
 
-    from eectl.dynamics import derive
-    from eectl.robot import load_robot
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     robot = load_robot(Path(__file__).parents[1] / "robots" / "ppr_explicit.toml")
     lin = linearize(derive(robot, symbolic=True), (1,))

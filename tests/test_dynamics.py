@@ -6,10 +6,10 @@ import sympy
 from conftest import ROBOTS
 from scipy.integrate import solve_ivp
 
-from eectl.dynamics import derive
-from eectl.numeric import lambdify
-from eectl.robot import load_robot
-from eectl.trigform import is_zero
+from eectl.model.dynamics import derive
+from eectl.model.numeric import lambdify
+from eectl.model.robot import load_robot
+from eectl.model.trigform import is_zero
 
 
 def _random_states(dyn, count, seed=1):

@@ -1,4 +1,4 @@
-"""Tests of eectl.expressions: the grammar of expressions in robot files."""
+"""Tests of eectl.model.expressions: the grammar of expressions in robot files."""
 
 import builtins
 import math
@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from eectl.errors import ExpressionError
-from eectl.expressions import check_name, exact_number, parse_expression
+from eectl.model.expressions import check_name, exact_number, parse_expression
 
 L = sympy.Symbol("l", real=True)
 Q1 = sympy.Symbol("q1", real=True)

@@ -1,11 +1,11 @@
-"""FLINT's factorizations are sympy's, term for term (eectl.factoring)."""
+"""FLINT's factorizations are sympy's, term for term (eectl.model.factoring)."""
 
 import random
 
 import pytest
 import sympy
 
-from eectl.factoring import factor, factor_list
+from eectl.model.factoring import factor, factor_list
 
 x, y, z, a = sympy.symbols("x y z a", real=True)
 s1, c1, s2, c2 = sympy.sin(x), sympy.cos(x), sympy.sin(y), sympy.cos(y)

@@ -1,4 +1,4 @@
-"""eectl.figures: every figure renders from plain data, deterministically, with labelled axes, and no
+"""eectl.reporting.figures: every figure renders from plain data, deterministically, with labelled axes, and no
 text of a figure overlaps another (a title, an axis label, a tick label, a legend entry, an annotation)."""
 
 import dataclasses
@@ -12,11 +12,11 @@ import pytest
 from layout import assert_laid_out, drawn_texts, overlaps
 from matplotlib.text import Text
 
-from eectl import figures
-from eectl.maps import figure_data
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.render import Plot, figure_files
-from eectl.render import figures as report_figures
+from eectl.reporting import figures
+from eectl.reporting.maps import figure_data
+from eectl.reporting.render import Plot, figure_files
+from eectl.reporting.render import figures as report_figures
 
 ROOT = Path(__file__).resolve().parent.parent
 PPR = ROOT / "robots" / "ppr.toml"
@@ -195,7 +195,7 @@ def test_fig4_shades_where_the_prr_cycle_meets_the_singular_set(robots):
 
 
 def test_fig4_caption_gives_the_reason_its_range_is_twice_the_papers(robots):
-    from eectl.reproduction import reproduction
+    from eectl.reporting.reproduction import reproduction
 
     repro = reproduction("ppr", ROOT / "robots")
     plots = report_figures(robots["ppr"]["analysis"], robots["ppr"]["steer"], robots["ppr"]["data"], repro)
@@ -300,8 +300,8 @@ def test_fig3_draws_the_loop_of_a_skewed_cycle(tmp_path, monkeypatch):
 def test_figures_drawn_in_workers_are_the_ones_drawn_here(robots, monkeypatch):
     """The report's figures are drawn in forked workers (`render._svgs_and_pdfs`) where there are
     two cores: the same SVG and PDF bytes, in the same order, as drawn one after another here."""
-    from eectl import forked
-    from eectl.render import _svgs_and_pdfs
+    from eectl.analysis import forked
+    from eectl.reporting.render import _svgs_and_pdfs
 
     cases = _figures_of(robots["prr"])
     drawn = [(name, draw()) for name, (draw, _) in cases.items()]

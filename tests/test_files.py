@@ -7,10 +7,10 @@ import time
 
 import pytest
 
-from eectl import files
-from eectl.budget import MAX_FILE_BYTES
 from eectl.errors import RobotFileError
-from eectl.files import read_regular_file, read_robot_bytes, remove_stale_temporaries, write_set
+from eectl.limits import MAX_FILE_BYTES
+from eectl.store import files
+from eectl.store.files import read_regular_file, read_robot_bytes, remove_stale_temporaries, write_set
 
 
 def test_a_regular_file_is_read(tmp_path):

@@ -2,8 +2,8 @@
 
 import pytest
 
-from eectl.forms import classify
-from eectl.linearization import linearize
+from eectl.analysis.forms import classify
+from eectl.analysis.linearization import linearize
 
 
 def _reasons(result):

@@ -331,7 +331,7 @@ def test_the_api_with_random_keyword_values(tmp_path_factory, call):
     keywords = {k: str(folder / "x") if k == "out" and isinstance(v, str) and v else v for k, v in keywords.items()}
     before, started = dict(os.environ), time.monotonic()
     try:
-        with mock.patch("eectl.render.build_report", side_effect=ComputationError("checked, not run")):
+        with mock.patch("eectl.reporting.render.build_report", side_effect=ComputationError("checked, not run")):
             getattr(eectl, name)(ROOT / "robots" / "ppr.toml", **keywords)
     except EectlError as error:
         assert not isinstance(error, BadInputError) or isinstance(error, ValueError)

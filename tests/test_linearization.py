@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eectl.linearization import linearize, passive_choices, singular_set
-from eectl.numeric import lambdify
-from eectl.trigform import is_zero
+from eectl.analysis.linearization import linearize, passive_choices, singular_set
+from eectl.model.numeric import lambdify
+from eectl.model.trigform import is_zero
 
 
 def _full_model_accelerations(dyn, lin, q, dq, u):
@@ -77,9 +77,9 @@ def test_ppr_rank_condition_5(dynamics):
 def test_each_partition_is_linearized_once_per_process():
     """analyze, steer and report of one robot share one derivation and one linearization
     per partition (issue 10, part 3): equal robots give the same objects back."""
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     path = Path(__file__).resolve().parent.parent / "robots" / "prr.toml"
     first, second = derive(load_robot(path)), derive(load_robot(path))

@@ -1,6 +1,6 @@
 """Output folders and targets are checked before any computation (issue 33, item 8).
 
-Every command states the files it writes (`eectl.files.Outputs`); a folder that cannot be
+Every command states the files it writes (`eectl.store.files.Outputs`); a folder that cannot be
 created or written, or a target that is there and is not a regular file, is refused with one
 line naming --out and the target, exit status 2, before anything is computed: no output, no
 cache entry.  The computations are replaced by functions that fail the test if called.
@@ -18,10 +18,11 @@ import pytest
 from click.testing import CliRunner
 
 import eectl
-from eectl import pipeline, render
+from eectl import pipeline
 from eectl.cli import main
 from eectl.errors import OptionError
-from eectl.files import Outputs, unwritable
+from eectl.reporting import render
+from eectl.store.files import Outputs, unwritable
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"

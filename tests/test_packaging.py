@@ -77,7 +77,7 @@ def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path)
         (work / "robots" / path.name).write_bytes(path.read_bytes())
     env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(tmp_path), "EECTL_CACHE_DIR": str(tmp_path / "cache")}
     where = subprocess.run(
-        [str(python), "-c", "import eectl.render as r; print(r.__file__); print(r.TEMPLATES)"],
+        [str(python), "-c", "import eectl.reporting.render as r; print(r.__file__); print(r.TEMPLATES)"],
         cwd=work,
         capture_output=True,
         text=True,
@@ -85,7 +85,9 @@ def test_an_installed_wheel_reports_from_outside_the_repository(wheel, tmp_path)
         timeout=120,
     )
     module, templates = where.stdout.split()
-    assert Path(module).is_relative_to(venv) and Path(templates) == Path(module).parent / "templates", where.stderr
+    assert Path(module).is_relative_to(venv) and Path(templates) == Path(module).parent.parent / "templates", (
+        where.stderr
+    )
     done = subprocess.run(
         [str(venv / "bin" / "eectl"), "report", "robots/ppr.toml"],
         cwd=work,

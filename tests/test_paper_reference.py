@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 import sympy
 
-from eectl.controllability import psi_matrix
-from eectl.forms import classify
-from eectl.linearization import linearize
-from eectl.trigform import is_zero
+from eectl.analysis.controllability import psi_matrix
+from eectl.analysis.forms import classify
+from eectl.analysis.linearization import linearize
+from eectl.model.trigform import is_zero
 
 DATA = tomllib.loads((Path(__file__).resolve().parent.parent / "eectl" / "data" / "paper_reference.toml").read_text())
 NAMES = "q1 q2 q3 dq1 dq2 dq3 a1 a2 a3 a4 a5 l l2 l3 m1 m2 m3 d2 d3 I2 I3".split()

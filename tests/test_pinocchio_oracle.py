@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from chains import random_chain
 
-from eectl.dynamics import derive
-from eectl.numeric import lambdify
-from eectl.robot import load_robot
+from eectl.model.dynamics import derive
+from eectl.model.numeric import lambdify
+from eectl.model.robot import load_robot
 
 pin = pytest.importorskip("pinocchio", reason="pinocchio is a test extra: pip install -e '.[test]'")
 

@@ -11,9 +11,9 @@ from scipy.integrate import solve_ivp
 
 import eectl
 from eectl.cli import main
-from eectl.robot import load_robot
-from eectl.simulation import _held
+from eectl.model.robot import load_robot
 from eectl.steering.plant import Plant
+from eectl.steering.simulation import _held
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 

@@ -31,12 +31,12 @@ from hypothesis import HealthCheck, event, given, note, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from eectl.dynamics import derive
+from eectl.analysis.linearization import linearize, passive_choices
 from eectl.errors import RobotFileError
-from eectl.linearization import linearize, passive_choices
-from eectl.numeric import lambdify
-from eectl.robot import Robot, load_robot
-from eectl.trigform import is_zero
+from eectl.model.dynamics import derive
+from eectl.model.numeric import lambdify
+from eectl.model.robot import Robot, load_robot
+from eectl.model.trigform import is_zero
 
 # derandomize: the same examples on every run (CI is reproducible);
 # database=None: no .hypothesis/ folder, nothing replayed from earlier runs.

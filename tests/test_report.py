@@ -1,4 +1,4 @@
-"""eectl.render and `eectl report`: the page renders strictly, is self-contained, lists every printed value
+"""eectl.reporting.render and `eectl report`: the page renders strictly, is self-contained, lists every printed value
 of the reference file, is deterministic, and looks like a page in a browser and in the PDF."""
 
 import html as html_text
@@ -16,8 +16,8 @@ from click.testing import CliRunner
 from markupsafe import escape
 
 from eectl.cli import main
-from eectl.render import _environment, pdf_engine_problem, prose, render_pdf
-from eectl.reproduction import load_reference
+from eectl.reporting.render import _environment, pdf_engine_problem, prose, render_pdf
+from eectl.reporting.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -122,7 +122,7 @@ def test_reproduction_lists_every_reference_entry(built):
 
 def test_reproduction_marks_agree_with_the_reference_file(built, tmp_path, monkeypatch):
     """Computed now, the reproduced marks are the file's, and eectl equals the independent derivation."""
-    from eectl.reproduction import reproduction
+    from eectl.reporting.reproduction import reproduction
 
     monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path))
     for robot in ("ppr", "prr"):
@@ -242,7 +242,7 @@ def test_all_refuses_two_robots_that_would_share_a_folder(tmp_path):
 
 def test_a_paper_file_name_with_another_robot_gets_no_reproduction(tmp_path):
     """A ppr.toml whose coordinates are not the paper's q1, q2, q3: the section says so, nothing crashes."""
-    from eectl.reproduction import paper_robot, reproduction
+    from eectl.reporting.reproduction import paper_robot, reproduction
 
     for name in ("ppr.toml", "ppr_explicit.toml", "ppr_sect61_variant.toml"):
         shutil.copy(ROBOTS / name, tmp_path / name)

@@ -13,9 +13,10 @@ import pytest
 from click.testing import CliRunner
 from layout import assert_laid_out
 
-from eectl import figures, text
 from eectl.cli import main
-from eectl.render import pdf_engine_problem
+from eectl.reporting import figures
+from eectl.reporting import terminal as text
+from eectl.reporting.render import pdf_engine_problem
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 PPR, PLANT = ROBOTS / "ppr.toml", ROBOTS / "plants" / "ppr_measured.toml"

@@ -10,7 +10,7 @@ import pytest
 
 import eectl
 from eectl.errors import BadInputError, RobotFileError
-from eectl.results import Analysis
+from eectl.store.results import Analysis
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,4 +1,4 @@
-"""Tests of eectl.robot: the shipped robot files, defaults and extensions.
+"""Tests of eectl.model.robot: the shipped robot files, defaults and extensions.
 
 The bad-input corpus is in test_bad_input.py.
 """
@@ -11,7 +11,7 @@ import pytest
 import sympy
 
 from eectl.errors import RobotFileError
-from eectl.robot import Robot, coordinate_symbol, load_robot
+from eectl.model.robot import Robot, coordinate_symbol, load_robot
 
 ROBOTS = Path(__file__).parents[1] / "robots"
 

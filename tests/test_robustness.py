@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from eectl import robustness as R
 from eectl.cli import main
-from eectl.robot import load_robot
+from eectl.model.robot import load_robot
 from eectl.steering.plant import Plant
+from eectl.studies import robustness as R
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 STATES = [(np.array([0.1, 0.2, 0.3]), np.array([0.1, 0.0, 0.2])), (np.array([-0.4, 0.7, 2.1]), np.array([0, 0.3, -1]))]

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from eectl import schema
 from eectl.pipeline import cached_analysis, cached_steer
+from eectl.store import schema
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -148,8 +148,8 @@ def test_deep_nesting_and_non_json_values_are_refused():
 def studies(tmp_path_factory):
     """Small studies of every layout the writers produce: re-planned or not, exact or not, a link
     value swept, n - m = 2 (no test of (26) on the grid), all in this process."""
-    from eectl.robustness import robustness
-    from eectl.sweep import sweep
+    from eectl.studies.robustness import robustness
+    from eectl.studies.sweep import sweep
 
     ppr, prr = ROBOTS / "ppr.toml", ROBOTS / "prr.toml"
     on = {"scheduler": "inprocess", "use_cache": False}
@@ -263,7 +263,8 @@ def test_a_sweep_document_that_does_not_hold_together_is_refused(studies, change
 
 def test_the_readers_take_every_fresh_study(studies):
     """What the schema lets through, the terminal, the report's tables and the figures read."""
-    from eectl import figures, text
+    from eectl.reporting import figures
+    from eectl.reporting import terminal as text
 
     for name, doc in studies.items():
         if name.startswith("robustness"):
@@ -283,7 +284,7 @@ def test_a_huge_integer_is_refused_not_an_error(ppr_analysis):
 def test_a_trajectory_of_every_sample_the_limits_allow_validates(ppr_steer):
     """MAX_SAMPLES rows (as `steer --dt 4e-5` of the PRR writes: 200,001 rows, 28 MB) were refused
     by a 10-million-character bound on any string: such a plan was never read from the cache."""
-    from eectl.budget import MAX_SAMPLES
+    from eectl.limits import MAX_SAMPLES
 
     header, first = ppr_steer["trajectory_csv"].split("\n")[:2]
     rows = "\n".join([first.replace("0,", "0.123456789012,")] * (MAX_SAMPLES + 1))

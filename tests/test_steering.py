@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from eectl.dynamics import derive
+from eectl.analysis.forms import classify
+from eectl.analysis.linearization import linearize
 from eectl.errors import SingularConfigurationError, UnreachableGoalError
-from eectl.forms import classify
-from eectl.linearization import linearize
+from eectl.model.dynamics import derive
+from eectl.model.robot import load_robot
 from eectl.pipeline import cached_steer
-from eectl.robot import load_robot
 from eectl.steering.cycle import State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import bang_bang, phase1_pieces
@@ -218,8 +218,8 @@ def test_full_model_verification_is_independent_of_the_plan(dynamics):
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
     good = plan(model, start, [0, 0, 0], 8.0, [1, 1], [1, 1])
-    from eectl.simulation import simulate
     from eectl.steering.plan import Segment
+    from eectl.steering.simulation import simulate
 
     bad = tuple(Segment(s.t0, s.t1, tuple(1.01 * x for x in s.u), s.phase) for s in good.segments)
     for segments, ok in [(good.segments, True), (bad, False)]:
@@ -251,8 +251,8 @@ def test_a_run_given_its_head_equals_the_whole_run(dynamics):
     """`simulate` with head = (an earlier run, T) integrates only the segments after T: a plan
     whose cycles after T differ (as one planned again from T) gives the same trajectory, forces,
     smallest det and end state as when it is integrated from the start."""
-    from eectl.simulation import simulate
     from eectl.steering.plan import Segment
+    from eectl.steering.simulation import simulate
 
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
@@ -287,7 +287,7 @@ def test_plain_float_elimination_pivots_and_refuses_a_singular_matrix():
 
 
 def _ppr_q2_model():
-    from eectl.dynamics import derive
+    from eectl.model.dynamics import derive
 
     robot = load_robot(ROOT / "robots" / "ppr.toml")
     return NumericModel.build(linearize(derive(robot), (1,)), "caplygin", robot.ranges)
@@ -787,8 +787,8 @@ def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
     = 0.271 s, where the verification says so at once instead of creeping (DOP853 took up to 190 s
     to give 'Required step size is less than spacing between numbers')."""
     from eectl.errors import ComputationError
-    from eectl.simulation import simulate
     from eectl.steering.plan import Segment
+    from eectl.steering.simulation import simulate
 
     model = _ppr_q2_model()
     with pytest.raises(ComputationError, match=r"meets the singular set of \(5\) at t = 0\.2\d* s"):

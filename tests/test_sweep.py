@@ -9,9 +9,9 @@ from click.testing import CliRunner
 
 import eectl
 import eectl.errors
-from eectl import sweep as S
 from eectl.cli import main
-from eectl.robot import load_robot
+from eectl.model.robot import load_robot
+from eectl.studies import sweep as S
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 
@@ -166,7 +166,7 @@ def _refused(tmp_path, robot, *params):
 
 @pytest.mark.parametrize(
     "param, message",
-    [  # bounds as robots/prr.toml's values are checked by eectl.robot (masses in [1e-6, 1e6] kg, ...)
+    [  # bounds as robots/prr.toml's values are checked by eectl.model.robot (masses in [1e-6, 1e6] kg, ...)
         ("q3.mass=-1:1:3", "q3.mass=-1:1:3: q3.mass must be positive, in [1e-06, 1e+06] kg; the range goes down to -1"),
         ("q3.mass=0:1:2", "the range goes down to 0"),
         ("q3.mass=1:2e6:2", "q3.mass must be positive, in [1e-06, 1e+06] kg; the range goes up to 2e+06"),

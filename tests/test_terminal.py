@@ -14,13 +14,13 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-import eectl.controllability
-import eectl.render
-from eectl.analysis import AnalysisOptions, analyze
+import eectl.analysis.controllability
+import eectl.reporting.render
+from eectl.analysis.analyze import AnalysisOptions, analyze
 from eectl.cli import main
+from eectl.model.robot import load_robot
 from eectl.pipeline import cached_analysis
-from eectl.robot import load_robot
-from eectl.text import PLAIN_WIDTH, Progress, analysis_summary, duration, how_far
+from eectl.reporting.terminal import PLAIN_WIDTH, Progress, analysis_summary, duration, how_far
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 ANSI = re.compile(r"\x1b\[")
@@ -254,7 +254,7 @@ def test_a_short_run_shows_no_fraction(capsys):
 def test_a_long_grid_reports_its_sweeps_with_the_time_left(capsys, monkeypatch):
     """The PRR's grid, in chunks of 1000 points on a clock that ticks a second per reading: the
     sweeps of (28) and of the input change, and the count of partitions, say how long is left."""
-    monkeypatch.setattr(eectl.controllability, "CHUNK", 1000)
+    monkeypatch.setattr(eectl.analysis.controllability, "CHUNK", 1000)
     progress = Progress(clock=fake_clock(1.0))
     analyze(load_robot(ROBOTS / "prr.toml"), AnalysisOptions(grid=101, passive=("q1",)), progress)
     lines = capsys.readouterr().err.splitlines()
@@ -275,12 +275,12 @@ def test_report_progress_names_the_robot(monkeypatch, tmp_path):
     def fake_report(path, *, use_cache=True, progress, studies):
         progress("drawing the figures")
         progress("psi (27) and condition (29) over the grid", 0.5)
-        return eectl.render.Report(path.stem.upper(), {}, None)
+        return eectl.reporting.render.Report(path.stem.upper(), {}, None)
 
-    monkeypatch.setattr(eectl.render, "build_report", fake_report)
+    monkeypatch.setattr(eectl.reporting.render, "build_report", fake_report)
     heard = []
     paths = [tmp_path / "ppr.toml", tmp_path / "prr.toml"]
-    results = list(eectl.render.build_reports(paths, progress=lambda *a: heard.append(a), workers=1))
+    results = list(eectl.reporting.render.build_reports(paths, progress=lambda *a: heard.append(a), workers=1))
     assert [r.robot for _, r in results] == ["PPR", "PRR"]
     assert heard == [
         ("the 2 reports", 0.0),

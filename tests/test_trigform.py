@@ -3,7 +3,7 @@
 import pytest
 import sympy
 
-from eectl.trigform import NotTrigonometricPolynomial, decision_method, depends_on, fourier, is_zero, normal_form
+from eectl.model.trigform import NotTrigonometricPolynomial, decision_method, depends_on, fourier, is_zero, normal_form
 
 x, y, a = sympy.symbols("x y a", real=True)
 
@@ -90,7 +90,7 @@ def test_dependence_in_the_ring_matches_the_derivative():
 def test_minors_are_the_determinants_of_the_chosen_columns_in_their_order():
     import itertools
 
-    from eectl.trigform import Minors
+    from eectl.model.trigform import Minors
 
     d = sympy.Symbol("d", real=True)
     G = sympy.Matrix(
@@ -127,7 +127,7 @@ def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
     polynomials in two symbols a, y, factored when small) and the text agree."""
     import numpy as np
 
-    from eectl.trigform import QQ_I, _FlintRing, _FourierRing
+    from eectl.model.trigform import QQ_I, _FlintRing, _FourierRing
 
     rng = np.random.default_rng(seed)
     q = sympy.symbols("q1 q2 q3", real=True)
@@ -155,11 +155,11 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
 
     import numpy as np
 
-    from eectl.accessibility import reduced_qbdd
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
-    from eectl.trigform import Quotient
+    from eectl.analysis.accessibility import reduced_qbdd
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
+    from eectl.model.trigform import Quotient
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain4_horizontal.toml")
     dyn = derive(robot)
@@ -190,11 +190,11 @@ def test_a_large_psi_is_written_over_a_power_of_det_5():
 
     import numpy as np
 
-    from eectl.controllability import psi_quotients
-    from eectl.dynamics import derive
-    from eectl.forms import classify
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.controllability import psi_quotients
+    from eectl.analysis.forms import classify
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_vertical.toml")
     dyn = derive(robot)
@@ -222,7 +222,7 @@ def test_a_large_psi_is_written_over_a_power_of_det_5():
 def test_simple_factors_are_found_by_exact_division():
     """cos q, sin q and single variables dividing a numerator, with their multiplicities; the
     cofactor's size is what is left (a measured offset keeps the ring's phase generator)."""
-    from eectl.trigform import _ring_of, simple_factors
+    from eectl.model.trigform import _ring_of, simple_factors
 
     q1, q3, x, dq = sympy.symbols("q1 q3 x dq", real=True)
     rest = (2 + sympy.cos(q1)) * (x * sympy.sin(q3) + 1) * (sympy.sin(q1 + sympy.Rational(3, 10)) - sympy.cos(q1) / 3)
@@ -234,7 +234,7 @@ def test_simple_factors_are_found_by_exact_division():
 def test_exact_division_in_the_flint_ring():
     """_FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
     generator j), None otherwise; offsets as powers of the phase generator."""
-    from eectl.trigform import QQ_I, _FlintRing
+    from eectl.model.trigform import QQ_I, _FlintRing
 
     x, y = sympy.symbols("x y", real=True)
     d_expr = sympy.sin(x) + 2 * sympy.cos(y + sympy.Rational(3, 10)) + a
@@ -253,7 +253,7 @@ def test_trig_of_a_plain_angle_is_sympys_own_expression():
     extractable sign go through the evaluation (cos(pi/2 + q) = -sin(q), sin(-q) = -sin(q))."""
     import random
 
-    from eectl.trigform import _trig
+    from eectl.model.trigform import _trig
 
     q = sympy.symbols("q1 q2 q3", real=True)
     rng = random.Random(1)

@@ -1,4 +1,4 @@
-"""eectl.typeset and the report's sections 1-3: typeset math as self-contained SVG, numbers as a reader
+"""eectl.reporting.typeset and the report's sections 1-3: typeset math as self-contained SVG, numbers as a reader
 wants them (noise as 0, the file's decimals), the table of the links with units, the paper's notation."""
 
 import json
@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 import sympy
 
-from eectl import typeset
-from eectl.render import _robot_table, links, prose, readable, render_html
-from eectl.results import Analysis, SteerResult
-from eectl.typeset import COLUMN, FOLD, TOLERANCE, Typesetter, number, numbers, to_latex
+from eectl.reporting import typeset
+from eectl.reporting.render import _robot_table, links, prose, readable, render_html
+from eectl.reporting.typeset import COLUMN, FOLD, TOLERANCE, Typesetter, number, numbers, to_latex
+from eectl.store.results import Analysis, SteerResult
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -65,8 +65,8 @@ def test_decimals_of_the_file_are_decimals_and_small_fractions_stay():
 
 
 def test_an_inertia_written_0_083333_reads_as_written_in_the_typeset_B(tmp_path):
-    from eectl.dynamics import derive
-    from eectl.robot import load_robot
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     text = (ROBOTS / "ppr.toml").read_text().replace('inertia = "1.0*l**2/12"', "inertia = 0.083333")
     (tmp_path / "user.toml").write_text(text)
@@ -147,7 +147,7 @@ def test_the_page_renders_byte_identically(pages):
 
 def test_an_expression_too_long_to_read_is_named_by_its_size_and_not_drawn():
     """Past UNTYPESET characters (a measured chain's f~) no SVG is made: the page names the size."""
-    from eectl.typeset import UNTYPESET
+    from eectl.reporting.typeset import UNTYPESET
 
     expression = " + ".join(f"{k}*cos({k}*q2 + q3 - 1234/1000)" for k in range(1, 140))
     assert len(expression) > UNTYPESET

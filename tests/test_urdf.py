@@ -1,4 +1,4 @@
-"""URDF in and out (eectl/urdf.py, issue 11, part 4).
+"""URDF in and out (eectl/model/urdf.py, issue 11, part 4).
 
 - Round trip: robot file -> ``write_urdf`` -> ``load_robot`` gives the same B(q), c(q, q') + e(q),
   p(q) and J(q) at random states, for every chain in robots/ and several in tests/data/robots/.
@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from eectl.budget import MAX_JOINTS
 from eectl.cli import main
-from eectl.dynamics import derive
 from eectl.errors import RobotFileError
-from eectl.numeric import lambdify
-from eectl.robot import load_robot
-from eectl.urdf import MAX_DEPTH, TIP, write_urdf
+from eectl.limits import MAX_JOINTS
+from eectl.model.dynamics import derive
+from eectl.model.numeric import lambdify
+from eectl.model.robot import load_robot
+from eectl.model.urdf import MAX_DEPTH, TIP, write_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"
@@ -470,7 +470,7 @@ def test_a_urdf_is_read_by_one_parser_of_the_standard_library(in_tmp):
     """The file is parsed once (expat) and built from that tree: no second reader of the file is loaded."""
     (in_tmp / "arm.urdf").write_text(ARM)
     code = (
-        "import sys; from eectl.robot import load_robot; robot = load_robot('arm.urdf'); "
+        "import sys; from eectl.model.robot import load_robot; robot = load_robot('arm.urdf'); "
         "print(robot.coordinates, sorted(m for m in ('yourdfpy', 'lxml', 'urdf_parser_py') if m in sys.modules))"
     )
     env = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -22,8 +22,8 @@ from test_fuzz import assert_clean_ending, run_eectl
 from test_urdf import ARM, four_joints_behind
 
 from eectl.errors import RobotFileError
-from eectl.robot import load_robot
-from eectl.urdf import MAX_DEPTH
+from eectl.model.robot import load_robot
+from eectl.model.urdf import MAX_DEPTH
 
 FUZZ = settings(
     max_examples=40,

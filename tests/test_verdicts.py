@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import sympy
 
-from eectl.analysis import AnalysisOptions, analyze
-from eectl.robot import load_robot
-from eectl.verdicts import zero_set
+from eectl.analysis.analyze import AnalysisOptions, analyze
+from eectl.analysis.verdicts import zero_set
+from eectl.model.robot import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 FILES = {
@@ -130,7 +130,7 @@ def test_accessibility_over_the_grid():
     assert (a["generic_rank"], a["verdict"]) == (6, "accessible")
     # the fixed grid, not --grid: 64 x 64 over (q2, q3) (ACCESSIBILITY_POINTS = 4096), less the few
     # points on the singular set
-    from eectl.accessibility import ACCESSIBILITY_POINTS
+    from eectl.analysis.accessibility import ACCESSIBILITY_POINTS
 
     assert 0.99 * ACCESSIBILITY_POINTS < a["points"] <= ACCESSIBILITY_POINTS
 
@@ -140,9 +140,9 @@ SLIDERS = ROOT / "tests" / "data" / "robots" / "sliders_pose.toml"
 
 def test_psi_vectors_are_the_brackets_g_j_f_g_k_at_rest():
     """[g_j, [f, g_k]](q, 0) = (0_n; 0_m; psi~_jk(q)) for n - m = 2, as in the proof of Prop. 3."""
-    from eectl.controllability import lie_bracket, psi_vectors, state_space
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
+    from eectl.analysis.controllability import lie_bracket, psi_vectors, state_space
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
 
     dyn = derive(load_robot(SLIDERS))
     lin = linearize(dyn, (3, 4))
@@ -183,9 +183,9 @@ def test_two_inputs_cannot_span_two_passive_directions_besides_u_j():
 def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
     """The step of the proof the README carries over from the paper: at rest, [f, [f, [g_j, [f, g_j]]]]
     has no component outside the q_b velocities, so the degree-4 brackets neutralize it."""
-    from eectl.controllability import lie_bracket, state_space
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
+    from eectl.analysis.controllability import lie_bracket, state_space
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
 
     dyn = derive(load_robot(path))
     lin = linearize(dyn, passive)
@@ -208,11 +208,11 @@ def test_the_bad_bracket_f_f_gj_f_gj_is_a_q_b_velocity_at_rest(path, passive):
     ],
 )
 def test_numeric_psi_from_solves_of_4_matches_the_symbolic_27(path, passive):
-    from eectl.accessibility import psi_numeric
-    from eectl.controllability import psi_vectors
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.numeric import lambdify
+    from eectl.analysis.accessibility import psi_numeric
+    from eectl.analysis.controllability import psi_vectors
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.numeric import lambdify
 
     dyn = derive(load_robot(path))
     lin = linearize(dyn, passive)
@@ -226,10 +226,10 @@ def test_numeric_psi_from_solves_of_4_matches_the_symbolic_27(path, passive):
 def test_rank_at_rest_matches_the_symbolic_lie_brackets():
     """2m + 2 rank[psi~_jk] equals the rank of f, g_i and the brackets of Prop. 3's basis, computed
     symbolically, at rest (horizontal, so at equilibria)."""
-    from eectl.accessibility import ranks_at_rest
-    from eectl.controllability import lie_bracket, state_space
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
+    from eectl.analysis.accessibility import ranks_at_rest
+    from eectl.analysis.controllability import lie_bracket, state_space
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
 
     for path, passive in [
         (FILES["prr"], (0,)),

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eectl.linearization import Linearization
-from eectl.numeric import full_model, lambdify
-from eectl.trigform import depends_on, is_zero
+from eectl.analysis.linearization import Linearization
+from eectl.model.numeric import full_model, lambdify
+from eectl.model.trigform import depends_on, is_zero
 
 
 class _Effort(threading.local):

@@ -32,7 +32,6 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
 from eectl.errors import UnreachableGoalError
-from eectl.results import cycle_delta
 from eectl.steering.cycle import (
     SKEWS,
     IntegrationError,
@@ -48,6 +47,7 @@ from eectl.steering.cycle import (
 from eectl.steering.meeting import NoCrossing, again, meet
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces, straight_gains
+from eectl.store.results import cycle_delta
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eectl.dynamics import derive
 from eectl.errors import OptionError
-from eectl.numeric import full_model
+from eectl.model.dynamics import derive
+from eectl.model.numeric import full_model
+from eectl.model.robot import Robot
 from eectl.options import bounded
-from eectl.robot import Robot
 from eectl.steering.replan import MAX_CYCLES, TOLERANCE
 
 
@@ -66,7 +66,7 @@ class Plant:
     """The full dynamics (3) of the robot that moves, as a numpy function of the state and F.
 
     ``extra``: trailing arguments of the compiled B, h, J (the factors of one plant of
-    `eectl.robustness.Family`)."""
+    `eectl.studies.robustness.Family`)."""
 
     _full: object
     extra: tuple[float, ...] = ()
@@ -87,7 +87,7 @@ class Plant:
 def load_plant(path, model: Robot) -> Robot:
     """The plant file ``path``, read and validated as a robot file, and checked against ``model``
     (`check_plant`): what is done before anything is computed."""
-    from eectl.robot import load_robot
+    from eectl.model.robot import load_robot
 
     plant = load_robot(path)
     check_plant(plant, model)

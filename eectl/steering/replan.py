@@ -18,9 +18,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from eectl.errors import EectlError
-from eectl.simulation import joined, measure, plant_rows
 from eectl.steering.cycle import State
 from eectl.steering.plan import plan
+from eectl.steering.simulation import joined, measure, plant_rows
 
 #: Default largest |q_i - q_d,i| and |q_i'| (SI units) at which re-planning stops.
 TOLERANCE = 1e-4

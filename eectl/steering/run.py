@@ -8,15 +8,12 @@ from functools import partial
 
 import numpy as np
 
-from eectl import __version__
-from eectl.budget import MAX_SAMPLES
-from eectl.dynamics import derive
+from eectl.analysis.linearization import linearize
 from eectl.errors import ComputationError, OptionError, SingularConfigurationError, UnreachableGoalError
-from eectl.linearization import linearize
+from eectl.limits import MAX_SAMPLES
+from eectl.model.dynamics import derive
+from eectl.model.robot import Robot
 from eectl.options import bounded
-from eectl.results import Analysis
-from eectl.robot import Robot
-from eectl.simulation import execute, simulate
 from eectl.steering.crossing import crossing_plan
 from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
 from eectl.steering.meeting import flow_many
@@ -35,7 +32,10 @@ from eectl.steering.plan import (
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
+from eectl.steering.simulation import execute, simulate
 from eectl.steering.switching import switching_plan
+from eectl.store.results import Analysis
+from eectl.version import __version__
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
 GOAL_TOL = 1e-6

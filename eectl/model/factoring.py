@@ -1,6 +1,6 @@
 """sympy's ``factor`` and ``factor_list`` with the multivariate factorizations done by FLINT.
 
-The printed forms (tidy) and the exceptional sets (`eectl.verdicts.zero_set`) factor polynomials
+The printed forms (tidy) and the exceptional sets (`eectl.analysis.verdicts.zero_set`) factor polynomials
 in the sines, cosines and prismatic coordinates of a chain.  sympy factors them in its dense
 Python representation: for a 3-joint vertical chain, a second per numerator of f~(q, 0).
 FLINT's ``fmpq_mpoly.factor`` takes milliseconds.  A factorization over QQ is unique up to

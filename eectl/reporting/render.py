@@ -1,9 +1,9 @@
-"""`eectl report` (`eectl.render`): a short technical note on one robot, as self-contained HTML and as PDF.
+"""`eectl report` (`eectl.reporting.render`): a short technical note on one robot, as self-contained HTML and as PDF.
 
 jinja2 enters eectl here (autoescape, StrictUndefined), WeasyPrint too.  The
 page only renders: the `Analysis` and `SteerResult` of the pipeline (from the cache when
-possible), the numbers of `eectl.maps` (controllability maps, arm frames) and the Reproduction
-section of `eectl.reproduction`.  Figures are inline SVG; nothing refers to the network.
+possible), the numbers of `eectl.reporting.maps` (controllability maps, arm frames) and the Reproduction
+section of `eectl.reporting.reproduction`.  Figures are inline SVG; nothing refers to the network.
 
 Determinism: no dates, no timings, no absolute paths enter the page; the PDF
 gets no creation or modification date (WeasyPrint writes them only when the
@@ -23,17 +23,18 @@ from pathlib import Path
 
 import numpy as np
 
-from eectl import __version__, typeset
 from eectl.errors import BadInputError, EectlError, OptionError
-from eectl.files import Outputs, read_robot_bytes
-from eectl.maps import GRID, cached_figure_data
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.results import Analysis, SteerResult, cycle_delta, phase1_bounds
+from eectl.reporting import typeset
+from eectl.reporting.maps import GRID, cached_figure_data
+from eectl.store.files import Outputs, read_robot_bytes
+from eectl.store.results import Analysis, SteerResult, cycle_delta, phase1_bounds
+from eectl.version import __version__
 
 #: The folder of the jinja2 template and its stylesheet.
 #: The report's templates: inside the package when installed from a wheel (pyproject.toml maps
 #: templates/ to eectl/templates), at the top of the repository in a checkout or an editable install.
-_PACKAGE = Path(__file__).resolve().parent
+_PACKAGE = Path(__file__).resolve().parent.parent  # eectl/, above reporting/
 TEMPLATES = next(
     (p for p in (_PACKAGE / "templates", _PACKAGE.parent / "templates") if (p / "report.html.j2").is_file()),
     _PACKAGE / "templates",
@@ -72,11 +73,11 @@ class Studies:
         if self.sweep_exact and not self.sweep:
             raise OptionError("sweep_exact", "needs points to analyse (give {sweep})")
         if self.perturb is not None:  # bad values refused before anything is computed
-            from eectl.robustness import check
+            from eectl.studies.robustness import check
 
             check(self.perturb, self.trials, "robustness")
         if self.sweep:
-            from eectl.sweep import check
+            from eectl.studies.sweep import check
 
             check(self.sweep, "sweep")
 
@@ -90,8 +91,8 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     ``pdf_skipped`` says why in one line (`pdf_engine_problem`).  ``studies``
     add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
-    from eectl.files import dumps_json
     from eectl.pipeline import cached_robustness, cached_sweep
+    from eectl.store.files import dumps_json
 
     path = Path(path)
     analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
@@ -111,7 +112,7 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
         swept = cached_sweep(path, studies.sweep, exact=studies.sweep_exact, use_cache=use_cache, progress=progress)
     progress("drawing the figures")
     data = cached_figure_data(path, analysis, steer, use_cache)
-    from eectl.reproduction import paper_robot, reproduction
+    from eectl.reporting.reproduction import paper_robot, reproduction
 
     paper = paper_robot(path)
     if paper:
@@ -158,7 +159,7 @@ REPORT_FILES = Outputs(
 
 
 def write_report(folder, report: Report) -> None:
-    """Write the files of ``report`` into ``folder`` as one set (`eectl.files.Outputs.write`).
+    """Write the files of ``report`` into ``folder`` as one set (`eectl.store.files.Outputs.write`).
     Without its PDF (`pdf_skipped`), the set removes the report.pdf of an earlier run, which
     would not match the page."""
     REPORT_FILES.write(folder, report.files, remove=("report.pdf",) if report.pdf_skipped else ())
@@ -212,7 +213,7 @@ def build_reports(
     import os
     from concurrent.futures import ProcessPoolExecutor
 
-    from eectl.reproduction import paper_robot
+    from eectl.reporting.reproduction import paper_robot
 
     paths = [Path(p) for p in paths]
     workers = workers or min(2, os.cpu_count() or 1)
@@ -239,8 +240,8 @@ def build_reports(
 def _build_one(path, use_cache, progress, time_limit, studies):
     """`build_report` under a deadline; its error, if any, is returned (it crosses processes).
     Every progress line names the robot file, ``[ppr] drawing the figures``: two workers interleave."""
-    from eectl.budget import deadline
     from eectl.errors import ComputationError
+    from eectl.limits import deadline
 
     step = ["starting"]
 
@@ -259,8 +260,8 @@ def _build_one(path, use_cache, progress, time_limit, studies):
 
 
 def _warm_reproduction(paper_and_folder, time_limit):
-    from eectl.budget import deadline
-    from eectl.reproduction import reproduction
+    from eectl.limits import deadline
+    from eectl.reporting.reproduction import reproduction
 
     paper, folder = paper_and_folder
     try:
@@ -301,7 +302,7 @@ def robot_files(path, every: bool) -> list[Path]:
 
 def declared_name(file: Path) -> str | None:
     """The ``name`` of a robot file, or None if the file cannot say (its load will)."""
-    from eectl.robot import read_toml
+    from eectl.model.robot import read_toml
 
     try:
         name = read_toml(file).get("name")
@@ -347,8 +348,8 @@ def _svgs_and_pdfs(figures) -> list:
     """`figures.svg_and_pdf` of each (name, matplotlib figure): in forked workers where there are
     cores to spare (`forked.workers`; drawing is most of a report's time after the PDF), else one
     after another."""
-    from eectl import figures as fig
-    from eectl.forked import forked_map, workers
+    from eectl.analysis.forked import forked_map, workers
+    from eectl.reporting import figures as fig
 
     def draw(i):
         name, figure = figures[i]
@@ -362,7 +363,7 @@ def _svgs_and_pdfs(figures) -> list:
 
 def _beyond_figures(steer, beyond, add) -> None:
     """The figures of Sect. 5: the re-planned run, the Monte Carlo histogram, the sweep's map."""
-    from eectl import figures as fig
+    from eectl.reporting import figures as fig
 
     replan = _replan(steer)
     if replan:
@@ -398,7 +399,7 @@ def _beyond_figures(steer, beyond, add) -> None:
 
 def _model_figures(analysis, steer, data, repro, add, out) -> None:
     """The sketch, the maps of Sect. 2 and the figures of the plan (Sect. 3), into ``out``."""
-    from eectl import figures as fig
+    from eectl.reporting import figures as fig
 
     units = data["units"]
 
@@ -518,7 +519,7 @@ def _fig3_caption(steer: SteerResult) -> str:
 
 def _fig4_caption(analysis: Analysis, steer: SteerResult, repro) -> str:
     """Fig. 4's caption: its range, where it has no value and why, and its size beside the paper's."""
-    from eectl.figures import number
+    from eectl.reporting.figures import number
 
     curve = steer.velocity_curve
     (b,) = steer.passive
@@ -655,7 +656,7 @@ LINK_FIELDS = (
 def _robot_table(robot_bytes: bytes, robot_name: str) -> dict:
     """The robot file as the table it was loaded from (it has loaded: it is valid)."""
     if robot_name.lower().endswith(".urdf"):
-        from eectl.urdf import urdf_table
+        from eectl.model.urdf import urdf_table
 
         return urdf_table(robot_bytes, robot_name)
     import tomllib
@@ -671,7 +672,7 @@ def _written(raw, values: dict) -> dict:
     value in the parameters (None for a plain number).
     """
     if isinstance(raw, str):
-        from eectl.expressions import parse_expression
+        from eectl.model.expressions import parse_expression
 
         expr = parse_expression(raw, {k: typeset.parse(v) for k, v in values.items()})
         value = _plain(expr)
@@ -801,7 +802,7 @@ def render_html(
     from markupsafe import Markup
 
     css = Markup((TEMPLATES / "report.css").read_text(encoding="utf-8"))  # eectl's own stylesheet
-    from eectl.reproduction import reference_path
+    from eectl.reporting.reproduction import reference_path
 
     a, s = analysis.to_document(), None if steer is None else steer.to_document()
     footer = {
@@ -834,8 +835,8 @@ def render_html(
 
 
 def _study_tables(beyond) -> dict:
-    """Sect. 5's tables as (columns, rows), the terminal's (`eectl.text`), by study."""
-    from eectl import text
+    """Sect. 5's tables as (columns, rows), the terminal's (`eectl.reporting.terminal`), by study."""
+    from eectl.reporting import terminal as text
 
     tables = {}
     if beyond.robustness:
@@ -848,7 +849,7 @@ def _study_tables(beyond) -> dict:
 
 
 def reproduction_view(repro) -> dict | None:
-    """The Reproduction section's tables, from the rows of `eectl.reproduction.reproduction`.
+    """The Reproduction section's tables, from the rows of `eectl.reporting.reproduction.reproduction`.
 
     ``summary``: a run of reproduced values of one section is one row, every other printed value a row of
     its own with printed and computed shortened and the cause in one line (the ``cause`` of the
@@ -858,7 +859,7 @@ def reproduction_view(repro) -> dict | None:
         return None
     from itertools import groupby
 
-    from eectl.reproduction import load_reference
+    from eectl.reporting.reproduction import load_reference
 
     reference = load_reference()
     causes = {e["id"]: e.get("cause", "") for e in reference["entry"] + reference["sect61"]}

@@ -17,7 +17,7 @@ from rich import box
 from rich.console import Console
 from rich.table import Column, Table
 
-from eectl.results import (
+from eectl.store.results import (
     Accessibility,
     Analysis,
     ControllabilityTest,
@@ -44,7 +44,7 @@ VALUE_COLUMN = 24
 
 
 #: Characters that would act on a terminal instead of showing: C0 and C1 controls, DEL, the
-#: bidirectional overrides (as `eectl.robot` refuses in a robot file's strings).
+#: bidirectional overrides (as `eectl.model.robot` refuses in a robot file's strings).
 _CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 
 

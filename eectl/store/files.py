@@ -19,8 +19,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from eectl.budget import MAX_FILE_BYTES
 from eectl.errors import OptionError, RobotFileError
+from eectl.limits import MAX_FILE_BYTES
 
 #: Temporary files older than this (seconds) were left by a killed run: removed.
 STALE_TEMPORARY_S = 3600.0

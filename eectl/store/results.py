@@ -46,7 +46,7 @@ def _thawed(value):
 
 @dataclass(frozen=True)
 class Accessibility:
-    """The accessibility rank condition at rest over a fixed grid (`eectl.accessibility`)."""
+    """The accessibility rank condition at rest over a fixed grid (`eectl.analysis.accessibility`)."""
 
     verdict: str  # "accessible", "accessible off a thin set", "not accessible" or "undecided"
     generic_rank: int

@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
-from eectl.accessibility import reduced_qbdd
+from eectl.analysis.accessibility import reduced_qbdd
+from eectl.analysis.linearization import Linearization
+from eectl.analysis.verdicts import search_points
 from eectl.errors import OptionError
-from eectl.linearization import Linearization
-from eectl.memo import per_object
-from eectl.numeric import GridFunction, lambdify
-from eectl.trigform import Fraction, Quotient, is_zero, normalized
-from eectl.verdicts import search_points
+from eectl.model.memo import per_object
+from eectl.model.numeric import GridFunction, lambdify
+from eectl.model.trigform import Fraction, Quotient, is_zero, normalized
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20

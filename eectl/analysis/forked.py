@@ -2,7 +2,7 @@
 
 Each worker inherits the parent's derived model by ``fork``: nothing is pickled but the items and
 the results, so the symbolic objects (sympy expressions, FLINT ring elements) never cross a process
-boundary.  Workers have no deadline of their own: the parent's (`eectl.budget.deadline`) stops the
+boundary.  Workers have no deadline of their own: the parent's (`eectl.limits.deadline`) stops the
 pool, whose workers are then terminated.
 """
 

@@ -4,7 +4,7 @@
 The plan, the model and the plants' dynamics are derived once, here: the plants' B, h, J are
 compiled with a factor per link mass, inertia and length as extra arguments (a link's COM
 distance scales with its length), so that each trial is a numeric simulation only.  What the
-workers get pickles as numbers and generated source (`eectl.numeric.Compiled`), never a sympy
+workers get pickles as numbers and generated source (`eectl.model.numeric.Compiled`), never a sympy
 object.  Trial i draws its factors from a generator seeded by (seed, i): the results do not
 depend on the number of workers nor on the order in which they finish.
 """
@@ -28,7 +28,7 @@ MAX_PERTURB = checks.REALS["perturb"][1]
 class Family:
     """B, h, J of the plants as a numpy function of (q, q', factors), and the factors' names."""
 
-    full: object  # eectl.numeric.Compiled
+    full: object  # eectl.model.numeric.Compiled
     names: tuple[str, ...]
 
     def plant(self, factors):
@@ -40,8 +40,8 @@ class Family:
 
 def family(robot) -> Family:
     """The robot's dynamics with a factor on every link mass, inertia and length."""
-    from eectl.dynamics import derive
-    from eectl.numeric import full_model
+    from eectl.model.dynamics import derive
+    from eectl.model.numeric import full_model
 
     if robot.joints is None:
         raise BadInputError(
@@ -92,8 +92,8 @@ class Task:
 
 def trial(task: Task, i: int) -> dict:
     """Trial i: the plant's factors, the open-loop error and, with re-planning, its error and cycles."""
-    from eectl.simulation import execute
     from eectl.steering.replan import replanned_run
+    from eectl.steering.simulation import execute
 
     k = factors(task.seed, i, len(task.family.names), task.perturb)
     plant = task.family.plant(k)
@@ -179,10 +179,10 @@ def robustness(
 ) -> dict:
     """The robustness.json document: the file's [steer] task planned once (cached), run on
     ``trials`` plants with factors in [1 - perturb, 1 + perturb], open loop and re-planned."""
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
     from eectl.pipeline import cached_steer
-    from eectl.robot import load_robot
     from eectl.steering import plan as plans
     from eectl.steering.model import NumericModel
     from eectl.steering.plant import Execution
@@ -204,7 +204,7 @@ def robustness(
         replan=replan,
         **{k: v for k, v in (("tolerance", tolerance), ("max_cycles", max_cycles)) if v is not None},
     )
-    from eectl import cluster
+    from eectl.studies import cluster
 
     cluster.check(scheduler)  # one that cannot be used is refused before anything is planned
     robot = load_robot(path)

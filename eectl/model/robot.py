@@ -28,10 +28,10 @@ from dataclasses import dataclass, field, fields, replace
 import numpy
 import sympy
 
-from eectl.budget import MAX_JOINTS
 from eectl.errors import ExpressionError, OptionError, RobotFileError
-from eectl.expressions import check_arguments, check_name, exact_number, parse_expression
-from eectl.files import read_robot_bytes
+from eectl.limits import MAX_JOINTS
+from eectl.model.expressions import check_arguments, check_name, exact_number, parse_expression
+from eectl.store.files import read_robot_bytes
 
 
 @dataclass(frozen=True)
@@ -193,7 +193,7 @@ def load_robot(path) -> Robot:
     ----------
     path : str or os.PathLike
         A TOML file in the format of ``robot-format.md``, or a ``.urdf`` file
-        (see `eectl.urdf`), read as the table it maps to.
+        (see `eectl.model.urdf`), read as the table it maps to.
 
     Returns
     -------
@@ -256,7 +256,7 @@ def load_robot(path) -> Robot:
 
 def read_toml(path) -> dict:
     """The TOML table of a robot file, read as `load_robot` reads it (regular file, size, UTF-8,
-    byte order mark, nesting; a ``.urdf`` file mapped by `eectl.urdf`); RobotFileError otherwise.
+    byte order mark, nesting; a ``.urdf`` file mapped by `eectl.model.urdf`); RobotFileError otherwise.
     Nothing is validated beyond TOML."""
     file = _File(str(path))
     return file.parse(file.read())
@@ -284,7 +284,7 @@ class _File:
 
     def parse(self, raw: bytes) -> dict:
         if self.path.lower().endswith(".urdf"):  # a planar chain in URDF, mapped to the same table
-            from eectl.urdf import urdf_table
+            from eectl.model.urdf import urdf_table
 
             return urdf_table(raw, self.path)
         raw = raw.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark, as some editors write
@@ -656,7 +656,7 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     configurations (a fixed seed, so a file is always judged the same way); the
     message says so.  Positive definiteness between these points is not proved.
     """
-    from eectl.numeric import lambdify
+    from eectl.model.numeric import lambdify
 
     B = sympy.ImmutableMatrix(inertia.xreplace(file.values))
     q = inertia_configurations(B, coordinates, ranges)

@@ -3,7 +3,7 @@
 
 The dynamics are derived once with the swept parameters as symbols and compiled with them as
 arguments; at each parameter point everything is numeric: for every choice of q_b, det (5) and
-psi~ of (27) at rest over a configuration grid (`eectl.accessibility.psi_from_solves`, by solves
+psi~ of (27) at rest over a configuration grid (`eectl.analysis.accessibility.psi_from_solves`, by solves
 of (4)), hence the fraction of the grid where (26) holds (best pair) and, for m = 2, where Psi is
 indefinite (the input-change test), and the form, from whether f~ and G~ change with q_b and
 q_b' at seeded random states.  These are grid findings.  With ``exact``, every point is also
@@ -70,7 +70,7 @@ def _spec(param) -> str:
 class SweepModel:
     """What a worker needs (numbers and compiled code): B, h, J^T of (q, q', swept values)."""
 
-    full: object  # eectl.numeric.Compiled
+    full: object  # eectl.model.numeric.Compiled
     n: int
     m: int
     partitions: tuple  # (names of q_b, active indices, passive indices)
@@ -118,10 +118,10 @@ def with_link_parameters(robot, names):
 
 def robot_at(robot, names, others, values):
     """``robot`` with the parameters ``names`` at ``values`` (read as a file reads numbers) and
-    ``others`` (`eectl.robot.swept_parameters`) following them: one point of the sweep as a robot."""
+    ``others`` (`eectl.model.robot.swept_parameters`) following them: one point of the sweep as a robot."""
     from dataclasses import replace
 
-    from eectl.expressions import exact_number
+    from eectl.model.expressions import exact_number
 
     point = {sympy.Symbol(k, real=True): exact_number(float(v)) for k, v in zip(names, values)}
     parameters = tuple(
@@ -145,7 +145,7 @@ class ExactTask:
 def exact_point(task: ExactTask, values) -> list[dict]:
     """Every partition's form and verdicts of (26) and of the input change at one point, as
     `analyze` of a robot file with those values decides them (on a 41-point grid)."""
-    from eectl.analysis import AnalysisOptions, analyze
+    from eectl.analysis.analyze import AnalysisOptions, analyze
 
     doc = analyze(robot_at(task.robot, task.names, task.others, values), AnalysisOptions(grid=POINTS))
     out = []
@@ -161,9 +161,9 @@ def exact_point(task: ExactTask, values) -> list[dict]:
 
 
 def sweep_model(robot, names) -> SweepModel:
-    from eectl.dynamics import derive
-    from eectl.numeric import full_model
-    from eectl.robot import swept_parameters
+    from eectl.model.dynamics import derive
+    from eectl.model.numeric import full_model
+    from eectl.model.robot import swept_parameters
 
     _check_names(robot, names)
     dyn = derive(robot, symbolic=True)
@@ -186,7 +186,7 @@ def sweep_model(robot, names) -> SweepModel:
 
 def point(model: SweepModel, values) -> list[dict]:
     """Every partition's findings at one parameter point."""
-    from eectl.accessibility import psi_from_solves, solve_qbdd
+    from eectl.analysis.accessibility import psi_from_solves, solve_qbdd
 
     values = tuple(float(v) for v in values)
 
@@ -313,12 +313,12 @@ def _check_names(robot, names) -> None:
 
 def check_points(robot, names, params) -> None:
     """Refuse, before any computation, parameters ``params`` whose grid leaves the robots eectl
-    accepts: at every point, each value `eectl.robot.load_robot` checks in a file (a link's mass,
+    accepts: at every point, each value `eectl.model.robot.load_robot` checks in a file (a link's mass,
     inertia, length and COM, a joint's axis, gravity, the base, a [parameters] entry that follows
     the swept ones, an explicit B(q) positive definite with a finite task and potential) is
     evaluated with the point's values and checked as the file's is.  ``robot`` and ``names``:
     `with_link_parameters`.  The message names the parameters, the value and its bound."""
-    from eectl.robot import swept_parameters
+    from eectl.model.robot import swept_parameters
 
     _check_names(robot, names)
     swept = [sympy.Symbol(name, real=True) for name in names]
@@ -336,7 +336,7 @@ def check_points(robot, names, params) -> None:
 
 def _checked_values(robot, values):
     """(key, expression, (lo, hi, what)) of every value of a file that `load_robot` bounds."""
-    from eectl.robot import MAX_MAGNITUDE, MAX_MASS, MIN_MASS
+    from eectl.model.robot import MAX_MAGNITUDE, MAX_MASS, MIN_MASS
 
     size = (-MAX_MAGNITUDE, MAX_MAGNITUDE, f"at most {MAX_MAGNITUDE:g} in size")
     for name, expr in values.items():
@@ -356,7 +356,7 @@ def _checked_values(robot, values):
 def _compiled(exprs, symbols):
     """``exprs`` as a numpy function of ``symbols``, quiet where a value is not finite (NaN, inf:
     refused by the caller)."""
-    from eectl.numeric import lambdify
+    from eectl.model.numeric import lambdify
 
     compiled = lambdify(list(exprs), list(symbols))
 
@@ -391,7 +391,7 @@ def _check_bounds(key, expr, swept_expr, value, bounds, names, params, grid) -> 
 def _check_explicit(robot, values, swept, names, params, grid) -> None:
     """An explicit model's B(q) positive definite, its task and potential finite, at every point,
     on the configurations `load_robot` checks a file's on."""
-    from eectl.robot import coordinate_symbol, inertia_configurations, inertia_problem
+    from eectl.model.robot import coordinate_symbol, inertia_configurations, inertia_problem
 
     model = robot.explicit
     B = sympy.ImmutableMatrix(model.inertia.xreplace(values))
@@ -422,8 +422,8 @@ def _check_explicit(robot, values, swept, names, params, grid) -> None:
 
 def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
     """The sweep.json document of ``params`` [(name, lo, hi, N)]; ``exact``: each point analysed too."""
-    from eectl import cluster
-    from eectl.robot import load_robot, swept_parameters
+    from eectl.model.robot import load_robot, swept_parameters
+    from eectl.studies import cluster
 
     params = check(params)
     exact = switch("exact", exact)

@@ -1,4 +1,4 @@
-"""The report's math and numbers as a reader wants them (`eectl.typeset`).
+"""The report's math and numbers as a reader wants them (`eectl.reporting.typeset`).
 
 Math: eectl's expression strings (``str`` of a sympy expression, as in analysis.json) are read back
 with sympy and printed as LaTeX by `to_latex`, then drawn as inline SVG by ziamath: every glyph of

@@ -3,12 +3,12 @@ processes by default, or a user's cluster by its scheduler's address.
 
 `run` maps a function over items with one shared argument, sent to every worker once; the
 results come back in the order of the items, whatever order the workers finish in.  What is
-shipped must pickle as numbers and code (`eectl.numeric.Compiled`): never a sympy object.
+shipped must pickle as numbers and code (`eectl.model.numeric.Compiled`): never a sympy object.
 
 A scheduler's address is checked by connecting (`check`), with a short timeout, before the
 work starts: a port where nothing listens, a service that is not a Dask scheduler (silent, an
 HTTP server) or a scheme eectl cannot use is refused as a bad ``scheduler`` option.  A run that
-ends early (the deadline of `eectl.budget`, an error, Ctrl-C) cancels its tasks and kills the
+ends early (the deadline of `eectl.limits`, an error, Ctrl-C) cancels its tasks and kills the
 local workers at once.  Dask changes the process it runs in (the environment it passes to
 its workers, its loggers, warnings); `run` leaves the process as it found it, and no line of
 Dask's reaches stderr.
@@ -27,7 +27,7 @@ import time
 import warnings
 from urllib.parse import urlsplit
 
-from eectl import budget
+from eectl import limits as budget
 from eectl.errors import OptionError
 
 #: Seconds a scheduler given by its address has to accept the connection and greet eectl as a
@@ -248,7 +248,7 @@ def _as_found():
 
 def _restart_offload_thread() -> None:
     """Dask runs some of its work on a thread of its own, started on first use and never
-    stopped; a thread left running would keep `eectl.forked` from forking.  Stopped, with a
+    stopped; a thread left running would keep `eectl.analysis.forked` from forking.  Stopped, with a
     fresh executor in its place (its thread starts when Dask next needs it)."""
     from concurrent.futures import ThreadPoolExecutor
 

@@ -13,9 +13,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import sympy
 
-from eectl import __version__, forked
-from eectl.accessibility import accessibility_over_grid, accessibility_rank, model_of
-from eectl.controllability import (
+from eectl.analysis import forked
+from eectl.analysis.accessibility import accessibility_over_grid, accessibility_rank, model_of
+from eectl.analysis.controllability import (
     brockett,
     condition_label,
     psi_matrix,
@@ -26,13 +26,14 @@ from eectl.controllability import (
     sweep_input_change,
     sweep_nonzero,
 )
-from eectl.dynamics import derive
-from eectl.forms import classify, in_range_of_JT
-from eectl.linearization import linearize, minors_of, passive_choices, singular_set
-from eectl.memo import per_object
-from eectl.numeric import lambdify, ring_on_grid
-from eectl.robot import Robot
-from eectl.trigform import (
+from eectl.analysis.forms import classify, in_range_of_JT
+from eectl.analysis.linearization import linearize, minors_of, passive_choices, singular_set
+from eectl.analysis.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
+from eectl.model.dynamics import derive
+from eectl.model.memo import per_object
+from eectl.model.numeric import lambdify, ring_on_grid
+from eectl.model.robot import Robot
+from eectl.model.trigform import (
     SMALL_TERMS,
     NotTrigonometricPolynomial,
     Quotient,
@@ -44,7 +45,7 @@ from eectl.trigform import (
     tidy,
     worth_factoring,
 )
-from eectl.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
+from eectl.version import __version__
 
 #: Fractions of each joint range at which the accessibility rank is sampled.
 SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)

@@ -1,14 +1,14 @@
 """URDF in and out: a planar serial chain read from URDF, and a robot file's chain written as URDF.
 
 :func:`urdf_table` turns the bytes of a URDF file into the table a robot file
-parses to, which :func:`eectl.robot.load_robot` then validates as it validates
+parses to, which :func:`eectl.model.robot.load_robot` then validates as it validates
 TOML.  :func:`write_urdf` writes a chain (``[[joints]]``) as URDF.
 
 Reading: the file is parsed once, by expat, and the table is built from that
 tree (no second parser that could read the file otherwise).  A DTD or entity
 declaration is refused as the parser meets it, in any encoding; elements nested
 deeper than `MAX_DEPTH` are refused; more moving joints than
-`eectl.budget.MAX_JOINTS` are refused before the chain is built.  Every number
+`eectl.limits.MAX_JOINTS` are refused before the chain is built.  Every number
 read is a decimal in ASCII digits (XML Schema's ``double`` without INF and NaN,
 as URDF readers parse it), with URDF's count (three for ``xyz`` and ``rpy``).
 What URDF leaves out takes URDF's default (no ``<origin>``: the identity; no
@@ -58,8 +58,8 @@ from xml.parsers import expat
 import numpy
 import sympy
 
-from eectl.budget import MAX_JOINTS
 from eectl.errors import RobotFileError
+from eectl.limits import MAX_JOINTS
 
 #: Largest |z|, |sin| of a tilt, or distance off a line (m) read as zero: URDF numbers are decimal text.
 TOLERANCE = 1e-12
@@ -577,7 +577,7 @@ def write_urdf(robot) -> str:
 
     Parameters
     ----------
-    robot : eectl.robot.Robot
+    robot : eectl.model.robot.Robot
         A chain (``[[joints]]``); an explicit model is refused (RobotFileError).
 
     Returns

@@ -2,7 +2,7 @@
 
 matplotlib enters eectl here, through its object API only (``Figure`` with the
 Agg canvas, no pyplot state).  Every figure function takes the typed results of
-`eectl.results` or plain data (the sampled trajectory, the numbers of `eectl.maps`)
+`eectl.store.results` or plain data (the sampled trajectory, the numbers of `eectl.reporting.maps`)
 and returns a matplotlib ``Figure``; `svg` and `pdf` turn it into the report's
 inline SVG and its own PDF file.  The output is deterministic: ``svg.hashsalt``
 is fixed, no date is written, and element ids carry a per-figure prefix so that
@@ -30,7 +30,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Arc, FancyArrowPatch, Patch, Polygon
 from matplotlib.ticker import MaxNLocator
 
-from eectl.results import SteerResult
+from eectl.store.results import SteerResult
 
 #: Fixed settings under which every figure is drawn (deterministic ids, real text, print-size fonts).
 STYLE = {
@@ -150,7 +150,7 @@ def robot_sketch(sketch: dict, unit: str = "m") -> Figure:
     """The chain at one configuration (the paper's Figs. 1-2): base, links, joints (circles:
     revolute, blocks: prismatic), end effector, and an arrow per coordinate in its positive sense.
 
-    ``sketch`` is `eectl.maps.sketch` as plain data.
+    ``sketch`` is `eectl.reporting.maps.sketch` as plain data.
     """
     P, joints = np.asarray(sketch["points"], float), sketch["joints"]
     size = max(float(np.ptp(P[:, 0])), float(np.ptp(P[:, 1])), 1e-3)
@@ -719,7 +719,7 @@ def det_psi_map(maps: dict, units: dict, title: str) -> Figure:
 def animation(motion: dict, joints, unit: str = "m", width: float = 480.0) -> str:
     """The whole motion as an SVG that plays itself (SMIL ``<animate>``, no script, no URL).
 
-    ``motion``: ``t`` (s) and ``frames`` (base, link origins, tip per instant) of `eectl.maps`.
+    ``motion``: ``t`` (s) and ``frames`` (base, link origins, tip per instant) of `eectl.reporting.maps`.
     The arm moves in real time, leaving the end-effector path; a bar shows the time.
     """
     t = np.asarray(motion["t"], float)

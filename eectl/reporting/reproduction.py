@@ -37,18 +37,18 @@ from pathlib import Path
 import numpy as np
 import sympy
 
-from eectl.cache import Cache
-from eectl.controllability import psi_matrix
-from eectl.dynamics import derive
+from eectl.analysis.controllability import psi_matrix
+from eectl.analysis.forms import classify
+from eectl.analysis.linearization import linearize
 from eectl.errors import BadInputError
-from eectl.expressions import parse_expression
-from eectl.forms import classify
-from eectl.linearization import linearize
+from eectl.model.dynamics import derive
+from eectl.model.expressions import parse_expression
+from eectl.model.robot import load_robot
+from eectl.model.trigform import is_zero
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.results import SteerResult
-from eectl.robot import load_robot
-from eectl.schema import REPRODUCTION
-from eectl.trigform import is_zero
+from eectl.store.cache import Cache
+from eectl.store.results import SteerResult
+from eectl.store.schema import REPRODUCTION
 
 #: The robot files each paper robot's reproduction needs (in the reported file's folder).
 FILES = {"ppr": ("ppr.toml", "ppr_explicit.toml", "ppr_sect61_variant.toml"), "prr": ("prr.toml",)}

@@ -15,9 +15,9 @@ from itertools import combinations
 
 import sympy
 
-from eectl.linearization import Linearization
-from eectl.memo import per_object
-from eectl.trigform import depends_on, determinant_is_zero, is_zero
+from eectl.analysis.linearization import Linearization
+from eectl.model.memo import per_object
+from eectl.model.trigform import depends_on, determinant_is_zero, is_zero
 
 
 @dataclass(frozen=True)

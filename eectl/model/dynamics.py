@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import sympy
 
 from eectl.errors import RobotFileError
-from eectl.robot import Robot, coordinate_symbol, velocity_symbol
+from eectl.model.robot import Robot, coordinate_symbol, velocity_symbol
 
 
 @dataclass(frozen=True)
@@ -219,7 +219,7 @@ def _check_positive_definite(robot, dynamics, samples=5):
     """Refuse a robot whose B(q) is not positive definite (e.g. all masses zero)."""
     import numpy as np
 
-    from eectl.numeric import file_model
+    from eectl.model.numeric import file_model
 
     rng = np.random.default_rng(0)
     lo, hi = np.array(robot.ranges).T

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eectl.linearization import Linearization
-from eectl.memo import per_object
-from eectl.numeric import file_model
-from eectl.trigform import is_zero
+from eectl.analysis.linearization import Linearization
+from eectl.model.memo import per_object
+from eectl.model.numeric import file_model
+from eectl.model.trigform import is_zero
 
 #: Points of the fixed grid (about this many in all, not --grid).
 ACCESSIBILITY_POINTS = 4096

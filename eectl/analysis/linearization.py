@@ -21,11 +21,11 @@ from itertools import combinations
 import numpy as np
 import sympy
 
-from eectl.dynamics import Dynamics
-from eectl.factoring import factor
-from eectl.memo import per_object
-from eectl.numeric import lambdify
-from eectl.trigform import (
+from eectl.model.dynamics import Dynamics
+from eectl.model.factoring import factor
+from eectl.model.memo import per_object
+from eectl.model.numeric import lambdify
+from eectl.model.trigform import (
     Minors,
     NotTrigonometricPolynomial,
     Quotient,

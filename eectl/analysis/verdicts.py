@@ -25,10 +25,10 @@ from itertools import combinations
 import numpy as np
 import sympy
 
-from eectl.factoring import factor_list
-from eectl.linearization import roots_in_range
-from eectl.numeric import lambdify
-from eectl.trigform import NotTrigonometricPolynomial, fourier, is_zero, normal_form, worth_factoring
+from eectl.analysis.linearization import roots_in_range
+from eectl.model.factoring import factor_list
+from eectl.model.numeric import lambdify
+from eectl.model.trigform import NotTrigonometricPolynomial, fourier, is_zero, normal_form, worth_factoring
 
 HOLDS, GENERIC, PART, INCONCLUSIVE = "holds", "holds generically", "holds on part", "inconclusive"
 #: Verdicts from strongest to weakest.

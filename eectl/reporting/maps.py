@@ -13,10 +13,10 @@ import hashlib
 
 import numpy as np
 
-from eectl.cache import Cache
-from eectl.files import read_robot_bytes
-from eectl.results import Analysis, SteerResult
-from eectl.schema import FIGURE_DATA
+from eectl.store.cache import Cache
+from eectl.store.files import read_robot_bytes
+from eectl.store.results import Analysis, SteerResult
+from eectl.store.schema import FIGURE_DATA
 
 #: Points per coordinate of the maps (the report's analysis grid).
 GRID = 101
@@ -53,11 +53,11 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
     """
     import sympy
 
-    from eectl.controllability import grid_maps, psi_matrix
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.numeric import lambdify
-    from eectl.robot import load_robot
+    from eectl.analysis.controllability import grid_maps, psi_matrix
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.numeric import lambdify
+    from eectl.model.robot import load_robot
 
     robot = load_robot(path)
     dyn = derive(robot)
@@ -120,7 +120,7 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
 def sketch(robot, points, q) -> dict:
     """The chain at the configuration ``q`` (the robot sketch, the paper's Figs. 1-2).
 
-    ``points(q)``: base, link origins and tip, (n + 2, 2) (`eectl.dynamics` ``points``).  Per joint,
+    ``points(q)``: base, link origins and tip, (n + 2, 2) (`eectl.model.dynamics` ``points``).  Per joint,
     ``direction`` is the unit vector along which q_i moves its link (prismatic: the slide, exact as
     the points are affine in q_i) or the direction of its link at q_i = 0 (revolute: the reference of
     the angle), or None when that link has no length.

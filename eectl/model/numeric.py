@@ -9,8 +9,8 @@ import inspect
 import numpy as np
 import sympy
 
-from eectl.memo import per_object
-from eectl.trigform import flint_form, normalized
+from eectl.model.memo import per_object
+from eectl.model.trigform import flint_form, normalized
 
 
 def full_model(dyn, values=None, extra=(), transposed=False) -> Compiled:
@@ -45,7 +45,7 @@ def lambdify(exprs, args) -> Compiled:
         broadcast against the arguments (a constant expression gives a full
         array, not a scalar), matrices as arrays of shape ``(rows, cols, ...)``;
         ``f.at(*floats)`` the same at one point, faster.  It pickles as its
-        generated source (no sympy object), for the workers of `eectl.robustness`.
+        generated source (no sympy object), for the workers of `eectl.studies.robustness`.
     """
     flat, shapes = [], []
     for expr in exprs:

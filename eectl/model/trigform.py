@@ -24,7 +24,7 @@ from sympy.polys.domains import EX, QQ, QQ_I
 from sympy.polys.polyerrors import CoercionFailed
 from sympy.polys.rings import ring
 
-from eectl.factoring import factor
+from eectl.model.factoring import factor
 
 
 class NotTrigonometricPolynomial(Exception):

@@ -17,7 +17,7 @@ import itertools
 import math
 import re
 
-from eectl.budget import MAX_SAMPLES
+from eectl.limits import MAX_SAMPLES
 
 
 class Invalid(ValueError):
@@ -378,7 +378,7 @@ STEER = {
 
 class TrajectoryCsv:
     """trajectory.csv text: the header of steer.json's coordinates, then rows of finite numbers,
-    at most a row per sample of `eectl.budget.MAX_SAMPLES` and the start."""
+    at most a row per sample of `eectl.limits.MAX_SAMPLES` and the start."""
 
     _ROW = re.compile(r"[-+0-9.eE]+(,[-+0-9.eE]+)*")
 
@@ -466,7 +466,7 @@ FIGURE_DATA = {
     ),
 }
 
-#: The Reproduction section's data (eectl.reproduction): strings shown in the report, booleans, numbers.
+#: The Reproduction section's data (eectl.reporting.reproduction): strings shown in the report, booleans, numbers.
 REPRODUCTION = AnyOf(
     {"robot": Const("ppr", "prr"), "missing": List(TEXT), "mismatch?": TEXT},
     {
@@ -537,7 +537,7 @@ _DISTRIBUTION = {
     "within_tolerance": FRACTION,
     "failed": Num(0, integer=True),
 }
-#: robustness.json (`eectl.robustness.robustness`); ``replanned`` and ``max_cycles`` with --replan.
+#: robustness.json (`eectl.studies.robustness.robustness`); ``replanned`` and ``max_cycles`` with --replan.
 ROBUSTNESS = {
     "robot": ROBOT_NAME,
     "content_hash": HASH,
@@ -587,7 +587,7 @@ _SWEPT_PARTITION = AnyOf(
         "note": Str(limit=200),
     },
 )
-#: sweep.json (`eectl.sweep.sweep`): a point per element of the product of the parameters' values.
+#: sweep.json (`eectl.studies.sweep.sweep`): a point per element of the product of the parameters' values.
 SWEEP = {
     "robot": ROBOT_NAME,
     "content_hash": HASH,

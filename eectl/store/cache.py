@@ -8,7 +8,7 @@ regular file (not a link, FIFO or device) no larger than its kind's
 `MAX_ENTRY_BYTES`, reached through no link inside the cache (the version and
 shard folders are opened without following links, for reading and writing
 alike), carries its own key and validates against the schema of its kind
-(`eectl.schema`); anything else is a miss and is rebuilt.  Reading an entry
+(`eectl.store.schema`); anything else is a miss and is rebuilt.  Reading an entry
 needs neither sympy nor numpy.
 """
 
@@ -21,9 +21,9 @@ import secrets
 from importlib.metadata import version
 from pathlib import Path
 
-from eectl import __version__
-from eectl.files import read_regular_file, remove_stale_temporaries
-from eectl.schema import is_valid
+from eectl.store.files import read_regular_file, remove_stale_temporaries
+from eectl.store.schema import is_valid
+from eectl.version import __version__
 
 #: Bumped when the layout of cached documents changes.
 LAYOUT = 1
@@ -59,16 +59,27 @@ def default_directory() -> Path | None:
         return None
 
 
-#: Modules that only present results (the terminal, the report's page and its figures): what they
-#: compute is never cached, so a change there leaves the cached analyses and plans valid.
-PRESENTATION = frozenset({"__main__.py", "cli.py", "text.py", "render.py", "figures.py", "typeset.py"})
+#: Modules that only present results (the command line, the terminal, the report's page and its
+#: figures), by path inside the package: what they compute is never cached, so a change there leaves
+#: the cached analyses and plans valid.  reporting/maps.py and reporting/reproduction.py are not among
+#: them: they compute the report's cached figure data and reproduction.
+PRESENTATION = frozenset(
+    {
+        "__main__.py",
+        "cli.py",
+        "reporting/terminal.py",
+        "reporting/render.py",
+        "reporting/figures.py",
+        "reporting/typeset.py",
+    }
+)
 
 
-def _code_digest(package: Path = Path(__file__).parent) -> str:
+def _code_digest(package: Path = Path(__file__).parent.parent) -> str:
     """Digest of eectl's own source, so that a changed derivation never reads stale results."""
     digest = hashlib.sha256()
     for source in sorted(package.rglob("*.py")):
-        if source.parent != package or source.name not in PRESENTATION:
+        if source.relative_to(package).as_posix() not in PRESENTATION:
             digest.update(source.read_bytes())
     return digest.hexdigest()
 

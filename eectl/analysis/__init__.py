@@ -1,0 +1,1 @@
+"""The analysis: linearization (7), forms, STLC and Brockett, accessibility and the verdicts."""

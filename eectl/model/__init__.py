@@ -1,0 +1,1 @@
+"""The robot and its model: the robot file, expressions, URDF, the dynamics and their exact algebra."""

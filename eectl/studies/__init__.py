@@ -1,0 +1,1 @@
+"""Studies over many runs: robustness to a perturbed plant, parameter sweeps, and their Dask cluster."""
