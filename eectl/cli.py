@@ -505,9 +505,9 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100 --replan
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
-    from eectl.pipeline import cached_robustness
     from eectl.reporting.terminal import robustness_summary
     from eectl.store.files import Outputs, dumps_json
+    from eectl.studies.cached import cached_robustness
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
@@ -571,9 +571,9 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
     Example:
       eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
     """
-    from eectl.pipeline import cached_sweep
     from eectl.reporting.terminal import sweep_summary
     from eectl.store.files import Outputs, dumps_json
+    from eectl.studies.cached import cached_sweep
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")

@@ -1,4 +1,4 @@
-"""The shared, cached steps of the three commands, as typed results (`eectl.store.results`).
+"""The cached analysis and plan of a robot file, as typed results (`eectl.store.results`).
 
 A cache hit needs only the robot file's bytes: neither sympy nor numpy is
 imported on that path.  An entry is used only if it validates against its
@@ -13,7 +13,6 @@ import hashlib
 
 from eectl.options import RUN_OPTIONS
 from eectl.options import execution as execution_options
-from eectl.options import robustness as checked_robustness
 from eectl.store import schema
 from eectl.store.cache import Cache
 from eectl.store.files import read_robot_bytes
@@ -29,7 +28,7 @@ def cached_analysis(
     cache = Cache(enabled=use_cache)
     key = cache.key("analysis", content, options)
     doc = cache.get(key, schema.AnalysisDocument())
-    if doc is not None and not (_of(doc, content) and doc["options"] == options):
+    if doc is not None and not (same_file(doc, content) and doc["options"] == options):
         doc = None
     if doc is None:
         from eectl.analysis.analyze import AnalysisOptions, analyze
@@ -58,7 +57,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     keyed = {**given, **run, **({"plant": plant_hash} if plant else {})}
     key = cache.key("steer", content, {k: list(v) if isinstance(v, tuple) else v for k, v in sorted(keyed.items())})
     entry = cache.get(key, schema.SteerEntry())
-    if entry is not None and not (_of(entry["steer"], content) and _same_plant(entry["steer"], plant_hash, run)):
+    if entry is not None and not (same_file(entry["steer"], content) and _same_plant(entry["steer"], plant_hash, run)):
         entry = None
     if entry is None:
         from eectl.model.robot import load_robot
@@ -83,7 +82,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     )
 
 
-def _of(doc, content: bytes) -> bool:
+def same_file(doc, content: bytes) -> bool:
     """Whether ``doc`` is a document of the robot file of these bytes."""
     return doc["content_hash"] == hashlib.sha256(content).hexdigest()
 
@@ -95,59 +94,3 @@ def _same_plant(doc, plant_hash, run) -> bool:
     if execution is None:
         return plant_hash is None and not run
     return (execution["plant"] or {}).get("content_hash") == plant_hash
-
-
-def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
-    """The robustness.json document (`eectl.studies.robustness.robustness`), from the cache when possible.
-
-    The key leaves out ``scheduler`` and ``workers``: the results do not depend on them.  Bad
-    options are refused before the key is made (`eectl.options.robustness`)."""
-    options = checked_robustness(**options)
-    keyed = {k: v for k, v in sorted(options.items()) if k not in ("scheduler", "workers") and v is not None}
-
-    def compute():
-        from eectl.studies.robustness import robustness
-
-        return robustness(path, use_cache=use_cache, progress=progress, **options)
-
-    def asked(doc):
-        recorded = {k: doc[k] for k in ("perturb", "trials", "seed", "tolerance", "max_cycles") if k in doc}
-        recorded["replan"] = "replanned" in doc  # max_cycles is recorded with it only
-        return all(recorded[k] == v for k, v in keyed.items() if k in recorded)
-
-    return _cached_study("robustness", path, keyed, schema.RobustnessDocument(), asked, use_cache, progress, compute)
-
-
-def cached_sweep(
-    path, params, *, exact=False, use_cache=True, progress=lambda message, done=None: None, **options
-) -> dict:
-    """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.studies.sweep.sweep`), cached alike."""
-
-    def compute():
-        from eectl.studies.sweep import sweep
-
-        return sweep(path, params, exact=exact, progress=progress, **options)
-
-    def asked(doc):
-        swept = [(p["name"], p["values"][0], p["values"][-1], len(p["values"])) for p in doc["parameters"]]
-        return doc["exact"] == bool(exact) and swept == [(n, lo, hi if k > 1 else lo, k) for n, lo, hi, k in params]
-
-    keyed = {"params": [list(p) for p in params], **({"exact": True} if exact else {})}
-    return _cached_study("sweep", path, keyed, schema.SweepDocument(), asked, use_cache, progress, compute)
-
-
-def _cached_study(kind, path, keyed, document, asked, use_cache, progress, compute) -> dict:
-    """The study ``kind`` from the cache if its entry validates as ``document``, is of this file
-    and ``asked(doc)`` (its recorded options are those asked for), else ``compute()``, cached."""
-    cache = Cache(enabled=use_cache)
-    content = read_robot_bytes(path)
-    key = cache.key(kind, content, keyed)
-    doc = cache.get(key, document)
-    if doc is not None and not (_of(doc, content) and asked(doc)):
-        doc = None
-    if doc is None:
-        doc = compute()
-        cache.put(key, doc)
-    else:
-        progress(f"the {kind} study read from the cache")
-    return doc

@@ -23,6 +23,7 @@ from eectl.cli import main
 from eectl.errors import OptionError
 from eectl.reporting import render
 from eectl.store.files import Outputs, unwritable
+from eectl.studies import cached
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -38,8 +39,10 @@ def no_computation(monkeypatch, tmp_path):
     """The cache in an empty folder, the current folder a fresh one, and every computation a failure."""
     monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.chdir(tmp_path)
-    for name in ("cached_analysis", "cached_steer", "cached_robustness", "cached_sweep"):
+    for name in ("cached_analysis", "cached_steer"):
         monkeypatch.setattr(pipeline, name, _computed)
+    for name in ("cached_robustness", "cached_sweep"):
+        monkeypatch.setattr(cached, name, _computed)
     monkeypatch.setattr(render, "build_reports", _computed)
     monkeypatch.setattr(render, "build_report", _computed)
     return tmp_path

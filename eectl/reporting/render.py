@@ -91,8 +91,8 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     ``pdf_skipped`` says why in one line (`pdf_engine_problem`).  ``studies``
     add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
-    from eectl.pipeline import cached_robustness, cached_sweep
     from eectl.store.files import dumps_json
+    from eectl.studies.cached import cached_robustness, cached_sweep
 
     path = Path(path)
     analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
