@@ -475,9 +475,9 @@ def test_phase_1_takes_the_segment_where_the_time_optimal_move_crosses_the_singu
     model = _prr_q1()
     start, goal = State(np.array([0.02, 0.93, -2.16]), np.zeros(3)), np.array([0.02, 3.0, -2.92])
     bent = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
-    assert P._pieces_margin(model, start, bent) <= P.CLEARANCE
-    pieces = P._phase1(model, start, goal, np.ones(2))
-    assert P._pieces_margin(model, start, pieces) > 0.15
+    assert P.pieces_margin(model, start, bent) <= P.CLEARANCE
+    pieces = P.phase1_route(model, start, goal, np.ones(2))
+    assert P.pieces_margin(model, start, pieces) > 0.15
     assert pieces == phase1_pieces(
         start.q[1:], start.dq[1:], goal[1:], P.straight_gains(start.q[1:], goal[1:], np.ones(2))
     )
@@ -487,17 +487,17 @@ def test_the_detours_grid_route_is_a_shortest_one_through_clear_cells():
     """A 5 x 7 grid with a wall in column 3 open only at row 4: the route from (0, 0) to (0, 6)
     steps to neighbours (diagonals too) through clear cells, through the gap in 8 steps (4 rows
     down to it and 4 back up, one row a step: no shorter route exists); with the gap closed, None."""
-    from eectl.steering.plan import _grid_path
+    from eectl.steering.plan import grid_path
 
     ok = np.ones((5, 7), dtype=bool)
     ok[:4, 3] = False
-    route = _grid_path(ok, (0, 0), (0, 6))
+    route = grid_path(ok, (0, 0), (0, 6))
     assert route[0] == (0, 0) and route[-1] == (0, 6) and len(route) - 1 == 8
     assert (4, 3) in route and all(ok[x] for x in route)
     assert all(max(abs(i - k), abs(j - l)) == 1 for (i, j), (k, l) in zip(route, route[1:]))
     ok[4, 3] = False
-    assert _grid_path(ok, (0, 0), (0, 6)) is None
-    assert _grid_path(ok, (2, 1), (2, 1)) == [(2, 1)]
+    assert grid_path(ok, (0, 0), (0, 6)) is None
+    assert grid_path(ok, (2, 1), (2, 1)) == [(2, 1)]
 
 
 def test_a_task_around_the_singular_set_is_planned_and_verified():
@@ -636,7 +636,7 @@ def test_the_coast_speed_is_one_a_stopping_cycle_can_remove():
 
 
 def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():
-    """`plan._phase1` where the way to the goal comes within COMFORT of the singular set (the
+    """`plan.phase1_route` where the way to the goal comes within COMFORT of the singular set (the
     straight move crosses it; the detour at full gain passes within 0.02): the move it takes
     leaves q_b' at most half of what that detour leaves."""
     from eectl.steering import plan as P
@@ -644,10 +644,10 @@ def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():
     model = _prr_q1()
     start, goal = State(np.array([0.419, -1.913, -2.281]), np.zeros(3)), np.array([-0.357, 1.685, -0.075])
     straight = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
-    assert P._pieces_margin(model, start, straight) <= P.CLEARANCE
+    assert P.pieces_margin(model, start, straight) <= P.CLEARANCE
     full_gain = P.detour(model, start, goal, np.ones(2))
-    assert P._pieces_margin(model, start, full_gain) < P.COMFORT
-    chosen = P._phase1(model, start, goal, np.ones(2))
+    assert P.pieces_margin(model, start, full_gain) < P.COMFORT
+    chosen = P.phase1_route(model, start, goal, np.ones(2))
     thrown = [abs(propagate(model, start, x).dq[0]) for x in (full_gain, chosen)]
     assert thrown[1] <= 0.5 * thrown[0]
     end = propagate(model, start, chosen)
@@ -685,7 +685,7 @@ def test_triangular_prr_crosses_its_singular_set_with_a_general_partition():
 
 def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, monkeypatch):
     """PRR, eectl choosing, a moving start in q3 > 0 and a goal in q3 < 0, across q_b = q1's singular
-    set.  The approach to it at 1/16 of the gains throws q1' least (`plan._gentlest`), and a
+    set.  The approach to it at 1/16 of the gains throws q1' least (`plan.gentlest`), and a
     stretch of another partition at full gain gets across.  With the approach at full gain (forced
     here: eectl's choice before), every stretch at full gain leaves (q2, q3) short of the far side
     (the helper's passive coordinate drifts on the way: q2 from -0.86 to -1.46), so the stretches

@@ -14,19 +14,19 @@ from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.model import effort
 from eectl.steering.phase1 import phase1_pieces
 from eectl.steering.plan import (
-    _CROSSING_DEADLINE,
     CLEARANCE,
     CROSSING_BUDGET,
+    CROSSING_DEADLINE,
     DETOUR_CLEARANCE,
     SLOWER,
     Plan,
     Segment,
     SeparatedRegions,
-    _at_rest,
-    _check_crossing_budget,
-    _gentlest,
-    _pieces_margin,
+    at_rest,
+    check_crossing_budget,
+    gentlest,
     path_margin,
+    pieces_margin,
     plan,
     then,
 )
@@ -34,7 +34,7 @@ from eectl.steering.plan import (
 #: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
 #: partition on the far side, tried in turn), and how far before it the stretch starts.
 CROSSING_DEPTHS, CROSSING_BACKOFF = (0.05, 0.1, 0.2), 0.05
-#: Fractions of the phase 1 gains the approach to CROSSING_BACKOFF is tried at (`_gentlest`).
+#: Fractions of the phase 1 gains the approach to CROSSING_BACKOFF is tried at (`gentlest`).
 APPROACH_GAINS = SLOWER
 
 
@@ -52,13 +52,13 @@ def crossing_plan(
     """
     goal_q = np.asarray(goal_q, dtype=float)
     token = None
-    if _CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
-        token = _CROSSING_DEADLINE.set(effort() + CROSSING_BUDGET)
+    if CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
+        token = CROSSING_DEADLINE.set(effort() + CROSSING_BUDGET)
     try:
         return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
     finally:
         if token is not None:
-            _CROSSING_DEADLINE.reset(token)
+            CROSSING_DEADLINE.reset(token)
 
 
 def _crossing_plan(
@@ -120,7 +120,7 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
     Along a ray of q_a from the start (toward the goal first, then along each active coordinate
     of ``key`` both ways, within the joint ranges), phase 1 of ``key`` goes to rest where the
     normalized |det (5)| is still CROSSING_BACKOFF (none when the start is nearer than that; of
-    the APPROACH_GAINS, the one that throws q_b' least, `_gentlest`: near (5)'s zeros G~ is large,
+    the APPROACH_GAINS, the one that throws q_b' least, `gentlest`: near (5)'s zeros G~ is large,
     and a PPR's approach at full gain threw q2 to 37 m/s, braked by the helper in 89 s), and
     phase 1 of another partition takes ``key``'s q_a to where it is CROSSING_DEPTHS on the far
     side, or to the ray's end (the goal, however near the singular set).  The stretches whose
@@ -158,13 +158,13 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
         if before.size and before[-1] > 0:  # the gentlest approach: it ends near the zeros of det (5)
             gain = np.asarray(phase1_gain, dtype=float)
             moves = [phase1_pieces(start.q[a], start.dq[a], path[a, before[-1]], x * gain) for x in APPROACH_GAINS]
-            moves = [x for x in moves if _pieces_margin(model, start, x) > CLEARANCE]
-            pieces, end = _gentlest(model, start, moves) if moves else (None, None)
+            moves = [x for x in moves if pieces_margin(model, start, x) > CLEARANCE]
+            pieces, end = gentlest(model, start, moves) if moves else (None, None)
             if end is None:
                 continue
             approach = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
             margin = path_margin(model, start, approach)
-            state = _at_rest(model, end, path[:, before[-1]])
+            state = at_rest(model, end, path[:, before[-1]])
         t = approach[-1].t1 if approach else 0.0
         far = -side * det
         ends = {int(k + np.argmax(far[k:] >= depth)) for depth in CROSSING_DEPTHS if (far[k:] >= depth).any()}
@@ -193,12 +193,12 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
                 if scale != 1.0:
                     h = list(models[x.partition].active)
                     pieces = phase1_pieces(state.q[h], state.dq[h], x.target[h], scale * np.asarray(phase1_gain))
-                _check_crossing_budget()
+                check_crossing_budget()
                 try:
                     crossed = propagate(models[x.partition], state, pieces, evaluations=CROSSING_EVALUATIONS)
                 except IntegrationError:
                     continue
-                crossed = _at_rest(models[x.partition], crossed, x.target)
+                crossed = at_rest(models[x.partition], crossed, x.target)
                 far_enough = max(CLEARANCE, min(DETOUR_CLEARANCE, way.far[x.end] / 2))
                 if -way.side * model.det(crossed.q[:, None])[0] > far_enough:
                     crossed_along.add(index)

@@ -149,10 +149,10 @@ def _here(model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, 
     """`plan` with phase 2 at the goal's q_a."""
     b = list(model.passive)
     goal_q = np.asarray(goal_q, dtype=float)
-    p1 = _phase1(model, start, goal_q, phase1_gain)
+    p1 = phase1_route(model, start, goal_q, phase1_gain)
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     T1 = p1[-1][1] if p1 else 0.0
-    after1 = _at_rest(model, propagate(model, start, p1), goal_q)
+    after1 = at_rest(model, propagate(model, start, p1), goal_q)
     U_max = np.asarray(max_accel, dtype=float)
     if phase2 is None:
         amplitudes = _cycles(model, after1, goal_q[b][0], cycle_time / 4, U_max, max_cycles)
@@ -195,7 +195,7 @@ COMFORT = 0.1
 SLOWER = (1.0, 0.25, 1 / 16)
 
 
-def _phase1(model, start, goal_q, phase1_gain) -> list:
+def phase1_route(model, start, goal_q, phase1_gain) -> list:
     """Phase 1's pieces: the bang-bang move of q_a to the goal; where it crosses the singular set
     of (5) or comes within CLEARANCE, the move on the segment (`straight_gains`: the coordinates
     arrive at once) if it keeps what a detour's legs keep, else a `detour` around the singular
@@ -211,12 +211,12 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
     gain = np.asarray(phase1_gain, dtype=float)
     straight = np.asarray(straight_gains(start.q[a], goal_q[a], gain))
     move = lambda gains: phase1_pieces(start.q[a], start.dq[a], goal_q[a], gains)  # noqa: E731
-    p1, used, margin = _move(model, start, goal_q, gain)
+    p1, used, margin = bang_bang_move(model, start, goal_q, gain)
     if not p1:
         return p1
     if used is not gain and margin <= DETOUR_CLEARANCE / 2:  # the segment keeps less than a detour's legs
         p1, used = detour(model, start, goal_q, gain), None
-        margin = _pieces_margin(model, start, p1)
+        margin = pieces_margin(model, start, p1)
     near = margin < COMFORT
     if not near and model.quadrature:
         return p1
@@ -229,15 +229,15 @@ def _phase1(model, start, goal_q, phase1_gain) -> list:
             if used is not None and np.array_equal(gains, used):
                 continue
             pieces = move(gains)
-            if _pieces_margin(model, start, pieces) > CLEARANCE:
+            if pieces_margin(model, start, pieces) > CLEARANCE:
                 candidates.append(pieces)
         if around is not None:
             with contextlib.suppress(UnreachableGoalError):
                 candidates.append(_through(model, start, *around, scale * gain))
-    return _gentlest(model, start, candidates)[0]
+    return gentlest(model, start, candidates)[0]
 
 
-def _move(model, start, goal_q, gain) -> tuple:
+def bang_bang_move(model, start, goal_q, gain) -> tuple:
     """(pieces, their gains, their margin) of the bang-bang move of q_a to the goal: the time-optimal
     one, or where it crosses the singular set of (5) or comes within CLEARANCE (checked before
     integrating along it), the one on the segment (`straight_gains`: the coordinates arrive at
@@ -245,13 +245,13 @@ def _move(model, start, goal_q, gain) -> tuple:
     a = list(model.active)
     for gains in (gain, np.asarray(straight_gains(start.q[a], goal_q[a], gain))):
         pieces = phase1_pieces(start.q[a], start.dq[a], goal_q[a], gains)
-        margin = _pieces_margin(model, start, pieces)
+        margin = pieces_margin(model, start, pieces)
         if margin > CLEARANCE:
             break
     return pieces, gains, margin
 
 
-def _gentlest(model, start, candidates) -> tuple:
+def gentlest(model, start, candidates) -> tuple:
     """(pieces, end state or None) of the moves ``candidates`` that leave the smallest |q_b'| (within
     20 %), the shortest of them; a move whose integration fails throws q_b' infinitely far."""
     b = model.passive[0]
@@ -267,7 +267,8 @@ def _gentlest(model, start, candidates) -> tuple:
     return min(gentle, key=lambda x: x[0][-1][1])
 
 
-def _pieces_margin(model, start, pieces) -> float:
+def pieces_margin(model, start, pieces) -> float:
+    """`path_margin` of phase 1's ``pieces`` (t0, t1, u) from ``start``."""
     return path_margin(model, start, [Segment(t0, t1, tuple(u), 1) for t0, t1, u in pieces])
 
 
@@ -302,7 +303,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
         ]
     spent = None
     for attempt in attempts:
-        _check_crossing_budget()  # a crossing's plan after it shares its search's budget
+        check_crossing_budget()  # a crossing's plan after it shares its search's budget
         try:
             amplitudes = attempt()
         except UnreachableGoalError as error:  # a search out of its budget: the closed forms may still plan
@@ -332,7 +333,7 @@ def _briefly(attempt):
             with _capped(BRIEF_SEARCH):
                 return attempt()
         except BudgetSpent:  # the brief search's, unless a whole budget is spent too
-            _check_crossing_budget()
+            check_crossing_budget()
             _check_shooting_budget()
             raise BudgetSpent(
                 "no plan found: neither the searches of cycles and coasts nor a brief least-squares shooting "
@@ -949,7 +950,7 @@ _CROSSING = (
 
 def _waypoints(model, start, goal_q, clearance) -> tuple[list, float]:
     """`detour`'s waypoints of q_a (the goal's last) and the margin its legs keep; they do not
-    depend on the gains, so phase 1 at several gains (`_phase1`) searches the grid once."""
+    depend on the gains, so phase 1 at several gains (`phase1_route`) searches the grid once."""
     a = list(model.active)
     if model.det_depends_on_passive or len(a) != 2 or not model.ranges:
         raise UnreachableGoalError(_CROSSING)
@@ -978,7 +979,7 @@ def _waypoints(model, start, goal_q, clearance) -> tuple[list, float]:
         )
     ok[first] = ok[last] = True  # the ends themselves are clear: their cells join the grid's clear ones
     keep = min(clearance, nearest) / 2  # what the legs keep: less only where an end is nearer
-    route = _grid_path(ok, first, last)
+    route = grid_path(ok, first, last)
     if route is None:
         raise SeparatedRegions(
             _CROSSING + "; the start and the goal of q_a lie in different regions of this partition's regular "
@@ -1014,7 +1015,7 @@ class NearStart(SeparatedRegions):
     as for separated regions, another partition's feedback may take it off (`crossing_plan`)."""
 
 
-def _grid_path(ok, first, last):
+def grid_path(ok, first, last):
     """Cells from ``first`` to ``last`` through ``ok`` cells (8 neighbours; breadth first, the
     neighbours in index order), or None."""
     rows, cols = ok.shape
@@ -1046,11 +1047,12 @@ def _grid_path(ok, first, last):
 #: robots/ took 7,700-31,000 at the default seed, 86,000 and 96,000 at seed 3 (40,000 refused
 #: them); a search that fails takes all of it (about 3 s), before the other partitions are tried.
 CROSSING_BUDGET = 100_000
-_CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
+CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
 
 
-def _check_crossing_budget():
-    if effort() > _CROSSING_DEADLINE.get():
+def check_crossing_budget():
+    """Raise `BudgetSpent` once the crossing search has used its model evaluations (CROSSING_DEADLINE)."""
+    if effort() > CROSSING_DEADLINE.get():
         raise BudgetSpent(
             f"no way across the singular set of (5) found within the {CROSSING_BUDGET:,} model evaluations allowed "
             "for the search"
@@ -1071,7 +1073,7 @@ def then(head, tail: Plan, t: float, key, margin: float) -> Plan:
     )
 
 
-def _at_rest(model, state, target):
+def at_rest(model, state, target):
     """``state`` with the active coordinates exactly at ``target``'s values and at rest (the end of phase 1)."""
     on = np.isin(range(model.n), model.active)
     return State(np.where(on, target, state.q), np.where(on, 0.0, state.dq))
@@ -1106,12 +1108,12 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
         "of (5)"
     )
     for qa in _places(model, goal_q):
-        _check_crossing_budget()  # a crossing's plan after it shares its search's budget
+        check_crossing_budget()  # a crossing's plan after it shares its search's budget
         here = goal_q.copy()
         here[a] = qa
         rest = State(here, np.zeros(model.n))
         move = phase1_pieces(qa, np.zeros(len(a)), goal_q[a], phase1_gain)
-        if not move or _pieces_margin(model, rest, move) <= COMFORT:  # none: the goal's own q_a
+        if not move or pieces_margin(model, rest, move) <= COMFORT:  # none: the goal's own q_a
             continue
         try:
             moved = propagate(model, rest, move)

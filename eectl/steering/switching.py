@@ -16,11 +16,11 @@ from eectl.steering.plan import (
     DETOUR_CLEARANCE,
     DETOUR_POINTS,
     Segment,
-    _at_rest,
-    _grid_path,
-    _move,
-    _phase1,
+    at_rest,
+    bang_bang_move,
+    grid_path,
     path_margin,
+    phase1_route,
     plan,
     then,
 )
@@ -130,14 +130,14 @@ def _stretch(model, key, state, waypoint, phase1_gain):
     """(segments from 0, state at rest at their end, margin) of the phase 1 of ``model`` that takes
     its active coordinates to those of ``waypoint``."""
     if model.quadrature:  # the time-optimal move, else the one on the segment its covering checked
-        pieces = _move(model, state, waypoint, np.asarray(phase1_gain, dtype=float))[0]
-    else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`_phase1`)
-        pieces = _phase1(model, state, waypoint, phase1_gain)
+        pieces = bang_bang_move(model, state, waypoint, np.asarray(phase1_gain, dtype=float))[0]
+    else:  # a general form's leg at the gain that throws q_b' least, as its phase 1 (`phase1_route`)
+        pieces = phase1_route(model, state, waypoint, phase1_gain)
     leg = [Segment(t0, t1, tuple(float(x) for x in u), 1, key) for t0, t1, u in pieces]
     margin = path_margin(model, state, leg)
     if margin <= CLEARANCE:
         raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
-    return leg, _at_rest(model, propagate(model, state, pieces), waypoint), margin
+    return leg, at_rest(model, propagate(model, state, pieces), waypoint), margin
 
 
 #: Changes of partition on the way `switching_plan` makes at most.
@@ -177,7 +177,7 @@ def _legs_along(models, corners, final, clearance, widest, brief=frozenset()):
 def _around(models, q0, q1, clearance) -> list:
     """The corners of a way from q0 to q1 on which some partition keeps |det (5)| above twice
     ``clearance`` (so that the partitions' runs overlap where one hands over to the next), where
-    the straight way does not: the way of `_grid_path` on a grid of the two coordinates the dets
+    the straight way does not: the way of `grid_path` on a grid of the two coordinates the dets
     depend on (q0's values elsewhere, the others' moved in proportion), shortened to the fewest
     straight sides that keep it.  The straight way of a 3R passes near its stretched
     configuration, where J loses rank and no partition's (5) holds."""
@@ -196,7 +196,7 @@ def _around(models, q0, q1, clearance) -> list:
     cell = lambda q: tuple(int(np.argmin(np.abs(ax - q[i]))) for ax, i in zip(axes, coords))  # noqa: E731
     first, last = cell(q0), cell(q1)
     ok[first] = ok[last] = True
-    route = _grid_path(ok, first, last)
+    route = grid_path(ok, first, last)
     if route is None:
         raise UnreachableGoalError("no way around the singular sets")
     points = [np.asarray(q0, dtype=float)[coords]]
