@@ -3,7 +3,8 @@
 import pytest
 import sympy
 
-from eectl.model.trigform import NotTrigonometricPolynomial, decision_method, depends_on, fourier, is_zero, normal_form
+from eectl.model.trigform import decision_method, depends_on, fourier, is_zero, normal_form
+from eectl.model.trigring import NotTrigonometricPolynomial
 
 x, y, a = sympy.symbols("x y a", real=True)
 
@@ -122,12 +123,12 @@ def _random_fourier(rng, q, offsets):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
-    """_FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
+    """FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
     implementations of one canonical form: products, their Fourier forms (coefficients that are
     polynomials in two symbols a, y, factored when small) and the text agree."""
     import numpy as np
 
-    from eectl.model.trigform import QQ_I, _FlintRing, _FourierRing
+    from eectl.model.trigring import QQ_I, FlintRing, _FourierRing
 
     rng = np.random.default_rng(seed)
     q = sympy.symbols("q1 q2 q3", real=True)
@@ -135,7 +136,7 @@ def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
     e1, e2 = _random_fourier(rng, q, offsets), _random_fourier(rng, q, offsets)
     product = e1 * e2 - e2 * e1 + e1 * e2  # the commutator cancels in the ring
     beta = sympy.Rational(1, 1000)
-    flint_ring, sympy_ring = _FlintRing(product, QQ_I, beta), _FourierRing(product, QQ_I, beta)
+    flint_ring, sympy_ring = FlintRing(product, QQ_I, beta), _FourierRing(product, QQ_I, beta)
     p, s = flint_ring.convert(product), sympy_ring.reduce(sympy_ring.convert(product))
     form = flint_ring.to_sympy(p)
     assert form == sympy_ring.to_sympy(s)
@@ -232,14 +233,14 @@ def test_simple_factors_are_found_by_exact_division():
 
 
 def test_exact_division_in_the_flint_ring():
-    """_FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
+    """FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
     generator j), None otherwise; offsets as powers of the phase generator."""
-    from eectl.model.trigform import QQ_I, _FlintRing
+    from eectl.model.trigring import QQ_I, FlintRing
 
     x, y = sympy.symbols("x y", real=True)
     d_expr = sympy.sin(x) + 2 * sympy.cos(y + sympy.Rational(3, 10)) + a
     q_expr = sympy.cos(x - y) * a**2 - sympy.sin(2 * y + sympy.Rational(1, 10)) / 3
-    R = _FlintRing(sympy.Tuple(d_expr, q_expr), QQ_I, sympy.Rational(1, 10))
+    R = FlintRing(sympy.Tuple(d_expr, q_expr), QQ_I, sympy.Rational(1, 10))
     d, q = R.convert(d_expr), R.convert(q_expr)
     quotient = R.divide(q * d, d)
     assert quotient is not None and R.to_sympy(quotient) == R.to_sympy(q)
@@ -253,7 +254,7 @@ def test_trig_of_a_plain_angle_is_sympys_own_expression():
     extractable sign go through the evaluation (cos(pi/2 + q) = -sin(q), sin(-q) = -sin(q))."""
     import random
 
-    from eectl.model.trigform import _trig
+    from eectl.model.trigring import _trig
 
     q = sympy.symbols("q1 q2 q3", real=True)
     rng = random.Random(1)

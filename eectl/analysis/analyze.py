@@ -30,21 +30,12 @@ from eectl.analysis.forms import classify, in_range_of_JT
 from eectl.analysis.linearization import linearize, minors_of, passive_choices, singular_set
 from eectl.analysis.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
 from eectl.model.dynamics import derive
+from eectl.model.factoring import expression_size, short_numbers, worth_factoring
 from eectl.model.memo import per_object
 from eectl.model.numeric import lambdify, ring_on_grid
 from eectl.model.robot import Robot
-from eectl.model.trigform import (
-    SMALL_TERMS,
-    NotTrigonometricPolynomial,
-    Quotient,
-    decision_method,
-    expression_size,
-    flint_form,
-    short_numbers,
-    simple_factors,
-    tidy,
-    worth_factoring,
-)
+from eectl.model.trigform import SMALL_TERMS, Quotient, decision_method, flint_form, simple_factors, tidy
+from eectl.model.trigring import NotTrigonometricPolynomial
 from eectl.version import __version__
 
 #: Fractions of each joint range at which the accessibility rank is sampled.

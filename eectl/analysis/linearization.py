@@ -22,17 +22,11 @@ import numpy as np
 import sympy
 
 from eectl.model.dynamics import Dynamics
-from eectl.model.factoring import factor
+from eectl.model.factoring import factor, worth_factoring
 from eectl.model.memo import per_object
 from eectl.model.numeric import lambdify
-from eectl.model.trigform import (
-    Minors,
-    NotTrigonometricPolynomial,
-    Quotient,
-    normalized,
-    permutation_sign,
-    worth_factoring,
-)
+from eectl.model.trigform import Minors, Quotient, normalized, permutation_sign
+from eectl.model.trigring import NotTrigonometricPolynomial
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,10 @@ import numpy as np
 import sympy
 
 from eectl.analysis.linearization import roots_in_range
-from eectl.model.factoring import factor_list
+from eectl.model.factoring import factor_list, worth_factoring
 from eectl.model.numeric import lambdify
-from eectl.model.trigform import NotTrigonometricPolynomial, fourier, is_zero, normal_form, worth_factoring
+from eectl.model.trigform import fourier, is_zero, normal_form
+from eectl.model.trigring import NotTrigonometricPolynomial
 
 HOLDS, GENERIC, PART, INCONCLUSIVE = "holds", "holds generically", "holds on part", "inconclusive"
 #: Verdicts from strongest to weakest.

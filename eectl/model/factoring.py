@@ -7,7 +7,8 @@ FLINT's ``fmpq_mpoly.factor`` takes milliseconds.  A factorization over QQ is un
 constant multiples, and FLINT normalizes each factor as sympy does (integer coefficients with
 gcd 1, a positive leading coefficient in lex order of the generators), so the results are
 sympy's own, term for term (tests/test_factoring.py).  Anything but a polynomial with rational
-coefficients in two or more generators goes to sympy.
+coefficients in two or more generators goes to sympy.  `worth_factoring` says when factoring an
+expression for display is cheap enough to try.
 """
 
 from __future__ import annotations
@@ -82,3 +83,38 @@ def _poly_factor_list(poly: sympy.Poly):
 @functools.lru_cache(maxsize=16)
 def _context(n: int):
     return flint.fmpq_mpoly_ctx.get(tuple(f"x{i}" for i in range(n)), "lex")
+
+
+#: Expressions larger than this (nodes of the tree) are not factored for display: factoring
+#: them costs seconds to minutes and gives nothing a reader can use.
+MAX_FACTOR_SIZE = 300
+
+
+#: Rationals with a numerator or denominator above this (measured values, 0.1181 -> 1181/10000,
+#: multiplied through a chain) make factoring slow and its result no easier to read.
+MAX_FACTOR_DIGITS = 12
+
+
+def expression_size(expr) -> int:
+    """Nodes of the expression tree (a cheap measure of how large it is to show; remembered for
+    expressions, as the printing asks it of one expression several times)."""
+    if isinstance(expr, sympy.Basic) and not isinstance(expr, sympy.MatrixBase):
+        return _size(expr)
+    return sum(1 for _ in sympy.preorder_traversal(expr))
+
+
+@functools.lru_cache(maxsize=4096)
+def _size(expr) -> int:
+    return sum(1 for _ in sympy.preorder_traversal(expr))
+
+
+def worth_factoring(expr) -> bool:
+    """Whether factoring ``expr`` for display is cheap and helps a reader: at most
+    MAX_FACTOR_SIZE nodes and no rational of more than MAX_FACTOR_DIGITS digits."""
+    return expression_size(expr) <= MAX_FACTOR_SIZE and short_numbers(expr)
+
+
+def short_numbers(expr) -> bool:
+    """No rational of more than MAX_FACTOR_DIGITS digits in ``expr``."""
+    bound = 10**MAX_FACTOR_DIGITS
+    return all(abs(r.p) < bound and r.q < bound for r in expr.atoms(sympy.Rational))
