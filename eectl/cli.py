@@ -628,14 +628,14 @@ def export_urdf(robot_file, out):
 
 def _figure(name: str, result) -> dict:
     """``<name>.svg`` and ``<name>.pdf`` of a result of steer --replan, robustness or sweep."""
-    from eectl.reporting import figures
+    from eectl.reporting import figures, study_figures
 
     if name == "replan":
         run = result.execution
         replan = run["replan"]
-        fig = figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"])
+        fig = study_figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"])
     else:
-        fig = (figures.robustness_histogram if name == "robustness" else figures.sweep_map)(result)
+        fig = (study_figures.robustness_histogram if name == "robustness" else study_figures.sweep_map)(result)
     svg, pdf = figures.svg_and_pdf(fig, name)
     return {f"{name}.svg": svg.encode(), f"{name}.pdf": pdf}
 

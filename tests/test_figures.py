@@ -13,10 +13,10 @@ from layout import assert_laid_out, drawn_texts, overlaps
 from matplotlib.text import Text
 
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.reporting import figures
+from eectl.reporting import figures, map_figures
+from eectl.reporting.figure_set import Plot, figure_files
+from eectl.reporting.figure_set import figures as report_figures
 from eectl.reporting.maps import figure_data
-from eectl.reporting.render import Plot, figure_files
-from eectl.reporting.render import figures as report_figures
 
 ROOT = Path(__file__).resolve().parent.parent
 PPR = ROOT / "robots" / "ppr.toml"
@@ -103,13 +103,13 @@ def _figures_of(robot):
         detpsi = {**maps, "det_psi": np.array(maps["det_psi"], dtype=float)}
         coordinate = maps["coordinates"][0]
         drawn[f"map26-{key}"] = (
-            lambda maps=maps, stlc=stlc, key=key: figures.condition26_map(
+            lambda maps=maps, stlc=stlc, key=key: map_figures.condition26_map(
                 maps, stlc.j, stlc.k, units, f"(26) q_b = {key}"
             ),
             [f"{coordinate} [", "holds", "singular", "% of the grid"],
         )
         drawn[f"detpsi-{key}"] = (
-            lambda maps=detpsi, key=key: figures.det_psi_map(maps, units, f"det Psi q_b = {key}"),
+            lambda maps=detpsi, key=key: map_figures.det_psi_map(maps, units, f"det Psi q_b = {key}"),
             [f"{coordinate} [", "symmetric log scale", "det Ψ < 0 on"],
         )
     return drawn
@@ -208,8 +208,8 @@ def test_the_prr_det_psi_map_shows_its_sign(robots):
     """Negative on 99.6 % of the grid: the title says it and every negative cell is clearly blue."""
     maps = robots["prr"]["data"]["maps"]["q1"]
     det = np.array(maps["det_psi"], dtype=float)
-    assert figures.negative_fraction(det) == pytest.approx(0.996, abs=0.001)
-    fig = figures.det_psi_map({**maps, "det_psi": det}, robots["prr"]["data"]["units"], "det Psi")
+    assert map_figures.negative_fraction(det) == pytest.approx(0.996, abs=0.001)
+    fig = map_figures.det_psi_map({**maps, "det_psi": det}, robots["prr"]["data"]["units"], "det Psi")
     assert "det Ψ < 0 on 99.62 % of the grid" in fig.axes[0].get_title()
     image = fig.axes[0].images[0]
     rgba = image.cmap(image.norm(det[np.isfinite(det) & (det < 0)]))
@@ -256,17 +256,17 @@ def test_maps_of_a_two_dimensional_grid(robots):
     stlc = analysis.partition("q1").stlc
     assert np.mean(maps["holds"][f"{stlc.j},{stlc.k}"]) == pytest.approx(stlc.fraction_holds)
     det = np.array(maps["det_psi"], dtype=float)
-    svg = figures.svg(figures.det_psi_map({**maps, "det_psi": det}, data["units"], "det Psi"), "d")
+    svg = figures.svg(map_figures.det_psi_map({**maps, "det_psi": det}, data["units"], "det Psi"), "d")
     assert "<image" in svg and "q2 [rad]" in _texts(svg)
     assert len(svg) < 200_000  # an embedded raster, not 10^4 vector cells
-    svg = figures.svg(figures.condition26_map(maps, stlc.j, stlc.k, data["units"], "(26)"), "c")
+    svg = figures.svg(map_figures.condition26_map(maps, stlc.j, stlc.k, data["units"], "(26)"), "c")
     assert "<image" in svg and "fails" in _texts(svg)
 
 
 def test_a_one_dimensional_map_is_a_curve_not_a_barcode(ppr):
     """The PPR's (26) along q3: psi_11 (zero) and psi_12 as curves over bands of the states."""
     maps, units = ppr["data"]["maps"]["q2"], ppr["data"]["units"]
-    fig = figures.condition26_map(maps, 1, 2, units, "(26)")
+    fig = map_figures.condition26_map(maps, 1, 2, units, "(26)")
     (ax,) = fig.axes
     assert len(ax.lines) == 2 and not ax.collections and not ax.images
     assert np.nanmax(np.abs(ax.lines[0].get_ydata())) == 0.0  # psi_11 = 0 identically
@@ -298,10 +298,10 @@ def test_fig3_draws_the_loop_of_a_skewed_cycle(tmp_path, monkeypatch):
 
 
 def test_figures_drawn_in_workers_are_the_ones_drawn_here(robots, monkeypatch):
-    """The report's figures are drawn in forked workers (`render._svgs_and_pdfs`) where there are
+    """The report's figures are drawn in forked workers (`figure_set._svgs_and_pdfs`) where there are
     two cores: the same SVG and PDF bytes, in the same order, as drawn one after another here."""
     from eectl.analysis import forked
-    from eectl.reporting.render import _svgs_and_pdfs
+    from eectl.reporting.figure_set import _svgs_and_pdfs
 
     cases = _figures_of(robots["prr"])
     drawn = [(name, draw()) for name, (draw, _) in cases.items()]

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from layout import assert_laid_out
 
 from eectl.cli import main
-from eectl.reporting import figures
+from eectl.reporting import study_figures
 from eectl.reporting import terminal as text
 from eectl.reporting.render import pdf_engine_problem
 
@@ -126,9 +126,9 @@ def test_the_studies_figures_overlap_nothing(reported):
     out, _ = reported
     run = json.loads((out / "steer.json").read_text())["execution"]["replan"]
     drawn = {
-        "replan": figures.replan_history(run["history"], run["open_loop_error"], run["tolerance"]),
-        "robustness": figures.robustness_histogram(json.loads((out / "robustness.json").read_text())),
-        "sweep": figures.sweep_map(json.loads((out / "sweep.json").read_text())),
+        "replan": study_figures.replan_history(run["history"], run["open_loop_error"], run["tolerance"]),
+        "robustness": study_figures.robustness_histogram(json.loads((out / "robustness.json").read_text())),
+        "sweep": study_figures.sweep_map(json.loads((out / "sweep.json").read_text())),
     }
     for name, fig in drawn.items():
         assert_laid_out(fig, name, least=5)

@@ -263,17 +263,17 @@ def test_a_sweep_document_that_does_not_hold_together_is_refused(studies, change
 
 def test_the_readers_take_every_fresh_study(studies):
     """What the schema lets through, the terminal, the report's tables and the figures read."""
-    from eectl.reporting import figures
+    from eectl.reporting import study_figures
     from eectl.reporting import terminal as text
 
     for name, doc in studies.items():
         if name.startswith("robustness"):
             assert text.robustness_rows(doc) and "plants" in text.robustness_summary(doc)
-            figures.robustness_histogram(doc)
+            study_figures.robustness_histogram(doc)
         else:
             assert len(text.sweep_rows(doc)) == len(doc["points"][0]["partitions"])
             assert "parameter points" in text.sweep_summary(doc)
-            figures.sweep_map(doc)
+            study_figures.sweep_map(doc)
 
 
 def test_a_huge_integer_is_refused_not_an_error(ppr_analysis):

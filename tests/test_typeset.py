@@ -9,8 +9,8 @@ import pytest
 import sympy
 
 from eectl.reporting import typeset
-from eectl.reporting.render import _robot_table, links, prose, readable, render_html
-from eectl.reporting.typeset import COLUMN, FOLD, TOLERANCE, Typesetter, number, numbers, to_latex
+from eectl.reporting.render import _robot_table, links, prose, render_html
+from eectl.reporting.typeset import COLUMN, FOLD, TOLERANCE, Typesetter, number, numbers, readable, to_latex
 from eectl.store.results import Analysis, SteerResult
 
 ROOT = Path(__file__).resolve().parent.parent

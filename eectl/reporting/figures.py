@@ -1,4 +1,4 @@
-"""The report's figures (the robot sketch, the equivalents of Figs. 3-7, the controllability maps).
+"""The report's figures (the robot sketch, the equivalents of Figs. 3-7, the motion) and how all are drawn.
 
 matplotlib enters eectl here, through its object API only (``Figure`` with the
 Agg canvas, no pyplot state).  Every figure function takes the typed results of
@@ -7,7 +7,8 @@ and returns a matplotlib ``Figure``; `svg` and `pdf` turn it into the report's
 inline SVG and its own PDF file.  The output is deterministic: ``svg.hashsalt``
 is fixed, no date is written, and element ids carry a per-figure prefix so that
 several figures can be inlined in one HTML page.  `animation` writes the motion
-as an SVG of its own (SMIL), for the HTML page.
+as an SVG of its own (SMIL), for the HTML page.  The controllability maps are drawn in
+`eectl.reporting.map_figures`, the studies' figures in `eectl.reporting.study_figures`.
 
 Figures are drawn at their print size: `FULL` wide for the text width of the
 A4 page (~17 cm), `HALF` for two side by side, with fonts of 8 pt and more.
@@ -24,11 +25,9 @@ import re
 import matplotlib
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import ListedColormap, SymLogNorm
+from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Arc, FancyArrowPatch, Patch, Polygon
-from matplotlib.ticker import MaxNLocator
+from matplotlib.patches import Arc, FancyArrowPatch, Polygon
 
 from eectl.store.results import SteerResult
 
@@ -56,7 +55,7 @@ NOISE = 1e-9
 CORNERS = "ABCD"
 #: Colours of (26): fails, holds, model singular.
 STATE_COLOURS = ("#d9534f", "#5cb85c", "#555555")
-_STATES = ListedColormap(list(STATE_COLOURS))
+STATE_MAP = ListedColormap(list(STATE_COLOURS))
 
 
 def label(name: str, unit: str, suffix: str = "") -> str:
@@ -86,7 +85,7 @@ def drawn(function):
     return under_style
 
 
-def _new(width=FULL, height=3.4, rows=1, cols=1, **kwargs):
+def new_figure(width=FULL, height=3.4, rows=1, cols=1, **kwargs):
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(rows, cols, squeeze=False, **kwargs)
@@ -119,13 +118,13 @@ def svg_and_pdf(fig: Figure, prefix: str) -> tuple[str, bytes]:
     return text, pdf(fig)
 
 
-def _legend_below(fig, handles=None, ncol=2):
+def legend_below(fig, handles=None, ncol=2):
     """The legend under the axes, outside them: it covers no data and no label."""
     kwargs = {"handles": handles} if handles is not None else {}
     return fig.legend(loc="outside lower center", ncol=ncol, frameon=False, **kwargs)
 
 
-def _steady(values: np.ndarray) -> np.ndarray:
+def steady(values: np.ndarray) -> np.ndarray:
     """``values`` with rounding noise removed: a column constant within `NOISE` is drawn constant."""
     values = np.asarray(values, dtype=float)
     scale = max(float(np.max(np.abs(values))) if values.size else 0.0, 1.0)
@@ -154,7 +153,7 @@ def robot_sketch(sketch: dict, unit: str = "m") -> Figure:
     """
     P, joints = np.asarray(sketch["points"], float), sketch["joints"]
     size = max(float(np.ptp(P[:, 0])), float(np.ptp(P[:, 1])), 1e-3)
-    fig, ((ax,),) = _new(4.6, 3.9)
+    fig, ((ax,),) = new_figure(4.6, 3.9)
     ax.plot(P[:, 0], P[:, 1], "-", color="#3b6ea5", lw=3.5, solid_capstyle="round", zorder=2)
     half = 0.035 * size  # of a prismatic joint's block
     first = joints[0]["type"] == "prismatic" and sketch["directions"][0]
@@ -305,7 +304,7 @@ def rectangular_path(steer: SteerResult, units: dict) -> Figure:
     """
     active = steer.active
     origin = [steer.after_phase1_q[steer.coordinates.index(x)] for x in active]
-    fig, ((ax,),) = _new(4.8, 4.4)
+    fig, ((ax,),) = new_figure(4.8, 4.4)
     for number_, cycle in enumerate(steer.cycles):
         colour = f"C{number_ % 10}"
         sides = [cycle.sides[x] for x in active]
@@ -338,7 +337,7 @@ def rectangular_path(steer: SteerResult, units: dict) -> Figure:
         ax.set_xlim((x0 + x1) / 2 - span / 2, (x0 + x1) / 2 + span / 2)
     if y1 - y0 < 0.2 * span:
         ax.set_ylim((y0 + y1) / 2 - span / 2, (y0 + y1) / 2 + span / 2)
-    _legend_below(fig, ncol=1)
+    legend_below(fig, ncol=1)
     return fig
 
 
@@ -364,7 +363,7 @@ def velocity_change_curve(steer: SteerResult, units: dict) -> Figure:
     scale = float(np.nanmax(np.abs(change))) if np.isfinite(change).any() else 1.0
     target = steer.cycles[0].velocity_change
     target = 0.0 if number(target, scale) == "0" else target
-    fig, ((ax,),) = _new(FULL, 3.4)
+    fig, ((ax,),) = new_figure(FULL, 3.4)
     step = (curve.U2[-1] - curve.U2[0]) / max(1, len(curve.U2) - 1) / 2
     for first, last in _gaps(curve.U2, np.isfinite(change)):
         ax.axvspan(first - step, last + step, color="0.85", lw=0, label="no value: the cycle meets the singular set")
@@ -383,7 +382,7 @@ def velocity_change_curve(steer: SteerResult, units: dict) -> Figure:
     ax.set_xlabel(label("U2", derivative_unit(units[a2], 2)))
     ax.set_ylabel(label(f"change of d{b}/dt", derivative_unit(units[b], 1)))
     ax.set_title(f"Velocity change of {b} after one cycle against U2 (Fig. 4)")
-    _legend_below(fig, ncol=3)
+    legend_below(fig, ncol=3)
     return fig
 
 
@@ -411,9 +410,9 @@ def joint_variables(t, q, names, units, window, title="Joint variables along the
     """
     t, q = np.asarray(t), np.asarray(q)
     keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
-    fig, axes = _new(FULL, 1.3 + 1.05 * len(names), rows=len(names), sharex=True)
+    fig, axes = new_figure(FULL, 1.3 + 1.05 * len(names), rows=len(names), sharex=True)
     for i, (ax,) in enumerate(axes):
-        values = _steady(q[keep, i])
+        values = steady(q[keep, i])
         ax.plot(t[keep], values, color=f"C{i}", lw=1.5)
         _minimum_span(ax, values)
         ax.set_ylabel(label(names[i], units[names[i]]))
@@ -430,14 +429,14 @@ def forces(t, F, window, cycle_windows=()) -> Figure:
     """
     t, F = np.asarray(t), np.asarray(F)
     keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
-    fig, ((ax,),) = _new(FULL, 3.2)
+    fig, ((ax,),) = new_figure(FULL, 3.2)
     _shade(ax, cycle_windows)
-    ax.plot(t[keep], _steady(F[keep, 0]), color="C0", lw=1.5, label="Fx")
-    ax.plot(t[keep], _steady(F[keep, 1]), color="C1", lw=1.5, label="Fy")
+    ax.plot(t[keep], steady(F[keep, 0]), color="C0", lw=1.5, label="Fx")
+    ax.plot(t[keep], steady(F[keep, 1]), color="C1", lw=1.5, label="Fy")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("end-effector force [N]")
     ax.set_title("Cartesian forces on the end effector along the cycle (Fig. 6)")
-    _legend_below(fig)
+    legend_below(fig)
     return fig
 
 
@@ -467,7 +466,7 @@ def stroboscopic(frames, path, corners, unit="m", joints=(), times=()) -> Figure
     times : the instant of each frame, in s (the colour bar)
     """
     path, corners = np.asarray(path), np.asarray(corners)
-    fig, ((ax,),) = _new(FULL, 4.6)
+    fig, ((ax,),) = new_figure(FULL, 4.6)
     colours = ListedColormap(matplotlib.colormaps["viridis"](np.linspace(0, 0.85, 256)))  # no pale yellow
     span = (min(times), max(times)) if len(times) else (0.0, 1.0)
     for frame, time in zip(frames, times if len(times) else np.zeros(len(frames))):
@@ -497,7 +496,7 @@ def stroboscopic(frames, path, corners, unit="m", joints=(), times=()) -> Figure
         else "End-effector path along the cycle (Fig. 7; no link geometry in an explicit model)"
     )
     ax.set_title(title)
-    _legend_below(fig, ncol=4)
+    legend_below(fig, ncol=4)
     return fig
 
 
@@ -537,15 +536,15 @@ def phase1(t, q, u, names, units, active, phase1_time) -> Figure:
     """
     t, q, u = np.asarray(t), np.asarray(q), np.asarray(u)
     keep = t <= phase1_time + 1e-9
-    fig, ((top,), (bottom,)) = _new(FULL, 4.2, rows=2, sharex=True)
+    fig, ((top,), (bottom,)) = new_figure(FULL, 4.2, rows=2, sharex=True)
     for i, name in enumerate(active):
-        top.plot(t[keep], _steady(q[keep, names.index(name)]), color=f"C{i}", lw=1.5, label=name)
+        top.plot(t[keep], steady(q[keep, names.index(name)]), color=f"C{i}", lw=1.5, label=name)
         bottom.step(t[keep], u[keep, i], where="post", color=f"C{i}", ls="--", lw=1.5, label=f"u{i + 1} ({name})")
     top.set_ylabel(label("q_a", "/".join(sorted({units[a] for a in active if units[a]}))))
     bottom.set_ylabel(label("u", "/".join(sorted({derivative_unit(units[a], 2) for a in active if units[a]}))))
     bottom.set_xlabel("time t [s]")
     top.set_title(f"Phase 1: q_a to its goal in T1 = {number(phase1_time)} s")
-    _legend_below(fig, ncol=4)
+    legend_below(fig, ncol=4)
     return fig
 
 
@@ -559,158 +558,6 @@ def whole_motion(t, q, names, units, phase1_time) -> Figure:
         (float(np.min(t)), float(np.max(t))),
         title=f"The whole motion (phase 1 ends at T1 = {number(phase1_time)} s)",
     )
-
-
-# ---------------------------------------------------------------------------- controllability maps
-
-
-def _image(axes):
-    """imshow arguments for values on the tensor grid ``axes`` (cells centred on the points).
-
-    A raster image (embedded PNG) keeps a 101 x 101 map small in the SVG."""
-    (x, y) = axes
-    dx, dy = (x[-1] - x[0]) / (2 * (len(x) - 1)), (y[-1] - y[0]) / (2 * (len(y) - 1))
-    return {
-        "origin": "lower",
-        "aspect": "auto",
-        "interpolation": "nearest",
-        "extent": (x[0] - dx, x[-1] + dx, y[0] - dy, y[-1] + dy),
-    }
-
-
-def _state_grid(maps, j, k):
-    singular = np.asarray(maps["singular"], bool)
-    holds = np.asarray(maps["holds"][f"{j},{k}"], bool)
-    return np.where(singular, 2, np.where(holds, 1, 0))
-
-
-def _state_bands(ax, x, state, colours=STATE_COLOURS):
-    """Shade a 1-D grid by state (an index into ``colours``), each band centred on its grid points."""
-    x = np.asarray(x, float)
-    edges = np.concatenate([[x[0]], (x[1:] + x[:-1]) / 2, [x[-1]]])
-    start = 0
-    for i in range(1, len(x) + 1):
-        if i == len(x) or state[i] != state[start]:
-            ax.axvspan(edges[start], edges[i], color=colours[state[start]], alpha=0.28, lw=0)
-            start = i
-
-
-def _robust_limits(values, floor=1e-12):
-    """Limits of a curve that blows up at the singular set: 1.3 x its 90th percentile of |value|."""
-    finite = np.abs(values[np.isfinite(values)])
-    top = 1.3 * float(np.percentile(finite, 90)) if finite.size else 1.0
-    return (-top, top) if top > floor else (-1.0, 1.0)
-
-
-@drawn
-def condition26_map(maps: dict, j: int, k: int, units: dict, title: str, exceptional=None) -> Figure:
-    """Where (26) holds with the pair (j, k), fails, or the model is singular, over the grid.
-
-    ``maps`` is `grid_maps` as plain data: ``coordinates``, ``axes``, ``singular``, ``holds``
-    {"j,k": mask}, ``psi`` {"j,k": values} and ``det_psi``.  Over a plane: an image of the
-    three states.  Along one coordinate: the curves psi_jj and psi_jk of (27) (which (26) needs
-    zero and nonzero) over bands of the states.  ``exceptional``, (equation, psi_jk on the grid),
-    draws the exceptional set psi_jk = 0.
-    """
-    state = _state_grid(maps, j, k)
-    coords, axes = maps["coordinates"], [np.asarray(a) for a in maps["axes"]]
-    fig, ((ax,),) = _new(HALF, 3.5)
-    legend = [Patch(color=c, label=s) for c, s in zip(STATE_COLOURS, ["fails", "holds", "singular"])]
-    holds = 100 * float(np.mean(state == 1))
-    if len(coords) == 2:
-        ax.imshow(state.T, cmap=_STATES, vmin=0, vmax=2, **_image(axes))
-        ax.set_ylabel(label(coords[1], units[coords[1]]))
-        ax.grid(False)
-    elif len(coords) == 1:
-        _state_bands(ax, axes[0], state)
-        (a, b) = sorted((j, k))
-        jj, jk = (np.array(maps["psi"][key], dtype=float) for key in (f"{j},{j}", f"{a},{b}"))
-        ax.plot(axes[0], np.where(np.isfinite(jj), _steady(np.nan_to_num(jj)), np.nan), "-", lw=1.5)
-        ax.plot(axes[0], jk, "-", lw=1.5, color="C4")
-        legend += [Line2D([], [], color="C0", label=f"ψ{j}{j} (needs 0)"), Line2D([], [], color="C4", label=f"ψ{a}{b}")]
-        ax.set_ylim(*_robust_limits(np.concatenate([jj, jk])))
-        ax.set_ylabel("ψ of (27) (units of the model)")
-    else:
-        ax.text(0.5, 0.5, "constant over q", transform=ax.transAxes, ha="center")
-    if exceptional is not None:
-        legend.append(_exceptional_set(ax, coords, axes, *exceptional))
-    ax.set_xlabel(label(coords[0], units[coords[0]]) if coords else "(constant over q)")
-    ax.set_title(f"{title}\nholds on {holds:.4g} % of the grid")
-    _legend_below(fig, legend, ncol=3)
-    return fig
-
-
-def _exceptional_set(ax, coords, axes, equation, psi):
-    """Draw psi = 0 (the exceptional set) as a black curve or vertical lines; its legend entry."""
-    values = np.ma.masked_invalid(psi)
-    if len(coords) == 2 and np.nanmin(psi) < 0 < np.nanmax(psi):
-        ax.contour(axes[0], axes[1], values.T, levels=[0], colors="k", linewidths=1.0)
-    elif len(coords) == 1:
-        s = np.sign(np.nan_to_num(psi))
-        for i in np.flatnonzero((s[:-1] * s[1:] < 0) | (s[:-1] == 0)):
-            ax.axvline(axes[0][i] if s[i] == 0 else (axes[0][i] + axes[0][i + 1]) / 2, color="k", lw=1.0)
-    return Line2D([], [], color="k", lw=1.0, label=f"exceptional set: {equation}")
-
-
-def _sign_colours():
-    """Blue for det Psi < 0, red for > 0, each from a clearly coloured light shade (near 0) to dark:
-    the sign shows first, the shade gives the size."""
-    blues, reds = matplotlib.colormaps["Blues"], matplotlib.colormaps["Reds"]
-    shades = np.linspace(0.3, 1.0, 128)
-    return ListedColormap([blues(x) for x in shades[::-1]] + [reds(x) for x in shades]).with_extremes(
-        bad=STATE_COLOURS[2]
-    )
-
-
-def _symlog_ticks(linear, top):
-    """Ticks 0, and one or two decades each side of it up to ``top``, labelled -10^k ... 10^k."""
-    low, high = int(round(np.log10(linear))), int(np.floor(np.log10(top)))
-    powers = sorted({high, (low + high + 1) // 2} if high - low >= 4 else {max(low, high)})  # none beside 0
-    ticks = [-(10.0**k) for k in powers[::-1]] + [0.0] + [10.0**k for k in powers]
-    labels = [f"$-10^{{{k}}}$" for k in powers[::-1]] + ["0"] + [f"$10^{{{k}}}$" for k in powers]
-    return ticks, labels
-
-
-def negative_fraction(det) -> float:
-    """The fraction of the grid where det Psi < 0 (Psi indefinite; singular points count as not)."""
-    det = np.asarray(det, float)
-    return float(np.mean(np.nan_to_num(det, nan=0.0) < 0))
-
-
-@drawn
-def det_psi_map(maps: dict, units: dict, title: str) -> Figure:
-    """det Psi (m = 2) over the grid, on a symmetric log scale: blue < 0 (Psi indefinite: (26) holds
-    after an input change), red > 0, the singular set grey; the negative fraction in the title."""
-    det = np.asarray(maps["det_psi"], float)
-    coords, axes = maps["coordinates"], [np.asarray(a) for a in maps["axes"]]
-    finite = np.abs(det[np.isfinite(det) & (det != 0)])
-    linear = 10.0 ** np.floor(np.log10(np.percentile(finite, 10))) if finite.size else 1.0  # linear within +-linear
-    top = float(finite.max()) if finite.size else 1.0
-    norm = SymLogNorm(linthresh=linear, vmin=-top, vmax=top, base=10)
-    scale_name = f"det Ψ (symmetric log scale, linear within ±{number(linear, digits=2)})"
-    fig, ((ax,),) = _new(HALF, 3.5)
-    if len(coords) == 2:
-        mesh = ax.imshow(np.ma.masked_invalid(det).T, cmap=_sign_colours(), norm=norm, **_image(axes))
-        if np.nanmin(det) < 0 < np.nanmax(det):
-            ax.contour(axes[0], axes[1], np.ma.masked_invalid(det).T, levels=[0], colors="k", linewidths=0.8)
-        bar = fig.colorbar(mesh, ax=ax, location="bottom", shrink=0.95, pad=0.02)
-        ticks, names = _symlog_ticks(linear, top)
-        bar.set_ticks(ticks, labels=names)
-        bar.set_label(scale_name)
-        ax.set_ylabel(label(coords[1], units[coords[1]]))
-        ax.grid(False)
-    elif len(coords) == 1:
-        negative = np.nan_to_num(det, nan=0.0) < 0
-        colours = (_sign_colours()(0.8), _sign_colours()(0.2), STATE_COLOURS[2])  # > 0, < 0, singular
-        _state_bands(ax, axes[0], np.where(np.isfinite(det), np.where(negative, 1, 0), 2), colours)
-        ax.plot(axes[0], det, "-", color="C0", lw=1.4)
-        ax.axhline(0, color="k", lw=0.6)
-        ax.set_yscale("symlog", linthresh=linear)
-        ax.set_ylim(min(np.nanmin(det), -linear), max(np.nanmax(det), linear))
-        ax.set_ylabel(scale_name.replace(", linear", ",\nlinear"))
-    ax.set_xlabel(label(coords[0], units[coords[0]]) if coords else "(constant over q)")
-    ax.set_title(f"{title}\ndet Ψ < 0 on {100 * negative_fraction(det):.4g} % of the grid")
-    return fig
 
 
 # ---------------------------------------------------------------------------- animation (HTML only)
@@ -798,88 +645,3 @@ def _scale_bar(scale, width, height, unit):
         f'<text x="{x1 - length * scale / 2:.1f}" y="{y - 5}" text-anchor="middle" font-size="11">'
         f"{length:g} {unit or '(units of the robot file)'}</text>",
     ]
-
-
-# ---------------------------------------------------------------------------- issue 15: plants, Monte Carlo, sweeps
-
-
-@drawn
-def replan_history(history, open_loop_error: float, tolerance: float) -> Figure:
-    """The distance to the goal after each stretch of a re-planned run (log scale), beside the
-    open-loop plan's miss on the same plant."""
-    fig, axes = _new(height=3.0)
-    ax = axes[0, 0]
-    steps = np.arange(1, len(history) + 1)
-    errors = [h["error"] for h in history]
-    ax.semilogy(steps, errors, "o-", color="C0", label="re-planned: after each stretch")
-    for i, h in enumerate(history, 1):
-        ax.annotate(h["after"], (i, h["error"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
-    ax.axhline(open_loop_error, color="C3", linestyle="--", label=f"open loop: {open_loop_error:.2g}")
-    ax.axhline(tolerance, color="0.4", linestyle=":", label=f"tolerance {tolerance:g}")
-    ax.set_xlabel("stretch run (phase 1 or cycle)")
-    ax.set_ylabel("|(q - q_d, q')| at its end")
-    ax.set_xticks(steps)
-    _legend_below(fig, ncol=3)
-    return fig
-
-
-@drawn
-def robustness_histogram(doc: dict) -> Figure:
-    """The final errors of the Monte Carlo trials (log scale), open loop and re-planned."""
-    fig, axes = _new(height=3.0)
-    ax = axes[0, 0]
-    runs = [("open_loop", "open loop", "C3")] + ([("replanned", "re-planned", "C0")] if "replanned" in doc else [])
-    values = {k: [r[k]["error"] for r in doc["results"] if r[k]["error"]] for k, _, _ in runs}
-    every = [v for vs in values.values() for v in vs]
-    bins = np.logspace(np.log10(min(every)) - 0.1, np.log10(max(every)) + 0.1, 30) if every else 10
-    for key, name, colour in runs:
-        ax.hist(values[key], bins=bins, color=colour, alpha=0.6, label=f"{name} ({len(values[key])} trials)")
-    ax.axvline(doc["tolerance"], color="0.4", linestyle=":", label=f"tolerance {doc['tolerance']:g}")
-    ax.set_xscale("log")
-    ax.set_xlabel("final |(q - q_d, q')| on the plant")
-    ax.set_ylabel("trials")
-    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_title(f"{doc['trials']} plants, parameters times U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}]")
-    _legend_below(fig, ncol=3)
-    return fig
-
-
-@drawn
-def sweep_map(doc: dict) -> Figure:
-    """The fraction of the configuration grid where (26) holds, per choice of q_b, over the swept
-    parameters (a heat map for two, curves for one)."""
-    params = doc["parameters"]
-    parts = [p["passive"] for p in doc["points"][0]["partitions"]]
-    fig, axes = _new(height=3.0 if len(params) == 1 else 2.8, cols=len(parts) if len(params) == 2 else 1)
-    values = np.array(
-        [
-            [np.nan if p.get("condition26") is None else p["condition26"] for p in point["partitions"]]
-            for point in doc["points"]
-        ]
-    )
-    if len(params) == 1:
-        ax = axes[0, 0]
-        for i, names in enumerate(parts):
-            ax.plot(params[0]["values"], 100 * values[:, i], "o-", label=f"q_b = ({', '.join(names)})")
-        ax.set_xlabel(params[0]["name"])
-        ax.set_ylabel("(26) holds [% of the grid]")
-        _legend_below(fig, ncol=3)
-        return fig
-    shape = (len(params[0]["values"]), len(params[1]["values"]))
-    for i, names in enumerate(parts):
-        ax = axes[0, i]
-        image = ax.pcolormesh(
-            params[1]["values"],
-            params[0]["values"],
-            100 * values[:, i].reshape(shape),
-            vmin=0,
-            vmax=100,
-            cmap="viridis",
-            shading="nearest",
-        )
-        ax.set_title(f"q_b = ({', '.join(names)})")
-        ax.set_xlabel(params[1]["name"])
-        if i == 0:
-            ax.set_ylabel(params[0]["name"])
-    fig.colorbar(image, ax=axes[0, -1], label="(26) holds [% of the grid]")
-    return fig

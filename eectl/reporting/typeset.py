@@ -45,7 +45,7 @@ MEASURED_DIGITS = 4
 #: 2^a 5^b are shown as their exact decimal (83333/1000000 -> 0.083333).
 SMALL_DENOMINATOR = 10
 
-_SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
 _SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 
 
@@ -70,7 +70,7 @@ def number(x, digits: int = 6, scale: float = 0.0) -> str:
     text = f"{x:.{digits}g}"
     if "e" in text:
         mantissa, exponent = text.split("e")
-        text = f"{mantissa}×10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+        text = f"{mantissa}×10{str(int(exponent)).translate(SUPERSCRIPT)}"
     return text
 
 
@@ -499,3 +499,14 @@ def _latex_number(text: str) -> str:
     if not times:
         return text
     return rf"{mantissa} \times 10^{{{''.join(_UNSUPERSCRIPT[c] for c in exponent)}}}"
+
+
+def readable(text) -> str:
+    """A sympy string made easier to read: powers as superscripts, products as a middle dot.
+
+    Only a ``*`` between two operands is a product (sympy writes ``3*sin(q3)``): the star of
+    prose such as ``U2* = 0.3`` or ``(U2*)`` stays.
+    """
+    text = str(text)
+    text = re.sub(r"\*\*(-?\d+)", lambda m: m.group(1).translate(SUPERSCRIPT), text)
+    return re.sub(r"(?<=[\w)])\*(?=[\w(])", "·", text)

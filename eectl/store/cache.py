@@ -69,7 +69,10 @@ PRESENTATION = frozenset(
         "cli.py",
         "reporting/terminal.py",
         "reporting/render.py",
+        "reporting/figure_set.py",
         "reporting/figures.py",
+        "reporting/map_figures.py",
+        "reporting/study_figures.py",
         "reporting/typeset.py",
     }
 )
