@@ -19,6 +19,8 @@ import contextlib
 import os
 from collections.abc import Iterable
 
+from eectl import options
+from eectl.errors import OptionError, RobotFileError
 from eectl.version import __version__ as __version__  # re-exported: eectl.__version__
 
 __all__ = ["load_robot", "analyze", "steer", "report"]
@@ -48,6 +50,7 @@ def load_robot(path):
     >>> r.coordinates, r.n, r.m
     (('q1', 'q2', 'q3'), 3, 2)
     """
+    # imported when called: every import of an eectl module runs this file first
     from eectl.model.robot import load_robot as load
 
     with _as_found():
@@ -89,7 +92,7 @@ def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cach
     >>> p.form, p.stlc.verdict, p.stlc_input_change.verdict
     ('triangular', 'inconclusive', 'holds on part')
     """
-    from eectl import options
+    # imported when called: every import of an eectl module runs this file first
     from eectl.pipeline import cached_analysis
 
     path, grid = _robot_file(path), options.bounded("grid", grid)
@@ -173,7 +176,7 @@ def steer(
     >>> s.final_error < 1e-9
     True
     """
-    from eectl import options
+    # imported when called: every import of an eectl module runs this file first
     from eectl.pipeline import cached_steer
 
     vectors = {"goal": goal, "start": start, "start_velocity": start_velocity}
@@ -231,8 +234,7 @@ def report(
         no plan, or None) and ``pdf_skipped`` (why report.pdf is missing: WeasyPrint cannot load
         pango; or None).
     """
-    from eectl import options
-    from eectl.errors import OptionError
+    # imported when called: every import of an eectl module runs this file first
     from eectl.reporting.render import REPORT_FILES, Studies, build_report, write_report
     from eectl.studies.sweep import check, parse
 
@@ -251,6 +253,7 @@ def report(
     switches = [options.switch(name, x) for name, x in [("replan", replan), ("sweep_exact", sweep_exact)]]
     studies = Studies(plant, switches[0], perturb, options.bounded("trials", trials), swept, switches[1])
     if plant is not None:  # read and checked before anything is computed
+        # imported when called: every import of an eectl module runs this file first
         from eectl.model.robot import load_robot
         from eectl.steering.plant import load_plant
 
@@ -266,9 +269,6 @@ def report(
 
 def _robot_file(path):
     """``path`` as a robot file's name, else bad input naming it (nothing is opened)."""
-    from eectl import options
-    from eectl.errors import OptionError, RobotFileError
-
     try:
         return options.path("path", path)
     except OptionError as error:

@@ -11,21 +11,27 @@ import contextlib
 import functools
 import gc
 import os
+import re
 import shutil
 import sys
+import tomllib
 import warnings
 from pathlib import Path
 
 import click
+from click.core import ParameterSource
 
-from eectl import options
+from eectl import options, pipeline
 from eectl.errors import EectlError, OptionError, flag
 from eectl.limits import DEFAULT_TIME_LIMIT, deadline
+from eectl.store.files import Outputs, dumps_json, read_robot_bytes
+from eectl.studies import cached  # the cached steps are called through their modules (monkeypatch targets)
 from eectl.version import __version__
 
 
 def _progress():
     """Progress on stderr (`eectl.reporting.terminal.Progress`): a bar on a terminal, plain lines elsewhere."""
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import Progress
 
     return Progress(live=sys.stderr.isatty())
@@ -41,6 +47,7 @@ def _summary(summary, result) -> str:
 def _one_line(message) -> str:
     """A message as one inert line: its breaks joined, its control characters escaped
     (a message may quote a file's key or a path)."""
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import printable
 
     return printable(" ".join(str(message).split()))
@@ -158,8 +165,6 @@ def _checked(check, param, value):
 
 def _refuse_if_typed(option, problem):
     """Refuse ``option`` when it was typed (not its default): it would be ignored, as ``problem`` says."""
-    from click.core import ParameterSource
-
     if click.get_current_context().get_parameter_source(option) is ParameterSource.COMMANDLINE:
         raise OptionError(option, problem)
 
@@ -225,14 +230,13 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
       eectl analyze robots/ppr.toml
       eectl analyze robots/prr.toml --passive q1 --grid 401 --out /tmp/prr
     """
-    from eectl.pipeline import cached_analysis
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import analysis_summary
-    from eectl.store.files import Outputs, dumps_json
 
     outputs = Outputs(ANALYZE_FILES)
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        result = cached_analysis(
+        result = pipeline.cached_analysis(
             robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
         )
     text = dumps_json(result.to_document())
@@ -309,14 +313,13 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
       eectl steer robots/ppr.toml
       eectl steer robots/ppr.toml --start 0.3,-0.2,0.4 --goal 0,0,0 --out /tmp/ppr
     """
-    from eectl.pipeline import cached_steer
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import steer_summary
-    from eectl.store.files import Outputs, dumps_json
 
     outputs = Outputs(STEER_FILES + (REPLAN_FILES if given["replan"] else ()))
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        result = cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
+        result = pipeline.cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
     replan = (result.execution or {}).get("replan")
@@ -404,6 +407,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
       eectl report --all robots/
       eectl report robots/ppr.toml --plant my_ppr.toml --replan --robustness 0.05 --trials 20
     """
+    # numpy and matplotlib: for the report and figures only
     from eectl.reporting.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
 
     if perturb is None:
@@ -413,6 +417,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
     studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
     files = robot_files(robot, every)
     if plant is not None:  # the plant file, read and checked with the robot's before anything is computed
+        # sympy: not on a cache hit, nor for --help or --version
         from eectl.model.robot import load_robot
         from eectl.steering.plant import load_plant
 
@@ -505,16 +510,15 @@ def robustness(
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100 --replan
       eectl robustness robots/ppr.toml --perturb 0.1 --trials 100000 --scheduler tcp://host:8786
     """
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import robustness_summary
-    from eectl.store.files import Outputs, dumps_json
-    from eectl.studies.cached import cached_robustness
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
     outputs = Outputs(ROBUSTNESS_FILES)
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        doc = cached_robustness(
+        doc = cached.cached_robustness(
             robot_file,
             perturb=perturb,
             trials=trials,
@@ -533,6 +537,7 @@ def robustness(
 
 
 def _params(ctx, param, values):
+    # sympy: not on a cache hit, nor for --help or --version
     from eectl.studies.sweep import parse
 
     if not values:
@@ -571,16 +576,15 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
     Example:
       eectl sweep robots/prr.toml --param I2=0.05:2:40 --param I3=0.05:2:40
     """
+    # rich: when a command runs, not for --help or --version
     from eectl.reporting.terminal import sweep_summary
-    from eectl.store.files import Outputs, dumps_json
-    from eectl.studies.cached import cached_sweep
 
     if scheduler is not None:
         _refuse_if_typed("workers", "is the number of local workers: not with {scheduler}")
     outputs = Outputs(SWEEP_FILES)
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
-        doc = cached_sweep(
+        doc = cached.cached_sweep(
             robot_file,
             params,
             exact=exact,
@@ -609,9 +613,9 @@ def export_urdf(robot_file, out):
     Example:
       eectl export-urdf robots/prr.toml --out -
     """
+    # sympy: not on a cache hit, nor for --help or --version
     from eectl.model.robot import load_robot
     from eectl.model.urdf import write_urdf
-    from eectl.store.files import Outputs
 
     robot = load_robot(robot_file)
     if str(out) == "-":
@@ -628,6 +632,7 @@ def export_urdf(robot_file, out):
 
 def _figure(name: str, result) -> dict:
     """``<name>.svg`` and ``<name>.pdf`` of a result of steer --replan, robustness or sweep."""
+    # numpy and matplotlib: for the report and figures only
     from eectl.reporting import figures, study_figures
 
     if name == "replan":
@@ -662,6 +667,7 @@ def _report_folders(robot: Path, files: list, every: bool, out) -> dict:
     name cannot be read are left out (their own error comes with their report)."""
     if not every:
         return {robot: out if out is not None else Path("reports") / _robot_name(robot).lower()}
+    # numpy and matplotlib: for the report and figures only
     from eectl.reporting.render import declared_name
 
     names = {file: declared_name(file) for file in files}
@@ -670,23 +676,18 @@ def _report_folders(robot: Path, files: list, every: bool, out) -> dict:
 
 def _is_name(name) -> bool:
     """A robot's name as robot-format.md allows it: a folder name."""
-    import re
-
     return isinstance(name, str) and re.fullmatch(r"[A-Za-z0-9_-]+", name) is not None
 
 
 def _robot_name(robot_file: Path) -> str:
     """The ``name`` of a robot file, read as TOML without sympy where it can be (a cached result
     needs only the file's bytes); else the file is loaded, which refuses a bad one (exit 2)."""
-    import tomllib
-
-    from eectl.store.files import read_robot_bytes
-
     if not str(robot_file).lower().endswith(".urdf"):
         with contextlib.suppress(UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
             name = tomllib.loads(read_robot_bytes(robot_file).decode("utf-8")).get("name")
             if _is_name(name):
                 return name
+    # sympy: not on a cache hit, nor for --help or --version
     from eectl.model.robot import load_robot
 
     return load_robot(robot_file).name

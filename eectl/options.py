@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 
 from eectl.errors import OptionError
+from eectl.limits import MAX_OPTION_VALUE, OPTION_VALUE_PROBLEM
 
 #: A number as the command line takes it: ASCII digits, no underscores (Python's float would
 #: read "1_0" as 10 and a fullwidth "１" as 1).
@@ -99,8 +100,6 @@ def reals(option, values, given=None) -> tuple[float, ...]:
     """A non-empty sequence of finite numbers of at most `eectl.limits.MAX_OPTION_VALUE` in size
     (``given``: the text they were read from, for the message); the lengths and ranges of each
     option are the robot's."""
-    from eectl.limits import MAX_OPTION_VALUE, OPTION_VALUE_PROBLEM
-
     given = values if given is None else given
     if isinstance(values, str | bytes) or not _iterable(values) or not (items := tuple(values)):
         raise OptionError(option, f"expected numbers, got {shown(given)}")

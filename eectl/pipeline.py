@@ -31,6 +31,7 @@ def cached_analysis(
     if doc is not None and not (same_file(doc, content) and doc["options"] == options):
         doc = None
     if doc is None:
+        # sympy and numpy: on a cache miss only
         from eectl.analysis.analyze import AnalysisOptions, analyze
         from eectl.model.robot import load_robot
 
@@ -60,6 +61,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     if entry is not None and not (same_file(entry["steer"], content) and _same_plant(entry["steer"], plant_hash, run)):
         entry = None
     if entry is None:
+        # sympy and numpy: on a cache miss only
         from eectl.model.robot import load_robot
         from eectl.steering.run import resolve_options, run_steer
 
@@ -67,6 +69,7 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
         options = resolve_options(robot, **given)
         execution = None
         if plant is not None or run:  # the plant file read and checked before anything is computed
+            # sympy and numpy: on a cache miss only
             from eectl.steering.plant import Execution, load_plant
 
             execution = Execution(None if plant is None else load_plant(plant, robot), **run)

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from eectl import limits as budget
+from eectl import limits
 from eectl.errors import DeadlineExceeded
 
 
@@ -26,7 +26,7 @@ def test_the_deadline_waits_for_an_import_to_end(tmp_path, monkeypatch):
     monkeypatch.delitem(sys.modules, "slow_module", raising=False)
     start = time.monotonic()
     with pytest.raises(DeadlineExceeded, match=r"the time limit of 0\.1 s was reached \(at: importing\)"):
-        with budget.deadline(0.1, lambda: "importing"):
+        with limits.deadline(0.1, lambda: "importing"):
             import slow_module  # noqa: F401
 
             busy(5)
@@ -38,8 +38,8 @@ def test_an_uninterrupted_block_ends_before_the_deadline_comes():
     done = []
     start = time.monotonic()
     with pytest.raises(DeadlineExceeded):
-        with budget.deadline(0.1):
-            with budget.uninterrupted():
+        with limits.deadline(0.1):
+            with limits.uninterrupted():
                 busy(0.4)
                 done.append(time.monotonic() - start)
             busy(5)
@@ -51,7 +51,7 @@ def test_an_error_made_of_the_interruption_is_still_the_deadline():
     """A library that turns the exception into its own (as Dask's cluster start does, an
     AttributeError once) does not hide the deadline: its message, naming the step, comes out."""
     with pytest.raises(DeadlineExceeded, match=r"\(at: the step\)") as raised:
-        with budget.deadline(0.1, lambda: "the step"):
+        with limits.deadline(0.1, lambda: "the step"):
             try:
                 busy(5)
             except DeadlineExceeded:
@@ -61,5 +61,5 @@ def test_an_error_made_of_the_interruption_is_still_the_deadline():
 
 def test_an_error_before_the_deadline_is_itself():
     with pytest.raises(KeyError):
-        with budget.deadline(5):
+        with limits.deadline(5):
             raise KeyError("x")

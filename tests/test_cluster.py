@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from eectl import limits as budget
+from eectl import limits
 from eectl.cli import main
 from eectl.errors import DeadlineExceeded, OptionError
 from eectl.reporting.terminal import Progress
@@ -38,7 +38,7 @@ def short_timeouts(monkeypatch):
 
 def refusal(address) -> OptionError:
     """The refusal of running at ``address``, within the deadline it would otherwise hang till."""
-    with budget.deadline(CONNECT + 10), pytest.raises(OptionError) as raised:
+    with limits.deadline(CONNECT + 10), pytest.raises(OptionError) as raised:
         cluster.run(pow, 2, [1], scheduler=address)
     assert raised.value.option == "scheduler"
     return raised.value
@@ -182,7 +182,7 @@ def test_the_deadline_names_the_step_on_the_workers():
     RELEASE.clear()
     try:
         with pytest.raises(DeadlineExceeded, match=r"\(at: 4 tasks on 2 workers\)"):
-            with budget.deadline(600, lambda: progress.step):
+            with limits.deadline(600, lambda: progress.step):
                 work = soon_into("4 tasks on 2 workers", progress)
                 cluster.run(slow, 60, range(4), scheduler="inprocess", workers=2, progress=work)
     finally:
@@ -229,7 +229,7 @@ def test_the_deadline_kills_the_local_workers_at_once():
     started = []
     with pytest.raises(DeadlineExceeded, match=r"\(at: 4 tasks on 2 workers\)"):
         progress = Progress()
-        with budget.deadline(600, lambda: progress.step):
+        with limits.deadline(600, lambda: progress.step):
             work = soon_into(
                 "4 tasks on 2 workers", lambda m, done=None: started.append(time.monotonic()) or progress(m, done)
             )

@@ -12,9 +12,11 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import numpy as np
 import sympy
 
 from eectl.errors import RobotFileError
+from eectl.model.numeric import file_model
 from eectl.model.robot import Robot, coordinate_symbol, velocity_symbol
 
 
@@ -217,10 +219,6 @@ def _coriolis(B, q, dq):
 
 def _check_positive_definite(robot, dynamics, samples=5):
     """Refuse a robot whose B(q) is not positive definite (e.g. all masses zero)."""
-    import numpy as np
-
-    from eectl.model.numeric import file_model
-
     rng = np.random.default_rng(0)
     lo, hi = np.array(robot.ranges).T
     points = np.array([rng.uniform(lo, hi) for _ in range(samples)]).T  # (n, samples)

@@ -31,6 +31,8 @@ import sympy
 from eectl.errors import ExpressionError, OptionError, RobotFileError
 from eectl.limits import MAX_JOINTS
 from eectl.model.expressions import check_arguments, check_name, exact_number, parse_expression
+from eectl.model.numeric import lambdify
+from eectl.model.urdf import urdf_table
 from eectl.store.files import read_robot_bytes
 
 
@@ -284,8 +286,6 @@ class _File:
 
     def parse(self, raw: bytes) -> dict:
         if self.path.lower().endswith(".urdf"):  # a planar chain in URDF, mapped to the same table
-            from eectl.model.urdf import urdf_table
-
             return urdf_table(raw, self.path)
         raw = raw.removeprefix(b"\xef\xbb\xbf")  # a UTF-8 byte order mark, as some editors write
         if not raw.strip():
@@ -656,8 +656,6 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     configurations (a fixed seed, so a file is always judged the same way); the
     message says so.  Positive definiteness between these points is not proved.
     """
-    from eectl.model.numeric import lambdify
-
     B = sympy.ImmutableMatrix(inertia.xreplace(file.values))
     q = inertia_configurations(B, coordinates, ranges)
     try:

@@ -10,7 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eectl.reporting import typeset
+from eectl.analysis.forked import forked_map, workers
+from eectl.reporting import figures as fig
+from eectl.reporting import map_figures, study_figures, typeset
 from eectl.store.results import Analysis, SteerResult
 
 
@@ -53,8 +55,6 @@ def _svgs_and_pdfs(figures) -> list:
     """`figures.svg_and_pdf` of each (name, matplotlib figure): in forked workers where there are
     cores to spare (`forked.workers`; drawing is most of a report's time after the PDF), else one
     after another."""
-    from eectl.analysis.forked import forked_map, workers
-    from eectl.reporting import figures as fig
 
     def draw(i):
         name, figure = figures[i]
@@ -68,8 +68,6 @@ def _svgs_and_pdfs(figures) -> list:
 
 def _beyond_figures(steer, beyond, add) -> None:
     """The figures of Sect. 5: the re-planned run, the Monte Carlo histogram, the sweep's map."""
-    from eectl.reporting import study_figures
-
     replan = replan_of(steer)
     if replan:
         add(
@@ -104,9 +102,6 @@ def _beyond_figures(steer, beyond, add) -> None:
 
 def _model_figures(analysis, steer, data, repro, add, out) -> None:
     """The sketch, the maps of Sect. 2 and the figures of the plan (Sect. 3), into ``out``."""
-    from eectl.reporting import figures as fig
-    from eectl.reporting import map_figures
-
     units = data["units"]
 
     sketch = data.get("sketch")
@@ -225,21 +220,20 @@ def _fig3_caption(steer: SteerResult) -> str:
 
 def _fig4_caption(analysis: Analysis, steer: SteerResult, repro) -> str:
     """Fig. 4's caption: its range, where it has no value and why, and its size beside the paper's."""
-    from eectl.reporting.figures import number
-
     curve = steer.velocity_curve
     (b,) = steer.passive
     U2 = np.asarray(curve.U2)
     change = np.array(curve.velocity_change, dtype=float)
     text = (
-        f"Fig. 4 equivalent: change of d{b}/dt after one cycle against U2 over |U2| ≤ {number(max(abs(U2)))} "
-        f"(U1 = {number(curve.U1)} of the first cycle), from the state after phase 1; U2* marked."
+        f"Fig. 4 equivalent: change of d{b}/dt after one cycle against U2 over |U2| ≤ {fig.number(max(abs(U2)))} "
+        f"(U1 = {fig.number(curve.U1)} of the first cycle), from the state after phase 1; U2* marked."
     )
     missing = U2[~np.isfinite(change)]
     if missing.size:
         singular = analysis.partition(",".join(steer.passive)).rank_condition.equation
         text += (
-            f" No value for U2 from {number(missing.min())} to {number(missing.max())} (shaded): there the cycle "
+            f" No value for U2 from {fig.number(missing.min())} to {fig.number(missing.max())} (shaded): "
+            "there the cycle "
             f"passes within 10⁻³ (normalized |det (5)|) of the singular set {typeset.readable(singular)} of the input "
             "transformation, where u of (8) needs unbounded forces."
         )
@@ -248,13 +242,14 @@ def _fig4_caption(analysis: Analysis, steer: SteerResult, repro) -> str:
         largest, paper = float(np.nanmax(np.abs(change))), printed[0]["printed"]
         if abs(largest / paper - 2) < 0.2:
             text += (
-                f" Its largest |change|, {number(largest, digits=3)} at |U2| = {number(max(abs(U2)))}, is twice the "
+                f" Its largest |change|, {fig.number(largest, digits=3)} at |U2| = {fig.number(max(abs(U2)))}, "
+                "is twice the "
                 f'paper\'s "about {paper:g}": in eectl both sides BC and DA change d{b}/dt by the same amount (DA '
                 "is BC run backwards in time); the paper's value is that of one side, or that of the whole cycle "
                 "with a central inertia m ℓ²/6 of link 3 (robots/ppr_sect61_variant.toml); see Sect. 4."
             )
         else:
-            text += f" Its largest |change| is {number(largest, digits=3)} (the paper's Fig. 4: about {paper:g})."
+            text += f" Its largest |change| is {fig.number(largest, digits=3)} (the paper's Fig. 4: about {paper:g})."
     return text
 
 

@@ -29,6 +29,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Arc, FancyArrowPatch, Polygon
 
+from eectl.steering.cycle import cycle_pieces, qa_samples
 from eectl.store.results import SteerResult
 
 #: Fixed settings under which every figure is drawn (deterministic ids, real text, print-size fonts).
@@ -250,8 +251,6 @@ def _angle_arrow(ax, centre, reference, link, radius, name):
 
 def skewed_loop(origin, cycle) -> np.ndarray:
     """The q_a path of a skewed cycle (`eectl.steering.cycle.cycle_pieces`), sampled: (k, 2)."""
-    from eectl.steering.cycle import cycle_pieces, qa_samples
-
     delta = cycle.duration / (3 + cycle.skew)
     return qa_samples(origin, np.zeros(2), cycle_pieces(delta, (*cycle.U, cycle.skew)))
 

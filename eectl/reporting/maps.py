@@ -12,7 +12,13 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+import sympy
 
+from eectl.analysis.controllability import grid_maps, psi_matrix
+from eectl.analysis.linearization import linearize
+from eectl.model.dynamics import derive
+from eectl.model.numeric import lambdify
+from eectl.model.robot import load_robot
 from eectl.store.cache import Cache
 from eectl.store.files import read_robot_bytes
 from eectl.store.results import Analysis, SteerResult
@@ -51,14 +57,6 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
     one configuration, `sketch`; None for an explicit model); ``arm`` (frames of link points, the
     end-effector path and A'-E', and ``motion``: frames of the whole motion) when there is a plan.
     """
-    import sympy
-
-    from eectl.analysis.controllability import grid_maps, psi_matrix
-    from eectl.analysis.linearization import linearize
-    from eectl.model.dynamics import derive
-    from eectl.model.numeric import lambdify
-    from eectl.model.robot import load_robot
-
     robot = load_robot(path)
     dyn = derive(robot)
     if robot.joints is not None:

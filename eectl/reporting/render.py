@@ -15,19 +15,35 @@ file identifier, the sha256 of the HTML.  The same inputs give byte-identical
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import re
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from importlib.metadata import version
+from itertools import groupby
 from pathlib import Path
 
-from eectl.errors import BadInputError, EectlError, OptionError
+import jinja2
+import sympy
+from markupsafe import Markup, escape
+
+from eectl.errors import BadInputError, ComputationError, EectlError, OptionError
+from eectl.limits import deadline
+from eectl.model.expressions import parse_expression
+from eectl.model.robot import read_toml
+from eectl.model.urdf import urdf_table
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.reporting import typeset
+from eectl.reporting import terminal, typeset
 from eectl.reporting.figure_set import figure_files, figures, replan_of
 from eectl.reporting.maps import GRID, cached_figure_data
-from eectl.store.files import Outputs, read_robot_bytes
+from eectl.reporting.reproduction import load_reference, paper_robot, reference_path, reproduction
+from eectl.store.files import Outputs, dumps_json, read_robot_bytes
 from eectl.store.results import Analysis, SteerResult, cycle_delta, phase1_bounds
+from eectl.studies.cached import cached_robustness, cached_sweep
+from eectl.studies.robustness import check as check_robustness
+from eectl.studies.sweep import check as check_sweep
 from eectl.version import __version__
 
 #: The folder of the jinja2 template and its stylesheet.
@@ -72,13 +88,9 @@ class Studies:
         if self.sweep_exact and not self.sweep:
             raise OptionError("sweep_exact", "needs points to analyse (give {sweep})")
         if self.perturb is not None:  # bad values refused before anything is computed
-            from eectl.studies.robustness import check
-
-            check(self.perturb, self.trials, "robustness")
+            check_robustness(self.perturb, self.trials, "robustness")
         if self.sweep:
-            from eectl.studies.sweep import check
-
-            check(self.sweep, "sweep")
+            check_sweep(self.sweep, "sweep")
 
 
 def build_report(path, *, use_cache=True, progress=lambda message, done=None: None, studies=Studies()) -> Report:
@@ -90,9 +102,6 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     ``pdf_skipped`` says why in one line (`pdf_engine_problem`).  ``studies``
     add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
-    from eectl.store.files import dumps_json
-    from eectl.studies.cached import cached_robustness, cached_sweep
-
     path = Path(path)
     analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
     try:
@@ -111,7 +120,6 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
         swept = cached_sweep(path, studies.sweep, exact=studies.sweep_exact, use_cache=use_cache, progress=progress)
     progress("drawing the figures")
     data = cached_figure_data(path, analysis, steer, use_cache)
-    from eectl.reporting.reproduction import paper_robot, reproduction
 
     paper = paper_robot(path)
     if paper:
@@ -204,11 +212,6 @@ def build_reports(
     that also fills the cache with the analyses and plans of the robot files
     they use, which the reports then share.
     """
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-
-    from eectl.reporting.reproduction import paper_robot
-
     paths = [Path(p) for p in paths]
     workers = workers or min(2, os.cpu_count() or 1)
     every = f"the {len(paths)} reports"
@@ -234,9 +237,6 @@ def build_reports(
 def _build_one(path, use_cache, progress, time_limit, studies):
     """`build_report` under a deadline; its error, if any, is returned (it crosses processes).
     Every progress line names the robot file, ``[ppr] drawing the figures``: two workers interleave."""
-    from eectl.errors import ComputationError
-    from eectl.limits import deadline
-
     step = ["starting"]
 
     def track(message, done=None):
@@ -254,9 +254,6 @@ def _build_one(path, use_cache, progress, time_limit, studies):
 
 
 def _warm_reproduction(paper_and_folder, time_limit):
-    from eectl.limits import deadline
-    from eectl.reporting.reproduction import reproduction
-
     paper, folder = paper_and_folder
     try:
         with deadline(time_limit):
@@ -296,8 +293,6 @@ def robot_files(path, every: bool) -> list[Path]:
 
 def declared_name(file: Path) -> str | None:
     """The ``name`` of a robot file, or None if the file cannot say (its load will)."""
-    from eectl.model.robot import read_toml
-
     try:
         name = read_toml(file).get("name")
     except EectlError:
@@ -365,8 +360,6 @@ def _inline(svg: str) -> str:
 def breakable(text) -> str:
     """`readable`, with a line-break opportunity after each product, quotient, comma and ``[``, so that a
     long expression wraps at a space or an operator, never inside a name or a number."""
-    from markupsafe import Markup, escape
-
     return Markup(re.sub(r"([·/,\[])", r"\1<wbr>", str(escape(typeset.readable(text)))))
 
 
@@ -385,10 +378,7 @@ LINK_FIELDS = (
 def _robot_table(robot_bytes: bytes, robot_name: str) -> dict:
     """The robot file as the table it was loaded from (it has loaded: it is valid)."""
     if robot_name.lower().endswith(".urdf"):
-        from eectl.model.urdf import urdf_table
-
         return urdf_table(robot_bytes, robot_name)
-    import tomllib
 
     return tomllib.loads(robot_bytes.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
 
@@ -401,8 +391,6 @@ def _written(raw, values: dict) -> dict:
     value in the parameters (None for a plain number).
     """
     if isinstance(raw, str):
-        from eectl.model.expressions import parse_expression
-
         expr = parse_expression(raw, {k: typeset.parse(v) for k, v in values.items()})
         value = _plain(expr)
         return {"text": raw, "value": None if value == raw else value, "default": False}
@@ -411,8 +399,6 @@ def _written(raw, values: dict) -> dict:
 
 def _plain(expr) -> str:
     """An exact number as the page's text: 0.083333, 1/3, π/2 ≈ 1.5708."""
-    import sympy
-
     if expr.is_Integer:
         return str(expr)
     if expr.is_Rational:
@@ -471,15 +457,11 @@ class _Math:
         return self._ts.rounded
 
     def __getattr__(self, name):
-        from markupsafe import Markup
-
         method = getattr(self._ts, name)
         return lambda *args, **kwargs: Markup(method(*args, **kwargs))
 
     def equation(self, text):
         """An equation of eectl's typeset; one that is not made of expressions (``det(Psi) = 0``) as prose."""
-        from markupsafe import Markup
-
         try:
             return Markup(self._ts.equation(text))
         except (SyntaxError, TypeError, ValueError):
@@ -487,9 +469,6 @@ class _Math:
 
 
 def _environment():
-    import jinja2
-    from markupsafe import Markup
-
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)),
         autoescape=jinja2.select_autoescape(["html", "j2"], default=True),
@@ -528,10 +507,8 @@ def render_html(
     beyond = beyond or Beyond()
     plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
-    from markupsafe import Markup
 
     css = Markup((TEMPLATES / "report.css").read_text(encoding="utf-8"))  # eectl's own stylesheet
-    from eectl.reporting.reproduction import reference_path
 
     a, s = analysis.to_document(), None if steer is None else steer.to_document()
     footer = {
@@ -565,15 +542,13 @@ def render_html(
 
 def _study_tables(beyond) -> dict:
     """Sect. 5's tables as (columns, rows), the terminal's (`eectl.reporting.terminal`), by study."""
-    from eectl.reporting import terminal as text
-
     tables = {}
     if beyond.robustness:
-        tables["robustness"] = (text.ROBUSTNESS_COLUMNS, text.robustness_rows(beyond.robustness))
+        tables["robustness"] = (terminal.ROBUSTNESS_COLUMNS, terminal.robustness_rows(beyond.robustness))
     if beyond.sweep:
-        tables["sweep"] = (text.SWEEP_COLUMNS, text.sweep_rows(beyond.sweep))
+        tables["sweep"] = (terminal.SWEEP_COLUMNS, terminal.sweep_rows(beyond.sweep))
         if beyond.sweep.get("exact"):
-            tables["sweep_exact"] = (text.SWEEP_EXACT_COLUMNS, text.sweep_exact_rows(beyond.sweep))
+            tables["sweep_exact"] = (terminal.SWEEP_EXACT_COLUMNS, terminal.sweep_exact_rows(beyond.sweep))
     return tables
 
 
@@ -586,9 +561,6 @@ def reproduction_view(repro) -> dict | None:
     """
     if not repro or not repro.get("entries"):
         return None
-    from itertools import groupby
-
-    from eectl.reporting.reproduction import load_reference
 
     reference = load_reference()
     causes = {e["id"]: e.get("cause", "") for e in reference["entry"] + reference["sect61"]}
@@ -644,8 +616,7 @@ def pdf_engine_problem() -> str | None:
 
 def render_pdf(html: str) -> bytes:
     """The PDF of the page, by WeasyPrint: no dates, a fixed identifier (the HTML's sha256)."""
-    import logging
-
+    # WeasyPrint: where used, so that without pango the HTML is still written
     import weasyprint
 
     logging.getLogger("weasyprint").setLevel(logging.ERROR)

@@ -15,6 +15,8 @@ import time
 
 from rich import box
 from rich.console import Console
+from rich.progress import BarColumn, TextColumn
+from rich.progress import Progress as Bar
 from rich.table import Column, Table
 
 from eectl.store.results import (
@@ -512,9 +514,6 @@ class Progress:
         sys.stderr.flush()
 
     def _draw(self, message: str, done: float, elapsed: float) -> None:
-        from rich.progress import BarColumn, TextColumn
-        from rich.progress import Progress as Bar
-
         if self._bar is None or self._bar[1] != message:
             self._end_bar()
             bar = Bar(  # the message gives way (an ellipsis) to the bar and the time left

@@ -23,6 +23,11 @@ import math
 import re
 from dataclasses import dataclass
 
+import ziamath
+from sympy import Rational, Symbol, fraction
+from sympy.parsing.sympy_parser import parse_expr
+from sympy.printing.latex import LatexPrinter
+
 #: Relative size below which a float is rounding noise: |x| < TOLERANCE * max(1, scale) is shown as 0.
 TOLERANCE = 1e-12
 #: Font size of the math, in CSS px (the body text is 10 pt = 13.3 px).
@@ -124,9 +129,6 @@ _FUNCTIONS = frozenset({"sin", "cos", "tan", "sqrt", "exp", "pi", "log", "Abs", 
 
 
 def _printer_class():
-    from sympy import Rational, fraction
-    from sympy.printing.latex import LatexPrinter
-
     class Printer(LatexPrinter):
         """sympy's LaTeX with decimals for 2^a 5^b rationals and q̇ for the velocities ``dq``."""
 
@@ -173,9 +175,6 @@ def parse(expression: str):
     Every identifier that is not a function of the grammar is a plain Symbol, so that parameter
     names such as ``I2`` or ``E`` are not read as sympy's constants.
     """
-    from sympy import Symbol
-    from sympy.parsing.sympy_parser import parse_expr
-
     names = set(re.findall(r"[A-Za-z_]\w*", expression)) - _FUNCTIONS
     return parse_expr(expression, local_dict={name: Symbol(name) for name in names})
 
@@ -237,8 +236,6 @@ _SYMBOL = re.compile(r'<symbol id="([^"]+)"[^>]*?(?:/>|>.*?</symbol>)', re.S)  #
 @functools.cache
 def draw(latex: str) -> Drawing:
     """ziamath's SVG of ``latex`` (inline style), taken apart for composition; cached per string."""
-    import ziamath
-
     # ziamath spaces a leading minus as a binary one; TeX does not (after "(", "=", or at the start)
     latex = re.sub(r"(^|\\left\(|\(|\{|=) ?- ", r"\1{-}", latex)
     ziamath.config.svg2 = True  # glyphs as <symbol> + <use>: a third of the size of repeated paths
@@ -345,8 +342,6 @@ class Typesetter:
         return composed.replace('id="@', f'id="m{self.count}-').replace('href="#@', f'href="#m{self.count}-')
 
     def latex(self, expression) -> str:
-        from sympy import Rational
-
         expr = parse(expression) if isinstance(expression, str) else expression
         if not self.rounded and _MEASURED.search(str(expression)):
             self.rounded = any(measured(r.p, r.q) for r in expr.atoms(Rational))
@@ -366,8 +361,6 @@ class Typesetter:
         A sum is drawn term by term (each term once, cached), so that its width is known before
         anything is drawn twice.
         """
-        from sympy import fraction
-
         text = str(expression)
         if _untypeset(text):
             return self._not_typeset(text, lhs)

@@ -15,7 +15,7 @@ import numpy as np
 from eectl.errors import OptionError
 from eectl.model.dynamics import derive
 from eectl.model.numeric import full_model
-from eectl.model.robot import Robot
+from eectl.model.robot import Robot, load_robot
 from eectl.options import bounded
 from eectl.steering.replan import MAX_CYCLES, TOLERANCE
 
@@ -87,8 +87,6 @@ class Plant:
 def load_plant(path, model: Robot) -> Robot:
     """The plant file ``path``, read and validated as a robot file, and checked against ``model``
     (`check_plant`): what is done before anything is computed."""
-    from eectl.model.robot import load_robot
-
     plant = load_robot(path)
     check_plant(plant, model)
     return plant

@@ -416,6 +416,7 @@ class SteerResult:
 
     def trajectory(self) -> dict:
         """``trajectory.csv`` as numpy arrays by column name (t, q, dq names, u1.., Fx, Fy)."""
+        # numpy: for the trajectory only, not on a cache hit
         import numpy as np
 
         lines = self.trajectory_csv.strip().splitlines()

@@ -25,9 +25,10 @@ import socket
 import struct
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from urllib.parse import urlsplit
 
-from eectl import limits as budget
+from eectl import limits
 from eectl.errors import OptionError
 
 #: Seconds a scheduler given by its address has to accept the connection and greet eectl as a
@@ -48,12 +49,13 @@ def run(function, shared, items, *, scheduler=None, workers=2, label="tasks", pr
     items = list(items)
     address = check(scheduler)
     with _as_found():
+        # Dask: when a study runs, not when its options are checked
         from distributed import Client, LocalCluster, SpecCluster, as_completed
 
         before = (set(multiprocessing.active_children()), set(SpecCluster._instances))
         client = None
         try:
-            with budget.uninterrupted():  # a cluster or a client stopped half made cannot be closed
+            with limits.uninterrupted():  # a cluster or a client stopped half made cannot be closed
                 if address is None:
                     progress(f"starting {workers} local Dask workers")
                     cluster = LocalCluster(
@@ -84,7 +86,7 @@ def run(function, shared, items, *, scheduler=None, workers=2, label="tasks", pr
             if address is None:
                 cluster.close()
         except BaseException:  # the deadline, an error, Ctrl-C: no work may go on
-            with budget.uninterrupted():
+            with limits.uninterrupted():
                 _stop(client, set(SpecCluster._instances) - before[1], before[0])
             raise
         return results
@@ -193,6 +195,7 @@ def _stop(client, clusters, children) -> None:
     the ``children`` from before; their nannies told first not to start others in their place),
     then close its client (the scheduler then cancels its tasks) and the local ``clusters`` it
     started, even half started, within `CLOSE_TIMEOUT` each."""
+    # Dask: when a study runs, not when its options are checked
     from distributed import Nanny
 
     for cluster in clusters:
@@ -217,6 +220,7 @@ def _as_found():
     configuration, the loggers' levels and handlers, the warnings filters, no thread of Dask's.
     What importing Dask sets up (its configuration, its loggers) is the state returned to."""
     environ = dict(os.environ)
+    # Dask: when a study runs, not when its options are checked
     import dask
     import distributed  # noqa: F401
 
@@ -250,8 +254,7 @@ def _restart_offload_thread() -> None:
     """Dask runs some of its work on a thread of its own, started on first use and never
     stopped; a thread left running would keep `eectl.analysis.forked` from forking.  Stopped, with a
     fresh executor in its place (its thread starts when Dask next needs it)."""
-    from concurrent.futures import ThreadPoolExecutor
-
+    # Dask: when a study runs, not when its options are checked
     from distributed import utils
 
     executor = getattr(utils, "_offload_executor", None)

@@ -18,7 +18,18 @@ import numpy as np
 import sympy
 
 from eectl import options as checks
+from eectl.analysis.linearization import linearize
 from eectl.errors import BadInputError, OptionError, RobotFileError
+from eectl.model.dynamics import derive
+from eectl.model.numeric import full_model
+from eectl.model.robot import load_robot
+from eectl.pipeline import cached_analysis, cached_steer
+from eectl.steering import plan as plans
+from eectl.steering.model import NumericModel
+from eectl.steering.plant import Execution, Plant
+from eectl.steering.replan import replanned_run
+from eectl.steering.run import SteerOptions, resolve_options
+from eectl.steering.simulation import execute
 
 #: Largest relative parameter error accepted (factors in [1 - p, 1 + p]; 1 - p stays > 0.5).
 MAX_PERTURB = checks.REALS["perturb"][1]
@@ -33,16 +44,11 @@ class Family:
 
     def plant(self, factors):
         """The plant of these factors (`eectl.steering.plant.Plant`)."""
-        from eectl.steering.plant import Plant
-
         return Plant(self.full, tuple(float(f) for f in factors))
 
 
 def family(robot) -> Family:
     """The robot's dynamics with a factor on every link mass, inertia and length."""
-    from eectl.model.dynamics import derive
-    from eectl.model.numeric import full_model
-
     if robot.joints is None:
         raise BadInputError(
             f"{robot.path}: an explicit model has no link parameters to perturb; give a [[joints]] chain"
@@ -92,9 +98,6 @@ class Task:
 
 def trial(task: Task, i: int) -> dict:
     """Trial i: the plant's factors, the open-loop error and, with re-planning, its error and cycles."""
-    from eectl.steering.replan import replanned_run
-    from eectl.steering.simulation import execute
-
     k = factors(task.seed, i, len(task.family.names), task.perturb)
     plant = task.family.plant(k)
     o = task.options
@@ -179,15 +182,6 @@ def robustness(
 ) -> dict:
     """The robustness.json document: the file's [steer] task planned once (cached), run on
     ``trials`` plants with factors in [1 - perturb, 1 + perturb], open loop and re-planned."""
-    from eectl.analysis.linearization import linearize
-    from eectl.model.dynamics import derive
-    from eectl.model.robot import load_robot
-    from eectl.pipeline import cached_steer
-    from eectl.steering import plan as plans
-    from eectl.steering.model import NumericModel
-    from eectl.steering.plant import Execution
-    from eectl.steering.run import SteerOptions, resolve_options
-
     given = checks.robustness(
         perturb=perturb,
         trials=trials,
@@ -204,6 +198,7 @@ def robustness(
         replan=replan,
         **{k: v for k, v in (("tolerance", tolerance), ("max_cycles", max_cycles)) if v is not None},
     )
+    # Dask: when the study runs, not when its options are checked
     from eectl.studies import cluster
 
     cluster.check(scheduler)  # one that cannot be used is refused before anything is planned
@@ -288,8 +283,6 @@ def _the_files_task(robot):
 
 
 def nominal_partitions(path, use_cache, progress):
-    from eectl.pipeline import cached_analysis
-
     return cached_analysis(
         path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress
     ).admissible

@@ -19,12 +19,27 @@ import itertools
 import math
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy
 
+from eectl.analysis.accessibility import psi_from_solves, solve_qbdd
+from eectl.analysis.analyze import AnalysisOptions, analyze
 from eectl.errors import OptionError
+from eectl.model.dynamics import derive
+from eectl.model.expressions import exact_number
+from eectl.model.numeric import full_model, lambdify
+from eectl.model.robot import (
+    MAX_MAGNITUDE,
+    MAX_MASS,
+    MIN_MASS,
+    coordinate_symbol,
+    inertia_configurations,
+    inertia_problem,
+    load_robot,
+    swept_parameters,
+)
 from eectl.options import address, bounded, integer, real, shown, switch
 
 #: Configuration grid points per coordinate the model depends on.
@@ -85,8 +100,6 @@ LINK_FIELDS = ("mass", "inertia", "length", "com")
 def with_link_parameters(robot, names):
     """``robot`` with every link value ``JOINT.FIELD`` of ``names`` made a parameter of its own
     (value as in the file), and the names as parameters (``q3.mass`` -> ``q3_mass``)."""
-    from dataclasses import replace
-
     joints, added, renamed = list(robot.joints or ()), [], []
     taken = {k for k, _ in robot.parameters} | set(robot.coordinates)
     for name in names:
@@ -119,10 +132,6 @@ def with_link_parameters(robot, names):
 def robot_at(robot, names, others, values):
     """``robot`` with the parameters ``names`` at ``values`` (read as a file reads numbers) and
     ``others`` (`eectl.model.robot.swept_parameters`) following them: one point of the sweep as a robot."""
-    from dataclasses import replace
-
-    from eectl.model.expressions import exact_number
-
     point = {sympy.Symbol(k, real=True): exact_number(float(v)) for k, v in zip(names, values)}
     parameters = tuple(
         (k, point.get(sympy.Symbol(k, real=True), others.get(sympy.Symbol(k, real=True), v)).xreplace(point))
@@ -145,8 +154,6 @@ class ExactTask:
 def exact_point(task: ExactTask, values) -> list[dict]:
     """Every partition's form and verdicts of (26) and of the input change at one point, as
     `analyze` of a robot file with those values decides them (on a 41-point grid)."""
-    from eectl.analysis.analyze import AnalysisOptions, analyze
-
     doc = analyze(robot_at(task.robot, task.names, task.others, values), AnalysisOptions(grid=POINTS))
     out = []
     for part in doc["partitions"]:
@@ -161,10 +168,6 @@ def exact_point(task: ExactTask, values) -> list[dict]:
 
 
 def sweep_model(robot, names) -> SweepModel:
-    from eectl.model.dynamics import derive
-    from eectl.model.numeric import full_model
-    from eectl.model.robot import swept_parameters
-
     _check_names(robot, names)
     dyn = derive(robot, symbolic=True)
     swept = [sympy.Symbol(name, real=True) for name in names]
@@ -186,8 +189,6 @@ def sweep_model(robot, names) -> SweepModel:
 
 def point(model: SweepModel, values) -> list[dict]:
     """Every partition's findings at one parameter point."""
-    from eectl.analysis.accessibility import psi_from_solves, solve_qbdd
-
     values = tuple(float(v) for v in values)
 
     def evaluate(q, dq):
@@ -318,8 +319,6 @@ def check_points(robot, names, params) -> None:
     the swept ones, an explicit B(q) positive definite with a finite task and potential) is
     evaluated with the point's values and checked as the file's is.  ``robot`` and ``names``:
     `with_link_parameters`.  The message names the parameters, the value and its bound."""
-    from eectl.model.robot import swept_parameters
-
     _check_names(robot, names)
     swept = [sympy.Symbol(name, real=True) for name in names]
     values = swept_parameters(robot, names)
@@ -336,8 +335,6 @@ def check_points(robot, names, params) -> None:
 
 def _checked_values(robot, values):
     """(key, expression, (lo, hi, what)) of every value of a file that `load_robot` bounds."""
-    from eectl.model.robot import MAX_MAGNITUDE, MAX_MASS, MIN_MASS
-
     size = (-MAX_MAGNITUDE, MAX_MAGNITUDE, f"at most {MAX_MAGNITUDE:g} in size")
     for name, expr in values.items():
         yield f"parameters.{name}", expr, (-math.inf, math.inf, "a finite real number")
@@ -356,8 +353,6 @@ def _checked_values(robot, values):
 def _compiled(exprs, symbols):
     """``exprs`` as a numpy function of ``symbols``, quiet where a value is not finite (NaN, inf:
     refused by the caller)."""
-    from eectl.model.numeric import lambdify
-
     compiled = lambdify(list(exprs), list(symbols))
 
     def evaluate(*columns):
@@ -391,8 +386,6 @@ def _check_bounds(key, expr, swept_expr, value, bounds, names, params, grid) -> 
 def _check_explicit(robot, values, swept, names, params, grid) -> None:
     """An explicit model's B(q) positive definite, its task and potential finite, at every point,
     on the configurations `load_robot` checks a file's on."""
-    from eectl.model.robot import coordinate_symbol, inertia_configurations, inertia_problem
-
     model = robot.explicit
     B = sympy.ImmutableMatrix(model.inertia.xreplace(values))
     rest = sympy.Matrix([*model.task, model.potential]).xreplace(values)
@@ -422,7 +415,7 @@ def _check_explicit(robot, values, swept, names, params, grid) -> None:
 
 def sweep(path, params, *, exact=False, scheduler=None, workers=2, progress=lambda message, done=None: None) -> dict:
     """The sweep.json document of ``params`` [(name, lo, hi, N)]; ``exact``: each point analysed too."""
-    from eectl.model.robot import load_robot, swept_parameters
+    # Dask: when the study runs, not when its options are checked
     from eectl.studies import cluster
 
     params = check(params)
