@@ -1,6 +1,6 @@
 """Output folders and targets are checked before any computation (issue 33, item 8).
 
-Every command states the files it writes (`eectl.files.Outputs`); a folder that cannot be
+Every command states the files it writes (`eectl.store.files.Outputs`); a folder that cannot be
 created or written, or a target that is there and is not a regular file, is refused with one
 line naming --out and the target, exit status 2, before anything is computed: no output, no
 cache entry.  The computations are replaced by functions that fail the test if called.
@@ -18,10 +18,12 @@ import pytest
 from click.testing import CliRunner
 
 import eectl
-from eectl import pipeline, render
+from eectl import pipeline
 from eectl.cli import main
 from eectl.errors import OptionError
-from eectl.files import Outputs, unwritable
+from eectl.reporting import render
+from eectl.store.files import Outputs, unwritable
+from eectl.studies import cached
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -37,8 +39,10 @@ def no_computation(monkeypatch, tmp_path):
     """The cache in an empty folder, the current folder a fresh one, and every computation a failure."""
     monkeypatch.setenv("EECTL_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.chdir(tmp_path)
-    for name in ("cached_analysis", "cached_steer", "cached_robustness", "cached_sweep"):
+    for name in ("cached_analysis", "cached_steer"):
         monkeypatch.setattr(pipeline, name, _computed)
+    for name in ("cached_robustness", "cached_sweep"):
+        monkeypatch.setattr(cached, name, _computed)
     monkeypatch.setattr(render, "build_reports", _computed)
     monkeypatch.setattr(render, "build_report", _computed)
     return tmp_path

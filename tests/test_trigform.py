@@ -3,7 +3,8 @@
 import pytest
 import sympy
 
-from eectl.trigform import NotTrigonometricPolynomial, decision_method, depends_on, fourier, is_zero, normal_form
+from eectl.model.trigform import decision_method, depends_on, fourier, is_zero, normal_form
+from eectl.model.trigring import NotTrigonometricPolynomial
 
 x, y, a = sympy.symbols("x y a", real=True)
 
@@ -90,7 +91,7 @@ def test_dependence_in_the_ring_matches_the_derivative():
 def test_minors_are_the_determinants_of_the_chosen_columns_in_their_order():
     import itertools
 
-    from eectl.trigform import Minors
+    from eectl.model.trigform import Minors
 
     d = sympy.Symbol("d", real=True)
     G = sympy.Matrix(
@@ -122,12 +123,12 @@ def _random_fourier(rng, q, offsets):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
-    """_FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
+    """FlintRing (QQ(i) in FLINT) and _FourierRing (sympy's ring over QQ(i)) are two
     implementations of one canonical form: products, their Fourier forms (coefficients that are
     polynomials in two symbols a, y, factored when small) and the text agree."""
     import numpy as np
 
-    from eectl.trigform import QQ_I, _FlintRing, _FourierRing
+    from eectl.model.trigring import QQ_I, FlintRing, _FourierRing
 
     rng = np.random.default_rng(seed)
     q = sympy.symbols("q1 q2 q3", real=True)
@@ -135,7 +136,7 @@ def test_the_flint_ring_gives_the_form_of_sympys_ring(seed):
     e1, e2 = _random_fourier(rng, q, offsets), _random_fourier(rng, q, offsets)
     product = e1 * e2 - e2 * e1 + e1 * e2  # the commutator cancels in the ring
     beta = sympy.Rational(1, 1000)
-    flint_ring, sympy_ring = _FlintRing(product, QQ_I, beta), _FourierRing(product, QQ_I, beta)
+    flint_ring, sympy_ring = FlintRing(product, QQ_I, beta), _FourierRing(product, QQ_I, beta)
     p, s = flint_ring.convert(product), sympy_ring.reduce(sympy_ring.convert(product))
     form = flint_ring.to_sympy(p)
     assert form == sympy_ring.to_sympy(s)
@@ -155,11 +156,11 @@ def test_large_quotients_are_decided_in_the_ring_and_written_from_it():
 
     import numpy as np
 
-    from eectl.accessibility import reduced_qbdd
-    from eectl.dynamics import derive
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
-    from eectl.trigform import Quotient
+    from eectl.analysis.accessibility import reduced_qbdd
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
+    from eectl.model.trigform import Quotient
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain4_horizontal.toml")
     dyn = derive(robot)
@@ -190,11 +191,11 @@ def test_a_large_psi_is_written_over_a_power_of_det_5():
 
     import numpy as np
 
-    from eectl.controllability import psi_quotients
-    from eectl.dynamics import derive
-    from eectl.forms import classify
-    from eectl.linearization import linearize
-    from eectl.robot import load_robot
+    from eectl.analysis.controllability import psi_quotients
+    from eectl.analysis.forms import classify
+    from eectl.analysis.linearization import linearize
+    from eectl.model.dynamics import derive
+    from eectl.model.robot import load_robot
 
     robot = load_robot(Path(__file__).parents[1] / "benchmarks" / "chains" / "chain3_vertical.toml")
     dyn = derive(robot)
@@ -222,7 +223,7 @@ def test_a_large_psi_is_written_over_a_power_of_det_5():
 def test_simple_factors_are_found_by_exact_division():
     """cos q, sin q and single variables dividing a numerator, with their multiplicities; the
     cofactor's size is what is left (a measured offset keeps the ring's phase generator)."""
-    from eectl.trigform import _ring_of, simple_factors
+    from eectl.model.trigform import _ring_of, simple_factors
 
     q1, q3, x, dq = sympy.symbols("q1 q3 x dq", real=True)
     rest = (2 + sympy.cos(q1)) * (x * sympy.sin(q3) + 1) * (sympy.sin(q1 + sympy.Rational(3, 10)) - sympy.cos(q1) / 3)
@@ -232,14 +233,14 @@ def test_simple_factors_are_found_by_exact_division():
 
 
 def test_exact_division_in_the_flint_ring():
-    """_FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
+    """FlintRing.divide: p / d when d divides p over QQ(i) (with the sine parts, which carry the
     generator j), None otherwise; offsets as powers of the phase generator."""
-    from eectl.trigform import QQ_I, _FlintRing
+    from eectl.model.trigring import QQ_I, FlintRing
 
     x, y = sympy.symbols("x y", real=True)
     d_expr = sympy.sin(x) + 2 * sympy.cos(y + sympy.Rational(3, 10)) + a
     q_expr = sympy.cos(x - y) * a**2 - sympy.sin(2 * y + sympy.Rational(1, 10)) / 3
-    R = _FlintRing(sympy.Tuple(d_expr, q_expr), QQ_I, sympy.Rational(1, 10))
+    R = FlintRing(sympy.Tuple(d_expr, q_expr), QQ_I, sympy.Rational(1, 10))
     d, q = R.convert(d_expr), R.convert(q_expr)
     quotient = R.divide(q * d, d)
     assert quotient is not None and R.to_sympy(quotient) == R.to_sympy(q)
@@ -253,7 +254,7 @@ def test_trig_of_a_plain_angle_is_sympys_own_expression():
     extractable sign go through the evaluation (cos(pi/2 + q) = -sin(q), sin(-q) = -sin(q))."""
     import random
 
-    from eectl.trigform import _trig
+    from eectl.model.trigring import _trig
 
     q = sympy.symbols("q1 q2 q3", real=True)
     rng = random.Random(1)
