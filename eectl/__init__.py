@@ -32,7 +32,7 @@ def load_robot(path):
     Parameters
     ----------
     path : str or os.PathLike
-        A robot file: TOML, or URDF (a planar serial chain; see the README).
+        A robot file: TOML, or URDF (a planar serial chain; see the manual's robot-file page).
 
     Returns
     -------
