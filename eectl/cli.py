@@ -531,7 +531,7 @@ def robustness(
             use_cache=not no_cache,
             progress=progress,
         )
-    text = dumps_json(doc)
+    text = dumps_json(doc.to_document())
     outputs.write(folder, {"robustness.json": text, **_figure("robustness", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(robustness_summary, doc))
 
@@ -593,7 +593,7 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
             use_cache=not no_cache,
             progress=progress,
         )
-    text = dumps_json(doc)
+    text = dumps_json(doc.to_document())
     outputs.write(folder, {"sweep.json": text, **_figure("sweep", doc)})
     click.echo(text.rstrip("\n") if as_json else _summary(sweep_summary, doc))
 

@@ -17,6 +17,7 @@ from eectl.cli import main
 from eectl.reporting import study_figures
 from eectl.reporting import terminal as text
 from eectl.reporting.render import pdf_engine_problem
+from eectl.store.results import RobustnessResult, SweepResult
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 PPR, PLANT = ROBOTS / "ppr.toml", ROBOTS / "plants" / "ppr_measured.toml"
@@ -107,16 +108,16 @@ def test_the_tables_show_the_documents_numbers(reported):
     page = html.unescape((out / "report.html").read_text())
     robust = json.loads((out / "robustness.json").read_text())
     assert robust["trials"] == 3 and robust["perturb"] == 0.05 and "replanned" in robust
-    for row in text.robustness_rows(robust):
+    for row in text.robustness_rows(RobustnessResult.from_document(robust)):
         cells = re.escape('</td><td class="num">').join(re.escape(x) for x in row[1:])
         assert re.search(rf"<td>{re.escape(row[0])}</td><td class=\"num\">{cells}</td>", page), row
-    swept = json.loads((out / "sweep.json").read_text())
-    assert [p["values"] for p in swept["points"]] == [[1.5], [2.0], [2.5]]
+    swept = SweepResult.from_document(json.loads((out / "sweep.json").read_text()))
+    assert [p.values for p in swept.points] == [(1.5,), (2.0,), (2.5,)]
     cells = page.replace('<td class="num">', "<td>")
     for row in text.sweep_rows(swept):
         assert "<tr>" + "".join(f"<td>{x}</td>" for x in row) + "</tr>" in cells, row
     assert "Čaplygin (3)" in page
-    assert swept["exact"]
+    assert swept.exact
     for row in text.sweep_exact_rows(swept):  # every point analysed exactly: the PPR's forms at every l
         assert "<tr>" + "".join(f"<td>{x}</td>" for x in row) + "</tr>" in cells, row
     assert [x[1] for x in text.sweep_exact_rows(swept)] == ["Čaplygin (3)", "Čaplygin (3)", "general (3)"]
@@ -127,8 +128,10 @@ def test_the_studies_figures_overlap_nothing(reported):
     run = json.loads((out / "steer.json").read_text())["execution"]["replan"]
     drawn = {
         "replan": study_figures.replan_history(run["history"], run["open_loop_error"], run["tolerance"]),
-        "robustness": study_figures.robustness_histogram(json.loads((out / "robustness.json").read_text())),
-        "sweep": study_figures.sweep_map(json.loads((out / "sweep.json").read_text())),
+        "robustness": study_figures.robustness_histogram(
+            RobustnessResult.from_document(json.loads((out / "robustness.json").read_text()))
+        ),
+        "sweep": study_figures.sweep_map(SweepResult.from_document(json.loads((out / "sweep.json").read_text()))),
     }
     for name, fig in drawn.items():
         assert_laid_out(fig, name, least=5)

@@ -11,6 +11,8 @@ import pytest
 
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.store import schema
+from eectl.store.files import dumps_json
+from eectl.store.results import RobustnessResult, SweepResult
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"
@@ -268,12 +270,45 @@ def test_the_readers_take_every_fresh_study(studies):
 
     for name, doc in studies.items():
         if name.startswith("robustness"):
-            assert text.robustness_rows(doc) and "plants" in text.robustness_summary(doc)
-            study_figures.robustness_histogram(doc)
+            result = RobustnessResult.from_document(doc)
+            assert text.robustness_rows(result) and "plants" in text.robustness_summary(result)
+            study_figures.robustness_histogram(result)
         else:
-            assert len(text.sweep_rows(doc)) == len(doc["points"][0]["partitions"])
-            assert "parameter points" in text.sweep_summary(doc)
-            study_figures.sweep_map(doc)
+            result = SweepResult.from_document(doc)
+            assert len(text.sweep_rows(result)) == len(doc["points"][0]["partitions"])
+            assert "parameter points" in text.sweep_summary(result)
+            study_figures.sweep_map(result)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["robustness, re-planned", "robustness, open loop", "sweep, exact", "sweep, a link value", "sweep, n - m = 2"],
+)
+def test_a_study_reads_back_as_the_very_document(studies, name):
+    """Every layout the writers produce, typed and back: the same bytes in the file."""
+    doc = studies[name]
+    kind = RobustnessResult if name.startswith("robustness") else SweepResult
+    result = kind.from_document(doc)
+    assert dumps_json(result.to_document()) == dumps_json(doc)
+    assert kind.from_document(result.to_document()) == result
+    assert "<table>" in result._repr_html_() and result.robot in result._repr_html_()
+
+
+def test_the_typed_studies_carry_the_documents_values(studies):
+    robust = RobustnessResult.from_document(studies["robustness, re-planned"])
+    doc = studies["robustness, re-planned"]
+    assert (robust.trials, robust.perturb, robust.seed, len(robust.results)) == (3, 0.05, 0, 3)
+    assert robust.replanned is not None and robust.max_cycles == doc["max_cycles"]
+    assert [t.open_loop.error for t in robust.results] == [r["open_loop"]["error"] for r in doc["results"]]
+    assert [t.replanned.cycles for t in robust.results] == [r["replanned"]["cycles"] for r in doc["results"]]
+    assert robust.replanned.cycles == tuple(doc["replanned"]["cycles"][k] for k in ("median", "p95", "max"))
+    assert RobustnessResult.from_document(studies["robustness, open loop"]).replanned is None
+    swept = SweepResult.from_document(studies["sweep, exact"])
+    assert swept.names == ("I2", "I3") and [p.values for p in swept.points] == [(0.25, 0.25), (1.0, 0.25)]
+    first = swept.points[0].partitions[0]
+    assert first.exact is not None and first.exact.admissible == first.admissible
+    noted = SweepResult.from_document(studies["sweep, n - m = 2"]).points[0].partitions
+    assert any(p.note and p.condition26 is None for p in noted)
 
 
 def test_a_huge_integer_is_refused_not_an_error(ppr_analysis):

@@ -77,25 +77,24 @@ def _beyond_figures(steer, beyond, add) -> None:
             "stretch (phase 1 or a cycle), each planned on the model from the measured state, on a log scale; "
             "the dashed line is the open-loop plan's miss on the same plant, the dotted one the tolerance.",
         )
-    doc = beyond.robustness
-    if doc is not None:
+    robust = beyond.robustness
+    if robust is not None:
         add(
             "robustness",
-            study_figures.robustness_histogram(doc),
-            f"Final errors |(q − q_d, q̇)| of the file's task on {doc['trials']} plants whose {len(doc['factors'])} "
-            f"link masses, inertias and lengths are each times a factor uniform in [{1 - doc['perturb']:g}, "
-            f"{1 + doc['perturb']:g}] (seed {doc['seed']}): the plan run open loop, and re-planned after every "
+            study_figures.robustness_histogram(robust),
+            f"Final errors |(q − q_d, q̇)| of the file's task on {robust.trials} plants whose {len(robust.factors)} "
+            f"link masses, inertias and lengths are each times a factor uniform in [{1 - robust.perturb:g}, "
+            f"{1 + robust.perturb:g}] (seed {robust.seed}): the plan run open loop, and re-planned after every "
             "stretch; log scale, the dotted line is the tolerance.",
         )
-    doc = beyond.sweep
-    if doc is not None:
-        ranges = ", ".join(f"{p['name']} from {p['values'][0]:g} to {p['values'][-1]:g}" for p in doc["parameters"])
-        grid = doc["configuration_grid"]
+    swept = beyond.sweep
+    if swept is not None:
+        ranges = ", ".join(f"{name} from {v[0]:g} to {v[-1]:g}" for name, v in swept.parameters)
         add(
             "sweep",
-            study_figures.sweep_map(doc),
+            study_figures.sweep_map(swept),
             f"Condition (26) over the parameters ({ranges}): for each choice of q_b, the share of a "
-            f"{grid['points_per_coordinate']}-point grid of ({', '.join(grid['coordinates'])}) where it holds, "
+            f"{swept.points_per_coordinate}-point grid of ({', '.join(swept.grid_coordinates)}) where it holds, "
             "computed numerically from one derivation with the swept parameters as symbols.",
         )
 

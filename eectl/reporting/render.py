@@ -40,7 +40,7 @@ from eectl.reporting.figure_set import figure_files, figures, replan_of
 from eectl.reporting.maps import GRID, cached_figure_data
 from eectl.reporting.reproduction import load_reference, paper_robot, reference_path, reproduction
 from eectl.store.files import Outputs, dumps_json, read_robot_bytes
-from eectl.store.results import Analysis, SteerResult, cycle_delta, phase1_bounds
+from eectl.store.results import Analysis, RobustnessResult, SteerResult, SweepResult, cycle_delta, phase1_bounds
 from eectl.studies.cached import cached_robustness, cached_sweep
 from eectl.studies.robustness import check as check_robustness
 from eectl.studies.sweep import check as check_sweep
@@ -134,9 +134,9 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
         files["trajectory.csv"] = steer.trajectory_csv.encode()
-    for name, doc in (("robustness.json", robust), ("sweep.json", swept)):
-        if doc is not None:
-            files[name] = dumps_json(doc).encode()
+    for name, study in (("robustness.json", robust), ("sweep.json", swept)):
+        if study is not None:
+            files[name] = dumps_json(study.to_document()).encode()
     files.update(figure_files(analysis.robot, plots))
     skipped = pdf_engine_problem()
     if skipped is None:
@@ -182,12 +182,12 @@ def _missed(steer: SteerResult | None) -> str | None:
 @dataclass(frozen=True)
 class Beyond:
     """Sect. 5 of the report: the plant's file name (its run is the plan's ``execution``), the
-    robustness.json and sweep.json documents, each None when not asked for, and the studies
+    robustness and sweep studies, each None when not asked for, and the studies
     asked for that could not run."""
 
     plant: str | None = None
-    robustness: dict | None = None
-    sweep: dict | None = None
+    robustness: RobustnessResult | None = None
+    sweep: SweepResult | None = None
     skipped: tuple[str, ...] = ()  # a study asked for that could not run, and why
 
     def __bool__(self):
@@ -547,7 +547,7 @@ def _study_tables(beyond) -> dict:
         tables["robustness"] = (terminal.ROBUSTNESS_COLUMNS, terminal.robustness_rows(beyond.robustness))
     if beyond.sweep:
         tables["sweep"] = (terminal.SWEEP_COLUMNS, terminal.sweep_rows(beyond.sweep))
-        if beyond.sweep.get("exact"):
+        if beyond.sweep.exact:
             tables["sweep_exact"] = (terminal.SWEEP_EXACT_COLUMNS, terminal.sweep_exact_rows(beyond.sweep))
     return tables
 

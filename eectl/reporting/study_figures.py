@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from eectl.reporting.figures import drawn, legend_below, new_figure
+from eectl.store.results import RobustnessResult, SweepResult
 
 
 @drawn
@@ -34,53 +35,51 @@ def replan_history(history, open_loop_error: float, tolerance: float) -> Figure:
 
 
 @drawn
-def robustness_histogram(doc: dict) -> Figure:
+def robustness_histogram(result: RobustnessResult) -> Figure:
     """The final errors of the Monte Carlo trials (log scale), open loop and re-planned."""
     fig, axes = new_figure(height=3.0)
     ax = axes[0, 0]
-    runs = [("open_loop", "open loop", "C3")] + ([("replanned", "re-planned", "C0")] if "replanned" in doc else [])
-    values = {k: [r[k]["error"] for r in doc["results"] if r[k]["error"]] for k, _, _ in runs}
+    names = {"open_loop": ("open loop", "C3"), "replanned": ("re-planned", "C0")}
+    runs = [(key, *names[key]) for key, _ in result.runs]
+    values = {k: [getattr(r, k).error for r in result.results if getattr(r, k).error] for k, _, _ in runs}
     every = [v for vs in values.values() for v in vs]
     bins = np.logspace(np.log10(min(every)) - 0.1, np.log10(max(every)) + 0.1, 30) if every else 10
     for key, name, colour in runs:
         ax.hist(values[key], bins=bins, color=colour, alpha=0.6, label=f"{name} ({len(values[key])} trials)")
-    ax.axvline(doc["tolerance"], color="0.4", linestyle=":", label=f"tolerance {doc['tolerance']:g}")
+    ax.axvline(result.tolerance, color="0.4", linestyle=":", label=f"tolerance {result.tolerance:g}")
     ax.set_xscale("log")
     ax.set_xlabel("final |(q - q_d, q')| on the plant")
     ax.set_ylabel("trials")
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_title(f"{doc['trials']} plants, parameters times U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}]")
+    ax.set_title(f"{result.trials} plants, parameters times U[{1 - result.perturb:g}, {1 + result.perturb:g}]")
     legend_below(fig, ncol=3)
     return fig
 
 
 @drawn
-def sweep_map(doc: dict) -> Figure:
+def sweep_map(result: SweepResult) -> Figure:
     """The fraction of the configuration grid where (26) holds, per choice of q_b, over the swept
     parameters (a heat map for two, curves for one)."""
-    params = doc["parameters"]
-    parts = [p["passive"] for p in doc["points"][0]["partitions"]]
+    params = result.parameters
+    parts = [p.passive for p in result.points[0].partitions]
     fig, axes = new_figure(height=3.0 if len(params) == 1 else 2.8, cols=len(parts) if len(params) == 2 else 1)
     values = np.array(
-        [
-            [np.nan if p.get("condition26") is None else p["condition26"] for p in point["partitions"]]
-            for point in doc["points"]
-        ]
+        [[np.nan if p.condition26 is None else p.condition26 for p in point.partitions] for point in result.points]
     )
     if len(params) == 1:
         ax = axes[0, 0]
         for i, names in enumerate(parts):
-            ax.plot(params[0]["values"], 100 * values[:, i], "o-", label=f"q_b = ({', '.join(names)})")
-        ax.set_xlabel(params[0]["name"])
+            ax.plot(params[0][1], 100 * values[:, i], "o-", label=f"q_b = ({', '.join(names)})")
+        ax.set_xlabel(params[0][0])
         ax.set_ylabel("(26) holds [% of the grid]")
         legend_below(fig, ncol=3)
         return fig
-    shape = (len(params[0]["values"]), len(params[1]["values"]))
+    shape = (len(params[0][1]), len(params[1][1]))
     for i, names in enumerate(parts):
         ax = axes[0, i]
         image = ax.pcolormesh(
-            params[1]["values"],
-            params[0]["values"],
+            params[1][1],
+            params[0][1],
             100 * values[:, i].reshape(shape),
             vmin=0,
             vmax=100,
@@ -88,8 +87,8 @@ def sweep_map(doc: dict) -> Figure:
             shading="nearest",
         )
         ax.set_title(f"q_b = ({', '.join(names)})")
-        ax.set_xlabel(params[1]["name"])
+        ax.set_xlabel(params[1][0])
         if i == 0:
-            ax.set_ylabel(params[0]["name"])
+            ax.set_ylabel(params[0][0])
     fig.colorbar(image, ax=axes[0, -1], label="(26) holds [% of the grid]")
     return fig

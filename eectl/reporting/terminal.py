@@ -25,7 +25,9 @@ from eectl.store.results import (
     ControllabilityTest,
     PartitionResult,
     RankCondition,
+    RobustnessResult,
     SteerResult,
+    SweepResult,
     phase1_bounds,
 )
 
@@ -323,32 +325,29 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
 ROBUSTNESS_COLUMNS = ("run", "median error", "95th percentile", "worst", "within tolerance", "failed", "cycles")
 
 
-def robustness_rows(doc: dict) -> list[tuple[str, ...]]:
-    """A row per run (open loop, re-planned) of robustness.json, in `ROBUSTNESS_COLUMNS`."""
+def robustness_rows(result: RobustnessResult) -> list[tuple[str, ...]]:
+    """A row per run (open loop, re-planned) of a robustness study, in `ROBUSTNESS_COLUMNS`."""
     number = lambda x: "-" if x is None else f"{x:.3g}"  # noqa: E731
     rows = []
-    for key, label in (("open_loop", "open loop"), ("replanned", "re-planned")):
-        if key not in doc:
-            continue
-        r = doc[key]
-        cycles = r.get("cycles")
-        shown = "" if not cycles else f"{number(cycles['median'])} (p95 {number(cycles['p95'])}, max {cycles['max']})"
-        within = f"{100 * r['within_tolerance']:.1f} %"
-        rows.append((label, number(r["median"]), number(r["p95"]), number(r["worst"]), within, str(r["failed"]), shown))
+    for key, r in result.runs:
+        label = {"open_loop": "open loop", "replanned": "re-planned"}[key]
+        shown = "" if not r.cycles else f"{number(r.cycles[0])} (p95 {number(r.cycles[1])}, max {r.cycles[2]})"
+        within = f"{100 * r.within_tolerance:.1f} %"
+        rows.append((label, number(r.median), number(r.p95), number(r.worst), within, str(r.failed), shown))
     return rows
 
 
-def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+def robustness_summary(result: RobustnessResult, width: int = PLAIN_WIDTH, color: bool = False) -> str:
     """The stdout of `eectl robustness`: the distribution of the final errors, open loop and re-planned."""
     head = (
-        f"{doc['robot']}: {doc['trials']} plants, each of {len(doc['factors'])} link parameters times "
-        f"U[{1 - doc['perturb']:g}, {1 + doc['perturb']:g}] (seed {doc['seed']}); nominal plan's error "
-        f"{doc['task']['nominal_error']:.2g}; tolerance {doc['tolerance']:g}"
+        f"{result.robot}: {result.trials} plants, each of {len(result.factors)} link parameters times "
+        f"U[{1 - result.perturb:g}, {1 + result.perturb:g}] (seed {result.seed}); nominal plan's error "
+        f"{result.nominal_error:.2g}; tolerance {result.tolerance:g}"
     )
     table = _table(width)
     for name in ROBUSTNESS_COLUMNS:
         table.add_column(name, justify="left" if name == "run" else "right")
-    for row in robustness_rows(doc):
+    for row in robustness_rows(result):
         table.add_row(*row)
     return _render(head, table, width=width, color=color)
 
@@ -356,30 +355,29 @@ def robustness_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False)
 SWEEP_COLUMNS = ("q_b", "forms (points)", "(26) holds, least", "at", "most", "at", "Psi indefinite, least", "most")
 
 
-def sweep_rows(doc: dict) -> list[tuple[str, ...]]:
-    """A row per choice of q_b of sweep.json, in `SWEEP_COLUMNS`: the forms met and each fraction's range."""
-    names = [p["name"] for p in doc["parameters"]]
-    at = lambda point: ", ".join(f"{n} = {v:g}" for n, v in zip(names, point["values"]))  # noqa: E731
+def sweep_rows(result: SweepResult) -> list[tuple[str, ...]]:
+    """A row per choice of q_b of a sweep, in `SWEEP_COLUMNS`: the forms met and each fraction's range."""
+    at = lambda point: ", ".join(f"{n} = {v:g}" for n, v in zip(result.names, point.values))  # noqa: E731
     out = []
-    for i, first in enumerate(doc["points"][0]["partitions"]):
-        rows = [(p, p["partitions"][i]) for p in doc["points"]]
+    for i, first in enumerate(result.points[0].partitions):
+        rows = [(p, p.partitions[i]) for p in result.points]
         forms = {}
         for _, r in rows:
-            forms[r.get("form", "not admissible")] = forms.get(r.get("form", "not admissible"), 0) + 1
-        measured = [(p, r) for p, r in rows if r.get("condition26") is not None]
+            forms[r.form or "not admissible"] = forms.get(r.form or "not admissible", 0) + 1
+        measured = [(p, r) for p, r in rows if r.condition26 is not None]
         if not measured:
-            out.append((f"({', '.join(first['passive'])})", _forms(forms), *["-"] * 6))
+            out.append((f"({', '.join(first.passive)})", _forms(forms), *["-"] * 6))
             continue
-        low = min(measured, key=lambda pr: pr[1]["condition26"])
-        high = max(measured, key=lambda pr: pr[1]["condition26"])
-        change = [r["input_change"] for _, r in measured if r.get("input_change") is not None]
+        low = min(measured, key=lambda pr: pr[1].condition26)
+        high = max(measured, key=lambda pr: pr[1].condition26)
+        change = [r.input_change for _, r in measured if r.input_change is not None]
         out.append(
             (
-                f"({', '.join(first['passive'])})",
+                f"({', '.join(first.passive)})",
                 _forms(forms),
-                _percent(low[1]["condition26"]),
+                _percent(low[1].condition26),
                 at(low[0]),
-                _percent(high[1]["condition26"]),
+                _percent(high[1].condition26),
                 at(high[0]),
                 _percent(min(change)) if change else "-",
                 _percent(max(change)) if change else "-",
@@ -391,41 +389,39 @@ def sweep_rows(doc: dict) -> list[tuple[str, ...]]:
 SWEEP_EXACT_COLUMNS = ("q_b", "forms, exact (points)", "(26) verdicts (points)", "input change verdicts (points)")
 
 
-def sweep_exact_rows(doc: dict) -> list[tuple[str, ...]]:
-    """With ``--exact``: a row per choice of q_b, in `SWEEP_EXACT_COLUMNS`, counting the points of
+def sweep_exact_rows(result: SweepResult) -> list[tuple[str, ...]]:
+    """With ``exact``: a row per choice of q_b, in `SWEEP_EXACT_COLUMNS`, counting the points of
     each form and verdict as `analyze` decided them."""
     out = []
-    for i, first in enumerate(doc["points"][0]["partitions"]):
-        decided = [p["partitions"][i]["exact"] for p in doc["points"]]
+    for i, first in enumerate(result.points[0].partitions):
+        decided = [p.partitions[i].exact for p in result.points]
         counts = []
         for key in ("form", "condition26", "input_change"):
             found = {}
             for entry in decided:
-                value = entry.get(key) if entry["admissible"] else "not admissible"
+                value = getattr(entry, key) if entry.admissible else "not admissible"
                 found[value or "-"] = found.get(value or "-", 0) + 1
             counts.append(_forms(found))
-        out.append((f"({', '.join(first['passive'])})", *counts))
+        out.append((f"({', '.join(first.passive)})", *counts))
     return out
 
 
-def sweep_summary(doc: dict, width: int = PLAIN_WIDTH, color: bool = False) -> str:
+def sweep_summary(result: SweepResult, width: int = PLAIN_WIDTH, color: bool = False) -> str:
     """The stdout of `eectl sweep`: per choice of q_b, the forms met and the range of each fraction."""
-    ranges = ", ".join(
-        f"{p['name']} in [{p['values'][0]:g}, {p['values'][-1]:g}] ({len(p['values'])})" for p in doc["parameters"]
-    )
-    head = f"{doc['robot']}: {len(doc['points'])} parameter points, {ranges}"
+    ranges = ", ".join(f"{name} in [{v[0]:g}, {v[-1]:g}] ({len(v)})" for name, v in result.parameters)
+    head = f"{result.robot}: {len(result.points)} parameter points, {ranges}"
     table = _table(width)
     for name in SWEEP_COLUMNS:
         table.add_column(name, justify="left" if name in ("q_b", "forms (points)", "at") else "right")
-    for row in sweep_rows(doc):
+    for row in sweep_rows(result):
         table.add_row(*row)
     text = _render(head, table, width=width, color=color)
-    if not doc.get("exact"):
+    if not result.exact:
         return text
     exact = _table(width)
     for name in SWEEP_EXACT_COLUMNS:
         exact.add_column(name)
-    for row in sweep_exact_rows(doc):
+    for row in sweep_exact_rows(result):
         exact.add_row(*row)
     return text + "\n" + _render("each point analysed as analyze does (exact):", exact, width=width, color=color)
 

@@ -12,10 +12,11 @@ from eectl.pipeline import same_file
 from eectl.store import schema
 from eectl.store.cache import Cache
 from eectl.store.files import read_robot_bytes
+from eectl.store.results import RobustnessResult, SweepResult
 
 
-def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> dict:
-    """The robustness.json document (`eectl.studies.robustness.robustness`), from the cache when possible.
+def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> RobustnessResult:
+    """The robustness study (`eectl.studies.robustness.robustness`), from the cache when possible.
 
     The key leaves out ``scheduler`` and ``workers``: the results do not depend on them.  Bad
     options are refused before the key is made (`eectl.options.robustness`)."""
@@ -32,13 +33,14 @@ def cached_robustness(path, *, use_cache=True, progress=lambda message, done=Non
         recorded["replan"] = "replanned" in doc  # max_cycles is recorded with it only
         return all(recorded[k] == v for k, v in keyed.items() if k in recorded)
 
-    return _cached_study("robustness", path, keyed, schema.RobustnessDocument(), asked, use_cache, progress, compute)
+    doc = _cached_study("robustness", path, keyed, schema.RobustnessDocument(), asked, use_cache, progress, compute)
+    return RobustnessResult.from_document(doc)
 
 
 def cached_sweep(
     path, params, *, exact=False, use_cache=True, progress=lambda message, done=None: None, **options
-) -> dict:
-    """The sweep.json document of ``params`` [(name, lo, hi, N)] (`eectl.studies.sweep.sweep`), cached alike."""
+) -> SweepResult:
+    """The sweep of ``params`` [(name, lo, hi, N)] (`eectl.studies.sweep.sweep`), cached alike."""
 
     def compute():
         from eectl.studies.sweep import sweep  # sympy and numpy: on a cache miss only
@@ -50,7 +52,8 @@ def cached_sweep(
         return doc["exact"] == bool(exact) and swept == [(n, lo, hi if k > 1 else lo, k) for n, lo, hi, k in params]
 
     keyed = {"params": [list(p) for p in params], **({"exact": True} if exact else {})}
-    return _cached_study("sweep", path, keyed, schema.SweepDocument(), asked, use_cache, progress, compute)
+    doc = _cached_study("sweep", path, keyed, schema.SweepDocument(), asked, use_cache, progress, compute)
+    return SweepResult.from_document(doc)
 
 
 def _cached_study(kind, path, keyed, document, asked, use_cache, progress, compute) -> dict:
