@@ -1,6 +1,6 @@
 """eectl: redundant robots under end-effector commands (De Luca, Mattone, Oriolo).
 
-The command line's three steps as functions, for scripts and notebooks.  Each returns an
+The command line's steps and studies as functions, for scripts and notebooks.  Each returns an
 immutable result of `eectl.store.results` and shares the cache with ``eectl analyze|steer|report``.
 
 Examples
@@ -23,7 +23,7 @@ from eectl import options
 from eectl.errors import OptionError, RobotFileError
 from eectl.version import __version__ as __version__  # re-exported: eectl.__version__
 
-__all__ = ["load_robot", "analyze", "steer", "report"]
+__all__ = ["load_robot", "analyze", "steer", "report", "robustness", "sweep"]
 
 
 def load_robot(path):
@@ -236,18 +236,13 @@ def report(
     """
     # imported when called: every import of an eectl module runs this file first
     from eectl.reporting.render import REPORT_FILES, Studies, build_report, write_report
-    from eectl.studies.sweep import check, parse
 
     path, cache = _robot_file(path), options.switch("cache", cache)
     out = None if out is None else options.path("out", out)
     plant = None if plant is None else options.path("plant", plant)
     perturb = None if robustness is None else options.bounded("perturb", robustness, "robustness")
     try:  # named as this function's keyword
-        if isinstance(sweep, str) or not isinstance(sweep, Iterable):
-            raise OptionError(
-                "param", f"expected NAME=LO:HI:N strings or (name, lo, hi, N) tuples, got {options.shown(sweep)}"
-            )
-        swept = check(tuple(parse(x) if isinstance(x, str) else x for x in sweep))
+        swept = _swept(sweep)
     except OptionError as error:
         raise OptionError("sweep", error.problem) from None
     switches = [options.switch(name, x) for name, x in [("replan", replan), ("sweep_exact", sweep_exact)]]
@@ -265,6 +260,153 @@ def report(
         if out is not None:
             write_report(out, result)
     return result
+
+
+def robustness(
+    path,
+    *,
+    perturb,
+    trials=100,
+    replan=False,
+    seed=0,
+    tolerance=None,
+    max_cycles=None,
+    scheduler=None,
+    workers=2,
+    cache=True,
+):
+    """`eectl robustness` as a function: the file's ``[steer]`` plan run on ``trials`` plants whose
+    link masses, inertias and lengths are each off by a factor uniform in [1 - perturb, 1 + perturb].
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file with a ``[[joints]]`` chain and a ``[steer]`` goal.
+    perturb : float
+        P, the largest relative error of a link parameter (0 <= P < 0.5).
+    trials : int, default 100
+        The plants drawn; trial i is seeded by (``seed``, i), whatever the workers.
+    replan : bool, default False
+        Also run each plant re-planned from the measured state after phase 1 and each cycle.
+    seed : int, default 0
+        The seed of the factors.
+    tolerance, max_cycles : optional
+        Within the tolerance: every |q_i - q_d,i| and |q_i'| at most ``tolerance`` (default 1e-4);
+        re-planning stops after ``max_cycles`` cycles (default 20; needs ``replan``).
+    scheduler : str, optional
+        A Dask scheduler's address (``tcp://host:8786``), or ``"inprocess"`` to run the trials in
+        this process; default: ``workers`` local worker processes.
+    workers : int, default 2
+        Local worker processes (without ``scheduler``).
+    cache : bool, default True
+        Read and fill the cache shared with the command line (keyed without ``scheduler`` and
+        ``workers``: the results do not depend on them).
+
+    Returns
+    -------
+    eectl.store.results.RobustnessResult
+        The distributions of the final errors (``open_loop``, ``replanned``) and every trial
+        (``results``); ``to_document()`` is robustness.json.
+
+    Raises
+    ------
+    eectl.errors.OptionError
+        A bad option, named (``perturb``, ``trials``, ``scheduler``, ...), before anything is computed.
+    eectl.errors.BadInputError
+        A bad robot file, one without a chain or a ``[steer]`` goal.
+    eectl.errors.ComputationError
+        No nominal plan.
+
+    Examples
+    --------
+    >>> r = eectl.robustness("robots/ppr.toml", perturb=0.05, trials=2, scheduler="inprocess")  # doctest: +SKIP
+    >>> r.trials, len(r.results), r.open_loop.failed  # doctest: +SKIP
+    (2, 2, 0)
+    """
+    # imported when called: every import of an eectl module runs this file first
+    from eectl.studies.cached import cached_robustness
+
+    path, cache = _robot_file(path), options.switch("cache", cache)
+    given = options.robustness(
+        perturb=perturb,
+        trials=trials,
+        replan=replan,
+        seed=seed,
+        tolerance=tolerance,
+        max_cycles=max_cycles,
+        scheduler=scheduler,
+        workers=workers,
+    )
+    with _as_found():
+        return cached_robustness(path, use_cache=cache, **given)
+
+
+def sweep(path, params, *, exact=False, scheduler=None, workers=2, cache=True):
+    """`eectl sweep` as a function: for every point of a grid of ``[parameters]`` values, the form
+    of each choice of q_b and the shares of a configuration grid where condition (26) holds and
+    where Psi is indefinite, numerically from one derivation.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file.
+    params : sequence of str or of (str, float, float, int)
+        One or two swept names with their values, ``"NAME=LO:HI:N"`` as ``eectl sweep --param``
+        or ``(name, lo, hi, N)``: N values from LO to HI; a name is a ``[parameters]`` entry or a
+        link value ``JOINT.FIELD`` (``"q3.mass"``).
+    exact : bool, default False
+        Also analyse every point as `analyze` does (exact forms and verdicts; one analysis a point).
+    scheduler : str, optional
+        A Dask scheduler's address, or ``"inprocess"``; default: ``workers`` local worker processes.
+    workers : int, default 2
+        Local worker processes (without ``scheduler``).
+    cache : bool, default True
+        Read and fill the cache shared with the command line.
+
+    Returns
+    -------
+    eectl.store.results.SweepResult
+        Every choice of q_b at every point (``points``); ``to_document()`` is sweep.json.
+
+    Raises
+    ------
+    eectl.errors.OptionError
+        Bad ``params`` (named ``param``, as ``--param``) or another bad option, before anything is computed.
+    eectl.errors.BadInputError
+        A bad robot file, or a swept name it does not have.
+
+    Examples
+    --------
+    >>> s = eectl.sweep("robots/ppr.toml", ["q3.mass=0.5:2:3"], scheduler="inprocess")  # doctest: +SKIP
+    >>> s.names, [p.values for p in s.points]  # doctest: +SKIP
+    (('q3.mass',), [(0.5,), (1.25,), (2.0,)])
+    """
+    # imported when called: every import of an eectl module runs this file first
+    from eectl.studies.cached import cached_sweep
+
+    path, cache = _robot_file(path), options.switch("cache", cache)
+    swept = _swept(params)
+    if not swept:
+        raise OptionError("param", "give at least one NAME=LO:HI:N")
+    on = {
+        "exact": options.switch("exact", exact),
+        "scheduler": None if scheduler is None else options.address("scheduler", scheduler),
+        "workers": options.bounded("workers", workers),
+    }
+    with _as_found():
+        return cached_sweep(path, swept, use_cache=cache, **on)
+
+
+def _swept(params):
+    """``params`` as checked (name, lo, hi, N) tuples, from ``"NAME=LO:HI:N"`` strings or the tuples."""
+    # imported when called: every import of an eectl module runs this file first
+    from eectl.studies.sweep import check, parse
+
+    if isinstance(params, str) or not isinstance(params, Iterable):
+        raise OptionError(
+            "param", f"expected NAME=LO:HI:N strings or (name, lo, hi, N) tuples, got {options.shown(params)}"
+        )
+    return check(tuple(parse(x) if isinstance(x, str) else x for x in params))
 
 
 def _robot_file(path):
