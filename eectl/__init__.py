@@ -20,6 +20,7 @@ import os
 from collections.abc import Iterable
 
 from eectl import options
+from eectl.defaults import GRID
 from eectl.errors import OptionError, RobotFileError
 from eectl.version import __version__ as __version__  # re-exported: eectl.__version__
 
@@ -57,7 +58,7 @@ def load_robot(path):
         return load(_robot_file(path))
 
 
-def analyze(path, *, grid: int = 101, passive=None, symbolic: bool = False, cache: bool = True):
+def analyze(path, *, grid: int = GRID, passive=None, symbolic: bool = False, cache: bool = True):
     """`eectl analyze` as a function: dynamics, feedback (7), forms, STLC and Brockett.
 
     Parameters

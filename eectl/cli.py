@@ -22,6 +22,7 @@ import click
 from click.core import ParameterSource
 
 from eectl import options, pipeline
+from eectl.defaults import GRID
 from eectl.errors import EectlError, OptionError, flag
 from eectl.limits import DEFAULT_TIME_LIMIT, deadline
 from eectl.store.files import Outputs, dumps_json, read_robot_bytes
@@ -210,7 +211,7 @@ def main():
 @click.option(
     "--grid",
     type=_bounded("grid", "integer"),
-    default=101,
+    default=GRID,
     show_default=True,
     help="Grid points per coordinate for the controllability test.",
 )

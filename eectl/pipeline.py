@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 
+from eectl.defaults import GRID
 from eectl.options import RUN_OPTIONS
 from eectl.options import execution as execution_options
 from eectl.store import schema
@@ -73,7 +74,9 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
             from eectl.steering.plant import Execution, load_plant
 
             execution = Execution(None if plant is None else load_plant(plant, robot), **run)
-        analysis = cached_analysis(path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
+        analysis = cached_analysis(
+            path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress
+        )
         doc, csv, timing = run_steer(robot, analysis, options, progress, execution)
         entry = {"steer": doc, "trajectory_csv": csv, "timing": timing}
         cache.put(key, entry)

@@ -18,7 +18,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "eectl"
 #: The stages in pipeline order, each as the module paths (inside eectl/) it holds: robot file ->
 #: model -> analysis -> plan -> studies -> report, on the foundation and the documents' store.
 STAGES = (
-    ("foundation", ("version", "errors", "limits", "options")),
+    ("foundation", ("version", "errors", "limits", "options", "defaults")),
     ("store", ("store",)),
     ("model", ("model",)),
     ("analysis", ("analysis",)),

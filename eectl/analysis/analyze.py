@@ -29,6 +29,7 @@ from eectl.analysis.controllability import (
 from eectl.analysis.forms import classify, in_range_of_JT
 from eectl.analysis.linearization import linearize, minors_of, passive_choices, singular_set
 from eectl.analysis.verdicts import NO_EQUILIBRIUM, VERDICTS, condition26, condition26_general, equilibria, input_change
+from eectl.defaults import GRID
 from eectl.model.dynamics import derive
 from eectl.model.factoring import expression_size, short_numbers, worth_factoring
 from eectl.model.memo import per_object
@@ -46,7 +47,7 @@ SAMPLE_FRACTIONS = (0.31, 0.57, 0.83)
 class AnalysisOptions:
     """The options of `eectl analyze` that change its result."""
 
-    grid: int = 101
+    grid: int = GRID
     passive: tuple[str, ...] | None = None
     symbolic: bool = False
 

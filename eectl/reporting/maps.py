@@ -16,6 +16,7 @@ import sympy
 
 from eectl.analysis.controllability import grid_maps, psi_matrix
 from eectl.analysis.linearization import linearize
+from eectl.defaults import GRID
 from eectl.model.dynamics import derive
 from eectl.model.numeric import lambdify
 from eectl.model.robot import load_robot
@@ -24,8 +25,6 @@ from eectl.store.files import read_robot_bytes
 from eectl.store.results import Analysis, SteerResult
 from eectl.store.schema import FIGURE_DATA
 
-#: Points per coordinate of the maps (the report's analysis grid).
-GRID = 101
 #: Arm drawings of Fig. 7 per cycle side (the paper's figure shows about this many).
 FRAMES_PER_SIDE = 4
 #: Frames of the animation of the whole motion (HTML report), at most; coordinates to this many decimals.

@@ -29,6 +29,7 @@ import jinja2
 import sympy
 from markupsafe import Markup, escape
 
+from eectl.defaults import GRID
 from eectl.errors import BadInputError, ComputationError, EectlError, OptionError
 from eectl.limits import deadline
 from eectl.model.expressions import parse_expression
@@ -37,7 +38,7 @@ from eectl.model.urdf import urdf_table
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.reporting import terminal, typeset
 from eectl.reporting.figure_set import figure_files, figures, replan_of
-from eectl.reporting.maps import GRID, cached_figure_data
+from eectl.reporting.maps import cached_figure_data
 from eectl.reporting.reproduction import load_reference, paper_robot, reference_path, reproduction
 from eectl.store.files import Outputs, dumps_json, read_robot_bytes
 from eectl.store.results import Analysis, RobustnessResult, SteerResult, SweepResult, cycle_delta, phase1_bounds

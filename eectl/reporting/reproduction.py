@@ -40,6 +40,7 @@ import sympy
 from eectl.analysis.controllability import psi_matrix
 from eectl.analysis.forms import classify
 from eectl.analysis.linearization import linearize
+from eectl.defaults import GRID
 from eectl.errors import BadInputError
 from eectl.model.dynamics import derive
 from eectl.model.expressions import parse_expression
@@ -147,7 +148,7 @@ class _Sources:
         return load_robot(self.path(name))
 
     def analysis(self, name):
-        return cached_analysis(self.path(name), grid=101, passive=None, symbolic=False, use_cache=self.use_cache)
+        return cached_analysis(self.path(name), grid=GRID, passive=None, symbolic=False, use_cache=self.use_cache)
 
     def steer(self, name):
         return cached_steer(self.path(name), use_cache=self.use_cache)

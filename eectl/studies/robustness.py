@@ -19,6 +19,7 @@ import sympy
 
 from eectl import options as checks
 from eectl.analysis.linearization import linearize
+from eectl.defaults import GRID
 from eectl.errors import BadInputError, OptionError, RobotFileError
 from eectl.model.dynamics import derive
 from eectl.model.numeric import full_model
@@ -284,5 +285,5 @@ def _the_files_task(robot):
 
 def nominal_partitions(path, use_cache, progress):
     return cached_analysis(
-        path, grid=101, passive=None, symbolic=False, use_cache=use_cache, progress=progress
+        path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress
     ).admissible
