@@ -603,9 +603,9 @@ def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_lim
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
     "--out",
-    type=click.Path(path_type=Path),
     metavar="FILE",
-    help="URDF file to write, or a folder for <name>.urdf, or - for stdout (default ./<name>.urdf).",
+    help="URDF file to write, or a folder (existing, or ending in /) for <name>.urdf, or - for stdout "
+    "(default ./<name>.urdf).",
 )
 def export_urdf(robot_file, out):
     """Write the [[joints]] chain of ROBOT_FILE as URDF, numbers evaluated with its [parameters].
@@ -622,9 +622,11 @@ def export_urdf(robot_file, out):
     if str(out) == "-":
         click.echo(write_urdf(robot), nl=False)
         return
-    target = out or Path(f"{robot.name.lower()}.urdf")
-    if target.is_dir():
-        target = target / f"{robot.name.lower()}.urdf"
+    name = f"{robot.name.lower()}.urdf"
+    # a trailing / names a folder even before it exists (a Path would drop it and write a file of that name)
+    target = Path(out or name)
+    if target.is_dir() or (out or "").endswith(os.sep):
+        target = target / name
     outputs = Outputs((target.name,))
     outputs.check(target.parent)
     outputs.write(target.parent, {target.name: write_urdf(robot)})

@@ -496,7 +496,9 @@ def test_export_urdf_writes_name_urdf_a_chosen_file_or_stdout(in_tmp):
     assert result.exit_code == 0 and (in_tmp / "sub" / "arm.urdf").read_text() == expected
     result = CliRunner().invoke(main, ["export-urdf", str(ppr), "--out", "-"])
     assert result.exit_code == 0 and result.stdout == expected
-    assert sorted(p.name for p in in_tmp.iterdir()) == ["ppr.urdf", "sub"]  # no temporary left
+    result = CliRunner().invoke(main, ["export-urdf", str(ppr), "--out", "new/"])  # a folder not there yet
+    assert result.exit_code == 0 and (in_tmp / "new" / "ppr.urdf").read_text() == expected
+    assert sorted(p.name for p in in_tmp.iterdir()) == ["new", "ppr.urdf", "sub"]  # no temporary left
 
 
 def test_analyze_a_urdf_gives_the_analysis_of_its_robot_file(in_tmp):
