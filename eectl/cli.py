@@ -186,6 +186,27 @@ def common_options(command):
     return functools.reduce(lambda c, option: option(c), reversed(options), command)
 
 
+def dask_options(work: str):
+    """--scheduler and --workers, shared by the commands whose ``work`` runs on Dask."""
+
+    def decorate(command):
+        command = click.option(
+            "--workers",
+            type=_bounded("workers", "integer"),
+            default=2,
+            show_default=True,
+            help="Local worker processes.",
+        )(command)
+        return click.option(
+            "--scheduler",
+            type=_ADDRESS,
+            metavar="ADDRESS",
+            help=f"A Dask scheduler to run the {work} on (default: local workers).",
+        )(command)
+
+    return decorate
+
+
 #: Help as wide as the terminal, up to 100 columns (click's default stops at 80).
 HELP_WIDTH = 100
 
@@ -476,15 +497,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
     type=_bounded("max_cycles", "integer"),
     help="Re-planning stops after this many cycles (default 20).",
 )
-@click.option(
-    "--scheduler",
-    type=_ADDRESS,
-    metavar="ADDRESS",
-    help="A Dask scheduler to run the trials on (default: local workers).",
-)
-@click.option(
-    "--workers", type=_bounded("workers", "integer"), default=2, show_default=True, help="Local worker processes."
-)
+@dask_options("trials")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print robustness.json instead of the table.")
 def robustness(
@@ -557,15 +570,7 @@ def _params(ctx, param, values):
     help="A [parameters] entry or a link value JOINT.FIELD (q3.mass), N values from LO to HI (repeat: a grid).",
 )
 @click.option("--exact", is_flag=True, help="Also analyse every point as analyze does: exact forms and verdicts.")
-@click.option(
-    "--scheduler",
-    type=_ADDRESS,
-    metavar="ADDRESS",
-    help="A Dask scheduler to run the points on (default: local workers).",
-)
-@click.option(
-    "--workers", type=_bounded("workers", "integer"), default=2, show_default=True, help="Local worker processes."
-)
+@dask_options("points")
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print sweep.json instead of the table.")
 def sweep(robot_file, params, exact, scheduler, workers, out, no_cache, time_limit, as_json):
