@@ -570,7 +570,7 @@ def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
     plan, and the refusal says the search's budget ran out.  The plans tried after each crossing
     count against it too: the whole refusal spent 100,000 model evaluations (7.9 s) with the budget
     at 40,000 when only the crossing stretches were checked, 43,000 when they all were; at
-    100,000 (session 16), 100,200."""
+    100,000 (since e1cbf86), 100,200."""
     from eectl.steering.model import effort
     from eectl.steering.plan import CROSSING_BUDGET
 
