@@ -73,7 +73,7 @@ def _figures_of(robot):
         ),
         "fig4": (lambda: figures.velocity_change_curve(steer, units), ["U2 [rad/s²]", f"d{b}/dt [m/s]", "U2*"]),
         "fig5": (lambda: figures.joint_variables(t, q, names, units, (0, 8)), [*names, "time t [s]"]),
-        "fig6": (lambda: figures.forces(t, F, (0, 8)), ["Fx", "Fy", "[N]", "time t [s]"]),
+        "fig6": (lambda: figures.forces(t, F, ("Fx", "Fy"), (0, 8)), ["Fx", "Fy", "[N]", "time t [s]"]),
         "fig7": (
             lambda: figures.stroboscopic(
                 arm["frames"], np.array(arm["path"]), np.array(arm["corners"]), "m", data["sketch"]["joints"], times

@@ -26,17 +26,22 @@ from eectl.model.trigform import is_zero
 ACCESSIBILITY_POINTS = 4096
 #: Central-difference step for the derivatives of g~ (rad or m).
 STEP = 1e-5
+#: A singular value of [psi~_jk] counts towards the rank above this fraction of the size of the
+#: terms that make psi~ up (their cancellation leaves about 1e-10 of it where psi~ is zero).
+RANK_TOLERANCE = 1e-7
 
 
 @dataclass(frozen=True)
 class AccessibilityResult:
-    """The rank condition at the regular rest configurations (q, 0) of a fixed grid."""
+    """The rank condition at the regular rest configurations (q, 0) of a fixed grid, or at the
+    equilibria found where gravity makes f~(q, 0) != 0; ``reason`` says how, where it is not the grid."""
 
     generic_rank: int  # the largest rank found: the rank off a proper analytic subset
     state_dimension: int
-    fraction_full: float  # of the regular grid points
-    points: int  # regular grid points
+    fraction_full: float  # of the regular grid points (or of the equilibria found)
+    points: int  # regular grid points (or equilibria found)
     verdict: str
+    reason: str | None = None
 
 
 @per_object(maxsize=32)
@@ -78,9 +83,10 @@ def reduced_qbdd(lin: Linearization, q: np.ndarray, dq: np.ndarray, u: np.ndarra
     return solve_qbdd(model_of(lin.dynamics), lin.active, lin.passive, q, dq, u)
 
 
-def psi_numeric(lin: Linearization, q: np.ndarray) -> np.ndarray:
-    """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4)."""
-    return psi_from_solves(model_of(lin.dynamics), lin.dynamics.n, lin.dynamics.m, lin.active, lin.passive, q)
+def psi_numeric(lin: Linearization, q: np.ndarray, with_size=False) -> np.ndarray:
+    """psi~_jk(q), j <= k, at rest: shape (r, m (m + 1) / 2, P), by solves of (4) (`psi_from_solves`)."""
+    dyn = lin.dynamics
+    return psi_from_solves(model_of(dyn), dyn.n, dyn.m, lin.active, lin.passive, q, with_size)
 
 
 def solve_qbdd(model, active, passive, q, dq, u) -> np.ndarray:
@@ -112,9 +118,11 @@ def _solve(M, rhs) -> np.ndarray:
             return x
 
 
-def psi_from_solves(model, n: int, m: int, active, passive, q: np.ndarray) -> np.ndarray:
+def psi_from_solves(model, n: int, m: int, active, passive, q: np.ndarray, with_size=False) -> np.ndarray:
     """psi~_jk(q) of (27) from solves of (4) with ``model(q, dq) -> (B, h, J^T)`` (batched over
-    the columns), two solves per point with one matrix M = [J^T | -B_b]:
+    the columns), two solves per point with one matrix M = [J^T | -B_b]; ``with_size``: also the
+    sum of the magnitudes of the terms that make up each value, against which a value is zero (the
+    terms of a psi~ that vanishes identically cancel to rounding, about 1e-10 of their size):
 
     - x = (F, q_b'') for u = 0 and u = e_1..e_m at rest (f~(q, 0) and G~), and for u = 0 at unit
       velocity directions (the velocity Hessian of f~, which is quadratic in q');
@@ -162,29 +170,127 @@ def psi_from_solves(model, n: int, m: int, active, passive, q: np.ndarray) -> np
             H[:, s, t] = H[:, t, s] = (moved[..., pair] - moved[..., s] - moved[..., t]) / 2
             pair += 1
     g_hat = np.concatenate([np.eye(m)[:, :, None].repeat(P, 2), G], axis=0)  # (n, m, P): columns g^_i
-    out = []
+    out, sizes = [], []
     for j in range(m):
         for k in range(j, m):
-            value = dG[a[j]][:, k] + dG[a[k]][:, j]
-            value += sum(dG[b[l]][:, k] * G[l, j] + dG[b[l]][:, j] * G[l, k] for l in range(len(b)))
-            value -= 2 * np.einsum("cstp,sp,tp->cp", H, g_hat[:, k], g_hat[:, j])
-            out.append(value)
-    return np.stack(out, 1)
+            terms = [dG[a[j]][:, k], dG[a[k]][:, j]]
+            terms += [dG[b[l]][:, k] * G[l, j] + dG[b[l]][:, j] * G[l, k] for l in range(len(b))]
+            terms.append(-2 * np.einsum("cstp,sp,tp->cp", H, g_hat[:, k], g_hat[:, j]))
+            out.append(sum(terms))
+            sizes.append(sum(np.abs(x) for x in terms))
+    psi = np.stack(out, 1)
+    return (psi, np.stack(sizes, 1)) if with_size else psi
 
 
 def ranks_at_rest(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """2m + 2 rank[psi~_jk(q)] at the configurations (columns) of q: the rank of f, g_i and the
     brackets of Prop. 3's basis at an equilibrium; -1 where a value is not finite."""
-    psi = np.moveaxis(psi_numeric(lin, q), -1, 0)  # (P, r, pairs)
-    finite = np.isfinite(psi).all(axis=(1, 2))
+    psi, size = (np.moveaxis(x, -1, 0) for x in psi_numeric(lin, q, with_size=True))  # (P, r, pairs)
+    finite = np.isfinite(psi).all(axis=(1, 2)) & np.isfinite(size).all(axis=(1, 2))
     s = np.linalg.svd(np.where(finite[:, None, None], psi, 0.0), compute_uv=False)
-    rank = (s > 1e-7 * np.maximum(1e-300, s[:, :1])).sum(axis=1) * (s[:, 0] > 0)
+    scale = np.where(finite, size.max(axis=(1, 2), initial=0.0), 0.0)  # the terms' size: what rounding leaves
+    rank = (s > RANK_TOLERANCE * np.maximum(1e-300, scale[:, None])).sum(axis=1)
     return np.where(finite, 2 * lin.dynamics.m + 2 * rank, -1)
 
 
 def accessibility_rank(lin: Linearization, points: np.ndarray) -> list[int]:
     """`ranks_at_rest` at configurations given as rows (p, n)."""
     return [int(r) for r in ranks_at_rest(lin, np.atleast_2d(points).T.astype(float))]
+
+
+def conserved_momentum(dyn) -> str | None:
+    """Why the robot is not accessible, exactly, where its structure says so: a coordinate q_i that
+    neither B, U nor the input map depend on, and that no input pushes (J's column i is zero), keeps
+    its momentum (B q')_i = dL/dq_i' (Lagrange's equation i reads d/dt dL/dq_i' = 0); the states
+    reached from rest stay on (B q')_i = 0, a hypersurface.  None where no coordinate is such."""
+    for i, qi in enumerate(dyn.q):
+        depends = any(qi in M.free_symbols for M in (dyn.B, dyn.e, dyn.J))
+        if not depends and all(x == 0 for x in dyn.J[:, i]):
+            return (
+                f"exact: the momentum (B q')_{i + 1} about {qi} is conserved (neither the Lagrangian nor the input map "
+                f"depends on {qi}, and no input pushes it), so every motion from rest keeps (B q')_{i + 1} = 0"
+            )
+    return None
+
+
+def equilibria_found(lin: Linearization, ranges, fractions=(0.31, 0.57, 0.83)) -> np.ndarray:
+    """Regular equilibria (q, 0), f~(q, 0) = 0, inside the ranges: columns (n, K).  q_a runs over
+    ``fractions`` of its ranges (at most 27 points), q_b is solved from each start at those fractions
+    of its ranges (scipy's ``root``); a solution is kept where |f~| <= 1e-10 of the model's gravity
+    scale and (5) holds."""
+    from scipy.optimize import root  # scipy's optimizers: only here, for a robot under gravity
+
+    dyn, a, b = lin.dynamics, list(lin.active), list(lin.passive)
+    model = model_of(dyn)
+    lo, hi = np.array(ranges, dtype=float).T
+
+    def f0(q):
+        return solve_qbdd(model, a, b, q[:, None], np.zeros((dyn.n, 1)), np.zeros((dyn.m, 1)))[:, 0]
+
+    grid = [lo[a] + f * (hi[a] - lo[a]) for f in np.array(np.meshgrid(*[fractions] * len(a))).reshape(len(a), -1).T]
+    starts = [lo[b] + f * (hi[b] - lo[b]) for f in fractions]
+    scale = max(1.0, float(np.abs(model(np.array([(lo + hi) / 2]).T, np.zeros((dyn.n, 1)))[1]).max()))
+    found = []
+    for qa in grid[:27]:
+        for start in starts:
+            q = np.empty(dyn.n)
+            q[a] = qa
+
+            def residual(qb, q=q):
+                q[b] = qb
+                return f0(q)
+
+            with np.errstate(all="ignore"):
+                solution = root(residual, start)
+            q[b] = solution.x
+            inside = np.all((q >= lo) & (q <= hi))
+            if inside and np.all(np.abs(f0(q)) <= 1e-10 * scale) and _regular(model, b, q):
+                if not any(np.allclose(q, p, atol=1e-6) for p in found):
+                    found.append(q.copy())
+    return np.array(found).T.reshape(dyn.n, -1)
+
+
+def _regular(model, passive, q) -> bool:
+    B, _, JT = model(q[:, None], np.zeros((len(q), 1)))
+    M = _matrix(B, JT, passive)[0]
+    return abs(np.linalg.det(M)) > 1e-9 * np.prod(np.linalg.norm(M, axis=0))
+
+
+def ranks_at_equilibria(lin: Linearization, q: np.ndarray) -> np.ndarray:
+    """The rank at equilibria (columns of q) of g_i, Prop. 3's brackets and the linearization's
+    ad_f^k g_i = (-A)^k g_i (k < 2n; exact at an equilibrium, where f = 0): A the Jacobian of
+    (q', u = 0 dynamics) at (q, 0), by central differences of (4)."""
+    dyn, a, b = lin.dynamics, list(lin.active), list(lin.passive)
+    n, m, model = dyn.n, dyn.m, model_of(dyn)
+    order = a + b
+    psi, size = psi_numeric(lin, q, with_size=True)  # (r, pairs, P)
+    out = []
+    for p in range(q.shape[1]):
+        qp = q[:, [p]]
+        zero = np.zeros((n, 1))
+        G = solve_qbdd(model, a, b, qp.repeat(m, 1), zero.repeat(m, 1), np.eye(m)) - solve_qbdd(
+            model, a, b, qp, zero, np.zeros((m, 1))
+        )
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        for column, i in enumerate(order):
+            step = np.zeros((n, 1))
+            step[i] = STEP
+            plus, minus = (solve_qbdd(model, a, b, qp + s, zero, np.zeros((m, 1)))[:, 0] for s in (step, -step))
+            A[n + m :, column] = (plus - minus) / (2 * STEP)
+        g = np.vstack([np.zeros((n, m)), np.eye(m), G])  # (2n, m), state (q_a, q_b, q_a', q_b')
+        columns = [g]
+        for _ in range(2 * n - 1):
+            columns.append(-A @ columns[-1])
+        brackets = psi[:, :, p][:, np.abs(psi[:, :, p]).max(axis=0) > RANK_TOLERANCE * size[:, :, p].max(axis=0)]
+        V = np.vstack([np.zeros((n + m, brackets.shape[1])), brackets])
+        columns += [V, -A @ V]
+        K = np.hstack(columns)
+        norms = np.linalg.norm(K, axis=0)
+        K = K[:, norms > 0] / norms[norms > 0]
+        s = np.linalg.svd(K, compute_uv=False) if K.size else np.zeros(1)
+        out.append(int((s > RANK_TOLERANCE * s.max(initial=0.0)).sum()) if np.isfinite(s).all() else -1)
+    return np.array(out, dtype=int)
 
 
 def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
@@ -211,6 +317,12 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     regular = np.isfinite(det) & (np.abs(det) > 1e-9 * scale)
     ranks = ranks_at_rest(lin, q[:, regular]) if regular.any() else np.array([], int)
     best, full = int(ranks.max(initial=-1)), int((ranks == 2 * dyn.n).sum())
+    if why := conserved_momentum(dyn):
+        return AccessibilityResult(
+            best, 2 * dyn.n, full / ranks.size if ranks.size else 0.0, int(ranks.size), "not accessible", why
+        )
+    if not all(is_zero(x) for x in _at_rest(lin)):
+        return _at_equilibria(lin, ranges, best, full, ranks.size)
     if best == 2 * dyn.n:
         verdict = "accessible" if full == ranks.size else "accessible off a thin set"
     elif all(is_zero(x) for x in lin.f_entries) and not set().union(*(x.free_symbols for x in g_entries)) & set(dyn.q):
@@ -218,3 +330,28 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     else:
         verdict = "undecided"
     return AccessibilityResult(best, 2 * dyn.n, full / ranks.size if ranks.size else 0.0, int(ranks.size), verdict)
+
+
+def _at_rest(lin: Linearization):
+    """f~(q, 0): in the ring where the linearization is (`Quotient.at_zero`), else as expressions."""
+    if lin.in_coordinates:
+        return [x.at_zero(lin.dynamics.dq) for x in lin.f_entries]
+    return [lin.f_tilde.xreplace(dict.fromkeys(lin.dynamics.dq, 0))[i] for i in range(len(lin.f_entries))]
+
+
+def _at_equilibria(lin: Linearization, ranges, best, full, points) -> AccessibilityResult:
+    """Under gravity the grid's rest points are not equilibria: the rank at the equilibria found,
+    with the linearization's brackets (`ranks_at_equilibria`); the grid's where none is found."""
+    q = equilibria_found(lin, ranges)
+    n = lin.dynamics.n
+    if not q.shape[1]:
+        reason = "no equilibrium found in the ranges: the rank is that of Prop. 3's basis at the grid's rest points"
+        return AccessibilityResult(best, 2 * n, full / points if points else 0.0, points, "undecided", reason)
+    ranks = ranks_at_equilibria(lin, q)
+    full = int((ranks == 2 * n).sum())
+    verdict = "undecided" if not full else "accessible" if full == ranks.size else "accessible off a thin set"
+    reason = (
+        f"at the {ranks.size} equilibria found (f~(q, 0) = 0 solved for q_b): the rank of g_i, the brackets of "
+        "Prop. 3's basis and the linearization's ad_f^k g_i = (-A)^k g_i"
+    )
+    return AccessibilityResult(int(ranks.max()), 2 * n, full / ranks.size, int(ranks.size), verdict, reason)

@@ -105,6 +105,7 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
         "options": options.as_dict(),
         "n": dyn.n,
         "m": dyn.m,
+        "inputs": list(robot.inputs),
         "coordinates": list(robot.coordinates),
         "velocities": [str(d) for d in dyn.dq],
         "parameters": {name: str(value) for name, value in robot.parameters},
@@ -218,16 +219,18 @@ def _partition(robot, dyn, passive, options, progress) -> dict:
     r = dyn.n - dyn.m
     if r > 1:
         entry["stlc_input_change"] = _unavailable("the input change is worked out for n - m = 1 only")
-    if r > 1 and dyn.m < r + 1:
+    if dyn.m == 1 or (r > 1 and dyn.m < r + 1):
         entry["psi"] = None
         progress("controllability: the accessibility rank over a fixed grid")
-        entry["stlc"] = {
-            **_unavailable(
-                f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to span "
-                f"the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"
-            ),
-            "accessibility": _accessibility(lin, robot),
-        }
+        why = (
+            "condition (26) pairs an input u_j with another u_k, and this robot has one input"
+            if dyn.m == 1
+            else f"Prop. 3 is stated for n - m = 1, and its generalization (README) needs m >= n - m + 1 inputs to "
+            f"span the {r} passive directions besides u_j; this partition has m = {dyn.m}, n - m = {r}"
+        )
+        entry["stlc"] = {**_unavailable(why), "accessibility": _accessibility(lin, robot)}
+        if r == 1:
+            entry["stlc_input_change"] = _unavailable("an input change u = T v needs two inputs or more")
     elif r > 1:
         sweep = "psi~ (27) and the generalized condition (26) over the grid"
         progress(sweep)
@@ -477,6 +480,7 @@ def _accessibility(lin, robot) -> dict:
         "fraction_full_rank": access.fraction_full,
         "points": access.points,
         "verdict": access.verdict,
+        **({"reason": access.reason} if access.reason else {}),
     }
 
 

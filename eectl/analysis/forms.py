@@ -101,6 +101,7 @@ def classify(lin: Linearization) -> FormResult:
     G_on_qa = not depends_on(G, q_b)
     f_on_qa = not depends_on(f, q_b + dq_b)
     f_zero = all(is_zero(x) for x in f)
+    JT = dyn.input_map
     reasons = (
         Reason(
             "assumption1",
@@ -109,11 +110,11 @@ def classify(lin: Linearization) -> FormResult:
             else "Assumption 1: the Lagrangian and J do not depend on q_b",
             a1,
         ),
-        Reason("prop1.13", "Prop. 1, condition (13): c'' is in the range of J^T", in_range_of_JT(dyn.J, c_second)),
+        Reason("prop1.13", f"Prop. 1, condition (13): c'' is in the range of {JT}", in_range_of_JT(dyn.J, c_second)),
         Reason("case1.15", "Case 1, condition (15): db_ik/dq_j = db_jk/dq_i for q_k in q_b", eq15),
         Reason("case1.c''=0", "Case 1: c does not depend on dq_b (c'' = 0)", all(is_zero(x) for x in c_second)),
-        Reason("case2", "Case 2: c is in the range of J^T", c_in_range),
-        Reason("prop2.18", "Prop. 2, conditions (18): c and e are in the range of J^T", c_in_range and e_in_range),
+        Reason("case2", f"Case 2: c is in the range of {JT}", c_in_range),
+        Reason("prop2.18", f"Prop. 2, conditions (18): c and e are in the range of {JT}", c_in_range and e_in_range),
         Reason("def.11-12", "f~ depends on (q_a, dq_a) only and G~ on q_a only, as in (11)-(12)", f_on_qa and G_on_qa),
         Reason("def.16-17", "f~ = 0 and G~ depends on q_a only, as in (16)-(17)", f_zero and G_on_qa),
     )

@@ -1,7 +1,9 @@
-"""Lagrangian dynamics B(q) q'' + c(q, q') + e(q) = J(q)^T F, eq. (3).
+"""Lagrangian dynamics B(q) q'' + c(q, q') + e(q) = J(q)^T u, eq. (3).
 
 B comes from the kinetic energy, c from the Christoffel symbols of B, e from
-the potential energy and J from the end-effector position p(q).  For a planar
+the potential energy and the input map J = dp/dq from the coordinates p(q) the
+inputs push: the tip position (the paper's force F), the tip position and the
+last link's angle (a wrench), or the actuated joints' coordinates.  For a planar
 chain every position is kept as a sum of terms ``coef * (cos phi, sin phi)``,
 so that the dot products in the kinetic energy come out as ``cos(phi1 - phi2)``
 and need no trigonometric simplification afterwards.
@@ -35,7 +37,12 @@ class Dynamics:
     e : ImmutableMatrix, (n, 1)
         Gravity terms dU/dq.
     p : ImmutableMatrix, (m, 1)
-        End-effector position; J = dp/dq is (m, n).
+        The coordinates the inputs push (the end-effector position for the paper's
+        force); J = dp/dq is the (m, n) input map.
+    inputs : tuple of str
+        The names of the m inputs u (`Robot.inputs`).
+    tip : ImmutableMatrix, (2, 1) or None
+        The end-effector position of a chain (or of an explicit model with a planar task).
     parameters : dict
         Value of every parameter symbol still present in the expressions
         (empty unless the parameters were kept symbolic).
@@ -51,6 +58,8 @@ class Dynamics:
     e: sympy.ImmutableMatrix
     p: sympy.ImmutableMatrix
     J: sympy.ImmutableMatrix
+    inputs: tuple[str, ...]
+    tip: sympy.ImmutableMatrix | None
     potential: sympy.Expr
     points: tuple  # planar chains: (x, y) of the base, of each link's origin (after its joint) and of the tip
     parameters: dict
@@ -63,6 +72,12 @@ class Dynamics:
     @property
     def m(self) -> int:
         return self.J.shape[0]
+
+    @property
+    def input_map(self) -> str:
+        """How the text names J^T: the paper's "J^T" for an end-effector task, else "the input map J^T"."""
+        pushed = self.inputs[:2] == ("Fx", "Fy") or self.inputs[0] == "F1"
+        return "J^T" if pushed else "the input map J^T"
 
     def christoffel_matrix(self) -> sympy.ImmutableMatrix:
         """C(q, q') with C q' = c and dB/dt - 2 C skew-symmetric."""
@@ -96,12 +111,14 @@ def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
     dq = tuple(velocity_symbol(name) for name in robot.coordinates)
     first_angle, points = None, ()
     if robot.joints is not None:
-        B, U, p, first_angle, points = _chain_model(robot, q, fix)
+        B, U, tip, angle, first_angle, points = _chain_model(robot, q, fix)
+        p = _pushed(robot.actuation, q, tip, angle)
     else:
         model = robot.explicit
         B = sympy.Matrix(model.inertia).applyfunc(fix)
         U = fix(model.potential)
         p = sympy.Matrix([fix(x) for x in model.task])
+        tip = p if robot.m == 2 else None
     c = _coriolis(B, q, dq)
     e = sympy.Matrix([U.diff(qi) for qi in q])
     J = p.jacobian(q)
@@ -117,6 +134,8 @@ def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
         e=sympy.ImmutableMatrix(e),
         p=sympy.ImmutableMatrix(p),
         J=sympy.ImmutableMatrix(J),
+        inputs=robot.inputs,
+        tip=None if tip is None else sympy.ImmutableMatrix(tip),
         potential=U,
         points=points,
         parameters=kept,
@@ -124,6 +143,14 @@ def derive(robot: Robot, symbolic: bool = False) -> Dynamics:
     )
     _check_positive_definite(robot, dynamics)
     return dynamics
+
+
+def _pushed(actuation, q, tip, angle) -> sympy.Matrix:
+    """The coordinates p(q) whose Jacobian is the input map: a generalized force u on p does the
+    work u . dp, so J^T u is the force of each input on the joints (robot-format.md, [actuation])."""
+    if actuation.kind == "joints":
+        return sympy.Matrix([q[[str(x) for x in q].index(name)] for name in actuation.joints])
+    return sympy.Matrix([*tip, angle]) if actuation.kind == "tip-wrench" else tip
 
 
 def _free(*exprs):
@@ -161,7 +188,7 @@ class _PlanarVector:
 
 
 def _chain_model(robot, q, fix):
-    """Kinetic energy matrix, potential and tip position of a planar chain."""
+    """Kinetic energy matrix, potential, tip position and last link's angle of a planar chain."""
     n = len(q)
     theta = sympy.Integer(0)  # orientation of the previous link
     joint_pos = _PlanarVector()  # position of joint i relative to the base
@@ -198,8 +225,8 @@ def _chain_model(robot, q, fix):
         points.append((base[0] + x, base[1] + y))
     x, y = joint_pos.xy()
     points.append((base[0] + x, base[1] + y))
-    p = sympy.Matrix([base[0] + x, base[1] + y])
-    return B.applyfunc(sympy.expand), U, p, first_angle, tuple(points)
+    tip = sympy.Matrix([base[0] + x, base[1] + y])
+    return B.applyfunc(sympy.expand), U, tip, theta, first_angle, tuple(points)
 
 
 def _coriolis(B, q, dq):

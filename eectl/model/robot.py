@@ -64,8 +64,29 @@ class ExplicitModel:
     coordinates: tuple[str, ...]
     inertia: sympy.ImmutableMatrix  # n x n, symmetric
     potential: sympy.Expr
-    task: tuple[sympy.Expr, ...]  # m end-effector coordinates p(q)
+    task: tuple[sympy.Expr, ...]  # m task coordinates p(q): J = dp/dq
     ranges: tuple[tuple[float, float], ...]
+    input_names: tuple[str, ...]  # the inputs' names, F1..Fm unless the file names them
+
+
+@dataclass(frozen=True)
+class Actuation:
+    """What the inputs u of B q'' + c + e = J^T u push (the ``[actuation]`` table of a chain).
+
+    ``kind`` is ``"tip-force"`` (the paper's F = (Fx, Fy) at the tip), ``"tip-wrench"`` (Fx, Fy and
+    a moment Mz about the normal to the plane) or ``"joints"`` (a generalized force on each of
+    ``joints``, in the file's order: J has the rows of the identity).
+    """
+
+    kind: str = "tip-force"
+    joints: tuple[str, ...] = ()
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The inputs' names: analysis.json's ``inputs`` and trajectory.csv's input columns."""
+        if self.kind == "joints":
+            return tuple(f"tau_{name}" for name in self.joints)
+        return ("Fx", "Fy", "Mz") if self.kind == "tip-wrench" else ("Fx", "Fy")
 
 
 @dataclass(frozen=True)
@@ -103,6 +124,7 @@ class Robot:
     joints: tuple[Joint, ...] | None
     explicit: ExplicitModel | None
     steer: SteerDefaults
+    actuation: Actuation = Actuation()  # chains only; an explicit model's inputs are its task's
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -115,8 +137,13 @@ class Robot:
         return len(self.coordinates)
 
     @property
+    def inputs(self) -> tuple[str, ...]:
+        """The names of the m inputs u of B q'' + c + e = J^T u."""
+        return self.actuation.inputs if self.joints is not None else self.explicit.input_names
+
+    @property
     def m(self) -> int:
-        return 2 if self.joints is not None else len(self.explicit.task)
+        return len(self.inputs)
 
     @property
     def ranges(self) -> tuple[tuple[float, float], ...]:
@@ -160,11 +187,14 @@ _TOP_KEYS = (
     "parameters",
     "joints",
     "explicit",
+    "actuation",
     "steer",
 )
 _JOINT_KEYS = ("name", "type", "axis", "range", "link")
 _LINK_KEYS = ("mass", "length", "com", "inertia")
-_EXPLICIT_KEYS = ("coordinates", "inertia", "potential", "task", "ranges")
+_EXPLICIT_KEYS = ("coordinates", "inertia", "potential", "task", "ranges", "input_names")
+_ACTUATION_KEYS = ("inputs",)
+_TIP_INPUTS = ("tip-force", "tip-wrench")
 _STEER_KEYS = tuple(f.name for f in fields(SteerDefaults))
 _JOINT_TYPES = ("prismatic", "revolute")
 _PLANES = ("horizontal", "vertical")
@@ -228,9 +258,15 @@ def load_robot(path) -> Robot:
     base = tuple(
         file.expression(x, f"base[{i}]") for i, x in _enumerate(file.array(data.get("base", [0, 0]), "base", 2))
     )
+    actuation = Actuation()
     if "joints" in data:
         joints, explicit = _joints(file, data["joints"]), None
-        m, redundancy_key = 2, "joints"
+        actuation = _actuation(file, data.get("actuation", {}), joints)
+        m, redundancy_key = len(actuation.inputs), "actuation.inputs" if "actuation" in data else "joints"
+    elif "actuation" in data:
+        raise file.error(
+            "actuation", "only a [[joints]] chain has [actuation]: an explicit model's inputs are its task's"
+        )
     else:
         joints, explicit = None, _explicit(file, data["explicit"], coordinates)
         m, redundancy_key = len(explicit.task), "explicit.task"
@@ -238,7 +274,7 @@ def load_robot(path) -> Robot:
     if n <= m:
         raise file.error(
             redundancy_key,
-            f"the robot is not redundant: n = {n} joints for m = {m} task coordinates (need n > m)",
+            f"the robot is not redundant: n = {n} joints for m = {m} inputs (need n > m)",
         )
     return Robot(
         name=name,
@@ -253,6 +289,7 @@ def load_robot(path) -> Robot:
         joints=joints,
         explicit=explicit,
         steer=_steer(file, data.get("steer", {}), coordinates, m),
+        actuation=actuation,
     )
 
 
@@ -264,7 +301,8 @@ def read_toml(path) -> dict:
     return file.parse(file.read())
 
 
-_RESERVED = re.compile(r"u[1-9][0-9]*|t|Fx|Fy")
+#: Names of trajectory.csv's other columns: t, the inputs u1..um of (8) and the inputs' names.
+_RESERVED = re.compile(r"u[1-9][0-9]*|t|Fx|Fy|Mz|F[1-9][0-9]*|tau_.*")
 
 
 @dataclass(frozen=True)
@@ -343,15 +381,15 @@ class _File:
     def identifier(self, value, key: str) -> str:
         """A name that expressions can refer to (a coordinate or a parameter).
 
-        u1, u2, ... name the inputs of (8), and t, Fx, Fy columns of trajectory.csv:
-        they are reserved.
+        u1, u2, ... name the inputs of (8), and t, Fx, Fy, Mz, F1.., tau_... columns of
+        trajectory.csv: they are reserved.
         """
         try:
             check_name(self.string(value, key))
         except ExpressionError as exc:
             raise self.error(key, str(exc)) from None
         if _RESERVED.fullmatch(value):
-            raise self.error(key, f"{value!r} is reserved (the inputs u1..um of (8), or a column of trajectory.csv)")
+            raise self.error(key, f"{value!r} is reserved (a column of trajectory.csv: t, u1..um of (8) or an input)")
         return value
 
     def expression(self, value, key: str, names=None) -> sympy.Expr:
@@ -576,6 +614,47 @@ def _link(file: _File, table, key: str) -> Link:
     return Link(mass=mass, length=length, com=com, inertia=inertia)
 
 
+def _actuation(file: _File, table, joints: tuple[Joint, ...]) -> Actuation:
+    """``[actuation]``: ``inputs`` is "tip-force", "tip-wrench" or a list of distinct joint names."""
+    file.table(table, "actuation")
+    file.check_keys(table, "actuation", _ACTUATION_KEYS)
+    inputs = table.get("inputs", "tip-force")
+    names = tuple(j.name for j in joints)
+    if isinstance(inputs, str):
+        kind = file.choice(inputs, "actuation.inputs", _TIP_INPUTS)
+        if kind == "tip-wrench" and all(j.type == "prismatic" for j in joints):
+            raise file.error("actuation.inputs", "a tip moment Mz does no work on a chain of sliders: use tip-force")
+        return Actuation(kind)
+    if not isinstance(inputs, list):
+        raise file.error("actuation.inputs", f"expected {' or '.join(map(repr, _TIP_INPUTS))} or a list of joint names")
+    if not inputs:
+        raise file.error("actuation.inputs", "expected at least one actuated joint")
+    for i, name in _enumerate(inputs):
+        key = f"actuation.inputs[{i}]"
+        if file.string(name, key) not in names:
+            raise file.error(key, f"unknown joint {_shorten(name)} (joints: {', '.join(names)})")
+        if inputs.index(name) != i - 1:
+            raise file.error(key, f"{name!r} is listed twice")
+    return Actuation("joints", tuple(inputs))
+
+
+def _input_names(file: _File, table: dict, coordinates: tuple[str, ...], m: int) -> tuple[str, ...]:
+    """``explicit.input_names``: m distinct identifiers, F1..Fm by default."""
+    if "input_names" not in table:
+        return tuple(f"F{i}" for i in range(1, m + 1))
+    names = file.array(table["input_names"], "explicit.input_names", m)
+    for i, name in _enumerate(names):
+        key = f"explicit.input_names[{i}]"
+        try:
+            check_name(file.string(name, key))
+        except ExpressionError as exc:
+            raise file.error(key, str(exc)) from None
+        taken = set(coordinates) | {"d" + c for c in coordinates} | set(names[: i - 1])
+        if name in taken or re.fullmatch(r"u[1-9][0-9]*|t", name):
+            raise file.error(key, f"{name!r} already names a column of trajectory.csv")
+    return tuple(names)
+
+
 def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> ExplicitModel:
     """``[explicit]``: B(q) symmetric positive definite, U(q), p(q)."""
     file.check_keys(table, "explicit", _EXPLICIT_KEYS)
@@ -615,6 +694,7 @@ def _explicit(file: _File, table: dict, coordinates: tuple[str, ...]) -> Explici
         potential=potential,
         task=task,
         ranges=ranges,
+        input_names=_input_names(file, table, coordinates, len(task)),
     )
 
 
@@ -702,7 +782,7 @@ def _steer(file: _File, table, coordinates: tuple[str, ...], m: int) -> SteerDef
             values[name] = file.numbers(table[name], f"steer.{name}", n, "one per coordinate")
     for name in ("max_accel", "phase1_gain"):
         if name in table:
-            values[name] = file.numbers(table[name], f"steer.{name}", m, "one per task coordinate")
+            values[name] = file.numbers(table[name], f"steer.{name}", m, "one per input")
             for i, x in _enumerate(values[name]):
                 if x <= 0:
                     raise file.error(f"steer.{name}[{i}]", f"must be positive, got {x:g}")

@@ -155,7 +155,7 @@ def _model_figures(analysis, steer, data, repro, add, out) -> None:
     names = steer.coordinates
     t = columns["t"]
     q = np.column_stack([columns[x] for x in names])
-    F = np.column_stack([columns["Fx"], columns["Fy"]])
+    F = np.column_stack([columns[x] for x in steer.inputs])
     u = np.column_stack([columns[f"u{i + 1}"] for i in range(len(steer.active))])
     T1 = steer.phase1_time
     cycle_windows = [(c.t0, c.t0 + c.duration) for c in steer.cycles]
@@ -179,8 +179,8 @@ def _model_figures(analysis, steer, data, repro, add, out) -> None:
     )
     add(
         "fig6",
-        fig.forces(t, F, phase2, cycle_windows),
-        "Fig. 6 equivalent: the end-effector forces F of (7) along phase 2 (cycles shaded).",
+        fig.forces(t, F, steer.inputs, phase2, cycle_windows),
+        f"Fig. 6 equivalent: {_inputs_phrase(steer.inputs)} of (7) along phase 2 (cycles shaded).",
     )
     arm = data["arm"]
     if arm and arm["corners"]:
@@ -261,3 +261,8 @@ def figure_files(robot: str, plots: dict) -> dict:
             lines += [f"## `{name}.svg`, `{name}.pdf`", "", plot.caption, ""]
     files["figures.md"] = "\n".join(lines).encode()
     return files
+
+
+def _inputs_phrase(inputs) -> str:
+    """The inputs in words: the paper's end-effector forces F, or the file's inputs by name."""
+    return "the end-effector forces F" if tuple(inputs) == ("Fx", "Fy") else "the inputs " + ", ".join(inputs)

@@ -421,20 +421,24 @@ def joint_variables(t, q, names, units, window, title="Joint variables along the
 
 
 @drawn
-def forces(t, F, window, cycle_windows=()) -> Figure:
-    """Fig. 6: the end-effector forces Fx, Fy of (7) against time over ``window``.
+def forces(t, F, names, window, cycle_windows=()) -> Figure:
+    """Fig. 6: the inputs of (7) (the paper's end-effector forces Fx, Fy) against time over ``window``.
 
-    t : (k,); F : (k, 2).
+    t : (k,); F : (k, m), one column per input, named by ``names``.
     """
     t, F = np.asarray(t), np.asarray(F)
     keep = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
     fig, ((ax,),) = new_figure(FULL, 3.2)
     _shade(ax, cycle_windows)
-    ax.plot(t[keep], steady(F[keep, 0]), color="C0", lw=1.5, label="Fx")
-    ax.plot(t[keep], steady(F[keep, 1]), color="C1", lw=1.5, label="Fy")
+    for i, name in enumerate(names):
+        ax.plot(t[keep], steady(F[keep, i]), color=f"C{i}", lw=1.5, label=name)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("end-effector force [N]")
-    ax.set_title("Cartesian forces on the end effector along the cycle (Fig. 6)")
+    if tuple(names) == ("Fx", "Fy"):
+        ax.set_ylabel("end-effector force [N]")
+        ax.set_title("Cartesian forces on the end effector along the cycle (Fig. 6)")
+    else:
+        ax.set_ylabel("input [N or N m]")
+        ax.set_title("The inputs of (3) along the cycle (Fig. 6)")
     legend_below(fig)
     return fig
 

@@ -83,11 +83,11 @@ def figure_data(path, analysis: Analysis, steer: SteerResult | None) -> dict:
         data["sketch"] = sketch(robot, lambda q: np.asarray(points(*q)[0], dtype=float), q0)
     else:
         data["sketch"] = None
-    if steer is None:
+    if steer is None or dyn.tip is None:  # no plane to draw an explicit model's task of m != 2 in
         return data
     columns = steer.trajectory()
     q = np.column_stack([columns[x] for x in robot.coordinates])
-    tip = lambdify([sympy.Matrix(dyn.p)], dyn.q)
+    tip = lambdify([dyn.tip], dyn.q)
     path_xy = np.asarray(tip(*q.T)[0])[:, 0, :].T  # (k, 2)
     t = columns["t"]
     corners_t, frame_t = [], []

@@ -216,14 +216,17 @@ def _partition_details(a: Analysis, p: PartitionResult, room: int) -> list:
 
 
 def _accessibility(a: Accessibility) -> str:
-    return (
-        f"rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank {a.generic_rank} of "
-        f"{a.state_dimension}, full at {_percent(a.fraction_full_rank)} of {a.points} regular points)"
-        + (
-            "; so not STLC: the rank condition is necessary for analytic systems"
-            if a.verdict == "not accessible"
-            else ""
+    if a.reason:
+        where = f"{a.verdict}: {a.reason}"
+        if a.points:
+            where += f" (rank {a.generic_rank} of {a.state_dimension}, full at {_percent(a.fraction_full_rank)})"
+    else:
+        where = (
+            f"rank condition at rest (q, 0), fixed grid: {a.verdict} (generic rank {a.generic_rank} of "
+            f"{a.state_dimension}, full at {_percent(a.fraction_full_rank)} of {a.points} regular points)"
         )
+    return where + (
+        "; so not STLC: the rank condition is necessary for analytic systems" if a.verdict == "not accessible" else ""
     )
 
 
@@ -295,7 +298,10 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     result = _details()
     result.add_row("reached on (3)", f"q = {fmt(s.final_q)}, q' = {fmt(s.final_qd)}")
     result.add_row("final error", f"{s.final_error:.3g}")
-    result.add_row("largest |F|", f"{s.max_force:.6g} N")
+    if s.inputs == ("Fx", "Fy"):
+        result.add_row("largest |F|", f"{s.max_force:.6g} N")
+    else:
+        result.add_row("largest |u|", f"{s.max_force:.6g} ({', '.join(s.inputs)}: N or N m)")
     if s.execution:
         run = s.execution
         on = f"plant {run['plant']['robot']}" if run["plant"] else "the model"

@@ -35,6 +35,7 @@ from eectl.steering.replan import replanned_run
 from eectl.steering.simulation import execute, simulate
 from eectl.steering.switching import switching_plan
 from eectl.store.results import Analysis
+from eectl.store.schema import trajectory_header
 from eectl.version import __version__
 
 #: Largest distance of the full model's end state from the goal for a plan to count as a success.
@@ -121,6 +122,18 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
     return options
 
 
+def check_steerable(robot: Robot) -> None:
+    """Refuse, before any computation, a robot the cycles of Sect. 5 cannot steer: a rectangular cycle
+    moves two active coordinates (m = 2) to displace one passive coordinate (n - m = 1)."""
+    n, m = robot.n, robot.m
+    if n - m != 1 or m != 2:
+        need = "two inputs" if m < 2 else "m = 2 inputs and one passive coordinate"
+        raise ComputationError(
+            f"the rectangular cycles of Sect. 5 (phase 2) need {need}; this robot has n = {n}, m = {m} "
+            f"(its structure is decided by eectl analyze)"
+        )
+
+
 def run_steer(
     robot: Robot, analysis: Analysis, options: SteerOptions, progress=lambda message, done=None: None, execution=None
 ):
@@ -130,12 +143,7 @@ def run_steer(
     or a sampled controller): steer.json gains ``execution`` with the end state reached there, and
     trajectory.csv is that run.  The timings stay out of steer.json, so that the same task gives
     the same document."""
-    n, m = robot.n, robot.m
-    if n - m != 1 or m != 2:
-        raise ComputationError(
-            f"phase 2 (rectangular cycles) is implemented for m = 2 and one degree of redundancy; "
-            f"this robot has n = {n}, m = {m}"
-        )
+    check_steerable(robot)
     progress(f"building the numeric models of {robot.name}")
     t_model = time.perf_counter()
     plant = None if execution is None else Plant.of(execution.plant or robot, robot)  # bad input first
@@ -515,6 +523,7 @@ def _document(switches, robot, options, model, passive, form, tried, the_plan, c
         "robot_file": robot.path,
         "content_hash": robot.content_hash,
         "coordinates": list(names),
+        "inputs": list(robot.inputs),
         "active": a,
         "passive": list(passive),
         "form": form,
@@ -628,9 +637,7 @@ def _velocity_curve(model, the_plan, max_accel, samples=101):
 
 
 def _csv(robot, trajectory) -> str:
-    names = robot.coordinates
-    header = ["t", *names, *("d" + x for x in names), *(f"u{i + 1}" for i in range(robot.m)), "Fx", "Fy"]
-    lines = [",".join(header)]
+    lines = [trajectory_header(robot.coordinates, robot.inputs)]
     table = np.column_stack([trajectory.t, trajectory.q, trajectory.dq, trajectory.u, trajectory.F])
     for row in table:
         lines.append(",".join(f"{x:.12g}" for x in row))

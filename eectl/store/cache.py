@@ -26,7 +26,7 @@ from eectl.store.schema import is_valid
 from eectl.version import __version__
 
 #: Bumped when the layout of cached documents changes.
-LAYOUT = 1
+LAYOUT = 2
 #: Largest entry of each kind read back or written, in bytes (reading one costs about 3 times its
 #: size in memory when it is mostly text, 6 times when it is mostly numbers).  From the largest
 #: entries measured on 2026-12-25 (compact JSON), with a margin; a larger study is not cached:

@@ -54,12 +54,15 @@ class Accessibility:
     state_dimension: int
     fraction_full_rank: float
     points: int
+    reason: str | None = None  # how it was decided, where not on the grid of rest points
 
     @classmethod
     def from_document(cls, d) -> Accessibility | None:
         if d is None:
             return None
-        return cls(d["verdict"], d["generic_rank"], d["state_dimension"], d["fraction_full_rank"], d["points"])
+        return cls(
+            d["verdict"], d["generic_rank"], d["state_dimension"], d["fraction_full_rank"], d["points"], d.get("reason")
+        )
 
 
 @dataclass(frozen=True)
@@ -225,6 +228,7 @@ class Analysis:
     title: str
     n: int
     m: int
+    inputs: tuple[str, ...]  # the names of the inputs u of B q'' + c + e = J^T u
     coordinates: tuple[str, ...]
     plane: str
     B: tuple[tuple[str, ...], ...]  # the entries of (3), as sympy prints them
@@ -245,6 +249,7 @@ class Analysis:
             title=doc["title"],
             n=doc["n"],
             m=doc["m"],
+            inputs=tuple(doc["inputs"]),
             coordinates=tuple(doc["coordinates"]),
             plane=doc["plane"],
             B=matrix("B"),
@@ -344,6 +349,7 @@ class SteerResult:
 
     robot: str
     coordinates: tuple[str, ...]
+    inputs: tuple[str, ...]  # trajectory.csv's input columns
     active: tuple[str, ...]
     passive: tuple[str, ...]
     form: str
@@ -375,6 +381,7 @@ class SteerResult:
         return cls(
             robot=doc["robot"],
             coordinates=tuple(doc["coordinates"]),
+            inputs=tuple(doc["inputs"]),
             active=tuple(doc["active"]),
             passive=tuple(doc["passive"]),
             form=doc["form"],
@@ -416,7 +423,7 @@ class SteerResult:
         return _thawed(self.document)
 
     def trajectory(self) -> dict:
-        """``trajectory.csv`` as numpy arrays by column name (t, q, dq names, u1.., Fx, Fy)."""
+        """``trajectory.csv`` as numpy arrays by column name (t, q, dq names, u1.., the inputs)."""
         # numpy: for the trajectory only, not on a cache hit
         import numpy as np
 

@@ -195,6 +195,7 @@ _ACCESSIBILITY = {
     "fraction_full_rank": FRACTION,
     "points": INTEGER,
     "verdict": Const("accessible", "accessible off a thin set", "not accessible", "undecided"),
+    "reason?": TEXT,
 }
 _STLC = AnyOf(
     {
@@ -284,6 +285,7 @@ ANALYSIS = {
     "options": {"grid": Num(2, 1e6, True), "passive": AnyOf(Const(None), List(NAME)), "symbolic": BOOL},
     "n": Num(1, 64, True),
     "m": Num(1, 64, True),
+    "inputs": List(NAME),
     "coordinates": List(NAME),
     "velocities": List(NAME),
     "parameters": Map(NAME, TEXT),
@@ -302,6 +304,7 @@ STEER = {
     "robot_file": TEXT,
     "content_hash": HASH,
     "coordinates": List(NAME),
+    "inputs": List(NAME),
     "active": List(NAME),
     "passive": List(NAME),
     "form": FORM,
@@ -398,10 +401,10 @@ class TrajectoryCsv:
                 raise Invalid(f"{where}: line {i} is not a row of finite numbers") from None
 
 
-def trajectory_header(coordinates, m: int) -> str:
-    """The header row of trajectory.csv (the spec's column names)."""
+def trajectory_header(coordinates, inputs) -> str:
+    """The header row of trajectory.csv (the spec's column names): t, q, q', u1..um of (8), the inputs."""
     names = list(coordinates)
-    return ",".join(["t", *names, *("d" + x for x in names), *(f"u{i + 1}" for i in range(m)), "Fx", "Fy"])
+    return ",".join(["t", *names, *("d" + x for x in names), *(f"u{i + 1}" for i in range(len(inputs))), *inputs])
 
 
 class SteerEntry:
@@ -411,7 +414,7 @@ class SteerEntry:
     def check(self, value, where):
         validate(value, {"steer": STEER, "trajectory_csv": TrajectoryCsv(), "timing": Map(NAME, Num(0))}, where)
         doc = value["steer"]
-        header = trajectory_header(doc["coordinates"], len(doc["active"]))
+        header = trajectory_header(doc["coordinates"], doc["inputs"])
         if value["trajectory_csv"].split("\n", 1)[0] != header:
             raise Invalid(f"{where}.trajectory_csv: the header does not match the plan's coordinates")
         if not set(doc["active"]) | set(doc["passive"]) <= set(doc["coordinates"]):
@@ -426,6 +429,8 @@ class AnalysisDocument:
         coordinates = set(value["coordinates"])
         if len(value["coordinates"]) != value["n"]:
             raise Invalid(f"{where}.coordinates: expected n = {value['n']} names")
+        if len(value["inputs"]) != value["m"]:
+            raise Invalid(f"{where}.inputs: expected m = {value['m']} names")
         for i, part in enumerate(value["partitions"]):
             if not set(part["passive"]) | set(part["active"]) <= coordinates:
                 raise Invalid(f"{where}.partitions[{i}]: names an unknown coordinate")
