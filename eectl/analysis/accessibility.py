@@ -29,6 +29,8 @@ STEP = 1e-5
 #: A singular value of [psi~_jk] counts towards the rank above this fraction of the size of the
 #: terms that make psi~ up (their cancellation leaves about 1e-10 of it where psi~ is zero).
 RANK_TOLERANCE = 1e-7
+#: ... of at least this fraction of the median size over the points ranked together.
+SIZE_FLOOR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -189,6 +191,8 @@ def ranks_at_rest(lin: Linearization, q: np.ndarray) -> np.ndarray:
     finite = np.isfinite(psi).all(axis=(1, 2)) & np.isfinite(size).all(axis=(1, 2))
     s = np.linalg.svd(np.where(finite[:, None, None], psi, 0.0), compute_uv=False)
     scale = np.where(finite, size.max(axis=(1, 2), initial=0.0), 0.0)  # the terms' size: what rounding leaves
+    if finite.any():  # ... with a floor where the terms themselves nearly vanish (the differences' error does not)
+        scale = np.maximum(scale, SIZE_FLOOR * np.median(scale[finite]))
     rank = (s > RANK_TOLERANCE * np.maximum(1e-300, scale[:, None])).sum(axis=1)
     return np.where(finite, 2 * lin.dynamics.m + 2 * rank, -1)
 

@@ -111,7 +111,12 @@ def _model_figures(analysis, steer, data, repro, add, out) -> None:
             fig.robot_sketch(sketch, data["unit_xy"]),
             f"The robot at {where} (the equivalent of the paper's Figs. 1–2): the base (hatched), the links, "
             "revolute joints (circles), prismatic joints (blocks) and the end effector (red dot). The arrows show "
-            "the positive sense of each coordinate: a slide, or an angle from the dashed line where it is 0.",
+            "the positive sense of each coordinate: a slide, or an angle from the dashed line where it is 0."
+            + (
+                " Joints with a motor are filled, free joints drawn dashed."
+                if any("actuated" in j for j in sketch["joints"])
+                else ""
+            ),
         )
     for part in analysis.admissible:
         key = ",".join(part.passive)

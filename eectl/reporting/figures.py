@@ -161,16 +161,17 @@ def robot_sketch(sketch: dict, unit: str = "m") -> Figure:
     _base(ax, P[0], -np.asarray(first) if first else np.array([0.0, -1.0]), size, half)
     for i, (joint, direction) in enumerate(zip(joints, sketch["directions"])):
         here = P[i + 1]
+        style = _JOINT_STYLES[joint.get("actuated")]
         if joint["type"] == "prismatic":
             d = np.asarray(direction or (1.0, 0.0), float)
             n = np.array([-d[1], d[0]])
             ahead = [p - here for p in P[i + 2 :] if np.hypot(*(p - here)) > 1e-9 * size]
             side = -n if ahead and np.dot(n, ahead[0]) > 0 else n  # the arrow beside the block, away from the link
             ax.plot(*np.array([here - 0.5 * size * d, here + 0.5 * size * d]).T, "-", color="0.6", lw=0.8, zorder=1)
-            _block(ax, here, d, half)
+            _block(ax, here, d, half, style)
             _arrow(ax, here + 2.2 * half * side, d, 0.22 * size, joint["name"])
         else:
-            ax.add_patch(matplotlib.patches.Circle(here, 0.6 * half, fc="white", ec="k", lw=1.4, zorder=5))
+            ax.add_patch(matplotlib.patches.Circle(here, 0.6 * half, lw=1.4, zorder=5, **style))
             if direction is not None:
                 _angle_arrow(ax, here, direction, P[i + 2] - here, 0.28 * size, joint["name"])
     ax.plot(*P[-1], "o", color="C3", ms=7, zorder=5)
@@ -203,12 +204,20 @@ def _base(ax, point, away, size, gap):
     )
 
 
-def _block(ax, centre, direction, half):
+#: How a joint is drawn: by whether it has a motor (True), is free (False), or the inputs act at the tip (None).
+_JOINT_STYLES = {
+    None: {"fc": "white", "ec": "k"},
+    True: {"fc": "#f2b134", "ec": "k"},
+    False: {"fc": "white", "ec": "k", "ls": (0, (2, 1.5))},
+}
+
+
+def _block(ax, centre, direction, half, style=_JOINT_STYLES[None]):
     """A prismatic joint: a block along its slide ``direction``."""
     d = np.asarray(direction, float)
     n = np.array([-d[1], d[0]])
     corners = [centre + a * 1.4 * half * d + b * half * n for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    ax.add_patch(Polygon(corners, closed=True, fc="white", ec="k", lw=1.4, zorder=4))
+    ax.add_patch(Polygon(corners, closed=True, lw=1.4, zorder=4, **style))
 
 
 def _arrow(ax, tail, direction, length, name):

@@ -136,6 +136,14 @@ def sketch(robot, points, q) -> dict:
     return {
         "q": q.tolist(),
         "points": at.tolist(),
-        "joints": [{"name": j.name, "type": j.type} for j in robot.joints],
+        "joints": [_joint(robot, j) for j in robot.joints],
         "directions": directions,
     }
+
+
+def _joint(robot, joint) -> dict:
+    """A joint of the sketch; where the inputs act at joints, whether this one has a motor."""
+    entry = {"name": joint.name, "type": joint.type}
+    if robot.actuation.kind == "joints":
+        entry["actuated"] = joint.name in robot.actuation.joints
+    return entry

@@ -456,7 +456,7 @@ FIGURE_DATA = {
         {
             "q": NUMBERS,
             "points": List(NUMBERS),
-            "joints": List({"name": NAME, "type": Const("prismatic", "revolute")}),
+            "joints": List({"name": NAME, "type": Const("prismatic", "revolute"), "actuated?": BOOL}),
             "directions": List(AnyOf(Const(None), NUMBERS)),
         },
     ),

@@ -251,6 +251,8 @@ def _conditions(psi, m, total) -> dict:
     """Fractions of the grid where (26) holds (best ordered pair) and where Psi is indefinite (m = 2)."""
     if psi.shape[0] != 1:
         return {"condition26": None, "input_change": None, "note": "n - m > 1: see analyze"}
+    if m == 1:
+        return {"condition26": None, "input_change": None, "note": "one input: (26) pairs two inputs"}
     finite = np.isfinite(psi).all(axis=(0, 1))
     psi = psi[0][:, finite]  # (pairs, P): psi_jk for j <= k
     pairs = [(j, k) for j in range(m) for k in range(j, m)]
