@@ -3,3 +3,7 @@
 #: Points per coordinate of the configuration grid of the controllability test (``--grid``): the
 #: analysis that ``analyze`` writes by default and that ``steer``, ``report`` and ``robustness`` read.
 GRID = 101
+#: Points of that grid in all, at most: over d coordinates it has min(GRID, GRID_BUDGET^(1/d)) points
+#: per coordinate (101^2 for the paper's robots; 31^4 for a 5-joint chain with one free joint, whose
+#: psi depends on four coordinates: 101^4 took 150 s a partition, for fractions the verdicts do not use).
+GRID_BUDGET = 10**6

@@ -406,7 +406,7 @@ def _stlc(robot, lin, psi, form, n_points, structure, done) -> dict:
         (condition26(psi, r.j - 1, r.k - 1, det, coords, ranges) if any_equilibrium else NO_EQUILIBRIUM, r)
         for r in results
     ]
-    return _stlc_entry(robot, lin, condition_label(form), rows, where, n_points)
+    return _stlc_entry(robot, lin, condition_label(form), rows, where)
 
 
 def _stlc_general(robot, lin, vectors, n_points, structure, done) -> dict:
@@ -428,11 +428,11 @@ def _stlc_general(robot, lin, vectors, n_points, structure, done) -> dict:
         rows.append((verdict, sweep))
     r = dyn.n - dyn.m
     return _stlc_entry(
-        robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}", rows, where, n_points
+        robot, lin, f"(26) for n - m = {r}: psi~_jj = 0 and the psi~_jk (k != j) span R^{r}", rows, where
     )
 
 
-def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
+def _stlc_entry(robot, lin, condition, rows, where) -> dict:
     """The ``stlc`` document from (verdict, grid result) per pair: the strongest verdict, then the
     largest fraction, then the smallest j."""
     verdict, best = min(rows, key=lambda row: (VERDICTS.index(row[0].verdict), -row[1].fraction_holds, row[1].j))
@@ -449,7 +449,11 @@ def _stlc_entry(robot, lin, condition, rows, where, n_points) -> dict:
         "exceptional_set": verdict.exceptional_set,
         "verdict_reason": verdict.reason,
         "equilibria": where,
-        "grid": {"coordinates": list(best.coordinates), "points_per_coordinate": n_points, "points": best.points},
+        "grid": {
+            "coordinates": list(best.coordinates),
+            "points_per_coordinate": best.points_per_coordinate,
+            "points": best.points,
+        },
         "pairs": [
             {
                 "j": g.j,
@@ -521,7 +525,11 @@ def _stlc_input_change(robot, lin, psi, n_points, structure, done) -> dict:
         "verdict": verdict.verdict,
         "exceptional_set": verdict.exceptional_set,
         "verdict_reason": verdict.reason,
-        "grid": {"coordinates": list(g.coordinates), "points_per_coordinate": n_points, "points": g.points},
+        "grid": {
+            "coordinates": list(g.coordinates),
+            "points_per_coordinate": g.points_per_coordinate,
+            "points": g.points,
+        },
         "T": [list(row) for row in result.T] if result.T else None,
         "sample_q": list(result.sample_q) if result.sample_q else None,
         "psi_at_sample": [list(row) for row in result.psi_at_sample] if result.psi_at_sample else None,

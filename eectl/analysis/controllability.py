@@ -18,6 +18,7 @@ import sympy
 from eectl.analysis.accessibility import reduced_qbdd
 from eectl.analysis.linearization import Linearization
 from eectl.analysis.verdicts import search_points
+from eectl.defaults import GRID_BUDGET
 from eectl.errors import OptionError
 from eectl.model.memo import per_object
 from eectl.model.numeric import GridFunction, lambdify
@@ -193,16 +194,27 @@ class GridResult:
     fraction_singular: float  # where (5) fails or a psi is not finite
     points: int
     coordinates: tuple[str, ...]
+    points_per_coordinate: int
+
+
+def points_per_coordinate(n_points: int, dimension: int) -> int:
+    """``n_points``, or fewer where a grid of that many per coordinate would exceed GRID_BUDGET points."""
+    most = max(2, int(round(GRID_BUDGET ** (1 / dimension)))) if dimension else n_points
+    while most > 2 and most**dimension > GRID_BUDGET:
+        most -= 1
+    return min(n_points, most)
 
 
 def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
-    """The coordinates the expressions depend on, with n_points values each in their ranges.
+    """The coordinates the expressions depend on, with n_points values each in their ranges
+    (`points_per_coordinate`: fewer over many coordinates).
 
     The grid is evaluated in chunks of at most CHUNK points (bounded memory);
     one of more than MAX_GRID_POINTS points is refused before any evaluation.
     """
     free = set().union(*(sympy.sympify(e).free_symbols for e in exprs))
     coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
+    n_points = points_per_coordinate(n_points, len(coords))
     if n_points ** len(coords) > MAX_GRID_POINTS:
         raise OptionError(
             "grid",
@@ -279,6 +291,7 @@ class _PsiGrid:
             fraction_singular,
             self.total,
             tuple(str(c) for c in self.coords),
+            len(self.axes[0]) if self.axes else 1,
         )
 
 
@@ -430,7 +443,9 @@ def _indefinite(vals, bad, m):
     """Psi, its eigenvalues and where it is indefinite (both signs above 1e-9 of the scale)."""
     P = np.empty(bad.shape + (m, m))
     for (j, k), v in vals.items():
-        P[..., j, k] = P[..., k, j] = np.where(bad, 0.0, v)
+        P[..., j, k] = P[..., k, j] = v
+    bad = bad | ~np.isfinite(P).all(axis=(-2, -1))  # a quotient that overflowed next to the singular set
+    P[bad] = 0.0
     eig = np.linalg.eigvalsh(P)
     scale = np.abs(eig).max(axis=-1)
     indefinite = (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
