@@ -23,7 +23,7 @@ from click.core import ParameterSource
 
 from eectl import options, pipeline
 from eectl.defaults import GRID
-from eectl.errors import EectlError, OptionError, flag
+from eectl.errors import BadInputError, EectlError, ModelNote, OptionError, flag
 from eectl.limits import DEFAULT_TIME_LIMIT, deadline
 from eectl.store.files import Outputs, dumps_json, read_robot_bytes
 from eectl.studies import cached  # the cached steps are called through their modules (monkeypatch targets)
@@ -67,8 +67,10 @@ class _Eectl(click.Group):
         if not debug:
             # NaN and overflow are handled where they arise; numpy's warnings would break the one-line promise
             warnings.simplefilter("ignore", RuntimeWarning)
+        notes = {}  # what a model leaves out (ModelNote): said once, unless the input is refused
         try:
-            code = super().main(args, "eectl", complete_var, standalone_mode=False, **extra)
+            with _noted(notes):
+                code = super().main(args, "eectl", complete_var, standalone_mode=False, **extra)
         except click.UsageError as error:
             hint = f" (see '{error.ctx.command_path} --help')" if error.ctx else ""
             _fail(error.format_message() + hint, 2)
@@ -77,6 +79,8 @@ class _Eectl(click.Group):
         except click.Abort:
             _fail("interrupted", 130)
         except EectlError as error:
+            if not isinstance(error, BadInputError):
+                _say(notes)
             _fail(error.render(flag), error.exit_code)
         except MemoryError:
             _fail("out of memory; try a smaller --grid, a larger --dt or fewer joints", 1)
@@ -90,7 +94,30 @@ class _Eectl(click.Group):
                     1,
                 )
             _fail(f"internal error ({type(error).__name__}: {error}); EECTL_DEBUG=1 shows the traceback", 1)
+        _say(notes)
         sys.exit(code or 0)
+
+
+@contextlib.contextmanager
+def _noted(notes: dict):
+    """Collect the ModelNote warnings into ``notes`` (message -> None), other warnings shown as before."""
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+        warnings.simplefilter("always", ModelNote)
+
+        def show(message, category, *where, **options):
+            if issubclass(category, ModelNote):
+                notes[str(message)] = None
+            else:
+                shown(message, category, *where, **options)
+
+        warnings.showwarning = show
+        yield
+
+
+def _say(notes: dict) -> None:
+    for note in notes:
+        click.echo("eectl: " + _one_line(note), err=True)
 
 
 def run() -> None:

@@ -122,3 +122,8 @@ class UnreachableGoalError(ComputationError):
 
 class DeadlineExceeded(ComputationError):
     """A computation ran past its time limit (exit status 1): says which step it was on."""
+
+
+class ModelNote(UserWarning):
+    """What a model leaves out of the file it was read from (a URDF's joint damping): a warning,
+    which the command line prints as one ``eectl:`` line on stderr once the input is accepted."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -26,7 +27,7 @@ import pytest
 from click.testing import CliRunner
 
 from eectl.cli import main
-from eectl.errors import RobotFileError
+from eectl.errors import ModelNote, RobotFileError
 from eectl.limits import MAX_JOINTS
 from eectl.model.dynamics import derive
 from eectl.model.numeric import lambdify
@@ -263,8 +264,11 @@ REFUSED = {  # case: (text replaced, replacement, element named in the message)
         '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0.6 0.8"/>',
         "joint 'j1' axis",
     ),
-    "z offset": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0.1" rpy="0 0 0"/>', "joint 'j3' origin"),
-    "roll": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0" rpy="0.1 0 0"/>', "joint 'j3' origin"),
+    "roll": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/>',
+        '<origin xyz="1 0 0" rpy="0.1 0 0"/>',
+        "joint 'j3' axis: (0, 0, 1) (in the world (0, -0.0998334, 0.995004)) is not parallel to (0, 0, 1)",
+    ),
     "floating joint": ('name="j1" type="prismatic"', 'name="j1" type="floating"', "joint 'j1' type"),
     "planar joint": ('name="j1" type="prismatic"', 'name="j1" type="planar"', "joint 'j1' type"),
     "mimic joint": (J2, J2 + '<mimic joint="j1"/>', "joint 'j2' mimic"),
@@ -295,6 +299,52 @@ REFUSED = {  # case: (text replaced, replacement, element named in the message)
     ),
     "bad plane (a shared check)": ('<link name="base"/>', '<eectl plane="upright"/><link name="base"/>', "plane:"),
     "bad joint name (a shared check)": ('name="j3" type', 'name="j-3" type', "joints[3].name"),
+    "revolute axes not parallel": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>',
+        '<origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>',
+        "joint 'j3' axis: (0, 1, 0) is not parallel to (0, 0, 1)",
+    ),
+    "transmission of an unknown joint": (
+        "\n</robot>",
+        '<transmission name="t"><joint name="j9"/></transmission></robot>',
+        "transmission 't' joint: no joint named 'j9' (moving joints: 'j1', 'j2', 'j3')",
+    ),
+    "transmission of a fixed joint": (
+        "\n</robot>",
+        '<transmission name="t"><joint name="tool"/></transmission></robot>',
+        "transmission 't' joint: joint 'tool' is fixed",
+    ),
+    "transmission without a joint": (
+        "\n</robot>",
+        '<transmission name="t"><actuator name="m"/></transmission></robot>',
+        "transmission 't': no <joint",
+    ),
+    "a transmission on every joint": (
+        "\n</robot>",
+        "".join(f'<transmission name="t{i}"><joint name="j{i}"/></transmission>' for i in (1, 2, 3)) + "</robot>",
+        "transmission: every moving joint is actuated (m = n = 3)",
+    ),
+    "eectl inputs naming a fixed joint": (
+        '<link name="base"/>',
+        '<eectl inputs="j1 tool"/><link name="base"/>',
+        "eectl inputs: joint 'tool' is fixed",
+    ),
+    "eectl inputs naming a joint twice": (
+        '<link name="base"/>',
+        '<eectl inputs="j1, j1"/><link name="base"/>',
+        "eectl inputs: joint 'j1' is named twice",
+    ),
+    "eectl inputs empty": ('<link name="base"/>', '<eectl inputs=" , "/><link name="base"/>', "eectl inputs: expected"),
+    "damping not a decimal": (
+        J2,
+        J2 + '<dynamics damping="0,1"/>',
+        "joint 'j2' dynamics damping: '0,1' is not a decimal",
+    ),
+    "a URDF element in another namespace": (
+        '<link name="l1">',
+        '<link xmlns="urn:other" name="l1">',
+        "joint 'j1' child: no link named 'l1'",
+    ),
 }
 
 
@@ -401,6 +451,10 @@ URDF_DEFAULTS = {  # case: (text replaced, replacement): each is ARM as URDF's d
         '<parent link="l1"/><child link="l2"/><origin rpy="0 0 0"/>',
     ),
     "a prismatic joint without <axis> (1 0 0)": (J1, '<origin xyz="0 0 0" rpy="0 0 0"/>'),
+    "an offset along the joint axes (the plane of motion is any z)": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/>',
+        '<origin xyz="1 0 0.1" rpy="0 0 0"/>',
+    ),
     "numbers in every form of a decimal": (
         '<origin xyz="1 0 0" rpy="0 0 0"/>',
         '<origin xyz=" +1.E0\t-.0\n0. " rpy="0e5  0.0E-3 -0"/>',
@@ -529,3 +583,187 @@ def test_analyze_a_urdf_gives_the_analysis_of_its_robot_file(in_tmp):
         assert x["stlc"]["fraction_holds"] == pytest.approx(y["stlc"]["fraction_holds"], abs=1e-12)
         assert x["stlc"]["fraction_singular"] == pytest.approx(y["stlc"]["fraction_singular"], abs=1e-12)
         assert x["brockett"]["necessary_condition_holds"] == y["brockett"]["necessary_condition_holds"]
+
+
+# --- URDF as the field writes it (issue 32): Drake's acrobot, any plane, namespaces, actuation ---------
+
+DRAKE_ACROBOT = ROOT / "tests" / "data" / "urdf" / "drake_acrobot.urdf"  # as Drake ships it (README beside it)
+
+
+def test_drake_acrobot_reads_as_drake_reads_it():
+    """Numbers from the file: axes +y, the upper link's centre 0.5 below the shoulder, the elbow 1 below,
+    the lower link's centre 1 below the elbow, iyy = 0.083 and 0.33, a transmission on the elbow only.
+    The plane (e1, e2, d) = (-x, +z, +y): the links hang along -e2, an offset of -pi/2 on the shoulder."""
+    with pytest.warns(ModelNote, match="the damping of joints 'shoulder', 'elbow'"):
+        robot = load_robot(DRAKE_ACROBOT)
+    assert (robot.name, robot.coordinates, robot.plane, float(robot.gravity)) == (
+        "Acrobot",
+        ("shoulder", "elbow"),
+        "vertical",
+        9.81,
+    )
+    assert [float(x) for x in robot.base] == [0.0, 0.0]
+    assert [(j.type, float(j.axis)) for j in robot.joints] == [("revolute", -math.pi / 2), ("revolute", 0.0)]
+    links = [tuple(float(getattr(j.link, k)) for k in ("mass", "length", "com", "inertia")) for j in robot.joints]
+    assert links == [(1.0, 1.0, 0.5, 0.083), (1.0, 0.0, 1.0, 0.33)]
+    assert robot.actuation.kind == "joints" and robot.actuation.joints == ("elbow",)
+
+
+def test_drake_acrobot_is_analysed_and_its_damping_named_once_on_stderr(in_tmp):
+    result = CliRunner().invoke(main, ["analyze", str(DRAKE_ACROBOT), "--json", "--grid", "5", "--out", "out"])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["inputs"] == ["tau_elbow"]  # --json: stdout is the document alone
+    notes = [line for line in result.stderr.splitlines() if "not modelled" in line]
+    assert notes == [
+        f"eectl: {DRAKE_ACROBOT}: the damping of joints 'shoulder', 'elbow' (<dynamics>) is not modelled: "
+        "eectl's joints have no friction"
+    ]
+
+
+def test_a_refused_urdf_with_damping_gets_one_line_only(in_tmp):
+    """The note comes once the input is accepted: a name that load_robot refuses after the URDF is read."""
+    (in_tmp / "acrobot.urdf").write_text(DRAKE_ACROBOT.read_text().replace('"elbow"', '"u1"'))
+    result = CliRunner().invoke(main, ["analyze", "acrobot.urdf", "--out", "out"])
+    line = refused(result, "acrobot.urdf", "joints[2].name")
+    assert "reserved" in line and list(in_tmp.iterdir()) == [in_tmp / "acrobot.urdf"]
+
+
+def _with_eectl(text, attributes):
+    return text.replace('<link name="base"/>', f"<eectl {attributes}/>" + '<link name="base"/>', 1)
+
+
+def _turned(text, rpy):
+    """ARM hung from the world by a fixed joint turned by ``rpy``: the same robot in another plane."""
+    mount = '<link name="world"/><joint name="mount" type="fixed"><parent link="world"/><child link="base"/>'
+    return text.replace('<link name="base"/>', mount + f'<origin rpy="{rpy}"/></joint><link name="base"/>', 1)
+
+
+@pytest.mark.parametrize("rpy", ["0.3 1.1 -0.4", "1.5707963267948966 0 0.7", "-2 0.5 3", "2.5 -0.2 1"])
+def test_arm_in_any_plane_has_the_model_of_the_arm(rpy, in_tmp):
+    """The plane's coordinates are eectl's choice, the model is not: stated horizontal, ARM turned into any
+    plane has ARM's B(q), and its J(q) up to a turn of the plane (J1 = R J0: the same J'J)."""
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "turned.urdf").write_text(_with_eectl(_turned(ARM, rpy), 'plane="horizontal"'))
+    B0, _, _, J0 = functions(load_robot(in_tmp / "arm.urdf"))
+    B1, _, _, J1 = functions(load_robot(in_tmp / "turned.urdf"))
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        args = (*rng.uniform(-2, 2, 3), *rng.uniform(-1, 1, 3))
+        assert close(B1(*args)[0], B0(*args)[0], 1e-12)
+        a, b = J0(*args)[0], J1(*args)[0]
+        assert close(b.T @ b, a.T @ a, 1e-12)
+
+
+def test_gravity_is_the_worlds_minus_z_in_the_plane(in_tmp):
+    """ARM turned up into the x-z plane (roll pi/2: d = -y, e1 = x, e2 = z) is ARM in a vertical plane;
+    tilted by a further roll, the plane holds cos(roll) of gravity along its e2 (the world's -z share)."""
+    (in_tmp / "vertical.urdf").write_text(_with_eectl(ARM, 'plane="vertical"'))
+    (in_tmp / "upright.urdf").write_text(_turned(ARM, f"{math.pi / 2!r} 0 0"))
+    vertical, upright = load_robot(in_tmp / "vertical.urdf"), load_robot(in_tmp / "upright.urdf")
+    assert upright.plane == "vertical" and float(upright.gravity) == 9.81
+    assert _arm_table(upright) == pytest.approx(_arm_table(vertical), abs=1e-15)
+    (in_tmp / "tilted.urdf").write_text(_turned(ARM, f"{math.pi / 2 - 0.3!r} 0 0"))
+    tilted = load_robot(in_tmp / "tilted.urdf")
+    assert tilted.plane == "vertical" and float(tilted.gravity) == pytest.approx(9.81 * math.cos(0.3), rel=1e-15)
+    (in_tmp / "flat.urdf").write_text(_turned(ARM, "0 0 0.5"))
+    assert load_robot(in_tmp / "flat.urdf").plane == "horizontal"
+
+
+SLIDERS = """<robot name="sliders">
+  <joint name="a" type="prismatic"><parent link="world"/><child link="l1"/><axis xyz="{}"/></joint>
+  <link name="l1">{MASS}</link>
+  <joint name="b" type="prismatic"><parent link="l1"/><child link="l2"/><axis xyz="{}"/></joint>
+  <link name="l2">{MASS}</link>
+  <joint name="c" type="prismatic"><parent link="l2"/><child link="l3"/><axis xyz="{}"/></joint>
+  <link name="l3">{MASS}</link>
+</robot>"""
+
+
+@pytest.mark.parametrize(
+    "axes, plane, directions",
+    [  # a chain of sliders: its plane from its axes, e1 along +x (+y in the y-z plane), e2 up
+        (("1 0 0", "0 0 1", "1 0 1"), "vertical", (0, math.pi / 2, math.pi / 4)),  # x-z plane
+        (("0 1 0", "0 0 -1", "0 -1 0"), "vertical", (0, -math.pi / 2, math.pi)),  # y-z plane
+        (("0 0 1", "0 0 1", "0 0 1"), "vertical", (math.pi / 2,) * 3),  # one vertical line: the x-z plane
+        (("1 0 0", "0 1 0", "1 1 0"), "horizontal", (0, math.pi / 2, math.pi / 4)),
+    ],
+)
+def test_a_chain_of_sliders_finds_its_plane(axes, plane, directions, in_tmp):
+    mass = '<inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
+    (in_tmp / "sliders.urdf").write_text(SLIDERS.replace("{MASS}", mass).format(*axes))
+    robot = load_robot(in_tmp / "sliders.urdf")
+    assert robot.plane == plane
+    assert [float(j.axis) for j in robot.joints] == pytest.approx(directions, abs=1e-15)
+
+
+NAMESPACES = {  # case: ARM written with namespaces and extensions its readers ignore
+    "a default namespace, prefixed attributes": (
+        '<robot name="arm">',
+        '<robot xmlns="https://drake.mit.edu" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" '
+        'xsi:schemaLocation="https://drake.mit.edu drakeURDF.xsd" name="arm">',
+    ),
+    "an extension namespace's elements, an undeclared prefix": (
+        '<link name="base"/>',
+        '<link name="base"/><drake:joint xmlns:drake="http://drake.mit.edu" name="x" type="planar">'
+        '<drake:parent link="base"/></drake:joint><gz:link name="l9"/><frame name="hand" link="l3"/>',
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NAMESPACES))
+def test_namespaces_and_extensions_are_read_as_urdf_readers_read_them(case, in_tmp):
+    old, new = NAMESPACES[case]
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "variant.urdf").write_text(ARM.replace(old, new, 1))
+    assert _arm_table(load_robot(in_tmp / "variant.urdf")) == _arm_table(load_robot(in_tmp / "arm.urdf"))
+
+
+def test_a_prefixed_urdf_is_read_by_local_names(in_tmp):
+    prefixed = re.sub(r"<(/?)(robot|link|joint|parent|child|origin|axis|inertial|mass|inertia)\b", r"<\1u:\2", ARM)
+    prefixed = prefixed.replace("<u:robot ", '<u:robot xmlns:u="urn:urdf" ', 1)
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "prefixed.urdf").write_text(prefixed)
+    assert _arm_table(load_robot(in_tmp / "prefixed.urdf")) == _arm_table(load_robot(in_tmp / "arm.urdf"))
+
+
+def _efforts(text, efforts):
+    """ARM with ``<limit effort=...>`` on its joints (None: no limit)."""
+    for joint, effort in zip(("j1", "j2", "j3"), efforts):
+        if effort is not None:
+            limit = f'<limit lower="-1" upper="1" effort="{effort}" velocity="1"/>'
+            text = re.sub(rf'(<joint name="{joint}" type="[a-z]+">)', rf"\1{limit}", text, count=1)
+    return text
+
+
+TRANSMISSION = (
+    '<transmission name="t"><type>SimpleTransmission</type><joint name="{}"/><actuator name="m"/></transmission>'
+)
+ACTUATION = {  # case: (ARM changed by, the inputs read); in the order of the spec
+    "eectl inputs before transmissions": (
+        lambda t: _with_eectl(t, 'inputs="j3,j1"').replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("joints", ("j1", "j3")),
+    ),
+    "eectl inputs tip-wrench": (  # ARM with a fourth joint: m = 3 < n
+        lambda t: _with_eectl(t, 'inputs=" tip-wrench "').replace('<link name="tool"/>', '<link name="tool"/>' + J4),
+        ("tip-wrench", ()),
+    ),
+    "eectl inputs tip-force over transmissions": (
+        lambda t: _with_eectl(t, 'inputs="tip-force"').replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("tip-force", ()),
+    ),
+    "transmissions before efforts": (
+        lambda t: _efforts(t, (0, 0, 5)).replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("joints", ("j2",)),
+    ),
+    "effort 0 on some joints: the others": (lambda t: _efforts(t, (5, 0, None)), ("joints", ("j1", "j3"))),
+    "effort 0 on every joint: the tip force": (lambda t: _efforts(t, (0, 0, 0)), ("tip-force", ())),
+    "nothing: the tip force": (lambda t: t, ("tip-force", ())),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ACTUATION))
+def test_actuation_is_read_in_the_order_of_the_spec(case, in_tmp):
+    change, expected = ACTUATION[case]
+    (in_tmp / "arm.urdf").write_text(change(ARM))
+    actuation = load_robot(in_tmp / "arm.urdf").actuation
+    assert (actuation.kind, actuation.joints) == expected

@@ -15,15 +15,32 @@ What URDF leaves out takes URDF's default (no ``<origin>``: the identity; no
 ``<axis>``: 1 0 0); what it requires (``<mass value>``, the six attributes of
 ``<inertia>``) is required; an element URDF gives once (``<origin>``,
 ``<inertial>``, ...) is refused twice, since readers differ on which one counts.
-Elements eectl does not read (geometry, materials, extensions) are not looked at.
+Elements eectl does not read (geometry, materials, Drake's ``<frame>``) are not
+looked at.  XML namespaces are taken as URDF's readers take them: the elements in
+the root's namespace are URDF's, matched by local name; elements of another
+namespace (``<drake:...>``) and prefixed attributes (``xsi:schemaLocation``) are
+extensions, not read.
 
-Conventions (the README's "URDF" section says the same):
+Conventions (docs/robot-file.md, "URDF", says the same):
 
-- The chain lies in the plane z = 0 of the root link, which is the world.
-  Every joint origin has z = 0 and turns about z only (roll = pitch = 0);
-  revolute joints turn about +z (an axis -z is refused: the coordinate would
-  turn clockwise); prismatic joints slide in the plane.  ``continuous`` joints
-  are revolute joints with the default range.
+- The root link is the world; a joint whose parent is ``world``, with no
+  ``<link name="world">``, hangs from that implicit root (as Drake reads it).
+- The chain moves in a plane: every revolute (or continuous) axis is parallel to
+  one direction d, every prismatic axis normal to it, at the zero configuration
+  and so at every one; offsets along d do not matter.  The plane's coordinates are
+  (e1, e2) of the right-handed frame (e1, e2, d): for a plane normal to the world's
+  z, d = +z and (e1, e2) = (x, y) (a revolute axis -z is refused: the coordinate
+  would turn clockwise); otherwise e2 is the world's +z projected onto the plane
+  (up) and e1 = e2 x d, with d along the first revolute axis (the other revolute
+  axes must point the same way), so that positive joint angles turn counterclockwise
+  in (e1, e2).  Without revolute joints d is chosen so that e1 points along +x
+  (+y for a plane normal to x).  Drake's acrobot, axes +y: e1 = -x, e2 = +z.
+- Gravity is the world's -z, as in URDF: a plane normal to z is horizontal, any
+  other is vertical with the share of gravity that lies in it (all of it when
+  the plane contains z), along -e2.  An element ``<eectl plane="..." gravity="..."/>``
+  under ``<robot>`` (eectl's extension, ignored by other readers) says otherwise:
+  its ``plane`` and ``gravity`` are the robot file's (``vertical``: gravity along -e2).
+  Its ``title`` and ``source`` are the robot file's too.
 - Fixed joints are merged: links fixed to the root link do not move (their
   inertia is ignored, their offsets place the first joint); a link fixed to a
   moving link adds its inertia to it.  The end effector is the origin of the
@@ -33,24 +50,32 @@ Conventions (the README's "URDF" section says the same):
   is accepted where the format can express it: the next joint and the centre of
   mass of a link must lie on one line through its joint (for a link moved by a
   prismatic joint, on the line of the previous link's x axis, which it keeps).
-- ``izz`` of the inertia tensor turned by the inertial origin (the moment about
-  the normal through the centre of mass) is ``link.inertia``; the inertial origin
-  must have z = 0.  A ``<limit>`` with both ``lower`` and ``upper`` gives ``range``
-  (one of them alone is refused: URDF readers take the other as 0 or as no limit).
-- URDF has no gravity: an optional element ``<eectl plane="vertical" gravity="9.81"/>``
-  under ``<robot>`` (eectl's extension, ignored by other readers) gives ``plane``,
-  ``gravity``, ``title`` and ``source``; without it the plane is horizontal.
+  A URDF link frame's own direction in the plane is its x axis projected onto it.
+- The moment of inertia about d through the centre of mass, d' R I R' d with R the
+  inertial frame's orientation in the world, is ``link.inertia``.  A ``<limit>``
+  with both ``lower`` and ``upper`` gives ``range`` (one of them alone is refused:
+  URDF readers take the other as 0 or as no limit).
+- Actuation (``[actuation] inputs``), in this order: ``<eectl inputs="..."/>``
+  (``tip-force``, ``tip-wrench``, or joint names separated by spaces or commas);
+  else the joints named by ``<transmission>`` elements (ROS's convention); else,
+  where some moving joints have ``<limit effort="0">``, the other joints; else the
+  tip force (also when every joint has effort 0, as a tip-force robot is written).
+- ``<dynamics damping/friction>`` is not modelled: a `ModelNote` warning names
+  the joints (the command line prints it as one ``eectl:`` line on stderr).
 
 Refused, with the element named: a file that is not well-formed XML or has a
 DTD, a root other than ``<robot>``, floating or planar joints, mimic joints, a
-branching tree or links not connected to the root, an axis or origin out of the
-plane, a moving link without mass, geometry the format cannot express.
+branching tree or links not connected to the root, axes that do not make a plane
+as above, a moving link without mass, geometry the format cannot express, a
+transmission or ``<eectl inputs>`` that names no moving joint.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
+import warnings
 import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from xml.parsers import expat
@@ -58,24 +83,34 @@ from xml.parsers import expat
 import numpy
 import sympy
 
-from eectl.errors import RobotFileError
+from eectl.errors import ModelNote, RobotFileError
 from eectl.limits import MAX_JOINTS
 
 #: Largest |z|, |sin| of a tilt, or distance off a line (m) read as zero: URDF numbers are decimal text.
 TOLERANCE = 1e-12
 #: Deepest nesting of elements read: URDF's own nest five deep, extensions (``<gazebo>``) a few more.
 MAX_DEPTH = 100
+#: The magnitude of URDF's gravity (m/s², along the world's -z), of which a tilted plane gets its share.
+GRAVITY = 9.81
 #: A number as URDF readers accept it: XML Schema's ``double`` in ASCII digits, without INF and NaN.
 _NUMBER = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 #: XML's white space, which alone separates the numbers of a list (not Python's wider ``str.split``).
 _SPACE = " \t\r\n"
 _SHOWN = 40  # characters of a value from the file quoted in a message
 _EXTENSION = "eectl"
-_EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source")
+_EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source", "inputs")
+_TIP_INPUTS = ("tip-force", "tip-wrench")
 _MOVING = ("revolute", "continuous", "prismatic")
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+_LOSSES = ("damping", "friction")  # the attributes of <dynamics>
+#: The implicit root link that Drake and Gazebo let a URDF name without declaring it.
+WORLD = "world"
 #: Names of the links that ``write_urdf`` adds (and of its fixed joint "end-effector-joint", no coordinate name).
 BASE_LINK, TIP = "base", "end-effector"
+#: ``effort`` that ``write_urdf`` gives an actuated joint's ``<limit>``: eectl bounds no input, and
+#: URDF requires a number; 10^6 is the largest magnitude a robot file holds.
+ACTUATED_EFFORT = 1e6
+_X, _Y, _Z = numpy.eye(3)
 
 
 @dataclass(frozen=True)
@@ -86,22 +121,48 @@ class _Planar:
     y: float = 0.0
     angle: float = 0.0
 
-    def apply(self, x: float, y: float) -> tuple[float, float]:
+    def local(self, point: tuple[float, float]) -> tuple[float, float]:
+        """A point of the plane in this frame's coordinates."""
         c, s = math.cos(self.angle), math.sin(self.angle)
-        return self.x + c * x - s * y, self.y + s * x + c * y
+        dx, dy = point[0] - self.x, point[1] - self.y
+        return c * dx + s * dy, -s * dx + c * dy
 
-    def then(self, other: _Planar) -> _Planar:
-        """This motion followed by ``other`` expressed in the moved frame."""
-        return _Planar(*self.apply(other.x, other.y), self.angle + other.angle)
+
+@dataclass(frozen=True, eq=False)
+class _Plane:
+    """The plane of motion: ``frame`` has the rows e1, e2, d (world directions, right-handed)."""
+
+    frame: numpy.ndarray
+
+    @property
+    def normal(self) -> numpy.ndarray:
+        return self.frame[2]
+
+    @property
+    def upright(self) -> float:
+        """|d x z|: the share of the world's gravity that lies in the plane (0: horizontal, 1: vertical)."""
+        share = float(numpy.linalg.norm(numpy.cross(self.normal, _Z)))
+        return 1.0 if share > 1 - TOLERANCE else 0.0 if share <= TOLERANCE else share
+
+    def point(self, point: numpy.ndarray) -> tuple[float, float]:
+        """A world point's coordinates (e1, e2) in the plane (its offset along d dropped)."""
+        return float(self.frame[0] @ point), float(self.frame[1] @ point)
+
+    def placement(self, transform: numpy.ndarray) -> _Planar:
+        """A link frame (4x4, world) in the plane: its origin, and the direction of its x axis there
+        (0, the direction of e1, for an x axis along d)."""
+        x, y = self.point(transform[:3, 0])
+        angle = math.atan2(y, x) if math.hypot(x, y) > 1e-6 else 0.0
+        return _Planar(*self.point(transform[:3, 3]), angle)
 
 
 @dataclass(frozen=True)
 class _Body:
-    """The mass, centre of mass (x, y) and central moment about the normal of a rigid set of links."""
+    """The mass, centre of mass (plane coordinates) and central moment about d of a rigid set of links."""
 
     mass: float
     com: tuple[float, float]
-    izz: float
+    inertia: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +182,8 @@ class _Link:
 
 @dataclass(frozen=True, eq=False)
 class _Joint:
-    """A ``<joint>`` as read: ``origin`` a 4x4 transform, ``limit`` (lower, upper) or None."""
+    """A ``<joint>`` as read: ``origin`` a 4x4 transform, ``limit`` (lower, upper) or None, ``effort``
+    its limit's or None, ``losses`` the attributes of its ``<dynamics>`` that are not 0."""
 
     name: str
     type: str
@@ -130,7 +192,13 @@ class _Joint:
     origin: numpy.ndarray
     axis: tuple[float, float, float]
     limit: tuple[float, float] | None
+    effort: float | None
+    losses: tuple[str, ...]
     mimic: bool
+
+    @property
+    def moving(self) -> bool:
+        return self.type != "fixed"
 
 
 @dataclass(frozen=True)
@@ -173,18 +241,12 @@ class _Reader:
                 raise self.error(f"{where} {name}", f"{_shown(token)} is beyond the range of a double")
         return tuple(numbers)
 
-    def planar(self, matrix: numpy.ndarray, element: str) -> _Planar:
-        """A 4x4 transform that must keep the plane z = 0: no z offset, a turn about z only."""
-        if abs(matrix[2, 3]) > TOLERANCE:
-            raise self.error(element, f"z = {matrix[2, 3]:g}: the chain must lie in the plane z = 0")
-        tilt = max(numpy.abs(matrix[:2, 2]).max(), numpy.abs(matrix[2, :2]).max())
-        if tilt > TOLERANCE or matrix[2, 2] < 0:
-            raise self.error(element, "turns out of the plane (roll and pitch must be 0)")
-        return _Planar(float(matrix[0, 3]), float(matrix[1, 3]), math.atan2(matrix[1, 0], matrix[0, 0]))
-
 
 def urdf_table(raw: bytes, path: str) -> dict:
     """The robot-file table of a URDF planar serial chain; RobotFileError naming the element otherwise.
+
+    A chain with ``<dynamics>`` damping or friction, which the model leaves out, is
+    read all the same, with a `ModelNote` warning that names its joints.
 
     Parameters
     ----------
@@ -207,8 +269,21 @@ def urdf_table(raw: bytes, path: str) -> dict:
         )
     links = [_read_link(reader, element) for element in root.findall("link")]
     chain = _chain(reader, links, [_read_joint(reader, element) for element in root.findall("joint")])
-    table = {"name": name, **_extension(reader, root)}
-    table.update(_joints(reader, links, chain))
+    extension = _extension(reader, root)
+    chained, plane = _joints(reader, links, chain)
+    table = {"name": name, **{k: v for k, v in extension.items() if k in ("title", "source")}}
+    table.update(_gravity(extension, plane))
+    table.update(chained)
+    table.update(_actuation(reader, root, extension.get("inputs"), chain))
+    damped = [joint for joint in chain if joint.moving and joint.losses]
+    if damped:
+        losses = " and ".join(name for name in _LOSSES if any(name in joint.losses for joint in damped))
+        warnings.warn(
+            f"{path}: the {losses} of joints {_listed([j.name for j in damped])} (<dynamics>) "
+            "is not modelled: eectl's joints have no friction",
+            ModelNote,
+            stacklevel=2,
+        )
     return table
 
 
@@ -218,20 +293,36 @@ def _parse_xml(reader: _Reader, raw: bytes) -> ElementTree.Element:
     A DTD is refused where the parser meets its start, before any of its
     declarations is read; entity declarations and references to external
     entities, which only a DTD brings, are refused as well should one get there.
+    Namespaces are resolved as URDF's readers ignore them: the elements in the
+    root's namespace (none, or Drake's ``xmlns="https://drake.mit.edu"``) keep
+    their local name, those of another namespace (or of an undeclared prefix) get a
+    ``{namespace}`` name that no URDF element has; prefixed attributes are dropped.
     """
     builder, parser, depth = ElementTree.TreeBuilder(), expat.ParserCreate(), 0
+    scopes = [({"": None}, None)]  # per open element: prefix -> namespace in scope, and its tree name
+    urdf = []  # the root's namespace
 
     def start(tag, attributes):
         nonlocal depth
         depth += 1
         if depth > MAX_DEPTH:
             raise reader.error("", f"elements nested deeper than {MAX_DEPTH} levels (line {parser.CurrentLineNumber})")
-        builder.start(tag, attributes)
+        scope = scopes[-1][0]
+        declared = {k.partition(":")[2]: v for k, v in attributes.items() if k == "xmlns" or k.startswith("xmlns:")}
+        if declared:
+            scope = {**scope, **declared}
+        prefix, _, local = tag.rpartition(":")
+        namespace = scope.get(prefix, f"undeclared prefix {prefix}")
+        if not urdf:
+            urdf.append(namespace)
+        name = local if namespace == urdf[0] else f"{{{namespace}}}{local}"
+        scopes.append((scope, name))
+        builder.start(name, {k: v for k, v in attributes.items() if ":" not in k and k != "xmlns"})
 
     def end(tag):
         nonlocal depth
         depth -= 1
-        builder.end(tag)
+        builder.end(scopes.pop()[1])
 
     def declaration(*_):
         raise reader.error(
@@ -288,6 +379,9 @@ def _read_joint(reader: _Reader, element: ElementTree.Element) -> _Joint:
             raise reader.error(f"{where} {role}", f'missing <{role} link="..."/>')
         links.append(end.get("link"))
     axis = reader.child(element, "axis", where)
+    limit = reader.child(element, "limit", where)
+    dynamics = reader.child(element, "dynamics", where)
+    losses = () if dynamics is None else _losses(reader, dynamics, f"{where} dynamics")
     return _Joint(
         name=name,
         type=element.get("type"),
@@ -295,9 +389,16 @@ def _read_joint(reader: _Reader, element: ElementTree.Element) -> _Joint:
         child=links[1],
         origin=_read_origin(reader, element, where),
         axis=(1.0, 0.0, 0.0) if axis is None else reader.values(axis, "xyz", f"{where} axis", 3),
-        limit=_read_limit(reader, reader.child(element, "limit", where), f"{where} limit"),
+        limit=_read_limit(reader, limit, f"{where} limit"),
+        effort=None if limit is None else reader.values(limit, "effort", f"{where} limit", 1, (None,))[0],
+        losses=losses,
         mimic=reader.child(element, "mimic", where) is not None,
     )
+
+
+def _losses(reader: _Reader, element: ElementTree.Element, where: str) -> tuple[str, ...]:
+    """The attributes of a ``<dynamics>`` (damping, friction) that are not 0."""
+    return tuple(name for name in _LOSSES if reader.values(element, name, where, 1, (0.0,))[0] != 0)
 
 
 def _read_origin(reader: _Reader, parent: ElementTree.Element, where: str) -> numpy.ndarray:
@@ -323,7 +424,7 @@ def _read_limit(reader: _Reader, element: ElementTree.Element | None, where: str
     """(lower, upper) of a ``<limit>`` that gives both, else None; its ``effort`` and ``velocity`` checked."""
     if element is None:
         return None
-    for name in ("effort", "velocity"):  # not used, but numbers as URDF requires
+    for name in ("effort", "velocity"):  # numbers as URDF requires (effort says which joints are free)
         if name in element.attrib:
             reader.values(element, name, where, 1)
     given = [name for name in ("lower", "upper") if name in element.attrib]
@@ -337,7 +438,7 @@ def _read_limit(reader: _Reader, element: ElementTree.Element | None, where: str
 
 
 def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
-    """``plane``, ``gravity``, ``title`` and ``source`` from the optional ``<eectl>`` element."""
+    """``plane``, ``gravity``, ``title``, ``source`` and ``inputs`` from the optional ``<eectl>`` element."""
     elements = root.findall(_EXTENSION)
     if len(elements) > 1:
         raise reader.error(_EXTENSION, f"{len(elements)} <{_EXTENSION}> elements: give at most one")
@@ -354,6 +455,14 @@ def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
     return attributes
 
 
+def _gravity(extension: dict, plane: _Plane) -> dict:
+    """``plane`` and ``gravity`` of the table: the ``<eectl>`` element's, else the world's -z in the plane."""
+    if "plane" in extension or not plane.upright:
+        return {k: extension[k] for k in ("plane", "gravity") if k in extension}
+    gravity = extension.get("gravity", GRAVITY) * plane.upright
+    return {"plane": "vertical", **({"gravity": gravity} if "gravity" in extension or plane.upright < 1 else {})}
+
+
 def _chain(reader: _Reader, links: list[_Link], joints: list[_Joint]) -> list[_Joint]:
     """The joints from the root link to the leaf, checked to form one serial chain."""
     names = {}
@@ -361,6 +470,8 @@ def _chain(reader: _Reader, links: list[_Link], joints: list[_Joint]) -> list[_J
         if link.name in names:
             raise reader.error(f"link {_shown(link.name)}", "defined twice")
         names[link.name] = link
+    if WORLD not in names and any(joint.parent == WORLD for joint in joints):
+        names[WORLD] = _Link(WORLD, None)
     children, parent_joint, joint_names = {}, {}, set()
     for joint in joints:
         where = f"joint {_shown(joint.name)}"
@@ -403,11 +514,8 @@ def _chain(reader: _Reader, links: list[_Link], joints: list[_Joint]) -> list[_J
     return chain
 
 
-def _joints(reader: _Reader, links: list[_Link], chain: list[_Joint]) -> dict:
-    """``base`` and ``joints`` of the table (see the module docstring for the mapping)."""
-    links = {link.name: link for link in links}
-    placement, moving = _Planar(), []  # placement: the current link's frame in the last moving link's frame
-    bodies = [[]]  # per moving link (after the first entry, the links fixed to the world): (link, placement)
+def _joints(reader: _Reader, links: list[_Link], chain: list[_Joint]) -> tuple[dict, _Plane]:
+    """``base`` and ``joints`` of the table (see the module docstring for the mapping), and the plane."""
     for joint in chain:
         where = f"joint {_shown(joint.name)}"
         if joint.type not in (*_MOVING, "fixed"):
@@ -418,75 +526,119 @@ def _joints(reader: _Reader, links: list[_Link], chain: list[_Joint]) -> dict:
             )
         if joint.mimic:
             raise reader.error(f"{where} mimic", "mimic joints are not accepted: every joint is a coordinate")
-        origin = reader.planar(joint.origin, f"{where} origin")
-        if joint.type == "fixed":
-            placement = placement.then(origin)
-            bodies[-1].append((links[joint.child], placement))
-        else:
-            moving.append((joint, placement.then(origin)))
-            placement = _Planar()
-            bodies.append([(links[joint.child], placement)])
+    moving = [joint for joint in chain if joint.moving]
     if not moving:
         raise reader.error("robot", "no revolute, continuous or prismatic joint")
-    tip = placement  # the last link of the chain, in the last moving link's frame
-    masses = [_body(reader, parts, joint.name) for parts, (joint, _) in zip(bodies[1:], moving)]
-    base = moving[0][1]
-    tables, turn = [], 0.0  # turn: angle of the robot-file link frame against the URDF link frame (0: the world)
-    for i, ((joint, origin), body) in enumerate(zip(moving, masses)):
-        where = f"joint {_shown(joint.name)}"
-        after = moving[i + 1][1] if i + 1 < len(moving) else tip
-        next_where = f"joint {_shown(moving[i + 1][0].name)} origin" if i + 1 < len(moving) else "the end effector"
-        if joint.type == "prismatic":
-            direction = _in_plane_axis(reader, joint, where)
-            axis = origin.angle + direction - turn
-            turn = turn - origin.angle  # the link keeps the previous link's orientation
+    links = {link.name: link for link in links}
+    frames = {chain[0].parent: numpy.eye(4)}  # every link's frame in the world at q = 0 (a child's is its joint's)
+    bodies = {}  # per moving joint, the links it moves rigidly
+    for joint in chain:
+        frames[joint.child] = frames[joint.parent] @ joint.origin
+        if joint.moving:
+            owner = joint.name
+            bodies[owner] = [links[joint.child]]
+        elif bodies:  # links fixed to the root do not move
+            bodies[owner].append(links[joint.child])
+    axes = [frames[joint.child][:3, :3] @ _unit_axis(reader, joint) for joint in moving]
+    plane = _plane(reader, moving, axes)
+    tip = plane.point(frames[chain[-1].child][:3, 3])
+    tables, theta = [], 0.0  # theta: the direction of the previous robot-file link (e1 before the first)
+    for i, (joint, axis) in enumerate(zip(moving, axes)):
+        frame = plane.placement(frames[joint.child])
+        after = plane.placement(frames[moving[i + 1].child]) if i + 1 < len(moving) else None
+        after = tip if after is None else (after.x, after.y)
+        next_where = f"joint {_shown(moving[i + 1].name)} origin" if i + 1 < len(moving) else "the end effector"
+        body = _body(reader, bodies[joint.name], frames, plane, joint.name)
+        if joint.type == "prismatic":  # the link keeps the previous link's direction
+            offset = math.atan2(plane.frame[1] @ axis, plane.frame[0] @ axis) - theta
         else:
-            _check_normal_axis(reader, joint, where)
-            new_turn = _link_turn((after.x, after.y), body.com)
-            axis = origin.angle + new_turn - turn
-            turn = new_turn
-        length = _on_line(reader, (after.x, after.y), turn, next_where, joint)
-        com = _on_line(reader, body.com, turn, f"link {_shown(joint.child)} inertial origin", joint)
+            turned = frame.angle + _link_turn(frame.local(after), frame.local(body.com))
+            offset, theta = turned - theta, turned
+        origin, com_where = (frame.x, frame.y), f"link {_shown(joint.child)} inertial origin"
+        length = _on_line(reader, origin, after, theta, next_where, joint)
+        com = _on_line(reader, origin, body.com, theta, com_where, joint)
         table = {
             "name": joint.name,
             "type": "prismatic" if joint.type == "prismatic" else "revolute",
-            "axis": math.remainder(axis, math.tau),
-            "link": {"mass": body.mass, "length": length, "com": com, "inertia": body.izz},
+            "axis": math.remainder(offset, math.tau),
+            "link": {"mass": body.mass, "length": length, "com": com, "inertia": body.inertia},
         }
         if joint.type != "continuous" and joint.limit is not None:
             table["range"] = list(joint.limit)
         tables.append(table)
-    return {"base": [base.x, base.y], "joints": tables}
+    base = plane.placement(frames[moving[0].child])
+    return {"base": [base.x, base.y], "joints": tables}, plane
 
 
-def _check_normal_axis(reader: _Reader, joint: _Joint, where: str) -> None:
-    axis = _unit_axis(reader, joint, where)
-    if abs(axis[0]) > TOLERANCE or abs(axis[1]) > TOLERANCE:
-        raise reader.error(
-            f"{where} axis", f"{_vector(joint.axis)} is not normal to the plane: a revolute joint turns about z"
-        )
-    if axis[2] < 0:
-        raise reader.error(
-            f"{where} axis",
-            f"{_vector(joint.axis)} turns clockwise: eectl's joint angles turn about +z; "
-            "use axis 0 0 1 and negate the coordinate and its limits",
-        )
+def _plane(reader: _Reader, moving: list[_Joint], axes: list[numpy.ndarray]) -> _Plane:
+    """The plane of motion of joints whose world axes are ``axes`` (see the module docstring).
+
+    The normal d is, among the directions the axes suggest (z first, then each
+    revolute axis, the normal of two prismatic axes, the vertical plane of one),
+    the first that the fewest joints disagree with; the first of those is refused.
+    """
+    revolute = [a for joint, a in zip(moving, axes) if joint.type != "prismatic"]
+    sliding = [a for joint, a in zip(moving, axes) if joint.type == "prismatic"]
+    suggested = [_Z, *revolute]
+    suggested += [numpy.cross(a, b) for a, b in itertools.combinations(sliding, 2)]
+    suggested += [numpy.cross(a, _Z) if numpy.linalg.norm(numpy.cross(a, _Z)) > TOLERANCE else _Y for a in sliding]
+    suggested = [d / numpy.linalg.norm(d) for d in suggested if numpy.linalg.norm(d) > TOLERANCE]
+
+    def misfits(d):
+        return [
+            (joint, a)
+            for joint, a in zip(moving, axes)
+            if (abs(a @ d) if joint.type == "prismatic" else numpy.linalg.norm(numpy.cross(a, d))) > TOLERANCE
+        ]
+
+    normal = min(suggested, key=lambda d: len(misfits(d)))
+    for joint, a in misfits(normal)[:1]:
+        where, shown = f"joint {_shown(joint.name)} axis", _vector(joint.axis) + _in_world(joint, a)
+        if joint.type == "prismatic":
+            raise reader.error(where, f"{shown} is not normal to {_vector(normal)}, the axis of the plane of motion")
+        raise reader.error(where, f"{shown} is not parallel to {_vector(normal)}, the axis of the plane of motion")
+    horizontal = numpy.linalg.norm(numpy.cross(normal, _Z)) <= TOLERANCE
+    if horizontal:
+        frame = numpy.array([_X, _Y, _Z])
+    else:
+        if revolute and revolute[0] @ normal < 0:
+            normal = -normal
+        up = _Z - (_Z @ normal) * normal
+        up /= numpy.linalg.norm(up)
+        e1 = numpy.cross(up, normal)
+        if not revolute and (e1[0] < -TOLERANCE or (abs(e1[0]) <= TOLERANCE and e1[1] < 0)):
+            normal, e1 = -normal, -e1
+        frame = numpy.array([e1, up, normal])
+    first = next((joint for joint in moving if joint.type != "prismatic"), None)
+    for joint, a in zip(moving, axes):
+        if joint.type != "prismatic" and a @ frame[2] < 0:
+            where, shown = f"joint {_shown(joint.name)} axis", _vector(joint.axis) + _in_world(joint, a)
+            if horizontal:  # joint angles turn about +z
+                raise reader.error(
+                    where,
+                    f"{shown} turns clockwise: eectl's joint angles turn about +z; "
+                    "use axis 0 0 1 and negate the coordinate and its limits",
+                )
+            raise reader.error(
+                where,
+                f"{shown} turns against joint {_shown(first.name)}'s: eectl's joint angles all turn "
+                "the same way; reverse the axis and negate the coordinate and its limits",
+            )
+    return _Plane(frame)
 
 
-def _in_plane_axis(reader: _Reader, joint: _Joint, where: str) -> float:
-    """The sliding direction of a prismatic joint, as an angle in its joint frame."""
-    axis = _unit_axis(reader, joint, where)
-    if abs(axis[2]) > TOLERANCE:
-        raise reader.error(
-            f"{where} axis", f"{_vector(joint.axis)} is not in the plane: a prismatic joint slides in z = 0"
-        )
-    return math.atan2(axis[1], axis[0])
+def _in_world(joint: _Joint, axis: numpy.ndarray) -> str:
+    """`` (in the world (...))`` where a joint's axis, turned by the frames before it, is not as written."""
+    written = numpy.asarray(joint.axis) / numpy.linalg.norm(joint.axis)
+    return "" if numpy.allclose(written, axis, rtol=0, atol=TOLERANCE) else f" (in the world {_vector(axis)})"
 
 
-def _unit_axis(reader: _Reader, joint: _Joint, where: str):
+def _unit_axis(reader: _Reader, joint: _Joint) -> numpy.ndarray:
     norm = math.hypot(*joint.axis)
     if not math.isfinite(norm) or norm == 0:
-        raise reader.error(f"{where} axis", f"{_vector(joint.axis)} is not a direction (three numbers, not all 0)")
+        raise reader.error(
+            f"joint {_shown(joint.name)} axis", f"{_vector(joint.axis)} is not a direction (three numbers, not all 0)"
+        )
     return numpy.asarray(joint.axis) / norm
 
 
@@ -503,10 +655,11 @@ def _link_turn(after: tuple[float, float], com: tuple[float, float]) -> float:
     return math.atan2(point[1], point[0])
 
 
-def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: str, joint: _Joint) -> float:
-    """The distance of ``point`` (URDF link frame) along the robot-file link's x axis; refused off it."""
-    c, s = math.cos(turn), math.sin(turn)
-    along, across = c * point[0] + s * point[1], -s * point[0] + c * point[1]
+def _on_line(reader: _Reader, origin, point, theta: float, element: str, joint: _Joint) -> float:
+    """The distance of ``point`` from ``origin`` along the direction ``theta`` (plane coordinates);
+    refused off that line."""
+    c, s, dx, dy = math.cos(theta), math.sin(theta), point[0] - origin[0], point[1] - origin[1]
+    along, across = c * dx + s * dy, -s * dx + c * dy
     if abs(across) > TOLERANCE * max(1.0, abs(along)):
         line = (
             f"the x axis of link {_shown(joint.child)} (a prismatic joint keeps the previous link's orientation)"
@@ -521,25 +674,21 @@ def _on_line(reader: _Reader, point: tuple[float, float], turn: float, element: 
     return along
 
 
-def _body(reader: _Reader, parts, joint_name: str) -> _Body:
-    """The links moved rigidly by one joint, as one body in the frame of the first of them."""
+def _body(reader: _Reader, parts: list[_Link], frames: dict, plane: _Plane, joint_name: str) -> _Body:
+    """The links moved rigidly by one joint, as one body: mass, centre of mass in the plane, moment about d."""
     pieces = []
-    for link, placement in parts:
+    for link in parts:
         inertial = link.inertial
         if inertial is None or inertial.mass == 0:
             continue
-        where = f"link {_shown(link.name)} inertial"
         if inertial.mass < 0:
-            raise reader.error(f"{where} mass", f"negative mass ({inertial.mass:g})")
-        frame = inertial.origin
-        if abs(frame[2, 3]) > TOLERANCE:
-            raise reader.error(f"{where} origin", f"z = {frame[2, 3]:g}: the chain must lie in the plane z = 0")
-        turned = frame[:3, :3] @ inertial.inertia @ frame[:3, :3].T
-        com = placement.apply(float(frame[0, 3]), float(frame[1, 3]))
-        pieces.append(_Body(inertial.mass, com, float(turned[2, 2])))
+            raise reader.error(f"link {_shown(link.name)} inertial mass", f"negative mass ({inertial.mass:g})")
+        frame = frames[link.name] @ inertial.origin
+        d = frame[:3, :3].T @ plane.normal  # the normal in the inertia tensor's frame
+        pieces.append(_Body(inertial.mass, plane.point(frame[:3, 3]), float(d @ inertial.inertia @ d)))
     if not pieces:
         raise reader.error(
-            f"link {_shown(parts[0][0].name)}",
+            f"link {_shown(parts[0].name)}",
             f"no <inertial> with a positive <mass>: eectl needs the mass "
             f"of every link that moves (joint {_shown(joint_name)})",
         )
@@ -547,8 +696,67 @@ def _body(reader: _Reader, parts, joint_name: str) -> _Body:
         return pieces[0]
     mass = sum(p.mass for p in pieces)
     com = tuple(sum(p.mass * p.com[k] for p in pieces) / mass for k in range(2))
-    izz = sum(p.izz + p.mass * ((p.com[0] - com[0]) ** 2 + (p.com[1] - com[1]) ** 2) for p in pieces)
-    return _Body(mass, com, izz)
+    inertia = sum(p.inertia + p.mass * ((p.com[0] - com[0]) ** 2 + (p.com[1] - com[1]) ** 2) for p in pieces)
+    return _Body(mass, com, inertia)
+
+
+def _actuation(reader: _Reader, root: ElementTree.Element, inputs: str | None, chain: list[_Joint]) -> dict:
+    """``actuation`` of the table: ``<eectl inputs>``, else the ``<transmission>`` joints, else the
+    joints without ``effort="0"`` where some have it; {} (the tip force) otherwise."""
+    transmitted = _transmissions(reader, root, chain)
+    moving = [joint.name for joint in chain if joint.moving]
+    if inputs is not None:
+        where = f"{_EXTENSION} inputs"
+        if inputs.strip(_SPACE) in _TIP_INPUTS:
+            return {"actuation": {"inputs": inputs.strip(_SPACE)}}
+        names = [name for name in re.split(f"[{_SPACE},]+", inputs) if name]
+        if not names:
+            raise reader.error(where, f"expected {' or '.join(_TIP_INPUTS)} or joint names, got {_shown(inputs)}")
+        for name in names:
+            _actuated(reader, name, where, chain)
+            if names.count(name) > 1:
+                raise reader.error(where, f"joint {_shown(name)} is named twice")
+        actuated = set(names)
+    elif transmitted:
+        where, actuated = "transmission", transmitted
+    else:
+        free = {joint.name for joint in chain if joint.moving and joint.effort == 0}
+        if not free or len(free) == len(moving):
+            return {}
+        where, actuated = 'limit effort="0"', set(moving) - free
+    if len(actuated) >= len(moving):
+        raise reader.error(
+            where,
+            f"every moving joint is actuated (m = n = {len(moving)}): eectl analyses robots with fewer "
+            "inputs than joints, and a fully actuated chain has no passive joint",
+        )
+    return {"actuation": {"inputs": [name for name in moving if name in actuated]}}
+
+
+def _transmissions(reader: _Reader, root: ElementTree.Element, chain: list[_Joint]) -> set[str]:
+    """The joints that ``<transmission>`` elements name (``<joint name="..."/>``), each a moving joint."""
+    named = set()
+    for element in root.findall("transmission"):
+        where = f"transmission {_shown(element.get('name', ''))}"
+        joints = element.findall("joint")
+        if not joints:
+            raise reader.error(where, 'no <joint name="..."/>: a transmission drives a joint')
+        for joint in joints:
+            if joint.get("name") is None:
+                raise reader.error(f"{where} joint", "missing attribute 'name'")
+            named.add(_actuated(reader, joint.get("name"), f"{where} joint", chain))
+    return named
+
+
+def _actuated(reader: _Reader, name: str, where: str, chain: list[_Joint]) -> str:
+    """``name``, checked to name a moving joint of the chain."""
+    joint = next((joint for joint in chain if joint.name == name), None)
+    if joint is None:
+        moving = [joint.name for joint in chain if joint.moving]
+        raise reader.error(where, f"no joint named {_shown(name)} (moving joints: {_listed(moving)})")
+    if not joint.moving:
+        raise reader.error(where, f"joint {_shown(name)} is fixed: it has no coordinate to drive")
+    return name
 
 
 def _vector(values) -> str:
