@@ -74,6 +74,8 @@ type = "revolute"
 axis = -1.1
 link = { mass = 0.9, length = 0.7, com = 0.35, inertia = "0.9*0.7**2/12" }
 """
+#: The field's robots (issue 32): joint inputs (acrobot, pendubot, passive joints) and a tip wrench (rprr).
+FIELD = sorted((ROOT / "tests" / "data" / "field").glob("*.toml"))
 TOL = 1e-12  # relative to the largest entry: the round trip changes numbers in their last digit only
 
 
@@ -100,7 +102,7 @@ def exported(path, tmp_path) -> Path:
     return target
 
 
-@pytest.mark.parametrize("path", [*CHAINS, "offsets"], ids=lambda p: Path(p).stem)
+@pytest.mark.parametrize("path", [*CHAINS, *FIELD, "offsets"], ids=lambda p: Path(p).stem)
 def test_round_trip_keeps_the_model(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
@@ -116,6 +118,7 @@ def test_round_trip_keeps_the_model(path, tmp_path):
     assert [float(x) for x in back.base] == [float(x) for x in robot.base]
     assert [j.type for j in back.joints] == [j.type for j in robot.joints]
     assert back.ranges == robot.ranges
+    assert back.actuation == robot.actuation and back.inputs == robot.inputs
     rng = np.random.default_rng(11)
     for before, after in zip(functions(robot), functions(back)):
         for _ in range(8):
@@ -126,27 +129,51 @@ def test_round_trip_keeps_the_model(path, tmp_path):
 # --- pinocchio ------------------------------------------------------------------------------------
 
 
-def pinocchio_agrees(text, robot, tip, rng, states=10):
-    """Pinocchio's model of the URDF ``text`` against eectl's model of ``robot``, at random states."""
+def pinocchio_agrees(text, robot, tip, rng, plane=np.eye(3), states=10):
+    """Pinocchio's model of the URDF ``text`` against eectl's model of ``robot``, at random states.
+
+    ``plane``: the world directions of the robot's x, y and of the normal of its plane (rows). Gravity is
+    along the plane's -y in a vertical plane: URDF's -z for a URDF in the x-z plane, the world's -y where an
+    ``<eectl>`` element says a z = 0 plane is vertical.  B is CRBA; c is RNEA at zero acceleration minus
+    the generalized gravity e; the input map J against the rows of the identity (joint inputs) or the tip
+    frame's Jacobian in LOCAL_WORLD_ALIGNED: (x, y) of the plane and, for a tip wrench, the turn about its
+    normal.  The tip stays at one offset along the normal.
+    """
     pin = pytest.importorskip("pinocchio", reason="pinocchio is a test extra: pip install -e '.[test]'")
     model = pin.buildModelFromXML(text)
     assert list(model.names)[1:] == list(robot.coordinates)  # pinocchio orders a chain base to tip
-    assert model.nq == model.nv == robot.n
-    model.gravity.linear = np.array([0, -float(robot.gravity), 0] if robot.plane == "vertical" else [0, 0, -9.81])
+    assert model.nv == robot.n
+    if robot.plane == "vertical":  # URDF's -z for the x-z plane (9.81 unless the <eectl> element says otherwise)
+        model.gravity.linear = -float(robot.gravity) * plane[1]
     data, frame = model.createData(), model.getFrameId(tip, pin.FrameType.BODY)
-    B, h, p, J = functions(robot)
+    dyn = derive(robot)
+    B, c, e, J = (lambdify([M], dyn.q + dyn.dq) for M in (dyn.B, dyn.c, dyn.e, dyn.J))
+    offsets = []  # of the tip along the normal
     for _ in range(states):
         q, v = rng.uniform(-2, 2, robot.n), rng.uniform(-1.5, 1.5, robot.n)
-        args = (*q, *v)
-        M = pin.crba(model, data, q)
+        args, qp = (*q, *v), pinocchio_q(model, q)
+        M = pin.crba(model, data, qp)
         M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        gravity = pin.computeGeneralizedGravity(model, data, qp)
         assert close(B(*args)[0], M, 1e-9)
-        assert close(h(*args)[0][:, 0], pin.rnea(model, data, q, v, np.zeros(robot.n)), 1e-9)
-        pin.framesForwardKinematics(model, data, q)
-        assert close(p(*args)[0][:, 0], data.oMf[frame].translation[:2], 1e-12)
-        Jp = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        assert close(J(*args)[0], Jp[:2], 1e-12)
-        assert np.allclose(data.oMf[frame].translation[2], 0, atol=1e-15)  # the chain stays in z = 0
+        assert close(e(*args)[0][:, 0], gravity, 1e-9)
+        assert close(c(*args)[0][:, 0], pin.rnea(model, data, qp, v, np.zeros(robot.n)) - gravity, 1e-9)
+        pin.framesForwardKinematics(model, data, qp)
+        offsets.append(plane[2] @ data.oMf[frame].translation)
+        Jp = pin.computeFrameJacobian(model, data, qp, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        if robot.actuation.kind == "joints":
+            expected = np.eye(robot.n)[[model.getJointId(name) - 1 for name in robot.actuation.joints]]
+        else:
+            rows = [plane[0] @ Jp[:3], plane[1] @ Jp[:3]] + [plane[2] @ Jp[3:]] * (robot.actuation.kind == "tip-wrench")
+            expected = np.array(rows)
+        assert close(J(*args)[0], expected, 1e-12)
+    assert np.ptp(offsets) < 1e-12
+
+
+def pinocchio_q(model, q):
+    """pinocchio's configuration of joint angles ``q``: (cos, sin) for a continuous joint (nq = 2)."""
+    parts = [[math.cos(x), math.sin(x)] if model.joints[i + 1].nq == 2 else [x] for i, x in enumerate(q)]
+    return np.array([x for part in parts for x in part])
 
 
 @pytest.mark.parametrize(
@@ -163,7 +190,28 @@ def pinocchio_agrees(text, robot, tip, rng, states=10):
 def test_pinocchio_reads_the_exported_urdf_as_eectl_models_the_robot_file(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
-    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(5))
+    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(5), _plane_of(robot))
+
+
+@pytest.mark.parametrize("path", FIELD, ids=lambda p: p.stem)
+def test_pinocchio_reads_the_field_robots_exported_with_their_inputs(path):
+    """The inputs written back (a transmission per actuated joint, or <eectl inputs="tip-wrench">):
+    pinocchio's B, c, e and J'u (the identity's rows, or the tip's Jacobian) are eectl's."""
+    robot = load_robot(path)
+    assert robot.actuation.kind in ("joints", "tip-wrench")  # what this test is for
+    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(13), _plane_of(robot))
+
+
+def test_pinocchio_gives_drake_acrobots_crba_and_gravity(tmp_path):
+    """Drake's acrobot as pinocchio reads it (once its implicit world link is declared): CRBA, RNEA and
+    the generalized gravity are eectl's B, c and e at random joint values, and J = [0, 1] (the elbow)."""
+    text = DRAKE_ACROBOT.read_text().replace('<link name="base_link">', '<link name="world"/><link name="base_link">')
+    with pytest.warns(ModelNote):
+        robot = load_robot(DRAKE_ACROBOT)
+    plane = np.array([[-1, 0, 0], [0, 0, 1], [0, 1, 0]])  # (e1, e2, d): the module docstring's choice for axes +y
+    pinocchio_agrees(text, robot, "lower_link", np.random.default_rng(17), plane)
+    dyn = derive(robot)
+    assert lambdify([dyn.J], dyn.q)(0.3, -1.2)[0].tolist() == [[0.0, 1.0]]
 
 
 def _at(x, y, angle):
@@ -222,6 +270,11 @@ def test_pinocchio_and_eectl_read_a_general_urdf_alike(tmp_path):
     assert [j.type for j in robot.joints] == ["revolute", "prismatic", "revolute"]
     assert robot.ranges == ((-2.0, 2.0), (-0.5, 0.5), (-3.0, 3.0))
     pinocchio_agrees(text, robot, "tool", np.random.default_rng(7))
+
+
+def _plane_of(robot):
+    """The world directions (rows x, y, normal) of the plane that write_urdf puts a robot in."""
+    return np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]]) if robot.plane == "vertical" else np.eye(3)
 
 
 # --- refusals -------------------------------------------------------------------------------------
