@@ -648,7 +648,7 @@ def export_urdf(robot_file, out):
     """
     # sympy: not on a cache hit, nor for --help or --version
     from eectl.model.robot import load_robot
-    from eectl.model.urdf import write_urdf
+    from eectl.model.urdf_export import write_urdf
 
     robot = load_robot(robot_file)
     if str(out) == "-":

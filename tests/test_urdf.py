@@ -32,7 +32,8 @@ from eectl.limits import MAX_JOINTS
 from eectl.model.dynamics import derive
 from eectl.model.numeric import lambdify
 from eectl.model.robot import load_robot
-from eectl.model.urdf import MAX_DEPTH, TIP, write_urdf
+from eectl.model.urdf import MAX_DEPTH
+from eectl.model.urdf_export import TIP, write_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"

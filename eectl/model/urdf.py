@@ -1,8 +1,8 @@
-"""URDF in and out: a planar serial chain read from URDF, and a robot file's chain written as URDF.
+"""URDF in: a planar serial chain read from URDF (`eectl.model.urdf_export` writes one).
 
 :func:`urdf_table` turns the bytes of a URDF file into the table a robot file
 parses to, which :func:`eectl.model.robot.load_robot` then validates as it validates
-TOML.  :func:`write_urdf` writes a chain (``[[joints]]``) as URDF.
+TOML.
 
 Reading: the file is parsed once, by expat, and the table is built from that
 tree (no second parser that could read the file otherwise).  A DTD or entity
@@ -81,7 +81,6 @@ from dataclasses import dataclass
 from xml.parsers import expat
 
 import numpy
-import sympy
 
 from eectl.errors import ModelNote, RobotFileError
 from eectl.limits import MAX_JOINTS
@@ -97,20 +96,16 @@ _NUMBER = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 #: XML's white space, which alone separates the numbers of a list (not Python's wider ``str.split``).
 _SPACE = " \t\r\n"
 _SHOWN = 40  # characters of a value from the file quoted in a message
-_EXTENSION = "eectl"
-_EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source", "inputs")
+#: eectl's own element under ``<robot>`` (other readers ignore it).
+EXTENSION = "eectl"
+EXTENSION_ATTRIBUTES = ("plane", "gravity", "title", "source", "inputs")
 _TIP_INPUTS = ("tip-force", "tip-wrench")
 _MOVING = ("revolute", "continuous", "prismatic")
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 _LOSSES = ("damping", "friction")  # the attributes of <dynamics>
 #: The implicit root link that Drake and Gazebo let a URDF name without declaring it.
 WORLD = "world"
-#: Names of the links that ``write_urdf`` adds (and of its fixed joint "end-effector-joint", no coordinate name).
-BASE_LINK, TIP = "base", "end-effector"
-#: ``effort`` that ``write_urdf`` gives an actuated joint's ``<limit>``: eectl bounds no input, and
-#: URDF requires a number; 10^6 is the largest magnitude a robot file holds.
-ACTUATED_EFFORT = 1e6
-_X, _Y, _Z = numpy.eye(3)
+X, Y, Z = numpy.eye(3)  # the world's axes
 
 
 @dataclass(frozen=True)
@@ -141,7 +136,7 @@ class _Plane:
     @property
     def upright(self) -> float:
         """|d x z|: the share of the world's gravity that lies in the plane (0: horizontal, 1: vertical)."""
-        share = float(numpy.linalg.norm(numpy.cross(self.normal, _Z)))
+        share = float(numpy.linalg.norm(numpy.cross(self.normal, Z)))
         return 1.0 if share > 1 - TOLERANCE else 0.0 if share <= TOLERANCE else share
 
     def point(self, point: numpy.ndarray) -> tuple[float, float]:
@@ -439,19 +434,19 @@ def _read_limit(reader: _Reader, element: ElementTree.Element | None, where: str
 
 def _extension(reader: _Reader, root: ElementTree.Element) -> dict:
     """``plane``, ``gravity``, ``title``, ``source`` and ``inputs`` from the optional ``<eectl>`` element."""
-    elements = root.findall(_EXTENSION)
+    elements = root.findall(EXTENSION)
     if len(elements) > 1:
-        raise reader.error(_EXTENSION, f"{len(elements)} <{_EXTENSION}> elements: give at most one")
+        raise reader.error(EXTENSION, f"{len(elements)} <{EXTENSION}> elements: give at most one")
     if not elements:
         return {}
     attributes = dict(elements[0].attrib)
     for name in attributes:
-        if name not in _EXTENSION_ATTRIBUTES:
+        if name not in EXTENSION_ATTRIBUTES:
             raise reader.error(
-                f"{_EXTENSION} attribute {_shown(name)}", f"unknown (known: {', '.join(_EXTENSION_ATTRIBUTES)})"
+                f"{EXTENSION} attribute {_shown(name)}", f"unknown (known: {', '.join(EXTENSION_ATTRIBUTES)})"
             )
     if "gravity" in attributes:
-        (attributes["gravity"],) = reader.values(elements[0], "gravity", _EXTENSION, 1)
+        (attributes["gravity"],) = reader.values(elements[0], "gravity", EXTENSION, 1)
     return attributes
 
 
@@ -579,9 +574,9 @@ def _plane(reader: _Reader, moving: list[_Joint], axes: list[numpy.ndarray]) -> 
     """
     revolute = [a for joint, a in zip(moving, axes) if joint.type != "prismatic"]
     sliding = [a for joint, a in zip(moving, axes) if joint.type == "prismatic"]
-    suggested = [_Z, *revolute]
+    suggested = [Z, *revolute]
     suggested += [numpy.cross(a, b) for a, b in itertools.combinations(sliding, 2)]
-    suggested += [numpy.cross(a, _Z) if numpy.linalg.norm(numpy.cross(a, _Z)) > TOLERANCE else _Y for a in sliding]
+    suggested += [numpy.cross(a, Z) if numpy.linalg.norm(numpy.cross(a, Z)) > TOLERANCE else Y for a in sliding]
     suggested = [d / numpy.linalg.norm(d) for d in suggested if numpy.linalg.norm(d) > TOLERANCE]
 
     def misfits(d):
@@ -597,13 +592,13 @@ def _plane(reader: _Reader, moving: list[_Joint], axes: list[numpy.ndarray]) -> 
         if joint.type == "prismatic":
             raise reader.error(where, f"{shown} is not normal to {_vector(normal)}, the axis of the plane of motion")
         raise reader.error(where, f"{shown} is not parallel to {_vector(normal)}, the axis of the plane of motion")
-    horizontal = numpy.linalg.norm(numpy.cross(normal, _Z)) <= TOLERANCE
+    horizontal = numpy.linalg.norm(numpy.cross(normal, Z)) <= TOLERANCE
     if horizontal:
-        frame = numpy.array([_X, _Y, _Z])
+        frame = numpy.array([X, Y, Z])
     else:
         if revolute and revolute[0] @ normal < 0:
             normal = -normal
-        up = _Z - (_Z @ normal) * normal
+        up = Z - (Z @ normal) * normal
         up /= numpy.linalg.norm(up)
         e1 = numpy.cross(up, normal)
         if not revolute and (e1[0] < -TOLERANCE or (abs(e1[0]) <= TOLERANCE and e1[1] < 0)):
@@ -706,7 +701,7 @@ def _actuation(reader: _Reader, root: ElementTree.Element, inputs: str | None, c
     transmitted = _transmissions(reader, root, chain)
     moving = [joint.name for joint in chain if joint.moving]
     if inputs is not None:
-        where = f"{_EXTENSION} inputs"
+        where = f"{EXTENSION} inputs"
         if inputs.strip(_SPACE) in _TIP_INPUTS:
             return {"actuation": {"inputs": inputs.strip(_SPACE)}}
         names = [name for name in re.split(f"[{_SPACE},]+", inputs) if name]
@@ -775,120 +770,3 @@ def _shown(text: str) -> str:
 def _listed(names: list[str], most: int = 5) -> str:
     more = f" and {len(names) - most} more" if len(names) > most else ""
     return ", ".join(_shown(name) for name in names[:most]) + more
-
-
-# ------------------------------------------------------------------------------------------ writing
-
-
-def write_urdf(robot) -> str:
-    """The URDF text of a robot's chain, numbers evaluated with the parameter values.
-
-    Parameters
-    ----------
-    robot : eectl.model.robot.Robot
-        A chain (``[[joints]]``); an explicit model is refused (RobotFileError).
-
-    Returns
-    -------
-    str
-        A URDF with a root link ``base`` (the world), one link per joint named
-        ``link_<coordinate>``, a link ``end-effector`` fixed at the tip, the
-        ``<eectl>`` element with the plane and gravity, and the actuation: a
-        ``<transmission>`` per actuated joint (the others with ``effort="0"``) or
-        ``<eectl inputs="tip-wrench">``.  A horizontal robot moves in the plane
-        z = 0 of the world; a vertical one in the x-z plane (its y along the world's
-        +z, its joints turning about -y), so that URDF's gravity, the world's -z,
-        is the robot's.  Read back by :func:`urdf_table`, it gives the same robot
-        up to rounding in the last digit.
-    """
-    if robot.joints is None:
-        raise RobotFileError(
-            robot.path,
-            "explicit",
-            "an explicit model has no links and joints to write as URDF (export-urdf writes [[joints]] chains)",
-        )
-    values = robot.parameter_values
-
-    def number(expr) -> float:
-        return float(sympy.N(sympy.sympify(expr).xreplace(values), 30))
-
-    plane = _VERTICAL if robot.plane == "vertical" else _HORIZONTAL
-    actuated = robot.actuation.joints if robot.actuation.kind == "joints" else ()
-    root = ElementTree.Element("robot", name=robot.name)
-    extension = {"plane": robot.plane, "gravity": repr(number(robot.gravity)), "title": robot.title}
-    extension |= {"source": robot.source} if robot.source else {}
-    extension |= {"inputs": robot.actuation.kind} if robot.actuation.kind == "tip-wrench" else {}
-    ElementTree.SubElement(root, _EXTENSION, extension)
-    ElementTree.SubElement(root, "link", name=BASE_LINK)
-    parent, offset = BASE_LINK, (number(robot.base[0]), number(robot.base[1]))
-    for joint in robot.joints:
-        link, axis = f"link_{joint.name}", number(joint.axis)
-        element = ElementTree.SubElement(root, "joint", name=joint.name, type=joint.type)
-        ElementTree.SubElement(element, "parent", link=parent)
-        ElementTree.SubElement(element, "child", link=link)
-        if joint.type == "revolute":
-            _origin(element, plane, offset, axis)
-            ElementTree.SubElement(element, "axis", xyz=_xyz(plane[2]))
-        else:  # the joint frame keeps the previous link's orientation and slides along `axis` in it
-            _origin(element, plane, offset, 0.0)
-            ElementTree.SubElement(element, "axis", xyz=_xyz(math.cos(axis) * plane[0] + math.sin(axis) * plane[1]))
-        effort = repr(ACTUATED_EFFORT) if joint.name in actuated else "0"
-        ElementTree.SubElement(
-            element, "limit", lower=repr(joint.range[0]), upper=repr(joint.range[1]), effort=effort, velocity="0"
-        )
-        _link(root, link, plane, number(joint.link.mass), number(joint.link.com), number(joint.link.inertia))
-        parent, offset = link, (number(joint.link.length), 0.0)
-    element = ElementTree.SubElement(root, "joint", name=f"{TIP}-joint", type="fixed")
-    ElementTree.SubElement(element, "parent", link=parent)
-    ElementTree.SubElement(element, "child", link=TIP)
-    _origin(element, plane, offset, 0.0)
-    ElementTree.SubElement(root, "link", name=TIP)
-    for name in actuated:
-        _transmission(root, name)
-    ElementTree.indent(root)
-    return '<?xml version="1.0"?>\n' + ElementTree.tostring(root, encoding="unicode") + "\n"
-
-
-#: The world directions of a robot file's x, y and of the normal its joints turn about (e1, e2, d).
-_HORIZONTAL = numpy.eye(3)
-_VERTICAL = numpy.array([_X, _Z, -_Y])
-
-
-def _xyz(vector) -> str:
-    return " ".join(repr(float(v) + 0.0) for v in vector)  # + 0.0: no "-0.0"
-
-
-def _origin(parent: ElementTree.Element, plane: numpy.ndarray, xy: tuple[float, float], turn: float) -> None:
-    """An ``<origin>`` at the plane point ``xy``, turned by ``turn`` about the plane's normal."""
-    rpy = f"0 0 {turn!r}" if plane is _HORIZONTAL else f"0 {-turn + 0.0!r} 0"  # about -y: a pitch of -turn
-    ElementTree.SubElement(parent, "origin", xyz=_xyz(xy[0] * plane[0] + xy[1] * plane[1]), rpy=rpy)
-
-
-def _link(root: ElementTree.Element, name: str, plane: numpy.ndarray, mass: float, com: float, inertia: float):
-    """A link with its inertial; the moment about the normal is ``inertia``, the two others half of it,
-    as for a lamina in the plane (only the first matters here)."""
-    inertial = ElementTree.SubElement(ElementTree.SubElement(root, "link", name=name), "inertial")
-    ElementTree.SubElement(inertial, "origin", xyz=f"{com!r} 0 0", rpy="0 0 0")
-    ElementTree.SubElement(inertial, "mass", value=repr(mass))
-    moments = {"ixx": inertia / 2, "iyy": inertia / 2, "izz": inertia / 2}
-    moments["iyy" if plane is _VERTICAL else "izz"] = inertia
-    ElementTree.SubElement(
-        inertial,
-        "inertia",
-        ixx=repr(moments["ixx"]),
-        ixy="0",
-        ixz="0",
-        iyy=repr(moments["iyy"]),
-        iyz="0",
-        izz=repr(moments["izz"]),
-    )
-
-
-def _transmission(root: ElementTree.Element, joint: str) -> None:
-    """A ROS transmission that drives ``joint`` by a motor of its own (the input ``tau_<joint>``)."""
-    element = ElementTree.SubElement(root, "transmission", name=f"{joint}_transmission")
-    ElementTree.SubElement(element, "type").text = "transmission_interface/SimpleTransmission"
-    driven = ElementTree.SubElement(element, "joint", name=joint)
-    ElementTree.SubElement(driven, "hardwareInterface").text = "hardware_interface/EffortJointInterface"
-    motor = ElementTree.SubElement(element, "actuator", name=f"{joint}_motor")
-    ElementTree.SubElement(motor, "mechanicalReduction").text = "1"
