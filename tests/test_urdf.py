@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tomllib
@@ -26,12 +27,13 @@ import pytest
 from click.testing import CliRunner
 
 from eectl.cli import main
-from eectl.errors import RobotFileError
+from eectl.errors import ModelNote, RobotFileError
 from eectl.limits import MAX_JOINTS
 from eectl.model.dynamics import derive
 from eectl.model.numeric import lambdify
 from eectl.model.robot import load_robot
-from eectl.model.urdf import MAX_DEPTH, TIP, write_urdf
+from eectl.model.urdf import MAX_DEPTH
+from eectl.model.urdf_export import TIP, write_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data" / "robots"
@@ -73,6 +75,8 @@ type = "revolute"
 axis = -1.1
 link = { mass = 0.9, length = 0.7, com = 0.35, inertia = "0.9*0.7**2/12" }
 """
+#: The field's robots (issue 32): joint inputs (acrobot, pendubot, passive joints) and a tip wrench (rprr).
+FIELD = sorted((ROOT / "tests" / "data" / "field").glob("*.toml"))
 TOL = 1e-12  # relative to the largest entry: the round trip changes numbers in their last digit only
 
 
@@ -99,7 +103,7 @@ def exported(path, tmp_path) -> Path:
     return target
 
 
-@pytest.mark.parametrize("path", [*CHAINS, "offsets"], ids=lambda p: Path(p).stem)
+@pytest.mark.parametrize("path", [*CHAINS, *FIELD, "offsets"], ids=lambda p: Path(p).stem)
 def test_round_trip_keeps_the_model(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
@@ -115,6 +119,7 @@ def test_round_trip_keeps_the_model(path, tmp_path):
     assert [float(x) for x in back.base] == [float(x) for x in robot.base]
     assert [j.type for j in back.joints] == [j.type for j in robot.joints]
     assert back.ranges == robot.ranges
+    assert back.actuation == robot.actuation and back.inputs == robot.inputs
     rng = np.random.default_rng(11)
     for before, after in zip(functions(robot), functions(back)):
         for _ in range(8):
@@ -125,27 +130,51 @@ def test_round_trip_keeps_the_model(path, tmp_path):
 # --- pinocchio ------------------------------------------------------------------------------------
 
 
-def pinocchio_agrees(text, robot, tip, rng, states=10):
-    """Pinocchio's model of the URDF ``text`` against eectl's model of ``robot``, at random states."""
+def pinocchio_agrees(text, robot, tip, rng, plane=np.eye(3), states=10):
+    """Pinocchio's model of the URDF ``text`` against eectl's model of ``robot``, at random states.
+
+    ``plane``: the world directions of the robot's x, y and of the normal of its plane (rows). Gravity is
+    along the plane's -y in a vertical plane: URDF's -z for a URDF in the x-z plane, the world's -y where an
+    ``<eectl>`` element says a z = 0 plane is vertical.  B is CRBA; c is RNEA at zero acceleration minus
+    the generalized gravity e; the input map J against the rows of the identity (joint inputs) or the tip
+    frame's Jacobian in LOCAL_WORLD_ALIGNED: (x, y) of the plane and, for a tip wrench, the turn about its
+    normal.  The tip stays at one offset along the normal.
+    """
     pin = pytest.importorskip("pinocchio", reason="pinocchio is a test extra: pip install -e '.[test]'")
     model = pin.buildModelFromXML(text)
     assert list(model.names)[1:] == list(robot.coordinates)  # pinocchio orders a chain base to tip
-    assert model.nq == model.nv == robot.n
-    model.gravity.linear = np.array([0, -float(robot.gravity), 0] if robot.plane == "vertical" else [0, 0, -9.81])
+    assert model.nv == robot.n
+    if robot.plane == "vertical":  # URDF's -z for the x-z plane (9.81 unless the <eectl> element says otherwise)
+        model.gravity.linear = -float(robot.gravity) * plane[1]
     data, frame = model.createData(), model.getFrameId(tip, pin.FrameType.BODY)
-    B, h, p, J = functions(robot)
+    dyn = derive(robot)
+    B, c, e, J = (lambdify([M], dyn.q + dyn.dq) for M in (dyn.B, dyn.c, dyn.e, dyn.J))
+    offsets = []  # of the tip along the normal
     for _ in range(states):
         q, v = rng.uniform(-2, 2, robot.n), rng.uniform(-1.5, 1.5, robot.n)
-        args = (*q, *v)
-        M = pin.crba(model, data, q)
+        args, qp = (*q, *v), pinocchio_q(model, q)
+        M = pin.crba(model, data, qp)
         M = np.triu(M) + np.triu(M, 1).T  # CRBA fills the upper triangle
+        gravity = pin.computeGeneralizedGravity(model, data, qp)
         assert close(B(*args)[0], M, 1e-9)
-        assert close(h(*args)[0][:, 0], pin.rnea(model, data, q, v, np.zeros(robot.n)), 1e-9)
-        pin.framesForwardKinematics(model, data, q)
-        assert close(p(*args)[0][:, 0], data.oMf[frame].translation[:2], 1e-12)
-        Jp = pin.computeFrameJacobian(model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        assert close(J(*args)[0], Jp[:2], 1e-12)
-        assert np.allclose(data.oMf[frame].translation[2], 0, atol=1e-15)  # the chain stays in z = 0
+        assert close(e(*args)[0][:, 0], gravity, 1e-9)
+        assert close(c(*args)[0][:, 0], pin.rnea(model, data, qp, v, np.zeros(robot.n)) - gravity, 1e-9)
+        pin.framesForwardKinematics(model, data, qp)
+        offsets.append(plane[2] @ data.oMf[frame].translation)
+        Jp = pin.computeFrameJacobian(model, data, qp, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        if robot.actuation.kind == "joints":
+            expected = np.eye(robot.n)[[model.getJointId(name) - 1 for name in robot.actuation.joints]]
+        else:
+            rows = [plane[0] @ Jp[:3], plane[1] @ Jp[:3]] + [plane[2] @ Jp[3:]] * (robot.actuation.kind == "tip-wrench")
+            expected = np.array(rows)
+        assert close(J(*args)[0], expected, 1e-12)
+    assert np.ptp(offsets) < 1e-12
+
+
+def pinocchio_q(model, q):
+    """pinocchio's configuration of joint angles ``q``: (cos, sin) for a continuous joint (nq = 2)."""
+    parts = [[math.cos(x), math.sin(x)] if model.joints[i + 1].nq == 2 else [x] for i, x in enumerate(q)]
+    return np.array([x for part in parts for x in part])
 
 
 @pytest.mark.parametrize(
@@ -162,7 +191,28 @@ def pinocchio_agrees(text, robot, tip, rng, states=10):
 def test_pinocchio_reads_the_exported_urdf_as_eectl_models_the_robot_file(path, tmp_path):
     path = offsets_robot(tmp_path) if path == "offsets" else path
     robot = load_robot(path)
-    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(5))
+    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(5), _plane_of(robot))
+
+
+@pytest.mark.parametrize("path", FIELD, ids=lambda p: p.stem)
+def test_pinocchio_reads_the_field_robots_exported_with_their_inputs(path):
+    """The inputs written back (a transmission per actuated joint, or <eectl inputs="tip-wrench">):
+    pinocchio's B, c, e and J'u (the identity's rows, or the tip's Jacobian) are eectl's."""
+    robot = load_robot(path)
+    assert robot.actuation.kind in ("joints", "tip-wrench")  # what this test is for
+    pinocchio_agrees(write_urdf(robot), robot, TIP, np.random.default_rng(13), _plane_of(robot))
+
+
+def test_pinocchio_gives_drake_acrobots_crba_and_gravity(tmp_path):
+    """Drake's acrobot as pinocchio reads it (once its implicit world link is declared): CRBA, RNEA and
+    the generalized gravity are eectl's B, c and e at random joint values, and J = [0, 1] (the elbow)."""
+    text = DRAKE_ACROBOT.read_text().replace('<link name="base_link">', '<link name="world"/><link name="base_link">')
+    with pytest.warns(ModelNote):
+        robot = load_robot(DRAKE_ACROBOT)
+    plane = np.array([[-1, 0, 0], [0, 0, 1], [0, 1, 0]])  # (e1, e2, d): the module docstring's choice for axes +y
+    pinocchio_agrees(text, robot, "lower_link", np.random.default_rng(17), plane)
+    dyn = derive(robot)
+    assert lambdify([dyn.J], dyn.q)(0.3, -1.2)[0].tolist() == [[0.0, 1.0]]
 
 
 def _at(x, y, angle):
@@ -223,6 +273,11 @@ def test_pinocchio_and_eectl_read_a_general_urdf_alike(tmp_path):
     pinocchio_agrees(text, robot, "tool", np.random.default_rng(7))
 
 
+def _plane_of(robot):
+    """The world directions (rows x, y, normal) of the plane that write_urdf puts a robot in."""
+    return np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]]) if robot.plane == "vertical" else np.eye(3)
+
+
 # --- refusals -------------------------------------------------------------------------------------
 
 ARM = """<?xml version="1.0"?>
@@ -263,8 +318,11 @@ REFUSED = {  # case: (text replaced, replacement, element named in the message)
         '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0.6 0.8"/>',
         "joint 'j1' axis",
     ),
-    "z offset": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0.1" rpy="0 0 0"/>', "joint 'j3' origin"),
-    "roll": ('<origin xyz="1 0 0" rpy="0 0 0"/>', '<origin xyz="1 0 0" rpy="0.1 0 0"/>', "joint 'j3' origin"),
+    "roll": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/>',
+        '<origin xyz="1 0 0" rpy="0.1 0 0"/>',
+        "joint 'j3' axis: (0, 0, 1) (in the world (0, -0.0998334, 0.995004)) is not parallel to (0, 0, 1)",
+    ),
     "floating joint": ('name="j1" type="prismatic"', 'name="j1" type="floating"', "joint 'j1' type"),
     "planar joint": ('name="j1" type="prismatic"', 'name="j1" type="planar"', "joint 'j1' type"),
     "mimic joint": (J2, J2 + '<mimic joint="j1"/>', "joint 'j2' mimic"),
@@ -295,6 +353,52 @@ REFUSED = {  # case: (text replaced, replacement, element named in the message)
     ),
     "bad plane (a shared check)": ('<link name="base"/>', '<eectl plane="upright"/><link name="base"/>', "plane:"),
     "bad joint name (a shared check)": ('name="j3" type', 'name="j-3" type', "joints[3].name"),
+    "revolute axes not parallel": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>',
+        '<origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>',
+        "joint 'j3' axis: (0, 1, 0) is not parallel to (0, 0, 1)",
+    ),
+    "transmission of an unknown joint": (
+        "\n</robot>",
+        '<transmission name="t"><joint name="j9"/></transmission></robot>',
+        "transmission 't' joint: no joint named 'j9' (moving joints: 'j1', 'j2', 'j3')",
+    ),
+    "transmission of a fixed joint": (
+        "\n</robot>",
+        '<transmission name="t"><joint name="tool"/></transmission></robot>',
+        "transmission 't' joint: joint 'tool' is fixed",
+    ),
+    "transmission without a joint": (
+        "\n</robot>",
+        '<transmission name="t"><actuator name="m"/></transmission></robot>',
+        "transmission 't': no <joint",
+    ),
+    "a transmission on every joint": (
+        "\n</robot>",
+        "".join(f'<transmission name="t{i}"><joint name="j{i}"/></transmission>' for i in (1, 2, 3)) + "</robot>",
+        "transmission: every moving joint is actuated (m = n = 3)",
+    ),
+    "eectl inputs naming a fixed joint": (
+        '<link name="base"/>',
+        '<eectl inputs="j1 tool"/><link name="base"/>',
+        "eectl inputs: joint 'tool' is fixed",
+    ),
+    "eectl inputs naming a joint twice": (
+        '<link name="base"/>',
+        '<eectl inputs="j1, j1"/><link name="base"/>',
+        "eectl inputs: joint 'j1' is named twice",
+    ),
+    "eectl inputs empty": ('<link name="base"/>', '<eectl inputs=" , "/><link name="base"/>', "eectl inputs: expected"),
+    "damping not a decimal": (
+        J2,
+        J2 + '<dynamics damping="0,1"/>',
+        "joint 'j2' dynamics damping: '0,1' is not a decimal",
+    ),
+    "a URDF element in another namespace": (
+        '<link name="l1">',
+        '<link xmlns="urn:other" name="l1">',
+        "joint 'j1' child: no link named 'l1'",
+    ),
 }
 
 
@@ -401,6 +505,10 @@ URDF_DEFAULTS = {  # case: (text replaced, replacement): each is ARM as URDF's d
         '<parent link="l1"/><child link="l2"/><origin rpy="0 0 0"/>',
     ),
     "a prismatic joint without <axis> (1 0 0)": (J1, '<origin xyz="0 0 0" rpy="0 0 0"/>'),
+    "an offset along the joint axes (the plane of motion is any z)": (
+        '<origin xyz="1 0 0" rpy="0 0 0"/>',
+        '<origin xyz="1 0 0.1" rpy="0 0 0"/>',
+    ),
     "numbers in every form of a decimal": (
         '<origin xyz="1 0 0" rpy="0 0 0"/>',
         '<origin xyz=" +1.E0\t-.0\n0. " rpy="0e5  0.0E-3 -0"/>',
@@ -529,3 +637,187 @@ def test_analyze_a_urdf_gives_the_analysis_of_its_robot_file(in_tmp):
         assert x["stlc"]["fraction_holds"] == pytest.approx(y["stlc"]["fraction_holds"], abs=1e-12)
         assert x["stlc"]["fraction_singular"] == pytest.approx(y["stlc"]["fraction_singular"], abs=1e-12)
         assert x["brockett"]["necessary_condition_holds"] == y["brockett"]["necessary_condition_holds"]
+
+
+# --- URDF as the field writes it (issue 32): Drake's acrobot, any plane, namespaces, actuation ---------
+
+DRAKE_ACROBOT = ROOT / "tests" / "data" / "urdf" / "drake_acrobot.urdf"  # as Drake ships it (README beside it)
+
+
+def test_drake_acrobot_reads_as_drake_reads_it():
+    """Numbers from the file: axes +y, the upper link's centre 0.5 below the shoulder, the elbow 1 below,
+    the lower link's centre 1 below the elbow, iyy = 0.083 and 0.33, a transmission on the elbow only.
+    The plane (e1, e2, d) = (-x, +z, +y): the links hang along -e2, an offset of -pi/2 on the shoulder."""
+    with pytest.warns(ModelNote, match="the damping of joints 'shoulder', 'elbow'"):
+        robot = load_robot(DRAKE_ACROBOT)
+    assert (robot.name, robot.coordinates, robot.plane, float(robot.gravity)) == (
+        "Acrobot",
+        ("shoulder", "elbow"),
+        "vertical",
+        9.81,
+    )
+    assert [float(x) for x in robot.base] == [0.0, 0.0]
+    assert [(j.type, float(j.axis)) for j in robot.joints] == [("revolute", -math.pi / 2), ("revolute", 0.0)]
+    links = [tuple(float(getattr(j.link, k)) for k in ("mass", "length", "com", "inertia")) for j in robot.joints]
+    assert links == [(1.0, 1.0, 0.5, 0.083), (1.0, 0.0, 1.0, 0.33)]
+    assert robot.actuation.kind == "joints" and robot.actuation.joints == ("elbow",)
+
+
+def test_drake_acrobot_is_analysed_and_its_damping_named_once_on_stderr(in_tmp):
+    result = CliRunner().invoke(main, ["analyze", str(DRAKE_ACROBOT), "--json", "--grid", "5", "--out", "out"])
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["inputs"] == ["tau_elbow"]  # --json: stdout is the document alone
+    notes = [line for line in result.stderr.splitlines() if "not modelled" in line]
+    assert notes == [
+        f"eectl: {DRAKE_ACROBOT}: the damping of joints 'shoulder', 'elbow' (<dynamics>) is not modelled: "
+        "eectl's joints have no friction"
+    ]
+
+
+def test_a_refused_urdf_with_damping_gets_one_line_only(in_tmp):
+    """The note comes once the input is accepted: a name that load_robot refuses after the URDF is read."""
+    (in_tmp / "acrobot.urdf").write_text(DRAKE_ACROBOT.read_text().replace('"elbow"', '"u1"'))
+    result = CliRunner().invoke(main, ["analyze", "acrobot.urdf", "--out", "out"])
+    line = refused(result, "acrobot.urdf", "joints[2].name")
+    assert "reserved" in line and list(in_tmp.iterdir()) == [in_tmp / "acrobot.urdf"]
+
+
+def _with_eectl(text, attributes):
+    return text.replace('<link name="base"/>', f"<eectl {attributes}/>" + '<link name="base"/>', 1)
+
+
+def _turned(text, rpy):
+    """ARM hung from the world by a fixed joint turned by ``rpy``: the same robot in another plane."""
+    mount = '<link name="world"/><joint name="mount" type="fixed"><parent link="world"/><child link="base"/>'
+    return text.replace('<link name="base"/>', mount + f'<origin rpy="{rpy}"/></joint><link name="base"/>', 1)
+
+
+@pytest.mark.parametrize("rpy", ["0.3 1.1 -0.4", "1.5707963267948966 0 0.7", "-2 0.5 3", "2.5 -0.2 1"])
+def test_arm_in_any_plane_has_the_model_of_the_arm(rpy, in_tmp):
+    """The plane's coordinates are eectl's choice, the model is not: stated horizontal, ARM turned into any
+    plane has ARM's B(q), and its J(q) up to a turn of the plane (J1 = R J0: the same J'J)."""
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "turned.urdf").write_text(_with_eectl(_turned(ARM, rpy), 'plane="horizontal"'))
+    B0, _, _, J0 = functions(load_robot(in_tmp / "arm.urdf"))
+    B1, _, _, J1 = functions(load_robot(in_tmp / "turned.urdf"))
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        args = (*rng.uniform(-2, 2, 3), *rng.uniform(-1, 1, 3))
+        assert close(B1(*args)[0], B0(*args)[0], 1e-12)
+        a, b = J0(*args)[0], J1(*args)[0]
+        assert close(b.T @ b, a.T @ a, 1e-12)
+
+
+def test_gravity_is_the_worlds_minus_z_in_the_plane(in_tmp):
+    """ARM turned up into the x-z plane (roll pi/2: d = -y, e1 = x, e2 = z) is ARM in a vertical plane;
+    tilted by a further roll, the plane holds cos(roll) of gravity along its e2 (the world's -z share)."""
+    (in_tmp / "vertical.urdf").write_text(_with_eectl(ARM, 'plane="vertical"'))
+    (in_tmp / "upright.urdf").write_text(_turned(ARM, f"{math.pi / 2!r} 0 0"))
+    vertical, upright = load_robot(in_tmp / "vertical.urdf"), load_robot(in_tmp / "upright.urdf")
+    assert upright.plane == "vertical" and float(upright.gravity) == 9.81
+    assert _arm_table(upright) == pytest.approx(_arm_table(vertical), abs=1e-15)
+    (in_tmp / "tilted.urdf").write_text(_turned(ARM, f"{math.pi / 2 - 0.3!r} 0 0"))
+    tilted = load_robot(in_tmp / "tilted.urdf")
+    assert tilted.plane == "vertical" and float(tilted.gravity) == pytest.approx(9.81 * math.cos(0.3), rel=1e-15)
+    (in_tmp / "flat.urdf").write_text(_turned(ARM, "0 0 0.5"))
+    assert load_robot(in_tmp / "flat.urdf").plane == "horizontal"
+
+
+SLIDERS = """<robot name="sliders">
+  <joint name="a" type="prismatic"><parent link="world"/><child link="l1"/><axis xyz="{}"/></joint>
+  <link name="l1">{MASS}</link>
+  <joint name="b" type="prismatic"><parent link="l1"/><child link="l2"/><axis xyz="{}"/></joint>
+  <link name="l2">{MASS}</link>
+  <joint name="c" type="prismatic"><parent link="l2"/><child link="l3"/><axis xyz="{}"/></joint>
+  <link name="l3">{MASS}</link>
+</robot>"""
+
+
+@pytest.mark.parametrize(
+    "axes, plane, directions",
+    [  # a chain of sliders: its plane from its axes, e1 along +x (+y in the y-z plane), e2 up
+        (("1 0 0", "0 0 1", "1 0 1"), "vertical", (0, math.pi / 2, math.pi / 4)),  # x-z plane
+        (("0 1 0", "0 0 -1", "0 -1 0"), "vertical", (0, -math.pi / 2, math.pi)),  # y-z plane
+        (("0 0 1", "0 0 1", "0 0 1"), "vertical", (math.pi / 2,) * 3),  # one vertical line: the x-z plane
+        (("1 0 0", "0 1 0", "1 1 0"), "horizontal", (0, math.pi / 2, math.pi / 4)),
+    ],
+)
+def test_a_chain_of_sliders_finds_its_plane(axes, plane, directions, in_tmp):
+    mass = '<inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>'
+    (in_tmp / "sliders.urdf").write_text(SLIDERS.replace("{MASS}", mass).format(*axes))
+    robot = load_robot(in_tmp / "sliders.urdf")
+    assert robot.plane == plane
+    assert [float(j.axis) for j in robot.joints] == pytest.approx(directions, abs=1e-15)
+
+
+NAMESPACES = {  # case: ARM written with namespaces and extensions its readers ignore
+    "a default namespace, prefixed attributes": (
+        '<robot name="arm">',
+        '<robot xmlns="https://drake.mit.edu" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" '
+        'xsi:schemaLocation="https://drake.mit.edu drakeURDF.xsd" name="arm">',
+    ),
+    "an extension namespace's elements, an undeclared prefix": (
+        '<link name="base"/>',
+        '<link name="base"/><drake:joint xmlns:drake="http://drake.mit.edu" name="x" type="planar">'
+        '<drake:parent link="base"/></drake:joint><gz:link name="l9"/><frame name="hand" link="l3"/>',
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NAMESPACES))
+def test_namespaces_and_extensions_are_read_as_urdf_readers_read_them(case, in_tmp):
+    old, new = NAMESPACES[case]
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "variant.urdf").write_text(ARM.replace(old, new, 1))
+    assert _arm_table(load_robot(in_tmp / "variant.urdf")) == _arm_table(load_robot(in_tmp / "arm.urdf"))
+
+
+def test_a_prefixed_urdf_is_read_by_local_names(in_tmp):
+    prefixed = re.sub(r"<(/?)(robot|link|joint|parent|child|origin|axis|inertial|mass|inertia)\b", r"<\1u:\2", ARM)
+    prefixed = prefixed.replace("<u:robot ", '<u:robot xmlns:u="urn:urdf" ', 1)
+    (in_tmp / "arm.urdf").write_text(ARM)
+    (in_tmp / "prefixed.urdf").write_text(prefixed)
+    assert _arm_table(load_robot(in_tmp / "prefixed.urdf")) == _arm_table(load_robot(in_tmp / "arm.urdf"))
+
+
+def _efforts(text, efforts):
+    """ARM with ``<limit effort=...>`` on its joints (None: no limit)."""
+    for joint, effort in zip(("j1", "j2", "j3"), efforts):
+        if effort is not None:
+            limit = f'<limit lower="-1" upper="1" effort="{effort}" velocity="1"/>'
+            text = re.sub(rf'(<joint name="{joint}" type="[a-z]+">)', rf"\1{limit}", text, count=1)
+    return text
+
+
+TRANSMISSION = (
+    '<transmission name="t"><type>SimpleTransmission</type><joint name="{}"/><actuator name="m"/></transmission>'
+)
+ACTUATION = {  # case: (ARM changed by, the inputs read); in the order of the spec
+    "eectl inputs before transmissions": (
+        lambda t: _with_eectl(t, 'inputs="j3,j1"').replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("joints", ("j1", "j3")),
+    ),
+    "eectl inputs tip-wrench": (  # ARM with a fourth joint: m = 3 < n
+        lambda t: _with_eectl(t, 'inputs=" tip-wrench "').replace('<link name="tool"/>', '<link name="tool"/>' + J4),
+        ("tip-wrench", ()),
+    ),
+    "eectl inputs tip-force over transmissions": (
+        lambda t: _with_eectl(t, 'inputs="tip-force"').replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("tip-force", ()),
+    ),
+    "transmissions before efforts": (
+        lambda t: _efforts(t, (0, 0, 5)).replace("\n</robot>", TRANSMISSION.format("j2") + "</robot>"),
+        ("joints", ("j2",)),
+    ),
+    "effort 0 on some joints: the others": (lambda t: _efforts(t, (5, 0, None)), ("joints", ("j1", "j3"))),
+    "effort 0 on every joint: the tip force": (lambda t: _efforts(t, (0, 0, 0)), ("tip-force", ())),
+    "nothing: the tip force": (lambda t: t, ("tip-force", ())),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ACTUATION))
+def test_actuation_is_read_in_the_order_of_the_spec(case, in_tmp):
+    change, expected = ACTUATION[case]
+    (in_tmp / "arm.urdf").write_text(change(ARM))
+    actuation = load_robot(in_tmp / "arm.urdf").actuation
+    assert (actuation.kind, actuation.joints) == expected
