@@ -31,6 +31,7 @@ import sympy
 from eectl.errors import ExpressionError, OptionError, RobotFileError
 from eectl.limits import MAX_JOINTS
 from eectl.model.expressions import check_arguments, check_name, exact_number, parse_expression
+from eectl.model.inertia import inertia_configurations, inertia_problem
 from eectl.model.numeric import lambdify
 from eectl.model.urdf import urdf_table
 from eectl.store.files import read_robot_bytes
@@ -208,14 +209,6 @@ _NOT_FINITE = (sympy.zoo, sympy.oo, -sympy.oo, sympy.nan)
 MAX_MAGNITUDE = 1e6
 MAX_RANGE = 1e3
 MIN_MASS, MAX_MASS = 1e-6, 1e6
-# An explicit B(q) is checked for positive definiteness on a grid of the ranges
-# (_GRID_POINTS per coordinate, which puts a point at the middle of each range,
-# at most _GRID_MAX configurations) and at _SAMPLES pseudo-random configurations.
-_GRID_POINTS = 9
-_GRID_MAX = 6561
-_SAMPLES = 64
-_SEED = 20240601
-_SINGULAR_TOLERANCE = 1e-10  # relative to the largest eigenvalue
 
 
 def load_robot(path) -> Robot:
@@ -713,28 +706,12 @@ def _symmetric(file: _File, entries: list[list[sympy.Expr]]) -> sympy.ImmutableM
     return sympy.ImmutableMatrix(n, n, lambda i, j: entries[min(i, j)][max(i, j)])
 
 
-def inertia_configurations(B, coordinates, ranges) -> numpy.ndarray:
-    """The configurations (rows) where an explicit B(q) is checked: a grid of the ranges over the
-    coordinates B depends on (the middle of each range among them) and pseudo-random ones."""
-    used = [i for i, c in enumerate(coordinates) if coordinate_symbol(c) in B.free_symbols]
-    lo, hi = numpy.array(ranges, dtype=float).T
-    points_per = max(2, min(_GRID_POINTS, int(_GRID_MAX ** (1 / max(1, len(used))))) | 1)
-    axes = [
-        numpy.linspace(lo[i], hi[i], points_per) if i in used else numpy.array([(lo[i] + hi[i]) / 2])
-        for i in range(len(coordinates))
-    ]
-    grid = numpy.stack(numpy.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(coordinates))
-    random = numpy.random.default_rng(_SEED).uniform(lo, hi, size=(_SAMPLES, len(coordinates)))
-    return numpy.concatenate([grid, random])
-
-
 def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     """Refuse B(q) that is singular, or not positive definite, at the checked configurations.
 
-    Checked on a grid of the ranges (_GRID_POINTS per coordinate the entries
-    depend on, the middle of each range among them) and at _SAMPLES pseudo-random
-    configurations (a fixed seed, so a file is always judged the same way); the
-    message says so.  Positive definiteness between these points is not proved.
+    Checked at `eectl.model.inertia.inertia_configurations` (a grid of the ranges and
+    pseudo-random configurations of a fixed seed, so a file is always judged the same way);
+    the message says so.  Positive definiteness between these points is not proved.
     """
     B = sympy.ImmutableMatrix(inertia.xreplace(file.values))
     q = inertia_configurations(B, coordinates, ranges)
@@ -745,30 +722,6 @@ def _check_positive_definite(file: _File, inertia, coordinates, ranges) -> None:
     problem = inertia_problem(matrices, q)
     if problem:
         raise file.error("explicit.inertia", problem)
-
-
-def inertia_problem(matrices, q) -> str | None:
-    """Why the inertias ``matrices`` (one per row of ``q``, the `inertia_configurations`) are not
-    those of a robot: not finite, singular or not positive definite somewhere; None if they are."""
-    checked = f"(checked at {len(q)} configurations: a grid of the ranges and {_SAMPLES} random points)"
-    finite = numpy.isfinite(matrices).all(axis=(1, 2))
-    if not finite.all():
-        return f"not finite at {_where(q[~finite][0])} {checked}"
-    eigenvalues = numpy.linalg.eigvalsh(matrices)
-    scale = numpy.abs(eigenvalues).max(axis=1)
-    singular = (scale == 0) | (numpy.abs(eigenvalues).min(axis=1) <= _SINGULAR_TOLERANCE * scale)
-    negative = ~singular & (eigenvalues.min(axis=1) < 0)
-    if singular.all():
-        return f"singular inertia: det B(q) = 0 at every checked configuration {checked}"
-    if negative.any():
-        return f"not positive definite at {_where(q[negative][0])} {checked}"
-    if singular.any():
-        return f"not positive definite: singular at {_where(q[singular][0])} {checked}"
-    return None
-
-
-def _where(q) -> str:
-    return "q = (" + ", ".join(f"{x:.3g}" for x in q) + ")"
 
 
 def _steer(file: _File, table, coordinates: tuple[str, ...], m: int) -> SteerDefaults:

@@ -29,14 +29,13 @@ from eectl.analysis.analyze import AnalysisOptions, analyze
 from eectl.errors import OptionError
 from eectl.model.dynamics import derive
 from eectl.model.expressions import exact_number
+from eectl.model.inertia import inertia_configurations, inertia_problem
 from eectl.model.numeric import full_model, lambdify
 from eectl.model.robot import (
     MAX_MAGNITUDE,
     MAX_MASS,
     MIN_MASS,
     coordinate_symbol,
-    inertia_configurations,
-    inertia_problem,
     load_robot,
     swept_parameters,
 )
