@@ -92,9 +92,10 @@ def test_a_free_joint_that_nothing_pushes_keeps_its_momentum():
         assert part["stlc"]["accessibility"]["verdict"] == "accessible off a thin set"
 
 
-def _bracket_rank(name, point, depth=3):
-    """The rank at ``point`` = (q, q') of g_i and the Lie brackets of f and the g_i up to ``depth``,
-    for the full model (3): x' = (q', B^-1 (J^T u - c - e)), by sympy from B, c, e and J."""
+def _bracket_rank(name, point, depth=3, drift_only=False):
+    """The rank at ``point`` = (q, q') of g_i and the Lie brackets of f and the g_i up to ``depth``
+    (``drift_only``: of f alone with the g_i, ad_f^k g_i: the linearization's columns at an
+    equilibrium), for the full model (3): x' = (q', B^-1 (J^T u - c - e)), by sympy from B, c, e, J."""
     dyn = derive(load_robot(FIELD / f"{name}.toml"))
     x = sympy.Matrix([*dyn.q, *dyn.dq])
     inverse = dyn.B.inv()
@@ -103,7 +104,7 @@ def _bracket_rank(name, point, depth=3):
     bracket = lambda a, b: b.jacobian(x) * a - a.jacobian(x) * b  # noqa: E731
     fields = level = gs
     for _ in range(depth):
-        level = [bracket(v, w) for v in (f, *gs) for w in level]
+        level = [bracket(v, w) for v in ((f,) if drift_only else (f, *gs)) for w in level]
         fields = fields + level
     at = dict(zip(x, point))
     M = np.array([[float(e.xreplace(at)) for e in v] for v in fields]).T
@@ -125,6 +126,36 @@ def test_accessibility_agrees_with_explicit_lie_brackets(name, point, rank):
     assert _bracket_rank(name, point) == rank
     accessible = {"accessible", "accessible off a thin set"}
     assert verdicts <= accessible if rank == 4 else verdicts == {"not accessible"}
+
+
+@pytest.mark.parametrize("name", ["acrobot", "pendubot"])
+def test_under_gravity_the_linearization_alone_is_controllable_at_rest_hanging(name):
+    """ad_f^k g (k < 4) alone span R^4 hanging down: the linearization there is controllable."""
+    assert _bracket_rank(name, (-sympy.pi / 2, 0, 0, 0), depth=3, drift_only=True) == 4
+
+
+@pytest.mark.parametrize(
+    "name, passive",
+    [("arm3_passive", ["q3"]), ("ppr_passive", ["q3"]), ("chain3_free_last", ["q3"]), ("chain4_free_last", ["q4"])],
+)
+def test_a_free_last_joint_is_stlc_generically_after_an_input_change(name, passive):
+    """(26) is inconclusive for the inputs of (8), and holds off the zero set of det Psi after u = T v."""
+    part = _partition(_analysis(name), passive)
+    assert part["stlc"]["verdict"] == "inconclusive"
+    assert part["stlc_input_change"]["verdict"] == "holds generically"
+
+
+@pytest.mark.parametrize("name", ["chain3_free_first", "chain4_free_first"])
+def test_a_chain_with_a_free_base_joint_keeps_its_momentum(name):
+    for part in _analysis(name)["partitions"]:
+        assert part["stlc"]["accessibility"]["verdict"] == "not accessible"
+
+
+def test_a_free_revolute_joint_leaves_the_sliders_partitions_caplygin():
+    """Arai's PPR with a free revolute joint: with q_b a slider, f~ = 0 and G~ depends on q3 only."""
+    doc = _analysis("ppr_passive")
+    assert [_partition(doc, [q])["form"] for q in ("q1", "q2", "q3")] == ["caplygin", "caplygin", "general"]
+    assert _partition(doc, ["q1"])["stlc"]["verdict"] == "holds"
 
 
 def test_the_conditions_speak_of_the_input_map():
