@@ -4,6 +4,7 @@
 #: analysis that ``analyze`` writes by default and that ``steer``, ``report`` and ``robustness`` read.
 GRID = 101
 #: Points of that grid in all, at most: over d coordinates it has min(GRID, GRID_BUDGET^(1/d)) points
-#: per coordinate (101^2 for the paper's robots; 31^4 for a 5-joint chain with one free joint, whose
-#: psi depends on four coordinates: 101^4 took 150 s a partition, for fractions the verdicts do not use).
-GRID_BUDGET = 10**6
+#: per coordinate (101^2 for the paper's robots; 63^3, 22^4, 12^5 for chains with one free joint,
+#: whose psi depends on n - 1 coordinates: 101^4 took 150 s a partition of a 5-joint chain, for
+#: fractions that no verdict uses).
+GRID_BUDGET = 250_000

@@ -31,6 +31,8 @@ STEP = 1e-5
 RANK_TOLERANCE = 1e-7
 #: ... of at least this fraction of the median size over the points ranked together.
 SIZE_FLOOR = 1e-3
+#: Equilibria at which the rank is taken under gravity, at most.
+EQUILIBRIA = 12
 
 
 @dataclass(frozen=True)
@@ -217,41 +219,45 @@ def conserved_momentum(dyn) -> str | None:
     return None
 
 
-def equilibria_found(lin: Linearization, ranges, fractions=(0.31, 0.57, 0.83)) -> np.ndarray:
-    """Regular equilibria (q, 0), f~(q, 0) = 0, inside the ranges: columns (n, K).  q_a runs over
-    ``fractions`` of its ranges (at most 27 points), q_b is solved from each start at those fractions
-    of its ranges (scipy's ``root``); a solution is kept where |f~| <= 1e-10 of the model's gravity
-    scale and (5) holds."""
-    from scipy.optimize import root  # scipy's optimizers: only here, for a robot under gravity
-
+def equilibria_found(lin: Linearization, ranges, fractions=(0.31, 0.57, 0.83), steps=30) -> np.ndarray:
+    """Regular equilibria (q, 0), f~(q, 0) = 0, inside the ranges: columns (n, K), the first
+    EQUILIBRIA distinct ones found.  q_a runs over
+    ``fractions`` of its ranges (at most 27 points), q_b starts at those fractions of its ranges and
+    follows Newton's method (all starts at once, the Jacobian by central differences); a solution
+    is kept where |f~| <= 1e-10 of the model's gravity scale and (5) holds."""
     dyn, a, b = lin.dynamics, list(lin.active), list(lin.passive)
     model = model_of(dyn)
     lo, hi = np.array(ranges, dtype=float).T
+    grid = np.array(np.meshgrid(*[fractions] * len(a))).reshape(len(a), -1)[:, :27]
+    q = np.repeat(lo[:, None] + 0.5 * (hi - lo)[:, None], grid.shape[1] * len(fractions), axis=1)
+    q[a] = np.repeat(lo[a, None] + grid * (hi - lo)[a, None], len(fractions), axis=1)
+    q[b] = np.tile(lo[b, None] + np.array(fractions) * (hi - lo)[b, None], grid.shape[1])
 
-    def f0(q):
-        return solve_qbdd(model, a, b, q[:, None], np.zeros((dyn.n, 1)), np.zeros((dyn.m, 1)))[:, 0]
+    def f0(q):  # (r, K)
+        return solve_qbdd(model, a, b, q, np.zeros_like(q), np.zeros((dyn.m, q.shape[1])))
 
-    grid = [lo[a] + f * (hi[a] - lo[a]) for f in np.array(np.meshgrid(*[fractions] * len(a))).reshape(len(a), -1).T]
-    starts = [lo[b] + f * (hi[b] - lo[b]) for f in fractions]
-    scale = max(1.0, float(np.abs(model(np.array([(lo + hi) / 2]).T, np.zeros((dyn.n, 1)))[1]).max()))
+    scale = max(1.0, float(np.abs(model(((lo + hi) / 2)[:, None], np.zeros((dyn.n, 1)))[1]).max()))
+    with np.errstate(all="ignore"):
+        for _ in range(steps):
+            value = f0(q)
+            jacobian = np.empty((q.shape[1], len(b), len(b)))
+            for column, i in enumerate(b):
+                shifted = [q.copy(), q.copy()]
+                shifted[0][i] += STEP
+                shifted[1][i] -= STEP
+                jacobian[:, :, column] = ((f0(shifted[0]) - f0(shifted[1])) / (2 * STEP)).T
+            finite = np.isfinite(jacobian).all(axis=(1, 2)) & (np.abs(np.linalg.det(jacobian)) > 1e-300)
+            delta = np.zeros((len(b), q.shape[1]))
+            delta[:, finite] = np.linalg.solve(jacobian[finite], value.T[finite][..., None])[..., 0].T
+            q[b] -= np.clip(delta, -1.0, 1.0)
+        value = f0(q)
+    keep = (np.isfinite(value) & (np.abs(value) <= 1e-10 * scale)).all(axis=0)
+    keep &= ((q >= lo[:, None]) & (q <= hi[:, None])).all(axis=0)
     found = []
-    for qa in grid[:27]:
-        for start in starts:
-            q = np.empty(dyn.n)
-            q[a] = qa
-
-            def residual(qb, q=q):
-                q[b] = qb
-                return f0(q)
-
-            with np.errstate(all="ignore"):
-                solution = root(residual, start)
-            q[b] = solution.x
-            inside = np.all((q >= lo) & (q <= hi))
-            if inside and np.all(np.abs(f0(q)) <= 1e-10 * scale) and _regular(model, b, q):
-                if not any(np.allclose(q, p, atol=1e-6) for p in found):
-                    found.append(q.copy())
-    return np.array(found).T.reshape(dyn.n, -1)
+    for point in q[:, keep].T:
+        if _regular(model, b, point) and not any(np.allclose(point, p, atol=1e-6) for p in found):
+            found.append(point)
+    return np.array(found[:EQUILIBRIA]).T.reshape(dyn.n, -1)
 
 
 def _regular(model, passive, q) -> bool:
