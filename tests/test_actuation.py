@@ -186,3 +186,16 @@ def test_steering_needs_two_inputs_and_one_passive_joint(tmp_path, name):
     assert result.exit_code == 1
     assert "rectangular cycles of Sect. 5" in result.output and "m = " in result.output
     assert not out.exists()
+
+
+def test_a_plant_driven_at_other_joints_is_refused_before_anything(tmp_path):
+    """Same coordinates, same m, other actuated joints: not the same robot (exit 2, nothing written)."""
+    text = (FIELD / "arm3_passive.toml").read_text().replace('inputs = ["q1", "q2"]', 'inputs = ["q2", "q3"]')
+    plant = tmp_path / "plant.toml"
+    plant.write_text(text)
+    out = tmp_path / "out"
+    args = ["steer", str(FIELD / "arm3_passive.toml"), "--plant", str(plant), "--out", str(out)]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2
+    assert "inputs tau_q2, tau_q3" in result.output and "inputs tau_q1, tau_q2" in result.output
+    assert not out.exists()

@@ -131,7 +131,8 @@ def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False)
     model = _details()
     for name, rows in (("B", a.B), ("c", [[x] for x in a.c]), ("e", [[x] for x in a.e]), ("J", a.J)):
         model.add_row(f"{name} =", _matrix(rows, room))
-    head = f"{printable(a.robot)}: {printable(a.title)}  (n = {a.n}, m = {a.m}, {a.plane} plane)"
+    inputs = "" if a.inputs == ("Fx", "Fy") else f": {', '.join(a.inputs)}"
+    head = f"{printable(a.robot)}: {printable(a.title)}  (n = {a.n}, m = {a.m}{inputs}, {a.plane} plane)"
     details = [part for p in a.partitions for part in _partition_details(a, p, room)]
     return _render(head, model, "", _partition_table(a, width), *details, width=width, color=color)
 

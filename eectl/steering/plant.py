@@ -73,13 +73,13 @@ class Plant:
 
     @classmethod
     def of(cls, robot: Robot, model: Robot) -> Plant:
-        """The plant ``robot`` for the model ``model``: same coordinates and force components, else
+        """The plant ``robot`` for the model ``model``: same coordinates and inputs, else
         bad input naming --plant."""
         check_plant(robot, model)
         return cls(full_model(derive(robot)))
 
     def accelerations(self, q, dq, F) -> np.ndarray:
-        """q'' of (3) under the end-effector force F."""
+        """q'' of (3) under the inputs F (the end-effector force of the paper)."""
         B, h, J = self._full.at(*q, *dq, *self.extra)
         return np.linalg.solve(B, J.T @ np.asarray(F, float) - h.reshape(-1))
 
@@ -93,7 +93,7 @@ def load_plant(path, model: Robot) -> Robot:
 
 
 def check_plant(robot: Robot, model: Robot) -> None:
-    """Refuse (naming plant) a plant whose coordinates, force components or joint types are not
+    """Refuse (naming plant) a plant whose coordinates, inputs or joint types are not
     the model's: checked before anything is computed."""
     if _shape(robot) != _shape(model):
         raise OptionError(
@@ -104,12 +104,12 @@ def check_plant(robot: Robot, model: Robot) -> None:
 
 
 def _shape(robot: Robot):
-    """What a plant shares with its model: the coordinates, m and the joint types of a chain."""
+    """What a plant shares with its model: the coordinates, the inputs and the joint types of a chain."""
     joints = None if robot.joints is None else tuple(j.type for j in robot.joints)
-    return robot.coordinates, robot.m, joints
+    return robot.coordinates, robot.inputs, joints
 
 
 def _describe(robot: Robot) -> str:
-    coordinates, m, joints = _shape(robot)
+    coordinates, inputs, joints = _shape(robot)
     kind = "an explicit model" if joints is None else "joints " + "".join(t[0].upper() for t in joints)
-    return f"({', '.join(coordinates)}, m = {m}, {kind})"
+    return f"({', '.join(coordinates)}, inputs {', '.join(inputs)}, {kind})"
