@@ -62,7 +62,19 @@ def test_tip_wrench_adds_the_last_links_angle_to_the_tip_force():
 def test_the_papers_robot_keeps_its_tip_force(robot, dynamics):
     assert robot("ppr").inputs == ("Fx", "Fy")
     assert dynamics("ppr").J == dynamics("ppr").tip.jacobian(dynamics("ppr").q)
-    assert load_robot(Path(__file__).parent.parent / "robots" / "ppr_explicit.toml").inputs == ("F1", "F2")
+    assert load_robot(Path(__file__).parent.parent / "robots" / "ppr_explicit.toml").inputs == ("Fx", "Fy")
+
+
+def test_an_explicit_models_inputs_are_named_after_its_task(tmp_path):
+    """F1, F2, ... by default (its task need not be a position), or explicit.input_names."""
+    text = (Path(__file__).parent.parent / "robots" / "ppr_explicit.toml").read_text()
+    plain = tmp_path / "plain.toml"
+    plain.write_text(text.replace('input_names = ["Fx", "Fy"]', ""))
+    named = tmp_path / "named.toml"
+    named.write_text(text.replace('input_names = ["Fx", "Fy"]', 'input_names = ["push", "lift"]'))
+    assert load_robot(plain).inputs == ("F1", "F2")
+    assert load_robot(named).inputs == ("push", "lift")
+    assert derive(load_robot(named)).input_map == "the input map J^T"
 
 
 def test_one_input_gives_psi_and_accessibility_not_condition_26():
