@@ -67,8 +67,8 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
         from eectl.steering.run import check_steerable, resolve_options, run_steer
 
         robot = load_robot(path)
-        options = resolve_options(robot, **given)
         check_steerable(robot)
+        options = resolve_options(robot, **given)
         execution = None
         if plant is not None or run:  # the plant file read and checked before anything is computed
             # sympy and numpy: on a cache miss only

@@ -180,3 +180,12 @@ def test_measured_numbers_are_typeset_to_four_digits_and_said_to_be():
     assert not exact.rounded
     long = " + ".join(f"1091897807191129*sin({k}*q2)/2000000000000" for k in range(1, 12))
     assert "not typeset" in typeset.Typesetter().product("3/7", long, r"\tilde{g}_1")
+
+
+def test_a_fraction_whose_numerator_is_a_parenthesized_factor_keeps_its_braces():
+    """\\frac{\\left(2 q_2 + 1\\right) ...}{...} is not a function call: it was flattened to \\frac(...,
+    which ziamath refused (an RPRR's G~, 'ExtraLeftOrMissingRightError')."""
+    latex = to_latex("900*(2*q2 + 1)*sin(q3)/(200*q2 + 3*(600*q2**2 + 400*q2 + 123)*cos(q3) + 100)")
+    assert latex.startswith(r"\frac{\left(1800 q_2 + 900\right) \sin(q_3)}{")
+    assert latex.count(r"\left(") == latex.count(r"\right)")
+    assert typeset.draw(latex).width > 0

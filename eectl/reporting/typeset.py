@@ -195,8 +195,9 @@ def to_latex(expression, velocities=frozenset()) -> str:
 
 
 def _flat(text: str) -> str:
-    # sympy writes a function call \sin{\left(x \right)} (the space before \right is its own)
-    text = re.sub(r"(\\[A-Za-z]+(?:\^\{[^{}]*\})?)\{\\left\(", r"\1(", text).replace(r" \right)}", ")")
+    # sympy writes a function call \sin{\left(x \right)} (the space before \right is its own); a
+    # fraction whose numerator is a parenthesized factor, \frac{\left(2 q + 1\right) ...}, is not one
+    text = re.sub(r"(\\(?!frac\b)[A-Za-z]+(?:\^\{[^{}]*\})?)\{\\left\(", r"\1(", text).replace(r" \right)}", ")")
     return re.sub(r"([_^]){(\w)}", r"\1\2", text)
 
 
