@@ -189,3 +189,6 @@ def test_a_fraction_whose_numerator_is_a_parenthesized_factor_keeps_its_braces()
     assert latex.startswith(r"\frac{\left(1800 q_2 + 900\right) \sin(q_3)}{")
     assert latex.count(r"\left(") == latex.count(r"\right)")
     assert typeset.draw(latex).width > 0
+    root = to_latex("sqrt((q2 + 1)*q3)")
+    assert root.count(r"\left(") == root.count(r"\right)") and typeset.draw(root).width > 0
+    assert to_latex("sin(q2 + q3)**2") == r"\sin^2(q_2 + q_3)"

@@ -194,10 +194,15 @@ def to_latex(expression, velocities=frozenset()) -> str:
     return _flat(text)
 
 
+#: A function call as sympy prints it: a function's name, perhaps a power, then {\left(.
+_CALLED = "sin|cos|tan|cot|sec|csc|sinh|cosh|tanh|arcsin|arccos|arctan|exp|log"
+_CALL = re.compile(rf"(\\(?:{_CALLED})(?:\^\{{[^{{}}]*\}})?)\{{\\left\(")
+
+
 def _flat(text: str) -> str:
     # sympy writes a function call \sin{\left(x \right)} (the space before \right is its own); a
-    # fraction whose numerator is a parenthesized factor, \frac{\left(2 q + 1\right) ...}, is not one
-    text = re.sub(r"(\\(?!frac\b)[A-Za-z]+(?:\^\{[^{}]*\})?)\{\\left\(", r"\1(", text).replace(r" \right)}", ")")
+    # fraction or a root of a parenthesized factor, \frac{\left(2 q + 1\right) ...}, is not one
+    text = re.sub(_CALL, r"\1(", text).replace(r" \right)}", ")")
     return re.sub(r"([_^]){(\w)}", r"\1\2", text)
 
 
