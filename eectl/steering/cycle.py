@@ -168,8 +168,8 @@ def propagate_many(model: NumericModel, state: State, variants) -> list[State | 
     acc = f + np.einsum("rmvpjk,vpm->rvpjk", G, u)  # q_b'' at every node
     dv = np.einsum("rvpjk,pjk->rvpj", acc, w)
     dp = np.einsum("rvpjk,pjk->rvpj", acc, w * (h[:, None, None] - s))
-    size_v = np.einsum("rvpjk,pjk->rvpj", np.abs(acc), np.abs(w))[..., 0]
-    size_p = np.einsum("rvpjk,pjk->rvpj", np.abs(acc), np.abs(w * (h[:, None, None] - s)))[..., 0]
+    size_v = np.einsum("rvpjk,pjk->rvpj", _size(acc), np.abs(w))[..., 0]
+    size_p = np.einsum("rvpjk,pjk->rvpj", _size(acc), np.abs(w * (h[:, None, None] - s)))[..., 0]
     halves_v, halves_p = dv[..., 1] + dv[..., 2], dp[..., 1] + dp[..., 2]
     agree = _agree(dv[..., 0], halves_v, size_v) & _agree(dp[..., 0], halves_p, size_p)  # (r, V, P)
     agree = agree.all(axis=(0, 2))
@@ -189,10 +189,22 @@ def propagate_many(model: NumericModel, state: State, variants) -> list[State | 
 
 def _agree(whole, halves, size):
     """Whether a Gauss rule and its two half rules agree: to 1e-14 of the sum of the terms' sizes
-    (sum |w f|), ten times the rounding error of the sums themselves.  A bound relative to the
-    result instead fails on every integral that cancels, and halved the intervals to the depth
-    limit for nothing."""
+    (sum |w f|, `_size`), ten times the rounding error of the sums themselves.  A bound relative
+    to the result instead fails on every integral that cancels, and halved the intervals to the
+    depth limit for nothing."""
     return np.abs(whole - halves) <= 1e-14 * size
+
+
+#: The least size `_agree` gives a value of q_b'' (m/s^2 or rad/s^2): near an equilibrium f~
+#: cancels to nearly zero but keeps the rounding noise of its terms, of the size of gravity
+#: (~1e-16 on a cycle that moves q3 of a vertical PPR by 1e-3 from its equilibrium, 1e-13 of the
+#: integrand's own size), and each such piece was halved ten times for nothing.
+LEAST_SIZE = 1.0
+
+
+def _size(acc):
+    """The size of each value of q_b'' for `_agree`: |acc|, at least LEAST_SIZE."""
+    return np.maximum(np.abs(acc), LEAST_SIZE)
 
 
 def _qa_along(model, state, u, s):
@@ -257,7 +269,7 @@ def _gauss(model, state, intervals, h, u):
     acc = acc.reshape(len(model.passive), *s.shape)
     out = []
     for a, wi, wp in zip(np.moveaxis(acc, 1, 0), w, w * (h - s)):
-        out.append((a @ wi, a @ wp, (np.abs(a) @ np.abs(wi), np.abs(a) @ np.abs(wp))))
+        out.append((a @ wi, a @ wp, (_size(a) @ np.abs(wi), _size(a) @ np.abs(wp))))
     return out
 
 
