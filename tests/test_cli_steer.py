@@ -1,6 +1,7 @@
 """`eectl steer` from the command line: the issue's four commands, outputs, refusals."""
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -442,3 +443,52 @@ def test_the_integration_of_9_stops_at_the_singular_set():
     pieces = phase1_pieces(start.q[[0, 2]], start.dq[[0, 2]], np.array([0.5, -0.8]), np.array([1.0, 1.0]))
     with pytest.raises(IntegrationError, match="meets the singular set of \\(5\\)"):
         propagate(model, start, pieces)
+
+
+def _sloped_q1dd(q3, g=9.81):
+    """q1'' at rest with u = 0 (q2'' = q3'' = 0) of the sloped PPR of tests/data, derived by hand: unit
+    masses, the rod of length 2 (inertia 1/3 about its centre), sliders along (cos 0.2, sin 0.2) and
+    y; B q'' + e = J^T F with q'' = (a, 0, 0) solved for (a, F)."""
+    c, s = math.cos(0.2), math.sin(0.2)
+    B1 = [3.0, 2 * s, -math.sin(q3 - 0.2)]  # the first column of B
+    e = [3 * g * s, 2 * g, g * math.cos(q3)]
+    J = [[c, 0.0, -2 * math.sin(q3)], [s, 1.0, 2 * math.cos(q3)]]
+    a, _, _ = np.linalg.solve([[B1[i], -J[0][i], -J[1][i]] for i in range(3)], [-x for x in e])
+    return a
+
+
+@pytest.mark.parametrize("passive", [["--passive", "q1"], []], ids=["given", "chosen"])
+def test_a_goal_that_is_not_an_equilibrium_exits_2_with_its_residual(tmp_path, passive):
+    """issue 32 (a): the sloped vertical PPR, the goal's rod off its equilibria (q3 = 1.2): with u = 0
+    at rest q1 accelerates, so no plan can end there; refused before any planning with f~(q, 0),
+    whether the partition is given or chosen (it ran into the time limit), nothing written."""
+    robot = tmp_path / "sloped.toml"
+    lines = (ROOT_DATA / "ppr_sloped_vertical.toml").read_text().splitlines()
+    robot.write_text("\n".join(x for x in lines if not x.startswith("passive")))
+    result, out = run([robot, "--goal", "-0.2,0.4,1.2", *passive], tmp_path)
+    assert result.exit_code == 2, result.output
+    line = result.stderr.strip().splitlines()[-1]
+    assert line.startswith("eectl: error: --goal: the goal q = [-0.2, 0.4, 1.2] is not an equilibrium of (9)")
+    residual = float(re.search(r"\|f~\(q, 0\)\| = ([0-9.e+-]+)", line).group(1))
+    # q_b = q1's (the nearest of the three when eectl chooses), printed to 3 digits
+    assert residual == pytest.approx(abs(_sloped_q1dd(1.2)), rel=4e-3)
+    assert "Traceback" not in result.output and not out.exists()
+    if not passive:
+        assert "any of its 3 partitions" in line
+
+
+def test_a_goal_within_the_equilibrium_tolerance_is_planned_and_one_past_it_refused(tmp_path):
+    """The tolerance is 1e-9 of the largest |f~(q, 0)| over the joint ranges: the equilibrium's q3
+    to the last digit (a residual of ~1e-15) is planned; 1e-7 off it (about 5e-6 m/s^2) is refused,
+    the message stating the tolerance; and a file's own goal is refused naming its key."""
+    q3 = math.atan2(3 * math.cos(0.2), 2 * math.sin(0.2))
+    assert abs(_sloped_q1dd(q3)) < 1e-13
+    result, out = run([ROOT_DATA / "ppr_sloped_vertical.toml", "--goal", f"-0.2,0.4,{q3!r}"], tmp_path)
+    assert result.exit_code == 0, result.output
+    result, out = run([ROOT_DATA / "ppr_sloped_vertical.toml", "--goal", f"-0.2,0.4,{q3 + 1e-7!r}"], tmp_path / "b")
+    assert result.exit_code == 2 and "more than the tolerance" in result.stderr and not out.exists()
+    text = (ROOT_DATA / "ppr_sloped_vertical.toml").read_text()
+    (tmp_path / "own.toml").write_text(text.replace(f"goal = [-0.2, 0.4, {q3!r}]", "goal = [0, 0, 0]"))
+    result, out = run([tmp_path / "own.toml"], tmp_path / "c")
+    assert result.exit_code == 2
+    assert f"{tmp_path / 'own.toml'}: steer.goal: the goal q = [0.0, 0.0, 0.0]" in result.stderr

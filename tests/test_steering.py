@@ -296,11 +296,11 @@ def _ppr_q2_model():
 def test_at_q3_beyond_pi_over_2_rectangles_change_dq2_one_way_and_skewed_cycles_both():
     """PPR, q_b = q2: a rectangle's change of q2' is 2/9 int sin q3 / cos^2 q3 q3'^2 dt, positive wherever
     sin q3 > 0; the skewed cycle adds - int dg1/dq3 q1' q3' dt, of the sign of U1 U2."""
-    from eectl.steering.plan import _effects
+    from eectl.steering.plan import cycle_effects
 
     model = _ppr_q2_model()
     state = State(np.array([-0.55, 0.0, 2.35]), np.zeros(3))
-    _, table = _effects(model, state, 2.0, np.array([1.0, 1.0]))
+    _, table = cycle_effects(model, state, 2.0, np.array([1.0, 1.0]))
     rectangles = [dv for U, dv, _ in table if len(U) == 2 and U[1] != 0]
     skewed = [dv for U, dv, _ in table if len(U) == 3 and U[1] != 0 and U[0] != 0]
     # most of the 9 x 16 rectangles with U2 != 0 of the grid keep off cos q3 = 0 from q3 = 2.35
@@ -396,7 +396,7 @@ def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_
 
     model = _prr_q1()
     goal = np.array([0.3, 0.15, 2.34])
-    _, table = P._effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
+    _, table = P.cycle_effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
     assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1  # measured 66
     start = State(np.array(start), np.zeros(3))
     with pytest.raises(UnreachableGoalError):
@@ -769,9 +769,12 @@ def test_a_plan_whose_full_model_run_drifts_is_replanned_from_the_full_models_st
 
 
 def test_a_goal_that_is_not_an_equilibrium_is_refused_saying_so():
-    """A PPR with a vertical first slider: at rest with u = 0, q_b = q1 falls (q1'' = -g), so no
-    rest-to-rest plan can end there, and the refusal says why."""
-    with pytest.raises(UnreachableGoalError, match=r"not an equilibrium: .* \|q_b''\| = 9\.81"):
+    """A PPR with a vertical first slider: at rest with u = 0, q_b = q1 falls (q1'' = -g = -9.81,
+    the file's gravity), so no rest-to-rest plan can end there: bad input, refused before any
+    planning with the residual (it was a planning failure, exit 1, after the searches)."""
+    from eectl.errors import OptionError
+
+    with pytest.raises(OptionError, match=r"not an equilibrium of \(9\) for q_b = \(q1\): .* \|f~\(q, 0\)\| = 9\.81"):
         cached_steer(
             ROOT / "tests" / "data" / "robots" / "ppr_vertical_slider.toml",
             start=(0.0, 0.0, 0.2),
@@ -1008,3 +1011,100 @@ def test_a_drift_that_blows_up_is_named_with_how_far_the_singular_set_is():
     assert message.startswith("q_b' grows without bound (q_b' = -")
     speed, near = (float(x) for x in re.search(r"q_b' = (\S+) after .* is (\S+)\)$", message).groups())
     assert -speed > BLOW_UP and near > 0.25
+
+
+# ---------------------------------------------------------------------------- steering under gravity
+
+SLOPED = ROOT / "tests" / "data" / "robots" / "ppr_sloped_vertical.toml"
+#: The sloped PPR's equilibria (the file's comment): 3 cos(0.2) cos q3 = 2 sin(0.2) sin q3.
+Q3_EQUILIBRIA = tuple(math.atan2(3 * math.cos(0.2), 2 * math.sin(0.2)) - k * math.pi for k in (0, 1))
+
+
+def _chooser(tmp_path):
+    """The sloped PPR without [steer].passive: eectl chooses the partition."""
+    path = tmp_path / "ppr_sloped_vertical.toml"
+    path.write_text("".join(x for x in SLOPED.read_text().splitlines(keepends=True) if not x.startswith("passive")))
+    return path
+
+
+@pytest.mark.parametrize("passive", [("q1",), ("q2",), None], ids=["q1", "q2", "chosen"])
+@pytest.mark.parametrize(
+    "start,goal",
+    [
+        ((0.3, -0.2, Q3_EQUILIBRIA[0]), (-0.2, 0.4, Q3_EQUILIBRIA[0])),  # the file's task
+        ((0.5, 0.3, Q3_EQUILIBRIA[1]), (-0.4, -0.6, Q3_EQUILIBRIA[1])),  # the other equilibrium of the rod
+    ],
+    ids=["file", "hanging"],
+)
+def test_plans_between_equilibria_of_a_vertical_ppr_under_gravity(tmp_path, passive, start, goal):
+    """issue 32: both triangular partitions of a vertical PPR with a sloped slider (f~ = f~(q3) != 0,
+    gravity) and eectl's choice plan a rest-to-rest move between equilibria, verified on the full
+    model (3); they gave up after the shooting's budget (given) or ran into the time limit (chosen).
+    The drift is in the cycles' quadratures; at the goal's q_a, an equilibrium, the coast keeps its
+    speed, and the cycles that fit the move are small (|U2| about 1/500 of its bound)."""
+    path = SLOPED if passive else _chooser(tmp_path)
+    doc, _ = _verified(path, start=start, goal=goal, passive=passive)
+    assert doc["form"] == "triangular" and doc["passive"] in (["q1"], ["q2"])
+    assert doc["passive"] == list(passive or doc["passive"])
+    assert doc["final_state"]["q"] == pytest.approx(goal, abs=1e-9)
+    assert max(abs(c["U"][1]) for c in doc["cycles"]) < 1 / 64  # cycles finer than the default grid's 1/8
+
+
+def test_the_cycles_quadratures_converge_near_an_equilibrium(dynamics):
+    """Near an equilibrium f~ cancels to about zero but keeps the rounding of its terms (of the size
+    of gravity, ~1e-16): the batched rule and its halves agree to that, instead of every piece being
+    halved ten times (a cycle moving q3 of the sloped PPR by 1e-3 took 0.1 s, now 1 ms)."""
+    from eectl.steering.cycle import propagate_many
+
+    robot = load_robot(SLOPED)
+    lin = linearize(derive(robot), (0,))
+    model = NumericModel.build(lin, classify(lin).form, robot.ranges)
+    state = State(np.array([0.35, 0.4, Q3_EQUILIBRIA[0]]), np.zeros(3))
+    variants = [cycle_pieces(2.0, (U1, U2)) for U1 in (-1.0, 0.0, 1.0) for U2 in (0.01, 0.001)]
+    ends = propagate_many(model, state, variants)
+    assert all(end is not None for end in ends)  # all were None: the adaptive rule followed
+    for pieces, end in zip(variants, ends):  # against the adaptive rule on (9) itself
+        q, dq = state.q.copy(), state.dq.copy()
+        for t0, t1, u in pieces:
+            y = solve_ivp(
+                lambda t, y, u=u, q=q, dq=dq: [y[1], _q1dd(model, *_along(q, dq, u, t, y), u)],
+                (0.0, t1 - t0),
+                [q[0], dq[0]],
+                rtol=1e-12,
+                atol=1e-14,
+            ).y[:, -1]
+            q, dq = _along(q, dq, u, t1 - t0, y)
+        assert end.q[0] == pytest.approx(q[0], abs=1e-10) and end.dq[0] == pytest.approx(dq[0], abs=1e-10)
+
+
+def _q1dd(model, q, dq, u):
+    """q1'' = f~ + G~ u of (9) at one state."""
+    f, G = model.reduced(q, dq)
+    return float(f[0] + np.reshape(G, (1, 2))[0] @ np.array(u))
+
+
+def _along(q, dq, u, t, y):
+    """(q, q') at time t of a piece of constant u = (q2'', q3'') from (q, q'), with (q1, q1') = y."""
+    q, dq = q.copy(), dq.copy()
+    q[1:], dq[1:] = q[1:] + dq[1:] * t + 0.5 * np.array(u) * t * t, dq[1:] + np.array(u) * t
+    q[0], dq[0] = y
+    return q, dq
+
+
+def test_eectl_choosing_gives_every_partition_a_share_of_the_search(tmp_path, monkeypatch):
+    """issue 32 (c): with phase 2 as before this change (no finer cycles), the sloped PPR's task
+    is planned by no partition; eectl choosing spent 1.35 million model evaluations (174 s) on it,
+    most in the general form q_b = q3 after the triangular ones had failed. Under a budget of
+    60,000 shared by weight, the search stops within it, and every candidate is tried and named."""
+    from eectl.steering import run, shares
+    from eectl.steering.model import effort
+
+    monkeypatch.setattr(shares, "CHOICE_BUDGET", 60_000)
+    monkeypatch.setattr(run, "gravity_plan", plan)
+    before = effort()
+    with pytest.raises(UnreachableGoalError) as refusal:
+        cached_steer(_chooser(tmp_path), start=(0.3, -0.2, Q3_EQUILIBRIA[0]), use_cache=False)
+    assert effort() - before <= 1.01 * 60_000  # and the equilibrium checks and the weights, before it
+    message = str(refusal.value)
+    assert all(f"q_b = ({x})" in message for x in ("q1", "q2", "q3")), message
+    assert "share of the search" in message

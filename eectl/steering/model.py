@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
 from eectl.analysis.linearization import Linearization
+from eectl.errors import UnreachableGoalError
 from eectl.model.numeric import full_model, lambdify
 from eectl.model.trigform import depends_on, is_zero
 
 
 class _Effort(threading.local):
     evaluations = 0.0
+    limit = float("inf")  # `effort_limit`'s
+    reason = ""
 
 
 _EFFORT = _Effort()
@@ -33,6 +37,25 @@ def effort() -> float:
 
 def _spend(cost: float) -> None:
     _EFFORT.evaluations += cost
+    if _EFFORT.evaluations > _EFFORT.limit:
+        raise ShareSpent(_EFFORT.reason)
+
+
+class ShareSpent(UnreachableGoalError):
+    """A search went past the model evaluations `effort_limit` allowed it."""
+
+
+@contextmanager
+def effort_limit(evaluations: float, reason: str):
+    """Within the block, an evaluation of the models past ``evaluations`` more (or the limit in
+    force, if smaller) raises `ShareSpent` with ``reason``, wherever the search is."""
+    previous = _EFFORT.limit, _EFFORT.reason
+    if effort() + evaluations < previous[0]:
+        _EFFORT.limit, _EFFORT.reason = effort() + evaluations, reason
+    try:
+        yield
+    finally:
+        _EFFORT.limit, _EFFORT.reason = previous
 
 
 @dataclass(frozen=True)

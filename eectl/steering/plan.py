@@ -281,7 +281,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
     if abs(p0 - p_goal) <= PLAN_TOL and abs(v0) <= PLAN_TOL:
         return []
     single = lambda: _interpolated(model, state, p_goal, delta, U_max, 1)  # noqa: E731
-    coast = [lambda: _coast_plan(model, state, p_goal, delta, U_max, max_cycles)] if model.quadrature else []
+    coast = [lambda: coast_plan(model, state, p_goal, delta, U_max, max_cycles)] if model.quadrature else []
     if coast:  # the one-cycle search first (Sect. 6.1), but not with the budget the closed forms may need
         single = _briefly(single)
     one = [single] if abs(v0) > PLAN_TOL else []
@@ -398,19 +398,19 @@ def _coast(model, state, p_goal, delta, U_max):
 #: bracket the stopping one.
 COAST_CANDIDATES = 24
 STOPS_PER_SPEED = 4
-#: Bisection steps toward the singular set of (5) along a grid line of `_effects` (1/64 of its
+#: Bisection steps toward the singular set of (5) along a grid line of `cycle_effects` (1/64 of its
 #: step), to the last cycle that keeps EDGE_CLEARANCE off it (nearer, the quadratures of a cycle
 #: need ten halvings and more).
 EDGE_STEPS, EDGE_CLEARANCE = 6, 0.005
 
 
-def _effects(model, state, delta, U_max):
+def cycle_effects(model, state, delta, U_max, levels=None):
     """(rest, table): ``state`` with q_b' = 0, and (U, change of q_b', change of q_b) of a grid of
-    cycles from it that keep off the singular set of (5) (`_clear`).
+    cycles from it that keep off the singular set of (5) (`_clear`), U2 on ``levels`` (fractions).
 
     In the triangular and Caplygin forms a cycle's effect does not depend on (q_b, q_b'), apart
     from q_b' times its duration in q_b, so one table serves every cycle of the plan at this q_a.
-    The grid is U1 x U2 for both SKEWS; on each grid line where it meets the singular set, the
+    The grid is U1 x U2 (17 levels by default) for both SKEWS; on each grid line where it meets the singular set, the
     last point before it clear by EDGE_CLEARANCE is added (EDGE_STEPS bisections): G~ is large
     there, and narrow windows of U2 change q_b' in the sign the rest of the grid may lack.  Sorted
     by (skew, U1, U2).
@@ -418,7 +418,7 @@ def _effects(model, state, delta, U_max):
     b = model.passive[0]
     rest = State(state.q, np.where(np.arange(model.n) == b, 0.0, state.dq))
     U1s = np.array([0.0, 1.0, -1.0, 0.5, -0.5, 0.25, -0.25, 0.125, -0.125]) * U_max[0]
-    U2s = np.linspace(-1.0, 1.0, 17) * U_max[1]
+    U2s = (np.linspace(-1.0, 1.0, 17) if levels is None else np.asarray(levels)) * U_max[1]
     table = []
     for skew in SKEWS:
         grid = [amplitudes(u1, u2, skew) for u1 in U1s for u2 in U2s]
@@ -440,21 +440,21 @@ def _effects(model, state, delta, U_max):
     return rest, sorted(table, key=lambda x: (-(x[0][2] if len(x[0]) > 2 else 1.0), x[0][0], x[0][1]))
 
 
-def _coast_plan(model, state, p_goal, delta, U_max, max_cycles=12, effects=None):
+def coast_plan(model, state, p_goal, delta, U_max, max_cycles=12, effects=None):
     """Triangular and Caplygin forms, q_a at rest: a cycle (or none) takes q_b' to a speed w toward
     the goal, q_b coasts at w for a free time tau (u = 0: f~(q_a, 0) = 0), a cycle removes w.
     When one cycle cannot turn a speed away from the goal round, the same cycle is run several
     times (up to ``max_cycles`` in all; each adds the same change to q_b').
 
-    Every cycle's effect is that of `_effects`, so tau comes out in closed form and only the
+    Every cycle's effect is that of `cycle_effects`, so tau comes out in closed form and only the
     last cycle's velocity equation is solved (Brent, between neighbours of the grid).  Rectangles
     and skewed cycles are both tried: where a rectangle changes q_b' one way only, the skewed
     cycle gives the other sign.  None when no pair of the grid, clear of the singular set of (5),
-    does it.  ``effects``: `_effects` at this q_a, if computed already.
+    does it.  ``effects``: `cycle_effects` at this q_a, if computed already.
     """
     b = model.passive[0]
     p0, v0 = state.q[b], state.dq[b]
-    rest, table = effects or _effects(model, state, delta, U_max)
+    rest, table = effects or cycle_effects(model, state, delta, U_max)
     brackets = _brackets(model, rest, delta, table)
     speeds = [(None, 1, v0, 0.0)]  # (first cycle, times run, q_b' then, q_b's move meanwhile); None: no cycle
     for first, dv, dp in table:
@@ -543,7 +543,7 @@ def coast_again(model, state, p_goal, delta, U_max, last, tau):
 
 def _brackets(model, rest, delta, table) -> list:
     """[((U1, skew), U2 below, U2 above, change of q_b' at each)]: neighbours on a grid line of
-    `_effects`' ``table``, not across the singular set of (5), the smallest cycles first."""
+    `cycle_effects`' ``table``, not across the singular set of (5), the smallest cycles first."""
     lines = {}  # (U1, skew) -> [(U2, change of q_b')], U2 ascending (the table's order)
     for U, dv, _ in table:
         lines.setdefault((U[0], U[2] if len(U) > 2 else 1.0), []).append((U[1], dv))
@@ -1120,10 +1120,10 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
             V, P, T = moved.dq[b], moved.q[b] - here[b], move[-1][1]
 
             def phase2(state, _, delta, U_max, V=V, P=P, T=T):  # after phase 1 (not before: it may fail)
-                effects = _effects(model, state, delta, U_max)
+                effects = cycle_effects(model, state, delta, U_max)
                 launch = _launch(model, *effects, delta, -V)
                 p = goal_q[b] - _effect(model, effects[0], delta, launch)[1] + V * T - P
-                found = _coast_plan(model, state, p, delta, U_max, max_cycles - 1, effects)
+                found = coast_plan(model, state, p, delta, U_max, max_cycles - 1, effects)
                 if found is None and not (abs(state.q[b] - p) <= PLAN_TOL and abs(state.dq[b]) <= PLAN_TOL):
                     raise UnreachableGoalError("no cycles at q_a* bring q_b to rest")
                 return [*(found or []), launch]
@@ -1160,7 +1160,7 @@ def _places(model, goal_q) -> list:
 
 def _launch(model, rest, table, delta, target):
     """A cycle from ``rest`` that changes q_b' by ``target`` (`_last_cycle` on the brackets of
-    `_effects`' ``table``, the smallest cycles first); UnreachableGoalError if none does."""
+    `cycle_effects`' ``table``, the smallest cycles first); UnreachableGoalError if none does."""
     for key, x0, x1, f0, f1 in _brackets(model, rest, delta, table):
         if (f0 - target) * (f1 - target) <= 0:
             cycle = _last_cycle(model, rest, delta, key, x0, x1, target)

@@ -9,13 +9,20 @@ from functools import partial
 import numpy as np
 
 from eectl.analysis.linearization import linearize
-from eectl.errors import ComputationError, OptionError, SingularConfigurationError, UnreachableGoalError
+from eectl.errors import (
+    ComputationError,
+    OptionError,
+    RobotFileError,
+    SingularConfigurationError,
+    UnreachableGoalError,
+)
 from eectl.limits import MAX_SAMPLES
 from eectl.model.dynamics import derive
 from eectl.model.robot import Robot
 from eectl.options import bounded
 from eectl.steering.crossing import crossing_plan
 from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
+from eectl.steering.gravity import equilibrium_problem, gravity_plan, residual
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
@@ -32,6 +39,7 @@ from eectl.steering.plan import (
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
+from eectl.steering.shares import SWITCH_WEIGHT, Shares, weight
 from eectl.steering.simulation import execute, simulate
 from eectl.steering.switching import switching_plan
 from eectl.store.results import Analysis
@@ -153,11 +161,13 @@ def run_steer(
 
     for names, _ in candidates:
         model_of(names)
+    candidates, tried = _equilibria(robot, candidates, models, options)
+    forms = {k: form for k, form in forms.items() if options.passive is not None or k in dict(candidates)}
     model_s = time.perf_counter() - t_model
 
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
-    tried, plans, failures = [], {}, []
+    plans, failures = {}, []
     special = [k for k, form in forms.items() if form != "general"]
     # change partition on the way, if need be: among the triangular and Caplygin partitions, or
     # among the general ones where the robot has no other (its last partition's cycles then
@@ -165,44 +175,50 @@ def run_steer(
     switchable = special or list(forms)
     switching = options.passive is None and len(switchable) > 1
     # shared by the partitions: a general-form search cannot run for minutes
+    shares = _shares(candidates, models, start, options, len(switchable) > 1, len(forms) > len(switchable))
     with shooting_budget(suggest_passive=bool(special)):
         for names, form in candidates:
             if not plans and switching and form == "general" and special:  # before the general form's searches
-                _switch({k: models[k] for k in special}, start, options, failures, plans)
+                with shares.share("switching"):
+                    _switch({k: models[k] for k in special}, start, options, failures, plans)
                 switching = False
             if plans and (form == "general" or FORM_PREFERENCE[form] > min(FORM_PREFERENCE[forms[k]] for k in plans)):
                 break  # a plan in a preferred form exists, or any plan before a general form's search
             progress(f"planning with q_b = ({', '.join(names)}), {form} form")
-            model = models[names]
-            _check_phase1_length(model, start, options)
-            problem = _singular(model, start.q, options.goal)
-            if problem is None:
-                try:
-                    plans[names] = _plan(model, start, options)
-                except UnreachableGoalError as error:
-                    problem = error
-                except IntegrationError as error:
-                    problem = UnreachableGoalError(
-                        f"the reduced model could not be integrated along the plan ({error})"
+            model, problem = models[names], None
+            with shares.share(names) as step:
+                _check_phase1_length(model, start, options)
+                problem = _singular(model, start.q, options.goal)
+                if problem is None:
+                    try:
+                        plans[names] = _plan(model, start, options)
+                    except UnreachableGoalError as error:
+                        problem = error
+                    except IntegrationError as error:
+                        problem = UnreachableGoalError(
+                            f"the reduced model could not be integrated along the plan ({error})"
+                        )
+                if problem and form != "general" and _across(problem, model, start, options):
+                    # the start's q_a and the goal's are apart, for this partition's feedback: other
+                    # partitions take q_a across its singular set, and the cycles are this partition's
+                    progress(
+                        f"planning with q_b = ({', '.join(names)}), crossing its singular set with another partition"
                     )
-            if problem and form != "general" and _across(problem, model, start, options):
-                # the start's q_a and the goal's are apart, for this partition's feedback: other
-                # partitions take q_a across its singular set, and the cycles are this partition's
-                progress(f"planning with q_b = ({', '.join(names)}), crossing its singular set with another partition")
-                given = options.passive is not None
-                if len(special) > 1 and (given or switching):  # first changing partition on the way: no (9) integrated
-                    _switch(
-                        {k: model_of(k) for k in special},
-                        start,
-                        options,
-                        failures,
-                        plans,
-                        final=names if given else None,
-                    )
-                    switching = False
-                if names not in plans and (given or not plans):
-                    _cross({k: model_of(k) for k in forms}, names, start, options, failures, plans)
-                problem = None if names in plans else problem
+                    given = options.passive is not None
+                    if len(special) > 1 and (given or switching):  # first changing partition on the way
+                        _switch(
+                            {k: model_of(k) for k in special},
+                            start,
+                            options,
+                            failures,
+                            plans,
+                            final=names if given else None,
+                        )
+                        switching = False
+                    if names not in plans and (given or not plans):
+                        _cross({k: model_of(k) for k in forms}, names, start, options, failures, plans)
+                    problem = None if names in plans else problem
+            problem = None if names in plans else step.spent or problem
             tried.append(
                 {
                     "passive": list(names),
@@ -214,11 +230,13 @@ def run_steer(
             if problem:
                 failures.append((names, problem))
         if not plans and switching:
-            _switch({k: model_of(k) for k in switchable}, start, options, failures, plans)
+            with shares.share("switching"):
+                _switch({k: model_of(k) for k in switchable}, start, options, failures, plans)
         if not plans and options.passive is None and len(forms) > len(switchable):  # last, with the general ones too
-            _switch({k: model_of(k) for k in forms}, start, options, failures, plans, label="with every partition")
+            with shares.share("every partition"):
+                _switch({k: model_of(k) for k in forms}, start, options, failures, plans, label="with every partition")
     if not plans:
-        raise _no_plan(failures, _equilibrium_note({k: models[k] for k, _ in candidates}, options.goal))
+        raise _no_plan(failures)
     chosen = min(plans, key=lambda k: (FORM_PREFERENCE[forms[k]], -plans[k][0].margin))
     the_plan, cycle_time = plans[chosen]
     switches = any(s.passive is not None for s in the_plan.segments)
@@ -415,9 +433,9 @@ def _check_phase1_length(model, start, options):
         )
 
 
-def _no_plan(failures, note="") -> ComputationError:
+def _no_plan(failures) -> ComputationError:
     """The error when no partition gives a plan: the last one's type, each reason once with the
-    partitions (or the ways across them, named by a string) it stops, then ``note``."""
+    partitions (or the ways across them, named by a string) it stops."""
     _, last = failures[-1]
 
     def name(x):
@@ -427,24 +445,40 @@ def _no_plan(failures, note="") -> ComputationError:
     for x, p in failures:
         by_problem.setdefault(p.template, []).append(name(x))
     text = "; ".join(f"{' and '.join(xs)}: {p}" for p, xs in by_problem.items())
-    return type(last)((text if len(failures) == 1 else "no partition gives a plan: " + text) + note)
+    return type(last)(text if len(failures) == 1 else "no partition gives a plan: " + text)
 
 
-def _equilibrium_note(models, goal) -> str:
-    """What to add to a refusal when the goal is not an equilibrium of (9) under any of ``models``
-    (gravity): at rest there with u = 0, q_b'' = f~(q_d, 0) is not zero, so q_b cannot stay."""
-    goal = np.array(goal, float)
-    drift = {}
-    for names, model in models.items():
-        f, _ = model.reduced(goal, np.zeros_like(goal))
-        drift[names] = float(np.abs(f).max())
-    if not drift or min(drift.values()) <= 1e-9:
-        return ""
-    names, value = min(drift.items(), key=lambda x: x[1])
-    return (
-        f"; the goal is not an equilibrium: at rest there with u = 0, (9) gives |q_b''| = {value:.3g} "
-        f"(q_b = ({', '.join(names)}); f~(q_d, 0) != 0, gravity), so the robot cannot stay at it"
-    )
+def _equilibria(robot, candidates, models, options):
+    """The candidates whose goal is an equilibrium of (9) (`gravity.equilibrium_problem`), and an
+    entry of ``partition_choice.candidates`` for each of the others; bad input (the goal, named
+    as the user gave it) where no candidate off its singular set at the goal has it as one."""
+    goal = np.array(options.goal, float)
+    regular = {k: form for k, form in candidates if abs(models[k].det(goal)) > SINGULAR_TOL}
+    problems = {k: p for k in regular if (p := equilibrium_problem(models[k], k, goal))}
+    if problems and len(problems) == len(regular):
+        nearest = problems[min(problems, key=lambda k: residual(models[k], goal))]
+        which = nearest if len(problems) == 1 else f"any of its {len(problems)} partitions (the nearest, {nearest})"
+        problem = (
+            f"the goal q = {np.round(goal, 6).tolist()} is not an equilibrium of (9) for {which}, so q_b cannot "
+            "stay there at rest; give a goal where gravity is carried by the active coordinates"
+        )
+        if robot.steer.goal is not None and tuple(options.goal) == tuple(robot.steer.goal):  # the file's
+            raise RobotFileError(robot.path, "steer.goal", problem)
+        raise OptionError("goal", problem)
+    why = "the goal is not an equilibrium of (9): "
+    tried = [{"passive": list(k), "form": regular[k], "margin": None, "problem": why + p} for k, p in problems.items()]
+    return [c for c in candidates if c[0] not in problems], tried
+
+
+def _shares(candidates, models, start, options, switching, every) -> Shares:
+    """The shares of the search (`shares.Shares`) when eectl chooses the partition: each candidate's
+    by `shares.weight`, then the changes of partition on the way (among the triangular and Caplygin
+    partitions if ``switching``, among all of them if ``every``); with {passive}, no limit."""
+    if options.passive is not None:
+        return Shares({}, total=float("inf"))
+    weights = {k: weight(models[k], form, start.q, options.goal) for k, form in candidates}
+    steps = (["switching"] if switching else []) + (["every partition"] if every else [])
+    return Shares({**weights, **{step: SWITCH_WEIGHT[step] for step in steps}})
 
 
 def _singular(model, q0, goal) -> SingularConfigurationError | None:
@@ -463,7 +497,7 @@ def _plan(model, start, options):
     whose plan needs no more cycles, at most two, than the first feasible one)."""
 
     def attempt(T, max_cycles=12):
-        return plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles=max_cycles)
+        return gravity_plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles)
 
     if not options.fastest:
         return attempt(options.cycle_time), options.cycle_time
