@@ -18,9 +18,15 @@ robot and set: the counts, the plan time (median, 95th percentile, max; plan and
 verification), the maneuver time and the full-model terminal error of the reached tasks, and
 the reasons of the refusals, grouped.
 
+Vertical robots (issue 32, part 4; ``--vertical`` adds VERTICAL): a goal must be an equilibrium
+of (9) (f~(q, 0) = 0, gravity carried by the active coordinates), so there start and goal are
+drawn as above and then moved to an equilibrium along their last revolute coordinate
+(`equilibrium`); their targets: >= 95 % of the tasks off the singular sets reached, each in
+<= 10 s, every refusal with its reason.
+
 Usage: python benchmarks/bench_coverage.py [--tasks N] [--seed S] [--deadline SECONDS] [--robot NAME]
-[--file PATH]: ``--file tests/data/robots/rrr_horizontal.toml`` adds the all-general 3R of issue 13
-(no [steer].passive: eectl chooses in every task).
+[--file PATH] [--vertical]: ``--file tests/data/robots/rrr_horizontal.toml`` adds the all-general
+3R of issue 13 (no [steer].passive: eectl chooses in every task).
 """
 
 from __future__ import annotations
@@ -39,19 +45,59 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 MARGIN = 0.02
 SPEED = 0.1
+#: The vertical robots of ``--vertical``: gravity moves q_b at rest, the tasks go from equilibria
+#: to equilibria. The 3R with a passive third joint ([actuation]) is to join them here.
+VERTICAL = [
+    ROOT / "tests" / "data" / "robots" / "ppr_sloped_vertical.toml",
+    ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml",
+    # the passive-third-joint 3R (issue 32, part 1's [actuation]): its file goes here
+]
+#: Points of the last revolute coordinate's range `equilibrium` looks for f~(q, 0) = 0 on.
+EQUILIBRIUM_POINTS = 361
 
 
-def tasks(robot, n, seed, moving):
-    """(start, start velocity, goal, the file's passive or None: chosen by eectl) of n tasks, seeded."""
+def tasks(robot, n, seed, moving, model=None):
+    """(start, start velocity, goal, the file's passive or None: chosen by eectl) of n tasks, seeded;
+    with ``model`` (a partition's, under gravity), start and goal at equilibria (`equilibrium`)."""
     rng = np.random.default_rng(seed)
     lo, hi = np.array(robot.ranges).T
     out = []
     for i in range(n):
         start, goal = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        if model is not None:
+            start, goal = equilibrium(model, robot, start, rng), equilibrium(model, robot, goal, rng)
         velocity = rng.uniform(-SPEED, SPEED, robot.n) if moving else np.zeros(robot.n)
         passive = robot.steer.passive if i % 2 == 0 else None
         out.append((tuple(start), tuple(velocity), tuple(goal), passive))
     return out
+
+
+def equilibrium(model, robot, q, rng):
+    """``q`` with its last revolute coordinate moved to an equilibrium of ``model``'s (9), f~(q, 0) = 0
+    (the same for every partition off its singular set): one of the roots on its range, at random;
+    ``q`` itself where there is none."""
+    from scipy.optimize import brentq
+
+    k = max(i for i, joint in enumerate(robot.joints) if joint.type == "revolute")
+    grid = np.linspace(*robot.ranges[k], EQUILIBRIUM_POINTS)
+
+    def f(x):
+        p = np.array(q, dtype=float)
+        p[k] = x
+        return float(model.reduced(p, np.zeros_like(p))[0][0])
+
+    values = [f(x) for x in grid]
+    roots = [
+        brentq(f, a, b, xtol=1e-15)
+        for a, b, fa, fb in zip(grid, grid[1:], values, values[1:])
+        if np.isfinite(fa) and np.isfinite(fb) and fa * fb < 0
+    ]
+    roots = [x for x in roots if abs(f(x)) <= 1e-12]  # not the poles on the singular set
+    if not roots:
+        return q
+    p = np.array(q, dtype=float)
+    p[k] = roots[rng.integers(len(roots))]
+    return p
 
 
 def off_singular_sets(models, start, goal, passive):
@@ -92,9 +138,12 @@ def run(path, n, seed, deadline_s, folder):
         p.passive: NumericModel.build(linearize(dyn, robot.passive_indices(p.passive)), p.form, robot.ranges)
         for p in analysis.admissible
     }
+    from eectl.steering.gravity import drift_scale
+
+    drifting = next((m for m in models.values() if drift_scale(m) > 0), None)  # None: any configuration
     rows = []
     for label, moving in (("rest", False), ("moving", True)):
-        for start, velocity, goal, passive in tasks(robot, n, seed, moving):
+        for start, velocity, goal, passive in tasks(robot, n, seed, moving, drifting):
             given = {"start": start, "start_velocity": velocity, "goal": goal, "passive": passive}
             row = {
                 "set": label,
@@ -147,12 +196,13 @@ def main():
     parser.add_argument(
         "--file", action="append", type=Path, default=[], help="also this robot file, from anywhere (repeatable)"
     )
+    parser.add_argument("--vertical", action="store_true", help="also the vertical robots of VERTICAL")
     args = parser.parse_args()
     os.environ.setdefault("EECTL_CACHE_DIR", str(Path("/tmp") / "eectl-bench-coverage-cache"))
     paths = sorted((ROOT / "robots").glob("*.toml"))
-    if args.robot or args.file:
+    if args.robot or args.file or args.vertical:
         paths = [p for p in paths if p.stem in (args.robot or ())]
-    paths += [p.resolve() for p in args.file]
+    paths += [p.resolve() for p in args.file] + (VERTICAL if args.vertical else [])
     total = collections.Counter()
     folder = Path(tempfile.mkdtemp(prefix="eectl-bench-coverage-"))
     for path in paths:
