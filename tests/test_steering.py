@@ -1033,15 +1033,17 @@ def _chooser(tmp_path):
     [
         ((0.3, -0.2, Q3_EQUILIBRIA[0]), (-0.2, 0.4, Q3_EQUILIBRIA[0])),  # the file's task
         ((0.5, 0.3, Q3_EQUILIBRIA[1]), (-0.4, -0.6, Q3_EQUILIBRIA[1])),  # the other equilibrium of the rod
+        # bench_coverage's seed 20261216: a move of q_b by about 1e-3 after phase 1 (cycles of |U2| ~ 1e-5)
+        ((0.0822, 0.6356, Q3_EQUILIBRIA[1]), (0.0441, 0.1591, Q3_EQUILIBRIA[1])),
     ],
-    ids=["file", "hanging"],
+    ids=["file", "hanging", "short"],
 )
 def test_plans_between_equilibria_of_a_vertical_ppr_under_gravity(tmp_path, passive, start, goal):
     """issue 32: both triangular partitions of a vertical PPR with a sloped slider (f~ = f~(q3) != 0,
     gravity) and eectl's choice plan a rest-to-rest move between equilibria, verified on the full
     model (3); they gave up after the shooting's budget (given) or ran into the time limit (chosen).
     The drift is in the cycles' quadratures; at the goal's q_a, an equilibrium, the coast keeps its
-    speed, and the cycles that fit the move are small (|U2| about 1/500 of its bound)."""
+    speed, and the cycles that fit the move are small (|U2| from 1/500 to 1e-5 of its bound)."""
     path = SLOPED if passive else _chooser(tmp_path)
     doc, _ = _verified(path, start=start, goal=goal, passive=passive)
     assert doc["form"] == "triangular" and doc["passive"] in (["q1"], ["q2"])

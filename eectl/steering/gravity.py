@@ -8,7 +8,7 @@ plan (`plan.coast_plan`) then keep their speed, and its cycles, whose effect on 
 quadrature of f~ + G~ u along the known q_a(t), carry the drift as part of the model; but the
 drift makes every cycle strong (a vertical sloped PPR's 8 s cycle with |U2| = 1/8 changes q1' by
 3 m/s and moves it 9 m), so that the coarse table of cycles overshoots every short move.
-`gravity_plan` plans phase 2 there with the cycles down to 1/4096 of the bounds (`FINE_LEVELS`).
+`gravity_plan` plans phase 2 there with the cycles down to 2^-30 of the bounds (`FINE_LEVELS`).
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ EQUILIBRIUM_TOL = 1e-9
 #: normalized |det (5)| those points keep (near the singular set f~ has poles).
 SCALE_POINTS, SCALE_CLEARANCE = 9, 0.1
 #: The values of U2 (fractions of its bound) of the cycles `gravity_plan` tries: the default 17,
-#: and +-2^-k down to 1/4096.
-FINE_LEVELS = tuple(sorted({*np.linspace(-1.0, 1.0, 17), *(s * 2.0**-k for k in range(4, 13) for s in (1, -1))}))
+#: and +-2^-k down to 2^-30 (the sloped PPR's move of q1 by 0.0013 took cycles of |U2| = 7.6e-6).
+FINE_LEVELS = tuple(sorted({*np.linspace(-1.0, 1.0, 17), *(s * 2.0**-k for k in range(4, 31) for s in (1, -1))}))
 
 
 def drift_scale(model: NumericModel) -> float:
@@ -83,7 +83,7 @@ def gravity_plan(model: NumericModel, start, goal_q, cycle_time, max_accel, phas
     try:
         return plan(*given)
     except UnreachableGoalError as error:
-        raise type(error)(f"{error.template}; nor with cycles down to 1/4096 of the bounds: {fine}") from None
+        raise type(error)(f"{error.template}; nor with cycles down to 2^-30 of the bounds: {fine}") from None
 
 
 def fine_coasts(model, state, p_goal, delta, U_max, max_cycles=12) -> list:
