@@ -59,7 +59,7 @@ def tolerance(model: NumericModel) -> float:
 def equilibrium_problem(model: NumericModel, names, goal) -> str | None:
     """Why ``goal`` is not an equilibrium of (9) for the partition q_b = ``names``, or None."""
     value, allowed = residual(model, goal), tolerance(model)
-    if value <= allowed:  # NaN (on the singular set: `run._singular` says so) is not refused here
+    if not value > allowed:  # NaN (on the singular set: `run._singular` says so) is not refused here
         return None
     return (
         f"q_b = ({', '.join(names)}): at rest there with u = 0, |f~(q, 0)| = {value:.3g} (gravity), more than the "
