@@ -473,7 +473,7 @@ def _equilibria(robot, candidates, models, options):
 def _shares(candidates, models, start, options, switching, every) -> Shares:
     """The shares of the search (`shares.Shares`) when eectl chooses the partition: each candidate's
     by `shares.weight`, then the changes of partition on the way (among the triangular and Caplygin
-    partitions if ``switching``, among all of them if ``every``); with {passive}, no limit."""
+    partitions if ``switching``, among all of them if ``every``); with a given partition, no limit."""
     if options.passive is not None:
         return Shares({}, total=float("inf"))
     weights = {k: weight(models[k], form, start.q, options.goal) for k, form in candidates}
