@@ -25,8 +25,9 @@ drawn as above and then moved to an equilibrium along their last revolute coordi
 <= 10 s, every refusal with its reason.
 
 Usage: python benchmarks/bench_coverage.py [--tasks N] [--seed S] [--deadline SECONDS] [--robot NAME]
-[--file PATH] [--vertical]: ``--file tests/data/robots/rrr_horizontal.toml`` adds the all-general
-3R of issue 13 (no [steer].passive: eectl chooses in every task).
+[--file PATH] [--vertical] [--joints]: ``--file tests/data/robots/rrr_horizontal.toml`` adds the
+all-general 3R of issue 13 (no [steer].passive: eectl chooses in every task); ``--joints`` the 3R
+with a free third joint, driven by torques at its first two joints.
 """
 
 from __future__ import annotations
@@ -46,12 +47,13 @@ ROOT = Path(__file__).resolve().parents[1]
 MARGIN = 0.02
 SPEED = 0.1
 #: The vertical robots of ``--vertical``: gravity moves q_b at rest, the tasks go from equilibria
-#: to equilibria. The 3R with a passive third joint ([actuation]) is to join them here.
+#: to equilibria.
 VERTICAL = [
     ROOT / "tests" / "data" / "robots" / "ppr_sloped_vertical.toml",
     ROOT / "tests" / "data" / "robots" / "rrr_vertical.toml",
-    # the passive-third-joint 3R (issue 32, part 1's [actuation]): its file goes here
 ]
+#: The robots of ``--joints``, driven by joint torques ([actuation]): the 3R whose third joint is free.
+JOINTS = [ROOT / "tests" / "data" / "field" / "arm3_passive.toml"]
 #: Points of the last revolute coordinate's range `equilibrium` looks for f~(q, 0) = 0 on.
 EQUILIBRIUM_POINTS = 361
 
@@ -197,12 +199,13 @@ def main():
         "--file", action="append", type=Path, default=[], help="also this robot file, from anywhere (repeatable)"
     )
     parser.add_argument("--vertical", action="store_true", help="also the vertical robots of VERTICAL")
+    parser.add_argument("--joints", action="store_true", help="also the joint-driven robots of JOINTS")
     args = parser.parse_args()
     os.environ.setdefault("EECTL_CACHE_DIR", str(Path("/tmp") / "eectl-bench-coverage-cache"))
     paths = sorted((ROOT / "robots").glob("*.toml"))
-    if args.robot or args.file or args.vertical:
+    if args.robot or args.file or args.vertical or args.joints:
         paths = [p for p in paths if p.stem in (args.robot or ())]
-    paths += [p.resolve() for p in args.file] + (VERTICAL if args.vertical else [])
+    paths += [p.resolve() for p in args.file] + (VERTICAL if args.vertical else []) + (JOINTS if args.joints else [])
     total = collections.Counter()
     folder = Path(tempfile.mkdtemp(prefix="eectl-bench-coverage-"))
     for path in paths:
