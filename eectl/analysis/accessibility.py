@@ -269,38 +269,36 @@ def _regular(model, passive, q) -> bool:
 def ranks_at_equilibria(lin: Linearization, q: np.ndarray) -> np.ndarray:
     """The rank at equilibria (columns of q) of g_i, Prop. 3's brackets and the linearization's
     ad_f^k g_i = (-A)^k g_i (k < 2n; exact at an equilibrium, where f = 0): A the Jacobian of
-    (q', u = 0 dynamics) at (q, 0), by central differences of (4)."""
+    (q', u = 0 dynamics) at (q, 0), by central differences of (4), every point at once."""
     dyn, a, b = lin.dynamics, list(lin.active), list(lin.passive)
-    n, m, model = dyn.n, dyn.m, model_of(dyn)
-    order = a + b
-    psi, size = psi_numeric(lin, q, with_size=True)  # (r, pairs, P)
-    out = []
-    for p in range(q.shape[1]):
-        qp = q[:, [p]]
-        zero = np.zeros((n, 1))
-        G = solve_qbdd(model, a, b, qp.repeat(m, 1), zero.repeat(m, 1), np.eye(m)) - solve_qbdd(
-            model, a, b, qp, zero, np.zeros((m, 1))
-        )
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        for column, i in enumerate(order):
-            step = np.zeros((n, 1))
-            step[i] = STEP
-            plus, minus = (solve_qbdd(model, a, b, qp + s, zero, np.zeros((m, 1)))[:, 0] for s in (step, -step))
-            A[n + m :, column] = (plus - minus) / (2 * STEP)
-        g = np.vstack([np.zeros((n, m)), np.eye(m), G])  # (2n, m), state (q_a, q_b, q_a', q_b')
-        columns = [g]
-        for _ in range(2 * n - 1):
-            columns.append(-A @ columns[-1])
-        brackets = psi[:, :, p][:, np.abs(psi[:, :, p]).max(axis=0) > RANK_TOLERANCE * size[:, :, p].max(axis=0)]
-        V = np.vstack([np.zeros((n + m, brackets.shape[1])), brackets])
-        columns += [V, -A @ V]
-        K = np.hstack(columns)
-        norms = np.linalg.norm(K, axis=0)
-        K = K[:, norms > 0] / norms[norms > 0]
-        s = np.linalg.svd(K, compute_uv=False) if K.size else np.zeros(1)
-        out.append(int((s > RANK_TOLERANCE * s.max(initial=0.0)).sum()) if np.isfinite(s).all() else -1)
-    return np.array(out, dtype=int)
+    n, m, model, P = dyn.n, dyn.m, model_of(dyn), q.shape[1]
+    zero = np.zeros((n, P))
+
+    def f0(q):  # f~(q, 0): (r, P)
+        return solve_qbdd(model, a, b, q, zero, np.zeros((m, P)))
+
+    u = np.eye(m)[:, None, :].repeat(P, axis=1)  # (m, P, m): u = e_1..e_m at every point
+    G = solve_qbdd(model, a, b, q, zero, u) - f0(q)[..., None]  # (r, P, m)
+    A = np.zeros((P, 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    for column, i in enumerate(a + b):
+        step = np.zeros((n, 1))
+        step[i] = STEP
+        A[:, n + m :, column] = ((f0(q + step) - f0(q - step)) / (2 * STEP)).T
+    g = np.concatenate([np.zeros((P, n, m)), np.eye(m)[None].repeat(P, 0), np.moveaxis(G, 1, 0)], axis=1)
+    columns = [g]  # (P, 2n, m), state (q_a, q_b, q_a', q_b')
+    for _ in range(2 * n - 1):
+        columns.append(-A @ columns[-1])
+    psi, size = (np.moveaxis(x, -1, 0) for x in psi_numeric(lin, q, with_size=True))  # (P, r, pairs)
+    psi = np.where(np.abs(psi).max(axis=1, keepdims=True) > RANK_TOLERANCE * size.max(axis=1, keepdims=True), psi, 0)
+    V = np.concatenate([np.zeros((P, n + m, psi.shape[2])), psi], axis=1)
+    K = np.concatenate([*columns, V, -A @ V], axis=2)
+    norms = np.linalg.norm(K, axis=1, keepdims=True)
+    K = np.where(norms > 0, K / np.where(norms > 0, norms, 1.0), 0.0)
+    finite = np.isfinite(K).all(axis=(1, 2))
+    s = np.linalg.svd(np.where(finite[:, None, None], K, 0.0), compute_uv=False)
+    rank = (s > RANK_TOLERANCE * s.max(axis=1, keepdims=True)).sum(axis=1) * (s.max(axis=1) > 0)
+    return np.where(finite, rank, -1).astype(int)
 
 
 def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
