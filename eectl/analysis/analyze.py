@@ -288,15 +288,27 @@ def _decisions(dyn, lin, entry, brockett_method, input_change_method) -> dict:
         else "not available (see stlc.explanation)",
         **({"stlc_input_change_verdict": input_change_method} if input_change_method else {}),
         **(
-            {
-                "accessibility": "sampled: numerical rank (singular values above 1e-7 of the largest) of psi~ from "
-                "solves of (4) and central differences, on a fixed grid of about 4096 configurations; 'not accessible' "
-                "only for a linear model (exact)"
-            }
+            {"accessibility": _accessibility_method(entry["stlc"]["accessibility"])}
             if "accessibility" in entry["stlc"]
             else {}
         ),
     }
+
+
+def _accessibility_method(access) -> str:
+    """How the accessibility verdict was decided (`accessibility.accessibility_over_grid`)."""
+    if access.get("reason", "").startswith("exact"):
+        return "exact: a conserved momentum, from the structure of B, U and J (accessibility.reason)"
+    if "reason" in access:
+        return (
+            "sampled: numerical rank (singular values above 1e-7 of the terms' size) at the equilibria found by "
+            "Newton's method on f~(q, 0) = 0, with the linearization's ad_f^k g (accessibility.reason)"
+        )
+    return (
+        "sampled: numerical rank (singular values above 1e-7 of the size of the terms making psi~ up) of psi~ from "
+        "solves of (4) and central differences, on a fixed grid of about 4096 configurations; 'not accessible' only "
+        "for a linear model or a conserved momentum (exact)"
+    )
 
 
 #: Points of the grid on which the numerator of a large entry is sampled for its sign (per entry).
