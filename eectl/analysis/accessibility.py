@@ -221,10 +221,10 @@ def conserved_momentum(dyn) -> str | None:
 
 def equilibria_found(lin: Linearization, ranges, fractions=(0.31, 0.57, 0.83), steps=30) -> np.ndarray:
     """Regular equilibria (q, 0), f~(q, 0) = 0, inside the ranges: columns (n, K), the first
-    EQUILIBRIA distinct ones found.  q_a runs over
-    ``fractions`` of its ranges (at most 27 points), q_b starts at those fractions of its ranges and
-    follows Newton's method (all starts at once, the Jacobian by central differences); a solution
-    is kept where |f~| <= 1e-10 of the model's gravity scale and (5) holds."""
+    EQUILIBRIA distinct ones found.  q_a runs over ``fractions`` of its ranges (at most 27 points),
+    q_b starts at those fractions of its ranges and follows Newton's method (all starts at once,
+    the Jacobian by central differences); a solution is kept where |f~| <= 1e-10 of the model's
+    gravity scale (at least 1) and (5) holds."""
     dyn, a, b = lin.dynamics, list(lin.active), list(lin.passive)
     model = model_of(dyn)
     lo, hi = np.array(ranges, dtype=float).T
