@@ -68,7 +68,6 @@ def psi_matrix(lin: Linearization, form: str) -> sympy.ImmutableMatrix:
     return sympy.ImmutableMatrix(psi)
 
 
-@per_object(maxsize=16)
 def psi_quotients(lin: Linearization, form: str) -> dict | None:
     """psi~_jk of (27) formed in the Fourier ring from the quotients f~ and G~ (derivatives and
     products there are exact and cheap): {(j, k): [component c as a `Quotient`]}, j <= k, each
@@ -76,10 +75,17 @@ def psi_quotients(lin: Linearization, form: str) -> dict | None:
     n - m = 1.  None when the entries are not quotients of one FLINT ring, or hold symbolic
     parameters (`Linearization.in_coordinates`): the sympy paths then.
     """
+    return psi_in_ring(lin, form) if lin.in_coordinates else None
+
+
+@per_object(maxsize=16)
+def psi_in_ring(lin: Linearization, form: str) -> dict | None:
+    """`psi_quotients` with symbolic parameters too (their zero tests: the parameter conditions);
+    None when the entries are not quotients of one FLINT ring."""
     dyn = lin.dynamics
     m, r = dyn.m, dyn.n - dyn.m
     fractions = Fraction.over_one_denominator([*lin.f_entries, *(x for row in lin.G_entries for x in row)])
-    if fractions is None or not lin.in_coordinates:
+    if fractions is None:
         return None
     f, G = fractions[:r], [fractions[r + c * m : r + (c + 1) * m] for c in range(r)]
     one = f[0].constant(1)
