@@ -58,7 +58,9 @@ def load_robot(path):
         return load(_robot_file(path))
 
 
-def analyze(path, *, grid: int = GRID, passive=None, symbolic: bool = False, cache: bool = True):
+def analyze(
+    path, *, grid: int = GRID, passive=None, symbolic: bool = False, conditions: bool = False, cache: bool = True
+):
     """`eectl analyze` as a function: dynamics, feedback (7), forms, STLC and Brockett.
 
     Parameters
@@ -72,6 +74,9 @@ def analyze(path, *, grid: int = GRID, passive=None, symbolic: bool = False, cac
         The passive coordinates q_b (``"q2"`` or ``["q2"]``); default: every choice.
     symbolic : bool, default False
         Keep the ``[parameters]`` as symbols in the printed expressions.
+    conditions : bool, default False
+        Also the parameter values where each decision changes (``parameter_conditions`` of each
+        partition, `eectl.store.results.ParameterCondition`); the analysis is otherwise unchanged.
     cache : bool, default True
         Read and fill the cache shared with the command line.
 
@@ -99,8 +104,11 @@ def analyze(path, *, grid: int = GRID, passive=None, symbolic: bool = False, cac
     path, grid = _robot_file(path), options.bounded("grid", grid)
     passive = None if passive is None else options.names("passive", passive)
     symbolic, cache = options.switch("symbolic", symbolic), options.switch("cache", cache)
+    conditions = options.switch("conditions", conditions)
     with _as_found():
-        return cached_analysis(path, grid=grid, passive=passive, symbolic=symbolic, use_cache=cache)
+        return cached_analysis(
+            path, grid=grid, passive=passive, symbolic=symbolic, conditions=conditions, use_cache=cache
+        )
 
 
 def steer(

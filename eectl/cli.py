@@ -264,9 +264,14 @@ def main():
     help="Grid points per coordinate for the controllability test.",
 )
 @click.option("--symbolic", is_flag=True, help="Keep the [parameters] as symbols in the printed expressions.")
+@click.option(
+    "--conditions",
+    is_flag=True,
+    help="Also the parameter values where each structural decision changes, and list them all.",
+)
 @common_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON instead of a table.")
-def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_json):
+def analyze(robot_file, passive, grid, symbolic, conditions, out, no_cache, time_limit, as_json):
     """Dynamics, partial feedback linearization, forms, STLC and Brockett for ROBOT_FILE.
 
     For every choice of passive coordinates q_b (or the one of --passive): the rank condition
@@ -286,7 +291,13 @@ def analyze(robot_file, passive, grid, symbolic, out, no_cache, time_limit, as_j
     folder = _checked_folder(out, robot_file, outputs)
     with _progress() as progress, deadline(time_limit, lambda: progress.step):
         result = pipeline.cached_analysis(
-            robot_file, grid=grid, passive=passive, symbolic=symbolic, use_cache=not no_cache, progress=progress
+            robot_file,
+            grid=grid,
+            passive=passive,
+            symbolic=symbolic,
+            conditions=conditions,
+            use_cache=not no_cache,
+            progress=progress,
         )
     text = dumps_json(result.to_document())
     outputs.write(folder, {"analysis.json": text})

@@ -39,6 +39,7 @@ OPTIONS = (
     "exact",
     "workers",
     "symbolic",
+    "conditions",
     "fastest",
     "hold",
     "out",

@@ -21,11 +21,13 @@ from eectl.store.results import Analysis, SteerResult
 
 
 def cached_analysis(
-    path, *, grid, passive, symbolic, use_cache=True, progress=lambda message, done=None: None
+    path, *, grid, passive, symbolic, conditions=False, use_cache=True, progress=lambda message, done=None: None
 ) -> Analysis:
-    """The analysis of a robot file (its ``analysis.json``), from the cache when possible."""
+    """The analysis of a robot file (its ``analysis.json``), from the cache when possible; with
+    ``conditions``, the parameter conditions too (part of the key, recorded only when asked)."""
     content = read_robot_bytes(path)
     options = {"grid": grid, "passive": list(passive) if passive else None, "symbolic": symbolic}
+    options |= {"conditions": True} if conditions else {}
     cache = Cache(enabled=use_cache)
     key = cache.key("analysis", content, options)
     doc = cache.get(key, schema.AnalysisDocument())
@@ -37,7 +39,7 @@ def cached_analysis(
         from eectl.model.robot import load_robot
 
         robot = load_robot(path)
-        doc = analyze(robot, AnalysisOptions(grid, passive, symbolic), progress)
+        doc = analyze(robot, AnalysisOptions(grid, passive, symbolic, conditions), progress)
         cache.put(key, doc)
     else:
         progress("analysis read from the cache")

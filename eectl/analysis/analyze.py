@@ -15,6 +15,7 @@ import sympy
 
 from eectl.analysis import forked
 from eectl.analysis.accessibility import accessibility_over_grid, accessibility_rank, model_of
+from eectl.analysis.conditions import parameter_names, partition_conditions, symbolic_dynamics
 from eectl.analysis.controllability import (
     brockett,
     condition_label,
@@ -50,10 +51,14 @@ class AnalysisOptions:
     grid: int = GRID
     passive: tuple[str, ...] | None = None
     symbolic: bool = False
+    conditions: bool = False  # the parameter conditions of every decision (`eectl.analysis.conditions`)
 
     def as_dict(self) -> dict:
+        """The options as the document records them (``conditions`` only when asked for)."""
         d = asdict(self)
         d["passive"] = list(self.passive) if self.passive else None
+        if not self.conditions:
+            del d["conditions"]
         return d
 
 
@@ -77,12 +82,20 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
             if not in_workers or done is None:
                 progress(f"{label}: {message}", done)
 
-        return _partition(robot, dyn, choices[number - 1], options, step)
+        entry = _partition(robot, dyn, choices[number - 1], options, step)
+        if options.conditions:
+            step("the parameter conditions of its decisions")
+            entry["parameter_conditions"] = [c.as_dict() for c in partition_conditions(robot, choices[number - 1])]
+        return entry
 
     def model():  # B, c, e, J as the document prints them
         return {name: _matrix(M) for name, M in (("B", dyn.B), ("c", dyn.c), ("e", dyn.e), ("J", dyn.J))}
 
     numbers = range(1, len(choices) + 1)
+    if options.conditions:
+        progress("deriving the dynamics with the parameters as symbols (--conditions)")
+        with contextlib.suppress(NotTrigonometricPolynomial):  # said per partition
+            minors_of(symbolic_dynamics(robot))
     if processes > 1:
         _before_fork(dyn)
         in_workers = True
@@ -109,6 +122,7 @@ def analyze(robot: Robot, options: AnalysisOptions, progress=lambda message, don
         "coordinates": list(robot.coordinates),
         "velocities": [str(d) for d in dyn.dq],
         "parameters": {name: str(value) for name, value in robot.parameters},
+        **({"condition_parameters": parameter_names(robot)} if options.conditions else {}),
         "plane": robot.plane,
         **printed,
         "partitions": partitions,

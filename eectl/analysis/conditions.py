@@ -450,8 +450,10 @@ def _components(basis, singular, ring) -> tuple[list[tuple], list[tuple], str]:
         else:
             known = {str(f) for f in factors}
             components += [c for c in split if not {str(f) for f in c} & known and _consistent(c, ring)]
-            method += "; the other components by the factors of their equations, each of at most "
-            f"{MAX_GROEBNER_TERMS} terms checked for a common zero by a Groebner basis"
+            method += (
+                "; the other components by the factors of their equations, each of at most "
+                f"{MAX_GROEBNER_TERMS} terms checked for a common zero by a Groebner basis"
+            )
     return components, list({str(f): (f, why) for f, why in excluded}.values()), method
 
 

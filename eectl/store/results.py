@@ -164,6 +164,33 @@ class Reason:
 
 
 @dataclass(frozen=True)
+class ParameterCondition:
+    """Parameter values where one decision of a partition differs from the file's (issue 36):
+    ``equation`` (``"<sympy str> = 0"``, several joined by `` and ``) in the parameters' names,
+    ``effect`` in words, ``holds_at_file`` when the file lies on it (leaving it is the change)."""
+
+    decision: str  # "admissible", a reason's id ("prop1.13"), "equilibria", "psi_22"
+    statement: str
+    equation: str
+    effect: str
+    holds_at_file: bool
+    method: str
+    excluded_factors: tuple[str, ...]
+
+    @classmethod
+    def from_document(cls, d) -> ParameterCondition:
+        return cls(
+            d["decision"],
+            d["statement"],
+            d["equation"],
+            d["effect"],
+            d["holds_at_file"],
+            d["method"],
+            tuple(d.get("excluded_factors", ())),
+        )
+
+
+@dataclass(frozen=True)
 class PartitionResult:
     """One choice of passive coordinates q_b: the rank condition (5), the form (Sect. 3), the
     controllability tests (Sect. 4) and Brockett's condition (Prop. 4)."""
@@ -185,6 +212,7 @@ class PartitionResult:
     stlc_input_change: ControllabilityTest | None
     brockett_holds: bool | None
     brockett: str | None
+    parameter_conditions: tuple[ParameterCondition, ...] | None  # None unless asked for (--conditions)
     document: MappingProxyType = field(repr=False, compare=False)
 
     def reason(self, rid: str) -> Reason:
@@ -216,6 +244,9 @@ class PartitionResult:
             stlc_input_change=ControllabilityTest.from_document(d["stlc_input_change"]) if ok else None,
             brockett_holds=d["brockett"]["necessary_condition_holds"] if ok else None,
             brockett=d["brockett"]["verdict"] if ok else None,
+            parameter_conditions=tuple(ParameterCondition.from_document(c) for c in d["parameter_conditions"])
+            if "parameter_conditions" in d
+            else None,
             document=_frozen(d),
         )
 

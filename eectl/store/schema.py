@@ -233,6 +233,17 @@ _RANK_CONDITION = {
     "everywhere": BOOL,
     "solutions": Map(NAME, NUMBERS),
 }
+_PARAMETER_CONDITIONS = List(
+    {
+        "decision": TEXT,
+        "statement": TEXT,
+        "equation": TEXT,
+        "effect": TEXT,
+        "holds_at_file": BOOL,
+        "method": TEXT,
+        "excluded_factors?": List(TEXT),
+    }
+)
 _PARTITION = AnyOf(
     {
         "passive": List(NAME),
@@ -265,6 +276,7 @@ _PARTITION = AnyOf(
         "stlc_input_change": _INPUT_CHANGE,
         "brockett": {"necessary_condition_holds": BOOL, "verdict": TEXT},
         "decisions": Map(NAME, TEXT),
+        "parameter_conditions?": _PARAMETER_CONDITIONS,
     },
     {
         "passive": List(NAME),
@@ -272,6 +284,7 @@ _PARTITION = AnyOf(
         "admissible": Const(False),
         "rank_condition": _RANK_CONDITION,
         "note": TEXT,
+        "parameter_conditions?": _PARAMETER_CONDITIONS,
     },
 )
 
@@ -282,13 +295,19 @@ ANALYSIS = {
     "source": TEXT,
     "robot_file": TEXT,
     "content_hash": HASH,
-    "options": {"grid": Num(2, 1e6, True), "passive": AnyOf(Const(None), List(NAME)), "symbolic": BOOL},
+    "options": {
+        "grid": Num(2, 1e6, True),
+        "passive": AnyOf(Const(None), List(NAME)),
+        "symbolic": BOOL,
+        "conditions?": Const(True),
+    },
     "n": Num(1, 64, True),
     "m": Num(1, 64, True),
     "inputs": List(NAME),
     "coordinates": List(NAME),
     "velocities": List(NAME),
     "parameters": Map(NAME, TEXT),
+    "condition_parameters?": List(TEXT),
     "plane": Const("horizontal", "vertical"),
     "B": SYMBOLIC_MATRIX,
     "c": SYMBOLIC_MATRIX,
