@@ -134,7 +134,22 @@ def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False)
     inputs = "" if a.inputs == ("Fx", "Fy") else f": {', '.join(a.inputs)}"
     head = f"{printable(a.robot)}: {printable(a.title)}  (n = {a.n}, m = {a.m}{inputs}, {a.plane} plane)"
     details = [part for p in a.partitions for part in _partition_details(a, p, room)]
-    return _render(head, model, "", _partition_table(a, width), *details, width=width, color=color)
+    counts = _condition_counts(a)
+    return _render(head, model, "", _partition_table(a, width), *counts, *details, width=width, color=color)
+
+
+def _condition_counts(a: Analysis) -> list[str]:
+    """Under the table, how many parameter conditions each choice has (when they were asked for)."""
+    if all(p.parameter_conditions is None for p in a.partitions):
+        return []
+    counts = ", ".join(f"({', '.join(p.passive)}) {len(p.parameter_conditions or ())}" for p in a.partitions)
+    return [f"parameter conditions (where a decision changes): {counts}; each listed under its choice of q_b"]
+
+
+def _add_conditions(d: Table, p: PartitionResult) -> None:
+    """Every parameter condition of a partition: the decision, its equation and what changes."""
+    for c in p.parameter_conditions or ():
+        d.add_row(f"condition {c.decision}", f"{_shown(c.equation)}\n{c.effect}")
 
 
 def _partition_table(a: Analysis, width: int) -> Table:
@@ -174,6 +189,7 @@ def _partition_details(a: Analysis, p: PartitionResult, room: int) -> list:
     d.add_row("rank condition (5)", f"det = {_shown(rank.determinant)}; {_where(rank)}")
     if not p.admissible:
         d.add_row("not admissible", p.note)
+        _add_conditions(d, p)
         return ["", heading, d]
     d.add_row("Assumption 1", f"{'yes' if p.assumption1 else 'no'} ({p.assumption1_detail})")
     reasons = "\n".join(f"[{'x' if r.holds else ' '}] {r.statement}" for r in p.reasons)
@@ -213,6 +229,7 @@ def _partition_details(a: Analysis, p: PartitionResult, room: int) -> list:
             f"{change.reason}{example}",
         )
     d.add_row("Brockett (Prop. 4)", p.brockett)
+    _add_conditions(d, p)
     return ["", heading, d]
 
 
