@@ -473,6 +473,8 @@ def _split(gens, reachable, spent) -> list[tuple] | None:
     for i, g in enumerate(gens):
         factors = [_monic(f) for f, _ in g.factor()[1]]
         if len(factors) == 1 and factors[0] == g:
+            if not reachable(g):
+                return []
             continue
         out = []
         for f in factors:
