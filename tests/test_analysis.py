@@ -7,6 +7,8 @@ import pytest
 import sympy
 
 from eectl.analysis.analyze import AnalysisOptions, analyze
+from eectl.analysis.controllability import points_per_coordinate
+from eectl.defaults import GRID_BUDGET
 from eectl.errors import BadInputError
 from eectl.model.robot import load_robot
 
@@ -52,11 +54,14 @@ def test_passive_names_are_checked_before_any_derivation():
             analyze(robot, AnalysisOptions(grid=31, passive=passive))
 
 
-def test_a_grid_too_large_is_refused_before_it_is_evaluated():
-    """100000 points per coordinate over (q2, q3) of the PRR would be 1e10 points."""
+def test_a_grid_too_large_has_fewer_points_per_coordinate():
+    """100000 points per coordinate over (q2, q3) of the PRR would be 1e10 points: the grid keeps
+    at most GRID_BUDGET points, 500 per coordinate here, and analysis.json says so."""
     robot = load_robot(Path(__file__).resolve().parent.parent / "robots" / "prr.toml")
-    with pytest.raises(BadInputError, match="^grid: "):
-        analyze(robot, AnalysisOptions(grid=100_000, passive=("q1",)))
+    (part,) = analyze(robot, AnalysisOptions(grid=100_000, passive=("q1",)))["partitions"]
+    assert part["stlc"]["grid"] == {"coordinates": ["q2", "q3"], "points_per_coordinate": 500, "points": 250_000}
+    assert points_per_coordinate(101, 2) == 101 and points_per_coordinate(101, 4) == 22
+    assert points_per_coordinate(101, 7) ** 7 <= GRID_BUDGET < (points_per_coordinate(101, 7) + 1) ** 7
 
 
 def test_every_partition_says_how_its_decisions_were_made():

@@ -19,15 +19,12 @@ from eectl.analysis.accessibility import reduced_qbdd
 from eectl.analysis.linearization import Linearization
 from eectl.analysis.verdicts import search_points
 from eectl.defaults import GRID_BUDGET
-from eectl.errors import OptionError
 from eectl.model.memo import per_object
 from eectl.model.numeric import GridFunction, lambdify
 from eectl.model.trigform import Fraction, Quotient, is_zero, normalized
 
 #: Largest number of grid points evaluated at once (bounded memory).
 CHUNK = 1 << 20
-#: Largest grid accepted (about a minute of evaluation for the PRR on 2 cores).
-MAX_GRID_POINTS = 2 * 10**9
 
 
 # ----------------------------------------------------------------------------
@@ -215,18 +212,11 @@ def grid_axes(lin: Linearization, exprs, n_points: int, ranges):
     """The coordinates the expressions depend on, with n_points values each in their ranges
     (`points_per_coordinate`: fewer over many coordinates).
 
-    The grid is evaluated in chunks of at most CHUNK points (bounded memory);
-    one of more than MAX_GRID_POINTS points is refused before any evaluation.
+    The grid is evaluated in chunks of at most CHUNK points (bounded memory).
     """
     free = set().union(*(sympy.sympify(e).free_symbols for e in exprs))
     coords = [(i, q) for i, q in enumerate(lin.dynamics.q) if q in free]
     n_points = points_per_coordinate(n_points, len(coords))
-    if n_points ** len(coords) > MAX_GRID_POINTS:
-        raise OptionError(
-            "grid",
-            f"{n_points} points per coordinate over {len(coords)} coordinates is "
-            f"{n_points ** len(coords):.3g} points, more than {MAX_GRID_POINTS:.0e}",
-        )
     axes = [np.linspace(*ranges[i], n_points) for i, _ in coords]
     return [q for _, q in coords], axes
 
