@@ -61,13 +61,35 @@ def test_the_cli_writes_every_file(built):
         assert not list((out / name).glob(".*.tmp"))
 
 
+@pytest.fixture(scope="module")
+def made_again(built):
+    """The PPR's report.pdf made again from its written report.html by `render_pdf`, and the number of pages
+    WeasyPrint laid out for it, counted as it renders (one rendering of the page for the two tests)."""
+    import weasyprint
+
+    laid_out = []
+    render = weasyprint.HTML.render
+
+    def counted(self, *args, **kwargs):
+        document = render(self, *args, **kwargs)
+        laid_out.append(len(document.pages))
+        return document
+
+    html = (built / "ppr" / "report.html").read_text(encoding="utf-8")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(weasyprint.HTML, "render", counted)
+        pdf = render_pdf(html)
+    [pages] = laid_out
+    return pdf, pages
+
+
 @needs_pdf
-def test_the_same_page_gives_a_byte_identical_pdf(built):
+def test_the_same_page_gives_a_byte_identical_pdf(built, made_again):
     """report.pdf made again from the written report.html. The page itself renders byte-identically
     (test_typeset), so do the figures and their files (test_figures); .ci/run regenerates every
     report in another process and compares."""
-    html = (built / "ppr" / "report.html").read_text(encoding="utf-8")
-    assert render_pdf(html) == (built / "ppr" / "report.pdf").read_bytes()
+    pdf, _ = made_again
+    assert pdf == (built / "ppr" / "report.pdf").read_bytes()
 
 
 @needs_pdf
@@ -195,12 +217,9 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
 @pytest.mark.skipif(
     shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)"
 )
-def test_pdf_pages_as_images(built, tmp_path):
-    import weasyprint
-
+def test_pdf_pages_as_images(built, made_again, tmp_path):
     out = built
-    html = (out / "ppr" / "report.html").read_text()
-    expected = len(weasyprint.HTML(string=html).render().pages)
+    _, expected = made_again
     subprocess.run(
         ["pdftoppm", "-png", "-r", "30", str(out / "ppr" / "report.pdf"), str(tmp_path / "page")],
         check=True,
