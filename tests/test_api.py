@@ -22,6 +22,7 @@ def test_the_doctests_of_the_public_modules(module, monkeypatch):
     assert tried >= 3 and failed == 0
 
 
+@pytest.mark.slow
 def test_the_manual_session_from_python(monkeypatch, tmp_path):
     """The manual's page "From Python" holds a doctest session: every line of it is run and checked,
     and it leaves the environment as it found it (the PDF engine of its report needs SOURCE_DATE_EPOCH)."""

@@ -367,6 +367,7 @@ run()
 """
 
 
+@pytest.mark.slow
 def test_a_run_killed_at_any_write_leaves_no_partial_files(tmp_path):
     """Killed at each point of its writes in turn (not at a time, which races a fast run),
     analyze leaves its output absent or complete and its cache readable, and a rerun on

@@ -2,6 +2,8 @@
 stays a short pointer to it (issue: "The house by stage, and a manual", item 4)."""
 
 import re
+import shlex
+import tomllib
 from pathlib import Path
 
 import click
@@ -75,6 +77,16 @@ def test_the_readme_opens_with_the_two_commands_and_points_to_the_manual():
     assert "docs/" in readme and "python -m sphinx" in readme
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert "python -m sphinx -W --keep-going -b html docs docs/_build/html" in ci
+
+
+def test_the_tests_left_out_of_pytest_are_run_by_ci():
+    """The README's `pytest` deselects the tests marked slow (pyproject.toml); `.ci/run` runs them after it."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["pytest"]["ini_options"]
+    addopts = shlex.split(config["addopts"])
+    assert addopts[addopts.index("-m") + 1] == "not slow"
+    assert any(marker.startswith("slow:") for marker in config["markers"])
+    steps = [line.strip() for line in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()]
+    assert steps.index("pytest -m slow") == steps.index("pytest") + 1
 
 
 def test_the_prose_names_no_numbered_history():

@@ -5,7 +5,8 @@ its one error line and there is no traceback; a refusal (2) writes nothing; and 
 within a time bound and under a memory limit (the child runs with RLIMIT_AS set).  The files
 are the PPR's robot file with one value replaced (by a number, a string of expression-like
 characters with non-ASCII digits among them, a nested array, ...), or its text with characters
-inserted.  Examples are derandomized, so that CI runs the same ones every time.
+inserted.  Examples are derandomized, so that CI runs the same ones every time.  The whole-process
+tests start an interpreter per example (a minute each): they are marked slow, for `pytest -m slow`.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -139,6 +141,7 @@ def replaced(data, path, value):
     return data
 
 
+@pytest.mark.slow
 @FUZZ
 @given(path=st.sampled_from(PATHS), value=values)
 def test_a_robot_file_with_one_value_replaced(tmp_path_factory, path, value):
@@ -148,6 +151,7 @@ def test_a_robot_file_with_one_value_replaced(tmp_path_factory, path, value):
     assert_clean_ending(result, folder / "out")
 
 
+@pytest.mark.slow
 @FUZZ
 @given(position=st.integers(0, len(PPR_TEXT)), inserted=st.text(min_size=1, max_size=12))
 def test_a_robot_file_with_characters_inserted(tmp_path_factory, position, inserted):
@@ -177,6 +181,7 @@ OPTIONS = {
 }
 
 
+@pytest.mark.slow
 @FUZZ
 @given(
     options=st.dictionaries(st.sampled_from(sorted(OPTIONS)), st.just(None), min_size=1, max_size=3).flatmap(
@@ -235,6 +240,7 @@ def assert_nothing_written(result, folder: Path):
         assert not any(p.is_file() for p in (folder / "cache").rglob("*")), result.stderr[-500:]
 
 
+@pytest.mark.slow
 @FUZZ
 @given(options=chosen(PLAN_OPTIONS))
 def test_steer_with_random_values_of_how_the_plan_is_run(tmp_path_factory, options):
@@ -258,6 +264,7 @@ ROBUSTNESS_OPTIONS = {
 }
 
 
+@pytest.mark.slow
 @FUZZ
 @given(options=chosen(ROBUSTNESS_OPTIONS, max_size=2))
 def test_robustness_with_random_option_values(tmp_path_factory, options):
@@ -278,6 +285,7 @@ ranges = st.tuples(
 ).map(lambda p: f"{p[0]}={p[1]}:{p[2]}:{p[3]}")
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=15)
 @given(params=st.lists(ranges, min_size=1, max_size=2), workers=st.sampled_from([None, "0", "1", "300"]))
 def test_sweep_with_random_ranges(tmp_path_factory, params, workers):

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow  # a wheel built and a whole report in a fresh venv: `pytest -m slow` (.ci/run)
 
 
 @pytest.fixture(scope="module")

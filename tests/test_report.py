@@ -38,7 +38,8 @@ def cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory, cache):
-    """`eectl report` on the PPR and the PRR (one shared cache), written by the CLI."""
+    """`eectl report` on the PPR and the PRR (one shared cache), written by the CLI (a minute or two: the tests
+    of these reports are marked slow, for `pytest -m slow`)."""
     out = tmp_path_factory.mktemp("reports")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("EECTL_CACHE_DIR", str(cache))
@@ -48,6 +49,7 @@ def built(tmp_path_factory, cache):
     return out
 
 
+@pytest.mark.slow
 @needs_pdf
 def test_the_cli_writes_every_file(built):
     out = built
@@ -83,6 +85,7 @@ def made_again(built):
     return pdf, pages
 
 
+@pytest.mark.slow
 @needs_pdf
 def test_the_same_page_gives_a_byte_identical_pdf(built, made_again):
     """report.pdf made again from the written report.html. The page itself renders byte-identically
@@ -92,6 +95,7 @@ def test_the_same_page_gives_a_byte_identical_pdf(built, made_again):
     assert pdf == (built / "ppr" / "report.pdf").read_bytes()
 
 
+@pytest.mark.slow
 @needs_pdf
 def test_the_pdf_carries_no_date(built):
     out = built
@@ -105,6 +109,7 @@ def test_template_is_strict():
         template.render(a={}, s=None)
 
 
+@pytest.mark.slow
 def test_html_is_self_contained(built):
     out = built
     for name in ("ppr", "prr"):
@@ -122,6 +127,7 @@ def _overview(page: str) -> str:
     return re.search(r'<table class="repro overview">.*?</table>', page, re.S).group(0)
 
 
+@pytest.mark.slow
 def test_reproduction_lists_every_reference_entry(built):
     """The summary names every printed value (a run of reproduced ones shares a row); Appendix A holds each in full."""
     out = built
@@ -142,6 +148,7 @@ def test_reproduction_lists_every_reference_entry(built):
         assert _overview(pages[robot]).count("<tbody") <= 20
 
 
+@pytest.mark.slow
 def test_reproduction_marks_agree_with_the_reference_file(built, tmp_path, monkeypatch):
     """Computed now, the reproduced marks are the file's, and eectl equals the independent derivation."""
     from eectl.reporting.reproduction import reproduction
@@ -157,6 +164,7 @@ def test_reproduction_marks_agree_with_the_reference_file(built, tmp_path, monke
         assert all(row["agrees"] for row in result["partitions"])
 
 
+@pytest.mark.slow
 def test_a_robot_without_a_plan_still_gets_a_report(tmp_path):
     """q_b = q1 at q3 = 0 is singular for the PPR: steering fails (exit-1 kind), the report says why."""
     text = (ROBOTS / "ppr.toml").read_text().replace('name = "PPR"', 'name = "PPR_no_plan"')
@@ -180,6 +188,7 @@ def test_all_needs_a_folder(tmp_path):
     assert result.exit_code == 2 and "not a folder" in result.output
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian's chromium is not installed (apt-get install chromium)")
 def test_chromium_screenshot_is_not_blank(built, tmp_path):
     from PIL import Image
@@ -213,6 +222,7 @@ def test_chromium_screenshot_is_not_blank(built, tmp_path):
     assert len(np.unique(colours, axis=0)) > 50
 
 
+@pytest.mark.slow
 @needs_pdf
 @pytest.mark.skipif(
     shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)"
@@ -289,6 +299,7 @@ def _pdf_words(pdf: Path) -> list[list[tuple]]:
     ]
 
 
+@pytest.mark.slow
 @needs_pdf
 @needs_pdftotext
 def test_no_table_cell_of_the_reproduction_breaks_a_number(built):
@@ -312,6 +323,7 @@ HEADERS = {
 }
 
 
+@pytest.mark.slow
 @needs_pdf
 @needs_pdftotext
 @pytest.mark.parametrize("table", sorted(HEADERS))
@@ -343,6 +355,7 @@ class _NoPango(importlib.abc.MetaPathFinder):
         return None
 
 
+@pytest.mark.slow
 def test_without_pango_the_html_is_written_and_the_pdf_skipped_in_one_line(built, cache, tmp_path, monkeypatch):
     out = built
     monkeypatch.setenv("EECTL_CACHE_DIR", str(cache))

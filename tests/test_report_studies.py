@@ -58,6 +58,7 @@ def _command(cache, monkeypatch, args, out):
     return result
 
 
+@pytest.mark.slow
 def test_the_studies_files_are_written_beside_the_report(reported):
     out, result = reported
     names = {p.name for p in out.iterdir()}
@@ -70,6 +71,7 @@ def test_the_studies_files_are_written_beside_the_report(reported):
     assert result.stdout.strip() == str(out / "report.html")  # the re-planning reached its tolerance
 
 
+@pytest.mark.slow
 def test_the_report_holds_the_same_results_as_the_commands(reported, cache, monkeypatch, tmp_path):
     """robustness.json, sweep.json and steer.json of the report are those of the three commands,
     byte for byte, and the commands read them from the cache the report filled."""
@@ -85,6 +87,7 @@ def test_the_report_holds_the_same_results_as_the_commands(reported, cache, monk
         assert (tmp_path / name / name).read_bytes() == (out / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_the_re_planned_run_is_reported_with_its_numbers(reported):
     out, _ = reported
     run = json.loads((out / "steer.json").read_text())["execution"]
@@ -103,6 +106,7 @@ def test_the_re_planned_run_is_reported_with_its_numbers(reported):
     assert "show its run on the plant" in page[: page.index('<section id="robust">')]  # Sect. 3 says so
 
 
+@pytest.mark.slow
 def test_the_tables_show_the_documents_numbers(reported):
     out, _ = reported
     page = html.unescape((out / "report.html").read_text())
@@ -123,6 +127,7 @@ def test_the_tables_show_the_documents_numbers(reported):
     assert [x[1] for x in text.sweep_exact_rows(swept)] == ["Čaplygin (3)", "Čaplygin (3)", "general (3)"]
 
 
+@pytest.mark.slow
 def test_the_studies_figures_overlap_nothing(reported):
     out, _ = reported
     run = json.loads((out / "steer.json").read_text())["execution"]["replan"]
@@ -137,6 +142,7 @@ def test_the_studies_figures_overlap_nothing(reported):
         assert_laid_out(fig, name, least=5)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     pdf_engine_problem() is not None or shutil.which("pdftotext") is None,
     reason="needs WeasyPrint's pango and pdftotext (apt-get install poppler-utils)",

@@ -182,6 +182,7 @@ def test_entities_and_character_references_in_names_give_a_robot_or_one_line(tmp
         assert len(robot.coordinates) == 3
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=8)
 @given(position=st.integers(0, len(ARM)), inserted=st.text(min_size=1, max_size=12))
 def test_analyze_a_urdf_with_characters_inserted(tmp_path_factory, position, inserted):
