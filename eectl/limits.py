@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import importlib._bootstrap
 import importlib._bootstrap_external
+import logging
 import math
 import signal
 import threading
@@ -40,13 +41,16 @@ DEFAULT_TIME_LIMIT = 600.0
 #: Seconds after which a deadline that came at a moment it may not interrupt tries again.
 RETRY_S = 0.05
 
-#: The code of Python's import machinery: a frame of it on the stack means an import is running.
-_IMPORTING = {
+#: The code the deadline never interrupts, a frame of which on the stack defers it: Python's import
+#: machinery (a module left half imported), and logging's (its module lock taken and never released,
+#: between an acquire and its try: every other thread that logs then waits forever, as Dask's IO loops
+#: starting a cluster did, on a busy machine, 2026-12-25).
+_NOT_INTERRUPTED = {
     function.__code__.co_filename
     for module in (importlib._bootstrap, importlib._bootstrap_external)
     for function in vars(module).values()
     if isinstance(function, types.FunctionType)
-}
+} | {logging.__file__}
 _uninterrupted = 0  # how many `uninterrupted` blocks the main thread is in
 
 
@@ -58,7 +62,7 @@ def deadline(seconds: float | None, step=lambda: "computing"):
     again every second after the first expiry, so that a handler somewhere
     below that swallows the exception does not let the computation run on.
     It never interrupts an import (a module left half imported breaks every
-    later import of it) nor an `uninterrupted` block: it waits for their end,
+    later import of it), logging (a lock left taken), nor an `uninterrupted` block: it waits for their end,
     trying again every `RETRY_S` seconds.  Once it has fired, another error
     out of the body (a library's, for the exception that interrupted it) is
     reported as the deadline.
@@ -71,7 +75,7 @@ def deadline(seconds: float | None, step=lambda: "computing"):
     message = []  # the message, from the first expiry: the step the time ran out in
 
     def expire(signum, frame):
-        if _uninterrupted or _importing(frame):
+        if _uninterrupted or _not_interruptible(frame):
             signal.setitimer(signal.ITIMER_REAL, RETRY_S, 1.0)
             return
         message[:] = message or [f"the time limit of {seconds:g} s was reached (at: {step()}); raise {{time_limit}}"]
@@ -107,9 +111,9 @@ def uninterrupted():
         _uninterrupted -= 1
 
 
-def _importing(frame) -> bool:
+def _not_interruptible(frame) -> bool:
     while frame is not None:
-        if frame.f_code.co_filename in _IMPORTING:
+        if frame.f_code.co_filename in _NOT_INTERRUPTED:
             return True
         frame = frame.f_back
     return False

@@ -1,7 +1,9 @@
 """The deadline of `--time-limit` (`eectl.limits.deadline`): never inside an import, nor inside a
 block of clean-up, and reported as the deadline whatever the code it interrupted makes of it."""
 
+import logging
 import sys
+import threading
 import time
 
 import pytest
@@ -32,6 +34,37 @@ def test_the_deadline_waits_for_an_import_to_end(tmp_path, monkeypatch):
             busy(5)
     assert sys.modules["slow_module"].COMPLETE
     assert 0.4 <= time.monotonic() - start < 0.4 + 0.5  # soon after the import: RETRY_S, on a busy machine
+
+
+def test_the_deadline_waits_for_logging_to_end():
+    """A handler that takes 0.4 s, under a deadline of 0.1 s: the deadline comes once logging has
+    returned, its module lock released (interrupted between an acquire and its try, the lock stayed
+    taken and every other thread that logged waited forever: Dask's IO loops, starting a cluster)."""
+
+    class Slow(logging.Handler):
+        def emit(self, record):
+            busy(0.4)
+
+    logger = logging.getLogger("eectl-test-slow-handler")
+    logger.addHandler(Slow())
+    logger.propagate = False
+    start, logged = time.monotonic(), []
+    with pytest.raises(DeadlineExceeded):
+        with limits.deadline(0.1):
+            logger.warning("slow")
+            logged.append(time.monotonic() - start)
+            busy(5)
+    assert logged and logged[0] >= 0.4
+
+    def take():
+        if logging._lock.acquire(timeout=1):
+            logging._lock.release()
+            logged.append("taken")
+
+    other = threading.Thread(target=take)  # the module lock is free for another thread
+    other.start()
+    other.join()
+    assert logged[-1] == "taken"
 
 
 def test_an_uninterrupted_block_ends_before_the_deadline_comes():
