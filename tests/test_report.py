@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from markupsafe import escape
 
 from eectl.cli import main
-from eectl.reporting.render import _environment, pdf_engine_problem, prose, render_pdf
+from eectl.reporting.render import _environment, _inline, pdf_engine_problem, print_page, prose, render_pdf
 from eectl.reporting.reproduction import load_reference
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -209,6 +209,73 @@ def test_pdf_pages_as_images(built, tmp_path):
     )
     pages = sorted(tmp_path.glob("page-*.png"))
     assert len(pages) == expected and expected >= 5
+
+
+def _small_page(code=True) -> str:
+    """A page of the report's kinds of content: a formula (typeset), a matplotlib figure, code with <wbr>."""
+    from eectl.reporting import figures
+    from eectl.reporting.typeset import Typesetter
+
+    formula = Typesetter(("dq3",)).expression("-dq3**2*cos(q3)/2 + 27777888889*sin(q3)/1000000000000", "c_3")
+    fig, ((ax,),) = figures.new_figure(3.0, 2.0)
+    ax.plot([0, 1, 2], [0, 1, 0], label="q3")
+    ax.set_xlabel("time t [s]")
+    css = (ROOT / "templates" / "report.css").read_text()
+    expression = "(a1·l<wbr> - a4)·<wbr>sin(q3)/<wbr>" * 12
+    return (
+        f"<!DOCTYPE html><html><head><style>{css}</style></head><body><p>c(q) = {formula} where</p>"
+        f"<figure>{_inline(figures.svg(fig, 'f'))}<figcaption>a figure</figcaption></figure>"
+        + (f'<table class="record"><tr><td><code class="expr">{expression}</code></td></tr></table>' if code else "")
+        + "</body></html>"
+    )
+
+
+def test_the_print_page_has_no_svg_or_wbr_element_and_keeps_each_svg_as_an_image():
+    import base64
+
+    page = _small_page()
+    printed = print_page(page)
+    body = page.partition("</style>")[2]
+    assert body.count("<svg") == 2 and body.count("<wbr>") == 36
+    assert "<svg" not in printed and "<wbr>" not in printed.partition("</style>")[2]
+    assert printed.count("\u200b") == 36
+    images = re.findall(r'<img src="data:image/svg\+xml;base64,([^"]+)"([^>]*)>', printed)
+    assert len(images) == 2
+    math = base64.b64decode(images[0][0]).decode()
+    assert math.startswith('<svg xmlns="http://www.w3.org/2000/svg" class="math"') and "<use " in math
+    assert re.fullmatch(r' class="math" style="vertical-align: -[\d.]+px"', images[0][1])
+    assert "svg.math" not in printed and "img.math { max-width: 100%" in printed  # the stylesheet reads img
+
+
+def _pdf_of(page: str, fast: bool, folder: Path) -> tuple[np.ndarray, str]:
+    """The first page of ``page``'s PDF, by render_pdf (``fast``) or by WeasyPrint from the page itself,
+    as grey pixels at 80 dpi and as text (pdftotext -layout, zero-width spaces dropped)."""
+    import weasyprint
+    from PIL import Image
+
+    pdf = folder / f"{'fast' if fast else 'page'}{len(page)}.pdf"
+    pdf.write_bytes(render_pdf(page) if fast else weasyprint.HTML(string=page).write_pdf())
+    subprocess.run(["pdftoppm", "-png", "-r", "80", "-singlefile", str(pdf), str(pdf.with_suffix(""))], check=True)
+    text = subprocess.run(["pdftotext", "-layout", str(pdf), "-"], check=True, capture_output=True, text=True)
+    return np.asarray(Image.open(pdf.with_suffix(".png")).convert("L")), text.stdout.replace("\u200b", "")
+
+
+@needs_pdf
+@needs_pdftotext
+@pytest.mark.skipif(
+    shutil.which("pdftoppm") is None, reason="pdftoppm is not installed (apt-get install poppler-utils)"
+)
+def test_the_print_page_draws_the_pdf_of_the_page_itself(tmp_path):
+    """render_pdf lays out `print_page`: the formula and the figure are, pixel for pixel, what WeasyPrint
+    draws from the page itself; code is broken into the same lines (shaped as one run, its glyphs may
+    move by a fraction of a pixel)."""
+    page = _small_page(code=False)
+    fast, same = _pdf_of(page, True, tmp_path)[0], _pdf_of(page, False, tmp_path)[0]
+    assert (fast < 128).sum() > 2000 and np.array_equal(fast, same)  # the formula and the figure are drawn
+    page = _small_page()
+    fast, same = _pdf_of(page, True, tmp_path)[1], _pdf_of(page, False, tmp_path)[1]
+    lines = [line for line in fast.splitlines() if "sin(q3)/" in line]
+    assert len(lines) >= 2 and all(line.rstrip().endswith("/") for line in lines) and fast == same
 
 
 # --- report --all: one robot's failure is its own (issue 9) -------------------------------------

@@ -14,6 +14,7 @@ file identifier, the sha256 of the HTML.  The same inputs give byte-identical
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import logging
 import os
@@ -615,8 +616,36 @@ def pdf_engine_problem() -> str | None:
     return None
 
 
+#: An SVG element of the page (a figure, a formula or the animation; none holds another).
+_SVG = re.compile(r"<svg\b[^>]*>.*?</svg>", re.S)
+#: The ``svg`` of a selector in the page's stylesheet (``figure svg``, ``svg.math``).
+_SVG_SELECTOR = re.compile(r"\bsvg(?=[\s.{,>:])")
+
+
+def print_page(html: str) -> str:
+    """The page as WeasyPrint lays it out in less time, drawn the same: each SVG element an
+    ``<img>`` of its own document (a data: URL), its class and style kept and the stylesheet's
+    ``svg`` selectors read as ``img``; each ``<wbr>`` a zero-width space, the same line-break
+    opportunity without an element.
+
+    WeasyPrint parses, styles and lays out every element of an inline SVG as part of the page
+    (16 000 on the PPR's page) and each ``<wbr>`` as a box of its own (1 345 on the PRR's); a
+    linked SVG document it parses once, with the XML parser.
+    """
+
+    def image(match) -> str:
+        svg = match.group(0)
+        head = svg[: svg.index(">")]
+        kept = "".join(f' {k}="{v}"' for k, v in re.findall(r'\s(class|style)="([^"]*)"', head))
+        svg = svg.replace("<svg", '<svg xmlns="http://www.w3.org/2000/svg"', 1)
+        return f'<img src="data:image/svg+xml;base64,{base64.b64encode(svg.encode()).decode()}"{kept}>'
+
+    head, style, rest = html.partition("</style>")
+    return _SVG_SELECTOR.sub("img", head) + style + _SVG.sub(image, rest).replace("<wbr>", "\u200b")
+
+
 def render_pdf(html: str) -> bytes:
-    """The PDF of the page, by WeasyPrint: no dates, a fixed identifier (the HTML's sha256)."""
+    """The PDF of the page (`print_page`), by WeasyPrint: no dates, a fixed identifier (the HTML's sha256)."""
     # WeasyPrint: where used, so that without pango the HTML is still written
     import weasyprint
 
@@ -626,6 +655,6 @@ def render_pdf(html: str) -> bytes:
     # Without libharfbuzz-subset, fontTools subsets the fonts and stamps their 'head' table with
     # the current time unless SOURCE_DATE_EPOCH is set (reproducible-builds.org): a fixed date.
     os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
-    return weasyprint.HTML(string=html, base_url=str(TEMPLATES)).write_pdf(
+    return weasyprint.HTML(string=print_page(html), base_url=str(TEMPLATES)).write_pdf(
         pdf_identifier=identifier, uncompressed_pdf=False
     )
