@@ -36,7 +36,7 @@ from eectl.model.expressions import parse_expression
 from eectl.model.robot import read_toml
 from eectl.model.urdf import urdf_table
 from eectl.pipeline import cached_analysis, cached_steer
-from eectl.reporting import terminal, typeset
+from eectl.reporting import conditions_section, terminal, typeset
 from eectl.reporting.figure_set import figure_files, figures, replan_of
 from eectl.reporting.maps import cached_figure_data
 from eectl.reporting.reproduction import load_reference, paper_robot, reference_path, reproduction
@@ -104,7 +104,10 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
     path = Path(path)
-    analysis = cached_analysis(path, grid=GRID, passive=None, symbolic=False, use_cache=use_cache, progress=progress)
+    conditions = conditions_section.asks_conditions(path)
+    analysis = cached_analysis(
+        path, grid=GRID, passive=None, symbolic=False, conditions=conditions, use_cache=use_cache, progress=progress
+    )
     try:
         on_plant = {"plant": studies.plant, "replan": studies.replan}
         steer, plan_error = cached_steer(path, use_cache=use_cache, progress=progress, **on_plant), None
@@ -129,8 +132,10 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     skipped = ("no Monte Carlo over parameter errors: its trials run the file's plan, and there is none",)
     skipped = skipped if studies.perturb is not None and steer is None else ()
     beyond = Beyond(studies.plant.name if studies.plant else None, robust, swept, skipped)
-    plots = figures(analysis, steer, data, repro, beyond)
-    html = render_html(analysis, steer, data, repro, plan_error, read_robot_bytes(path), path.name, plots, beyond)
+    changes = conditions_section.section(path, analysis, use_cache, progress)
+    plots = figures(analysis, steer, data, repro, beyond) | conditions_section.plots(changes)
+    robot_bytes = read_robot_bytes(path)
+    html = render_html(analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes)
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
@@ -146,7 +151,8 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     return Report(analysis.robot, files, plan_error, skipped, _missed(steer))
 
 
-#: The figures of a report with a fixed name (`figures`), beside ``map26_<q_b>`` and ``detpsi_<q_b>``.
+#: The figures of a report with a fixed name (`figures`), beside ``map26_<q_b>``, ``detpsi_<q_b>`` and
+#: ``conditions_<parameters>`` (`conditions_section`).
 FIGURE_NAMES = ("sketch", "phase1", "whole", "fig3", "fig4", "fig5", "fig6", "fig7", "replan", "robustness", "sweep")
 
 #: Every file a report may write into its folder (`write_report`), checked before any computation.
@@ -162,7 +168,7 @@ REPORT_FILES = Outputs(
         "report.html",
         "report.pdf",
     ),
-    patterns=tuple(f"{name}_*.{kind}" for name in ("map26", "detpsi") for kind in ("svg", "pdf")),
+    patterns=tuple(f"{name}_*.{kind}" for name in ("map26", "detpsi", "conditions") for kind in ("svg", "pdf")),
 )
 
 
@@ -502,9 +508,11 @@ def render_html(
     robot_name: str,
     plots: dict | None = None,
     beyond=None,
+    conditions=None,
 ) -> str:
     """The report page (one string, self-contained).  The template reads the documents;
-    ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`."""
+    ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`;
+    ``conditions``: `conditions_section.section` (None: no section "What changes the structure")."""
     beyond = beyond or Beyond()
     plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
@@ -538,6 +546,7 @@ def render_html(
         units=data["units"],
         beyond=beyond,
         tables=_study_tables(beyond),
+        conditions=conditions,
     )
 
 

@@ -166,7 +166,8 @@ def exact_point(task: ExactTask, values) -> list[dict]:
     return out
 
 
-def sweep_model(robot, names) -> SweepModel:
+def sweep_model(robot, names, points=POINTS) -> SweepModel:
+    """The model of the sweep of ``names``, with a configuration grid of ``points`` per coordinate."""
     _check_names(robot, names)
     dyn = derive(robot, symbolic=True)
     swept = [sympy.Symbol(name, real=True) for name in names]
@@ -179,8 +180,8 @@ def sweep_model(robot, names) -> SweepModel:
     )
     free = set().union(*(M.xreplace(values).free_symbols for M in (dyn.B, dyn.c + dyn.e, dyn.J)))
     index = tuple(i for i, q in enumerate(dyn.q) if q in free)
-    axes = [np.linspace(*robot.ranges[i], POINTS) for i in index]
-    q = np.array([[(lo + hi) / 2] for lo, hi in robot.ranges]).repeat(POINTS ** len(index), 1)
+    axes = [np.linspace(*robot.ranges[i], points) for i in index]
+    q = np.array([[(lo + hi) / 2] for lo, hi in robot.ranges]).repeat(points ** len(index), 1)
     for i, grid in zip(index, np.meshgrid(*axes, indexing="ij")):
         q[i] = grid.ravel()
     return SweepModel(full, n, m, partitions, index, q, tuple(robot.ranges))
