@@ -7,12 +7,13 @@ plane of the conditions in one or two parameters.
 would be written in every link field (``q3.mass``, ...), a larger computation; the section then
 says so, and ``eectl analyze --conditions`` gives them.
 
-A map is `eectl sweep`'s numeric analysis (`eectl.studies.sweep.point`) over `LINE_VALUES` or `PLANE_VALUES`
-values of each of its parameters, the others at the file's values, on a configuration grid of `MAP_GRID`
-points per coordinate: every choice of q_b coloured by its form and by the share of that grid
-where (26) holds.  The conditions in its parameters are drawn exactly (their zero sets), and the
-same numeric analysis is made at points on them, so that the map shows the decision change there.
-Its numbers are cached with the report's figures.
+A map is `eectl sweep`'s numeric analysis (`eectl.studies.sweep.point`) at `LINE_VALUES` values
+of one parameter or `PLANE_VALUES` of each of two, the others at the file's values (those the file
+defines from them following them, as in a sweep), on a configuration grid of `MAP_GRID` points per
+coordinate: every choice of q_b coloured by its form and by the share of that grid where (26)
+holds.  Every condition is drawn on it exactly (its zero set there), and the same numeric analysis
+is made at points on each, so that the map shows the decision change there.  Its numbers are
+cached with the report's figures.
 """
 
 from __future__ import annotations
