@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from layout import assert_laid_out
 
 import eectl
 from eectl.reporting import conditions_section, render, typeset
@@ -119,6 +120,16 @@ def test_the_figure_shows_the_file_point_and_the_curve(prr_maps):
     assert [plane["file"]] in stars
     drawn = [line.get_xydata().tolist() for line in panel.get_lines()]
     assert [[plane["axes"][0][0], 2.0], [plane["axes"][0][-1], 2.0]] in drawn
+
+
+def test_no_text_of_a_map_overlaps_another_or_leaves_the_figure(prr_maps):
+    """The panels' titles and labels, the ticks and the legend below: a plane (the PRR's) and a
+    line (the PPR's, its rows labelled by q_b)."""
+    _, maps = prr_maps
+    ppr = ROOT / "robots" / "ppr.toml"
+    (line,) = conditions_section.condition_maps(ppr, eectl.analyze(ppr, conditions=True, cache=False))
+    for name, data in (*maps.items(), (line["name"], line)):
+        assert_laid_out(conditions_section.condition_map(data), name)
 
 
 def test_a_robot_without_parameters_gets_a_sentence_not_a_section():
