@@ -217,6 +217,7 @@ def report(
     trials=20,
     sweep=(),
     sweep_exact=False,
+    conditions=False,
 ):
     """`eectl report` as a function: the HTML and PDF report of a robot file.
 
@@ -234,6 +235,9 @@ def report(
         The studies of the report's Sect. 5, as the options of `eectl report`: a plant file (run
         re-planned with ``replan``), P of a Monte Carlo over ``trials`` plants, and swept
         parameters as ``"NAME=LO:HI:N"`` strings (each point analysed exactly with ``sweep_exact``).
+    conditions : bool, default False
+        Add the section "What changes the structure" (the parameter conditions of a file with
+        ``[parameters]``, as ``analyze(..., conditions=True)``, with maps), as ``--conditions``.
 
     Returns
     -------
@@ -255,7 +259,8 @@ def report(
     except OptionError as error:
         raise OptionError("sweep", error.problem) from None
     switches = [options.switch(name, x) for name, x in [("replan", replan), ("sweep_exact", sweep_exact)]]
-    studies = Studies(plant, switches[0], perturb, options.bounded("trials", trials), swept, switches[1])
+    trials = options.bounded("trials", trials)
+    studies = Studies(plant, switches[0], perturb, trials, swept, switches[1], options.switch("conditions", conditions))
     if plant is not None:  # read and checked before anything is computed
         # imported when called: every import of an eectl module runs this file first
         from eectl.model.robot import load_robot

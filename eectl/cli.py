@@ -452,8 +452,13 @@ def _sweep_params(ctx, param, values):
     help="Sect. 5: sweep a [parameters] entry or link value, as eectl sweep --param (repeat for a grid).",
 )
 @click.option("--sweep-exact", is_flag=True, help="Analyse every point of --sweep exactly, as sweep --exact.")
+@click.option(
+    "--conditions",
+    is_flag=True,
+    help="Add the section 'What changes the structure': the parameter conditions, as analyze --conditions, with maps.",
+)
 @common_options
-def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, out, no_cache, time_limit):
+def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, conditions, out, no_cache, time_limit):
     """HTML and PDF report (Figs. 3-7, tables, reproduction of the paper) for ROBOT, or every robot in a folder.
 
     With --all, --out is the parent of the <name>/ folders (default reports/); a
@@ -466,6 +471,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
       eectl report robots/ppr.toml
       eectl report --all robots/
       eectl report robots/ppr.toml --plant my_ppr.toml --replan --robustness 0.05 --trials 20
+      eectl report robots/prr.toml --conditions
     """
     # numpy and matplotlib: for the report and figures only
     from eectl.reporting.render import REPORT_FILES, Studies, build_reports, robot_files, write_report
@@ -474,7 +480,7 @@ def report(robot, every, plant, replan, perturb, trials, params, sweep_exact, ou
         _refuse_if_typed("trials", "counts the plants of {robustness}: give {robustness} too")
     if every and (plant or params):
         raise OptionError("plant" if plant else "sweep", "names one robot's file or parameters: not with {all}")
-    studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact)  # checks them
+    studies = Studies(plant, replan, perturb, trials, tuple(params), sweep_exact, conditions)  # checks them
     files = robot_files(robot, every)
     if plant is not None:  # the plant file, read and checked with the robot's before anything is computed
         # sympy: not on a cache hit, nor for --help or --version

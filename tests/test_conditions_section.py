@@ -37,7 +37,7 @@ def prr_report(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("EECTL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
         patch.setattr(render, "pdf_engine_problem", lambda: "report.pdf skipped: not needed here")
-        return render.build_report(PRR)
+        return render.build_report(PRR, studies=render.Studies(conditions=True))
 
 
 def _curve(found_map, equation):
@@ -156,3 +156,12 @@ def test_a_map_whose_range_leaves_the_accepted_robots_narrows_it():
     assert curve["restricted"] == "3*a4*l - 4 = 0"  # a3 - a4*l = 0 with the file's a3 = 4/3
     q3 = plane["passive"].index(["q3"])
     assert {found[q3] for found in curve["found"]} == {conditions_section.NOT_ADMISSIBLE}
+
+
+def test_the_section_is_asked_for_and_the_shipped_reports_do_without_it():
+    """--conditions adds it (its analysis, maps and typesetting cost a PRR report about 18 s of CPU):
+    by default there is none, and the committed reports, made with `eectl report --all robots/`, have none."""
+    assert render.Studies().conditions is False
+    html = (ROOT / "reports" / "prr" / "report.html").read_text()
+    assert "What changes the structure" not in html
+    assert "parameter_conditions" not in (ROOT / "reports" / "prr" / "analysis.json").read_text()

@@ -83,6 +83,7 @@ class Studies:
     trials: int = 20
     sweep: tuple = ()
     sweep_exact: bool = False
+    conditions: bool = False  # the section "What changes the structure" (issue 36), for files with [parameters]
 
     def __post_init__(self):
         if self.replan and self.plant is None:
@@ -105,7 +106,7 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     add Sect. 5 of the report and their own files (robustness.json, sweep.json).
     """
     path = Path(path)
-    conditions = conditions_section.asks_conditions(path)
+    conditions = studies.conditions and conditions_section.asks_conditions(path)
     analysis = cached_analysis(
         path, grid=GRID, passive=None, symbolic=False, conditions=conditions, use_cache=use_cache, progress=progress
     )
@@ -133,8 +134,8 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     skipped = ("no Monte Carlo over parameter errors: its trials run the file's plan, and there is none",)
     skipped = skipped if studies.perturb is not None and steer is None else ()
     beyond = Beyond(studies.plant.name if studies.plant else None, robust, swept, skipped)
-    changes = conditions_section.section(path, analysis, use_cache, progress)
-    plots = figures(analysis, steer, data, repro, beyond) | conditions_section.plots(changes)
+    changes = conditions_section.section(path, analysis, use_cache, progress) if studies.conditions else None
+    plots = figures(analysis, steer, data, repro, beyond) | (conditions_section.plots(changes) if changes else {})
     robot_bytes = read_robot_bytes(path)
     html = render_html(analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes)
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
