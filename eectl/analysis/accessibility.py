@@ -329,7 +329,7 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
         return AccessibilityResult(
             best, 2 * dyn.n, full / ranks.size if ranks.size else 0.0, int(ranks.size), "not accessible", why
         )
-    if not all(is_zero(x) for x in _at_rest(lin)):
+    if not all(is_zero(x) for x in lin.f_at_rest):
         return _at_equilibria(lin, ranges, best, full, ranks.size)
     if best == 2 * dyn.n:
         verdict = "accessible" if full == ranks.size else "accessible off a thin set"
@@ -338,13 +338,6 @@ def accessibility_over_grid(lin: Linearization, ranges) -> AccessibilityResult:
     else:
         verdict = "undecided"
     return AccessibilityResult(best, 2 * dyn.n, full / ranks.size if ranks.size else 0.0, int(ranks.size), verdict)
-
-
-def _at_rest(lin: Linearization):
-    """f~(q, 0): in the ring where the linearization is (`Quotient.at_zero`), else as expressions."""
-    if lin.in_coordinates:
-        return [x.at_zero(lin.dynamics.dq) for x in lin.f_entries]
-    return [lin.f_tilde.xreplace(dict.fromkeys(lin.dynamics.dq, 0))[i] for i in range(len(lin.f_entries))]
 
 
 def _at_equilibria(lin: Linearization, ranges, best, full, points) -> AccessibilityResult:

@@ -519,10 +519,7 @@ def _structure(lin, robot):
     coordinates, their ranges by symbol, and the equilibria (in words, and whether there is one)."""
     dyn = lin.dynamics
     det, coords, ranges = lin.rank_det.xreplace(dyn.parameters), list(dyn.q), dict(zip(dyn.q, robot.ranges))
-    if lin.in_coordinates:  # f~(q, 0) from the ring
-        at_rest = [x.at_zero(dyn.dq).expr for x in lin.f_entries]
-    else:
-        at_rest = lin.f_tilde.xreplace({d: 0 for d in dyn.dq})
+    at_rest = [x.expr if lin.in_coordinates else x for x in lin.f_at_rest]  # from the ring where f~ is
     f0 = [x.xreplace(dyn.parameters) for x in at_rest]
     return (det, coords, ranges, *equilibria(f0, coords, ranges, det))
 

@@ -84,6 +84,13 @@ class Linearization:
         entries = [*self.f_entries, *(x for row in self.G_entries for x in row)]
         return all(isinstance(x, Quotient) and x.free_symbols <= allowed for x in entries)
 
+    @functools.cached_property
+    def f_at_rest(self) -> tuple:
+        """f~(q, 0), entry by entry: ring quotients where f~'s are (`in_coordinates`), else expressions."""
+        if self.in_coordinates:
+            return tuple(x.at_zero(self.dynamics.dq) for x in self.f_entries)
+        return tuple(self.f_tilde.xreplace(dict.fromkeys(self.dynamics.dq, 0)))
+
     @property
     def q_a(self):
         return tuple(self.dynamics.q[i] for i in self.active)

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy
 
+from eectl.defaults import TIP_FORCE
 from eectl.errors import RobotFileError
 from eectl.model.numeric import file_model
 from eectl.model.robot import Robot, coordinate_symbol, velocity_symbol
@@ -76,7 +77,7 @@ class Dynamics:
     @property
     def input_map(self) -> str:
         """How the text names J^T: the paper's "J^T" for an end-effector task, else "the input map J^T"."""
-        pushed = self.inputs[:2] == ("Fx", "Fy") or self.inputs[0] == "F1"
+        pushed = self.inputs[:2] == TIP_FORCE or self.inputs[0] == "F1"
         return "J^T" if pushed else "the input map J^T"
 
     def christoffel_matrix(self) -> sympy.ImmutableMatrix:

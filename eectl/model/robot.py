@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy
 import sympy
 
+from eectl.defaults import TIP_FORCE
 from eectl.errors import ExpressionError, OptionError, RobotFileError
 from eectl.limits import MAX_JOINTS
 from eectl.model.expressions import check_arguments, check_name, exact_number, parse_expression
@@ -87,7 +88,7 @@ class Actuation:
         """The inputs' names: analysis.json's ``inputs`` and trajectory.csv's input columns."""
         if self.kind == "joints":
             return tuple(f"tau_{name}" for name in self.joints)
-        return ("Fx", "Fy", "Mz") if self.kind == "tip-wrench" else ("Fx", "Fy")
+        return (*TIP_FORCE, "Mz") if self.kind == "tip-wrench" else TIP_FORCE
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from eectl.analysis.forked import forked_map, workers
+from eectl.defaults import TIP_FORCE
 from eectl.reporting import figures as fig
 from eectl.reporting import map_figures, study_figures, typeset
 from eectl.store.results import Analysis, SteerResult
@@ -270,4 +271,4 @@ def figure_files(robot: str, plots: dict) -> dict:
 
 def _inputs_phrase(inputs) -> str:
     """The inputs in words: the paper's end-effector forces F, or the file's inputs by name."""
-    return "the end-effector forces F" if tuple(inputs) == ("Fx", "Fy") else "the inputs " + ", ".join(inputs)
+    return "the end-effector forces F" if tuple(inputs) == TIP_FORCE else "the inputs " + ", ".join(inputs)

@@ -29,6 +29,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Arc, FancyArrowPatch, Polygon
 
+from eectl.defaults import TIP_FORCE
 from eectl.steering.cycle import cycle_pieces, qa_samples
 from eectl.store.results import SteerResult
 
@@ -442,7 +443,7 @@ def forces(t, F, names, window, cycle_windows=()) -> Figure:
     for i, name in enumerate(names):
         ax.plot(t[keep], steady(F[keep, i]), color=f"C{i}", lw=1.5, label=name)
     ax.set_xlabel("time t [s]")
-    if tuple(names) == ("Fx", "Fy"):
+    if tuple(names) == TIP_FORCE:
         ax.set_ylabel("end-effector force [N]")
         ax.set_title("Cartesian forces on the end effector along the cycle (Fig. 6)")
     else:

@@ -30,7 +30,7 @@ import jinja2
 import sympy
 from markupsafe import Markup, escape
 
-from eectl.defaults import GRID
+from eectl.defaults import GRID, TIP_FORCE
 from eectl.errors import BadInputError, ComputationError, EectlError, OptionError
 from eectl.limits import deadline
 from eectl.model.expressions import parse_expression
@@ -493,6 +493,7 @@ def _environment():
     env.filters["sub"] = typeset.subscript
     env.filters["extract"] = lambda key, mapping: mapping[key]
     env.globals["FORM_NAMES"] = FORM_NAMES
+    env.globals["TIP_FORCE"] = TIP_FORCE
     env.filters["mark"] = lambda ok: "✓" if ok else "✗"
     env.filters["svg"] = lambda text: Markup(_inline(text))  # eectl's own figures
     env.filters["phase1_bounds"] = phase1_bounds

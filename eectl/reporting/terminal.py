@@ -19,6 +19,7 @@ from rich.progress import BarColumn, TextColumn
 from rich.progress import Progress as Bar
 from rich.table import Column, Table
 
+from eectl.defaults import TIP_FORCE
 from eectl.store.results import (
     Accessibility,
     Analysis,
@@ -131,7 +132,7 @@ def analysis_summary(a: Analysis, width: int = PLAIN_WIDTH, color: bool = False)
     model = _details()
     for name, rows in (("B", a.B), ("c", [[x] for x in a.c]), ("e", [[x] for x in a.e]), ("J", a.J)):
         model.add_row(f"{name} =", _matrix(rows, room))
-    inputs = "" if a.inputs == ("Fx", "Fy") else f": {', '.join(a.inputs)}"
+    inputs = "" if a.inputs == TIP_FORCE else f": {', '.join(a.inputs)}"
     head = f"{printable(a.robot)}: {printable(a.title)}  (n = {a.n}, m = {a.m}{inputs}, {a.plane} plane)"
     details = [part for p in a.partitions for part in _partition_details(a, p, room)]
     counts = _condition_counts(a)
@@ -316,7 +317,7 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
     result = _details()
     result.add_row("reached on (3)", f"q = {fmt(s.final_q)}, q' = {fmt(s.final_qd)}")
     result.add_row("final error", f"{s.final_error:.3g}")
-    if s.inputs == ("Fx", "Fy"):
+    if s.inputs == TIP_FORCE:
         result.add_row("largest |F|", f"{s.max_force:.6g} N")
     else:
         result.add_row("largest |u|", f"{s.max_force:.6g} ({', '.join(s.inputs)}: N or N m)")
