@@ -50,8 +50,7 @@ def _texts(svg):
 
 def _with_zero_U1(steer):
     """The plan with its cycle's U1 set to 0: the rectangle of Fig. 3 collapses to a segment along q_a2."""
-    a1 = steer.active[0]
-    cycles = tuple(dataclasses.replace(c, U=(0.0, c.U[1]), sides={**c.sides, a1: 0.0}) for c in steer.cycles)
+    cycles = tuple(dataclasses.replace(c, U=(0.0, c.U[1])) for c in steer.cycles)
     return dataclasses.replace(steer, cycles=cycles)
 
 

@@ -18,15 +18,7 @@ import sympy
 from eectl.analysis.linearization import Linearization
 from eectl.model.memo import per_object
 from eectl.model.trigform import depends_on, determinant_is_zero, is_zero
-
-
-@dataclass(frozen=True)
-class Reason:
-    """One condition of Sect. 3 and whether it holds for a partition."""
-
-    id: str
-    statement: str
-    holds: bool
+from eectl.store.results import Reason
 
 
 @dataclass(frozen=True)

@@ -217,8 +217,8 @@ def _fig3_caption(steer: SteerResult) -> str:
         f"BC and DA move {a2})."
     )
     for number, cycle in enumerate(steer.cycles):
-        for i, x in enumerate(steer.active):
-            if abs(cycle.sides[x]) <= 1e-9 * max(1.0, *map(abs, cycle.sides.values())):
+        for i in range(len(steer.active)):
+            if abs(cycle.sides[i]) <= 1e-9 * max(1.0, *map(abs, cycle.sides)):
                 text += f" Cycle {number + 1}: U{i + 1} = 0, the cycle moves only {steer.active[1 - i]} (A = B, C = D)."
     return text
 

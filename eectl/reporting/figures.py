@@ -316,7 +316,7 @@ def rectangular_path(steer: SteerResult, units: dict) -> Figure:
     fig, ((ax,),) = new_figure(4.8, 4.4)
     for number_, cycle in enumerate(steer.cycles):
         colour = f"C{number_ % 10}"
-        sides = [cycle.sides[x] for x in active]
+        sides = cycle.sides
         scale = max(map(abs, (*cycle.U, *sides)))
         amplitudes = f"U = ({number(cycle.U[0], scale)}, {number(cycle.U[1], scale)})"
         still = [x for x, side in zip(active, sides) if abs(side) <= NOISE * max(scale, 1.0)]

@@ -47,7 +47,7 @@ from eectl.steering.cycle import (
 from eectl.steering.meeting import NoCrossing, again, meet
 from eectl.steering.model import NumericModel, effort
 from eectl.steering.phase1 import phase1_pieces, straight_gains
-from eectl.store.results import cycle_delta
+from eectl.store.results import Cycle
 
 #: Tolerance on q_b and q_b' at the end of the plan (reduced model).
 PLAN_TOL = 1e-11
@@ -76,21 +76,6 @@ class Segment:
     u: tuple[float, ...]
     phase: int
     passive: tuple[int, ...] | None = None
-
-
-@dataclass(frozen=True)
-class Cycle:
-    t0: float
-    duration: float
-    U: tuple[float, float]
-    velocity_change: float
-    position_change: float
-    skew: float = 1.0  # 1: the paper's rectangle; below 1, a skewed cycle (`cycle_pieces`)
-
-    @property
-    def delta(self) -> float:
-        """delta of `cycle_pieces`: a quarter of a rectangle's duration."""
-        return cycle_delta(self.duration, self.skew)
 
 
 @dataclass(frozen=True)
@@ -175,9 +160,9 @@ def _here(model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, 
                 t,
                 duration,
                 (float(U[0]), float(U[1])),
-                float(end.dq[b][0] - state.dq[b][0]),
-                float(end.q[b][0] - state.q[b][0]),
-                float(U[2]) if len(U) > 2 else 1.0,
+                position_change=float(end.q[b][0] - state.q[b][0]),
+                velocity_change=float(end.dq[b][0] - state.dq[b][0]),
+                skew=float(U[2]) if len(U) > 2 else 1.0,
             )
         )
         segments += [Segment(t + t0, t + t1, tuple(float(x) for x in u), 2) for t0, t1, u in cycle_pieces(delta, U)]

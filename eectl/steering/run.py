@@ -623,16 +623,13 @@ def _switch(models, start, options, failures, plans, final=None, label="") -> No
 
 
 def _cycle_entry(model, names, c):
-    delta = c.delta
-    a1, a2 = (names[i] for i in model.active)
-    d1, d2 = c.U[0] * delta**2 / 4, c.U[1] * delta**2 / 4  # side lengths: U (delta/2)^2
     entry = {
         "t0": c.t0,
         "duration": c.duration,
         "U": list(c.U),
         "velocity_change": c.velocity_change,
         "position_change": c.position_change,
-        "sides": {a1: d1, a2: d2},
+        "sides": {names[i]: side for i, side in zip(model.active, c.sides)},
     }
     return entry if c.skew == 1.0 else {**entry, "skew": c.skew}
 

@@ -156,11 +156,12 @@ class RankCondition:
 
 @dataclass(frozen=True)
 class Reason:
-    """One condition behind a form (Sect. 3), by its id (``"assumption1"``, ``"case1.15"``, ...)."""
+    """One condition of Sect. 3 behind a form, by its id (``"assumption1"``, ``"case1.15"``, ...),
+    and whether it holds for a partition."""
 
     id: str
-    holds: bool
     statement: str
+    holds: bool
 
 
 @dataclass(frozen=True)
@@ -236,7 +237,7 @@ class PartitionResult:
             assumption1_detail=d.get("assumption1_detail"),
             form=d.get("form"),
             form_summary=d.get("form_summary"),
-            reasons=tuple(Reason(r["id"], r["holds"], r["statement"]) for r in d.get("reasons", ())),
+            reasons=tuple(Reason(r["id"], r["statement"], r["holds"]) for r in d.get("reasons", ())),
             f_tilde=tuple(x[0] if isinstance(x, list) else x for x in d.get("f_tilde", ())),
             G_tilde=tuple(tuple(row) for row in d.get("G_tilde", ())),
             psi=MappingProxyType(dict(d["psi"])) if d.get("psi") is not None else None,
@@ -345,20 +346,25 @@ def cycle_delta(duration: float, skew: float = 1.0) -> float:
 
 @dataclass(frozen=True)
 class Cycle:
-    """One rectangular cycle of phase 2 (Sect. 5): amplitudes U, and its effect on q_b and q_b'."""
+    """One cycle of phase 2 (Sect. 5), from the planner or from steer.json: amplitudes U, and its
+    effect on q_b and q_b'."""
 
     t0: float
     duration: float
     U: tuple[float, ...]
     position_change: float
     velocity_change: float
-    sides: MappingProxyType  # active coordinate -> side length U (delta/2)^2 of the rectangle (Fig. 3)
     skew: float = 1.0  # below 1: q_a2 starts skew * delta after q_a1, cutting two corners (a skewed cycle)
 
     @property
     def delta(self) -> float:
         """delta of the cycle's pieces (`cycle_delta`)."""
         return cycle_delta(self.duration, self.skew)
+
+    @property
+    def sides(self) -> tuple[float, ...]:
+        """The side lengths U_i (delta/2)^2 of the rectangle in the q_a plane (Fig. 3), by active coordinate."""
+        return tuple(u * self.delta**2 / 4 for u in self.U)
 
 
 @dataclass(frozen=True)
@@ -431,7 +437,6 @@ class SteerResult:
                     tuple(c["U"]),
                     c["position_change"],
                     c["velocity_change"],
-                    MappingProxyType(dict(c["sides"])),
                     c.get("skew", 1.0),
                 )
                 for c in doc["cycles"]

@@ -225,10 +225,7 @@ def robustness(
         )
         for s in doc["segments"]
     )
-    cycles = tuple(
-        plans.Cycle(c.t0, c.duration, tuple(c.U), c.velocity_change, c.position_change, c.skew) for c in nominal.cycles
-    )
-    the_plan = plans.Plan(segments, cycles, nominal.phase1_time, nominal.total_time, None, None, 0.0)
+    the_plan = plans.Plan(segments, nominal.cycles, nominal.phase1_time, nominal.total_time, None, None, 0.0)
     model = models[tuple(doc["passive"])]
     by_index = {passive_index[x]: m for x, m in models.items()}
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in doc["options"].items()}
