@@ -177,9 +177,9 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     (here without the cycle-coast-cycle search, which plans this task: the next test)."""
     import time
 
-    from eectl.steering import plan
+    from eectl.steering import budget, plan
 
-    monkeypatch.setattr(plan, "SHOOTING_BUDGET", 20_000)
+    monkeypatch.setattr(budget, "SHOOTING_BUDGET", 20_000)
     monkeypatch.setattr(plan, "meet", lambda *args: None)
     robot = Path(__file__).resolve().parent / "data" / "robots" / "rrr_horizontal.toml"
     t0 = time.monotonic()

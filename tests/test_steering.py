@@ -15,6 +15,17 @@ from eectl.errors import SingularConfigurationError, UnreachableGoalError
 from eectl.model.dynamics import derive
 from eectl.model.robot import load_robot
 from eectl.pipeline import cached_steer
+from eectl.steering.constants import (
+    AT,
+    BLOW_UP,
+    CALL,
+    CLEARANCE,
+    CROSSING_BUDGET,
+    DET_AT,
+    PLAN_TOL,
+    POINT,
+    SHOOTING_BUDGET,
+)
 from eectl.steering.cycle import State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import bang_bang, phase1_pieces
@@ -28,6 +39,23 @@ def _model(dynamics, name, passive):
     lin = linearize(dynamics(name), passive)
     robot = load_robot(ROOT / "robots" / f"{name}.toml")
     return NumericModel.build(lin, classify(lin).form, robot.ranges)
+
+
+@pytest.fixture
+def budgets(monkeypatch):
+    """The `Budget` of every task `run_steer` plans, in order (each task's models share one)."""
+    from eectl.steering import run
+    from eectl.steering.budget import Budget
+
+    made = []
+
+    class Recorded(Budget):
+        def __init__(self):
+            super().__init__()
+            made.append(self)
+
+    monkeypatch.setattr(run, "Budget", Recorded)
+    return made
 
 
 # ---------------------------------------------------------------------------- phase 1
@@ -564,17 +592,13 @@ def test_a_plan_missing_on_the_full_model_is_mended_keeping_its_first_cycles(mon
     assert len(s.cycles) == 2
 
 
-def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
+def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget(budgets):
     """PRR, q_b = q1 given, a moving start whose goal (q3 = -3.10) lies across q1's singular set
     and within 0.02 of it (bench_coverage's task 14 of the moving set): no crossing leads to a
     plan, and the refusal says the search's budget ran out.  The plans tried after each crossing
     count against it too: the whole refusal spent 100,000 model evaluations (7.9 s) with the budget
     at 40,000 when only the crossing stretches were checked, 43,000 when they all were; at
     100,000 (since e1cbf86), 100,200."""
-    from eectl.steering.model import effort
-    from eectl.steering.plan import CROSSING_BUDGET
-
-    before = effort()
     with pytest.raises(
         UnreachableGoalError, match=f"no way across the singular set of .5. found within the {CROSSING_BUDGET:,}"
     ):
@@ -589,7 +613,8 @@ def test_a_crossing_search_and_the_plans_after_its_crossings_share_one_budget():
     # measured 100,200 (43,300 at 40,000): the budget, the attempt running when it ran out, and the
     # other partition's plans; 10,000 is that overshoot's bound here (60,000 over it when the plans
     # were not counted)
-    assert effort() - before <= CROSSING_BUDGET + 10_000
+    (budget,) = budgets
+    assert budget.spent <= CROSSING_BUDGET + 10_000
 
 
 def test_a_fast_passive_joint_is_braked_by_repeated_cycles():
@@ -712,28 +737,26 @@ def test_a_crossing_whose_helper_drifts_at_full_gain_is_made_slower(tmp_path, mo
     assert crossing() == (1.0, 0.25)
 
 
-def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path):
+def test_the_sequential_forms_stop_then_move_plans_have_a_budget(tmp_path, budgets):
     """issue 13 (nothing hangs): the PPR (explicit), eectl choosing, from a moving start (bench_coverage,
     seed 11, moving task 19: the figures as drawn; rounded, q_b = q1 plans).  With
     q_b = q1 neither the single cycle nor the coast plans it, and `_stop_then_move`'s plans (j
     braking cycles, then k-cycle moves from rest, each a bracketed search) ran for 73 s, 3.3
     million model evaluations, and planned nothing (q_b = q2 then planned it).  They now share
     STOP_SEARCH, and phase 2 elsewhere plans q_b = q1: the whole task takes 79,000 (measured)."""
-    from eectl.steering.model import effort
-    from eectl.steering.plan import CROSSING_BUDGET, SHOOTING_BUDGET
-
     text = (ROOT / "robots" / "ppr_explicit.toml").read_text()
     (tmp_path / "ppr_explicit.toml").write_text(
         "".join(x for x in text.splitlines(True) if not x.startswith("passive ="))
     )
-    before = effort()
     doc, _ = _verified(
         tmp_path / "ppr_explicit.toml",
         start=(-2.9612622679579848, -2.168245027166531, 1.8803337976615904),
         start_velocity=(0.05110468066741114, -0.040243106610215754, 0.028973305242528558),
         goal=(1.7832583549176508, 0.8605852539812284, 2.524581720734809),
     )
-    assert effort() - before < SHOOTING_BUDGET + CROSSING_BUDGET  # the two budgets, not 3.3 million
+    (budget,) = budgets
+    assert budget.spent < SHOOTING_BUDGET + CROSSING_BUDGET  # the two budgets, not 3.3 million
+    assert doc["effort"]["model_evaluations"] == pytest.approx(budget.spent)
     assert doc["partition_choice"]["candidates"][0]["passive"] == ["q1"]
 
 
@@ -799,25 +822,22 @@ def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
 
 
 def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monkeypatch):
-    """issue 13: the shooting and crossing budgets are `model.effort`, so a plan is found or
+    """issue 13: the shooting and crossing budgets are model evaluations (`budget.Budget`), so a plan is found or
     refused alike however busy the machine: the same work spends the same effort, and a clock
     that jumps by a minute per read changes nothing."""
     import time
 
-    from eectl.steering.model import AT, CALL, DET_AT, POINT, effort
-
     m = _model(dynamics, "prr", (0,))
     q, dq = np.full(3, 0.3), np.full(3, 0.1)
-    before = effort()
+    before = m.budget.spent
     m.at(q, dq, (0.5, -0.5))
     m.reduced(np.full((3, 40), 0.3), np.full((3, 40), 0.1))
-    assert effort() - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
+    assert m.budget.spent - before == pytest.approx(AT + DET_AT + CALL + 40 * POINT)
 
     # the all-general 3R (tests/data), its cycle-coast-cycle search left out, shoots until its
     # budget is spent: the same effort however the wall clock runs (a budget in seconds would stop
     # at the first read of a jumping clock)
     from eectl.steering import plan as planning
-    from eectl.steering.plan import shooting_budget
 
     monkeypatch.setattr(planning, "meet", lambda *args: None)
 
@@ -827,10 +847,10 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     start = State(np.array([0.1, 0.9, -0.7]), np.zeros(3))
 
     def spent():
-        at = effort()
-        with shooting_budget(2_000), pytest.raises(UnreachableGoalError, match="2,000 model evaluations"):
+        at = general.budget.spent
+        with general.budget.shooting(2_000), pytest.raises(UnreachableGoalError, match="2,000 model evaluations"):
             plan(general, start, [0.3, 0.5, -0.4], 8.0, [1.0, 1.0], [1.0, 1.0])
-        return effort() - at
+        return general.budget.spent - at
 
     quiet = spent()
     clock = iter(range(0, 10**9, 60))
@@ -847,7 +867,6 @@ def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
     from scipy.optimize import least_squares
 
     from eectl.steering import plan as P
-    from eectl.steering.model import effort
 
     model = _prr_q1()
     state = State(np.array([0.1, 0.3, 0.6]), np.array([0.05, 0.0, 0.0]))
@@ -856,8 +875,8 @@ def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
     target = (end.q[0], end.dq[0])
 
     def solved():
-        before = effort()
-        return P._solve_shooting(model, state, delta, U_max, target), effort() - before
+        before = model.budget.spent
+        return P._solve_shooting(model, state, delta, U_max, target), model.budget.spent - before
 
     batched, spent = solved()
     reached = propagate(model, state, cycle_pieces(delta, batched))
@@ -958,7 +977,7 @@ def test_the_general_forms_move_from_rest_to_rest_is_a_cycle_a_coast_and_a_cycle
     changes one way under nearly every cycle from rest here, so B starts from the speed the coast
     leaves (not from rest)."""
     from eectl.steering.meeting import meet
-    from eectl.steering.plan import CLEARANCE, PLAN_TOL, _clear
+    from eectl.steering.plan import _clear
 
     m = _rrr((0,))
     start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))
@@ -979,7 +998,7 @@ def test_a_general_forms_coast_and_last_cycle_are_solved_again_from_a_perturbed_
     with q1' off by 1e-6 (what the full model's state can differ by), Newton's method from the old
     coast length and last cycle (`meeting.again`) lands on the goal at rest again."""
     from eectl.steering.meeting import meet
-    from eectl.steering.plan import CLEARANCE, PLAN_TOL, Coast, coast_again
+    from eectl.steering.plan import Coast, coast_again
 
     m = _rrr((0,))
     start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))
@@ -997,7 +1016,7 @@ def test_a_drift_that_blows_up_is_named_with_how_far_the_singular_set_is():
     (q2, q3) from (0.12, 1.67) to (-2.19, 2.72), clear of the singular set (normalized |det (5)| >=
     0.25), q1' grows without bound in finite time.  The reason names that and the |det (5)| where
     the solver stopped (not DOP853's 'Required step size is less than spacing between numbers')."""
-    from eectl.steering.cycle import BLOW_UP, IntegrationError
+    from eectl.steering.cycle import IntegrationError
     from eectl.steering.phase1 import straight_gains
     from eectl.steering.plan import Segment, path_margin
 
@@ -1093,20 +1112,19 @@ def _along(q, dq, u, t, y):
     return q, dq
 
 
-def test_eectl_choosing_gives_every_partition_a_share_of_the_search(tmp_path, monkeypatch):
+def test_eectl_choosing_gives_every_partition_a_share_of_the_search(tmp_path, monkeypatch, budgets):
     """issue 32 (c): with phase 2 as before this change (no finer cycles), the sloped PPR's task
     is planned by no partition; eectl choosing spent 1.35 million model evaluations (174 s) on it,
     most in the general form q_b = q3 after the triangular ones had failed. Under a budget of
     60,000 shared by weight, the search stops within it, and every candidate is tried and named."""
     from eectl.steering import run, shares
-    from eectl.steering.model import effort
 
     monkeypatch.setattr(shares, "CHOICE_BUDGET", 60_000)
     monkeypatch.setattr(run, "gravity_plan", plan)
-    before = effort()
     with pytest.raises(UnreachableGoalError) as refusal:
         cached_steer(_chooser(tmp_path), start=(0.3, -0.2, Q3_EQUILIBRIA[0]), use_cache=False)
-    assert effort() - before <= 1.01 * 60_000  # and the equilibrium checks and the weights, before it
+    (budget,) = budgets
+    assert budget.spent <= 1.01 * 60_000  # and the equilibrium checks and the weights, before it
     message = str(refusal.value)
     assert all(f"q_b = ({x})" in message for x in ("q1", "q2", "q3")), message
     assert "share of the search" in message

@@ -10,32 +10,28 @@ from typing import NamedTuple
 import numpy as np
 
 from eectl.errors import UnreachableGoalError
-from eectl.steering.cycle import IntegrationError, State, propagate
-from eectl.steering.model import effort
-from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import (
+from eectl.steering.constants import (
+    APPROACH_GAINS,
     CLEARANCE,
-    CROSSING_BUDGET,
-    CROSSING_DEADLINE,
+    CROSSING_BACKOFF,
+    CROSSING_DEPTHS,
+    CROSSING_EVALUATIONS,
     DETOUR_CLEARANCE,
     SLOWER,
+)
+from eectl.steering.cycle import IntegrationError, State, propagate
+from eectl.steering.phase1 import phase1_pieces
+from eectl.steering.plan import (
     Plan,
     Segment,
     SeparatedRegions,
     at_rest,
-    check_crossing_budget,
     gentlest,
     path_margin,
     pieces_margin,
     plan,
     then,
 )
-
-#: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
-#: partition on the far side, tried in turn), and how far before it the stretch starts.
-CROSSING_DEPTHS, CROSSING_BACKOFF = (0.05, 0.1, 0.2), 0.05
-#: Fractions of the phase 1 gains the approach to CROSSING_BACKOFF is tried at (`gentlest`).
-APPROACH_GAINS = SLOWER
 
 
 def crossing_plan(
@@ -51,14 +47,8 @@ def crossing_plan(
     ``crossings`` times) if need be.
     """
     goal_q = np.asarray(goal_q, dtype=float)
-    token = None
-    if CROSSING_DEADLINE.get() == float("inf"):  # the outermost call sets the budget of the whole search
-        token = CROSSING_DEADLINE.set(effort() + CROSSING_BUDGET)
-    try:
+    with models[key].budget.crossing():  # the outermost call sets the budget of the whole search
         return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
-    finally:
-        if token is not None:
-            CROSSING_DEADLINE.reset(token)
 
 
 def _crossing_plan(
@@ -85,11 +75,6 @@ def _crossing_plan(
     raise UnreachableGoalError(
         "no other partition's phase 1 takes q_a across the singular set of (5) clear of its own singular set"
     )
-
-
-#: Right-hand sides of (9) one crossing stretch may take (a stretch that needs more is thrown
-#: near its own singular set: the next one is tried).
-CROSSING_EVALUATIONS = 5_000
 
 
 class _Stretch(NamedTuple):
@@ -193,7 +178,7 @@ def _crossings(models, key, start, goal_q, phase1_gain, slower=True):
                 if scale != 1.0:
                     h = list(models[x.partition].active)
                     pieces = phase1_pieces(state.q[h], state.dq[h], x.target[h], scale * np.asarray(phase1_gain))
-                check_crossing_budget()
+                models[key].budget.check_crossing()
                 try:
                     crossed = propagate(models[x.partition], state, pieces, evaluations=CROSSING_EVALUATIONS)
                 except IntegrationError:

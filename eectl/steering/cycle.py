@@ -20,30 +20,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from eectl.steering.constants import (
+    BLOW_UP,
+    CYCLE_ATOL,
+    CYCLE_PIECES,
+    CYCLE_RTOL,
+    CYCLE_SINGULAR_STOP,
+    LEAST_SIZE,
+    MAX_EVALUATIONS,
+)
 from eectl.steering.model import NumericModel
 
-#: The eight pieces of one cycle: (start, end) in units of delta, signs of (u1, u2).
-CYCLE_PIECES = (
-    (0.0, 0.5, (1, 0)),
-    (0.5, 1.0, (-1, 0)),
-    (1.0, 1.5, (0, 1)),
-    (1.5, 2.0, (0, -1)),
-    (2.0, 2.5, (-1, 0)),
-    (2.5, 3.0, (1, 0)),
-    (3.0, 3.5, (0, -1)),
-    (3.5, 4.0, (0, 1)),
-)
-
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(24)
-RTOL, ATOL = 1e-12, 1e-13
-#: The integration of (9) along a piece stops, as failed, where the normalized |det (5)| falls below
-#: SINGULAR_STOP (f~ and G~ have poles there: the integrator would creep for minutes) or after
-#: MAX_EVALUATIONS right-hand sides (a stiff stretch; DOP853 takes 12 per step).
-SINGULAR_STOP, MAX_EVALUATIONS = 1e-4, 200_000
-#: |q_b'| (rad/s or m/s) past which a failed integration is said to blow up: far above the q_b' a
-#: plan lives with (a PRR's phase 1 near its singular set threw 51 m/s), far below where DOP853
-#: stops a blow-up (1e13 on a 3R's phase 1).
-BLOW_UP = 1e3
 
 
 class IntegrationError(ArithmeticError):
@@ -56,10 +44,6 @@ class State:
 
     q: np.ndarray
     dq: np.ndarray
-
-
-#: The cycle shapes the planners try: the paper's rectangle, and the skewed cycle (`cycle_pieces`).
-SKEWS = (1.0, 0.5)
 
 
 def amplitudes(U1: float, U2: float, skew: float = 1.0) -> tuple:
@@ -195,13 +179,6 @@ def _agree(whole, halves, size):
     return np.abs(whole - halves) <= 1e-14 * size
 
 
-#: The least size `_agree` gives a value of q_b'' (m/s^2 or rad/s^2): near an equilibrium f~
-#: cancels to nearly zero but keeps the rounding noise of its terms, of the size of gravity
-#: (~1e-16 on a cycle that moves q3 of a vertical PPR by 1e-3 from its equilibrium, 1e-13 of the
-#: integrand's own size), and each such piece was halved ten times for nothing.
-LEAST_SIZE = 1.0
-
-
 def _size(acc):
     """The size of each value of q_b'' for `_agree`: |acc|, at least LEAST_SIZE."""
     return np.maximum(np.abs(acc), LEAST_SIZE)
@@ -317,14 +294,15 @@ def _integrate(model, state, h, u, limit=MAX_EVALUATIONS, dense=False):
         if evaluations[0] > limit:
             raise IntegrationError(f"(9) is stiff along the plan: {limit:,} steps' worth at t = {t:.6g} s")
         det, qdd_b = model.at(q, dq, u_)
-        if not abs(det) > SINGULAR_STOP:
+        if not abs(det) > CYCLE_SINGULAR_STOP:
             raise IntegrationError(
-                f"the motion meets the singular set of (5) at t = {t:.6g} s (normalized |det| < {SINGULAR_STOP:g})"
+                f"the motion meets the singular set of (5) at t = {t:.6g} s "
+                f"(normalized |det| < {CYCLE_SINGULAR_STOP:g})"
             )
         return np.array([dq[i] for i in b] + qdd_b)
 
     y0 = np.concatenate([state.q[b], state.dq[b]])
-    sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=dense)
+    sol = solve_ivp(rhs, (0.0, h), y0, method="DOP853", rtol=CYCLE_RTOL, atol=CYCLE_ATOL, dense_output=dense)
     if dense and sol.t[-1] > 0 and np.all(np.isfinite(sol.y[:, -1])):
         return sol.sol, sol.t[-1] if sol.success else sol.t[-2]
     if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):

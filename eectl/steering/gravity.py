@@ -18,18 +18,9 @@ from functools import partial
 import numpy as np
 
 from eectl.errors import UnreachableGoalError
+from eectl.steering.constants import EQUILIBRIUM_TOL, FINE_LEVELS, PLAN_TOL, SCALE_CLEARANCE, SCALE_POINTS
 from eectl.steering.model import NumericModel
-from eectl.steering.plan import PLAN_TOL, SeparatedRegions, coast_plan, cycle_effects, plan
-
-#: Largest |f~(q_d, 0)| at an equilibrium goal, relative to `drift_scale` (at least 1, in m/s^2 or
-#: rad/s^2): rounding of f~'s terms, of the size of gravity, leaves ~1e-15.
-EQUILIBRIUM_TOL = 1e-9
-#: Points per coordinate of the grid of the joint ranges `drift_scale` takes f~(q, 0) on, and the
-#: normalized |det (5)| those points keep (near the singular set f~ has poles).
-SCALE_POINTS, SCALE_CLEARANCE = 9, 0.1
-#: The values of U2 (fractions of its bound) of the cycles `gravity_plan` tries: the default 17,
-#: and +-2^-k down to 2^-30 (the sloped PPR's move of q1 by 0.0013 took cycles of |U2| = 7.6e-6).
-FINE_LEVELS = tuple(sorted({*np.linspace(-1.0, 1.0, 17), *(s * 2.0**-k for k in range(4, 31) for s in (1, -1))}))
+from eectl.steering.plan import SeparatedRegions, coast_plan, cycle_effects, plan
 
 
 def drift_scale(model: NumericModel) -> float:

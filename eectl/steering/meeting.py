@@ -20,33 +20,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from eectl.steering.cycle import SKEWS, IntegrationError, State, amplitudes, coasting, cycle_pieces, propagate
+from eectl.steering.constants import (
+    BRAKE_POINTS,
+    COARSE,
+    COAST_HORIZON,
+    COAST_STEPS,
+    CYCLE_STEPS,
+    FAR,
+    LEVELS,
+    NEWTON_STEPS,
+    REFINE_EVALUATIONS,
+    REFINED,
+    SHARP_POINTS,
+    SHARPEN,
+    SKEWS,
+    SPEED_CAP,
+)
+from eectl.steering.cycle import IntegrationError, State, amplitudes, coasting, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
-
-#: Runge-Kutta steps a second along the search's cycles (pieces of constant u: the steps meet
-#: their ends) and along its coasts (q_a at rest: q_b moves smoothly).
-CYCLE_STEPS, COAST_STEPS = 16, 4
-#: The coast's length the search looks at (s); its orbits are first crossed with the curves
-#: COARSE Runge-Kutta steps at a time.
-COAST_HORIZON, COARSE = 64.0, 8
-#: Amplitudes of the grid, as fractions of U_max: A's U1 and U2 and B's U1 (both signs and 0);
-#: B's U2 on BRAKE_POINTS points of [-U_max_2, U_max_2].
-LEVELS = (1.0, 0.5, 0.25, 0.125)
-BRAKE_POINTS = 33
-#: Orbits and curves end where |q_b'| exceeds SPEED_CAP times the largest a first cycle leaves:
-#: the drift has blown them up (q1'' = a q1'^2 does in finite time), or no last cycle could stop them.
-SPEED_CAP = 10.0
-#: Crossings refined, the shortest estimated maneuver first, before the search gives up; each is
-#: first found again SHARPEN times on SHARP_POINTS cycles between the two of its curve segment.
-REFINED, SHARPEN, SHARP_POINTS = 6, 1, 33
-#: Newton steps of a crossing's refinement, and the integrations of its cycle it may take (one
-#: from an 8 s cycle where q_b spins takes 75 ms).
-NEWTON_STEPS, REFINE_EVALUATIONS = 8, 12
-#: A crossing whose residual (q_b's miss, and q_b' at the end) on the accurate integration is
-#: above FAR is not refined: the search's rough steps were far off there (q_b spins).  On the
-#: 3R's 40 tasks of bench_coverage, none of the 40 refinements from above 1 converged; all 42
-#: that converged started below 0.55.
-FAR = 1.0
 
 
 def meet(model: NumericModel, state: State, p_goal: float, delta: float, U_max, tol: float, clearance: float):

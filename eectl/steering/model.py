@@ -2,60 +2,15 @@
 
 from __future__ import annotations
 
-import threading
-from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from eectl.analysis.linearization import Linearization
-from eectl.errors import UnreachableGoalError
 from eectl.model.numeric import full_model, lambdify
 from eectl.model.trigform import depends_on, is_zero
-
-
-class _Effort(threading.local):
-    evaluations = 0.0
-    limit = float("inf")  # `effort_limit`'s
-    reason = ""
-
-
-_EFFORT = _Effort()
-#: What an evaluation costs in `effort`: f~ and G~ at one point (`at`, the integration of (9))
-#: is the unit, det (5) at one point a fifth of it (`at` takes both); a call over P points at
-#: once 5 + P / 200 (measured: 33-70 us a point at a time, 0.2 ms + 0.15-0.5 us a point on
-#: arrays, robots of 3 joints).
-AT, DET_AT, CALL, POINT = 1.0, 0.2, 5.0, 1 / 200
-
-
-def effort() -> float:
-    """The evaluations of the models this thread has made so far, weighted by what they cost: a
-    clock for the planners' budgets (`plan.shooting_budget`) that counts work, not seconds, so
-    that a plan is found or refused alike on a busy and an idle machine."""
-    return _EFFORT.evaluations
-
-
-def _spend(cost: float) -> None:
-    _EFFORT.evaluations += cost
-    if _EFFORT.evaluations > _EFFORT.limit:
-        raise ShareSpent(_EFFORT.reason)
-
-
-class ShareSpent(UnreachableGoalError):
-    """A search went past the model evaluations `effort_limit` allowed it."""
-
-
-@contextmanager
-def effort_limit(evaluations: float, reason: str):
-    """Within the block, an evaluation of the models past ``evaluations`` more (or the limit in
-    force, if smaller) raises `ShareSpent` with ``reason``, wherever the search is."""
-    previous = _EFFORT.limit, _EFFORT.reason
-    if effort() + evaluations < previous[0]:
-        _EFFORT.limit, _EFFORT.reason = effort() + evaluations, reason
-    try:
-        yield
-    finally:
-        _EFFORT.limit, _EFFORT.reason = previous
+from eectl.steering.budget import Budget
+from eectl.steering.constants import AT, CALL, DET_AT, POINT
 
 
 @dataclass(frozen=True)
@@ -80,9 +35,12 @@ class NumericModel:
     det_scale: float
     ranges: tuple = ()  # (lo, hi) of every coordinate, the robot file's joint ranges
     turns: tuple[int, ...] = ()  # the revolute coordinates: a turn of 2 pi leaves the robot as it was
+    #: what the evaluations cost, counted for the task planned with this model (and the task's
+    #: other partitions' models: they share it)
+    budget: Budget = field(default_factory=Budget, compare=False, repr=False)
 
     @classmethod
-    def build(cls, lin: Linearization, form: str, ranges, turns=()) -> NumericModel:
+    def build(cls, lin: Linearization, form: str, ranges, turns=(), budget: Budget | None = None) -> NumericModel:
         dyn = lin.dynamics
         params = dyn.parameters
         f, G = lin.f_tilde.xreplace(params), lin.G_tilde.xreplace(params)
@@ -110,6 +68,7 @@ class NumericModel:
             det_scale=scale,
             ranges=tuple((float(lo), float(hi)) for lo, hi in ranges),
             turns=tuple(turns),
+            budget=Budget() if budget is None else budget,
         )
 
     @property
@@ -124,24 +83,24 @@ class NumericModel:
 
     def reduced(self, q, dq):
         """f~ (n-m, ...) and G~ (n-m, m, ...) of (9); q, dq may be arrays of shape (n, ...)."""
-        _spend(CALL + POINT * np.size(q[0]))
+        self.budget.spend(CALL + POINT * np.size(q[0]))
         f, G = self._reduced(*q, *dq)
         return f.reshape((self.n - self.m,) + f.shape[2:]), G
 
     def det(self, q):
         """Determinant of (5), normalized by its largest value over the joint ranges."""
-        _spend(CALL + POINT * np.size(q[0]))
+        self.budget.spend(CALL + POINT * np.size(q[0]))
         return self._det(*q)[0] / self.det_scale
 
     def det_at(self, q):
         """`det` at one configuration, without numpy's per-call overhead."""
-        _spend(DET_AT)
+        self.budget.spend(DET_AT)
         return self._det.flat_at(*q)[0] / self.det_scale
 
     def at(self, q, dq, u):
         """(normalized det (5), [q_b'' = f~ + G~ u]) at one state and input of floats, in plain
         floats (the integration of (9) calls it thousands of times)."""
-        _spend(AT + DET_AT)
+        self.budget.spend(AT + DET_AT)
         r, m = self.n - self.m, self.m
         values = self._reduced.flat_at(*q, *dq)
         qdd_b = [values[i] + sum(values[r + i * m + j] * u[j] for j in range(m)) for i in range(r)]

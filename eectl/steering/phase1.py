@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+from eectl.steering.constants import SAME_TIME
+
 
 def bang_bang(e: float, v: float, gamma: float) -> list[tuple[float, float]]:
     """Time-optimal pieces (duration, u) taking (e, v) to (0, 0) under |u| <= gamma.
@@ -34,12 +36,6 @@ def bang_bang(e: float, v: float, gamma: float) -> list[tuple[float, float]]:
     t1 = (v - v_s) / (s * gamma)
     t2 = abs(v_s) / gamma
     return [(t1, -s * gamma), (t2, s * gamma)]
-
-
-#: Switching times of two coordinates closer than this (relative) are one: on a move where all
-#: arrive at once (`straight_gains`) rounding leaves them 4e-15 s apart, and the sliver of a piece
-#: between them was taken for the coast after phase 1 when the plan was refined.
-SAME_TIME = 1e-13
 
 
 def phase1_pieces(q_a0, dq_a0, q_ad, gammas) -> list[tuple[float, float, tuple[float, ...]]]:

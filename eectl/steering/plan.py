@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import contextlib
 import itertools
-from contextlib import contextmanager
-from contextvars import ContextVar
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,8 +30,28 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
 from eectl.errors import UnreachableGoalError
-from eectl.steering.cycle import (
+from eectl.steering.budget import BudgetSpent
+from eectl.steering.constants import (
+    BRIEF_SEARCH,
+    CLEARANCE,
+    COAST_CANDIDATES,
+    COMFORT,
+    DETOUR_CLEARANCE,
+    DETOUR_POINTS,
+    EDGE_CLEARANCE,
+    EDGE_STEPS,
+    ELSEWHERE_POINTS,
+    ELSEWHERE_TOL,
+    ELSEWHERE_TRIES,
+    HALVINGS,
+    PLAN_TOL,
+    SHORTER,
     SKEWS,
+    SLOWER,
+    STOP_SEARCH,
+    STOPS_PER_SPEED,
+)
+from eectl.steering.cycle import (
     IntegrationError,
     State,
     amplitudes,
@@ -45,23 +63,9 @@ from eectl.steering.cycle import (
     qa_samples_many,
 )
 from eectl.steering.meeting import NoCrossing, again, meet
-from eectl.steering.model import NumericModel, effort
+from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces, straight_gains
 from eectl.store.results import Cycle
-
-#: Tolerance on q_b and q_b' at the end of the plan (reduced model).
-PLAN_TOL = 1e-11
-#: Smallest normalized |det (5)| along phase 1 and along the cycles of a free-coast plan.
-CLEARANCE = 1e-3
-#: Least-squares shooting (the general form's cycles) one plan may spend before it gives up with
-#: the reason, instead of trying every cycle count and start for minutes: model evaluations
-#: (`model.effort`; 7,000 a second on this 2-core machine at its slowest, about three times as many
-#: at its usual speed), so that the answer does not depend on the load.
-SHOOTING_BUDGET = 100_000
-#: (the effort at which the shooting stops, the evaluations it was allowed) of the running budget
-_SHOOTING_DEADLINE: ContextVar[tuple[float, float]] = ContextVar("shooting_deadline", default=(float("inf"), 0.0))
-#: Whether the shooting budget's refusal may suggest a triangular or Caplygin {passive}.
-_SUGGEST_PASSIVE: ContextVar[bool] = ContextVar("suggest_passive", default=True)
 
 
 @dataclass(frozen=True)
@@ -170,16 +174,6 @@ def _here(model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, 
     return Plan(tuple(segments), tuple(cycles), T1, t, after1, state, path_margin(model, start, segments))
 
 
-#: Normalized |det (5)| below which phase 1 is also tried slower and around the singular set by
-#: COMFORT: near it G~ (of order 1 / det) throws q_b' far, and every unit of q_b' is braked by
-#: cycles that carry q_b away (a distance of order q_b'^2), to which it then coasts back (a PRR's
-#: phase 1 that passed at 0.011 left q_b' = 51 m/s, braked in a maneuver of 1966 s).
-COMFORT = 0.1
-#: Fractions of the phase 1 gains tried there: the q_b' a rest-to-rest move throws grows with the
-#: square root of its accelerations (the move's q_a' squared, times its duration).
-SLOWER = (1.0, 0.25, 1 / 16)
-
-
 def phase1_route(model, start, goal_q, phase1_gain) -> list:
     """Phase 1's pieces: the bang-bang move of q_a to the goal; where it crosses the singular set
     of (5) or comes within CLEARANCE, the move on the segment (`straight_gains`: the coordinates
@@ -268,7 +262,7 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
     single = lambda: _interpolated(model, state, p_goal, delta, U_max, 1)  # noqa: E731
     coast = [lambda: coast_plan(model, state, p_goal, delta, U_max, max_cycles)] if model.quadrature else []
     if coast:  # the one-cycle search first (Sect. 6.1), but not with the budget the closed forms may need
-        single = _briefly(single)
+        single = _briefly(model.budget, single)
     one = [single] if abs(v0) > PLAN_TOL else []
     if _sequential(model):
         js = range(0 if abs(v0) <= PLAN_TOL else 1, max_cycles + 1)
@@ -283,12 +277,13 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
         attempts = [
             lambda: _met(model, state, p_goal, delta, U_max),
             _briefly(
-                lambda: next(filter(None, (_interpolated(model, state, p_goal, delta, U_max, k) for k in ks)), None)
+                model.budget,
+                lambda: next(filter(None, (_interpolated(model, state, p_goal, delta, U_max, k) for k in ks)), None),
             ),
         ]
     spent = None
     for attempt in attempts:
-        check_crossing_budget()  # a crossing's plan after it shares its search's budget
+        model.budget.check_crossing()  # a crossing's plan after it shares its search's budget
         try:
             amplitudes = attempt()
         except UnreachableGoalError as error:  # a search out of its budget: the closed forms may still plan
@@ -304,25 +299,20 @@ def _cycles(model, state, p_goal, delta, U_max, max_cycles, which="all"):
     )
 
 
-#: Model evaluations of the shooting budget a search gets when a closed-form plan can be tried
-#: after it (a twentieth of the whole).
-BRIEF_SEARCH = 5_000
-
-
-def _briefly(attempt):
-    """``attempt`` with at most BRIEF_SEARCH of what is left of the shooting budget."""
+def _briefly(budget, attempt):
+    """``attempt`` with at most BRIEF_SEARCH of what is left of ``budget``'s shooting budget."""
 
     def run():
-        _check_shooting_budget()  # the whole budget spent already: its refusal, not a brief one's
+        budget.check_shooting()  # the whole budget spent already: its refusal, not a brief one's
         try:
-            with _capped(BRIEF_SEARCH):
+            with budget.capped(BRIEF_SEARCH):
                 return attempt()
         except BudgetSpent:  # the brief search's, unless a whole budget is spent too
-            check_crossing_budget()
-            _check_shooting_budget()
+            budget.check_crossing()
+            budget.check_shooting()
             raise BudgetSpent(
                 "no plan found: neither the searches of cycles and coasts nor a brief least-squares shooting "
-                f"({BRIEF_SEARCH:,} model evaluations) reached the goal; {_suggestion()}"
+                f"({BRIEF_SEARCH:,} model evaluations) reached the goal; {budget.suggestion()}"
             ) from None
 
     return run
@@ -376,17 +366,6 @@ def _coast(model, state, p_goal, delta, U_max):
             if tau >= 0 and abs(end.dq[b]) <= PLAN_TOL:
                 return [first, Coast(float(tau)), (U1, U2)]
     return None
-
-
-#: Of the first cycles (each run once or several times) twice this many are tried, the shortest
-#: estimated maneuver first; for each, the smallest STOPS_PER_SPEED cycles of the grid that
-#: bracket the stopping one.
-COAST_CANDIDATES = 24
-STOPS_PER_SPEED = 4
-#: Bisection steps toward the singular set of (5) along a grid line of `cycle_effects` (1/64 of its
-#: step), to the last cycle that keeps EDGE_CLEARANCE off it (nearer, the quadratures of a cycle
-#: need ten halvings and more).
-EDGE_STEPS, EDGE_CLEARANCE = 6, 0.005
 
 
 def cycle_effects(model, state, delta, U_max, levels=None):
@@ -473,12 +452,6 @@ def coast_plan(model, state, p_goal, delta, U_max, max_cycles=12, effects=None):
             if tau >= 0 and abs(w + dv2) <= PLAN_TOL:
                 return ([] if first is None else [first] * j) + [Coast(float(tau)), last]
     return None
-
-
-#: The cycle times (fractions of the given one) of the general form's cycle-coast-cycle search: a
-#: shorter cycle changes q_b less but depends on it less steeply (a 3R whose free link spins at
-#: 1 rad/s: the last cycles' start a curve that folds on itself within 0.06 of U2 at 8 s).
-SHORTER = (1.0, 0.5, 0.25)
 
 
 def _met(model, state, p_goal, delta, U_max):
@@ -602,15 +575,10 @@ def _interpolated(model, state, p_goal, delta, U_max, k):
     return out
 
 
-#: Model evaluations `_stop_then_move`'s plans get together, after the coast's: a PPR task spent
-#: 3.3 million (73 s) in them and planned nothing (bench_coverage, seed 11).
-STOP_SEARCH = 30_000
-
-
 def _stops(model, state, p_goal, delta, U_max, js, max_cycles):
     """The first of `_stop_then_move`'s plans for j in ``js`` within STOP_SEARCH model evaluations
     (of what is left of the shooting budget), or None."""
-    with _capped(STOP_SEARCH):
+    with model.budget.capped(STOP_SEARCH):
         try:
             return next(
                 filter(None, (_stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles) for j in js)), None
@@ -625,7 +593,7 @@ def _stop_then_move(model, state, p_goal, delta, U_max, j, max_cycles):
     v0 = state.dq[b]
     out = []
     for i in range(1, j + 1):
-        _check_shooting_budget()  # `_stops`' budget
+        model.budget.check_shooting()  # `_stops`' budget
         U2 = _velocity_root(model, state, delta, U_max, v0 * (1 - i / j), U1=0.0)
         if U2 is None:
             return None
@@ -652,7 +620,7 @@ def _rest_to_rest(model, state, p_goal, delta, U_max, k):
     b = model.passive[0]
 
     def run(U2):
-        _check_shooting_budget()  # `_stops`' budget
+        model.budget.check_shooting()  # `_stops`' budget
         first = (0.0, U2)
         s = propagate(model, state, cycle_pieces(delta, first))
         for _ in range(k - 2):
@@ -746,10 +714,6 @@ class _Undefined(Exception):
     """f has no finite value at a point of the bracket."""
 
 
-#: Times `_many` halves every piece of the cycles whose batched quadratures did not converge.
-HALVINGS = 4
-
-
 def _many(model, state, variants, alone=True):
     """End states of several cycles from one state: one batched evaluation where the form allows.
     Where its Gauss rules disagree (a cycle near the singular set of (5)), every piece of those
@@ -779,48 +743,6 @@ def _many(model, state, variants, alone=True):
     return [end if end is not None else propagate(model, state, pieces) for end, pieces in zip(ends, variants)]
 
 
-class BudgetSpent(UnreachableGoalError):
-    """A search stopped at its budget of model evaluations (the shooting's, or a crossing's, which
-    stops `elsewhere_plan` too)."""
-
-
-@contextmanager
-def shooting_budget(evaluations: float | None = None, suggest_passive: bool | None = None):
-    """Within the block, the plans together spend at most ``evaluations`` of the models (default
-    SHOOTING_BUDGET, `model.effort`) in least-squares shooting; ``suggest_passive`` False: the
-    robot has no triangular or Caplygin partition for the refusal to suggest (None: as outside)."""
-    allowed = SHOOTING_BUDGET if evaluations is None else evaluations
-    token = _SHOOTING_DEADLINE.set((effort() + allowed, allowed))
-    suggest = _SUGGEST_PASSIVE.set(_SUGGEST_PASSIVE.get() if suggest_passive is None else suggest_passive)
-    try:
-        yield
-    finally:
-        _SUGGEST_PASSIVE.reset(suggest)
-        _SHOOTING_DEADLINE.reset(token)
-
-
-def _capped(evaluations):
-    """`shooting_budget` of at most ``evaluations``, within what is left of the one in force."""
-    return shooting_budget(min(evaluations, _SHOOTING_DEADLINE.get()[0] - effort()))
-
-
-def _check_shooting_budget():
-    deadline, allowed = _SHOOTING_DEADLINE.get()
-    if effort() > deadline:
-        raise BudgetSpent(
-            f"no plan found within the {allowed:,.0f} model evaluations of shooting allowed: "
-            "there every cycle is solved by least squares on the integrated reduced model (the search of the general "
-            "form (8)-(9), and the last resort of the others), "
-            f"and no cycle count and start tried reached the goal; {_suggestion()}"
-        )
-
-
-def _suggestion() -> str:
-    return (
-        "try {passive} with a triangular or Caplygin partition, " if _SUGGEST_PASSIVE.get() else "try "
-    ) + "a longer {cycle_time} or larger {max_accel}"
-
-
 def _solve_shooting(model, state, delta, U_max, target):
     """eta(U) = target by bounded least squares, from the first of several starts that converges.
 
@@ -832,7 +754,7 @@ def _solve_shooting(model, state, delta, U_max, target):
     b = model.passive[0]
 
     def residuals(Us):
-        _check_shooting_budget()
+        model.budget.check_shooting()
         variants = [cycle_pieces(delta, U) for U in Us]
         clear = _clear_many(model, state, delta, Us) if model.quadrature else [True] * len(Us)
         ends = iter(_many(model, state, [x for x, ok in zip(variants, clear) if ok], alone=False))
@@ -906,10 +828,6 @@ def path_margin(model, start, segments):
 
 
 # ---------------------------------------------------------------------------- phase 1 around the singular set
-
-#: The detour's grid of the active ranges (points per coordinate) and the normalized |det (5)| its
-#: legs keep: well above CLEARANCE, so that the legs' bang-bang corners stay clear too.
-DETOUR_POINTS, DETOUR_CLEARANCE = 121, 0.02
 
 
 def detour(model: NumericModel, start: State, goal_q, phase1_gain) -> list:
@@ -1027,22 +945,6 @@ def grid_path(ok, first, last):
 
 # ---------------------------------------------------------------------------- the crossing's budget; plans joined
 
-#: Model evaluations a search for a way across the singular set (`crossing_plan`) may take, its
-#: plans included (`model.effort`, as SHOOTING_BUDGET).  Crossings of bench_coverage's tasks on
-#: robots/ took 7,700-31,000 at the default seed, 86,000 and 96,000 at seed 3 (40,000 refused
-#: them); a search that fails takes all of it (about 3 s), before the other partitions are tried.
-CROSSING_BUDGET = 100_000
-CROSSING_DEADLINE: ContextVar[float] = ContextVar("crossing_deadline", default=float("inf"))
-
-
-def check_crossing_budget():
-    """Raise `BudgetSpent` once the crossing search has used its model evaluations (CROSSING_DEADLINE)."""
-    if effort() > CROSSING_DEADLINE.get():
-        raise BudgetSpent(
-            f"no way across the singular set of (5) found within the {CROSSING_BUDGET:,} model evaluations allowed "
-            "for the search"
-        )
-
 
 def then(head, tail: Plan, t: float, key, margin: float) -> Plan:
     """The segments ``head`` (ending at time t), then the plan ``tail`` from t, its segments driven
@@ -1066,11 +968,6 @@ def at_rest(model, state, target):
 
 # ---------------------------------------------------------------------------- phase 2 elsewhere
 
-#: Points per active coordinate of the grid of configurations `elsewhere_plan` tries for q_a*, and
-#: how many of them, the nearest to the goal's q_a first; the largest miss of q_b's goal (q_b and
-#: q_b') its plan may predict (the cycles at q_a* and the move from there are solved apart).
-ELSEWHERE_POINTS, ELSEWHERE_TRIES, ELSEWHERE_TOL = 9, 8, 1e-9
-
 
 def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12) -> Plan:
     """Triangular and Caplygin forms: phase 2 at another configuration q_a*, where the cycles at
@@ -1093,7 +990,7 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
         "of (5)"
     )
     for qa in _places(model, goal_q):
-        check_crossing_budget()  # a crossing's plan after it shares its search's budget
+        model.budget.check_crossing()  # a crossing's plan after it shares its search's budget
         here = goal_q.copy()
         here[a] = qa
         rest = State(here, np.zeros(model.n))

@@ -17,7 +17,7 @@ from eectl.model.dynamics import derive
 from eectl.model.numeric import full_model
 from eectl.model.robot import Robot, load_robot
 from eectl.options import bounded
-from eectl.steering.replan import MAX_CYCLES, TOLERANCE
+from eectl.steering.constants import REPLAN_MAX_CYCLES, REPLAN_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -36,8 +36,8 @@ class Execution:
     seed: int = 0
     hold: bool = False
     replan: bool = False
-    tolerance: float = TOLERANCE
-    max_cycles: int = MAX_CYCLES
+    tolerance: float = REPLAN_TOLERANCE
+    max_cycles: int = REPLAN_MAX_CYCLES
 
     def __post_init__(self):
         for name in ("noise", "seed", "tolerance", "max_cycles"):  # as `eectl.options.execution` checks them

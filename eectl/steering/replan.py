@@ -22,11 +22,6 @@ from eectl.steering.cycle import State
 from eectl.steering.plan import plan
 from eectl.steering.simulation import joined, measure, plant_rows
 
-#: Default largest |q_i - q_d,i| and |q_i'| (SI units) at which re-planning stops.
-TOLERANCE = 1e-4
-#: Default largest number of cycles run while re-planning.
-MAX_CYCLES = 20
-
 
 @dataclass(frozen=True)
 class Replanned:

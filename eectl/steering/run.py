@@ -20,6 +20,17 @@ from eectl.limits import MAX_SAMPLES
 from eectl.model.dynamics import derive
 from eectl.model.robot import Robot
 from eectl.options import bounded
+from eectl.steering.budget import Budget
+from eectl.steering.constants import (
+    CROSSING_BUDGET,
+    FORM_PREFERENCE,
+    GOAL_TOL,
+    OPTION_LIMITS,
+    REFINE_TOL,
+    SHOOTING_BUDGET,
+    SINGULAR_TOL,
+    SWITCH_WEIGHT,
+)
 from eectl.steering.crossing import crossing_plan
 from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
 from eectl.steering.gravity import equilibrium_problem, gravity_plan, residual
@@ -33,35 +44,17 @@ from eectl.steering.plan import (
     coast_again,
     path_margin,
     plan,
-    shooting_budget,
     then,
     timed,
 )
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
-from eectl.steering.shares import SWITCH_WEIGHT, Shares, weight
+from eectl.steering.shares import Shares, weight
 from eectl.steering.simulation import execute, simulate
 from eectl.steering.switching import switching_plan
 from eectl.store.results import Analysis
 from eectl.store.schema import trajectory_header
 from eectl.version import __version__
-
-#: Largest distance of the full model's end state from the goal for a plan to count as a success.
-GOAL_TOL = 1e-6
-#: Full-model miss above which the plan is planned again from the full model's state (`_refined`).
-REFINE_TOL = 1e-9
-#: Smallest normalized |det (5)| accepted at the start and at the goal.
-SINGULAR_TOL = 1e-6
-FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
-#: Accepted (smallest, largest) size of each option (SI units): positions and velocities, the
-#: bounds on u; the cycle time and the sampling step as `eectl.options.REALS` has them.
-LIMITS = {
-    "start": (0, 1e3),
-    "start_velocity": (0, 1e3),
-    "goal": (0, 1e3),
-    "max_accel": (1e-6, 1e3),
-    "phase1_gain": (1e-6, 1e3),
-}
 
 
 @dataclass(frozen=True)
@@ -112,11 +105,11 @@ def resolve_options(robot: Robot, **given) -> SteerOptions:
         value = getattr(options, name)
         if len(value) != length:
             raise OptionError(name, f"expected {length} values, got {len(value)}")
-        if not all(np.isfinite(value)) or max(abs(x) for x in value) > LIMITS[name][1]:
-            raise OptionError(name, f"values must be finite, at most {LIMITS[name][1]:g} in size")
+        if not all(np.isfinite(value)) or max(abs(x) for x in value) > OPTION_LIMITS[name][1]:
+            raise OptionError(name, f"values must be finite, at most {OPTION_LIMITS[name][1]:g} in size")
     for name in ("max_accel", "phase1_gain"):
-        if min(getattr(options, name)) < LIMITS[name][0]:
-            raise OptionError(name, f"values must be at least {LIMITS[name][0]:g}")
+        if min(getattr(options, name)) < OPTION_LIMITS[name][0]:
+            raise OptionError(name, f"values must be at least {OPTION_LIMITS[name][0]:g}")
     for name in ("cycle_time", "dt"):  # the file's cycle time too
         bounded(name, getattr(options, name))
     if options.cycle_time / options.dt > MAX_SAMPLES:
@@ -158,13 +151,13 @@ def run_steer(
     dyn = derive(robot)
     candidates = _candidates(robot, analysis, options)
     forms = {p.passive: p.form for p in analysis.admissible}
-    models = {}
+    budget, models = Budget(), {}  # the task's models share one budget
     turns = [i for i, joint in enumerate(robot.joints or ()) if joint.type == "revolute"]
 
     def model_of(names):  # built on first use: a task planned in the given partition builds one
         if names not in models:
             passive = robot.passive_indices(names)
-            models[names] = NumericModel.build(linearize(dyn, passive), forms[names], robot.ranges, turns)
+            models[names] = NumericModel.build(linearize(dyn, passive), forms[names], robot.ranges, turns, budget)
         return models[names]
 
     for names, _ in candidates:
@@ -183,8 +176,8 @@ def run_steer(
     switchable = special or list(forms)
     switching = options.passive is None and len(switchable) > 1
     # shared by the partitions: a general-form search cannot run for minutes
-    shares = _shares(candidates, models, start, options, len(switchable) > 1, len(forms) > len(switchable))
-    with shooting_budget(suggest_passive=bool(special)):
+    shares = _shares(budget, candidates, models, start, options, len(switchable) > 1, len(forms) > len(switchable))
+    with budget.shooting(suggest_passive=bool(special)):
         for names, form in candidates:
             if not plans and switching and form == "general" and special:  # before the general form's searches
                 with shares.share("switching"):
@@ -294,6 +287,7 @@ def run_steer(
         trajectory,
         error,
     )
+    doc["effort"] = _effort(budget, shares)
     timing = {"model_s": model_s, "plan_s": plan_s, "verify_s": verify_s}
     if execution is not None:
         progress("running the plan on the plant" if execution.plant else "running the plan with noise / sampling")
@@ -478,15 +472,15 @@ def _equilibria(robot, candidates, models, options):
     return [c for c in candidates if c[0] not in problems], tried
 
 
-def _shares(candidates, models, start, options, switching, every) -> Shares:
+def _shares(budget, candidates, models, start, options, switching, every) -> Shares:
     """The shares of the search (`shares.Shares`) when eectl chooses the partition: each candidate's
     by `shares.weight`, then the changes of partition on the way (among the triangular and Caplygin
     partitions if ``switching``, among all of them if ``every``); with a given partition, no limit."""
     if options.passive is not None:
-        return Shares({}, total=float("inf"))
+        return Shares(budget, {}, total=float("inf"))
     weights = {k: weight(models[k], form, start.q, options.goal) for k, form in candidates}
     steps = (["switching"] if switching else []) + (["every partition"] if every else [])
-    return Shares({**weights, **{step: SWITCH_WEIGHT[step] for step in steps}})
+    return Shares(budget, {**weights, **{step: SWITCH_WEIGHT[step] for step in steps}})
 
 
 def _singular(model, q0, goal) -> SingularConfigurationError | None:
@@ -577,6 +571,16 @@ def _document(switches, robot, options, model, passive, form, tried, the_plan, c
         "min_normalized_det": trajectory.min_det,
         "velocity_change_curve": _velocity_curve(model, the_plan, options.max_accel),
     }
+
+
+def _effort(budget, shares) -> dict:
+    """steer.json's ``effort``: the model evaluations the task spent planning (its re-plans from
+    the full model's state included), in the units of `budget.Budget`, and what it was allowed
+    (``choice``: the automatic choice of partition's, when eectl chose)."""
+    allowed = {"shooting": SHOOTING_BUDGET, "crossing": CROSSING_BUDGET}
+    if shares.total != float("inf"):
+        allowed["choice"] = shares.total
+    return {"status": "reached", "model_evaluations": budget.spent, "allowed": allowed}
 
 
 def _segment_entry(s):

@@ -13,16 +13,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from eectl.errors import ComputationError
+from eectl.steering.constants import HOLD_STEP, VERIFY_ATOL, VERIFY_RTOL, VERIFY_SINGULAR_STOP
 from eectl.steering.model import NumericModel
-
-#: DOP853's tolerances.  At 1e-12 the integration's own error reached 2e-9 at the end of a PRR
-#: maneuver of 38 s whose plan misses by 2.5e-10 (the same at 1e-13 and 5e-14): more than the
-#: 1e-9 that the verification is there to certify, and it made eectl plan such tasks again.
-RTOL, ATOL = 1e-13, 1e-13
-#: The simulation stops, as failed, where the normalized |det (5)| of the segment's partition falls
-#: below this or changes sign: F of (7) has a pole there, and the integrator would creep for minutes.
-#: Plans keep 1e-3 (`plan.CLEARANCE`); the reduced model's integration stops at 1e-4.
-SINGULAR_STOP = 1e-5
 
 
 class _Singular(Exception):
@@ -86,18 +78,20 @@ def simulate(model: NumericModel, q0, dq0, segments, dt: float, models=None, hea
         side = np.sign(feedback.det_at(x[:n]))
 
         def rhs(t, y, u=u, feedback=feedback, side=side):
-            if not side * feedback.det_at(y[:n]) > SINGULAR_STOP:  # on it, or across it
+            if not side * feedback.det_at(y[:n]) > VERIFY_SINGULAR_STOP:  # on it, or across it
                 raise _Singular(t)
             _, qdd = feedback.feedback(y[:n], y[n:], u)
             return np.concatenate([y[n:], qdd])
 
         peak = max(peak, _force(feedback, x, u))
         try:
-            sol = solve_ivp(rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+            sol = solve_ivp(
+                rhs, (seg.t0, seg.t1), x, method="DOP853", rtol=VERIFY_RTOL, atol=VERIFY_ATOL, dense_output=True
+            )
         except _Singular as stop:
             raise ComputationError(
                 f"the simulation of the full model meets the singular set of (5) at t = {stop.args[0]:.6g} s "
-                f"(normalized |det| below {SINGULAR_STOP:g}), where the feedback (7) is undefined"
+                f"(normalized |det| below {VERIFY_SINGULAR_STOP:g}), where the feedback (7) is undefined"
             ) from None
         if not sol.success:
             raise ComputationError(f"the simulation of the full model failed at t = {sol.t[-1]:.6g} s: {sol.message}")
@@ -200,12 +194,6 @@ def joined(model: NumericModel, pieces) -> Trajectory:
     return Trajectory(*arrays, max_force=float(np.linalg.norm(F, axis=1).max()), min_det=float(np.min(dets)))
 
 
-#: Longest step of the classical Runge-Kutta method inside an interval of a sampled controller:
-#: with F held the motion is smooth there, and the local error O(h^5) at 5 ms is below 1e-10
-#: for the robots' time scales of 0.1 s and more (tests/test_plant.py compares with DOP853).
-HOLD_STEP = 0.005
-
-
 def _held(plant, F, x, duration):
     """The plant's state after ``duration`` with F held (RK4, steps of at most HOLD_STEP)."""
     steps = max(1, int(np.ceil(duration / HOLD_STEP)))
@@ -226,7 +214,7 @@ def _held(plant, F, x, duration):
 
 
 def _integrate(rhs, t0, t1, x):
-    sol = solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
+    sol = solve_ivp(rhs, (t0, t1), x, method="DOP853", rtol=VERIFY_RTOL, atol=VERIFY_ATOL, dense_output=True)
     if not sol.success:
         raise ComputationError(f"the simulation of the plant failed at t = {sol.t[-1]:.6g} s: {sol.message}")
     return sol

@@ -10,26 +10,9 @@ import contextlib
 import numpy as np
 
 from eectl.errors import UnreachableGoalError
+from eectl.steering.constants import BRIEF_COST, CLEARANCE, DETOUR_CLEARANCE, DETOUR_POINTS, LEG_CLEARANCES, MAX_LEGS
 from eectl.steering.cycle import IntegrationError, State, propagate
-from eectl.steering.plan import (
-    CLEARANCE,
-    DETOUR_CLEARANCE,
-    DETOUR_POINTS,
-    Segment,
-    at_rest,
-    bang_bang_move,
-    grid_path,
-    path_margin,
-    phase1_route,
-    plan,
-    then,
-)
-
-#: Smallest normalized |det (5)| a partition must keep along its stretch of the way: well above
-#: CLEARANCE, so that the passive coordinate of a stretch is not thrown far by a nearly singular
-#: feedback; the smaller ones only where the stretches cannot cover the way keeping the first (a
-#: 3R's three singular sets come within 0.2 of one another on many a straight way).
-LEG_CLEARANCES = (0.2, 0.1, 0.05)
+from eectl.steering.plan import Segment, at_rest, bang_bang_move, grid_path, path_margin, phase1_route, plan, then
 
 
 def switching_plan(
@@ -138,10 +121,6 @@ def _stretch(model, key, state, waypoint, phase1_gain):
     if margin <= CLEARANCE:
         raise UnreachableGoalError("a change of partition on the way would cross the singular set of (5)")
     return leg, at_rest(model, propagate(model, state, pieces), waypoint), margin
-
-
-#: Changes of partition on the way `switching_plan` makes at most.
-MAX_LEGS = 6
 
 
 def _covering(models, q0, q1, final, widest=False, brief=frozenset()):
@@ -269,11 +248,6 @@ def _legs(models, q0, q1, final, clearance, samples=401, widest=False):
         legs.append((key, path[:, c]))
         i, current = c, key
     raise UnreachableGoalError(f"no sequence of partitions keeps |det (5)| above {clearance:g}")
-
-
-#: What a sample of the way under a ``brief`` partition costs `_brief_legs`, in changes of
-#: partition: twenty samples (a twentieth of the way) are worth one change.
-BRIEF_COST = 0.05
 
 
 def _brief_legs(models, q0, q1, final, clearance, brief, samples=401):

@@ -404,6 +404,10 @@ class SteerResult:
     final_qd: tuple[float, ...]
     final_error: float
     max_force: float
+    #: The search's spending, as scipy's OptimizeResult reports nfev: ``status`` ("reached"), the
+    #: ``model_evaluations`` spent planning (`steering.budget.Budget`'s units) and the budgets
+    #: ``allowed`` (shooting, crossing, and the automatic choice's when eectl chose)
+    effort: MappingProxyType
     trajectory_csv: str = field(repr=False)
     timing: MappingProxyType | None = field(default=None, compare=False)  # seconds, not in steer.json
     #: The run on a plant, with noise or sampled (``--plant``, ``--noise``, ``--hold``): its
@@ -448,6 +452,7 @@ class SteerResult:
             final_qd=tuple(doc["final_state"]["qd"]),
             final_error=doc["final_error"],
             max_force=doc["max_force"],
+            effort=_frozen(doc["effort"]),
             trajectory_csv=trajectory_csv,
             timing=None if timing is None else MappingProxyType(dict(timing)),
             execution=None if "execution" not in doc else _frozen(doc["execution"]),
@@ -477,6 +482,7 @@ class SteerResult:
             ("total time", f"{self.total_time:.6g} s"),
             ("reached (full model)", q(self.final_q)),
             ("final error", f"{self.final_error:.3g}"),
+            ("model evaluations", f"{self.effort['model_evaluations']:,.0f}"),
         ]
         body = "".join(f"<tr><th>{h}</th><td>{html.escape(v)}</td></tr>" for h, v in rows)
         return f"<p><b>{html.escape(self.robot)}</b>: {q(self.start_q)} to {q(self.goal_q)}</p><table>{body}</table>"

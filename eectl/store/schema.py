@@ -368,6 +368,11 @@ STEER = {
     "final_error": Num(0),
     "max_force": Num(0),
     "min_normalized_det": Num(0),
+    "effort": {
+        "status": Const("reached"),
+        "model_evaluations": Num(0),
+        "allowed": {"shooting": Num(0), "crossing": Num(0), "choice?": Num(0)},
+    },
     "velocity_change_curve": AnyOf(
         Const(None),
         {

@@ -26,6 +26,7 @@ from eectl.model.numeric import full_model
 from eectl.model.robot import load_robot
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.steering import plan as plans
+from eectl.steering.budget import Budget
 from eectl.steering.model import NumericModel
 from eectl.steering.plant import Execution, Plant
 from eectl.steering.replan import replanned_run
@@ -214,8 +215,11 @@ def robustness(
     forms = {p.passive: p.form for p in nominal_partitions(path, use_cache, progress)}
     doc = nominal.to_document()
     names = {tuple(s.get("passive", doc["passive"])) for s in doc["segments"]} | {tuple(doc["passive"])}
+    budget = Budget()  # the replans' models share it, as a task's do
     models = {
-        x: NumericModel.build(linearize(dyn, tuple(robot.coordinates.index(c) for c in x)), forms[x], robot.ranges)
+        x: NumericModel.build(
+            linearize(dyn, tuple(robot.coordinates.index(c) for c in x)), forms[x], robot.ranges, budget=budget
+        )
         for x in names
     }
     passive_index = {x: tuple(robot.coordinates.index(c) for c in x) for x in names}
