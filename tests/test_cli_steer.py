@@ -177,10 +177,10 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
     (here without the cycle-coast-cycle search, which plans this task: the next test)."""
     import time
 
-    from eectl.steering import budget, plan
+    from eectl.steering import budget, coasts
 
     monkeypatch.setattr(budget, "SHOOTING_BUDGET", 20_000)
-    monkeypatch.setattr(plan, "meet", lambda *args: None)
+    monkeypatch.setattr(coasts, "meet", lambda *args: None)
     robot = Path(__file__).resolve().parent / "data" / "robots" / "rrr_horizontal.toml"
     t0 = time.monotonic()
     result, out = run([robot, "--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4"], tmp_path)
@@ -193,16 +193,16 @@ def test_a_search_in_the_general_form_stops_with_its_reason(tmp_path, monkeypatc
 
 
 def test_a_brief_search_out_of_its_evaluations_says_it_was_brief(tmp_path, monkeypatch):
-    """The general form's least-squares shooting runs briefly (plan.BRIEF_SEARCH) after the
+    """The general form's least-squares shooting runs briefly (BRIEF_SEARCH) after the
     cycle, coast and cycle search.  When it, not the whole budget, runs out, the refusal says so,
     not 'within the 5,000 model evaluations of shooting allowed' (as if that were the budget)."""
-    from eectl.steering import plan
+    from eectl.steering import coasts, constants
 
-    monkeypatch.setattr(plan, "meet", lambda *args: None)
+    monkeypatch.setattr(coasts, "meet", lambda *args: None)
     given = ["--start", "0.1,0.9,-0.7", "--goal", "0.3,0.5,-0.4", "--passive", "q1"]
     result, out = run([ROOT_DATA / "rrr_horizontal.toml", *given], tmp_path)
     assert result.exit_code == 1
-    assert f"nor a brief least-squares shooting ({plan.BRIEF_SEARCH:,} model evaluations)" in result.output
+    assert f"nor a brief least-squares shooting ({constants.BRIEF_SEARCH:,} model evaluations)" in result.output
     assert "of shooting allowed" not in result.output and "--cycle-time" in result.output
     assert not out.exists() or not any(out.iterdir())
 
@@ -235,7 +235,7 @@ def test_the_all_general_3r_moves_from_rest_to_rest(tmp_path, passive, start, go
 def test_the_general_forms_search_shortens_its_cycles_where_the_given_ones_find_no_plan(tmp_path):
     """issue 13 ("cycles of adaptive ... duration"): after phase 1 the 3R's free link q3 spins at
     1.1 rad/s, and where the last cycles of 8 s must start folds within 0.06 of U2; no crossing
-    refines.  Cycles of half the time (`plan.SHORTER`) plan it, verified on (3)."""
+    refines.  Cycles of half the time (`constants.SHORTER`) plan it, verified on (3)."""
     start, goal = "2.251538,1.420356,-2.353902", "0.45284,2.533962,0.500311"
     result, out = run([ROOT_DATA / "rrr_horizontal.toml", "--start", start, "--goal", goal], tmp_path)
     assert result.exit_code == 0, result.output

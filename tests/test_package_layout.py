@@ -31,9 +31,7 @@ STAGES = (
 
 MAX_LINES = 800
 #: Modules allowed over MAX_LINES, with the reason.
-LONG_MODULES = {
-    "steering.plan": "the steering's planning; to be split when the steering becomes objects",
-}
+LONG_MODULES = {}
 
 
 def _modules() -> dict[str, Path]:

@@ -29,7 +29,7 @@ from eectl.steering.constants import (
 from eectl.steering.cycle import State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import bang_bang, phase1_pieces
-from eectl.steering.plan import plan
+from eectl.steering.planner import plan
 
 ROOT = Path(__file__).resolve().parent.parent
 REFERENCE = tomllib.loads((ROOT / "eectl" / "data" / "paper_reference.toml").read_text())
@@ -324,7 +324,7 @@ def _ppr_q2_model():
 def test_at_q3_beyond_pi_over_2_rectangles_change_dq2_one_way_and_skewed_cycles_both():
     """PPR, q_b = q2: a rectangle's change of q2' is 2/9 int sin q3 / cos^2 q3 q3'^2 dt, positive wherever
     sin q3 > 0; the skewed cycle adds - int dg1/dq3 q1' q3' dt, of the sign of U1 U2."""
-    from eectl.steering.plan import cycle_effects
+    from eectl.steering.coasts import cycle_effects
 
     model = _ppr_q2_model()
     state = State(np.array([-0.55, 0.0, 2.35]), np.zeros(3))
@@ -379,7 +379,8 @@ def test_triangular_rest_to_rest_move_with_a_coast():
 def test_a_phase_1_across_the_singular_set_is_refused_by_the_one_partition_with_the_reason():
     """q3 from 3.06 to 0.9 crosses cos q3 = 0: q_b = q2's feedback alone cannot join them
     (`eectl steer` then hands over to q_b = q1 on the way)."""
-    from eectl.steering.plan import SeparatedRegions, plan
+    from eectl.steering.planner import plan
+    from eectl.steering.route import SeparatedRegions
 
     model = _ppr_q2_model()
     start = State(np.array([0.075, -0.9, 3.06]), np.zeros(3))
@@ -417,19 +418,28 @@ def _prr_q1():
 def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_q1_one_way(start):
     """issue 13: PRR, q_b = q1 (triangular).  At the goal's q_a = (0.15, 2.34) every cycle of the
     grid changes q1' by a non-negative amount, so no cycles there bring q1 to rest at its goal from
-    the state phase 1 leaves (the plan at the goal's q_a, `plan._here`, fails: it was refused).
+    the state phase 1 leaves (the plan at the goal's q_a, `plan.here_plan`, fails: it was refused).
     Phase 2 at another q_a* (`elsewhere_plan`), then the bang-bang move to the goal, which changes
     q1' by the same V whatever q1 is: the reduced model ends at the goal within 1e-9."""
-    from eectl.steering import plan as P
+    from eectl.steering import coasts, here, planner
 
     model = _prr_q1()
     goal = np.array([0.3, 0.15, 2.34])
-    _, table = P.cycle_effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
+    _, table = coasts.cycle_effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
     assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1  # measured 66
     start = State(np.array(start), np.zeros(3))
     with pytest.raises(UnreachableGoalError):
-        P._here(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0), 12, None)
-    found = P.plan(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0))
+        here.here_plan(
+            model,
+            start,
+            goal,
+            8.0,
+            (1.0, 1.0),
+            (1.0, 1.0),
+            12,
+            lambda *task: planner.phase2_amplitudes(model, *task, 12),
+        )
+    found = planner.plan(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0))
     assert np.hypot(found.predicted.q[0] - goal[0], found.predicted.dq[0]) <= 1e-9
     assert found.predicted.q[1:] == pytest.approx(goal[1:], abs=1e-12) and not found.predicted.dq[1:].any()
     # the cycles run at q_a*, a point of the 9 x 9 grid of the ranges (spacing 0.79), not the goal's
@@ -443,18 +453,18 @@ def test_phase_1_goes_around_the_singular_set_inside_its_region():
     """PRR, q_b = q1: the straight bang-bang move of (q2, q3) crosses 4 sin q3 + sin(2 q2 + q3) = 0,
     but start and goal lie in one region of the regular set: the detour's legs keep clear and end
     at the goal's q_a at rest."""
-    from eectl.steering import plan as P
+    from eectl.steering import constants, plan, route
     from eectl.steering.cycle import qa_samples
 
     model = _prr_q1()
     start, goal = State(np.array(PRR_AROUND[0]), np.zeros(3)), np.array(PRR_AROUND[1])
     straight = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
-    assert P.path_margin(model, start, [P.Segment(t0, t1, u, 1) for t0, t1, u in straight]) == 0.0
-    pieces = P.detour(model, start, goal, np.ones(2))
+    assert plan.path_margin(model, start, [plan.Segment(t0, t1, u, 1) for t0, t1, u in straight]) == 0.0
+    pieces = route.detour(model, start, goal, np.ones(2))
     path = qa_samples(start.q[1:], start.dq[1:], pieces)
     q = np.repeat(start.q[:, None], len(path), axis=1)
     q[1:] = path.T
-    assert np.abs(model.det(q)).min() > P.DETOUR_CLEARANCE / 2
+    assert np.abs(model.det(q)).min() > constants.DETOUR_CLEARANCE / 2
     assert np.sign(model.det(q)).min() == np.sign(model.det(q)).max()  # never across
     assert path[-1] == pytest.approx(goal[1:], abs=1e-12)
     end = np.sum([np.asarray(u) * (t1 - t0) for t0, t1, u in pieces], axis=0)  # q_a' at the end
@@ -498,16 +508,16 @@ def test_phase_1_takes_the_segment_where_the_time_optimal_move_crosses_the_singu
     """PRR, q_b = q1: moving (q2, q3) from (0.93, -2.16) to (3.0, -2.92) under equal bounds, q3
     arrives first and q2 goes on alone, across 4 sin q3 + sin(2 q2 + q3) = 0; on the segment both
     arrive at once and stay clear (|det| >= 0.15), so phase 1 takes it, not a detour."""
-    from eectl.steering import plan as P
+    from eectl.steering import constants, phase1, route
 
     model = _prr_q1()
     start, goal = State(np.array([0.02, 0.93, -2.16]), np.zeros(3)), np.array([0.02, 3.0, -2.92])
     bent = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
-    assert P.pieces_margin(model, start, bent) <= P.CLEARANCE
-    pieces = P.phase1_route(model, start, goal, np.ones(2))
-    assert P.pieces_margin(model, start, pieces) > 0.15
+    assert route.pieces_margin(model, start, bent) <= constants.CLEARANCE
+    pieces = route.phase1_route(model, start, goal, np.ones(2))
+    assert route.pieces_margin(model, start, pieces) > 0.15
     assert pieces == phase1_pieces(
-        start.q[1:], start.dq[1:], goal[1:], P.straight_gains(start.q[1:], goal[1:], np.ones(2))
+        start.q[1:], start.dq[1:], goal[1:], phase1.straight_gains(start.q[1:], goal[1:], np.ones(2))
     )
 
 
@@ -515,7 +525,7 @@ def test_the_detours_grid_route_is_a_shortest_one_through_clear_cells():
     """A 5 x 7 grid with a wall in column 3 open only at row 4: the route from (0, 0) to (0, 6)
     steps to neighbours (diagonals too) through clear cells, through the gap in 8 steps (4 rows
     down to it and 4 back up, one row a step: no shorter route exists); with the gap closed, None."""
-    from eectl.steering.plan import grid_path
+    from eectl.steering.route import grid_path
 
     ok = np.ones((5, 7), dtype=bool)
     ok[:4, 3] = False
@@ -537,7 +547,7 @@ def test_a_task_around_the_singular_set_is_planned_and_verified():
 def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_with_that_reason():
     """PPR, q_b = q2: cos q3 = 0 cuts q3 in [-pi, pi] into three regions; -2.5 and 2.5 are in two of
     them, on the same side (cos q3 < 0 at both)."""
-    from eectl.steering.plan import SeparatedRegions
+    from eectl.steering.route import SeparatedRegions
 
     start = State(np.array([0.0, 0.0, -2.5]), np.zeros(3))
     with pytest.raises(SeparatedRegions, match="lie in different regions of this partition's regular set"):
@@ -664,15 +674,15 @@ def test_phase_1_near_the_singular_set_goes_slower_and_throws_q_b_less():
     """`plan.phase1_route` where the way to the goal comes within COMFORT of the singular set (the
     straight move crosses it; the detour at full gain passes within 0.02): the move it takes
     leaves q_b' at most half of what that detour leaves."""
-    from eectl.steering import plan as P
+    from eectl.steering import constants, route
 
     model = _prr_q1()
     start, goal = State(np.array([0.419, -1.913, -2.281]), np.zeros(3)), np.array([-0.357, 1.685, -0.075])
     straight = phase1_pieces(start.q[1:], start.dq[1:], goal[1:], np.ones(2))
-    assert P.pieces_margin(model, start, straight) <= P.CLEARANCE
-    full_gain = P.detour(model, start, goal, np.ones(2))
-    assert P.pieces_margin(model, start, full_gain) < P.COMFORT
-    chosen = P.phase1_route(model, start, goal, np.ones(2))
+    assert route.pieces_margin(model, start, straight) <= constants.CLEARANCE
+    full_gain = route.detour(model, start, goal, np.ones(2))
+    assert route.pieces_margin(model, start, full_gain) < constants.COMFORT
+    chosen = route.phase1_route(model, start, goal, np.ones(2))
     thrown = [abs(propagate(model, start, x).dq[0]) for x in (full_gain, chosen)]
     assert thrown[1] <= 0.5 * thrown[0]
     end = propagate(model, start, chosen)
@@ -837,9 +847,9 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     # the all-general 3R (tests/data), its cycle-coast-cycle search left out, shoots until its
     # budget is spent: the same effort however the wall clock runs (a budget in seconds would stop
     # at the first read of a jumping clock)
-    from eectl.steering import plan as planning
+    from eectl.steering import coasts
 
-    monkeypatch.setattr(planning, "meet", lambda *args: None)
+    monkeypatch.setattr(coasts, "meet", lambda *args: None)
 
     robot = load_robot(ROOT / "tests" / "data" / "robots" / "rrr_horizontal.toml")
     lin = linearize(derive(robot), (2,))
@@ -860,13 +870,13 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
 
 def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
     """PRR, q_b = q1 (triangular): the target is the end of a known cycle U = (0.4, -0.3);
-    _solve_shooting, whose Jacobian comes from one batched evaluation of three cycles, finds a
+    solve_shooting, whose Jacobian comes from one batched evaluation of three cycles, finds a
     cycle that ends there (not necessarily that one: the equations have several roots), the same
-    as with scipy's own '2-point' Jacobian (the same steps: `_forward_steps`), with fewer
+    as with scipy's own '2-point' Jacobian (the same steps: `forward_steps`), with fewer
     evaluations of the model."""
     from scipy.optimize import least_squares
 
-    from eectl.steering import plan as P
+    from eectl.steering import constants, solve
 
     model = _prr_q1()
     state = State(np.array([0.1, 0.3, 0.6]), np.array([0.05, 0.0, 0.0]))
@@ -876,37 +886,37 @@ def test_shooting_with_the_batched_jacobian_recovers_a_known_cycle(monkeypatch):
 
     def solved():
         before = model.budget.spent
-        return P._solve_shooting(model, state, delta, U_max, target), model.budget.spent - before
+        return solve.solve_shooting(model, state, delta, U_max, target), model.budget.spent - before
 
     batched, spent = solved()
     reached = propagate(model, state, cycle_pieces(delta, batched))
-    assert abs(reached.q[0] - target[0]) <= P.PLAN_TOL and abs(reached.dq[0] - target[1]) <= P.PLAN_TOL
+    assert abs(reached.q[0] - target[0]) <= constants.PLAN_TOL and abs(reached.dq[0] - target[1]) <= constants.PLAN_TOL
     assert np.all(np.abs(batched) <= U_max)
-    monkeypatch.setattr(P, "least_squares", lambda fun, x0, jac, **kw: least_squares(fun, x0, jac="2-point", **kw))
+    monkeypatch.setattr(solve, "least_squares", lambda fun, x0, jac, **kw: least_squares(fun, x0, jac="2-point", **kw))
     by_scipy, spent_by_scipy = solved()
     assert by_scipy == pytest.approx(batched, abs=1e-12)
     assert spent < spent_by_scipy
-    steps = P._forward_steps([0.0, -0.5, 1.0], np.array([1.0, 1.0, 1.0]))
+    steps = solve.forward_steps([0.0, -0.5, 1.0], np.array([1.0, 1.0, 1.0]))
     eps = np.sqrt(np.finfo(float).eps)
     assert steps == pytest.approx([eps, -eps, -eps])  # + at 0, the sign of x, reversed at the bound
 
 
 def test_clear_many_is_clear_one_cycle_at_a_time():
-    """_clear_many (the cycles' q_a paths in one evaluation of det (5)) says what `path_margin`
+    """clear_many (the cycles' q_a paths in one evaluation of det (5)) says what `path_margin`
     says of each cycle, rectangles and skewed cycles mixed, on the PRR with q_b = q1 near its
     singular set (some cycles cross it, some keep clear)."""
-    from eectl.steering import plan as P
+    from eectl.steering import constants, plan
     from eectl.steering.cycle import qa_samples, qa_samples_many
 
     model = _prr_q1()
     state = State(np.array([0.0, -1.7, -0.4]), np.array([0.0, 0.02, -0.01]))
     Us = [(u1, u2) for u1 in (-1.0, 0.0, 0.5) for u2 in (-1.0, -0.25, 0.5, 1.0)] + [(0.5, -1.0, 0.5), (-1.0, 1.0, 0.5)]
     one_at_a_time = [
-        P.path_margin(model, state, [P.Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(1.5, U)])
-        > P.CLEARANCE
+        plan.path_margin(model, state, [plan.Segment(t0, t1, tuple(u), 2) for t0, t1, u in cycle_pieces(1.5, U)])
+        > constants.CLEARANCE
         for U in Us
     ]
-    assert P._clear_many(model, state, 1.5, Us) == one_at_a_time
+    assert plan.clear_many(model, state, 1.5, Us) == one_at_a_time
     assert any(one_at_a_time) and not all(one_at_a_time)
     pieces = [cycle_pieces(1.5, U) for U in Us[:4]]
     batched = qa_samples_many(state.q[1:], state.dq[1:], pieces)
@@ -928,15 +938,15 @@ def test_a_way_around_the_points_where_every_partitions_det_vanishes():
     LEG_CLEARANCES.  The polygon around keeps twice the clearance on every side (as sampled there;
     1.9 times, sampled ten times finer), ends at the start and the goal (q1 moved in proportion),
     and is covered (`_legs_along`)."""
-    from eectl.steering import switching as P
+    from eectl.steering import constants, switching
 
     models = {(i,): _rrr((i,)) for i in range(3)}
     q0, q1 = np.array([0.5, 1.2, -2.6]), np.array([-0.3, -0.6, 1.2])
-    for clearance in P.LEG_CLEARANCES:
+    for clearance in constants.LEG_CLEARANCES:
         with pytest.raises(UnreachableGoalError):
-            P._legs_along(models, [q0, q1], None, clearance, False)
-    clearance = P.LEG_CLEARANCES[0]
-    corners = P._around(models, q0, q1, clearance)
+            switching._legs_along(models, [q0, q1], None, clearance, False)
+    clearance = constants.LEG_CLEARANCES[0]
+    corners = switching._around(models, q0, q1, clearance)
     assert len(corners) >= 3
     assert np.array_equal(corners[0], q0) and np.array_equal(corners[-1], q1)
     for a, b in zip(corners, corners[1:]):
@@ -944,7 +954,7 @@ def test_a_way_around_the_points_where_every_partitions_det_vanishes():
             side = a[:, None] + np.linspace(0.0, 1.0, samples) * (b - a)[:, None]
             assert np.max([np.abs(m.det(side)) for m in models.values()], axis=0).min() > keeps
         assert np.all(np.diff(side[0]) <= 0)  # q1 goes from 0.5 to -0.3 in proportion
-    legs, last = P._legs_along(models, corners, None, clearance, False)
+    legs, last = switching._legs_along(models, corners, None, clearance, False)
     assert legs and last in models
 
 
@@ -977,7 +987,7 @@ def test_the_general_forms_move_from_rest_to_rest_is_a_cycle_a_coast_and_a_cycle
     changes one way under nearly every cycle from rest here, so B starts from the speed the coast
     leaves (not from rest)."""
     from eectl.steering.meeting import meet
-    from eectl.steering.plan import _clear
+    from eectl.steering.plan import cycle_clear
 
     m = _rrr((0,))
     start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))
@@ -990,15 +1000,16 @@ def test_the_general_forms_move_from_rest_to_rest_is_a_cycle_a_coast_and_a_cycle
         assert abs(end.q[0] - goal) <= PLAN_TOL and abs(end.dq[0]) <= PLAN_TOL
         assert np.allclose(end.q[1:], start.q[1:], atol=1e-12) and np.allclose(end.dq[1:], 0.0, atol=1e-12)
         assert abs(coasted.dq[0]) > 1e-3  # the last cycle brakes a real speed
-        assert _clear(m, start, 2.0, first) and _clear(m, coasted, 2.0, last)
+        assert cycle_clear(m, start, 2.0, first) and cycle_clear(m, coasted, 2.0, last)
 
 
 def test_a_general_forms_coast_and_last_cycle_are_solved_again_from_a_perturbed_speed():
     """The verification's refinement (`coast_again`) in the general form: from the coast's start
     with q1' off by 1e-6 (what the full model's state can differ by), Newton's method from the old
     coast length and last cycle (`meeting.again`) lands on the goal at rest again."""
+    from eectl.steering.coasts import coast_again
     from eectl.steering.meeting import meet
-    from eectl.steering.plan import Coast, coast_again
+    from eectl.steering.plan import Coast
 
     m = _rrr((0,))
     start = State(np.array([0.3, 0.7, -0.5]), np.zeros(3))

@@ -108,7 +108,7 @@ SHORTER = (1.0, 0.5, 0.25)
 #: 3.3 million (73 s) in them and planned nothing (bench_coverage, seed 11).
 STOP_SEARCH = 30_000
 
-#: Times `_many` halves every piece of the cycles whose batched quadratures did not converge.
+#: Times `ends_many` halves every piece of the cycles whose batched quadratures did not converge.
 HALVINGS = 4
 
 #: The detour's grid of the active ranges (points per coordinate) and the normalized |det (5)| its

@@ -21,17 +21,9 @@ from eectl.steering.constants import (
 )
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import (
-    Plan,
-    Segment,
-    SeparatedRegions,
-    at_rest,
-    gentlest,
-    path_margin,
-    pieces_margin,
-    plan,
-    then,
-)
+from eectl.steering.plan import Plan, Segment, at_rest, path_margin, then
+from eectl.steering.planner import plan
+from eectl.steering.route import SeparatedRegions, gentlest, pieces_margin
 
 
 def crossing_plan(

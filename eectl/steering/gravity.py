@@ -18,9 +18,11 @@ from functools import partial
 import numpy as np
 
 from eectl.errors import UnreachableGoalError
+from eectl.steering.coasts import coast_plan, cycle_effects
 from eectl.steering.constants import EQUILIBRIUM_TOL, FINE_LEVELS, PLAN_TOL, SCALE_CLEARANCE, SCALE_POINTS
 from eectl.steering.model import NumericModel
-from eectl.steering.plan import SeparatedRegions, coast_plan, cycle_effects, plan
+from eectl.steering.planner import plan
+from eectl.steering.route import SeparatedRegions
 
 
 def drift_scale(model: NumericModel) -> float:

@@ -19,7 +19,7 @@ import numpy as np
 
 from eectl.errors import EectlError
 from eectl.steering.cycle import State
-from eectl.steering.plan import plan
+from eectl.steering.planner import plan
 from eectl.steering.simulation import joined, measure, plant_rows
 
 

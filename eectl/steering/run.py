@@ -9,18 +9,13 @@ from functools import partial
 import numpy as np
 
 from eectl.analysis.linearization import linearize
-from eectl.errors import (
-    ComputationError,
-    OptionError,
-    RobotFileError,
-    SingularConfigurationError,
-    UnreachableGoalError,
-)
+from eectl.errors import ComputationError, OptionError, RobotFileError, SingularConfigurationError, UnreachableGoalError
 from eectl.limits import MAX_SAMPLES
 from eectl.model.dynamics import derive
 from eectl.model.robot import Robot
 from eectl.options import bounded
 from eectl.steering.budget import Budget
+from eectl.steering.coasts import coast_again
 from eectl.steering.constants import (
     CROSSING_BUDGET,
     FORM_PREFERENCE,
@@ -37,18 +32,11 @@ from eectl.steering.gravity import equilibrium_problem, gravity_plan, residual
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import (
-    Segment,
-    SeparatedRegions,
-    Short,
-    coast_again,
-    path_margin,
-    plan,
-    then,
-    timed,
-)
+from eectl.steering.plan import Segment, Short, path_margin, then, timed
+from eectl.steering.planner import plan
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
+from eectl.steering.route import SeparatedRegions
 from eectl.steering.shares import Shares, weight
 from eectl.steering.simulation import execute, simulate
 from eectl.steering.switching import switching_plan

@@ -12,7 +12,9 @@ import numpy as np
 from eectl.errors import UnreachableGoalError
 from eectl.steering.constants import BRIEF_COST, CLEARANCE, DETOUR_CLEARANCE, DETOUR_POINTS, LEG_CLEARANCES, MAX_LEGS
 from eectl.steering.cycle import IntegrationError, State, propagate
-from eectl.steering.plan import Segment, at_rest, bang_bang_move, grid_path, path_margin, phase1_route, plan, then
+from eectl.steering.plan import Segment, at_rest, path_margin, then
+from eectl.steering.planner import plan
+from eectl.steering.route import bang_bang_move, grid_path, phase1_route
 
 
 def switching_plan(
