@@ -18,9 +18,11 @@ import pytest
 import sympy
 
 import eectl
+from eectl.analysis import conditions
 from eectl.analysis.accessibility import psi_numeric, reduced_qbdd
 from eectl.analysis.analyze import AnalysisOptions, analyze
 from eectl.analysis.conditions import _Parameters, parameter_names, partition_conditions, symbolic_robot
+from eectl.analysis.controllability import brockett
 from eectl.analysis.forms import classify
 from eectl.analysis.linearization import linearize
 from eectl.model.dynamics import derive
@@ -72,12 +74,18 @@ def zero_test(robot, passive, decision) -> bool:
     if decision == "admissible":
         return not lin.admissible
     q = _points(robot)
+    if decision == "brockett.rank":  # the sampled rank of df~(q, 0)/dq of controllability.brockett
+        return not brockett(lin, classify(lin).form, robot.plane).necessary_condition_holds
+    if decision == "det_psi":  # zero: below 1e-8 of the square of the largest term at the point
+        psi, size = psi_numeric(lin, q, with_size=True)
+        det = psi[0, 0] * psi[0, 2] - psi[0, 1] ** 2
+        return bool(np.all(np.abs(det) <= 1e-8 * size.max(axis=(0, 1)) ** 2))
     if decision.startswith("psi_"):
         j, k = int(decision[4]) - 1, int(decision[5]) - 1
         pairs = [(a, b) for a in range(lin.dynamics.m) for b in range(a, lin.dynamics.m)]
         psi, size = psi_numeric(lin, q, with_size=True)  # zero: below 1e-7 of the largest term at the point
         return bool(np.all(np.abs(psi[:, pairs.index((j, k))]) <= 1e-7 * size.max(axis=(0, 1))))
-    if decision == "equilibria":
+    if decision in ("equilibria", "brockett.f0"):
         f0 = reduced_qbdd(lin, q, np.zeros_like(q), np.zeros((lin.dynamics.m, q.shape[1])))
         return bool(np.all(np.abs(f0) <= 1e-9))
     return classify(lin).reasons[[r.id for r in classify(lin).reasons].index(decision)].holds
@@ -141,10 +149,10 @@ def test_each_condition_flips_its_decision_there_and_not_nearby(tmp_path, which,
     """For every single-equation condition solvable for one parameter: at that value the decision
     differs from the file's (numeric model), and 10 % beside it, off the equation, it does not."""
     robot = load_robot(PRR) if which == "prr" else vertical_prr(tmp_path)
-    at_file = {}
+    at_file, decisions = {}, set()
     checked = 0
     for condition in partition_conditions(robot, passive):
-        if " and " in condition.equation:
+        if " and " in condition.equation or not condition.equation:
             continue
         point = solved(robot, condition)
         if point is None:
@@ -158,7 +166,10 @@ def test_each_condition_flips_its_decision_there_and_not_nearby(tmp_path, which,
         assert zero_test(on, passive, condition.decision) != at_file[condition.decision], (condition, name, value)
         assert zero_test(beside, passive, condition.decision) == at_file[condition.decision], (condition, name)
         checked += 1
+        decisions.add(condition.decision)
     assert checked >= 2
+    if which == "vertical":  # gravity enters Brockett's condition
+        assert {"brockett.f0", "brockett.rank"} <= decisions
 
 
 def test_ppr_caplygin_for_q1_and_q2_no_design_change_breaks_it(tmp_path):
@@ -184,6 +195,82 @@ def test_vertical_gravity_enters_and_its_factor_is_dropped(tmp_path):
     assert found.excluded == ("g = 0: never 0 for masses > 0, inertias >= 0, gravity > 0",)
     assert not zero_test(robot, (0,), "equilibria")
     assert zero_test(at(robot, {"d2": "-1/2"}), (0,), "equilibria")  # d2 l3 m2 = d3 l2 m3 - l2 l3 m3 = -1/2
+
+
+def test_brockett_fails_on_the_gravity_condition_and_holds_beside_it(tmp_path):
+    """A vertical robot, q_b = q1: Brockett's condition holds at the file's values (the sampled rank
+    of df~(q, 0)/dq is n - m = 1) and fails where f~(q, 0) = 0 identically, on d2 l3 m2 - d3 l2 m3
+    + l2 l3 m3 = 0 (g dropped); both the exact part and the rank part report it."""
+    robot = vertical_prr(tmp_path)
+    found = [c for c in partition_conditions(robot, (0,)) if c.decision.startswith("brockett")]
+    equation = "d2*l3*m2 - d3*l2*m3 + l2*l3*m3 = 0"
+    assert {c.decision for c in found if c.equation == equation} == {"brockett.f0", "brockett.rank"}
+    assert all("g = 0: never 0" in c.excluded[0] and not c.holds_at_file for c in found)
+    assert not zero_test(robot, (0,), "brockett.rank")
+    assert zero_test(at(robot, {"d2": "-1/2"}), (0,), "brockett.rank")  # on it: -1/2 - 1/2 + 1 = 0
+    assert not zero_test(at(robot, {"d2": "-11/20"}), (0,), "brockett.rank")  # 10 % beside it
+
+
+def test_a_horizontal_robot_has_no_brockett_condition():
+    """Cor. 1: e = 0, so f~(q, 0) = 0 for every parameter value: Brockett fails at any, no condition."""
+    for passive in [(0,), (1,), (2,)]:
+        assert not [c for c in partition_conditions(load_robot(PRR), passive) if c.decision.startswith("brockett")]
+
+
+def test_det_psi_vanishes_identically_on_its_condition_and_not_beside_it():
+    """The input change's det Psi, q_b = q1 on the PRR (exact: 22 000 term products, within the
+    budget): l2 = 0 makes it 0 at every configuration (numeric psi from solves of (4)), l2 = 1/10 not."""
+    prr = load_robot(PRR)
+    found = [c for c in partition_conditions(prr, (0,)) if c.decision == "det_psi"]
+    assert "l2 = 0" in [c.equation for c in found] and all(c.method.startswith("exact") for c in found)
+    assert not zero_test(prr, (0,), "det_psi")
+    assert zero_test(at(prr, {"l2": "0"}), (0,), "det_psi")
+    assert not zero_test(at(prr, {"l2": "1/10"}), (0,), "det_psi")
+
+
+def test_det_psi_too_dear_to_expand_is_said_and_decided_at_random_points():
+    """q_b = q2 on the PRR: det Psi takes 849 924 term products (744 x 312 + 786^2 terms of psi),
+    over the budget: one entry says so, with no equation; not 0 at the file's values (exact, as
+    the numeric psi shows), so the set where it is 0 is proper and its equations are not given.
+    The same file gives the same text."""
+    prr = load_robot(PRR)
+    (found,) = [c for c in partition_conditions(prr, (1,)) if c.decision == "det_psi"]
+    assert (found.equation, found.holds_at_file) == ("", False)
+    assert found.method.startswith("randomized, not exact: multiplying out takes 849924 term products")
+    assert "whose equations are not computed" in found.method
+    assert not zero_test(prr, (1,), "det_psi")
+    assert [c for c in partition_conditions(prr, (1,)) if c.decision == "det_psi"] == [found]
+
+
+@pytest.mark.parametrize("passive", [(0,), (2,)])
+def test_the_randomized_test_agrees_with_the_exact_one(tmp_path, monkeypatch, passive):
+    """With the budget below 0 det Psi and Brockett's rank are randomized: the test must find the
+    file's values on the set where the exact conditions say so, and say that no value changes the
+    decision exactly where the exact method reports no condition (the PRR on and off det Psi's
+    l2 = 0, and vertical)."""
+    for robot in (load_robot(PRR), at(load_robot(PRR), {"l2": "0"}), vertical_prr(tmp_path)):
+        exact = partition_conditions(robot, passive)
+        monkeypatch.setattr(conditions, "MAX_EXPANSION", -1)
+        randomized = partition_conditions(robot, passive)
+        monkeypatch.undo()
+        if any(c.decision == "admissible" and c.holds_at_file for c in exact):
+            continue  # q_b = q3 at l2 = 0: not admissible, nothing else is decided
+        for decision in ("det_psi", "brockett.rank"):  # brockett.f0 is the equilibria's, always exact
+            (guess,) = [c for c in randomized if c.decision == decision]
+            known = [c for c in exact if c.decision == decision]
+            assert guess.method.startswith("randomized") and guess.equation == ""
+            assert guess.effect.startswith("no parameter value changes it") == (not known), (robot.name, decision)
+            if known:
+                assert guess.holds_at_file == any(c.holds_at_file for c in known), (robot.name, decision)
+
+
+def test_the_randomized_test_states_its_failure_probability(monkeypatch):
+    """Where every point gives 0 the answer "for every value" can be wrong: the bound (d/2^62)^2 is
+    stated (here d = 0, so 1/2^124: f~(q, 0) = 0 of a horizontal robot, every product has a zero factor)."""
+    monkeypatch.setattr(conditions, "MAX_EXPANSION", -1)
+    (found,) = [c for c in partition_conditions(load_robot(PRR), (0,)) if c.decision == "brockett.rank"]
+    assert found.holds_at_file and found.effect.startswith("no parameter value changes it")
+    assert found.method.endswith(f"wrong with probability <= {2.0**-124:.1e}")
 
 
 def test_never_zero_needs_one_sign_and_signed_parameters():

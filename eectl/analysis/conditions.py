@@ -20,8 +20,11 @@ not vanish identically at p: the entries of f~, G~ and psi are numerators over p
 from __future__ import annotations
 
 import functools
+import hashlib
+import math
+import random
 from dataclasses import dataclass, replace
-from itertools import combinations
+from itertools import combinations, permutations, product
 
 import flint
 import sympy
@@ -32,7 +35,7 @@ from eectl.analysis.controllability import psi_in_ring
 from eectl.analysis.linearization import linearize, minors_of
 from eectl.model.dynamics import Dynamics, derive
 from eectl.model.robot import Robot
-from eectl.model.trigform import Minors, Quotient
+from eectl.model.trigform import Minors, Quotient, permutation_sign
 from eectl.model.trigring import FlintRing, NotTrigonometricPolynomial
 
 #: Link fields that become parameters (named ``JOINT.FIELD``, as `eectl sweep` names them) in a
@@ -85,7 +88,8 @@ class Condition:
 
 @dataclass(frozen=True)
 class _Decision:
-    """A conjunction of identically-zero tests: ``elements`` are (ring, element) pairs."""
+    """A conjunction of identically-zero tests: ``elements`` are (ring, element) pairs, or
+    `_Products` not multiplied out (their expansion is budgeted, `MAX_EXPANSION`)."""
 
     id: str
     statement: str
@@ -146,10 +150,20 @@ def partition_conditions(robot: Robot, passive: tuple[int, ...]) -> list[Conditi
         det_coefficients = _linear_basis(_coefficients(*det, ring), ring)
     except NotTrigonometricPolynomial as why:
         return [_unsupported("all", f"the model is outside the Fourier ring with polynomial parameters ({why})")]
-    out = []
+    out, known = [], {}
     for decision in decisions:
         try:
-            coefficients = [c for R, p in decision.elements for c in _coefficients(R, p, ring)]
+            elements = decision.elements
+            if any(isinstance(e, _Products) for e in elements):
+                products = [e if isinstance(e, _Products) else _Products(e[0], ((1, (e[1],)),)) for e in elements]
+                work = sum(x.work for x in products)
+                if work > MAX_EXPANSION:
+                    out.append(_randomized(decision, products, ring, work, _seed(robot, passive, decision.id)))
+                    continue
+                elements = [(x.R, x.expanded()) for x in products]
+            if id(decision.elements) not in known:  # the equilibria's and Brockett's f~(q, 0) are one
+                known[id(decision.elements)] = [c for R, p in elements for c in _coefficients(R, p, ring)]
+            coefficients = known[id(decision.elements)]
         except NotTrigonometricPolynomial as why:
             out.append(_unsupported(decision.id, str(why)))
             continue
@@ -162,6 +176,12 @@ def partition_conditions(robot: Robot, passive: tuple[int, ...]) -> list[Conditi
 
 def _unsupported(decision, why) -> Condition:
     return Condition(decision, "", "", "not computed", False, f"not computed: {why}")
+
+
+def _seed(robot, passive, decision) -> int:
+    """The random points' seed: from the robot file's content, the choice of q_b and the decision
+    (the same file gets the same answer)."""
+    return int(hashlib.sha256(f"{robot.content_hash} {passive} {decision}".encode()).hexdigest(), 16)
 
 
 def _decisions(dyn, lin) -> tuple[list[_Decision], tuple]:
@@ -235,6 +255,8 @@ def _decisions(dyn, lin) -> tuple[list[_Decision], tuple]:
         )
     )
     out += _psi_decisions(lin)
+    out += _det_psi_decision(lin)
+    out += _brockett_decisions(dyn, lin, at_rest)
     return out, det
 
 
@@ -261,6 +283,175 @@ def _psi_decisions(lin) -> list[_Decision]:
             zero = f"{name} = 0 identically: the pairs ({j + 1}, {k + 1}) and ({k + 1}, {j + 1}) cannot satisfy (26)"
             nonzero = f"{name} is not 0: the pair ({j + 1}, {k + 1}) satisfies (26) where psi_{j + 1}{j + 1} = 0"
         out.append(_Decision(name, f"{name} (27) = 0 identically", [(x.R, x.num) for x in column], zero, nonzero))
+    return out
+
+
+def _det_psi_decision(lin) -> list[_Decision]:
+    """det Psi = psi_11 psi_22 - psi_12^2 = 0 identically, the input change's test (m = 2, n - m = 1):
+    its numerator over one denominator, not multiplied out."""
+    dyn = lin.dynamics
+    if dyn.m != 2 or dyn.n - dyn.m != 1:
+        return []
+    psi = psi_in_ring(lin, "general")
+    (a,), (b,), (c,) = psi[0, 0], psi[1, 1], psi[0, 1]
+    if _same(a.den, b.den) and _same(a.den, c.den):
+        terms = ((1, (a.num, b.num)), (-1, (c.num, c.num)))
+    else:
+        terms = ((1, (a.num, b.num, c.den, c.den)), (-1, (c.num, c.num, a.den, b.den)))
+    return [
+        _Decision(
+            "det_psi",
+            "det Psi = psi_11 psi_22 - psi_12^2 = 0 identically",
+            [_Products(a.R, terms)],
+            "det Psi = 0 identically: Psi is semidefinite everywhere, so no input change u = T v gives (26)",
+            "det Psi is not 0: an input change u = T v gives (26) where det Psi < 0",
+        )
+    ]
+
+
+def _same(x, y) -> bool:
+    return x.shift == y.shift and x.p == y.p
+
+
+def _brockett_decisions(dyn, lin, at_rest) -> list[_Decision]:
+    """Prop. 4: f~(q, 0) = 0 identically (the equilibria's test), and the (n - m)-minors of
+    df~(q, 0)/dq = 0 identically (the rank below n - m everywhere), each minor of the rows
+    N_c' D_c - N_c D_c' of f~_c(q, 0) = N_c / D_c (a row's common factor 1 / D_c^2 left out), not
+    multiplied out."""
+    rows = [x.at_zero(dyn.dq) for x in lin.f_entries]
+    R, r = rows[0].R, dyn.n - dyn.m
+    columns = [q for q in dyn.q if any(q in R.symbols_in(x.num) | R.symbols_in(x.den) for x in rows)]
+
+    def entry(x, q):  # (N/D)' D^2 = N' D - N D', as (coefficient, factors) terms
+        return [(1, (R.diff(x.num, q), x.den)), (-1, (x.num, R.diff(x.den, q)))]
+
+    minors = []
+    for chosen in combinations(columns, r):
+        terms = []
+        for order in permutations(range(r)):
+            for picked in product(*(entry(rows[c], chosen[order[c]]) for c in range(r))):
+                sign = permutation_sign(order) * math.prod(k for k, _ in picked)
+                terms.append((sign, tuple(f for _, factors in picked for f in factors)))
+        minors.append(_Products(R, tuple(terms)))
+    return [
+        _Decision(
+            "brockett.f0",
+            "f~(q, 0) = 0 identically",
+            at_rest,
+            "f~(q, 0) = 0 identically: Brockett's condition fails (Prop. 4)",
+            "f~(q, 0) is not 0: Brockett's condition is decided by the rank of df~(q, 0)/dq",
+        ),
+        _Decision(
+            "brockett.rank",
+            f"the {r}-minors of df~(q, 0)/dq = 0 identically (rank < n - m = {r} everywhere)",
+            minors,
+            f"rank df~(q, 0)/dq < n - m = {r} at every configuration: Brockett's condition fails (Prop. 4)",
+            f"df~(q, 0)/dq has rank n - m = {r} at generic configurations: Brockett's necessary condition holds "
+            "at the equilibria where it does (Prop. 4)",
+        ),
+    ]
+
+
+@dataclass(frozen=True)
+class _Products:
+    """sum_t c_t prod(factors_t) of elements of a FLINT ring R, not multiplied out: that may be
+    too dear (`MAX_EXPANSION`), and `at` evaluates it at parameter values instead."""
+
+    R: FlintRing
+    terms: tuple  # ((integer coefficient, (element, ...)), ...)
+
+    @property
+    def work(self) -> int:
+        """Term products its expansion takes: the product of its factors' terms, summed."""
+        return sum(math.prod(len(f) for f in factors) for _, factors in self.terms)
+
+    def expanded(self):
+        out = self.R.R.zero
+        for c, factors in self.terms:
+            out = out + functools.reduce(lambda x, y: x * y, factors) * c
+        return out
+
+    def at(self, values):
+        """Multiplied out with the parameters at ``values`` ({symbol: int or fmpq}), exactly."""
+        terms = tuple((c, tuple(self.R.substituted(f, values) for f in factors)) for c, factors in self.terms)
+        return _Products(self.R, terms).expanded()
+
+    def degree(self, symbols) -> int:
+        """A bound on its total degree in ``symbols``: the largest sum of the degrees of a product's
+        factors (a product with a zero factor left out)."""
+        where = [self.R.na + i for i, s in enumerate(self.R.poly_symbols) if s in symbols]
+
+        def degree(f):
+            return max((int(sum(m[i] for i in where)) for m in f.p.monoms()), default=0)
+
+        return max((sum(degree(f) for f in factors) for _, factors in self.terms if all(factors)), default=0)
+
+
+#: Term products that the polynomials of a decision built as `_Products` (det Psi, Brockett's
+#: minors) may take to multiply out; past it the decision is made by `_randomized`.
+MAX_EXPANSION = 100_000
+#: Random points of `_randomized`, and how many integers (from 1) their coordinates are drawn from.
+TRIALS, SAMPLE_SIZE = 2, 2**62
+
+
+def _randomized(decision, products, ring, work, seed) -> Condition:
+    """A decision too dear to multiply out, by evaluation: exactly at the file's values and at
+    TRIALS random points of {1, ..., SAMPLE_SIZE}^k, k parameters.  Schwartz-Zippel: a nonzero
+    polynomial of degree d vanishes at such a point with probability at most d / SAMPLE_SIZE.
+
+    Decided: the test at the file's values (exact); at generic values (certain where a point makes
+    it fail, else within the bound); whether a Fourier coefficient is a nonzero constant, the
+    same at the file's values and every point (then no parameter value changes the decision;
+    within the bound).  Not decided: the equations of the set where the decision changes."""
+    for x in products:
+        if not isinstance(x.R, FlintRing):
+            raise NotTrigonometricPolynomial("coefficients outside the Gaussian rationals")
+    degree = max(x.degree(set(ring.symbols)) for x in products)
+    try:
+        file = _values(products, {s: flint.fmpq(int(v.p), int(v.q)) for s, v in zip(ring.symbols, ring.values)})
+    except AttributeError:
+        raise NotTrigonometricPolynomial("a parameter's value is not rational") from None
+    rng = random.Random(seed)
+    points = [_values(products, {s: rng.randint(1, SAMPLE_SIZE) for s in ring.symbols}) for _ in range(TRIALS)]
+    bound = f"{(max(degree, 1) / SAMPLE_SIZE) ** TRIALS:.1e}"
+    method = (
+        f"randomized, not exact: multiplying out takes {work} term products, over the budget of {MAX_EXPANSION}; "
+        f"evaluated exactly at the file's values and at {TRIALS} random points of {{1, ..., 2^62}}^{len(ring.symbols)} "
+        f"(seeded by the robot file's content); degree <= {degree} in the parameters"
+    )
+    at_file = not file
+    if at_file and not any(points):
+        effect = f"no parameter value changes it: {decision.statement} for every value"
+        method += f"; 0 at every point: taken as 0 for every value, wrong with probability <= {bound}"
+    elif at_file:
+        effect = f"the file's values lie on it; off it, {decision.when_nonzero}"
+        method += (
+            "; not 0 at a random point (certain): the file's values lie on a proper algebraic subset of the "
+            "parameter values (where every Fourier coefficient vanishes), whose equations are not computed"
+        )
+    elif any(all(point.get(k) == c for point in points) for k, c in file.items()):
+        effect = "no parameter value changes it: a Fourier coefficient is a nonzero constant"
+        method += (
+            "; a Fourier coefficient the same at the file's values and at every point is taken as constant: "
+            f"wrong with probability <= {bound}"
+        )
+    else:
+        effect = f"on it, {decision.when_zero}"
+        method += (
+            "; not 0 at the file's values (exact), and no Fourier coefficient is constant (each differs between "
+            "points; certain): it is 0 only on a proper algebraic subset of the parameter values (where every "
+            "Fourier coefficient vanishes, perhaps at no physical point), whose equations are not computed"
+        )
+    return Condition(decision.id, decision.statement, "", effect, at_file, method)
+
+
+def _values(products, values) -> dict:
+    """The nonzero Fourier coefficients of the products at parameter values: {(product, monomial): value}."""
+    out = {}
+    for i, x in enumerate(products):
+        element, na = x.at(values), x.R.na
+        for monom, c in element.p.terms():
+            out[i, tuple(e - s for e, s in zip(monom[:na], element.shift)) + tuple(monom[na:])] = c
     return out
 
 

@@ -330,7 +330,11 @@ class FlintRing(_FourierRing):
         return used - {self.phase}
 
     def at_zero(self, p, symbols):
-        index = {self.na + self.poly_symbols.index(s): 0 for s in symbols if s in self.symbol_gen}
+        return self.substituted(p, dict.fromkeys(symbols, 0))
+
+    def substituted(self, p, values):
+        """p with polynomial variables set to rationals (``{symbol: int or fmpq}``)."""
+        index = {self.na + self.poly_symbols.index(s): v for s, v in values.items() if s in self.symbol_gen}
         return _Laurent.canonical(p.p.subs(index), p.shift) if index else p
 
     def content(self, p):
