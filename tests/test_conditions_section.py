@@ -60,6 +60,18 @@ def test_the_prr_report_typesets_the_psi22_condition_in_its_section(prr_report):
     # P_k typeset once, by the Typesetter, in the list below the tables
     labels = [unescape(x) for x in re.findall(r'aria-label="([^"]*)"', section)]
     assert labels.count(f"{name} = {typeset.Typesetter().latex(PSI22)}") == 1
+    assert "where ψⱼₖ is not 0" in q1  # the effects in the report's notation, psi_jk too
+
+
+def test_the_prr_report_says_where_a_decision_was_randomized(prr_report):
+    """det Psi for q_b = q2 is too dear to multiply out (tests/test_conditions.py): its row has no
+    equation, says what changes, and the method (randomized, with its budget) is listed."""
+    html = unescape(prr_report.files["report.html"].decode())
+    section = html[html.index('<article class="partition" id="conditions">') :]
+    q2 = section[section.index("q_b = (q2)") : section.index("q_b = (q3)")]
+    assert "<td>not computed</td>\n<td>on it: det Ψ = 0 identically: Ψ is semidefinite everywhere" in q2
+    assert '<code class="muted">det_psi</code>' in q2
+    assert "randomized, not exact: multiplying out takes 849924 term products" in section
 
 
 def test_the_prr_report_writes_and_shows_its_maps(prr_report):

@@ -109,6 +109,15 @@ def test_notation_in_prose_and_the_star_of_prose_kept():
     )
 
 
+def test_prose_writes_the_conditions_effects_in_the_papers_notation():
+    """The effects of the parameter conditions name psi_jk, psi~_jj and df~(q, 0)/dq
+    (eectl/analysis/conditions.py): each as the rest of the report writes them."""
+    assert prose("(with a k where psi_jk is not 0)") == "(with a k where ψⱼₖ is not 0)"
+    assert prose("psi~_11 = 0 and the psi~_jk span") == "ψ̃₁₁ = 0 and the ψ̃ⱼₖ span"
+    assert prose("rank df~(q, 0)/dq < n - m") == "rank ∂f̃(q, 0)/∂q < n - m"
+    assert prose("psi_2 and psi_123 and psi (27)") == "psi_2 and psi_123 and ψ (27)"
+
+
 def test_the_links_tables_give_units_and_values_as_written():
     parameters = json.loads((REPORTS / "prr" / "analysis.json").read_text())["parameters"]
     prr = links(_robot_table((ROBOTS / "prr.toml").read_bytes(), "prr.toml"), parameters)

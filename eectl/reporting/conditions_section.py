@@ -125,7 +125,7 @@ def section(path, analysis: Analysis, use_cache=True, progress=lambda message, d
         "parameters": list(analysis.document["condition_parameters"]),
         "partitions": partitions,
         "polynomials": named(side for p in partitions for row in p["rows"] for side in row["sides"]),
-        "methods": list(dict.fromkeys(c.method for c in conditions if c.equation)),
+        "methods": list(dict.fromkeys(c.method for c in conditions)),
         "maps": cached_maps(path, analysis, use_cache),
     }
 
@@ -158,7 +158,7 @@ def grouped(partition) -> dict:
         sides = [e.removesuffix(" = 0") for e in c.equation.split(" and ")] if c.equation else []
         row = rows.setdefault((c.equation, c.holds_at_file), {"sides": sides, "on_file": c.holds_at_file})
         change = c.effect.removeprefix("on it, ").removeprefix("the file's values lie on it; off it, ")
-        row.setdefault("changes", []).append({"decision": c.decision, "change": change if c.equation else c.method})
+        row.setdefault("changes", []).append({"decision": c.decision, "change": change})
     return {
         "passive": list(partition.passive),
         "rows": list(rows.values()),

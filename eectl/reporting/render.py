@@ -316,7 +316,9 @@ def declared_name(file: Path) -> str | None:
 _PROSE = (
     (r"\bCaplygin\b", "Čaplygin"),
     (r"\bcaplygin\b", "Čaplygin"),
+    (r"\bpsi(~?)_([\djk])([\djk])\b", lambda m: ("ψ̃" if m.group(1) else "ψ") + _indices(m.group(2) + m.group(3))),
     (r"\bpsi~", "ψ̃"),
+    (r"\bdf~\(q, 0\)/dq\b", "∂f̃(q, 0)/∂q"),
     (r"\bf~", "f̃"),
     (r"\bG~", "G̃"),
     (r"\bg~", "g̃"),
@@ -324,7 +326,6 @@ _PROSE = (
     (r"\bc''", "c″"),
     (r"\bdb_(\w+)/dq_(\w+)", r"∂b_\1/∂q_\2"),
     (r"\bdq_([ab])\b", r"q̇_\1"),
-    (r"\bpsi_(\d)(\d)\b", lambda m: "ψ" + typeset.subscript(m.group(1) + m.group(2))),
     (r"\bPsi\b", "Ψ"),
     (r"\bpsi\b", "ψ"),
     (r"\bU(\d)\*", lambda m: "U" + typeset.subscript(m.group(1)) + "*"),
@@ -335,8 +336,13 @@ _PROSE = (
 )
 
 
+def _indices(text) -> str:
+    """Indices as subscripts: ``12`` -> ``₁₂``, ``jk`` -> ``ⱼₖ``."""
+    return typeset.subscript(text).translate(str.maketrans("jk", "ⱼₖ"))
+
+
 def prose(text) -> str:
-    """A sentence of the analysis with the paper's notation: Čaplygin, f̃, G̃, Jᵀ, ψ₁₂, U₂*, ≤."""
+    """A sentence of the analysis with the paper's notation: Čaplygin, f̃, G̃, Jᵀ, ψ₁₂, ψ̃ⱼₖ, U₂*, ≤."""
     text = str(text)
     for pattern, replacement in _PROSE:
         text = re.sub(pattern, replacement, text)
