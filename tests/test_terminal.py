@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import eectl
 import eectl.analysis.controllability
 import eectl.reporting.render
 from eectl.analysis.analyze import AnalysisOptions, analyze
@@ -324,3 +325,12 @@ def test_an_error_quoting_a_path_is_one_inert_line(tmp_path):
     assert result.exit_code == 2
     assert result.stderr.count("\n") == 1 and not CONTROL.search(result.stderr.rstrip("\n"))
     assert "a\\x1b]0;owned\\x07 b.toml" in result.stderr
+
+
+def test_a_condition_without_an_equation_says_how_it_was_decided():
+    """The PRR's det Psi for q_b = q2 is decided at random points (too dear to multiply out,
+    tests/test_conditions.py): its row gives the method in place of an equation, then the effect."""
+    a = eectl.analyze(ROBOTS / "prr.toml", grid=5, passive="q2", conditions=True, cache=False)
+    text = flat(analysis_summary(a))
+    assert "condition det_psi randomized, not exact: multiplying out takes 849924 term products" in text
+    assert "whose equations are not computed on it, det Psi = 0 identically" in text

@@ -148,9 +148,10 @@ def _condition_counts(a: Analysis) -> list[str]:
 
 
 def _add_conditions(d: Table, p: PartitionResult) -> None:
-    """Every parameter condition of a partition: the decision, its equation and what changes."""
+    """Every parameter condition of a partition: the decision, its equation (or, without one, how it
+    was decided) and what changes."""
     for c in p.parameter_conditions or ():
-        d.add_row(f"condition {c.decision}", f"{_shown(c.equation)}\n{c.effect}")
+        d.add_row(f"condition {c.decision}", f"{_shown(c.equation) if c.equation else c.method}\n{c.effect}")
 
 
 def _partition_table(a: Analysis, width: int) -> Table:
