@@ -29,6 +29,7 @@ from eectl.steering.constants import (
 from eectl.steering.cycle import State, cycle_pieces, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import bang_bang, phase1_pieces
+from eectl.steering.plan import Task
 from eectl.steering.planner import plan
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -245,7 +246,7 @@ def test_full_model_verification_is_independent_of_the_plan(dynamics):
     """A wrong plan (U1 perturbed) is caught by the full-model simulation."""
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
-    good = plan(model, start, [0, 0, 0], 8.0, [1, 1], [1, 1])
+    good = plan(model, Task(start, [0, 0, 0], 8.0, [1, 1], [1, 1]))
     from eectl.steering.plan import Segment
     from eectl.steering.simulation import simulate
 
@@ -284,7 +285,7 @@ def test_a_run_given_its_head_equals_the_whole_run(dynamics):
 
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
-    first = plan(model, start, [0, 0, 0], 8.0, [1, 1], [1, 1])
+    first = plan(model, Task(start, [0, 0, 0], 8.0, [1, 1], [1, 1]))
     T = first.segments[len(first.segments) // 2].t1
     changed = tuple(
         s if s.t1 <= T else Segment(s.t0, s.t1, tuple(0.9 * x for x in s.u), s.phase) for s in first.segments
@@ -385,7 +386,7 @@ def test_a_phase_1_across_the_singular_set_is_refused_by_the_one_partition_with_
     model = _ppr_q2_model()
     start = State(np.array([0.075, -0.9, 3.06]), np.zeros(3))
     with pytest.raises(SeparatedRegions, match=r"phase 1, the bang-bang move of q_a .* opposite sides"):
-        plan(model, start, (0.13, -0.58, 0.9), 8.0, (1.0, 1.0), (1.0, 1.0))
+        plan(model, Task(start, (0.13, -0.58, 0.9), 8.0, (1.0, 1.0), (1.0, 1.0)))
 
 
 def test_a_task_across_both_singular_sets_changes_partition_on_the_way(tmp_path):
@@ -428,18 +429,10 @@ def test_phase_2_at_another_configuration_where_every_cycle_at_the_goal_changes_
     _, table = coasts.cycle_effects(model, State(goal, np.zeros(3)), 2.0, np.ones(2))
     assert min(dv for _, dv, _ in table) >= 0 and max(dv for _, dv, _ in table) > 1  # measured 66
     start = State(np.array(start), np.zeros(3))
+    at_goal = lambda *task: planner.phase2_amplitudes(model, *task, 12)  # noqa: E731
     with pytest.raises(UnreachableGoalError):
-        here.here_plan(
-            model,
-            start,
-            goal,
-            8.0,
-            (1.0, 1.0),
-            (1.0, 1.0),
-            12,
-            lambda *task: planner.phase2_amplitudes(model, *task, 12),
-        )
-    found = planner.plan(model, start, goal, 8.0, (1.0, 1.0), (1.0, 1.0))
+        here.here_plan(model, Task(start, goal, 8.0, (1.0, 1.0), (1.0, 1.0)), at_goal)
+    found = planner.plan(model, Task(start, goal, 8.0, (1.0, 1.0), (1.0, 1.0)))
     assert np.hypot(found.predicted.q[0] - goal[0], found.predicted.dq[0]) <= 1e-9
     assert found.predicted.q[1:] == pytest.approx(goal[1:], abs=1e-12) and not found.predicted.dq[1:].any()
     # the cycles run at q_a*, a point of the 9 x 9 grid of the ranges (spacing 0.79), not the goal's
@@ -551,7 +544,7 @@ def test_start_and_goal_in_different_regions_are_refused_by_the_one_partition_wi
 
     start = State(np.array([0.0, 0.0, -2.5]), np.zeros(3))
     with pytest.raises(SeparatedRegions, match="lie in different regions of this partition's regular set"):
-        plan(_ppr_q2_model(), start, (0, 0.2, 2.5), 8.0, (1.0, 1.0), (1.0, 1.0))
+        plan(_ppr_q2_model(), Task(start, (0, 0.2, 2.5), 8.0, (1.0, 1.0), (1.0, 1.0)))
 
 
 def test_a_refinement_that_converges_at_its_last_newton_step_is_kept(monkeypatch):
@@ -859,7 +852,7 @@ def test_the_planners_budgets_count_model_evaluations_not_seconds(dynamics, monk
     def spent():
         at = general.budget.spent
         with general.budget.shooting(2_000), pytest.raises(UnreachableGoalError, match="2,000 model evaluations"):
-            plan(general, start, [0.3, 0.5, -0.4], 8.0, [1.0, 1.0], [1.0, 1.0])
+            plan(general, Task(start, [0.3, 0.5, -0.4], 8.0, [1.0, 1.0], [1.0, 1.0]))
         return general.budget.spent - at
 
     quiet = spent()

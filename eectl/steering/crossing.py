@@ -21,14 +21,12 @@ from eectl.steering.constants import (
 )
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Plan, Segment, at_rest, path_margin, then
+from eectl.steering.plan import Plan, Segment, Task, at_rest, path_margin, then
 from eectl.steering.planner import plan
 from eectl.steering.route import SeparatedRegions, gentlest, pieces_margin
 
 
-def crossing_plan(
-    models: dict, key, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12, crossings=3
-) -> Plan:
+def crossing_plan(models: dict, key, task: Task, crossings=3) -> Plan:
     """A plan for the triangular or Caplygin partition ``key`` whose singular set of (5) separates
     the start's q_a from the goal's (`SeparatedRegions`): no motion under its feedback joins them,
     but the robot can cross where another partition's feedback is defined.
@@ -38,26 +36,21 @@ def crossing_plan(
     takes ``key``'s q_a past it, and `plan` of ``key`` goes on from there, crossing again (up to
     ``crossings`` times) if need be.
     """
-    goal_q = np.asarray(goal_q, dtype=float)
     with models[key].budget.crossing():  # the outermost call sets the budget of the whole search
-        return _crossing_plan(models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings)
+        return _crossing_plan(models, key, task, crossings)
 
 
-def _crossing_plan(
-    models, key, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings, outermost=True
-):
+def _crossing_plan(models, key, task, crossings, outermost=True):
     model, problem = models[key], None
     # slower stretches only in the outermost search: the nested ones share its budget
-    for approach, crossed, margin in _crossings(models, key, start, goal_q, phase1_gain, slower=outermost):
+    for approach, crossed, margin in _crossings(models, key, task.start, task.goal, task.phase1_gain, outermost):
         try:
             try:
-                tail = plan(model, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+                tail = plan(model, task.starting(crossed))
             except SeparatedRegions:
                 if crossings <= 1:
                     raise
-                tail = _crossing_plan(
-                    models, key, crossed, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, crossings - 1, False
-                )
+                tail = _crossing_plan(models, key, task.starting(crossed), crossings - 1, False)
         except (UnreachableGoalError, IntegrationError) as error:
             problem = error
             continue

@@ -13,11 +13,11 @@ from eectl.steering.constants import COMFORT, ELSEWHERE_POINTS, ELSEWHERE_TOL, E
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.here import here_plan
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Plan, Segment, path_margin
+from eectl.steering.plan import Plan, Segment, Task, path_margin
 from eectl.steering.route import pieces_margin
 
 
-def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12) -> Plan:
+def elsewhere_plan(model, task: Task) -> Plan:
     """Triangular and Caplygin forms: phase 2 at another configuration q_a*, where the cycles at
     the goal's q_a cannot plan the move.  There every cycle may change q_b' one way: on a PRR's
     rectangle q1' changes by the integrals of k(q_a) q2'^2 over its q2 sides (f~ and G~ u1 both
@@ -30,7 +30,7 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
     ranges clear of the singular set of (5) by COMFORT, the nearest to the goal first, whose move to
     the goal keeps COMFORT too (near the singular set G~ throws q_b' far)."""
     a, b = list(model.active), model.passive[0]
-    goal_q = np.asarray(goal_q, dtype=float)
+    start, goal_q = task.start, task.goal
     if np.abs(model.reduced(goal_q, np.zeros(model.n))[0]).max() > ELSEWHERE_TOL:
         raise UnreachableGoalError("the goal is not an equilibrium of (9)")  # run_steer says why
     problem = UnreachableGoalError(
@@ -42,7 +42,7 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
         here = goal_q.copy()
         here[a] = qa
         rest = State(here, np.zeros(model.n))
-        move = phase1_pieces(qa, np.zeros(len(a)), goal_q[a], phase1_gain)
+        move = phase1_pieces(qa, np.zeros(len(a)), goal_q[a], task.phase1_gain)
         if not move or pieces_margin(model, rest, move) <= COMFORT:  # none: the goal's own q_a
             continue
         try:
@@ -53,12 +53,12 @@ def elsewhere_plan(model, start: State, goal_q, cycle_time, max_accel, phase1_ga
                 effects = cycle_effects(model, state, delta, U_max)
                 launch = _launch(model, *effects, delta, -V)
                 p = goal_q[b] - cycle_effect(model, effects[0], delta, launch)[1] + V * T - P
-                found = coast_plan(model, state, p, delta, U_max, max_cycles - 1, effects)
+                found = coast_plan(model, state, p, delta, U_max, task.max_cycles - 1, effects)
                 if found is None and not (abs(state.q[b] - p) <= PLAN_TOL and abs(state.dq[b]) <= PLAN_TOL):
                     raise UnreachableGoalError("no cycles at q_a* bring q_b to rest")
                 return [*(found or []), launch]
 
-            head = here_plan(model, start, here, cycle_time, max_accel, phase1_gain, max_cycles, phase2)
+            head = here_plan(model, replace(task, goal=here), phase2)
             end = propagate(model, head.predicted, move)
         except (UnreachableGoalError, IntegrationError) as error:
             problem = error

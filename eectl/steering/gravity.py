@@ -21,6 +21,7 @@ from eectl.errors import UnreachableGoalError
 from eectl.steering.coasts import coast_plan, cycle_effects
 from eectl.steering.constants import EQUILIBRIUM_TOL, FINE_LEVELS, PLAN_TOL, SCALE_CLEARANCE, SCALE_POINTS
 from eectl.steering.model import NumericModel
+from eectl.steering.plan import Task
 from eectl.steering.planner import plan
 from eectl.steering.route import SeparatedRegions
 
@@ -60,21 +61,20 @@ def equilibrium_problem(model: NumericModel, names, goal) -> str | None:
     )
 
 
-def gravity_plan(model: NumericModel, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12):
-    """`plan.plan`; first, in a triangular form whose drift moves q_b at rest (`drift_scale` > 0),
+def gravity_plan(model: NumericModel, task: Task):
+    """`planner.plan`; first, in a triangular form whose drift moves q_b at rest (`drift_scale` > 0),
     with phase 2 the free-coast plan on the cycles of FINE_LEVELS (`fine_coasts`).  Where that
-    finds none, `plan.plan` as for any robot, the refusal naming both reasons."""
-    given = (model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+    finds none, `planner.plan` as for any robot, the refusal naming both reasons."""
     if not model.quadrature or model.caplygin or drift_scale(model) == 0.0:
-        return plan(*given)
+        return plan(model, task)
     try:
-        return plan(*given, phase2=partial(fine_coasts, model, max_cycles=max_cycles))
+        return plan(model, task, phase2=partial(fine_coasts, model, max_cycles=task.max_cycles))
     except SeparatedRegions:  # phase 1's: the same for every phase 2
         raise
     except UnreachableGoalError as error:
         fine = error.template
     try:
-        return plan(*given)
+        return plan(model, task)
     except UnreachableGoalError as error:
         raise type(error)(f"{error.template}; nor with cycles down to 2^-30 of the bounds: {fine}") from None
 

@@ -6,21 +6,20 @@ from __future__ import annotations
 import numpy as np
 
 from eectl.steering.cycle import cycle_duration, cycle_pieces, propagate
-from eectl.steering.plan import Coast, Plan, Segment, at_rest, path_margin, timed
+from eectl.steering.plan import Coast, Plan, Segment, Task, at_rest, path_margin, timed
 from eectl.steering.route import phase1_route
 from eectl.store.results import Cycle
 
 
-def here_plan(model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, phase2) -> Plan:
+def here_plan(model, task: Task, phase2) -> Plan:
     """`planner.plan` with phase 2 at the goal's q_a: ``phase2`` (state after phase 1, q_b's goal,
     delta, U_max) -> the amplitudes of the cycles and coasts (`plan.Coast`, `plan.Short`)."""
-    b = list(model.passive)
-    goal_q = np.asarray(goal_q, dtype=float)
-    p1 = phase1_route(model, start, goal_q, phase1_gain)
+    b, start, goal_q, cycle_time = list(model.passive), task.start, task.goal, task.cycle_time
+    p1 = phase1_route(model, start, goal_q, task.phase1_gain)
     segments = [Segment(t0, t1, tuple(u), 1) for t0, t1, u in p1]
     T1 = p1[-1][1] if p1 else 0.0
     after1 = at_rest(model, propagate(model, start, p1), goal_q)
-    U_max = np.asarray(max_accel, dtype=float)
+    U_max = np.asarray(task.max_accel, dtype=float)
     amplitudes = phase2(after1, goal_q[b][0], cycle_time / 4, U_max)
     cycles, state, t = [], after1, T1
     for U in amplitudes:

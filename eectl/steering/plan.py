@@ -32,6 +32,27 @@ class Segment:
 
 
 @dataclass(frozen=True)
+class Task:
+    """What one plan is asked (Sect. 5): from ``start`` to ``goal`` (q_d, at rest), with cycles of
+    ``cycle_time`` (s; delta = cycle_time / 4), |U_i| <= ``max_accel`` (the bound U_max of the
+    auxiliary input u), phase 1 at ``phase1_gain``, and at most ``max_cycles`` cycles."""
+
+    start: State
+    goal: np.ndarray
+    cycle_time: float
+    max_accel: tuple[float, ...]
+    phase1_gain: tuple[float, ...]
+    max_cycles: int = 12
+
+    def __post_init__(self):
+        object.__setattr__(self, "goal", np.asarray(self.goal, dtype=float))
+
+    def starting(self, start: State) -> Task:
+        """The same task from another state (after a crossing, a stretch, a measurement)."""
+        return replace(self, start=start)
+
+
+@dataclass(frozen=True)
 class Plan:
     segments: tuple[Segment, ...]
     cycles: tuple[Cycle, ...]

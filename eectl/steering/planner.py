@@ -22,54 +22,44 @@ from eectl.steering.braking import braking_plans
 from eectl.steering.budget import BudgetSpent
 from eectl.steering.coasts import coast_plan, met
 from eectl.steering.constants import BRIEF_SEARCH, PLAN_TOL
-from eectl.steering.cycle import IntegrationError, State
+from eectl.steering.cycle import IntegrationError
 from eectl.steering.elsewhere import elsewhere_plan
 from eectl.steering.here import here_plan
 from eectl.steering.model import NumericModel
-from eectl.steering.plan import Plan
+from eectl.steering.plan import Plan, Task
 from eectl.steering.route import SeparatedRegions
 from eectl.steering.solve import interpolated, sequential
 
 
-def plan(
-    model: NumericModel,
-    start: State,
-    goal_q,
-    cycle_time: float,
-    max_accel,
-    phase1_gain,
-    max_cycles: int = 12,
-    phase2=None,
-) -> Plan:
+def plan(model: NumericModel, task: Task, phase2=None) -> Plan:
     """Plan phase 1 and the cycles of phase 2 for one partition (n - m = 1, m = 2); ``phase2``
     (state after phase 1, q_b's goal, delta, U_max) -> amplitudes, if given, instead of `phase2_amplitudes`.
     In the triangular and Caplygin forms, where the cycles at the goal's q_a find no plan, phase
     2 at another configuration (`elsewhere_plan`)."""
-    given = (model, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
 
     def stage(which):
         return lambda state, p_goal, delta, U_max: phase2_amplitudes(
-            model, state, p_goal, delta, U_max, max_cycles, which
+            model, state, p_goal, delta, U_max, task.max_cycles, which
         )
 
     if phase2 is not None or not model.quadrature:
-        return here_plan(*given, phase2 or stage("all"))
+        return here_plan(model, task, phase2 or stage("all"))
 
     try:
-        return here_plan(*given, stage("closed"))
+        return here_plan(model, task, stage("closed"))
     except SeparatedRegions:
         raise
     except UnreachableGoalError as error:
         here = error
     try:
-        return elsewhere_plan(*given)
+        return elsewhere_plan(model, task)
     except BudgetSpent:
         raise
     except (UnreachableGoalError, IntegrationError) as error:
         elsewhere = getattr(error, "template", str(error))
     if not sequential(model):  # the shooting at the goal's q_a last: dear, and seldom plans what they do not
         try:
-            return here_plan(*given, stage("shooting"))
+            return here_plan(model, task, stage("shooting"))
         except UnreachableGoalError as error:
             here = error
     raise UnreachableGoalError(f"{here.template}; {elsewhere}")

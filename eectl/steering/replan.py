@@ -19,6 +19,7 @@ import numpy as np
 
 from eectl.errors import EectlError
 from eectl.steering.cycle import State
+from eectl.steering.plan import Task
 from eectl.steering.planner import plan
 from eectl.steering.simulation import joined, measure, plant_rows
 
@@ -66,14 +67,10 @@ def replanned_run(model, models, plant, nominal, options, noise, rng, hold, tole
             stopped = f"{max_cycles} cycle{'s' if max_cycles > 1 else ''} run"
             break
         try:
-            current = plan(
-                model,
-                State(measured[:n], measured[n:]),
-                goal,
-                options.cycle_time,
-                options.max_accel,
-                options.phase1_gain,
+            task = Task(
+                State(measured[:n], measured[n:]), goal, options.cycle_time, options.max_accel, options.phase1_gain
             )
+            current = plan(model, task)
         except EectlError as error:
             stopped = f"no plan from the measured state at t = {t:.6g} s ({error})"
             break

@@ -32,7 +32,7 @@ from eectl.steering.gravity import equilibrium_problem, gravity_plan, residual
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Segment, Short, path_margin, then, timed
+from eectl.steering.plan import Segment, Short, Task, path_margin, then, timed
 from eectl.steering.planner import plan
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
@@ -366,7 +366,7 @@ def _refined(model, key, the_plan, trajectory, T, cycle_time, options, keep=Fals
         kept = [_as_planned(c, cycle_time) for c in the_plan.cycles[:-1]]
         phase2 = partial(_kept_then_coast_again, model, kept=kept, last=last, tau=coasts[0][1])
     try:
-        tail = plan(model, State(q, dq), goal, cycle_time, options.max_accel, options.phase1_gain, phase2=phase2)
+        tail = plan(model, replace(_task(State(q, dq), options), cycle_time=cycle_time), phase2=phase2)
     except (UnreachableGoalError, IntegrationError):
         return None
     whole = then(head, tail, T, key if any(s.passive is not None for s in head) else None, the_plan.margin)
@@ -482,12 +482,17 @@ def _singular(model, q0, goal) -> SingularConfigurationError | None:
     return None
 
 
+def _task(start: State, options: SteerOptions) -> Task:
+    """The planners' `plan.Task` from ``start`` under ``options``."""
+    return Task(start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain)
+
+
 def _plan(model, start, options):
     """The plan, and the cycle time it uses (with ``fastest``, the shortest cycle time
     whose plan needs no more cycles, at most two, than the first feasible one)."""
 
     def attempt(T, max_cycles=12):
-        return gravity_plan(model, start, options.goal, T, options.max_accel, options.phase1_gain, max_cycles)
+        return gravity_plan(model, replace(_task(start, options), cycle_time=T, max_cycles=max_cycles))
 
     if not options.fastest:
         return attempt(options.cycle_time), options.cycle_time
@@ -588,9 +593,7 @@ def _across(problem, model, start, options) -> bool:
 def _cross(models, names, start, options, failures, plans) -> None:
     """Try `crossing_plan` of ``names`` over ``models``: its plan into ``plans``, or its reason into ``failures``."""
     try:
-        whole = crossing_plan(
-            models, names, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain
-        )
+        whole = crossing_plan(models, names, _task(start, options))
     except (UnreachableGoalError, IntegrationError) as error:
         label = f"crossing the singular set of q_b = ({', '.join(names)}) with another partition"
         failures.append((label, UnreachableGoalError(error.template if hasattr(error, "template") else str(error))))
@@ -603,9 +606,7 @@ def _switch(models, start, options, failures, plans, final=None, label="") -> No
     ``plans`` under its last partition, or its reason into ``failures`` (under ``label`` too)."""
     label = f"changing partition on the way {label}".strip()
     try:
-        whole, last = switching_plan(
-            models, start, options.goal, options.cycle_time, options.max_accel, options.phase1_gain, final=final
-        )
+        whole, last = switching_plan(models, _task(start, options), final=final)
     except UnreachableGoalError as error:
         failures.append((label, error))
     except IntegrationError as error:

@@ -11,15 +11,13 @@ import numpy as np
 
 from eectl.errors import UnreachableGoalError
 from eectl.steering.constants import BRIEF_COST, CLEARANCE, DETOUR_CLEARANCE, DETOUR_POINTS, LEG_CLEARANCES, MAX_LEGS
-from eectl.steering.cycle import IntegrationError, State, propagate
-from eectl.steering.plan import Segment, at_rest, path_margin, then
+from eectl.steering.cycle import IntegrationError, propagate
+from eectl.steering.plan import Segment, Task, at_rest, path_margin, then
 from eectl.steering.planner import plan
 from eectl.steering.route import bang_bang_move, grid_path, phase1_route
 
 
-def switching_plan(
-    models: dict, start: State, goal_q, cycle_time, max_accel, phase1_gain, max_cycles=12, final=None
-) -> tuple:
+def switching_plan(models: dict, task: Task, final=None) -> tuple:
     """A plan that changes partition on the way, where no one partition's phase 1 keeps off its
     singular set (the paper notes that at every point one of the PPR's two feedbacks is defined).
 
@@ -39,7 +37,6 @@ def switching_plan(
     cycles are that partition's.  Returns (plan, passive indices of the last partition);
     UnreachableGoalError when the stretches do not cover the way.
     """
-    goal_q = np.asarray(goal_q, dtype=float)
     first = None
     for relaid, widest, unwound in (
         (False, False, False),
@@ -48,32 +45,32 @@ def switching_plan(
         (True, False, True),
     ):
         try:
-            return _switching(
-                models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest, unwound
-            )
+            return _switching(models, task, final, relaid, widest, unwound)
         except (UnreachableGoalError, IntegrationError) as error:
             first = first or error
     raise first
 
 
-def _switching(models, start, goal_q, cycle_time, max_accel, phase1_gain, max_cycles, final, relaid, widest, unwound):
+def _switching(models, task, final, relaid, widest, unwound):
     """`switching_plan`'s stretches laid out once from the start, or again (``relaid``) from the end of each;
     then a partition that cannot go on from there (its passive link meets its singular set, or its
     plan finds nothing) is left out of the next layout from the same state.  ``widest``: handing
     over where both partitions are clearest, not midway (`_legs`); ``unwound``: each layout
     `_unwound`."""
 
+    goal_q, phase1_gain = task.goal, task.phase1_gain
+
     def lay(candidates, q, brief=frozenset()):
         toward, end = _unwound(candidates, q, goal_q, final) if unwound else (goal_q, final)
         return _covering(candidates, q, toward, end, widest, brief)
 
-    legs, last = lay(models, start.q)
-    segments, state, t, margins, barred = [], start, 0.0, [], set()
+    legs, last = lay(models, task.start.q)
+    segments, state, t, margins, barred = [], task.start, 0.0, [], set()
     for _ in range(len(legs) + MAX_LEGS + len(models)):  # the stretches laid out, then the new ones and those barred
         key = legs[0][0] if legs else last
         try:
             if not legs:
-                tail = plan(models[last], state, goal_q, cycle_time, max_accel, phase1_gain, max_cycles)
+                tail = plan(models[last], task.starting(state))
                 return then(segments, tail, t, last, min(margins, default=tail.margin)), last
             leg, end, margin = _stretch(models[key], key, state, legs[0][1], phase1_gain)
         except (UnreachableGoalError, IntegrationError):
