@@ -129,7 +129,8 @@ def run(path, n, seed, deadline_s, folder):
     from eectl.model.robot import load_robot
     from eectl.pipeline import cached_analysis
     from eectl.steering.model import NumericModel
-    from eectl.steering.run import resolve_options, run_steer
+    from eectl.steering.request import resolve_options
+    from eectl.steering.run import run_steer
 
     robot, chooser = load_robot(path), load_robot(without_passive(path, folder))
     if robot.n - robot.m != 1:

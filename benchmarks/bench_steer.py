@@ -77,7 +77,7 @@ def load_task():
     from eectl.model.dynamics import derive
     from eectl.model.robot import load_robot
     from eectl.steering.model import NumericModel
-    from eectl.steering.run import resolve_options
+    from eectl.steering.request import resolve_options
 
     robot = load_robot(ROBOT)
     options = resolve_options(robot)

@@ -4,7 +4,7 @@ One function per kind of value: each takes the option's name (a name of `eectl.e
 and the value as given (the text the command line read, or a Python object), and returns it
 normalized, or raises `OptionError` saying what is accepted.  Values that depend on the robot
 (the length of ``goal``, the names of ``passive``) are checked where the robot is read, also
-before any computation (`eectl.steering.run.resolve_options`).
+before any computation (`eectl.steering.request.resolve_options`).
 """
 
 from __future__ import annotations

@@ -66,7 +66,8 @@ def cached_steer(path, *, use_cache=True, progress=lambda message, done=None: No
     if entry is None:
         # sympy and numpy: on a cache miss only
         from eectl.model.robot import load_robot
-        from eectl.steering.run import check_steerable, resolve_options, run_steer
+        from eectl.steering.request import check_steerable, resolve_options
+        from eectl.steering.run import run_steer
 
         robot = load_robot(path)
         check_steerable(robot)

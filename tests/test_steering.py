@@ -1121,10 +1121,10 @@ def test_eectl_choosing_gives_every_partition_a_share_of_the_search(tmp_path, mo
     is planned by no partition; eectl choosing spent 1.35 million model evaluations (174 s) on it,
     most in the general form q_b = q3 after the triangular ones had failed. Under a budget of
     60,000 shared by weight, the search stops within it, and every candidate is tried and named."""
-    from eectl.steering import run, shares
+    from eectl.steering import choice, shares
 
     monkeypatch.setattr(shares, "CHOICE_BUDGET", 60_000)
-    monkeypatch.setattr(run, "gravity_plan", plan)
+    monkeypatch.setattr(choice, "gravity_plan", plan)
     with pytest.raises(UnreachableGoalError) as refusal:
         cached_steer(_chooser(tmp_path), start=(0.3, -0.2, Q3_EQUILIBRIA[0]), use_cache=False)
     (budget,) = budgets

@@ -30,7 +30,7 @@ from eectl.steering.budget import Budget
 from eectl.steering.model import NumericModel
 from eectl.steering.plant import Execution, Plant
 from eectl.steering.replan import replanned_run
-from eectl.steering.run import SteerOptions, resolve_options
+from eectl.steering.request import SteerOptions, resolve_options
 from eectl.steering.simulation import execute
 
 #: Largest relative parameter error accepted (factors in [1 - p, 1 + p]; 1 - p stays > 0.5).
