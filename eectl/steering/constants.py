@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# ---------------------------------------------------------------------------- model.py
+# ------------------------------------------------------------------ model.py: what an evaluation costs
 
 #: What an evaluation costs in `budget.Budget`: f~ and G~ at one point (`at`, the integration of (9))
 #: is the unit, det (5) at one point a fifth of it (`at` takes both); a call over P points at
@@ -17,7 +17,7 @@ import numpy as np
 #: arrays, robots of 3 joints).
 AT, DET_AT, CALL, POINT = 1.0, 0.2, 5.0, 1 / 200
 
-# ---------------------------------------------------------------------------- cycle.py
+# ------------------------------------------ cycle.py: the cycles and the integration of (9) along them
 
 #: The eight pieces of one cycle: (start, end) in units of delta, signs of (u1, u2).
 CYCLE_PIECES = (
@@ -31,6 +31,9 @@ CYCLE_PIECES = (
     (3.5, 4.0, (0, 1)),
 )
 
+#: DOP853's tolerances along a piece of a cycle or a coast (relative; absolute, in the state's SI
+#: units), where the quadratures do not apply (the general form) or did not converge: the plan's
+#: own tolerance PLAN_TOL is 1e-11.
 CYCLE_RTOL, CYCLE_ATOL = 1e-12, 1e-13
 
 #: The integration of (9) along a piece stops, as failed, where the normalized |det (5)| falls below
@@ -52,16 +55,16 @@ SKEWS = (1.0, 0.5)
 #: integrand's own size), and each such piece was halved ten times for nothing.
 LEAST_SIZE = 1.0
 
-# ---------------------------------------------------------------------------- phase1.py
+# -------------------------------------------------------------------- phase1.py: the bang-bang phase 1
 
 #: Switching times of two coordinates closer than this (relative) are one: on a move where all
 #: arrive at once (`straight_gains`) rounding leaves them 4e-15 s apart, and the sliver of a piece
 #: between them was taken for the coast after phase 1 when the plan was refined.
 SAME_TIME = 1e-13
 
-# ---------------------------------------------------------------------------- plan.py
+# ---------------------- planner.py and its strategies (plan, route, solve, coasts, braking, elsewhere)
 
-#: Tolerance on q_b and q_b' at the end of the plan (reduced model).
+#: Tolerance on q_b and q_b' at the end of the plan (reduced model; m or rad, m/s or rad/s).
 PLAN_TOL = 1e-11
 
 #: Smallest normalized |det (5)| along phase 1 and along the cycles of a free-coast plan.
@@ -90,9 +93,7 @@ BRIEF_SEARCH = 5_000
 #: Of the first cycles (each run once or several times) twice this many are tried, the shortest
 #: estimated maneuver first; for each, the smallest STOPS_PER_SPEED cycles of the grid that
 #: bracket the stopping one.
-COAST_CANDIDATES = 24
-
-STOPS_PER_SPEED = 4
+COAST_CANDIDATES, STOPS_PER_SPEED = 24, 4
 
 #: Bisection steps toward the singular set of (5) along a grid line of `cycle_effects` (1/64 of its
 #: step), to the last cycle that keeps EDGE_CLEARANCE off it (nearer, the quadratures of a cycle
@@ -126,7 +127,7 @@ CROSSING_BUDGET = 100_000
 #: q_b') its plan may predict (the cycles at q_a* and the move from there are solved apart).
 ELSEWHERE_POINTS, ELSEWHERE_TRIES, ELSEWHERE_TOL = 9, 8, 1e-9
 
-# ---------------------------------------------------------------------------- meeting.py
+# ----------------------------------------------- meeting.py: the general form's cycle, coast and cycle
 
 #: Runge-Kutta steps a second along the search's cycles (pieces of constant u: the steps meet
 #: their ends) and along its coasts (q_a at rest: q_b moves smoothly).
@@ -138,9 +139,7 @@ COAST_HORIZON, COARSE = 64.0, 8
 
 #: Amplitudes of the grid, as fractions of U_max: A's U1 and U2 and B's U1 (both signs and 0);
 #: B's U2 on BRAKE_POINTS points of [-U_max_2, U_max_2].
-LEVELS = (1.0, 0.5, 0.25, 0.125)
-
-BRAKE_POINTS = 33
+LEVELS, BRAKE_POINTS = (1.0, 0.5, 0.25, 0.125), 33
 
 #: Orbits and curves end where |q_b'| exceeds SPEED_CAP times the largest a first cycle leaves:
 #: the drift has blown them up (q1'' = a q1'^2 does in finite time), or no last cycle could stop them.
@@ -160,7 +159,7 @@ NEWTON_STEPS, REFINE_EVALUATIONS = 8, 12
 #: that converged started below 0.55.
 FAR = 1.0
 
-# ---------------------------------------------------------------------------- crossing.py
+# ------------------------------------------- crossing.py: across a singular set with another partition
 
 #: How far past the singular set of (5) a crossing stretch aims (normalized |det (5)| of the plan's
 #: partition on the far side, tried in turn), and how far before it the stretch starts.
@@ -173,7 +172,7 @@ APPROACH_GAINS = SLOWER
 #: near its own singular set: the next one is tried).
 CROSSING_EVALUATIONS = 5_000
 
-# ---------------------------------------------------------------------------- switching.py
+# --------------------------------------------------------- switching.py: changing partition on the way
 
 #: Smallest normalized |det (5)| a partition must keep along its stretch of the way: well above
 #: CLEARANCE, so that the passive coordinate of a stretch is not thrown far by a nearly singular
@@ -181,14 +180,15 @@ CROSSING_EVALUATIONS = 5_000
 #: 3R's three singular sets come within 0.2 of one another on many a straight way).
 LEG_CLEARANCES = (0.2, 0.1, 0.05)
 
-#: Changes of partition on the way `switching_plan` makes at most.
+#: Changes of partition on the way `switching_plan` makes at most (a 3R whose three partitions are
+#: general needs up to four on bench_coverage's tasks).
 MAX_LEGS = 6
 
 #: What a sample of the way under a ``brief`` partition costs `_brief_legs`, in changes of
 #: partition: twenty samples (a twentieth of the way) are worth one change.
 BRIEF_COST = 0.05
 
-# ---------------------------------------------------------------------------- gravity.py
+# --------------------------------------------------------------------- gravity.py: goals under gravity
 
 #: Largest |f~(q_d, 0)| at an equilibrium goal, relative to `drift_scale` (at least 1, in m/s^2 or
 #: rad/s^2): rounding of f~'s terms, of the size of gravity, leaves ~1e-15.
@@ -202,7 +202,7 @@ SCALE_POINTS, SCALE_CLEARANCE = 9, 0.1
 #: and +-2^-k down to 2^-30 (the sloped PPR's move of q1 by 0.0013 took cycles of |U2| = 7.6e-6).
 FINE_LEVELS = tuple(sorted({*np.linspace(-1.0, 1.0, 17), *(s * 2.0**-k for k in range(4, 31) for s in (1, -1))}))
 
-# ---------------------------------------------------------------------------- shares.py
+# ---------------------------------------------- shares.py: the automatic choice's shares of the search
 
 #: Model evaluations (`budget.Budget`) the search of the automatic choice may spend in all: about
 #: 50 s at this 2-core machine's usual speed, 140 s at its slowest (the sloped PPR's failed search
@@ -211,9 +211,7 @@ CHOICE_BUDGET = 1_000_000
 
 #: A step's weight by form; times GRAVITY for a general form whose drift moves q_b at rest (its
 #: cycles fight gravity: the sloped PPR's), times its clearance (below).
-FORM_WEIGHT = {"caplygin": 4.0, "triangular": 2.0, "general": 1.0}
-
-GRAVITY = 0.25
+FORM_WEIGHT, GRAVITY = {"caplygin": 4.0, "triangular": 2.0, "general": 1.0}, 0.25
 
 #: The clearance of a candidate: the smaller normalized |det (5)| at the start and the goal,
 #: over CLEAR (at most 1), at least LEAST of the weight.
@@ -223,7 +221,7 @@ CLEAR, LEAST = 0.1, 0.1
 #: partitions and among every partition.
 SWITCH_WEIGHT = {"switching": 2.0, "every partition": 1.0}
 
-# ---------------------------------------------------------------------------- simulation.py
+# ----------------------------------------------- simulation.py: the verification on the full model (3)
 
 #: DOP853's tolerances.  At 1e-12 the integration's own error reached 2e-9 at the end of a PRR
 #: maneuver of 38 s whose plan misses by 2.5e-10 (the same at 1e-13 and 5e-14): more than the
@@ -240,7 +238,7 @@ VERIFY_SINGULAR_STOP = 1e-5
 #: for the robots' time scales of 0.1 s and more (tests/test_plant.py compares with DOP853).
 HOLD_STEP = 0.005
 
-# ---------------------------------------------------------------------------- replan.py
+# --------------------------------------------------------- replan.py: re-planning from measured states
 
 #: Default largest |q_i - q_d,i| and |q_i'| (SI units) at which re-planning stops.
 REPLAN_TOLERANCE = 1e-4
@@ -248,17 +246,23 @@ REPLAN_TOLERANCE = 1e-4
 #: Default largest number of cycles run while re-planning.
 REPLAN_MAX_CYCLES = 20
 
-# ---------------------------------------------------------------------------- run.py
+# ------------------------- choice.py, request.py and run.py: the search, the options, the verification
 
-#: Largest distance of the full model's end state from the goal for a plan to count as a success.
+#: Largest distance of the full model's end state from the goal, |(q - q_d, q')| (SI units), for a
+#: plan to count as a success: steer.json's final_error is certified below it.
 GOAL_TOL = 1e-6
 
-#: Full-model miss above which the plan is planned again from the full model's state (`_refined`).
+#: Full-model miss (as GOAL_TOL) above which the plan is planned again from the full model's state
+#: (`run._refined`): the PPRs' plans end within it (bench_coverage).
 REFINE_TOL = 1e-9
 
-#: Smallest normalized |det (5)| accepted at the start and at the goal.
+#: Smallest normalized |det (5)| accepted at the start and at the goal: below it the feedback (7)
+#: is numerically undefined (F of order 1 / det).
 SINGULAR_TOL = 1e-6
 
+#: The forms in the order eectl prefers them when it chooses the partition (Sect. 3): a Caplygin
+#: form's cycles are solved in closed form (Sect. 6), a triangular form's q_b by quadratures, the
+#: general form's by integrating (9).
 FORM_PREFERENCE = {"caplygin": 0, "triangular": 1, "general": 2}
 
 #: Accepted (smallest, largest) size of each option (SI units): positions and velocities, the
