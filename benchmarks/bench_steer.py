@@ -205,7 +205,7 @@ class CasadiProblem:
         return X, U
 
     def segments(self, U):
-        from eectl.steering.plan import Segment
+        from eectl.store.results import Segment
 
         return [
             Segment(i * self.dt, (i + 1) * self.dt, tuple(float(v) for v in U[:, i]), phase=2)
@@ -259,8 +259,8 @@ def main(argv=None) -> int:
             ratios.append(solve_s / plan_s)
 
     # eectl's plan, as steer.json reports it
-    from eectl.steering.plan import Segment
     from eectl.steering.simulation import simulate
+    from eectl.store.results import Segment
 
     e_segments = [Segment(s["t0"], s["t1"], tuple(s["u"]), s["phase"]) for s in doc["segments"]]
     e_error, e_force, e_energy = doc["final_error"], doc["max_force"], energy(e_segments)

@@ -247,8 +247,8 @@ def test_full_model_verification_is_independent_of_the_plan(dynamics):
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
     good = plan(model, Task(start, [0, 0, 0], 8.0, [1, 1], [1, 1]))
-    from eectl.steering.plan import Segment
     from eectl.steering.simulation import simulate
+    from eectl.store.results import Segment
 
     bad = tuple(Segment(s.t0, s.t1, tuple(1.01 * x for x in s.u), s.phase) for s in good.segments)
     for segments, ok in [(good.segments, True), (bad, False)]:
@@ -280,8 +280,8 @@ def test_a_run_given_its_head_equals_the_whole_run(dynamics):
     """`simulate` with head = (an earlier run, T) integrates only the segments after T: a plan
     whose cycles after T differ (as one planned again from T) gives the same trajectory, forces,
     smallest det and end state as when it is integrated from the start."""
-    from eectl.steering.plan import Segment
     from eectl.steering.simulation import simulate
+    from eectl.store.results import Segment
 
     model = _model(dynamics, "ppr", (1,))
     start = State(np.array([0.0, 0.5, 0.0]), np.array([0.0, 0.05, 0.0]))
@@ -816,8 +816,8 @@ def test_the_full_model_simulation_stops_at_the_singular_set_with_the_reason():
     = 0.271 s, where the verification says so at once instead of creeping (DOP853 took up to 190 s
     to give 'Required step size is less than spacing between numbers')."""
     from eectl.errors import ComputationError
-    from eectl.steering.plan import Segment
     from eectl.steering.simulation import simulate
+    from eectl.store.results import Segment
 
     model = _ppr_q2_model()
     with pytest.raises(ComputationError, match=r"meets the singular set of \(5\) at t = 0\.2\d* s"):
@@ -1022,7 +1022,8 @@ def test_a_drift_that_blows_up_is_named_with_how_far_the_singular_set_is():
     the solver stopped (not DOP853's 'Required step size is less than spacing between numbers')."""
     from eectl.steering.cycle import IntegrationError
     from eectl.steering.phase1 import straight_gains
-    from eectl.steering.plan import Segment, path_margin
+    from eectl.steering.plan import path_margin
+    from eectl.store.results import Segment
 
     m = _rrr((0,))
     start, goal = np.array([-0.9085, 0.12, 1.6666]), np.array([2.5709, -2.1924, 2.7233])

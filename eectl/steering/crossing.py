@@ -21,9 +21,10 @@ from eectl.steering.constants import (
 )
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Plan, Segment, Task, at_rest, path_margin, then
+from eectl.steering.plan import Plan, Task, at_rest, path_margin, then
 from eectl.steering.planner import plan
 from eectl.steering.route import SeparatedRegions, gentlest, pieces_margin
+from eectl.store.results import Segment
 
 
 def crossing_plan(models: dict, key, task: Task, crossings=3) -> Plan:

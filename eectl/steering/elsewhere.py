@@ -13,8 +13,9 @@ from eectl.steering.constants import COMFORT, ELSEWHERE_POINTS, ELSEWHERE_TOL, E
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.here import here_plan
 from eectl.steering.phase1 import phase1_pieces
-from eectl.steering.plan import Plan, Segment, Task, path_margin
+from eectl.steering.plan import Plan, Task, path_margin
 from eectl.steering.route import pieces_margin
+from eectl.store.results import Segment
 
 
 def elsewhere_plan(model, task: Task) -> Plan:

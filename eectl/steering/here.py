@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from eectl.steering.cycle import cycle_duration, cycle_pieces, propagate
-from eectl.steering.plan import Coast, Plan, Segment, Task, at_rest, path_margin, timed
+from eectl.steering.plan import Coast, Plan, Task, at_rest, path_margin, timed
 from eectl.steering.route import phase1_route
-from eectl.store.results import Cycle
+from eectl.store.results import Cycle, Segment
 
 
 def here_plan(model, task: Task, phase2) -> Plan:

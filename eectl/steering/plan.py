@@ -14,21 +14,7 @@ import numpy as np
 
 from eectl.steering.constants import CLEARANCE, HALVINGS
 from eectl.steering.cycle import State, cycle_pieces, propagate, propagate_many, qa_samples, qa_samples_many
-from eectl.store.results import Cycle
-
-
-@dataclass(frozen=True)
-class Segment:
-    """A piece of constant auxiliary input u of (8) (in the order of the active coordinates).
-
-    ``passive`` names the partition whose feedback (7) drives it when a plan switches partitions
-    (`switching_plan`); None: the plan's one partition."""
-
-    t0: float
-    t1: float
-    u: tuple[float, ...]
-    phase: int
-    passive: tuple[int, ...] | None = None
+from eectl.store.results import Cycle, Segment
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,8 @@ from eectl.steering.constants import CLEARANCE, COMFORT, DETOUR_CLEARANCE, DETOU
 from eectl.steering.cycle import IntegrationError, State, propagate
 from eectl.steering.model import NumericModel
 from eectl.steering.phase1 import phase1_pieces, straight_gains
-from eectl.steering.plan import Segment, path_margin
+from eectl.steering.plan import path_margin
+from eectl.store.results import Segment
 
 
 def phase1_route(model, start, goal_q, phase1_gain) -> list:

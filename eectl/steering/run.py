@@ -28,13 +28,13 @@ from eectl.steering.constants import (
 from eectl.steering.cycle import IntegrationError, State, amplitudes, cycle_pieces, propagate
 from eectl.steering.meeting import flow_many
 from eectl.steering.model import NumericModel
-from eectl.steering.plan import Segment, Short, path_margin, then, timed
+from eectl.steering.plan import Short, path_margin, then, timed
 from eectl.steering.planner import plan
 from eectl.steering.plant import Plant
 from eectl.steering.replan import replanned_run
 from eectl.steering.request import SteerOptions, check_steerable
 from eectl.steering.simulation import execute, simulate
-from eectl.store.results import Analysis
+from eectl.store.results import Analysis, Segment
 from eectl.store.schema import trajectory_header
 from eectl.version import __version__
 

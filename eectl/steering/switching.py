@@ -12,9 +12,10 @@ import numpy as np
 from eectl.errors import UnreachableGoalError
 from eectl.steering.constants import BRIEF_COST, CLEARANCE, DETOUR_CLEARANCE, DETOUR_POINTS, LEG_CLEARANCES, MAX_LEGS
 from eectl.steering.cycle import IntegrationError, propagate
-from eectl.steering.plan import Segment, Task, at_rest, path_margin, then
+from eectl.steering.plan import Task, at_rest, path_margin, then
 from eectl.steering.planner import plan
 from eectl.steering.route import bang_bang_move, grid_path, phase1_route
+from eectl.store.results import Segment
 
 
 def switching_plan(models: dict, task: Task, final=None) -> tuple:

@@ -345,6 +345,21 @@ def cycle_delta(duration: float, skew: float = 1.0) -> float:
 
 
 @dataclass(frozen=True)
+class Segment:
+    """A piece of constant auxiliary input u of (8) (in the order of the active coordinates), from
+    the planner or from steer.json alike; ``phase`` 1 or 2 of Sect. 5.
+
+    ``passive`` names the partition whose feedback (7) drives it when a plan switches partitions
+    (`steering.switching.switching_plan`); None: the plan's one partition."""
+
+    t0: float
+    t1: float
+    u: tuple[float, ...]
+    phase: int
+    passive: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
 class Cycle:
     """One cycle of phase 2 (Sect. 5), from the planner or from steer.json: amplitudes U, and its
     effect on q_b and q_b'."""
@@ -398,6 +413,7 @@ class SteerResult:
     phase1_time: float
     total_time: float
     after_phase1_q: tuple[float, ...]
+    segments: tuple[Segment, ...]  # the plan's, in time order
     cycles: tuple[Cycle, ...]
     velocity_curve: VelocityCurve | None
     final_q: tuple[float, ...]  # reached on the full model (3)
@@ -434,6 +450,10 @@ class SteerResult:
             phase1_time=doc["phase1_time"],
             total_time=doc["total_time"],
             after_phase1_q=tuple(doc["after_phase1"]["q"]),
+            segments=tuple(
+                Segment(s["t0"], s["t1"], tuple(s["u"]), s["phase"], tuple(s["passive"]) if "passive" in s else None)
+                for s in doc["segments"]
+            ),
             cycles=tuple(
                 Cycle(
                     c["t0"],

@@ -83,7 +83,7 @@ def factors(seed: int, trial: int, size: int, perturb: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Task:
+class Trials:
     """Everything a worker needs for any trial (numbers and compiled functions only)."""
 
     model: object  # NumericModel of the plan's partition
@@ -98,7 +98,7 @@ class Task:
     max_cycles: int
 
 
-def trial(task: Task, i: int) -> dict:
+def trial(task: Trials, i: int) -> dict:
     """Trial i: the plant's factors, the open-loop error and, with re-planning, its error and cycles."""
     k = factors(task.seed, i, len(task.family.names), task.perturb)
     plant = task.family.plant(k)
@@ -214,7 +214,7 @@ def robustness(
     dyn = derive(robot)
     forms = {p.passive: p.form for p in nominal_partitions(path, use_cache, progress)}
     doc = nominal.to_document()
-    names = {tuple(s.get("passive", doc["passive"])) for s in doc["segments"]} | {tuple(doc["passive"])}
+    names = {s.passive or nominal.passive for s in nominal.segments} | {nominal.passive}
     budget = Budget()  # the replans' models share it, as a task's do
     models = {
         x: NumericModel.build(
@@ -222,22 +222,14 @@ def robustness(
         )
         for x in names
     }
-    passive_index = {x: tuple(robot.coordinates.index(c) for c in x) for x in names}
-    segments = tuple(
-        plans.Segment(
-            s["t0"], s["t1"], tuple(s["u"]), s["phase"], passive_index[tuple(s["passive"])] if "passive" in s else None
-        )
-        for s in doc["segments"]
-    )
-    the_plan = plans.Plan(segments, nominal.cycles, nominal.phase1_time, nominal.total_time, None, None, 0.0)
-    model = models[tuple(doc["passive"])]
-    by_index = {passive_index[x]: m for x, m in models.items()}
+    the_plan = plans.Plan(nominal.segments, nominal.cycles, nominal.phase1_time, nominal.total_time, None, None, 0.0)
+    model = models[nominal.passive]
     given = {k: tuple(v) if isinstance(v, list) else v for k, v in doc["options"].items()}
     given["cycle_time"] = given.pop("cycle_time_used")
     options = SteerOptions(**given)
-    task = Task(
+    task = Trials(
         model,
-        by_index,
+        models,
         fam,
         the_plan,
         options,
