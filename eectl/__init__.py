@@ -161,7 +161,7 @@ def steer(
     replan, tolerance, max_cycles : optional
         Re-plan from the measured state after phase 1 and each cycle, until every |q_i - q_d,i| and
         |q_i'| is at most ``tolerance`` (default 1e-4) or ``max_cycles`` cycles (default 20) have run:
-        ``execution["replan"]`` then says whether it was reached (no exception when it was not).
+        ``execution.replan`` then says whether it was reached (no exception when it was not).
     cache : bool, default True
         Read and fill the cache shared with the command line.
 

@@ -382,7 +382,7 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
         result = pipeline.cached_steer(robot_file, use_cache=not no_cache, progress=progress, **given)
     doc = result.to_document()
     # trajectory.csv first: steer.json, which describes it, lands last
-    replan = (result.execution or {}).get("replan")
+    replan = result.execution.replan if result.execution else None
     outputs.write(
         folder,
         {
@@ -395,10 +395,10 @@ def steer(robot_file, out, no_cache, time_limit, as_json, **given):
     click.echo(
         dumps_json({**doc, "timing": dict(result.timing)}).rstrip("\n") if as_json else _summary(steer_summary, result)
     )
-    if replan and not replan["reached"]:  # the files are the result of the run: written, then exit 1
+    if replan and not replan.reached:  # the files are the result of the run: written, then exit 1
         _fail(
-            f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}; "
-            f"final error {result.execution['final_error']:.3g}",
+            f"re-planning stopped before the tolerance {replan.tolerance:g}: {replan.stopped}; "
+            f"final error {result.execution.final_error:.3g}",
             1,
         )
 
@@ -688,9 +688,8 @@ def _figure(name: str, result) -> dict:
     from eectl.reporting import figures, study_figures
 
     if name == "replan":
-        run = result.execution
-        replan = run["replan"]
-        fig = study_figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"])
+        replan = result.execution.replan
+        fig = study_figures.replan_history(replan.history, replan.open_loop_error, replan.tolerance)
     else:
         fig = (study_figures.robustness_histogram if name == "robustness" else study_figures.sweep_map)(result)
     svg, pdf = figures.svg_and_pdf(fig, name)

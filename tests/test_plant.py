@@ -34,19 +34,19 @@ def test_a_plant_equal_to_the_model_reaches_the_goal_as_the_verification_does(tm
     copy.write_bytes((ROBOTS / "ppr.toml").read_bytes())
     s = eectl.steer(ROBOTS / "ppr.toml", plant=copy)
     assert s.final_error < 1e-9
-    assert s.execution["plant"]["robot"] == "PPR"
-    assert not s.execution["sampled"]
-    assert abs(s.execution["final_error"] - s.final_error) < 1e-9
+    assert s.execution.plant["robot"] == "PPR"
+    assert not s.execution.sampled
+    assert abs(s.execution.final_error - s.final_error) < 1e-9
     columns = s.trajectory()
     assert columns["t"][-1] == s.total_time  # the CSV is the run on the plant, to its end
-    assert np.allclose([columns[x][-1] for x in s.coordinates], s.execution["final_state"]["q"], atol=1e-12)
+    assert np.allclose([columns[x][-1] for x in s.coordinates], s.execution.final_q, atol=1e-12)
 
 
 def test_parameter_errors_of_a_few_percent_make_the_open_loop_plan_miss(tmp_path):
     """Issue 15: +-5 % plants end about 0.03 from the goal (median of 20); this one is within that spread."""
     s = eectl.steer(ROBOTS / "ppr.toml", plant=perturbed(tmp_path))
     assert s.final_error < 1e-9  # the plan itself is exact on its model
-    assert 1e-3 < s.execution["final_error"] < 0.2
+    assert 1e-3 < s.execution.final_error < 0.2
     # the plant's own dynamics moved it: its F differs from the model's run along the same plan
     nominal = eectl.steer(ROBOTS / "ppr.toml")
     assert not np.allclose(s.trajectory()["Fx"], nominal.trajectory()["Fx"], atol=1e-6)
@@ -66,9 +66,9 @@ def test_a_sampled_controller_misses_by_an_amount_of_the_order_of_its_period(tmp
     """F held over dt (zero-order hold) perturbs the motion by O(dt): halving dt halves the miss."""
     coarse = eectl.steer(ROBOTS / "ppr.toml", hold=True, dt=0.02)
     fine = eectl.steer(ROBOTS / "ppr.toml", hold=True, dt=0.01)
-    assert coarse.execution["sampled"] and coarse.execution["plant"] is None
-    assert 1e-4 < fine.execution["final_error"] < coarse.execution["final_error"]
-    assert 1.7 < coarse.execution["final_error"] / fine.execution["final_error"] < 2.3
+    assert coarse.execution.sampled and coarse.execution.plant is None
+    assert 1e-4 < fine.execution.final_error < coarse.execution.final_error
+    assert 1.7 < coarse.execution.final_error / fine.execution.final_error < 2.3
 
 
 def test_measurement_noise_is_seeded(tmp_path):
@@ -76,15 +76,15 @@ def test_measurement_noise_is_seeded(tmp_path):
     b = eectl.steer(ROBOTS / "ppr.toml", noise=1e-3, seed=7, dt=0.02, cache=False)
     c = eectl.steer(ROBOTS / "ppr.toml", noise=1e-3, seed=8, dt=0.02)
     assert a.trajectory_csv == b.trajectory_csv
-    assert a.execution["sampled"] and a.execution["noise"] == 1e-3
-    assert a.execution["final_state"] != c.execution["final_state"]
+    assert a.execution.sampled and a.execution.noise == 1e-3
+    assert a.execution.final_q != c.execution.final_q
 
 
 def test_the_cache_follows_the_plant_file_content(tmp_path):
     plant = perturbed(tmp_path)
-    first = eectl.steer(ROBOTS / "ppr.toml", plant=plant).execution["final_error"]
+    first = eectl.steer(ROBOTS / "ppr.toml", plant=plant).execution.final_error
     perturbed(tmp_path, masses=(1.1, 0.9, 1.1), inertia=1.2)  # the same path, other parameters
-    second = eectl.steer(ROBOTS / "ppr.toml", plant=plant).execution["final_error"]
+    second = eectl.steer(ROBOTS / "ppr.toml", plant=plant).execution.final_error
     assert second != first
 
 
@@ -123,17 +123,17 @@ def test_bad_execution_options_are_refused_before_anything_is_written(tmp_path, 
 def test_replanning_brings_a_perturbed_plant_within_the_tolerance(tmp_path):
     """Each re-plan asks for the change still missing: the miss contracts cycle by cycle."""
     s = eectl.steer(ROBOTS / "ppr.toml", plant=perturbed(tmp_path), replan=True)
-    replan = s.execution["replan"]
-    assert replan["reached"] and replan["stopped"] is None
-    assert replan["history"][-1]["largest_measured"] <= 1e-4
-    after_cycles = [h["error"] for h in replan["history"] if h["after"] == "cycle"]
+    replan = s.execution.replan
+    assert replan.reached and replan.stopped is None
+    assert replan.history[-1].largest_measured <= 1e-4
+    after_cycles = [h.error for h in replan.history if h.after == "cycle"]
     # a 3-5 % plant misses each asked change by a few percent of it (README): a cycle removes well over
     # 40 % of the error even counting the drift of the phase-1 corrections between cycles
     assert len(after_cycles) >= 2 and all(b < 0.6 * a for a, b in zip(after_cycles, after_cycles[1:]))
-    assert s.execution["final_error"] < 6**0.5 * 1e-4  # the norm over 6 components, each within 1e-4
-    assert replan["open_loop_error"] > 1e-3  # the same plant without re-planning
+    assert s.execution.final_error < 6**0.5 * 1e-4  # the norm over 6 components, each within 1e-4
+    assert replan.open_loop_error > 1e-3  # the same plant without re-planning
     t = s.trajectory()["t"]
-    assert t[-1] == pytest.approx(replan["history"][-1]["t"]) and np.all(np.diff(t) > 0)
+    assert t[-1] == pytest.approx(replan.history[-1].t) and np.all(np.diff(t) > 0)
 
 
 def test_replanning_that_runs_out_of_cycles_writes_its_files_and_exits_1(tmp_path):

@@ -17,7 +17,7 @@ from eectl.cli import main
 from eectl.reporting import study_figures
 from eectl.reporting import terminal as text
 from eectl.reporting.render import pdf_engine_problem
-from eectl.store.results import RobustnessResult, SweepResult
+from eectl.store.results import ExecutionResult, RobustnessResult, SweepResult
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 PPR, PLANT = ROBOTS / "ppr.toml", ROBOTS / "plants" / "ppr_measured.toml"
@@ -130,9 +130,9 @@ def test_the_tables_show_the_documents_numbers(reported):
 @pytest.mark.slow
 def test_the_studies_figures_overlap_nothing(reported):
     out, _ = reported
-    run = json.loads((out / "steer.json").read_text())["execution"]["replan"]
+    run = ExecutionResult.from_document(json.loads((out / "steer.json").read_text())["execution"]).replan
     drawn = {
-        "replan": study_figures.replan_history(run["history"], run["open_loop_error"], run["tolerance"]),
+        "replan": study_figures.replan_history(run.history, run.open_loop_error, run.tolerance),
         "robustness": study_figures.robustness_histogram(
             RobustnessResult.from_document(json.loads((out / "robustness.json").read_text()))
         ),

@@ -14,12 +14,12 @@ from eectl.analysis.forked import forked_map, workers
 from eectl.defaults import TIP_FORCE
 from eectl.reporting import figures as fig
 from eectl.reporting import map_figures, study_figures, typeset
-from eectl.store.results import Analysis, SteerResult
+from eectl.store.results import Analysis, Replanning, SteerResult
 
 
-def replan_of(steer: SteerResult | None) -> dict | None:
-    """The ``execution.replan`` entry of a plan run re-planned on a plant, else None."""
-    return ((steer.execution or {}) if steer is not None else {}).get("replan")
+def replan_of(steer: SteerResult | None) -> Replanning | None:
+    """The re-planning of a plan run re-planned on a plant, else None."""
+    return steer.execution.replan if steer is not None and steer.execution is not None else None
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ def _beyond_figures(steer, beyond, add) -> None:
     if replan:
         add(
             "replan",
-            study_figures.replan_history(replan["history"], replan["open_loop_error"], replan["tolerance"]),
+            study_figures.replan_history(replan.history, replan.open_loop_error, replan.tolerance),
             f"Re-planning on the plant {beyond.plant}: the distance |(q − q_d, q̇)| to the goal at rest after each "
             "stretch (phase 1 or a cycle), each planned on the model from the measured state, on a log scale; "
             "the dashed line is the open-loop plan's miss on the same plant, the dotted one the tolerance.",

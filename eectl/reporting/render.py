@@ -183,9 +183,9 @@ def write_report(folder, report: Report) -> None:
 
 def _missed(steer: SteerResult | None) -> str | None:
     replan = replan_of(steer)
-    if not replan or replan["reached"]:
+    if not replan or replan.reached:
         return None
-    return f"re-planning stopped before the tolerance {replan['tolerance']:g}: {replan['stopped']}"
+    return f"re-planning stopped before the tolerance {replan.tolerance:g}: {replan.stopped}"
 
 
 @dataclass(frozen=True)

@@ -21,10 +21,10 @@ def replan_history(history, open_loop_error: float, tolerance: float) -> Figure:
     fig, axes = new_figure(height=3.0)
     ax = axes[0, 0]
     steps = np.arange(1, len(history) + 1)
-    errors = [h["error"] for h in history]
+    errors = [h.error for h in history]
     ax.semilogy(steps, errors, "o-", color="C0", label="re-planned: after each stretch")
     for i, h in enumerate(history, 1):
-        ax.annotate(h["after"], (i, h["error"]), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.annotate(h.after, (i, h.error), textcoords="offset points", xytext=(4, 4), fontsize=7)
     ax.axhline(open_loop_error, color="C3", linestyle="--", label=f"open loop: {open_loop_error:.2g}")
     ax.axhline(tolerance, color="0.4", linestyle=":", label=f"tolerance {tolerance:g}")
     ax.set_xlabel("stretch run (phase 1 or cycle)")

@@ -324,20 +324,19 @@ def steer_summary(s: SteerResult, width: int = PLAIN_WIDTH, color: bool = False)
         result.add_row("largest |u|", f"{s.max_force:.6g} ({', '.join(s.inputs)}: N or N m)")
     if s.execution:
         run = s.execution
-        on = f"plant {run['plant']['robot']}" if run["plant"] else "the model"
-        how = f"sampled every {s.options['dt']:g} s" if run["sampled"] else "continuous F"
-        noise = f", measurement noise {run['noise']:g} (seed {run['seed']})" if run["noise"] else ""
+        on = f"plant {run.plant['robot']}" if run.plant else "the model"
+        how = f"sampled every {s.options['dt']:g} s" if run.sampled else "continuous F"
+        noise = f", measurement noise {run.noise:g} (seed {run.seed})" if run.noise else ""
         result.add_row(
             "run on " + on,
-            f"q = {fmt(run['final_state']['q'])}, error {run['final_error']:.3g} "
-            f"({how}{noise}; trajectory.csv is this run)",
+            f"q = {fmt(run.final_q)}, error {run.final_error:.3g} ({how}{noise}; trajectory.csv is this run)",
         )
-        if run.get("replan"):
-            r = run["replan"]
-            steps = ", ".join(f"{h['error']:.2g}" for h in r["history"])
+        if run.replan:
+            r = run.replan
+            steps = ", ".join(f"{h.error:.2g}" for h in r.history)
             result.add_row(
                 "re-planned",
-                ("reached" if r["reached"] else f"stopped: {r['stopped']}") + f"; error after each stretch: {steps}",
+                ("reached" if r.reached else f"stopped: {r.stopped}") + f"; error after each stretch: {steps}",
             )
     if s.timing:
         result.add_row(

@@ -395,6 +395,69 @@ class VelocityCurve:
 
 
 @dataclass(frozen=True)
+class ReplanStep:
+    """One stretch of a re-planned run: when it ended (``t``, s), after what (``"phase 1"``,
+    ``"cycle"``, ...), the distance to the goal then and the largest measured |q_i - q_d,i|, |q_i'|."""
+
+    t: float
+    after: str
+    error: float
+    largest_measured: float
+
+
+@dataclass(frozen=True)
+class Replanning:
+    """``execution.replan`` of steer.json: re-planning from the measured state until ``tolerance``
+    or ``max_cycles`` cycles; whether it was ``reached``, why it ``stopped`` (None: reached), each
+    stretch, and the open-loop plan's error on the same plant."""
+
+    tolerance: float
+    max_cycles: int
+    reached: bool
+    stopped: str | None
+    history: tuple[ReplanStep, ...]
+    open_loop_error: float
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """``execution`` of steer.json: the verified plan run on a plant (``plant``: its ``robot`` name
+    and ``content_hash``; None: the model), with measurement ``noise`` (seeded by ``seed``),
+    ``sampled`` or continuous F, re-planned or not; where it ended and how far from the goal."""
+
+    plant: MappingProxyType | None
+    noise: float
+    seed: int
+    sampled: bool
+    replan: Replanning | None
+    final_q: tuple[float, ...]
+    final_qd: tuple[float, ...]
+    final_error: float
+    max_force: float
+
+    @classmethod
+    def from_document(cls, d: dict) -> ExecutionResult:
+        r = d.get("replan")
+        replan = None
+        if r is not None:
+            history = tuple(ReplanStep(h["t"], h["after"], h["error"], h["largest_measured"]) for h in r["history"])
+            replan = Replanning(
+                r["tolerance"], r["max_cycles"], r["reached"], r["stopped"], history, r["open_loop_error"]
+            )
+        return cls(
+            plant=None if d["plant"] is None else _frozen(d["plant"]),
+            noise=d["noise"],
+            seed=d["seed"],
+            sampled=d["sampled"],
+            replan=replan,
+            final_q=tuple(d["final_state"]["q"]),
+            final_qd=tuple(d["final_state"]["qd"]),
+            final_error=d["final_error"],
+            max_force=d["max_force"],
+        )
+
+
+@dataclass(frozen=True)
 class SteerResult:
     """The result of `eectl steer`: the plan, its verification on the full model (3) and the
     sampled trajectory (``trajectory.csv``)."""
@@ -426,10 +489,9 @@ class SteerResult:
     effort: MappingProxyType
     trajectory_csv: str = field(repr=False)
     timing: MappingProxyType | None = field(default=None, compare=False)  # seconds, not in steer.json
-    #: The run on a plant, with noise or sampled (``--plant``, ``--noise``, ``--hold``): its
-    #: plant's name and hash, how it was measured, the end state, the distance to the goal and the
-    #: largest |F| there; trajectory.csv is then that run.  None otherwise.
-    execution: MappingProxyType | None = None
+    #: The run on a plant, with noise or sampled (``--plant``, ``--noise``, ``--hold``); trajectory.csv
+    #: is then that run.  None otherwise.
+    execution: ExecutionResult | None = None
     document: MappingProxyType = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -475,7 +537,7 @@ class SteerResult:
             effort=_frozen(doc["effort"]),
             trajectory_csv=trajectory_csv,
             timing=None if timing is None else MappingProxyType(dict(timing)),
-            execution=None if "execution" not in doc else _frozen(doc["execution"]),
+            execution=None if "execution" not in doc else ExecutionResult.from_document(doc["execution"]),
             document=_frozen(doc),
         )
 
