@@ -12,7 +12,7 @@ import eectl
 from eectl.cli import main
 from eectl.errors import OptionError
 from eectl.store.files import dumps_json
-from eectl.store.results import RobustnessResult, SweepResult
+from eectl.store.study_results import RobustnessResult, SweepResult
 from eectl.studies import cached
 
 PPR = Path(__file__).resolve().parents[1] / "robots" / "ppr.toml"

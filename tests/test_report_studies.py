@@ -17,7 +17,8 @@ from eectl.cli import main
 from eectl.reporting import study_figures
 from eectl.reporting import terminal as text
 from eectl.reporting.render import pdf_engine_problem
-from eectl.store.results import ExecutionResult, RobustnessResult, SweepResult
+from eectl.store.results import ExecutionResult
+from eectl.store.study_results import RobustnessResult, SweepResult
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
 PPR, PLANT = ROBOTS / "ppr.toml", ROBOTS / "plants" / "ppr_measured.toml"

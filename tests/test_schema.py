@@ -12,7 +12,7 @@ import pytest
 from eectl.pipeline import cached_analysis, cached_steer
 from eectl.store import schema
 from eectl.store.files import dumps_json
-from eectl.store.results import RobustnessResult, SweepResult
+from eectl.store.study_results import RobustnessResult, SweepResult
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "robots"

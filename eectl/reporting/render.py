@@ -42,7 +42,8 @@ from eectl.reporting.figure_set import figure_files, figures, replan_of
 from eectl.reporting.maps import cached_figure_data
 from eectl.reporting.reproduction import load_reference, paper_robot, reference_path, reproduction
 from eectl.store.files import Outputs, dumps_json, read_robot_bytes
-from eectl.store.results import Analysis, RobustnessResult, SteerResult, SweepResult, cycle_delta, phase1_bounds
+from eectl.store.results import Analysis, SteerResult, cycle_delta, phase1_bounds
+from eectl.store.study_results import RobustnessResult, SweepResult
 from eectl.studies.cached import cached_robustness, cached_sweep
 from eectl.studies.robustness import check as check_robustness
 from eectl.studies.sweep import check as check_sweep

@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from eectl.reporting.figures import drawn, legend_below, new_figure
-from eectl.store.results import RobustnessResult, SweepResult
+from eectl.store.study_results import RobustnessResult, SweepResult
 
 
 @drawn

@@ -26,11 +26,10 @@ from eectl.store.results import (
     ControllabilityTest,
     PartitionResult,
     RankCondition,
-    RobustnessResult,
     SteerResult,
-    SweepResult,
     phase1_bounds,
 )
+from eectl.store.study_results import RobustnessResult, SweepResult
 
 #: Columns of the output off a terminal: the analysis table (7 columns, det (5) up to DET_SHOWN
 #: characters) fits without breaking a verdict, and 120 columns (the width of this project's code)

@@ -1,8 +1,8 @@
 """Typed, immutable results of the pipeline: the one place that knows the JSON layout (issue 11).
 
 ``Analysis.from_document(doc)`` reads an ``analysis.json`` document, ``SteerResult.from_document``
-a ``steer.json`` with its ``trajectory.csv``, ``RobustnessResult`` and ``SweepResult`` the
-studies' ``robustness.json`` and ``sweep.json``, without sympy or numpy (a cache hit stays fast);
+a ``steer.json`` with its ``trajectory.csv`` (and `study_results` the studies' ``robustness.json``
+and ``sweep.json``), without sympy or numpy (a cache hit stays fast);
 ``to_document()`` gives the document back unchanged.  Every consumer -- the text summaries,
 steer's choice of partitions, the figures, the report, the reproduction -- reads these.
 A notebook shows each of them as a table (``_repr_html_``).
@@ -27,22 +27,7 @@ import html
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-
-def _frozen(value):
-    """Nested dicts and lists as read-only mappings and tuples."""
-    if isinstance(value, dict):
-        return MappingProxyType({k: _frozen(v) for k, v in value.items()})
-    if isinstance(value, list):
-        return tuple(_frozen(v) for v in value)
-    return value
-
-
-def _thawed(value):
-    if isinstance(value, MappingProxyType):
-        return {k: _thawed(v) for k, v in value.items()}
-    if isinstance(value, tuple):
-        return [_thawed(v) for v in value]
-    return value
+from eectl.store.frozen import frozen, thawed
 
 
 @dataclass(frozen=True)
@@ -248,7 +233,7 @@ class PartitionResult:
             parameter_conditions=tuple(ParameterCondition.from_document(c) for c in d["parameter_conditions"])
             if "parameter_conditions" in d
             else None,
-            document=_frozen(d),
+            document=frozen(d),
         )
 
 
@@ -291,7 +276,7 @@ class Analysis:
             grid=doc["options"]["grid"],
             symbolic=doc["options"]["symbolic"],
             partitions=tuple(PartitionResult.from_document(p) for p in doc["partitions"]),
-            document=_frozen(doc),
+            document=frozen(doc),
         )
 
     @property
@@ -301,7 +286,7 @@ class Analysis:
 
     def to_document(self) -> dict:
         """The ``analysis.json`` document this was read from, as plain dicts and lists."""
-        return _thawed(self.document)
+        return thawed(self.document)
 
     def partition(self, *passive: str) -> PartitionResult:
         """The partition with these passive coordinates: ``a.partition("q2")``."""
@@ -445,7 +430,7 @@ class ExecutionResult:
                 r["tolerance"], r["max_cycles"], r["reached"], r["stopped"], history, r["open_loop_error"]
             )
         return cls(
-            plant=None if d["plant"] is None else _frozen(d["plant"]),
+            plant=None if d["plant"] is None else frozen(d["plant"]),
             noise=d["noise"],
             seed=d["seed"],
             sampled=d["sampled"],
@@ -505,7 +490,7 @@ class SteerResult:
             passive=tuple(doc["passive"]),
             form=doc["form"],
             choice_reason=doc["partition_choice"]["reason"],
-            options=_frozen(doc["options"]),
+            options=frozen(doc["options"]),
             start_q=tuple(doc["start"]["q"]),
             start_qd=tuple(doc["start"]["qd"]),
             goal_q=tuple(doc["goal"]["q"]),
@@ -534,16 +519,16 @@ class SteerResult:
             final_qd=tuple(doc["final_state"]["qd"]),
             final_error=doc["final_error"],
             max_force=doc["max_force"],
-            effort=_frozen(doc["effort"]),
+            effort=frozen(doc["effort"]),
             trajectory_csv=trajectory_csv,
             timing=None if timing is None else MappingProxyType(dict(timing)),
             execution=None if "execution" not in doc else ExecutionResult.from_document(doc["execution"]),
-            document=_frozen(doc),
+            document=frozen(doc),
         )
 
     def to_document(self) -> dict:
         """The ``steer.json`` document, as plain dicts and lists."""
-        return _thawed(self.document)
+        return thawed(self.document)
 
     def trajectory(self) -> dict:
         """``trajectory.csv`` as numpy arrays by column name (t, q, dq names, u1.., the inputs)."""
@@ -568,245 +553,3 @@ class SteerResult:
         ]
         body = "".join(f"<tr><th>{h}</th><td>{html.escape(v)}</td></tr>" for h, v in rows)
         return f"<p><b>{html.escape(self.robot)}</b>: {q(self.start_q)} to {q(self.goal_q)}</p><table>{body}</table>"
-
-
-def _table(head: str, columns, rows) -> str:
-    """A notebook's table: a heading, the columns' names and the rows, every text escaped."""
-    names = "".join(f"<th>{html.escape(str(c))}</th>" for c in columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>" for row in rows)
-    return f"<p><b>{html.escape(head)}</b></p><table><tr>{names}</tr>{body}</table>"
-
-
-@dataclass(frozen=True)
-class Run:
-    """One trial's run on its plant (open loop or re-planned): the distance to the goal at rest
-    (norm and largest coordinate), why it failed, and re-planned, whether it reached the
-    tolerance and after how many cycles."""
-
-    error: float | None  # None: the run failed
-    largest: float | None
-    failed: str | None = None
-    reached: bool | None = None  # re-planned only
-    cycles: int | None = None
-
-    @classmethod
-    def from_document(cls, d) -> Run:
-        return cls(d["error"], d["largest"], d.get("failed"), d.get("reached"), d.get("cycles"))
-
-
-@dataclass(frozen=True)
-class Trial:
-    """One plant of the Monte Carlo: its factors (in the order of `RobustnessResult.factors`) and runs."""
-
-    index: int
-    factors: tuple[float, ...]
-    open_loop: Run
-    replanned: Run | None
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """The final errors of one run over the trials: median, 95th percentile, worst (None: a failed
-    trial among them), the fraction within the tolerance, the failed trials and, re-planned, the
-    cycles' median, 95th percentile and largest (None: every trial failed)."""
-
-    median: float | None
-    p95: float | None
-    worst: float | None
-    within_tolerance: float
-    failed: int
-    cycles: tuple[float | None, float | None, int | None] | None = None
-
-    @classmethod
-    def from_document(cls, d) -> Distribution:
-        c = d.get("cycles")
-        cycles = None if c is None else (c["median"], c["p95"], c["max"])
-        return cls(d["median"], d["p95"], d["worst"], d["within_tolerance"], d["failed"], cycles)
-
-
-@dataclass(frozen=True)
-class RobustnessResult:
-    """The result of `eectl robustness` (robustness.json): the file's plan run on ``trials`` plants
-    whose link parameters are each times a factor uniform in [1 - perturb, 1 + perturb]."""
-
-    robot: str
-    content_hash: str
-    start: MappingProxyType  # the task: q and qd at the start and the goal, the plan's q_b
-    goal: MappingProxyType
-    passive: tuple[str, ...]
-    nominal_error: float  # the plan's error on the model itself
-    perturb: float
-    trials: int
-    seed: int
-    factors: tuple[str, ...]  # "mass of q2", ...
-    tolerance: float
-    open_loop: Distribution
-    replanned: Distribution | None  # with re-planning only
-    max_cycles: int | None
-    results: tuple[Trial, ...]
-    document: MappingProxyType = field(repr=False, compare=False)
-
-    @classmethod
-    def from_document(cls, doc: dict) -> RobustnessResult:
-        """From a ``robustness.json`` document (no sympy, no numpy)."""
-        task = doc["task"]
-        return cls(
-            robot=doc["robot"],
-            content_hash=doc["content_hash"],
-            start=_frozen(task["start"]),
-            goal=_frozen(task["goal"]),
-            passive=tuple(task["passive"]),
-            nominal_error=task["nominal_error"],
-            perturb=doc["perturb"],
-            trials=doc["trials"],
-            seed=doc["seed"],
-            factors=tuple(doc["factors"]),
-            tolerance=doc["tolerance"],
-            open_loop=Distribution.from_document(doc["open_loop"]),
-            replanned=Distribution.from_document(doc["replanned"]) if "replanned" in doc else None,
-            max_cycles=doc.get("max_cycles"),
-            results=tuple(
-                Trial(
-                    r["trial"],
-                    tuple(r["factors"]),
-                    Run.from_document(r["open_loop"]),
-                    Run.from_document(r["replanned"]) if "replanned" in r else None,
-                )
-                for r in doc["results"]
-            ),
-            document=_frozen(doc),
-        )
-
-    def to_document(self) -> dict:
-        """The ``robustness.json`` document this was read from, as plain dicts and lists."""
-        return _thawed(self.document)
-
-    @property
-    def runs(self) -> tuple[tuple[str, Distribution], ...]:
-        """("open_loop", its distribution) and, with re-planning, ("replanned", its distribution)."""
-        return (("open_loop", self.open_loop),) + ((("replanned", self.replanned),) if self.replanned else ())
-
-    def _repr_html_(self) -> str:
-        shown = lambda x: "-" if x is None else f"{x:.3g}"  # noqa: E731
-        columns = ("run", "median error", "95th percentile", "worst", "within tolerance", "failed")
-        rows = [
-            (
-                name.replace("_", " "),
-                shown(d.median),
-                shown(d.p95),
-                shown(d.worst),
-                f"{d.within_tolerance:.1%}",
-                d.failed,
-            )
-            for name, d in self.runs
-        ]
-        head = f"{self.robot}: {self.trials} plants, factors in [{1 - self.perturb:g}, {1 + self.perturb:g}]"
-        return _table(head, columns, rows)
-
-
-@dataclass(frozen=True)
-class ExactFinding:
-    """One choice of q_b at one sweep point as `analyze` decides it (``exact``): form and verdicts."""
-
-    admissible: bool
-    form: str | None
-    condition26: str | None  # the verdict of (26); None: not available
-    input_change: str | None
-
-
-@dataclass(frozen=True)
-class SweptPartition:
-    """One choice of q_b at one sweep point: the share of the grid where (5) fails, the form, and
-    the shares where (26) holds (best pair, 1-based) and where Psi is indefinite (m = 2)."""
-
-    passive: tuple[str, ...]
-    admissible: bool
-    singular: float
-    form: str | None
-    condition26: float | None  # None: not admissible, or n - m > 1 (``note``)
-    pair: tuple[int, int] | None
-    input_change: float | None
-    note: str | None
-    exact: ExactFinding | None  # with ``exact`` only
-
-    @classmethod
-    def from_document(cls, d) -> SweptPartition:
-        e = d.get("exact")
-        exact = None
-        if e is not None:
-            exact = ExactFinding(e["admissible"], e.get("form"), e.get("condition26"), e.get("input_change"))
-        return cls(
-            passive=tuple(d["passive"]),
-            admissible=d["admissible"],
-            singular=d["singular"],
-            form=d.get("form"),
-            condition26=d.get("condition26"),
-            pair=tuple(d["pair"]) if "pair" in d else None,
-            input_change=d.get("input_change"),
-            note=d.get("note"),
-            exact=exact,
-        )
-
-
-@dataclass(frozen=True)
-class SweepPoint:
-    """One point of the parameters' grid: its values, in the order of `SweepResult.parameters`."""
-
-    values: tuple[float, ...]
-    partitions: tuple[SweptPartition, ...]
-
-
-@dataclass(frozen=True)
-class SweepResult:
-    """The result of `eectl sweep` (sweep.json): every choice of q_b at every point of the product
-    of the swept parameters' values."""
-
-    robot: str
-    content_hash: str
-    parameters: tuple[tuple[str, tuple[float, ...]], ...]  # (name, its values)
-    exact: bool
-    grid_coordinates: tuple[str, ...]  # the configuration grid's coordinates
-    points_per_coordinate: int
-    tolerances: MappingProxyType  # psi_zero, singular, form_dependence
-    points: tuple[SweepPoint, ...]
-    document: MappingProxyType = field(repr=False, compare=False)
-
-    @classmethod
-    def from_document(cls, doc: dict) -> SweepResult:
-        """From a ``sweep.json`` document (no sympy, no numpy)."""
-        grid = doc["configuration_grid"]
-        return cls(
-            robot=doc["robot"],
-            content_hash=doc["content_hash"],
-            parameters=tuple((p["name"], tuple(p["values"])) for p in doc["parameters"]),
-            exact=doc["exact"],
-            grid_coordinates=tuple(grid["coordinates"]),
-            points_per_coordinate=grid["points_per_coordinate"],
-            tolerances=_frozen(doc["tolerances"]),
-            points=tuple(
-                SweepPoint(tuple(p["values"]), tuple(SweptPartition.from_document(x) for x in p["partitions"]))
-                for p in doc["points"]
-            ),
-            document=_frozen(doc),
-        )
-
-    def to_document(self) -> dict:
-        """The ``sweep.json`` document this was read from, as plain dicts and lists."""
-        return _thawed(self.document)
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """The swept parameters' names."""
-        return tuple(name for name, _ in self.parameters)
-
-    def _repr_html_(self) -> str:
-        share = lambda x: "-" if x is None else f"{x:.1%}"  # noqa: E731
-        rows = []
-        for p in self.points:
-            rows += [
-                (*(f"{v:g}" for v in p.values), ", ".join(x.passive), x.form or "not admissible", share(x.condition26))
-                for x in p.partitions
-            ]
-        ranges = ", ".join(f"{n} in [{v[0]:g}, {v[-1]:g}] ({len(v)})" for n, v in self.parameters)
-        head = f"{self.robot}: {len(self.points)} parameter points, {ranges}"
-        return _table(head, (*self.names, "q_b", "form", "(26) holds"), rows)

@@ -12,7 +12,7 @@ from eectl.pipeline import same_file
 from eectl.store import schema
 from eectl.store.cache import Cache
 from eectl.store.files import read_robot_bytes
-from eectl.store.results import RobustnessResult, SweepResult
+from eectl.store.study_results import RobustnessResult, SweepResult
 
 
 def cached_robustness(path, *, use_cache=True, progress=lambda message, done=None: None, **options) -> RobustnessResult:
