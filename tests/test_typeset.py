@@ -192,3 +192,58 @@ def test_a_fraction_whose_numerator_is_a_parenthesized_factor_keeps_its_braces()
     root = to_latex("sqrt((q2 + 1)*q3)")
     assert root.count(r"\left(") == root.count(r"\right)") and typeset.draw(root).width > 0
     assert to_latex("sin(q2 + q3)**2") == r"\sin^2(q_2 + q_3)"
+
+
+# --- the formulas' drawings in eectl's cache (issue 35, item 1) -----------------------------------
+
+
+def _math_entries(cache: Path) -> list[Path]:
+    return sorted(cache.glob("v*/*/math-*.json"))
+
+
+@pytest.fixture
+def fresh_drawings():
+    """`typeset.draw` without the drawings this process kept, before and after the test."""
+    typeset.draw.cache_clear()
+    yield
+    typeset.draw.cache_clear()
+
+
+def test_a_formula_drawn_in_one_process_is_read_back_by_the_next(tmp_path, monkeypatch, fresh_drawings):
+    latex = r"\frac{3}{2} \sin(q_3) + \dot{q}_2^2"
+    first = typeset.draw(latex)
+    [entry] = _math_entries(tmp_path / "cache")
+    typeset.draw.cache_clear()  # as a new process finds it: only the cache entry
+
+    def no_ziamath(latex):
+        raise AssertionError("drawn again")
+
+    monkeypatch.setattr(typeset, "_draw", no_ziamath)
+    again = typeset.draw(latex)
+    assert again == first and again.width > 20 and len(again.symbols) >= 8
+    page = Typesetter().math(latex)  # composed from the entry as from the drawing: the same SVG
+    monkeypatch.undo()
+    typeset.draw.cache_clear()
+    assert Typesetter(use_cache=False).math(latex) == page
+    assert json.loads(entry.read_text())["value"]["width"] == first.width
+
+
+def test_a_planted_drawing_is_a_miss_and_no_cache_draws_anew(tmp_path, fresh_drawings):
+    latex = r"q_1 + q_2"
+    true = typeset.draw(latex)
+    [entry] = _math_entries(tmp_path / "cache")
+    stored = json.loads(entry.read_text())
+    for body in (
+        true.body + "<script>alert(1)</script>",  # an element ziamath never writes
+        true.body.replace("<use ", '<use onload="alert(1)" ', 1),  # an event handler
+        true.body.replace('href="#', 'href="http://example.org/x.svg#', 1),  # a URL
+    ):
+        entry.write_text(json.dumps({**stored, "value": {**stored["value"], "body": body}}))
+        typeset.draw.cache_clear()
+        assert typeset.draw(latex) == true  # the entry failed its schema: drawn anew
+    planted = {**stored["value"], "width": 123.0}  # of the right form, but not ziamath's drawing
+    entry.write_text(json.dumps({**stored, "value": planted}))
+    typeset.draw.cache_clear()
+    assert typeset.draw(latex).width == 123.0  # read back: the entry is what counts
+    assert typeset.draw(latex, use_cache=False) == true  # --no-cache does not read it ...
+    assert json.loads(entry.read_text())["value"]["width"] == true.width  # ... and refreshes it

@@ -137,7 +137,9 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     changes = conditions_section.section(path, analysis, use_cache, progress) if studies.conditions else None
     plots = figures(analysis, steer, data, repro, beyond) | (conditions_section.plots(changes) if changes else {})
     robot_bytes = read_robot_bytes(path)
-    html = render_html(analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes)
+    html = render_html(
+        analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes, use_cache
+    )
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
@@ -458,8 +460,8 @@ def _field(table: dict, name: str, default, parameters: dict) -> dict:
 class _Math:
     """The template's math: a `typeset.Typesetter` for the page, its SVG marked safe (eectl's own)."""
 
-    def __init__(self, velocities):
-        self._ts = typeset.Typesetter(velocities)
+    def __init__(self, velocities, use_cache=True):
+        self._ts = typeset.Typesetter(velocities, use_cache)
 
     @property
     def rounded(self) -> bool:
@@ -512,10 +514,12 @@ def render_html(
     plots: dict | None = None,
     beyond=None,
     conditions=None,
+    use_cache=True,
 ) -> str:
     """The report page (one string, self-contained).  The template reads the documents;
     ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`;
-    ``conditions``: `conditions_section.section` (None: no section "What changes the structure")."""
+    ``conditions``: `conditions_section.section` (None: no section "What changes the structure");
+    ``use_cache``: False: the formulas drawn anew (`typeset.draw`)."""
     beyond = beyond or Beyond()
     plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
@@ -533,7 +537,7 @@ def render_html(
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
-        math=_Math(a["velocities"]),
+        math=_Math(a["velocities"], use_cache),
         links=links(_robot_table(robot_bytes, robot_name), a["parameters"]),
         tolerance=typeset.TOLERANCE,
         fold=typeset.FOLD,

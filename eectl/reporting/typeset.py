@@ -12,21 +12,28 @@ Numbers: a float smaller than `TOLERANCE` times the scale of the values shown wi
 noise and is shown as 0; a rational of the exact decimal arithmetic (denominator 2^a 5^b, as
 ``0.083333`` of a robot file becomes 83333/1000000) is shown as its decimal.
 
-Every rendering is deterministic (no ids but those derived from the page order); renderings are
-cached per string within the process.
+Every rendering is deterministic (no ids but those derived from the page order); each formula's
+drawing is kept in the process and in eectl's cache (`draw`), so that the processes of
+``report --all`` and later reports share it.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 import re
 from dataclasses import dataclass
+from importlib.metadata import version
+from pathlib import Path
 
 import ziamath
 from sympy import Rational, Symbol, fraction
 from sympy.parsing.sympy_parser import parse_expr
 from sympy.printing.latex import LatexPrinter
+
+from eectl.store.cache import Cache
+from eectl.store.schema import MATH_DRAWING
 
 #: Relative size below which a float is rounding noise: |x| < TOLERANCE * max(1, scale) is shown as 0.
 TOLERANCE = 1e-12
@@ -240,8 +247,36 @@ _SYMBOL = re.compile(r'<symbol id="([^"]+)"[^>]*?(?:/>|>.*?</symbol>)', re.S)  #
 
 
 @functools.cache
-def draw(latex: str) -> Drawing:
-    """ziamath's SVG of ``latex`` (inline style), taken apart for composition; cached per string."""
+def draw(latex: str, use_cache: bool = True) -> Drawing:
+    """ziamath's SVG of ``latex`` (inline style), taken apart for composition.
+
+    Each formula is drawn once: kept in the process, and in eectl's cache across processes and
+    runs (kind ``math``, keyed by the LaTeX, this module's source and ziamath's packages);
+    ``use_cache=False`` draws it anew and refreshes the entry.
+    """
+    cache = Cache(enabled=use_cache)
+    key = cache.key("math", latex.encode(), _drawing_versions())
+    stored = cache.get(key, MATH_DRAWING)
+    if stored is not None:
+        return Drawing(tuple(stored.pop("symbols").items()), **stored)
+    drawing = _draw(latex)
+    value = {"symbols": dict(drawing.symbols), **{k: getattr(drawing, k) for k in _MEASURES}}
+    cache.put(key, value, durable=False)
+    return drawing
+
+
+_MEASURES = ("body", "x0", "width", "ascent", "descent")
+
+
+@functools.cache
+def _drawing_versions() -> dict:
+    """What a drawing depends on besides its LaTeX: this module and ziamath's packages (its font
+    comes with ziafont, its LaTeX reader is latex2mathml)."""
+    source = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+    return {"typeset": source, **{name: version(name) for name in ("ziamath", "ziafont", "latex2mathml")}}
+
+
+def _draw(latex: str) -> Drawing:
     # ziamath spaces a leading minus as a binary one; TeX does not (after "(", "=", or at the start)
     latex = re.sub(r"(^|\\left\(|\(|\{|=) ?- ", r"\1{-}", latex)
     ziamath.config.svg2 = True  # glyphs as <symbol> + <use>: a third of the size of repeated paths
@@ -336,12 +371,17 @@ class Typesetter:
     Parameters
     ----------
     velocities : names of the joint velocities (``dq1``, ...), typeset as q̇.
+    use_cache : False: every formula drawn anew (`draw`), as ``--no-cache`` asks.
     """
 
-    def __init__(self, velocities=()):
+    def __init__(self, velocities=(), use_cache: bool = True):
         self.velocities = frozenset(velocities)
+        self.use_cache = use_cache  # read drawings from eectl's cache (`draw`)
         self.count = 0
         self.rounded = False  # whether a measured number was typeset to MEASURED_DIGITS digits
+
+    def _draw(self, latex: str) -> Drawing:
+        return draw(latex, self.use_cache)
 
     def _svg(self, composed: str) -> str:
         self.count += 1
@@ -355,7 +395,7 @@ class Typesetter:
 
     def math(self, latex: str) -> str:
         """One line of LaTeX as an inline SVG element."""
-        d = draw(latex)
+        d = self._draw(latex)
         return self._svg(compose([Placed(d, 0.0, 0.0)], d.width, d.ascent, d.descent, label=latex))
 
     def expression(self, expression, lhs: str | None = None) -> str:
@@ -380,14 +420,14 @@ class Typesetter:
                 if _width(row[1]) <= COLUMN:
                     return self._svg(self._stack([row], head + latex))
             elif max(_width(self._row("", numerator)[1]), _width(self._row("", denominator)[1])) <= COLUMN:
-                whole = draw(head + latex)  # a product or a fraction narrow enough: drawn as one
+                whole = self._draw(head + latex)  # a product or a fraction narrow enough: drawn as one
                 if whole.width <= COLUMN:
                     return self.math(head + latex)
         if denominator != 1:
             heads = [(head + r"\frac{N}{D}, \quad \text{where}", None), ("N = ", numerator), ("D = ", denominator)]
         else:
             heads = [(head, expr)]
-        rows = [(0.0, [draw(h)]) if e is None else self._row(h, e) for h, e in heads]
+        rows = [(0.0, [self._draw(h)]) if e is None else self._row(h, e) for h, e in heads]
         svg = self._svg(self._stack(rows, head + latex))
         if len(latex) <= FOLD:
             return svg
@@ -399,8 +439,10 @@ class Typesetter:
         """``head + expr`` drawn term by term: the first term with the head, the others as ``{}+ t``
         (the empty group makes the sign binary, with its spaces); and the width of the head."""
         parts = terms(expr, self.velocities)
-        first = draw(head + parts[0].removeprefix("+ "))
-        return (draw(head + "{}").width if head else 0.0), [first] + [draw("{}" + part) for part in parts[1:]]
+        first = self._draw(head + parts[0].removeprefix("+ "))
+        return (self._draw(head + "{}").width if head else 0.0), [first] + [
+            self._draw("{}" + part) for part in parts[1:]
+        ]
 
     def _stack(self, rows: list[tuple[float, list[Drawing]]], label: str) -> str:
         """Rows of drawings (`_row`) one under the other, each broken into lines narrower than
@@ -435,9 +477,9 @@ class Typesetter:
         """A matrix of expressions in brackets, after ``lhs =``; entry by entry (``lhs_ij = …``) when
         it would be wider than `COLUMN` or an entry is longer than `FOLD`."""
         latex = [[self.latex(x) for x in row] for row in rows]
-        head = draw(f"{lhs} =") if lhs else None
+        head = self._draw(f"{lhs} =") if lhs else None
         if all(len(x) <= FOLD for row in latex for x in row):
-            pieces, width, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], head)
+            pieces, width, top, bottom, brackets = bracketed([[self._draw(x) for x in row] for row in latex], head)
             if width <= COLUMN:
                 label = (f"{lhs} = " if lhs else "") + _bmatrix(latex)
                 return self._svg(compose(pieces, width, top, bottom, brackets, label))
@@ -471,7 +513,9 @@ class Typesetter:
         flat = numbers([x for row in rows for x in row], digits)
         width = len(rows[0])
         latex = [[_latex_number(x) for x in flat[i : i + width]] for i in range(0, len(flat), width)]
-        pieces, w, top, bottom, brackets = bracketed([[draw(x) for x in row] for row in latex], draw(f"{lhs} ="))
+        pieces, w, top, bottom, brackets = bracketed(
+            [[self._draw(x) for x in row] for row in latex], self._draw(f"{lhs} =")
+        )
         return self._svg(compose(pieces, w, top, bottom, brackets, f"{lhs} = {_bmatrix(latex)}"))
 
 

@@ -35,7 +35,9 @@ LAYOUT = 2
 #: (21 columns), 84 MB at the widest numbers; report-figures: the PRR 3.0 MB, an explicit n = 8,
 #: m = 7 model about 70 MB (8 partitions of 28 psi and 42 (26) maps of 101 x 101 points);
 #: reproduction 30 KB; robustness 294 bytes a re-planned trial (64 MB: 200,000 trials); sweep 265
-#: bytes a partition at a point, analysed exactly (64 MB: 80,000 points of the PRR).
+#: bytes a partition at a point, analysed exactly (64 MB: 80,000 points of the PRR); math: one typeset
+#: formula, at most 25 KB in the reports of robots/, 91 KB for a sum of 40 fractions (560
+#: characters of LaTeX, more than a formula drawn whole: FOLD is 400).
 MAX_ENTRY_BYTES = {
     "analysis": 128_000_000,
     "steer": 96_000_000,
@@ -43,6 +45,7 @@ MAX_ENTRY_BYTES = {
     "reproduction": 1_000_000,
     "robustness": 64_000_000,
     "sweep": 64_000_000,
+    "math": 1_000_000,
 }
 
 
@@ -153,9 +156,13 @@ class Cache:
             return None
         return entry["value"] if is_valid(entry["value"], schema) else None
 
-    def put(self, key: str, value) -> None:
+    def put(self, key: str, value, durable: bool = True) -> None:
         """Store a value (always written when a folder is known, so that --no-cache refreshes the
-        entry), unless it is larger than its kind's cap; an unwritable cache only costs time."""
+        entry), unless it is larger than its kind's cap; an unwritable cache only costs time.
+
+        ``durable=False``, for one of many small entries in a row (the formulas of a page): written
+        without the fsync (3.5 ms an entry, most of a put; an entry torn by a crash is only a miss)
+        and without the sweep of stale temporaries, which the next durable put makes."""
         if self.directory is None:
             return
         try:
@@ -169,12 +176,13 @@ class Cache:
         except OSError:
             return
         try:
-            _write(folder, f"{key}.json", data)
+            _write(folder, f"{key}.json", data, durable)
         except OSError:
             pass
         finally:
             os.close(folder)
-        self._remove_stale_temporaries()
+        if durable:
+            self._remove_stale_temporaries()
 
     def _remove_stale_temporaries(self) -> None:
         """Temporaries of runs killed before their rename, in every shard of the cache."""
@@ -191,16 +199,17 @@ def _limit(key: str) -> int:
     return MAX_ENTRY_BYTES[key.rpartition("-")[0]]
 
 
-def _write(folder: int, name: str, data: bytes) -> None:
+def _write(folder: int, name: str, data: bytes, durable: bool = True) -> None:
     """Write ``name`` in the folder of descriptor ``folder`` through a temporary and a rename,
-    neither following a link."""
+    neither following a link; ``durable``: the data reach the disk before the rename."""
     tmp = f".{name}.{secrets.token_hex(8)}.tmp"  # the form `remove_stale_temporaries` removes
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666, dir_fd=folder)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                os.fsync(f.fileno())
         os.replace(tmp, name, src_dir_fd=folder, dst_dir_fd=folder)
     except BaseException:
         try:

@@ -490,6 +490,24 @@ FIGURE_DATA = {
     ),
 }
 
+#: One typeset formula (eectl.reporting.typeset.Drawing): its glyphs and the drawing, markup that goes
+#: into the page as it is, so only ziamath's own forms pass: <symbol>, <path>, <use> and <rect>
+#: elements with the attributes ziamath writes, numbers and names as values, hrefs to a glyph of the
+#: same drawing's ids (no script, no event handler, no URL).
+_SVG_ID = r"[A-Za-z][\w-]*"
+_SVG_MARKUP = (
+    r'(?:<(?:symbol|path|use|rect)(?:\s+(?:x|y|width|height|fill|id|viewBox|d)="[-\w. ]*"'
+    rf'|\s+href="#{_SVG_ID}")*\s*/?>|</symbol>)*'
+)
+MATH_DRAWING = {
+    "symbols": Map(Str(_SVG_ID, limit=200), Str(_SVG_MARKUP)),
+    "body": Str(_SVG_MARKUP),
+    "x0": NUMBER,
+    "width": Num(0.0),
+    "ascent": NUMBER,
+    "descent": NUMBER,
+}
+
 #: The Reproduction section's data (eectl.reporting.reproduction): strings shown in the report, booleans, numbers.
 REPRODUCTION = AnyOf(
     {"robot": Const("ppr", "prr"), "missing": List(TEXT), "mismatch?": TEXT},
