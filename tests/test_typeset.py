@@ -247,3 +247,24 @@ def test_a_planted_drawing_is_a_miss_and_no_cache_draws_anew(tmp_path, fresh_dra
     assert typeset.draw(latex).width == 123.0  # read back: the entry is what counts
     assert typeset.draw(latex, use_cache=False) == true  # --no-cache does not read it ...
     assert json.loads(entry.read_text())["value"]["width"] == true.width  # ... and refreshes it
+
+
+def test_one_path_per_piece_puts_each_glyph_where_its_use_drew_it():
+    svg = Typesetter().expression("a1*sin(q3)**2 + 3*q2/2", "y")
+    pieces = svg.count("<g ")
+    uses = re.findall(r'<use href="#([^"]+)" x="([^"]+)" y="([^"]+)" width="([^"]+)"', svg)
+    boxes = dict(re.findall(r'<symbol id="([^"]+)" viewBox="([^"]+)"', svg))
+    printed = typeset.one_path_per_piece(svg)
+    assert "<use" not in printed and "<symbol" not in printed and printed.count("<path ") == pieces >= 2
+    assert printed.startswith(svg[: svg.index(">")])  # the same box and label
+    # the first glyph's outline starts where its use put the symbol's first point (viewBox -> use box)
+    ident, x, y, width = uses[0]
+    vx, vy, vw, _ = map(float, boxes[ident].split())
+    first = re.search(rf'<symbol id="{ident}"[^>]*><path d="M ([-\d.]+) ([-\d.]+)', svg)
+    scale = float(width) / vw
+    merged = re.search(r'<path d="M ([-\d.]+) ([-\d.]+)', printed)
+    assert float(merged[1]) == pytest.approx(float(x) + scale * (float(first[1]) - vx), abs=1e-3)
+    assert float(merged[2]) == pytest.approx(float(y) + scale * (float(first[2]) - vy), abs=1e-3)
+    # an outline with other commands (relative, H, V) is of a form not known here: left as it is
+    other = svg.replace(" L ", " l ", 1)
+    assert typeset.one_path_per_piece(other) == other
