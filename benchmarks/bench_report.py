@@ -10,12 +10,15 @@ Run from the repository root::
    and the formulas' in-process cache emptied: the analysis and the plan (cold), the
    reproduction of the paper's values (its robots only), the figures (their data, then every
    figure drawn as SVG and PDF), the typesetting (the template's formulas), the rest of the
-   HTML, and the PDF (WeasyPrint).  Then the same with the analysis, the plan and the figure
-   data cached, as a second ``eectl report`` finds them.
+   HTML, and the PDF (WeasyPrint).  Then the same with the analysis, the plan, the figure
+   data and the formulas' drawings cached, as a second ``eectl report`` finds them.
 2. ``eectl report ROBOT`` as a whole process, its analysis and plan cached (the cache is filled
    by one run first, not counted); target <= 8 s.
 3. ``eectl report --all robots/`` as a whole process, cold (a fresh cache each run); target <= 30 s.
 4. The floor, ``python -c "import numpy, scipy.integrate"``, run beside 2. and 3.
+
+2. and 3. also give the CPU seconds of the processes (user + system, ``report --all``'s workers
+included), which a shared machine's load changes less than the wall.
 
 Each table gives the median, min and max of the counted runs, and the load average at the start.
 This file is not a test: it lives outside ``tests/`` and is not collected by pytest.
@@ -26,6 +29,7 @@ from __future__ import annotations
 import argparse
 import functools
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -48,12 +52,19 @@ def eectl_command() -> list[str]:
     return [str(beside)] if beside.is_file() and os.access(beside, os.X_OK) else [sys.executable, "-m", "eectl"]
 
 
-def wall(cmd: list[str], env: dict) -> float:
+def wall(cmd: list[str], env: dict, cpu: list | None = None) -> float:
+    """Seconds of ``cmd`` as a whole process; its CPU seconds (user + system, with the processes
+    it waited for) are appended to ``cpu``: on a shared machine they vary less than the wall."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, env=env, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     if done.returncode != 0:
         sys.exit(f"benchmark: {' '.join(cmd)} exited with {done.returncode}:\n{done.stderr.decode(errors='replace')}")
-    return time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if cpu is not None:
+        cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
+    return seconds
 
 
 # ---------------------------------------------------------------------------- the split, in process
@@ -147,7 +158,7 @@ def main(argv=None) -> int:
             cache = scratch / f"split{i}"
             cold.append(split(robot, cache, spent))
             warm.append(split(robot, cache, spent))
-        for title, runs in (("cold (empty cache)", cold), ("analysis, plan and figure data cached", warm)):
+        for title, runs in (("cold (empty cache)", cold), ("analysis, plan, figure data and formulas cached", warm)):
             rows = [(stage, [r[stage] for r in runs], "") for stage in STAGES]
             rows.append(("total", [sum(r.values()) for r in runs], ""))
             table(f"The split of one report of {robot.name}, in process, {title}:", rows)
@@ -155,20 +166,23 @@ def main(argv=None) -> int:
         env = {**os.environ, "EECTL_CACHE_DIR": str(scratch / "one")}
         one = eectl_command() + ["report", str(robot), "--out", str(scratch / "one-out")]
         wall(one, env)  # fills the cache: not counted
-        cached, floor = [], []
+        cached, floor, cached_cpu, every_cpu = [], [], [], []
         for _ in range(args.runs):  # alternated with the floor
-            cached.append(wall(one, env))
+            cached.append(wall(one, env, cached_cpu))
             floor.append(wall(FLOOR, env))
         every = []
         for i in range(args.all_runs):
             env = {**os.environ, "EECTL_CACHE_DIR": str(scratch / f"all{i}")}
-            every.append(wall(eectl_command() + ["report", "--all", "robots/", "--out", str(scratch / f"out{i}")], env))
+            out = ["--out", str(scratch / f"out{i}")]
+            every.append(wall(eectl_command() + ["report", "--all", "robots/", *out], env, every_cpu))
             floor.append(wall(FLOOR, env))
     rows = [(f"eectl report {robot.name}, analysis and plan cached", cached, f"<= {ONE_CACHED_MAX_S:g} s")]
+    rows.append(("the same, CPU (user + system)", cached_cpu, ""))
     if every:
         rows.append(("eectl report --all robots/, cold", every, f"<= {ALL_COLD_MAX_S:g} s"))
+        rows.append(("the same, CPU (user + system, its workers included)", every_cpu, ""))
     rows.append(("floor: import numpy, scipy.integrate", floor, ""))
-    table("Whole processes, wall:", rows)
+    table("Whole processes, wall (and CPU):", rows)
     return 0
 
 
