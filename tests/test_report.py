@@ -272,7 +272,7 @@ def test_the_print_page_has_no_svg_or_wbr_element_and_keeps_each_svg_as_an_image
     assert len(images) == 2
     math = base64.b64decode(images[0][0]).decode()
     assert math.startswith('<svg xmlns="http://www.w3.org/2000/svg" class="math"')
-    assert "<use " not in math and "<symbol" not in math and math.count("<path ") == math.count("<g ") >= 2
+    assert "<use " not in math and "<symbol" not in math and math.count('<path transform="matrix(') >= 20
     assert re.fullmatch(r' class="math" style="vertical-align: -[\d.]+px"', images[0][1])
     assert "svg.math" not in printed and "img.math { max-width: 100%" in printed  # the stylesheet reads img
 

@@ -249,22 +249,26 @@ def test_a_planted_drawing_is_a_miss_and_no_cache_draws_anew(tmp_path, fresh_dra
     assert json.loads(entry.read_text())["value"]["width"] == true.width  # ... and refreshes it
 
 
-def test_one_path_per_piece_puts_each_glyph_where_its_use_drew_it():
+def test_glyph_paths_put_each_glyph_where_its_use_drew_it():
     svg = Typesetter().expression("a1*sin(q3)**2 + 3*q2/2", "y")
-    pieces = svg.count("<g ")
-    uses = re.findall(r'<use href="#([^"]+)" x="([^"]+)" y="([^"]+)" width="([^"]+)"', svg)
+    uses = re.findall(r'<use href="#([^"]+)" x="([^"]+)" y="([^"]+)" width="([^"]+)" height="([^"]+)"', svg)
     boxes = dict(re.findall(r'<symbol id="([^"]+)" viewBox="([^"]+)"', svg))
-    printed = typeset.one_path_per_piece(svg)
-    assert "<use" not in printed and "<symbol" not in printed and printed.count("<path ") == pieces >= 2
+    outlines = dict(re.findall(r'<symbol id="([^"]+)"[^>]*><path d="([^"]*)"', svg))
+    printed = typeset.glyph_paths(svg)
+    assert "<use" not in printed and "<symbol" not in printed
     assert printed.startswith(svg[: svg.index(">")])  # the same box and label
-    # the first glyph's outline starts where its use put the symbol's first point (viewBox -> use box)
-    ident, x, y, width = uses[0]
-    vx, vy, vw, _ = map(float, boxes[ident].split())
-    first = re.search(rf'<symbol id="{ident}"[^>]*><path d="M ([-\d.]+) ([-\d.]+)', svg)
-    scale = float(width) / vw
-    merged = re.search(r'<path d="M ([-\d.]+) ([-\d.]+)', printed)
-    assert float(merged[1]) == pytest.approx(float(x) + scale * (float(first[1]) - vx), abs=1e-3)
-    assert float(merged[2]) == pytest.approx(float(y) + scale * (float(first[2]) - vy), abs=1e-3)
-    # an outline with other commands (relative, H, V) is of a form not known here: left as it is
-    other = svg.replace(" L ", " l ", 1)
-    assert typeset.one_path_per_piece(other) == other
+    placed = re.findall(r'<path transform="matrix\(([^)]*)\)" d="([^"]*)" fill="black"/>', printed)
+    drawn = [u for u in uses if u[0] in outlines]  # a space has no outline
+    assert len(placed) == len(drawn) >= 10
+    for (ident, x, y, width, height), (matrix, d) in zip(drawn, placed):
+        # the symbol's viewBox in the use's box, as SVG draws a <use> of a <symbol>: scaled to
+        # fit (the smaller of the two ratios) and centred (xMidYMid meet)
+        vx, vy, vw, vh = map(float, boxes[ident].split())
+        x, y, width, height = map(float, (x, y, width, height))
+        s, _, _, s2, dx, dy = map(float, matrix.split())
+        assert d == outlines[ident] and s == s2 == pytest.approx(min(width / vw, height / vh), rel=1e-5)
+        centre = (dx + s * (vx + vw / 2), dy + s * (vy + vh / 2))
+        assert centre == pytest.approx((x + width / 2, y + height / 2), abs=1e-4)
+    # markup of another form (a glyph used but not defined here) is left as it is
+    other = svg.replace(f'href="#{uses[0][0]}"', 'href="#elsewhere"', 1)
+    assert typeset.glyph_paths(other) == other

@@ -640,9 +640,8 @@ _SVG_SELECTOR = re.compile(r"\bsvg(?=[\s.{,>:])")
 def print_page(html: str) -> str:
     """The page as WeasyPrint lays it out in less time, drawn the same: each SVG element an
     ``<img>`` of its own document (a data: URL), its class and style kept and the stylesheet's
-    ``svg`` selectors read as ``img``, a formula's glyphs as one path per piece
-    (`typeset.one_path_per_piece`); each ``<wbr>`` a zero-width space, the same line-break
-    opportunity without an element.
+    ``svg`` selectors read as ``img``, a formula's glyphs as paths (`typeset.glyph_paths`); each
+    ``<wbr>`` a zero-width space, the same line-break opportunity without an element.
 
     WeasyPrint parses, styles and lays out every element of an inline SVG as part of the page
     (16 000 on the PPR's page) and each ``<wbr>`` as a box of its own (1 345 on the PRR's); a
@@ -653,7 +652,7 @@ def print_page(html: str) -> str:
         svg = match.group(0)
         head = svg[: svg.index(">")]
         if head.startswith('<svg class="math"'):
-            svg = typeset.one_path_per_piece(svg)
+            svg = typeset.glyph_paths(svg)
         kept = "".join(f' {k}="{v}"' for k, v in re.findall(r'\s(class|style)="([^"]*)"', head))
         svg = svg.replace("<svg", '<svg xmlns="http://www.w3.org/2000/svg"', 1)
         return f'<img src="data:image/svg+xml;base64,{base64.b64encode(svg.encode()).decode()}"{kept}>'

@@ -317,58 +317,39 @@ def compose(pieces: list[Placed], width: float, top: float, bottom: float, extra
     )
 
 
-#: The pieces of a composed formula (`compose`), ziamath's glyphs and their uses in them.
-_PIECE = re.compile(r'(<g transform="translate\([^"]*\)">)(.*?)</g>', re.S)
+#: ziamath's glyphs (`draw`) and their uses in a composed formula (`compose`).
 _GLYPH = re.compile(r'<symbol id="([^"]+)" viewBox="([^"]+)"\s*(?:/>|><path d="([^"]*)"\s*/></symbol>)')
 _USE = re.compile(r'<use href="#([^"]+)" x="([^"]+)" y="([^"]+)" width="([^"]+)" height="([^"]+)" fill="black"\s*/>')
-_PATH_TOKEN = re.compile(r"[A-Za-z]|[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
-def one_path_per_piece(svg: str) -> str:
-    """A formula's SVG (`compose`) drawn the same with fewer elements: the glyphs of each piece one
-    ``<path>`` in the piece's coordinates, instead of a ``<use>`` of a ``<symbol>`` each.
+def glyph_paths(svg: str) -> str:
+    """A formula's SVG (`compose`) drawn the same with fewer elements: each glyph a ``<path>``
+    placed by its own transform, instead of a ``<use>`` of a ``<symbol>`` holding the path.
 
-    For WeasyPrint, whose time in a formula goes by element (the PRR's page: 3.7 s to 2.9 s for its
-    formulas alone); a glyph outline of commands other than M, L, Q, C and Z (absolute, pairs of
-    coordinates), or markup of another form, leaves the SVG as it is.
+    For WeasyPrint, whose time in a formula goes by element (the PRR's page: about 1 s less of its
+    7 s). The outlines stay as ziamath wrote them, so that the PDF's repeated glyphs compress as
+    before; markup of another form leaves the SVG as it is.
     """
-    glyphs = {}
-    for ident, box, d in _GLYPH.findall(svg):
-        tokens = _PATH_TOKEN.findall(d)
-        if not {t for t in tokens if t.isalpha()} <= set("MLQCZ"):
-            return svg
-        glyphs[ident] = (*(float(v) for v in box.split()), tokens)
+    glyphs = {ident: (*(float(v) for v in box.split()), d) for ident, box, d in _GLYPH.findall(svg)}
 
-    def piece(match) -> str:
-        outline = []
+    def path(use) -> str:
+        vx, vy, vw, vh, d = glyphs[use.group(1)]
+        x, y, w, h = (float(v) for v in use.group(2, 3, 4, 5))
+        if not d or vw <= 0 or vh <= 0:
+            return ""  # a space
+        s = min(w / vw, h / vh)  # the symbol's viewBox in the use's box: xMidYMid meet
+        dx, dy = x + (w - vw * s) / 2 - vx * s, y + (h - vh * s) / 2 - vy * s
+        return f'<path transform="matrix({_f6(s)} 0 0 {_f6(s)} {_f6(dx)} {_f6(dy)})" d="{d}" fill="black"/>'
 
-        def glyph(use) -> str:
-            vx, vy, vw, vh, tokens = glyphs[use.group(1)]
-            x, y, w, h = (float(v) for v in use.group(2, 3, 4, 5))
-            if not tokens or vw <= 0 or vh <= 0:
-                return ""  # a space
-            s = min(w / vw, h / vh)  # the symbol's viewBox in the use's box: xMidYMid meet
-            dx, dy = x + (w - vw * s) / 2 - vx * s, y + (h - vh * s) / 2 - vy * s
-            coordinate = 0
-            for t in tokens:
-                if t.isalpha():
-                    outline.append(t)
-                    coordinate = 0
-                else:
-                    outline.append(_f4(s * float(t) + (dy if coordinate % 2 else dx)))
-                    coordinate += 1
-            return ""
-
-        rest = _USE.sub(glyph, match.group(2))
-        path = f'<path d="{" ".join(outline)}" fill="black"/>' if outline else ""
-        return f"{match.group(1)}{path}{rest}</g>"
-
-    merged = _PIECE.sub(piece, _GLYPH.sub("", svg))
-    return svg if "<use" in merged or "<symbol" in merged else merged
+    try:
+        drawn = _USE.sub(path, _GLYPH.sub("", svg))
+    except KeyError:  # a use of a glyph not defined in this form
+        return svg
+    return svg if "<use" in drawn or "<symbol" in drawn else drawn
 
 
-def _f4(x: float) -> str:
-    return f"{x:.4f}".rstrip("0").rstrip(".")
+def _f6(x: float) -> str:
+    return f"{x:.6f}".rstrip("0").rstrip(".")
 
 
 def _f(x: float) -> str:
