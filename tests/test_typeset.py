@@ -201,3 +201,83 @@ def test_a_fraction_whose_numerator_is_a_parenthesized_factor_keeps_its_braces()
     root = to_latex("sqrt((q2 + 1)*q3)")
     assert root.count(r"\left(") == root.count(r"\right)") and typeset.draw(root).width > 0
     assert to_latex("sin(q2 + q3)**2") == r"\sin^2(q_2 + q_3)"
+
+
+# --- the formulas' drawings in eectl's cache (issue 35, item 1) -----------------------------------
+
+
+def _math_entries(cache: Path) -> list[Path]:
+    return sorted(cache.glob("v*/*/math-*.json"))
+
+
+@pytest.fixture
+def fresh_drawings():
+    """`typeset.draw` without the drawings this process kept, before and after the test."""
+    typeset.draw.cache_clear()
+    yield
+    typeset.draw.cache_clear()
+
+
+def test_a_formula_drawn_in_one_process_is_read_back_by_the_next(tmp_path, monkeypatch, fresh_drawings):
+    latex = r"\frac{3}{2} \sin(q_3) + \dot{q}_2^2"
+    first = typeset.draw(latex)
+    [entry] = _math_entries(tmp_path / "cache")
+    typeset.draw.cache_clear()  # as a new process finds it: only the cache entry
+
+    def no_ziamath(latex):
+        raise AssertionError("drawn again")
+
+    monkeypatch.setattr(typeset, "_draw", no_ziamath)
+    again = typeset.draw(latex)
+    assert again == first and again.width > 20 and len(again.symbols) >= 8
+    page = Typesetter().math(latex)  # composed from the entry as from the drawing: the same SVG
+    monkeypatch.undo()
+    typeset.draw.cache_clear()
+    assert Typesetter(use_cache=False).math(latex) == page
+    assert json.loads(entry.read_text())["value"]["width"] == first.width
+
+
+def test_a_planted_drawing_is_a_miss_and_no_cache_draws_anew(tmp_path, fresh_drawings):
+    latex = r"q_1 + q_2"
+    true = typeset.draw(latex)
+    [entry] = _math_entries(tmp_path / "cache")
+    stored = json.loads(entry.read_text())
+    for body in (
+        true.body + "<script>alert(1)</script>",  # an element ziamath never writes
+        true.body.replace("<use ", '<use onload="alert(1)" ', 1),  # an event handler
+        true.body.replace('href="#', 'href="http://example.org/x.svg#', 1),  # a URL
+    ):
+        entry.write_text(json.dumps({**stored, "value": {**stored["value"], "body": body}}))
+        typeset.draw.cache_clear()
+        assert typeset.draw(latex) == true  # the entry failed its schema: drawn anew
+    planted = {**stored["value"], "width": 123.0}  # of the right form, but not ziamath's drawing
+    entry.write_text(json.dumps({**stored, "value": planted}))
+    typeset.draw.cache_clear()
+    assert typeset.draw(latex).width == 123.0  # read back: the entry is what counts
+    assert typeset.draw(latex, use_cache=False) == true  # --no-cache does not read it ...
+    assert json.loads(entry.read_text())["value"]["width"] == true.width  # ... and refreshes it
+
+
+def test_glyph_paths_put_each_glyph_where_its_use_drew_it():
+    svg = Typesetter().expression("a1*sin(q3)**2 + 3*q2/2", "y")
+    uses = re.findall(r'<use href="#([^"]+)" x="([^"]+)" y="([^"]+)" width="([^"]+)" height="([^"]+)"', svg)
+    boxes = dict(re.findall(r'<symbol id="([^"]+)" viewBox="([^"]+)"', svg))
+    outlines = dict(re.findall(r'<symbol id="([^"]+)"[^>]*><path d="([^"]*)"', svg))
+    printed = typeset.glyph_paths(svg)
+    assert "<use" not in printed and "<symbol" not in printed
+    assert printed.startswith(svg[: svg.index(">")])  # the same box and label
+    placed = re.findall(r'<path transform="matrix\(([^)]*)\)" d="([^"]*)" fill="black"/>', printed)
+    drawn = [u for u in uses if u[0] in outlines]  # a space has no outline
+    assert len(placed) == len(drawn) >= 10
+    for (ident, x, y, width, height), (matrix, d) in zip(drawn, placed):
+        # the symbol's viewBox in the use's box, as SVG draws a <use> of a <symbol>: scaled to
+        # fit (the smaller of the two ratios) and centred (xMidYMid meet)
+        vx, vy, vw, vh = map(float, boxes[ident].split())
+        x, y, width, height = map(float, (x, y, width, height))
+        s, _, _, s2, dx, dy = map(float, matrix.split())
+        assert d == outlines[ident] and s == s2 == pytest.approx(min(width / vw, height / vh), rel=1e-5)
+        centre = (dx + s * (vx + vw / 2), dy + s * (vy + vh / 2))
+        assert centre == pytest.approx((x + width / 2, y + height / 2), abs=1e-4)
+    # markup of another form (a glyph used but not defined here) is left as it is
+    other = svg.replace(f'href="#{uses[0][0]}"', 'href="#elsewhere"', 1)
+    assert typeset.glyph_paths(other) == other

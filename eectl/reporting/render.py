@@ -138,7 +138,9 @@ def build_report(path, *, use_cache=True, progress=lambda message, done=None: No
     changes = conditions_section.section(path, analysis, use_cache, progress) if studies.conditions else None
     plots = figures(analysis, steer, data, repro, beyond) | (conditions_section.plots(changes) if changes else {})
     robot_bytes = read_robot_bytes(path)
-    html = render_html(analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes)
+    html = render_html(
+        analysis, steer, data, repro, plan_error, robot_bytes, path.name, plots, beyond, changes, use_cache
+    )
     files = {"analysis.json": dumps_json(analysis.to_document()).encode(), "report.html": html.encode()}
     if steer is not None:
         files["steer.json"] = dumps_json(steer.to_document()).encode()
@@ -465,8 +467,8 @@ def _field(table: dict, name: str, default, parameters: dict) -> dict:
 class _Math:
     """The template's math: a `typeset.Typesetter` for the page, its SVG marked safe (eectl's own)."""
 
-    def __init__(self, velocities):
-        self._ts = typeset.Typesetter(velocities)
+    def __init__(self, velocities, use_cache=True):
+        self._ts = typeset.Typesetter(velocities, use_cache)
 
     @property
     def rounded(self) -> bool:
@@ -519,10 +521,12 @@ def render_html(
     plots: dict | None = None,
     beyond=None,
     conditions=None,
+    use_cache=True,
 ) -> str:
     """The report page (one string, self-contained).  The template reads the documents;
     ``plots``: `figures` of the same inputs, when the caller has them already; ``beyond``: `Beyond`;
-    ``conditions``: `conditions_section.section` (None: no section "What changes the structure")."""
+    ``conditions``: `conditions_section.section` (None: no section "What changes the structure");
+    ``use_cache``: False: the formulas drawn anew (`typeset.draw`)."""
     beyond = beyond or Beyond()
     plots = plots if plots is not None else figures(analysis, steer, data, repro, beyond)
     env = _environment()
@@ -540,7 +544,7 @@ def render_html(
         "versions": {name: version(name) for name in ("sympy", "numpy", "scipy", "matplotlib", "weasyprint")},
     }
     return env.get_template("report.html.j2").render(
-        math=_Math(a["velocities"]),
+        math=_Math(a["velocities"], use_cache),
         links=links(_robot_table(robot_bytes, robot_name), a["parameters"]),
         tolerance=typeset.TOLERANCE,
         fold=typeset.FOLD,
@@ -643,8 +647,8 @@ _SVG_SELECTOR = re.compile(r"\bsvg(?=[\s.{,>:])")
 def print_page(html: str) -> str:
     """The page as WeasyPrint lays it out in less time, drawn the same: each SVG element an
     ``<img>`` of its own document (a data: URL), its class and style kept and the stylesheet's
-    ``svg`` selectors read as ``img``; each ``<wbr>`` a zero-width space, the same line-break
-    opportunity without an element.
+    ``svg`` selectors read as ``img``, a formula's glyphs as paths (`typeset.glyph_paths`); each
+    ``<wbr>`` a zero-width space, the same line-break opportunity without an element.
 
     WeasyPrint parses, styles and lays out every element of an inline SVG as part of the page
     (16 000 on the PPR's page) and each ``<wbr>`` as a box of its own (1 345 on the PRR's); a
@@ -654,6 +658,8 @@ def print_page(html: str) -> str:
     def image(match) -> str:
         svg = match.group(0)
         head = svg[: svg.index(">")]
+        if head.startswith('<svg class="math"'):
+            svg = typeset.glyph_paths(svg)
         kept = "".join(f' {k}="{v}"' for k, v in re.findall(r'\s(class|style)="([^"]*)"', head))
         svg = svg.replace("<svg", '<svg xmlns="http://www.w3.org/2000/svg"', 1)
         return f'<img src="data:image/svg+xml;base64,{base64.b64encode(svg.encode()).decode()}"{kept}>'
