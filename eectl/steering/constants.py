@@ -230,7 +230,7 @@ VERIFY_RTOL, VERIFY_ATOL = 1e-13, 1e-13
 
 #: The simulation stops, as failed, where the normalized |det (5)| of the segment's partition falls
 #: below this or changes sign: F of (7) has a pole there, and the integrator would creep for minutes.
-#: Plans keep 1e-3 (`plan.CLEARANCE`); the reduced model's integration stops at 1e-4.
+#: Plans keep 1e-3 (CLEARANCE); the reduced model's integration stops at 1e-4.
 VERIFY_SINGULAR_STOP = 1e-5
 
 #: Longest step of the classical Runge-Kutta method inside an interval of a sampled controller:

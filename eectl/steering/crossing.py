@@ -1,6 +1,6 @@
 """Crossing the singular set of a triangular or Caplygin partition with another partition's
 feedback, where that set separates the start's q_a from the goal's: no motion under the
-partition's own feedback joins them (`plan.SeparatedRegions`)."""
+partition's own feedback joins them (`route.SeparatedRegions`)."""
 
 from __future__ import annotations
 

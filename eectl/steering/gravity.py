@@ -4,7 +4,7 @@ In a vertical plane f~(q, 0) is not zero in general: with q_a at rest and u = 0 
 coordinates accelerate, unless q is an equilibrium, f~(q, 0) = 0 (where (5) holds, exactly where
 e(q) is in the range of J^T, whatever the partition).  A plan ends at rest, so its goal must be
 one (`equilibrium_problem`).  At the goal's q_a the coasts of the triangular form's free-coast
-plan (`plan.coast_plan`) then keep their speed, and its cycles, whose effect on q_b is a
+plan (`coasts.coast_plan`) then keep their speed, and its cycles, whose effect on q_b is a
 quadrature of f~ + G~ u along the known q_a(t), carry the drift as part of the model; but the
 drift makes every cycle strong (a vertical sloped PPR's 8 s cycle with |U2| = 1/8 changes q1' by
 3 m/s and moves it 9 m), so that the coarse table of cycles overshoots every short move.
@@ -53,7 +53,7 @@ def tolerance(model: NumericModel) -> float:
 def equilibrium_problem(model: NumericModel, names, goal) -> str | None:
     """Why ``goal`` is not an equilibrium of (9) for the partition q_b = ``names``, or None."""
     value, allowed = residual(model, goal), tolerance(model)
-    if not value > allowed:  # NaN (on the singular set: `run._singular` says so) is not refused here
+    if not value > allowed:  # NaN (on the singular set: `choice._singular` says so) is not refused here
         return None
     return (
         f"q_b = ({', '.join(names)}): at rest there with u = 0, |f~(q, 0)| = {value:.3g} (gravity), more than the "
@@ -80,7 +80,7 @@ def gravity_plan(model: NumericModel, task: Task):
 
 
 def fine_coasts(model, state, p_goal, delta, U_max, max_cycles=12) -> list:
-    """Phase 2's amplitudes from ``state`` (q_a at rest at the goal, an equilibrium): `plan.coast_plan`
+    """Phase 2's amplitudes from ``state`` (q_a at rest at the goal, an equilibrium): `coasts.coast_plan`
     on the table of FINE_LEVELS; UnreachableGoalError if it finds none."""
     b = model.passive[0]
     if abs(state.q[b] - p_goal) <= PLAN_TOL and abs(state.dq[b]) <= PLAN_TOL:

@@ -13,7 +13,7 @@ the crossing gives (tau, U2), which Newton's method on the accurate integration 
 refines.  The search integrates all the cycles and coasts of a grid at once, by the classical
 Runge-Kutta rule with fixed steps (one numpy evaluation of f~ and G~ for every variant at each
 stage); only the refinement integrates one motion accurately (`cycle.propagate`).  Where no
-crossing refines, `plan` tries shorter cycles (`plan.SHORTER`).
+crossing refines, `coasts.met` tries shorter cycles (SHORTER).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ A plan is phase 1 (`route.phase1_route`), then the cycles of phase 2 solved for 
 strategies of phase 2 and their order, by form (`phase2_amplitudes`):
 
 - sequential (Caplygin, G~ free of q_a1: the PPR): one cycle (Sect. 6.1, briefly), the coasts of
-  `coasts.coast_plan`, then the braking cycles and rest-to-rest moves of `braking.stops`;
+  `coasts.coast_plan`, then the braking cycles and rest-to-rest moves of `braking.braking_plans`;
 - triangular and Caplygin otherwise: one cycle (briefly), the coasts, then k cycles by
   least-squares shooting (`solve.interpolated`, k = 2..max_cycles);
 - general: the cycle-coast-cycle search (`coasts.met`), then least-squares shooting briefly.

@@ -1,7 +1,7 @@
 """Changing partition on the way: where no one partition's phase 1 keeps off its singular set,
 the way from the start to the goal configuration is shared by partitions, each driving its
 stretch with its own feedback (7) (the paper notes that at every point one of the PPR's two
-feedbacks is defined); the last one's cycles end the plan (`plan.plan`)."""
+feedbacks is defined); the last one's cycles end the plan (`planner.plan`)."""
 
 from __future__ import annotations
 
