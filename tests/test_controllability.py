@@ -261,3 +261,37 @@ def test_symbolic_parameters_keep_the_sympy_form_of_psi():
     lin = linearize(derive(robot, symbolic=True), (1,))
     psi12 = psi_matrix(lin, "caplygin")[0, 1]
     assert str(psi12) == "(2*a1*l - 2*a4)/((a2*l - a4)*cos(2*q3) + (a2*l - a4))"
+
+
+def _indefinite_by_eigenvalues(P):
+    """The decision of `_indefinite` before its shortcut: every point's eigenvalues."""
+    eig = np.linalg.eigvalsh(P)
+    scale = np.abs(eig).max(axis=-1)
+    return (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale)
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 6])
+def test_indefinite_decides_as_the_eigenvalues_do_with_fewer_of_them(m):
+    """`_indefinite` computes eigenvalues only where `_surely_indefinite` does not decide, and
+    decides every point as the full eigenvalue test does: random symmetric matrices, definite
+    ones, and matrices V diag(l) V^T whose smallest eigenvalue sits at the test's threshold
+    (-1e-9 of the scale, either side) or at the shortcut's margin (1e-6 of it)."""
+    from eectl.analysis.controllability import _indefinite, _surely_indefinite
+
+    rng = np.random.default_rng(m)
+    A = rng.normal(size=(400, m, m))
+    V = np.linalg.qr(rng.normal(size=(400, m, m)))[0]
+    low = np.repeat([-0.5e-9, -2e-9, -1e-6, -3e-6, 1e-3, -0.3], 400 // 6 + 1)[:400]
+    lam = np.concatenate([low[:, None], rng.uniform(0.1, 1.0, (400, m - 1))], axis=1)
+    P = np.concatenate(
+        [A + np.swapaxes(A, 1, 2), A @ np.swapaxes(A, 1, 2), (V * lam[:, None, :]) @ np.swapaxes(V, 1, 2)]
+    )
+    vals = {(j, k): P[:, j, k] for j in range(m) for k in range(j, m)}
+    _, eig, indefinite = _indefinite(vals, np.zeros(len(P), bool), m)
+    expected = _indefinite_by_eigenvalues(P)
+    assert np.array_equal(indefinite, expected)
+    assert 0 < expected[800:].sum() < 400  # the constructed ones fall on both sides of the threshold
+    sure = _surely_indefinite(P)
+    assert sure[:400].mean() > 0.5  # the random symmetric ones: mostly decided without eigenvalues
+    assert not sure[400:800].any()  # A A^T is semidefinite: never
+    assert np.isnan(eig[sure]).all() and np.isfinite(eig[~sure]).all()

@@ -436,16 +436,41 @@ def sweep_input_change(
 
 
 def _indefinite(vals, bad, m):
-    """Psi, its eigenvalues and where it is indefinite (both signs above 1e-9 of the scale)."""
+    """Psi, its eigenvalues and where it is indefinite (both signs above 1e-9 of the scale).
+
+    The eigenvalues are computed only where `_surely_indefinite` does not decide (NaN there):
+    the decision is the same, and most points of a robot with joint inputs are decided so."""
     P = np.empty(bad.shape + (m, m))
     for (j, k), v in vals.items():
         P[..., j, k] = P[..., k, j] = v
     bad = bad | ~np.isfinite(P).all(axis=(-2, -1))  # a quotient that overflowed next to the singular set
     P[bad] = 0.0
-    eig = np.linalg.eigvalsh(P)
+    sure = _surely_indefinite(P)
+    eig = np.full(bad.shape + (m,), np.nan)
+    eig[~sure] = np.linalg.eigvalsh(P[~sure])
     scale = np.abs(eig).max(axis=-1)
-    indefinite = (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
+    indefinite = sure | (eig[..., 0] < -1e-9 * scale) & (eig[..., -1] > 1e-9 * scale) & ~bad
     return P, eig, indefinite
+
+
+#: `_surely_indefinite` decides where its eigenvalue bounds are beyond this fraction of the norm.
+SURE_MARGIN = 1e-6
+
+
+def _surely_indefinite(P) -> np.ndarray:
+    """Where the symmetric matrices P (..., m, m) are indefinite by the test of `_indefinite`
+    without their eigenvalues: by interlacing, the eigenvalues of every principal 2 x 2 block
+    lie within [lambda_min, lambda_max] of P, so one below -SURE_MARGIN |P|_F and one above
+    +SURE_MARGIN |P|_F (|P|_F >= |lambda| for each eigenvalue) put both extremes beyond 1e-9 of
+    their scale with a margin far above the rounding of either computation."""
+    low = high = np.zeros(P.shape[:-2])
+    for j in range(P.shape[-1]):
+        for k in range(j + 1, P.shape[-1]):
+            a, b, c = P[..., j, j], P[..., j, k], P[..., k, k]
+            mean, radius = (a + c) / 2, np.hypot((a - c) / 2, b)
+            low, high = np.minimum(low, mean - radius), np.maximum(high, mean + radius)
+    norm = np.sqrt((P * P).sum(axis=(-2, -1)))
+    return (low < -SURE_MARGIN * norm) & (high > SURE_MARGIN * norm)
 
 
 def search_psi(lin: Linearization, psi: sympy.Matrix, ranges):
