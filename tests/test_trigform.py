@@ -266,3 +266,40 @@ def test_trig_of_a_plain_angle_is_sympys_own_expression():
             assert sympy.srepr(_trig(f, angle)) == sympy.srepr(f(angle)), angle
     assert _trig(sympy.cos, sympy.pi / 2 + q[0]) == -sympy.sin(q[0])
     assert _trig(sympy.sin, -q[0] + sympy.Rational(1, 3)) == -sympy.sin(q[0] - sympy.Rational(1, 3))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_flint_minors_are_the_canonical_elements_of_laurent_arithmetic(seed):
+    """`FlintMinors` (one shift, parts free of j and with j) gives every minor, and the expansion
+    along the last column, as the same canonical `_Laurent` (shift and polynomial) as expanding
+    in `_Laurent` arithmetic does (`trigform._minors`): random 4 x 5 matrices of trigonometric
+    polynomials with offsets, polynomial coefficients and zero entries."""
+    import itertools
+
+    import numpy as np
+
+    from eectl.model.trigform import _minors, _ring_of
+    from eectl.model.trigring import FlintMinors, FlintRing
+
+    rng = np.random.default_rng(seed)
+    z = sympy.Symbol("z", real=True)
+    zero = sympy.Integer(0)
+    entries = [
+        _random_fourier(rng, [x, y, z], [zero, sympy.Rational(1, 5)]) if rng.random() < 0.8 else zero for _ in range(20)
+    ]
+    R, elements = _ring_of(*entries)
+    assert isinstance(R, FlintRing)
+    A = [elements[i * 5 : (i + 1) * 5] for i in range(4)]
+    fast, plain = FlintMinors(R, A), _minors(R, A)
+    same = lambda u, v: u.shift == v.shift and u.p == v.p  # noqa: E731
+    for k in (1, 2, 3, 4):
+        for rows in itertools.combinations(range(4), k):
+            for columns in itertools.combinations(range(5), k):
+                assert same(fast(rows, columns), plain(rows, columns)), (rows, columns)
+    for columns in itertools.combinations(range(5), 4):
+        expected = R.R.zero
+        for position in range(4):
+            rows = tuple(r for r in range(4) if r != position)
+            term = A[position][columns[-1]] * plain(rows, columns[:-1])
+            expected = expected + term if (position + 3) % 2 == 0 else expected - term
+        assert same(fast.along(tuple(range(4)), columns), expected), columns

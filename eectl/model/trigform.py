@@ -20,6 +20,7 @@ from sympy.polys.domains import EX, QQ_I
 
 from eectl.model.factoring import factor, worth_factoring
 from eectl.model.trigring import (
+    FlintMinors,
     FlintRing,
     NotTrigonometricPolynomial,
     OutsideDomain,
@@ -132,8 +133,8 @@ class Minors:
         self.n, k = matrix.shape
         self.A = [entries[i * k : (i + 1) * k] for i in range(self.n)]
         self.last = k - 1 if expand_last else None
-        self._minor = _minors(self.R, self.A)
-        self._sympy, self._contents = {}, {}
+        self._minor = FlintMinors(self.R, self.A) if isinstance(self.R, FlintRing) else _minors(self.R, self.A)
+        self._sympy, self._contents, self._along_last = {}, {}, {}
 
     def det(self, columns, sign: int = 1):
         """sign * det of the matrix of G's rows and ``columns`` in that order, a ring element."""
@@ -142,13 +143,17 @@ class Minors:
         rows = tuple(range(self.n))
         if cols[-1] != self.last:
             value = self._minor(rows, cols)
+        elif cols in self._along_last:  # a numerator of f~ that several partitions share
+            value = self._along_last[cols]
+        elif isinstance(self._minor, FlintMinors):
+            value = self._along_last[cols] = self._minor.along(rows, cols)
         else:  # along the last column: sum_r (-1)^(r + n - 1) G[r][last] minor(rows - r, cols - last)
             value = self.R.R.zero
             for r in rows:
                 if self.A[r][self.last]:
                     term = self.A[r][self.last] * self._minor(rows[:r] + rows[r + 1 :], cols[:-1])
                     value = value + term if (r + self.n - 1) % 2 == 0 else value - term
-            value = self.R.reduce(value)
+            value = self._along_last[cols] = self.R.reduce(value)
         return value if sign > 0 else -value
 
     def sympy(self, columns, sign: int = 1) -> sympy.Expr:

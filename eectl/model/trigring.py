@@ -492,6 +492,98 @@ class _Laurent:
         return self.p * _monomial(self.p, up) if any(up) else self.p
 
 
+class FlintMinors:
+    """`trigform.Minors`' minors for a FLINT ring, in its own arithmetic: each entry of A is brought to one shift S
+    (the largest of the entries', per angle), so that every k x k minor has the shift k S and its
+    terms add without aligning, and split into its parts free of j and with j (j^2 = -1), so that
+    products need no reduction by j^2 + 1; a minor becomes a canonical `_Laurent` (the element that
+    expanding in `_Laurent` arithmetic gives) only when asked for: a 7-joint chain's minors took a
+    third less time."""
+
+    def __init__(self, R, A):
+        na = R.na
+        entries = [x for row in A for x in row if x]
+        self.shift = tuple(max((x.shift[i] for x in entries), default=0) for i in range(na))
+        self.ctx = R.R.one.p.context()
+        self.j = self.ctx.gen(self.ctx.nvars() - 1)
+        self.B = [[self._split(x) for x in row] for row in A]
+        self.memo = {}
+
+    def _split(self, x):
+        """(part free of j, coefficient of j) of x at the common shift, None for a zero part."""
+        if not x:
+            return None
+        p, jj = x._at(self.shift), self.ctx.nvars() - 1
+        real, imaginary = p.subs({jj: 0}), p.derivative(jj)
+        return (real if real else None, imaginary if imaginary else None)
+
+    def __call__(self, rows, columns):
+        """The minor of ``rows`` and ``columns`` (sorted) as a canonical `_Laurent`."""
+        return self._element(self._raw(rows, columns), len(rows))
+
+    def along(self, rows, columns):
+        """The minor with the last of ``columns`` expanded along: sum_r (-1)^(r + k - 1) A[r][last]
+        minor(rows - r, columns - last), k = len(rows) (its other minors keep free of that column)."""
+        total, last, k = None, columns[-1], len(rows)
+        for position, r in enumerate(rows):
+            term = _product(self.B[r][last], self._raw(rows[:position] + rows[position + 1 :], columns[:-1]))
+            total = _sum(total, term, (position + k - 1) % 2 == 1)
+        return self._element(total, k)
+
+    def _raw(self, rows, columns):
+        if not rows:
+            return (self.ctx.constant(1), None)
+        key = (rows, columns)
+        if key in self.memo:
+            return self.memo[key]
+        total = None
+        for position, j in enumerate(columns):
+            if self.B[rows[0]][j] is not None:
+                term = _product(self.B[rows[0]][j], self._raw(rows[1:], columns[:position] + columns[position + 1 :]))
+                total = _sum(total, term, position % 2 == 1)
+        self.memo[key] = total
+        return total
+
+    def _element(self, value, k):
+        if value is None:
+            return _Laurent.canonical(self.ctx.from_dict({}), (0,) * len(self.shift))
+        real, imaginary = value
+        p = real if imaginary is None else imaginary * self.j if real is None else real + imaginary * self.j
+        return _Laurent.canonical(p, tuple(k * s for s in self.shift))
+
+
+def _product(x, y):
+    """(a + b j)(c + d j) = (ac - bd) + (ad + bc) j on split pairs, None for zero (parts None)."""
+    if x is None or y is None:
+        return None
+    (a, b), (c, d) = x, y
+    real = _sum(_times(a, c), _times(b, d), True)
+    imaginary = _sum(_times(a, d), _times(b, c), False)
+    return _pair(real, imaginary)
+
+
+def _sum(x, y, subtract):
+    """x + y (x - y with ``subtract``) of split pairs or of parts, None for zero."""
+    if y is None:
+        return x
+    if isinstance(y, tuple):
+        if x is None:
+            return _pair(*(_sum(None, part, subtract) for part in y))
+        return _pair(_sum(x[0], y[0], subtract), _sum(x[1], y[1], subtract))
+    if x is None:
+        return -y if subtract else y
+    out = x - y if subtract else x + y
+    return out if out else None
+
+
+def _times(a, b):
+    return None if a is None or b is None else a * b
+
+
+def _pair(real, imaginary):
+    return None if real is None and imaginary is None else (real, imaginary)
+
+
 def _monomial(p, z_powers):
     ctx = p.context()
     return ctx.term(exp_vec=tuple(z_powers) + (0,) * (ctx.nvars() - len(z_powers)))
