@@ -248,3 +248,15 @@ def test_rank_at_rest_matches_the_symbolic_lie_brackets():
         values = {**{qi: v for qi, v in zip(dyn.q, point)}, **{d: 0 for d in dyn.dq}}
         A = np.array(sympy.Matrix.hstack(*fields).subs(values).evalf(), dtype=float)
         assert ranks_at_rest(lin, point[:, None])[0] == np.linalg.matrix_rank(A, tol=1e-9 * max(1, np.abs(A).max()))
+
+
+def test_the_search_grid_keeps_its_points_up_to_5_coordinates_and_its_budget_beyond():
+    """17 a coordinate up to 5 (the grids every robot of robots/, tests/data and the chains of up to
+    6 joints were decided on, unchanged) and at most SEARCH_BUDGET points beyond: 17 a coordinate
+    over 6 or 7 would be 24 or 410 million points (a 7- or 8-joint chain with one free joint)."""
+    from eectl.analysis.verdicts import SEARCH_BUDGET, search_points
+
+    assert [search_points(d) for d in range(6)] == [1, 4097, 257, 41, 17, 17]
+    for d in (6, 7, 8):
+        assert search_points(d) ** d <= SEARCH_BUDGET < (search_points(d) + 1) ** d
+    assert [search_points(d) for d in (6, 7)] == [10, 7]

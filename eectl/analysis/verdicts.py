@@ -259,9 +259,17 @@ def input_change(psi: sympy.Matrix, det: sympy.Expr, coords, ranges, search) -> 
     return Verdict(INCONCLUSIVE, None, "Psi is semidefinite at every point of the search grid", sampled)
 
 
+#: Points of the fixed search grid in all, at most, beyond 5 coordinates (17^5 = 1.4 million at 5).
+SEARCH_BUDGET = 2**20
+
+
 def search_points(dimensions: int) -> int:
-    """Points per coordinate of the fixed search grid (about 2^16 in all, at least 17 each)."""
-    return {0: 1, 1: 4097, 2: 257, 3: 41}.get(dimensions, 17)
+    """Points per coordinate of the fixed search grid: about 2^16 in all, at least 17 each up to 5
+    coordinates; beyond, at most SEARCH_BUDGET in all (10 for 6 coordinates, 7 for 7: 17 each would
+    be 24 and 410 million points, hours for a chain of 7 or 8 joints with one free joint)."""
+    if dimensions <= 5:
+        return {0: 1, 1: 4097, 2: 257, 3: 41}.get(dimensions, 17)
+    return int(SEARCH_BUDGET ** (1 / dimensions) + 1e-9)
 
 
 def equilibria(f0, coords, ranges, det) -> tuple[str, bool]:
