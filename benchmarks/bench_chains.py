@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of `eectl analyze` on measured chains of n = 3..6 joints against a peer.
+"""Benchmark of `eectl analyze` on measured chains of n = 3..8 joints against a peer.
 
 Run from anywhere::
 
@@ -16,8 +16,9 @@ For each chain, in turn (eectl, peer, eectl, peer, ...), as whole processes:
   with the kinematics of robot-format.md (``python benchmarks/bench_chains.py --peer CHAIN``).
 
 It prints, per chain, the median (min-max) wall time of each and the median of the pairwise ratios
-eectl / peer, next to the targets of issue 10 (eectl's whole analysis no slower than the peer's
-equations of motion alone; n = 3 <= 3 s, 4 <= 6 s, 5 <= 15 s, 6 <= 40 s).  A run that exceeds
+eectl / peer, next to the targets of issues 10 and 35 (eectl's whole analysis no slower than the
+peer's equations of motion alone; n = 3 <= 3 s, 4 <= 6 s, 5 <= 15 s, 6 <= 40 s, 7 <= 50 s,
+8 <= 60 s: the format's largest chain, 28 choices of q_b under the tip force).  A run that exceeds
 ``--timeout`` counts as that time and is marked ">".  Not a test: it is not collected by pytest.
 
 eectl's modules are byte-compiled first, as Python does on a first run: the peer's sympy is
@@ -40,7 +41,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 CHAINS = REPO / "benchmarks" / "chains"
-TARGET_S = {3: 3.0, 4: 6.0, 5: 15.0, 6: 40.0}
+TARGET_S = {3: 3.0, 4: 6.0, 5: 15.0, 6: 40.0, 7: 50.0, 8: 60.0}
 
 
 def peer_equations_of_motion(path: Path) -> None:
