@@ -39,11 +39,12 @@ class Search:
     """The search for a plan among the partitions (module docstring), from ``start`` under
     ``options``: ``models`` (passive names -> `model.NumericModel`, sharing one budget) holds those
     built so far, ``model_of`` builds the others on first use; ``candidates`` are (passive names,
-    form) in the order tried, ``forms`` every partition that may take part.  After `run`:
-    ``plans`` (passive names -> (plan, cycle time)), ``failures`` ((what, error), in order) and
-    ``tried`` (steer.json's ``partition_choice.candidates``)."""
+    form) in the order tried, ``forms`` every partition that may take part; ``budget`` the one
+    the models share, ``shares`` its parts for the steps.  After `run`: ``plans`` (passive names
+    -> (plan, cycle time)), ``failures`` ((what, error), in order) and ``tried`` (steer.json's
+    ``partition_choice.candidates``)."""
 
-    def __init__(self, models, model_of, forms, candidates, tried, start, options, progress):
+    def __init__(self, models, model_of, forms, candidates, tried, start, options, budget, progress):
         self.models, self.model_of, self.forms = models, model_of, forms
         self.candidates, self.tried, self.start, self.options = candidates, tried, start, options
         self.progress = progress
@@ -54,21 +55,15 @@ class Search:
         # need the general form's search, after every partition has been tried alone)
         self.switchable = self.special or list(forms)
         self.switching = options.passive is None and len(self.switchable) > 1
-
-    def run(self, budget) -> None:
-        """Try the steps of the module docstring in order, each in its share of ``budget``."""
-        special, switchable, forms, plans = self.special, self.switchable, self.forms, self.plans
+        self.budget = budget
         # shared by the partitions: a general-form search cannot run for minutes
-        shares = self.shares = _shares(
-            budget,
-            self.candidates,
-            self.models,
-            self.start,
-            self.options,
-            len(switchable) > 1,
-            len(forms) > len(switchable),
-        )
-        with budget.shooting(suggest_passive=bool(special)):
+        self.every = len(forms) > len(self.switchable)  # general partitions beside the switchable ones
+        self.shares = _shares(budget, candidates, models, start, options, len(self.switchable) > 1, self.every)
+
+    def run(self) -> None:
+        """Try the steps of the module docstring in order, each in its share of the budget."""
+        special, switchable, forms, plans, shares = self.special, self.switchable, self.forms, self.plans, self.shares
+        with self.budget.shooting(suggest_passive=bool(special)):
             for names, form in self.candidates:
                 if not plans and self.switching and form == "general" and special:  # before the general form's searches
                     with shares.share("switching"):
@@ -78,20 +73,20 @@ class Search:
                     form == "general" or FORM_PREFERENCE[form] > min(FORM_PREFERENCE[forms[k]] for k in plans)
                 ):
                     break  # a plan in a preferred form exists, or any plan before a general form's search
-                self._alone(names, form, shares)
+                self._alone(names, form)
             if not plans and self.switching:
                 with shares.share("switching"):
                     self._switch(switchable)
-            if not plans and self.options.passive is None and len(forms) > len(switchable):  # last, with every one
+            if not plans and self.options.passive is None and self.every:  # last, with the general ones too
                 with shares.share("every partition"):
                     self._switch(forms, label="with every partition")
 
-    def _alone(self, names, form, shares) -> None:
+    def _alone(self, names, form) -> None:
         """One candidate partition: its plan, or across its singular set (module docstring, step 1)."""
         start, options, plans = self.start, self.options, self.plans
         self.progress(f"planning with q_b = ({', '.join(names)}), {form} form")
         model, problem = self.models[names], None
-        with shares.share(names) as step:
+        with self.shares.share(names) as step:
             _check_phase1_length(model, start, options)
             problem = _singular(model, start.q, options.goal)
             if problem is None:

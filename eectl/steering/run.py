@@ -72,8 +72,8 @@ def run_steer(
 
     t_plan = time.perf_counter()
     start = State(np.array(options.start, float), np.array(options.start_velocity, float))
-    search = Search(models, model_of, forms, candidates, tried, start, options, progress)
-    search.run(budget)
+    search = Search(models, model_of, forms, candidates, tried, start, options, budget, progress)
+    search.run()
     plans = search.plans
     if not plans:
         raise no_plan(search.failures)
